@@ -176,8 +176,11 @@
 
   <link name="tool0"/>
 
-  <!-- Gripper: a palm 0.10 m long and two fingers held open 0.06 m apart (y), ending 0.165 m beyond the
-       flange, so that with the tcp at a 0.05 m cube's centre the fingertips stay 10 mm above the table. -->
+  <!-- Gripper: a palm 0.10 m long and two thin fingers (5 mm) held open 0.055 m apart (y), ending 0.165 m
+       beyond the flange, so that with the tcp at a 0.05 m cube's centre the fingertips stay 10 mm above the
+       table. Open, the fingers clear a 0.05 m cube by 2.5 mm on each side and reach 0.0325 m from its centre:
+       they fit into the 1 cm gaps between cubes in the supply and in a filled mosaic (0.06 m pitch), with
+       2.5 mm to spare, so any cube can be taken and any slot filled whatever its neighbours hold. -->
   <joint name="gripper_joint" type="fixed">
     <parent link="tool0"/>
     <child link="gripper"/>
@@ -191,12 +194,12 @@
       <geometry><box size="0.075 0.11 0.1"/></geometry>
     </collision>
     <collision>
-      <origin xyz="0 0.0375 0.1325" rpy="0 0 0"/>
-      <geometry><box size="0.02 0.015 0.065"/></geometry>
+      <origin xyz="0 0.03 0.1325" rpy="0 0 0"/>
+      <geometry><box size="0.02 0.005 0.065"/></geometry>
     </collision>
     <collision>
-      <origin xyz="0 -0.0375 0.1325" rpy="0 0 0"/>
-      <geometry><box size="0.02 0.015 0.065"/></geometry>
+      <origin xyz="0 -0.03 0.1325" rpy="0 0 0"/>
+      <geometry><box size="0.02 0.005 0.065"/></geometry>
     </collision>
   </link>
 

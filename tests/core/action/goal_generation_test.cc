@@ -240,7 +240,38 @@ TEST(GoalGenerationTest, Mosaic50BlueSlot) {
     std::set<std::string> objects;
     for (const Goal& g : m.goals) objects.insert(g.object_id);
     std::cout << "  " << m.movement << ": " << m.goals.size() << " goals over " << objects.size() << " cubes\n";
+    // The fingers fit the 1 cm gaps of the supply: every blue cube can be taken, whatever its neighbours.
+    EXPECT_EQ(objects.size(), 27u) << m.movement;
   }
+}
+
+TEST(GoalGenerationTest, LastSlotOfAFilledMosaicIsPlaceable) {
+  // Every slot but D3 (blue, in the middle of the mosaic) holds a cube, so D3 has neighbours on all eight
+  // sides, 1 cm away; one blue cube is left in the supply.
+  model::Scene scene = LoadScene("mosaic-50");
+  const std::string last = "D3";
+  size_t next_object = 0;
+  bool kept_one_blue = false;
+  for (const model::Slot& slot : scene.slots) {
+    if (slot.label == last) continue;
+    model::Object* object = &scene.objects.at(next_object++);
+    if (!kept_one_blue && object->tags.at("color") == "blue") {
+      kept_one_blue = true;
+      object = &scene.objects.at(next_object++);
+    }
+    object->state = model::ObjectState::kPlaced;
+    object->slot_label = slot.label;
+    object->pose = slot.pose;
+  }
+  ASSERT_TRUE(kept_one_blue);
+  Fixture f(scene);
+  GoalGenerationOptions options;
+  options.turn_copies = robot::TurnCopies::kNearest;
+  options.seed = collision::testing::kHome;
+  auto goals = GenerateGoals(f.scene, PickAndPlace(), ByTags({{"color", "blue"}}), last, f.ik, f.checker, options);
+  ASSERT_TRUE(goals.ok()) << goals.status();
+  ASSERT_EQ(goals->objects.size(), 1u);
+  for (const MovementGoals& m : goals->movements) EXPECT_FALSE(m.goals.empty()) << m.movement;
 }
 
 }  // namespace

@@ -235,7 +235,7 @@ TEST(Distance, LeavesOutAllowedObjectsAndPairsBeyondTheLimit) {
   const Eigen::Vector3d finger_axis = robot::Kinematics(testing::Robot()).TipPose(q).linear().col(1);
   model::Scene scene = testing::Cell();
   const Eigen::Vector3d below_finger =
-      kAboveTable + 0.0375 * finger_axis - Eigen::Vector3d(0, 0, 0.015 + 0.025 + 0.005);
+      kAboveTable + 0.03 * finger_axis - Eigen::Vector3d(0, 0, 0.015 + 0.025 + 0.005);
   scene.objects.push_back(testing::Cube("near", ToModel(below_finger)));
   CollisionChecker checker(MakeWorld(scene));
   EXPECT_NEAR(checker.Distance(q).environment.distance, 0.005, 1e-4);
