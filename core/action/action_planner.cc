@@ -1,24 +1,22 @@
 #include "core/action/action_planner.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <optional>
+#include <utility>
 
+#include "core/action/cost_to_go.h"
 #include "core/collision/collision_checker.h"
+#include "core/collision/motion_validator.h"
 #include "core/common/str_cat.h"
+#include "core/motion/joint_metric.h"
 
 namespace tandem::action {
 namespace {
 
-double WeightedDistance(const std::vector<double>& a, const std::vector<double>& b, const std::vector<robot::Joint>& joints,
-                        double prismatic_weight) {
-  double sum = 0.0;
-  for (size_t j = 0; j < a.size(); ++j) {
-    const double w = joints[j].type == robot::JointType::kPrismatic ? prismatic_weight : 1.0;
-    sum += (w * (a[j] - b[j])) * (w * (a[j] - b[j]));
-  }
-  return std::sqrt(sum);
-}
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
 absl::Status MovementFailed(const std::string& movement, const motion::MovementResult& result) {
   const std::string what = StrCat("movement ", movement, ": ", motion::ToString(result.status), " after ",
@@ -40,19 +38,194 @@ std::vector<double> AccelerationLimits(const std::vector<robot::Joint>& joints, 
   return limits;
 }
 
+// The outcome of planning one movement: a path (or the planner's failure) and which goal it reached.
+struct MovementChoice {
+  motion::MovementResult result;
+  size_t goal = 0;  // index into the movement's goals
+  int goal_count = 0;
+  PathSource source = PathSource::kPlanned;
+};
+
+// Everything a movement's strategy needs besides the goals.
+struct MovementContext {
+  collision::CollisionChecker& checker;
+  const motion::JointMetric& metric;
+  const ActionPlanningOptions& options;
+  const std::vector<double>& current;
+  const std::vector<Goal>& goals;
+  const std::vector<size_t>& candidates;  // indices into goals the movement may end at
+};
+
+absl::StatusOr<MovementChoice> PlanTo(const MovementContext& c, const std::vector<size_t>& targets,
+                                      const motion::MovementPlanningOptions& options) {
+  std::vector<std::vector<double>> configurations;
+  for (size_t i : targets) configurations.push_back(c.goals[i].q);
+  auto result = motion::PlanToGoalSet(c.checker, c.current, configurations, options);
+  if (!result.ok()) return result.status();
+  MovementChoice choice;
+  choice.goal_count = static_cast<int>(targets.size());
+  if (result->status == motion::MovementStatus::kExactSolution) choice.goal = targets[result->goal_index];
+  choice.result = *std::move(result);
+  return choice;
+}
+
+// The single-goal baseline's choice: the candidate closest to the current configuration in joint space.
+size_t Nearest(const MovementContext& c) {
+  size_t nearest = c.candidates.front();
+  double best = kInfinity;
+  for (size_t i : c.candidates) {
+    const double d = c.metric.Distance(c.current, c.goals[i].q);
+    if (d < best) {
+      best = d;
+      nearest = i;
+    }
+  }
+  return nearest;
+}
+
+// kPrecomputed: the nearest goal's path from the cache, re-checked in the current world.
+absl::StatusOr<MovementChoice> PlanPrecomputed(const MovementContext& c, const PathQuery& query_base) {
+  const size_t goal = Nearest(c);
+  PathQuery query = query_base;
+  query.from = c.current;
+  query.to = c.goals[goal].q;
+  auto cached = c.options.path_cache->Path(query, c.options.movement);
+  if (!cached.ok()) return cached.status();
+  if (cached->result.status == motion::MovementStatus::kCancelled) return MovementChoice{cached->result, goal, 1};
+  if (cached->result.status == motion::MovementStatus::kExactSolution) {
+    collision::MotionValidator validator(c.checker, {.resolution = c.options.movement.resolution,
+                                                     .prismatic_weight = c.options.movement.prismatic_weight});
+    const auto& waypoints = cached->result.waypoints;
+    bool valid = true;
+    for (size_t i = 1; i < waypoints.size() && valid; ++i) valid = validator.Check(waypoints[i - 1], waypoints[i]).valid;
+    if (valid) {
+      MovementChoice choice{cached->result, goal, 1, cached->hit ? PathSource::kCacheHit : PathSource::kCacheMiss};
+      choice.result.goal_index = 0;
+      return choice;
+    }
+  }
+  // Blind to what moved since, or unplannable on the cache's world: plan this one online.
+  auto online = PlanTo(c, {goal}, c.options.movement);
+  if (online.ok()) online->source = PathSource::kCacheFallback;
+  return online;
+}
+
+// kLookahead: the multi-goal choice and up to lookahead_goals candidates by bound, the least planned cost
+// plus cost to go; branch and bound, since a candidate whose bound cannot beat the best total is not planned.
+absl::StatusOr<MovementChoice> PlanLookahead(const MovementContext& c, const std::vector<double>& cost_to_go) {
+  std::vector<size_t> reachable;
+  for (size_t i : c.candidates) {
+    if (cost_to_go[i] < kInfinity) reachable.push_back(i);
+  }
+  if (reachable.empty()) return PlanTo(c, c.candidates, c.options.movement);  // no chain: as multi-goal, to fail the same way
+  auto greedy = PlanTo(c, reachable, c.options.movement);
+  if (!greedy.ok() || greedy->result.status == motion::MovementStatus::kCancelled) return greedy;
+  std::optional<MovementChoice> best;
+  double best_total = kInfinity;
+  if (greedy->result.status == motion::MovementStatus::kExactSolution) {
+    best_total = greedy->result.cost + cost_to_go[greedy->goal];
+    best = *greedy;
+  }
+  std::vector<std::pair<double, size_t>> ranked;
+  for (size_t i : reachable) ranked.push_back({c.metric.Distance(c.current, c.goals[i].q) + cost_to_go[i], i});
+  std::sort(ranked.begin(), ranked.end());
+  motion::MovementPlanningOptions each = c.options.movement;
+  each.time_budget_s = c.options.movement.time_budget_s / c.options.lookahead_goals;
+  int planned = 0;
+  double total_time = greedy->result.planning_time_s;
+  for (const auto& [bound, i] : ranked) {
+    if (planned >= c.options.lookahead_goals || bound >= best_total * (1.0 - 1e-9)) break;
+    if (best && i == best->goal) continue;
+    ++planned;
+    each.cost_bound = best_total < kInfinity ? std::optional<double>(best_total - cost_to_go[i]) : std::nullopt;
+    auto candidate = PlanTo(c, {i}, each);
+    if (!candidate.ok()) return candidate.status();
+    total_time += candidate->result.planning_time_s;
+    if (candidate->result.status == motion::MovementStatus::kCancelled) return candidate;
+    if (candidate->result.status != motion::MovementStatus::kExactSolution) continue;
+    const double total = candidate->result.cost + cost_to_go[i];
+    if (total < best_total) {
+      best_total = total;
+      best = *std::move(candidate);
+    }
+  }
+  if (!best) return greedy;  // every plan failed: report the multi-goal attempt's failure
+  best->result.planning_time_s = total_time;
+  best->goal_count = static_cast<int>(reachable.size());
+  return *best;
+}
+
+// Whether the chords between consecutive samples, which a controller interpolating them sweeps, are
+// collision-free at `resolution`.
+bool SamplesCollisionFree(const motion::Trajectory& trajectory, collision::CollisionChecker& checker, double resolution,
+                          double prismatic_weight) {
+  collision::MotionValidator validator(checker, {.resolution = resolution, .prismatic_weight = prismatic_weight});
+  const auto& samples = trajectory.samples;
+  for (size_t i = 1; i < samples.size(); ++i) {
+    if (!validator.Check(samples[i - 1].positions, samples[i].positions).valid) return false;
+  }
+  return true;
+}
+
+// The time-optimal trajectory along `waypoints`, its samples checked at `check_resolution` in the current
+// world. The corner blends leave the validated polyline by up to max_deviation; where that touches
+// something the robot stops at the corners instead and follows the polyline. nullopt when that too
+// touches: the planner's coarser resolution missed a grazing contact.
+absl::StatusOr<std::optional<motion::Trajectory>> ParametrizeCollisionFree(
+    const std::vector<std::vector<double>>& waypoints, motion::TimeParametrizationOptions timing,
+    collision::CollisionChecker& checker, double check_resolution, double prismatic_weight) {
+  for (const double deviation : {timing.max_deviation, 0.0}) {
+    timing.max_deviation = deviation;
+    auto trajectory = motion::ParametrizeTimeOptimal(waypoints, timing);
+    if (!trajectory.ok()) return trajectory.status();
+    if (SamplesCollisionFree(*trajectory, checker, check_resolution, prismatic_weight)) return *std::move(trajectory);
+  }
+  return std::nullopt;
+}
+
 }  // namespace
+
+std::string_view ToString(ActionStrategy strategy) {
+  switch (strategy) {
+    case ActionStrategy::kMultiGoal: return "multi_goal";
+    case ActionStrategy::kSingleGoal: return "single_goal";
+    case ActionStrategy::kPrecomputed: return "precomputed";
+    case ActionStrategy::kLookahead: return "lookahead";
+  }
+  return "unknown";
+}
+
+std::string_view ToString(PathSource source) {
+  switch (source) {
+    case PathSource::kPlanned: return "planned";
+    case PathSource::kCacheHit: return "cache_hit";
+    case PathSource::kCacheMiss: return "cache_miss";
+    case PathSource::kCacheFallback: return "cache_fallback";
+  }
+  return "unknown";
+}
 
 absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr<const collision::CollisionWorld> world,
                                       const robot::InverseKinematics& ik, const ActionModel& action,
                                       const ObjectSelector& selector, const std::string& slot_label,
                                       const std::vector<double>& start, const ActionPlanningOptions& options) {
   const auto started = std::chrono::steady_clock::now();
+  if (options.strategy == ActionStrategy::kPrecomputed && options.path_cache == nullptr) {
+    return absl::InvalidArgumentError("strategy precomputed needs a path cache");
+  }
+  if (options.lookahead_goals < 1) {
+    return absl::InvalidArgumentError(StrCat("lookahead_goals: ", options.lookahead_goals, " must be >= 1"));
+  }
   const auto& joints = ik.kinematics().joints();
+  const motion::JointMetric metric(joints, options.movement.prismatic_weight);
   collision::CollisionChecker checker(world);
+  if (auto s = checker.SetHumanCapsules(options.human); !s.ok()) return s;
   GoalGenerationOptions goal_options = options.goals;
   if (goal_options.seed.empty()) goal_options.seed = start;
+  if (!goal_options.cancelled) goal_options.cancelled = options.movement.cancelled;
   auto goals = GenerateGoals(scene, action, selector, slot_label, ik, checker, goal_options);
   if (!goals.ok()) return goals.status();
+  const CostToGo cost_to_go = options.strategy == ActionStrategy::kLookahead ? ComputeCostToGo(*goals, metric) : CostToGo{};
 
   motion::TimeParametrizationOptions timing;
   for (const auto& joint : joints) timing.max_velocity.push_back(joint.limits.velocity);
@@ -60,6 +233,7 @@ absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr
 
   ActionPlan plan;
   bool chosen = false;
+  PathQuery carried;  // what the gripper holds, for the path cache
   std::vector<double> current = start;
   size_t next_goals = 0;  // goals->movements follow the action's kMove movements in order
   for (const Movement& movement : action.movements) {
@@ -75,10 +249,14 @@ absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr
         const auto scene_object = std::find_if(scene.objects.begin(), scene.objects.end(),
                                                [&](const model::Object& o) { return o.id == plan.object_id; });
         if (object && scene_object != scene.objects.end()) {
-          if (auto s = checker.Attach(CarriedObject(*scene_object, object->grasps[plan.grasp_index])); !s.ok()) return s;
+          carried.carried = CarriedObject(*scene_object, object->grasps[plan.grasp_index]);
+          carried.carried_grasp = plan.grasp_index;
+          if (auto s = checker.Attach(*carried.carried); !s.ok()) return s;
         }
       } else if (movement.gripper == GripperCommand::kOpen && checker.has_attached_object()) {
         checker.Detach();
+        carried.carried.reset();
+        carried.carried_grasp = -1;
       }
       planned.goal = current;
       planned.duration_s = movement.duration_s;
@@ -87,50 +265,73 @@ absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr
       continue;
     }
     if (next_goals >= goals->movements.size()) return absl::InternalError("goal generation skipped a movement");
-    const MovementGoals& movement_goals = goals->movements[next_goals++];
+    const size_t movement_index = next_goals++;
+    const std::vector<Goal>& movement_goals = goals->movements[movement_index].goals;
     // Once the first movement has chosen, only goals of that object and grasp remain.
-    std::vector<const Goal*> candidates;
-    for (const Goal& goal : movement_goals.goals) {
-      if (!chosen || (goal.object_id == plan.object_id && goal.grasp_index == plan.grasp_index)) candidates.push_back(&goal);
+    std::vector<size_t> candidates;
+    for (size_t i = 0; i < movement_goals.size(); ++i) {
+      const Goal& goal = movement_goals[i];
+      if (!chosen || (goal.object_id == plan.object_id && goal.grasp_index == plan.grasp_index)) candidates.push_back(i);
     }
     if (candidates.empty()) {
       return absl::FailedPreconditionError(StrCat("movement ", movement.name, ": no goal left for object \"",
                                                   plan.object_id, "\" in grasp ", plan.grasp_index));
     }
-    if (options.strategy == ActionStrategy::kSingleGoal) {
-      const Goal* nearest = candidates.front();
-      double best = std::numeric_limits<double>::infinity();
-      for (const Goal* goal : candidates) {
-        const double d = WeightedDistance(current, goal->q, joints, options.movement.prismatic_weight);
-        if (d < best) {
-          best = d;
-          nearest = goal;
-        }
-      }
-      candidates = {nearest};
-    }
     // At the pick the gripper closes around the object: it may touch it.
-    const std::vector<std::string> allowed =
-        chosen && movement.target == TargetKind::kPick ? std::vector<std::string>{plan.object_id} : std::vector<std::string>{};
-    if (auto s = checker.SetAllowedObjects(allowed); !s.ok()) return s;
-    std::vector<std::vector<double>> goal_configurations;
-    for (const Goal* goal : candidates) goal_configurations.push_back(goal->q);
-    auto result = motion::PlanToGoalSet(checker, current, goal_configurations, options.movement);
-    if (!result.ok()) return result.status();
-    if (result->status != motion::MovementStatus::kExactSolution) return MovementFailed(movement.name, *result);
-    const Goal& reached = *candidates[result->goal_index];
+    carried.allowed_objects = chosen && movement.target == TargetKind::kPick ? std::vector<std::string>{plan.object_id}
+                                                                            : std::vector<std::string>{};
+    if (auto s = checker.SetAllowedObjects(carried.allowed_objects); !s.ok()) return s;
+    const MovementContext context{checker, metric, options, current, movement_goals, candidates};
+    absl::StatusOr<MovementChoice> choice;
+    switch (options.strategy) {
+      case ActionStrategy::kMultiGoal:
+        choice = PlanTo(context, candidates, options.movement);
+        break;
+      case ActionStrategy::kSingleGoal:
+        choice = PlanTo(context, {Nearest(context)}, options.movement);
+        break;
+      case ActionStrategy::kPrecomputed:
+        choice = PlanPrecomputed(context, carried);
+        break;
+      case ActionStrategy::kLookahead:
+        choice = PlanLookahead(context, cost_to_go.cost[movement_index]);
+        break;
+    }
+    if (!choice.ok()) return choice.status();
+    if (choice->result.status != motion::MovementStatus::kExactSolution) return MovementFailed(movement.name, choice->result);
+    const Goal& reached = movement_goals[choice->goal];
     if (!chosen) {
       plan.object_id = reached.object_id;
       plan.grasp_index = reached.grasp_index;
       chosen = true;
     }
-    auto trajectory = motion::ParametrizeTimeOptimal(result->waypoints, timing);
+    // Every trajectory is checked at half the planner's resolution; a path that fails it is planned again
+    // to the same goal at that resolution.
+    const double fine = options.movement.resolution / 2;
+    auto trajectory = ParametrizeCollisionFree(choice->result.waypoints, timing, checker, fine, options.movement.prismatic_weight);
+    if (trajectory.ok() && !trajectory->has_value()) {
+      motion::MovementPlanningOptions finer = options.movement;
+      finer.resolution = fine;
+      auto again = PlanTo(context, {choice->goal}, finer);
+      if (!again.ok()) return again.status();
+      if (again->result.status != motion::MovementStatus::kExactSolution) return MovementFailed(movement.name, again->result);
+      again->result.planning_time_s += choice->result.planning_time_s;
+      again->source = choice->source == PathSource::kPlanned ? PathSource::kPlanned : PathSource::kCacheFallback;
+      again->goal_count = choice->goal_count;
+      choice = std::move(again);
+      trajectory = ParametrizeCollisionFree(choice->result.waypoints, timing, checker, fine, options.movement.prismatic_weight);
+    }
     if (!trajectory.ok()) return trajectory.status();
+    if (!trajectory->has_value()) {
+      return absl::FailedPreconditionError(StrCat("movement ", movement.name, ": no trajectory clear of contact at ", fine,
+                                                  " rad resolution"));
+    }
     planned.goal = reached.q;
-    planned.cost_rad = result->cost;
-    planned.duration_s = trajectory->duration_s;
-    planned.trajectory = *std::move(trajectory);
-    planned.goal_count = static_cast<int>(goal_configurations.size());
+    planned.cost_rad = choice->result.cost;
+    planned.duration_s = (*trajectory)->duration_s;
+    planned.trajectory = **std::move(trajectory);
+    planned.goal_count = choice->goal_count;
+    planned.source = choice->source;
     plan.cost_rad += planned.cost_rad;
     plan.duration_s += planned.duration_s;
     current = reached.q;

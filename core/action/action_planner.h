@@ -8,11 +8,13 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "absl/status/statusor.h"
 #include "core/action/action_model.h"
 #include "core/action/goal_generation.h"
+#include "core/action/path_cache.h"
 #include "core/collision/collision_world.h"
 #include "core/motion/multi_goal_planner.h"
 #include "core/motion/time_parametrization.h"
@@ -21,18 +23,43 @@
 namespace tandem::action {
 
 enum class ActionStrategy {
-  kMultiGoal,   // plan to the whole goal set of each movement (the paper's method)
-  kSingleGoal,  // the paper's baseline: the one goal closest in joint space, same planner and budget
+  kMultiGoal,    // plan to the whole goal set of each movement (the paper's method)
+  kSingleGoal,   // the paper's baseline: the one goal closest in joint space, same planner and budget
+  // The paper's offline baseline: the single-goal choice, its path replayed from a PathCache planned on the
+  // world the cache was made for; a replayed path that collides in the current world is planned online.
+  kPrecomputed,
+  // Beyond the paper: per movement, the goal with the least planned cost plus the lower bound of the cost
+  // still ahead (cost_to_go.h), among the multi-goal choice and the lookahead_goals best by that bound.
+  kLookahead,
 };
+
+std::string_view ToString(ActionStrategy strategy);
 
 struct ActionPlanningOptions {
   ActionStrategy strategy = ActionStrategy::kMultiGoal;
   motion::MovementPlanningOptions movement;  // per movement: budget, seed, cancellation, ...
-  GoalGenerationOptions goals;
+  GoalGenerationOptions goals;               // its `cancelled` defaults to movement.cancelled
   // Acceleration limits of the time parametrization per joint (the URDF gives velocities only); empty:
   // 3 rad/s^2 for revolute joints and 1 m/s^2 for prismatic ones.
   std::vector<double> max_acceleration;
+  // The human as the robot must keep clear of it (human_posture.h), in goals and paths; empty: nobody.
+  std::vector<collision::HumanCapsule> human;
+  // kLookahead: candidate goals planned per movement besides the multi-goal choice, each with
+  // movement.time_budget_s / lookahead_goals; > 0.
+  int lookahead_goals = 8;
+  // kPrecomputed: the cache to replay from and fill; required for it, unused by the others.
+  PathCache* path_cache = nullptr;
 };
+
+// Where a movement's path came from.
+enum class PathSource {
+  kPlanned,        // planned online, on the current world
+  kCacheHit,       // kPrecomputed: replayed from the cache, valid in the current world
+  kCacheMiss,      // kPrecomputed: not cached yet; planned now on the cache's world and stored
+  kCacheFallback,  // kPrecomputed: the cached path collides in the current world; planned online instead
+};
+
+std::string_view ToString(PathSource source);
 
 struct PlannedMovement {
   std::string name;
@@ -41,6 +68,7 @@ struct PlannedMovement {
   double cost_rad = 0.0;            // weighted joint-space length
   double duration_s = 0.0;
   int goal_count = 0;               // goals it was planned to (after filtering)
+  PathSource source = PathSource::kPlanned;
 };
 
 struct ActionPlan {
@@ -54,8 +82,9 @@ struct ActionPlan {
 
 // Plans `action` for the selected objects into `slot_label` from `start` against `world` (the current
 // scene's). Errors name the movement that failed: FAILED_PRECONDITION (no goal, no path within the budget
-// while the search was complete), DEADLINE_EXCEEDED (the budget ran out), CANCELLED; goal generation's
-// errors as they come. Nothing in the scene changes.
+// while the search was complete), DEADLINE_EXCEEDED (the budget ran out), CANCELLED; INVALID_ARGUMENT for
+// kPrecomputed without a path_cache or lookahead_goals < 1; goal generation's errors as they come. Nothing
+// in the scene changes.
 absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr<const collision::CollisionWorld> world,
                                       const robot::InverseKinematics& ik, const ActionModel& action,
                                       const ObjectSelector& selector, const std::string& slot_label,

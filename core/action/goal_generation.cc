@@ -159,6 +159,7 @@ absl::StatusOr<MovementGoals> GoalsOfMovement(const Movement& movement, const Ac
   std::map<std::size_t, std::vector<std::vector<double>>> slot_solutions;
   for (std::size_t i = 0; i < objects.size(); ++i) {
     for (std::size_t g = 0; g < grasps[i].grasps.size(); ++g) {
+      if (options.cancelled && options.cancelled()) return absl::CancelledError("goal generation cancelled");
       const Grasp& grasp = grasps[i].grasps[g];
       std::vector<std::vector<double>> own;
       const std::vector<std::vector<double>>* solutions = nullptr;

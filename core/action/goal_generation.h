@@ -4,6 +4,7 @@
 // each annotated with what choosing it fixes (object, grasp). The action planner then plans to the whole
 // goal set of a movement at once (DESIGN.md, "Action level").
 
+#include <functional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -35,6 +36,10 @@ struct GoalGenerationOptions {
   // 32 copies each); kNearest keeps the copy nearest to `seed`, which shrinks the set ~30x.
   robot::TurnCopies turn_copies = robot::TurnCopies::kAll;
   std::vector<double> seed;  // the robot's current configuration, or empty (see robot::IkOptions::seed)
+  // Polled once per (object, grasp) pose solved (a few hundred microseconds of IK and collision checks
+  // each); true ends the call with CANCELLED. Goal generation takes ~0.3 s on the 50-cube scene, so without
+  // it a cancelled call would not stop within 100 ms. Empty: never cancelled.
+  std::function<bool()> cancelled;
 };
 
 // One way of holding an object.
@@ -84,7 +89,8 @@ struct ActionGoals {
 // completed. Errors: NOT_FOUND "slot X unknown" or "object X unknown"; FAILED_PRECONDITION "no free object
 // with tags {...}" (or the selected id not free); FAILED_PRECONDITION "no collision-free configuration for
 // movement M of any object" when one movement has no goal, or "no object and grasp with a collision-free
-// configuration for every movement"; IK errors as they come.
+// configuration for every movement"; CANCELLED "goal generation cancelled"; IK errors as they come. The
+// human capsules of `checker` count like any obstacle: a goal inside the human is no goal.
 absl::StatusOr<ActionGoals> GenerateGoals(const model::Scene& scene, const ActionModel& action,
                                           const ObjectSelector& selector, std::string_view slot_label,
                                           const robot::InverseKinematics& ik, collision::CollisionChecker& checker,

@@ -109,4 +109,9 @@ std::vector<collision::HumanCapsule> HumanPosture(const model::HumanState& human
   return capsules;
 }
 
+ReachTarget ReachFor(const model::HumanState& human, const Eigen::Vector3d& point) {
+  const Eigen::Vector3d in_human = model::ToIsometry(human.pose).inverse() * point;
+  return {point, in_human.y() > 0.0 ? Arm::kLeft : Arm::kRight};
+}
+
 }  // namespace tandem::action

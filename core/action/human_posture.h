@@ -40,6 +40,10 @@ struct ReachTarget {
   Arm arm = Arm::kRight;
 };
 
+// A reach for `point` (cell frame) with the arm on its side: the left arm when the point lies left of the
+// human's forward axis, else the right.
+ReachTarget ReachFor(const model::HumanState& human, const Eigen::Vector3d& point);
+
 // The mannequin's capsules (cell frame), named "torso", "head", "right_upper_arm", "right_forearm",
 // "right_hand", "left_upper_arm", "left_forearm", "left_hand". Without a target both arms hang. With one,
 // the torso leans forward by the least angle (up to max_lean_rad) that brings the target within the arm's

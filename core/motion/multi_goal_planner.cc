@@ -1,5 +1,7 @@
 #include "core/motion/multi_goal_planner.h"
 
+#include "core/motion/joint_metric.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -39,13 +41,14 @@ using Clock = std::chrono::steady_clock;
 
 // The joint space seen by OMPL: joint limits as bounds, the track scaled by prismatic_weight.
 struct JointSpace {
+  JointMetric metric;
   std::vector<double> weights;  // state coordinate = q * weight
   std::vector<double> lower;    // real units
   std::vector<double> upper;
 
-  JointSpace(const robot::RobotModel& robot, double prismatic_weight) {
+  JointSpace(const robot::RobotModel& robot, double prismatic_weight)
+      : metric(robot.joints(), prismatic_weight), weights(metric.weights()) {
     for (const robot::Joint& joint : robot.joints()) {
-      weights.push_back(joint.type == robot::JointType::kPrismatic ? prismatic_weight : 1.0);
       // Continuous joints have infinite limits, which a RealVectorStateSpace cannot sample.
       const bool continuous = joint.type == robot::JointType::kContinuous;
       lower.push_back(continuous ? -2 * std::numbers::pi : joint.limits.lower);
@@ -69,11 +72,7 @@ struct JointSpace {
     for (int i = 0; i < size(); ++i) q[i] = values[i] / weights[i];
   }
   // The weighted Euclidean distance, which is the state space's distance and the path length's metric.
-  double Distance(std::span<const double> a, std::span<const double> b) const {
-    double sum = 0.0;
-    for (int i = 0; i < size(); ++i) sum += std::pow((a[i] - b[i]) * weights[i], 2);
-    return std::sqrt(sum);
-  }
+  double Distance(std::span<const double> a, std::span<const double> b) const { return metric.Distance(a, b); }
 };
 
 // Validity of an OMPL state = the collision checker at the unscaled joint vector.

@@ -11,6 +11,7 @@
 #include "core/collision/collision_world.h"
 #include "core/model/eigen_pose.h"
 #include "core/robot/inverse_kinematics.h"
+#include "tests/core/action/test_scenes.h"
 #include "tests/core/collision/test_cell.h"
 
 namespace tandem::action {
@@ -192,29 +193,6 @@ TEST(GoalGenerationTest, NamedErrors) {
 
   auto unknown_object = GenerateGoals(f.scene, action, ById("cube-red-01"), "A1", f.ik, f.checker, options);
   EXPECT_EQ(unknown_object.status().code(), absl::StatusCode::kNotFound);
-}
-
-// Reads the parts of a tandem.v1.Scene JSON file that goal generation needs: collision's loader plus the
-// objects' tags and the slots.
-model::Scene LoadScene(const std::string& name) {
-  const std::string path = collision::testing::SourcePath("data/scenes/" + name + ".json");
-  model::Scene scene = collision::testing::LoadSceneJson(path);
-  std::ifstream file(path);
-  const nlohmann::json json = nlohmann::json::parse(file);
-  const auto vector = [](const nlohmann::json& v) {
-    return model::Vector3{v.value("x", 0.0), v.value("y", 0.0), v.value("z", 0.0)};
-  };
-  for (std::size_t i = 0; i < scene.objects.size(); ++i) {
-    scene.objects[i].tags = json.at("objects")[i].at("tags").get<model::Tags>();
-  }
-  for (const nlohmann::json& s : json.at("slots")) {
-    model::Slot slot;
-    slot.label = s.at("label");
-    slot.required_tags = s.value("requiredTags", model::Tags{});
-    slot.pose.position = vector(s.at("pose").at("position"));
-    scene.slots.push_back(slot);
-  }
-  return scene;
 }
 
 TEST(GoalGenerationTest, Mosaic50BlueSlot) {

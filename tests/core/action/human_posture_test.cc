@@ -92,5 +92,12 @@ TEST(HumanPostureTest, NearTargetNeedsNoLean) {
   EXPECT_LT((End(named.at("right_hand"), +1) - Eigen::Vector3d(-0.2, 1.0, 1.2)).norm(), 0.01);
 }
 
+TEST(HumanPostureTest, ReachForTakesTheArmOnTheTargetsSide) {
+  // The human faces -y: its right hand is towards -x.
+  EXPECT_EQ(ReachFor(Human(), {-0.15, 0.86, 0.775}).arm, Arm::kRight);
+  EXPECT_EQ(ReachFor(Human(), {0.15, 0.86, 0.775}).arm, Arm::kLeft);
+  EXPECT_EQ(ReachFor(Human(), {0.15, 0.86, 0.775}).point, Eigen::Vector3d(0.15, 0.86, 0.775));
+}
+
 }  // namespace
 }  // namespace tandem::action

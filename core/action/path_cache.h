@@ -1,0 +1,77 @@
+#pragma once
+// The memory of the pre-computed baseline (the paper's offline method): a path between two configurations
+// is planned once, on the collision world the cache was made for, and replayed from then on. It is blind to
+// whatever changed since: cubes taken from the supply or placed in the mosaic, and the human, who is never
+// in it. The action planner re-checks a replayed path against the current world and plans the movement
+// online when it now collides, as a competent user of an offline roadmap would rather than drive into it.
+//
+// "Paths between all points" are computed on first use: the key points (goal configurations) of a scene
+// run into the hundreds of thousands of pairs, of which a process uses a few hundred. A path computed on
+// first use is the one an all-pairs precomputation would have stored, since both plan on the same world.
+//
+// Thread safety: all members may be called concurrently; two callers missing the same key both plan it
+// and the first to finish is kept.
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <span>
+#include <string>
+#include <tuple>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "core/collision/collision_types.h"
+#include "core/collision/collision_world.h"
+#include "core/motion/multi_goal_planner.h"
+
+namespace tandem::action {
+
+// A movement as the cache knows it: where from and to, what the gripper holds and which objects the
+// fingers may touch.
+struct PathQuery {
+  std::vector<double> from;
+  std::vector<double> to;
+  std::optional<collision::AttachedObject> carried;
+  int carried_grasp = -1;  // with `carried`: the grasp holding it, which fixes its pose in the tool
+  std::vector<std::string> allowed_objects;
+};
+
+struct CachedPath {
+  motion::MovementResult result;  // as PlanToGoalSet returned it when it was planned
+  bool hit = false;               // true: replayed from the cache; false: planned by this call
+};
+
+struct PathCacheStatistics {
+  int64_t hits = 0;
+  int64_t misses = 0;
+  int64_t paths = 0;                     // stored
+  double offline_planning_time_s = 0.0;  // spent planning the misses, stored or not
+};
+
+class PathCache {
+ public:
+  explicit PathCache(std::shared_ptr<const collision::CollisionWorld> world);
+
+  // The world every stored path was planned on.
+  const std::shared_ptr<const collision::CollisionWorld>& world() const { return world_; }
+
+  // The stored path of `query`, or one planned now on world() with `options` (a single goal, no human),
+  // stored when the planner found it. Errors as PlanToGoalSet's and the checker's.
+  absl::StatusOr<CachedPath> Path(const PathQuery& query, const motion::MovementPlanningOptions& options);
+
+  PathCacheStatistics statistics() const;
+
+ private:
+  using Key = std::tuple<std::vector<double>, std::vector<double>, std::string, int, std::vector<std::string>>;
+  static Key KeyOf(const PathQuery& query);
+
+  std::shared_ptr<const collision::CollisionWorld> world_;
+  mutable std::mutex mutex_;
+  std::map<Key, motion::MovementResult> paths_;
+  PathCacheStatistics statistics_;
+};
+
+}  // namespace tandem::action

@@ -1,0 +1,297 @@
+#include "core/action/action_planner.h"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <thread>
+
+#include "core/action/human_posture.h"
+#include "core/collision/collision_checker.h"
+#include "core/collision/collision_world.h"
+#include "core/collision/motion_validator.h"
+#include "core/model/eigen_pose.h"
+#include "core/robot/kinematics.h"
+#include "tests/core/action/test_scenes.h"
+#include "tests/core/collision/test_cell.h"
+
+namespace tandem::action {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using collision::testing::Robot;
+
+std::shared_ptr<const collision::CollisionWorld> WorldOf(const model::Scene& scene) {
+  auto world = collision::CollisionWorld::Create(Robot(), scene, collision::testing::SampledAcm());
+  if (!world.ok()) throw std::runtime_error(std::string(world.status().message()));
+  return *world;
+}
+
+// One scene, its world and the robot's IK, shared by the tests of a binary (building a world is cheap, the
+// scene's JSON is not).
+struct Cell {
+  explicit Cell(const std::string& scene_name) : scene(LoadScene(scene_name)), world(WorldOf(scene)), ik(Robot()) {}
+  model::Scene scene;
+  std::shared_ptr<const collision::CollisionWorld> world;
+  robot::InverseKinematics ik;
+};
+
+const Cell& Mosaic50() {
+  static const Cell* cell = new Cell("mosaic-50");
+  return *cell;
+}
+
+ObjectSelector Blue() {
+  ObjectSelector selector;
+  selector.tags = {{"color", "blue"}};
+  return selector;
+}
+
+ActionPlanningOptions Options(ActionStrategy strategy, std::uint64_t seed = 1) {
+  ActionPlanningOptions options;
+  options.strategy = strategy;
+  options.movement.seed = seed;
+  options.movement.time_budget_s = 2.0;
+  options.goals.turn_copies = robot::TurnCopies::kNearest;
+  return options;
+}
+
+const model::Slot& SlotOf(const model::Scene& scene, const std::string& label) {
+  for (const model::Slot& slot : scene.slots) {
+    if (slot.label == label) return slot;
+  }
+  throw std::runtime_error("no slot " + label);
+}
+
+// The human reaching for the slot of its concurrent task.
+std::vector<collision::HumanCapsule> HumanReachingFor(const model::Scene& scene, const std::string& label) {
+  const Eigen::Vector3d point = model::ToIsometry(SlotOf(scene, label).pose).translation();
+  return HumanPosture(scene.human, ReachFor(scene.human, point));
+}
+
+// Everything a plan must satisfy whatever its strategy: it starts at `start`, each movement continues where
+// the previous one ended and ends at its goal, every sample is within the joint and velocity limits, every
+// step between samples is collision-free at 5 mrad with what the gripper holds and the human, the tool ends
+// at the slot, and the object has the requested tags.
+void ExpectValidPlan(const Cell& cell, const ActionPlan& plan, const std::vector<double>& start,
+                     const std::string& slot_label, const std::vector<collision::HumanCapsule>& human) {
+  ASSERT_EQ(plan.movements.size(), 8u);
+  const auto object = std::find_if(cell.scene.objects.begin(), cell.scene.objects.end(),
+                                   [&](const model::Object& o) { return o.id == plan.object_id; });
+  ASSERT_NE(object, cell.scene.objects.end()) << plan.object_id;
+  EXPECT_EQ(object->tags.at("color"), "blue");
+  EXPECT_EQ(object->state, model::ObjectState::kFree);
+
+  collision::CollisionChecker checker(cell.world);
+  ASSERT_TRUE(checker.SetHumanCapsules(human).ok());
+  collision::MotionValidator validator(checker, {.resolution = 0.005});
+  const auto& joints = Robot().joints();
+  std::vector<double> previous = start;
+  for (const PlannedMovement& movement : plan.movements) {
+    SCOPED_TRACE(movement.name);
+    if (movement.name == "close_gripper") {
+      // Re-derive the grasp from the pick configuration: the object, seen from the tool, stays put.
+      const Eigen::Isometry3d tool = cell.world->robot_base() * robot::Kinematics(Robot()).TipPose(previous);
+      collision::AttachedObject carried;
+      carried.id = object->id;
+      carried.shape = model::Box{{0.048, 0.048, 0.048}};
+      carried.pose_in_link = tool.inverse() * model::ToIsometry(object->pose);
+      ASSERT_TRUE(checker.Attach(carried).ok());
+    }
+    if (movement.name == "open_gripper") checker.Detach();
+    const std::vector<std::string> allowed =
+        movement.name == "pick" ? std::vector<std::string>{object->id} : std::vector<std::string>{};
+    ASSERT_TRUE(checker.SetAllowedObjects(allowed).ok());
+    if (movement.trajectory.samples.empty()) {
+      for (size_t j = 0; j < previous.size(); ++j) EXPECT_NEAR(movement.goal[j], previous[j], 1e-9);
+      continue;
+    }
+    const auto& samples = movement.trajectory.samples;
+    for (size_t j = 0; j < previous.size(); ++j) {
+      EXPECT_NEAR(samples.front().positions[j], previous[j], 1e-9) << "jump at the start";
+      EXPECT_NEAR(samples.back().positions[j], movement.goal[j], 1e-9) << "does not end at its goal";
+    }
+    for (size_t k = 0; k < samples.size(); ++k) {
+      for (size_t j = 0; j < joints.size(); ++j) {
+        EXPECT_GE(samples[k].positions[j], joints[j].limits.lower - 1e-9);
+        EXPECT_LE(samples[k].positions[j], joints[j].limits.upper + 1e-9);
+        EXPECT_LE(std::abs(samples[k].velocities[j]), joints[j].limits.velocity * (1 + 1e-3));
+      }
+      if (k > 0) {
+        EXPECT_TRUE(validator.Check(samples[k - 1].positions, samples[k].positions).valid)
+            << "collision between t = " << samples[k - 1].time_s << " and " << samples[k].time_s << " s";
+      }
+    }
+    previous = movement.goal;
+  }
+  const Eigen::Isometry3d tool = cell.world->robot_base() * robot::Kinematics(Robot()).TipPose(plan.movements[6].goal);
+  ASSERT_EQ(plan.movements[6].name, "place");
+  const Eigen::Vector3d slot = model::ToIsometry(SlotOf(cell.scene, slot_label).pose).translation();
+  EXPECT_LT((tool.translation() - slot).norm(), 1e-3);
+  EXPECT_NEAR(tool.linear().col(2).z(), -1.0, 1e-6) << "the tool points down";
+}
+
+std::vector<double> Home() { return collision::testing::kHome; }
+
+class EveryStrategy : public ::testing::TestWithParam<ActionStrategy> {};
+
+TEST_P(EveryStrategy, PlansAValidPickAndPlaceAroundTheReachingHuman) {
+  const Cell& cell = Mosaic50();
+  ActionPlanningOptions options = Options(GetParam());
+  options.human = HumanReachingFor(cell.scene, "E3");
+  PathCache cache(cell.world);
+  options.path_cache = &cache;
+  auto plan = PlanAction(cell.scene, cell.world, cell.ik, PickAndPlace(), Blue(), "B2", Home(), options);
+  ASSERT_TRUE(plan.ok()) << plan.status();
+  ExpectValidPlan(cell, *plan, Home(), "B2", options.human);
+  EXPECT_GT(plan->cost_rad, 0.0);
+  EXPECT_GT(plan->duration_s, 0.0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Strategies, EveryStrategy,
+                         ::testing::Values(ActionStrategy::kMultiGoal, ActionStrategy::kSingleGoal,
+                                           ActionStrategy::kPrecomputed, ActionStrategy::kLookahead),
+                         [](const auto& test) { return std::string(ToString(test.param)); });
+
+// The seeded problems the comparisons run on: slots spread over the mosaic, from home and from a place.
+struct Problem {
+  std::string slot;
+  std::uint64_t seed;
+};
+const Problem kProblems[] = {{"B2", 1}, {"G4", 2}, {"J5", 3}};
+
+TEST(ActionPlannerTest, MultiGoalIsNeverWorseThanSingleGoalOnSeededProblems) {
+  const Cell& cell = Mosaic50();
+  for (const Problem& p : kProblems) {
+    auto multi = PlanAction(cell.scene, cell.world, cell.ik, PickAndPlace(), Blue(), p.slot, Home(),
+                            Options(ActionStrategy::kMultiGoal, p.seed));
+    auto single = PlanAction(cell.scene, cell.world, cell.ik, PickAndPlace(), Blue(), p.slot, Home(),
+                             Options(ActionStrategy::kSingleGoal, p.seed));
+    ASSERT_TRUE(multi.ok()) << multi.status();
+    ASSERT_TRUE(single.ok()) << single.status();
+    // Noise: both are anytime RRT* solutions stopped by convergence, not optima.
+    EXPECT_LE(multi->cost_rad, single->cost_rad * 1.05) << p.slot << ": " << multi->cost_rad << " vs " << single->cost_rad;
+  }
+}
+
+TEST(ActionPlannerTest, LookaheadIsNeverWorseThanGreedyMultiGoalOnSeededProblems) {
+  const Cell& cell = Mosaic50();
+  for (const Problem& p : kProblems) {
+    auto greedy = PlanAction(cell.scene, cell.world, cell.ik, PickAndPlace(), Blue(), p.slot, Home(),
+                             Options(ActionStrategy::kMultiGoal, p.seed));
+    auto lookahead = PlanAction(cell.scene, cell.world, cell.ik, PickAndPlace(), Blue(), p.slot, Home(),
+                                Options(ActionStrategy::kLookahead, p.seed));
+    ASSERT_TRUE(greedy.ok()) << greedy.status();
+    ASSERT_TRUE(lookahead.ok()) << lookahead.status();
+    EXPECT_LE(lookahead->cost_rad, greedy->cost_rad * 1.05) << p.slot << ": " << lookahead->cost_rad << " vs "
+                                                            << greedy->cost_rad;
+  }
+}
+
+TEST(ActionPlannerTest, PrecomputedReplaysItsCacheAndPlansOnlineWhatChangedSince) {
+  const Cell& cell = Mosaic50();
+  PathCache cache(cell.world);
+  ActionPlanningOptions options = Options(ActionStrategy::kPrecomputed);
+  options.path_cache = &cache;
+  auto first = PlanAction(cell.scene, cell.world, cell.ik, PickAndPlace(), Blue(), "B2", Home(), options);
+  ASSERT_TRUE(first.ok()) << first.status();
+  for (const auto& m : first->movements) {
+    if (!m.trajectory.samples.empty()) {
+      EXPECT_EQ(m.source, PathSource::kCacheMiss) << m.name;
+    }
+  }
+  const int64_t paths = cache.statistics().paths;
+  EXPECT_EQ(paths, 5);
+
+  auto replayed = PlanAction(cell.scene, cell.world, cell.ik, PickAndPlace(), Blue(), "B2", Home(), options);
+  ASSERT_TRUE(replayed.ok()) << replayed.status();
+  EXPECT_EQ(replayed->object_id, first->object_id);
+  EXPECT_DOUBLE_EQ(replayed->cost_rad, first->cost_rad);
+  for (const auto& m : replayed->movements) {
+    if (!m.trajectory.samples.empty()) {
+      EXPECT_EQ(m.source, PathSource::kCacheHit) << m.name;
+    }
+  }
+  EXPECT_EQ(cache.statistics().hits, 5);
+
+  // Something the cache never saw: a post where the cached pre_pick path has its tool half way.
+  const auto& pre_pick = first->movements[0].trajectory.samples;
+  const std::vector<double>& middle = pre_pick[pre_pick.size() / 2].positions;
+  const Eigen::Vector3d in_the_way = (cell.world->robot_base() * robot::Kinematics(Robot()).TipPose(middle)).translation();
+  model::Scene changed = cell.scene;
+  changed.obstacles.push_back(
+      {"post", model::Box{{0.04, 0.04, 0.04}}, {{in_the_way.x(), in_the_way.y(), in_the_way.z()}, {}}});
+  Cell now("mosaic-50");
+  now.scene = changed;
+  now.world = WorldOf(changed);
+  ObjectSelector same_cube;
+  same_cube.object_id = first->object_id;
+  auto around = PlanAction(now.scene, now.world, now.ik, PickAndPlace(), same_cube, "B2", Home(), options);
+  ASSERT_TRUE(around.ok()) << around.status();
+  ExpectValidPlan(now, *around, Home(), "B2", {});
+  // Same goal, same cached path: it now hits the post, so that movement was planned online; the rest replay.
+  EXPECT_EQ(around->movements[0].source, PathSource::kCacheFallback);
+  EXPECT_EQ(around->movements[2].source, PathSource::kCacheHit);
+}
+
+TEST(ActionPlannerTest, CancellationStopsWithin100MsInGoalGenerationAndPlanning) {
+  const Cell& cell = Mosaic50();
+  int cancelled_calls = 0;
+  for (const double cancel_after_s : {0.01, 0.2, 0.4}) {
+    SCOPED_TRACE(cancel_after_s);
+    const auto start = Clock::now();
+    const auto cancel_at = start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(cancel_after_s));
+    ActionPlanningOptions options = Options(ActionStrategy::kMultiGoal);
+    options.movement.time_budget_s = 30.0;
+    options.movement.convergence_fraction = 0.0;  // keep improving until stopped
+    options.movement.cancelled = [&] { return Clock::now() >= cancel_at; };
+    auto plan = PlanAction(cell.scene, cell.world, cell.ik, PickAndPlace(), Blue(), "J5", Home(), options);
+    const auto returned = Clock::now();
+    if (plan.ok()) {
+      EXPECT_LT(returned, cancel_at) << "returned a plan after it was cancelled";
+      continue;
+    }
+    ++cancelled_calls;
+    EXPECT_EQ(plan.status().code(), absl::StatusCode::kCancelled) << plan.status();
+    EXPECT_LT(std::chrono::duration<double>(returned - cancel_at).count(), 0.1);
+  }
+  EXPECT_GE(cancelled_calls, 2);
+}
+
+TEST(ActionPlannerTest, ConcurrentCallsOnDifferentScenesDoNotInterfere) {
+  const Cell& large = Mosaic50();
+  const Cell small("mosaic-16");
+  absl::StatusOr<ActionPlan> in_large, in_small;
+  std::thread first([&] {
+    in_large = PlanAction(large.scene, large.world, large.ik, PickAndPlace(), Blue(), "B2", Home(),
+                          Options(ActionStrategy::kMultiGoal, 5));
+  });
+  std::thread second([&] {
+    in_small = PlanAction(small.scene, small.world, small.ik, PickAndPlace(), Blue(), "D3", Home(),
+                          Options(ActionStrategy::kMultiGoal, 6));
+  });
+  first.join();
+  second.join();
+  ASSERT_TRUE(in_large.ok()) << in_large.status();
+  ASSERT_TRUE(in_small.ok()) << in_small.status();
+  // Each is a valid plan in its own scene: its own objects, its own slot, free of its own obstacles.
+  ExpectValidPlan(large, *in_large, Home(), "B2", {});
+  ExpectValidPlan(small, *in_small, Home(), "D3", {});
+}
+
+TEST(ActionPlannerTest, PrecomputedNeedsACacheAndLookaheadACandidate) {
+  const Cell& cell = Mosaic50();
+  ActionPlanningOptions options = Options(ActionStrategy::kPrecomputed);
+  auto no_cache = PlanAction(cell.scene, cell.world, cell.ik, PickAndPlace(), Blue(), "B2", Home(), options);
+  EXPECT_EQ(no_cache.status().code(), absl::StatusCode::kInvalidArgument);
+  options = Options(ActionStrategy::kLookahead);
+  options.lookahead_goals = 0;
+  auto no_candidate = PlanAction(cell.scene, cell.world, cell.ik, PickAndPlace(), Blue(), "B2", Home(), options);
+  EXPECT_EQ(no_candidate.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(no_candidate.status().message(), "lookahead_goals: 0 must be >= 1");
+}
+
+}  // namespace
+}  // namespace tandem::action
