@@ -211,7 +211,19 @@ struct ActionArguments {
   std::string strategy = "multi-goal";
   std::string budget = "1s";
   std::uint64_t seed = 1;
+  std::string human_reach;  // the slot the human reaches toward
+  bool no_human = false;
 };
+
+std::string PathSourceName(v1::PathSource source) {
+  switch (source) {
+    case v1::PATH_SOURCE_PLANNED: return "planned";
+    case v1::PATH_SOURCE_CACHE_HIT: return "cache hit";
+    case v1::PATH_SOURCE_CACHE_MISS: return "cache miss";
+    case v1::PATH_SOURCE_CACHE_FALLBACK: return "cache fallback";
+    default: return "-";
+  }
+}
 
 int PlanAction(const GlobalOptions& options, const ActionArguments& arguments) {
   v1::PlanActionRequest request;
@@ -242,8 +254,11 @@ int PlanAction(const GlobalOptions& options, const ActionArguments& arguments) {
   }
   request.set_time_budget_s(budget);
   request.set_seed(arguments.seed);
+  request.mutable_human()->set_absent(arguments.no_human);
+  request.mutable_human()->set_reach_slot_label(arguments.human_reach);
   GlobalOptions call = options;
-  call.timeout_s = std::max(options.timeout_s, 8 * budget + 30.0);  // a budget per movement, plus goal generation
+  // Up to two budgets per movement (look-ahead's candidates), plus goal generation.
+  call.timeout_s = std::max(options.timeout_s, 10 * budget + 30.0);
   auto stub = v1::PlannerService::NewStub(Channel(options));
   v1::PlanActionResponse response;
   const grpc::Status status = stub->PlanAction(CallContext(call).get(), request, &response);
@@ -255,11 +270,12 @@ int PlanAction(const GlobalOptions& options, const ActionArguments& arguments) {
   std::cout << "object " << response.object_id() << " into " << arguments.slot << ": " << FormatNumber(response.cost_rad(), 3)
             << " rad, " << FormatNumber(response.duration_s(), 2) << " s of motion, planned in "
             << FormatNumber(response.planning_time_s(), 3) << " s\n";
-  Table table({"MOVEMENT", "GOALS", "COST (rad)", "DURATION (s)", "POINTS"});
+  Table table({"MOVEMENT", "GOALS", "COST (rad)", "DURATION (s)", "POINTS", "PATH"});
   for (const auto& movement : response.movements()) {
+    const bool moves = movement.trajectory().points_size() > 0;
     table.AddRow({movement.name(), movement.goal_count() ? std::to_string(movement.goal_count()) : "-",
                   FormatNumber(movement.cost_rad(), 3), FormatNumber(movement.duration_s(), 2),
-                  std::to_string(movement.trajectory().points_size())});
+                  std::to_string(movement.trajectory().points_size()), moves ? PathSourceName(movement.path_source()) : "-"});
   }
   table.Print(std::cout);
   return kExitOk;
@@ -292,9 +308,12 @@ void AddPlanCommands(CLI::App& app, const GlobalOptions& options, int& exit_code
   action_command->add_option("--object", action->object_tags, "pick a free object with this tag, KEY=VALUE (repeatable)");
   action_command->add_option("--object-id", action->object_id, "or exactly this object");
   action_command->add_option("--slot", action->slot, "the target slot, e.g. B2")->required();
-  action_command->add_option("--strategy", action->strategy, "multi-goal or single-goal")->capture_default_str();
+  action_command->add_option("--strategy", action->strategy, "multi-goal, single-goal, precomputed or lookahead")
+      ->capture_default_str();
   action_command->add_option("--budget", action->budget, "planning budget per movement, e.g. 1s")->capture_default_str();
   action_command->add_option("--seed", action->seed, "seed of the random planner")->capture_default_str();
+  action_command->add_option("--human-reach", action->human_reach, "the slot the human reaches toward meanwhile");
+  action_command->add_flag("--no-human", action->no_human, "plan as if nobody were in the cell");
   action_command->callback([&options, &exit_code, action] { exit_code = PlanAction(options, *action); });
 }
 

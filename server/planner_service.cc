@@ -7,6 +7,9 @@
 
 #include "core/common/str_cat.h"
 #include "core/action/action_planner.h"
+#include "core/action/human_posture.h"
+#include "core/collision/collision_checker.h"
+#include "core/model/eigen_pose.h"
 #include "core/model/scene_validation.h"
 #include "core/process/movement_level.h"
 #include "server/scene_convert.h"
@@ -146,9 +149,54 @@ grpc::Status PlannerService::PlanProcess(grpc::ServerContext* context, const v1:
   return grpc::Status::OK;
 }
 
+std::shared_ptr<action::PathCache> PlannerService::PathCacheFor(const model::Scene& scene,
+                                                                std::shared_ptr<const collision::CollisionWorld> world) {
+  const Fixtures fixtures{scene.obstacles, scene.robot_base};
+  std::lock_guard lock(path_cache_mutex_);
+  if (!path_cache_ || path_cache_fixtures_ != fixtures) {
+    path_cache_ = std::make_shared<action::PathCache>(std::move(world));
+    path_cache_fixtures_ = fixtures;
+  }
+  return path_cache_;
+}
+
+namespace {
+
+// The mannequin as the request describes it, at the scene's human pose.
+absl::StatusOr<std::vector<collision::HumanCapsule>> HumanOf(const v1::HumanPresence& presence, const model::Scene& scene) {
+  if (presence.absent()) {
+    if (!presence.reach_slot_label().empty()) {
+      return absl::InvalidArgumentError(StrCat("human.reach_slot_label: \"", presence.reach_slot_label(),
+                                               "\" given with human.absent; give one or the other"));
+    }
+    return std::vector<collision::HumanCapsule>{};
+  }
+  if (presence.reach_slot_label().empty()) return action::HumanPosture(scene.human);
+  const auto slot = std::find_if(scene.slots.begin(), scene.slots.end(),
+                                 [&](const model::Slot& s) { return s.label == presence.reach_slot_label(); });
+  if (slot == scene.slots.end()) {
+    return absl::NotFoundError(StrCat("human.reach_slot_label: slot \"", presence.reach_slot_label(), "\" unknown"));
+  }
+  const Eigen::Vector3d point = model::ToIsometry(slot->pose).translation();
+  return action::HumanPosture(scene.human, action::ReachFor(scene.human, point));
+}
+
+v1::PathSource ToProto(action::PathSource source) {
+  switch (source) {
+    case action::PathSource::kPlanned: return v1::PATH_SOURCE_PLANNED;
+    case action::PathSource::kCacheHit: return v1::PATH_SOURCE_CACHE_HIT;
+    case action::PathSource::kCacheMiss: return v1::PATH_SOURCE_CACHE_MISS;
+    case action::PathSource::kCacheFallback: return v1::PATH_SOURCE_CACHE_FALLBACK;
+  }
+  return v1::PATH_SOURCE_UNSPECIFIED;
+}
+
+}  // namespace
+
 grpc::Status PlannerService::PlanAction(grpc::ServerContext* context, const v1::PlanActionRequest* request,
                                         v1::PlanActionResponse* response) {
   action::ActionPlanningOptions options;
+  std::shared_ptr<action::PathCache> path_cache;  // kept alive for the call, even if replaced meanwhile
   switch (request->strategy()) {
     case v1::ACTION_STRATEGY_UNSPECIFIED:
     case v1::ACTION_STRATEGY_MULTI_GOAL:
@@ -158,9 +206,11 @@ grpc::Status PlannerService::PlanAction(grpc::ServerContext* context, const v1::
       options.strategy = action::ActionStrategy::kSingleGoal;
       break;
     case v1::ACTION_STRATEGY_PRECOMPUTED:
+      options.strategy = action::ActionStrategy::kPrecomputed;
+      break;
     case v1::ACTION_STRATEGY_LOOKAHEAD:
-      return {grpc::StatusCode::UNIMPLEMENTED, StrCat("strategy: ", v1::ActionStrategy_Name(request->strategy()),
-                                                      " is not built yet; use MULTI_GOAL or SINGLE_GOAL")};
+      options.strategy = action::ActionStrategy::kLookahead;
+      break;
     default:
       return {grpc::StatusCode::INVALID_ARGUMENT, StrCat("strategy: unknown enum value ", static_cast<int>(request->strategy()))};
   }
@@ -181,6 +231,26 @@ grpc::Status PlannerService::PlanAction(grpc::ServerContext* context, const v1::
   if (!start.ok()) return ToGrpcStatus(start.status());
   auto world = worlds_.World(*scene);
   if (!world.ok()) return ToGrpcStatus(world.status());
+  auto human = HumanOf(request->human(), *scene);
+  if (!human.ok()) return ToGrpcStatus(human.status());
+  options.human = *std::move(human);
+  {
+    // A mannequin standing in the robot (e.g. a scene that never set its human) would fail every movement
+    // with an invalid start; say what is wrong instead.
+    collision::CollisionChecker checker(*world);
+    const bool free_alone = checker.IsValid(*start);
+    if (auto s = checker.SetHumanCapsules(options.human); !s.ok()) return ToGrpcStatus(s);
+    if (free_alone && !checker.IsValid(*start)) {
+      const auto& p = scene->human.pose.position;
+      return {grpc::StatusCode::FAILED_PRECONDITION,
+              StrCat("human: the mannequin at the scene's human pose (", p.x, ", ", p.y, ", ", p.z,
+                     ") touches the robot at its start; set it with SetHumanState, or plan with human.absent")};
+    }
+  }
+  if (options.strategy == action::ActionStrategy::kPrecomputed) {
+    path_cache = PathCacheFor(*scene, *world);
+    options.path_cache = path_cache.get();
+  }
 
   // Goals: every object, grasp and track sample, each arm posture at its turn copy nearest to the start
   // (all copies are ~30x more goals, most of them far away); the planner keeps the 100 nearest per movement.
@@ -216,6 +286,7 @@ grpc::Status PlannerService::PlanAction(grpc::ServerContext* context, const v1::
     m->set_cost_rad(movement.cost_rad);
     m->set_duration_s(movement.duration_s);
     m->set_goal_count(movement.goal_count);
+    m->set_path_source(ToProto(movement.source));
   }
   response->set_cost_rad(plan->cost_rad);
   response->set_duration_s(plan->duration_s);

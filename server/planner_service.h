@@ -1,9 +1,15 @@
 #pragma once
 // PlannerService: PlanProcess on the timeline planner (a model inline, a model file's JSON, or the mosaic
 // of the stored scene; MOVEMENT_LEVEL plans the mosaic's movements from its cubes) and PlanAction on the
-// multi-goal action planner against the stored scene.
+// multi-goal action planner against the stored scene, with the human at its stored pose.
 
 #include <functional>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <vector>
+
+#include "core/action/path_cache.h"
 
 #include "core/model/scene.h"
 #include "core/process/mosaic_model.h"
@@ -31,12 +37,26 @@ class PlannerService final : public v1::PlannerService::Service {
  private:
   absl::StatusOr<model::ProcessModel> ModelOf(const v1::PlanProcessRequest& request);
   process::MosaicModelOptions MosaicOptions(const model::Scene& scene) const;
+  // PRECOMPUTED's path cache: made on the scene of its first use, kept while the cell's fixtures (obstacles,
+  // robot base) stay as they were then, replaced when they change. Objects moving and the human are what
+  // the baseline is blind to; the fixtures are what it was computed for.
+  std::shared_ptr<action::PathCache> PathCacheFor(const model::Scene& scene,
+                                                  std::shared_ptr<const collision::CollisionWorld> world);
 
   db::SceneStore& store_;
   RobotDurationFactory robot_durations_;
   const robot::RobotModel& robot_;
   std::shared_ptr<const robot::InverseKinematics> ik_;
   WorldCache& worlds_;
+
+  struct Fixtures {
+    std::vector<model::Obstacle> obstacles;
+    model::Pose robot_base;
+    bool operator==(const Fixtures&) const = default;
+  };
+  std::mutex path_cache_mutex_;
+  std::optional<Fixtures> path_cache_fixtures_;
+  std::shared_ptr<action::PathCache> path_cache_;
 };
 
 }  // namespace tandem::server

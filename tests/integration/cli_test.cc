@@ -141,6 +141,27 @@ TEST_F(CliTest, PlanProcessOfTheExampleModelFile) {
   EXPECT_GE(parsed.plan().objectives().makespan_s(), parsed.lower_bound_s());
 }
 
+TEST_F(CliTest, PlanActionPrintsEachMovementAndWhereItsPathCameFrom) {
+  Cli({"scene", "import", DataPath("scenes/mosaic-50.json")});
+  const std::vector<std::string> precomputed = {"plan", "action", "--object", "color=blue", "--slot", "B2",
+                                                "--strategy", "precomputed", "--budget", "500ms"};
+  const auto first = Cli(precomputed);
+  ASSERT_EQ(first.exit_code, 0) << first.err;
+  EXPECT_THAT(first.out, HasSubstr("into B2"));
+  EXPECT_THAT(first.out, HasSubstr("pre_pick"));
+  EXPECT_THAT(first.out, HasSubstr("cache miss"));
+  EXPECT_THAT(Cli(precomputed).out, HasSubstr("cache hit"));
+  const auto lookahead = Cli({"plan", "action", "--object", "color=blue", "--slot", "B2", "--strategy", "lookahead",
+                              "--human-reach", "E3", "--budget", "500ms", "--json"});
+  ASSERT_EQ(lookahead.exit_code, 0) << lookahead.err;
+  v1::PlanActionResponse parsed;
+  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(lookahead.out, &parsed).ok()) << lookahead.out;
+  EXPECT_EQ(parsed.movements_size(), 8);
+  const auto bad = Cli({"plan", "action", "--object", "color=blue", "--slot", "B2", "--strategy", "psychic"});
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_THAT(bad.err, HasSubstr("--strategy \"psychic\""));
+}
+
 TEST_F(CliTest, UsageErrorsExitTwo) {
   EXPECT_EQ(Cli({"scene", "frobnicate"}).exit_code, 2);
   EXPECT_EQ(Cli({}).exit_code, 2);

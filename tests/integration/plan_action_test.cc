@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <thread>
 
 #include "tandem/v1/planner.grpc.pb.h"
 #include "tandem/v1/robot.grpc.pb.h"
@@ -38,15 +39,29 @@ class PlanActionTest : public ::testing::Test {
     robot_ = v1::RobotService::NewStub(server_->channel());
   }
 
-  grpc::Status Plan(const std::string& color, const std::string& slot, v1::ActionStrategy strategy, uint64_t seed,
-                    v1::PlanActionResponse* response) {
+  static v1::PlanActionRequest Request(const std::string& color, const std::string& slot, v1::ActionStrategy strategy,
+                                       uint64_t seed) {
     v1::PlanActionRequest request;
     (*request.mutable_object()->mutable_tags())["color"] = color;
     request.set_slot_label(slot);
     request.set_strategy(strategy);
     request.set_time_budget_s(0.5);
     request.set_seed(seed);
-    return planner_->PlanAction(Context().get(), request, response);
+    return request;
+  }
+
+  grpc::Status Plan(const std::string& color, const std::string& slot, v1::ActionStrategy strategy, uint64_t seed,
+                    v1::PlanActionResponse* response) {
+    return planner_->PlanAction(Context().get(), Request(color, slot, strategy, seed), response);
+  }
+
+  // The server's own time for the last PlanAction that ended with `code`, from its request log, ms.
+  double LoggedMilliseconds(const std::string& code) const {
+    const std::string log = server_->Log();
+    const std::string key = "/tandem.v1.PlannerService/PlanAction " + code + " ";
+    const size_t at = log.rfind(key);
+    if (at == std::string::npos) return -1.0;
+    return std::stod(log.substr(at + key.size()));
   }
 
   TemporaryDirectory directory_;
@@ -139,6 +154,97 @@ TEST_F(PlanActionTest, MultiGoalIsNotWorseThanSingleGoalOnTheSameSeededProblems)
   }
 }
 
+TEST_F(PlanActionTest, PrecomputedPlansOnceThenReplaysFromItsCache) {
+  v1::PlanActionResponse first;
+  grpc::Status status = Plan("blue", "B2", v1::ACTION_STRATEGY_PRECOMPUTED, 1, &first);
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  v1::PlanActionResponse second;
+  status = Plan("blue", "B2", v1::ACTION_STRATEGY_PRECOMPUTED, 1, &second);
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  EXPECT_EQ(second.object_id(), first.object_id());
+  EXPECT_DOUBLE_EQ(second.cost_rad(), first.cost_rad());
+  for (int i = 0; i < second.movements_size(); ++i) {
+    if (second.movements(i).trajectory().points_size() == 0) continue;
+    SCOPED_TRACE(second.movements(i).name());
+    EXPECT_EQ(first.movements(i).path_source(), v1::PATH_SOURCE_CACHE_MISS);
+    EXPECT_EQ(second.movements(i).path_source(), v1::PATH_SOURCE_CACHE_HIT);
+  }
+}
+
+TEST_F(PlanActionTest, LookaheadWithTheHumanReaching) {
+  v1::PlanActionRequest request = Request("blue", "B2", v1::ACTION_STRATEGY_LOOKAHEAD, 1);
+  request.mutable_human()->set_reach_slot_label("E3");
+  v1::PlanActionResponse plan;
+  const grpc::Status status = planner_->PlanAction(Context().get(), request, &plan);
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  ASSERT_EQ(plan.movements_size(), 8);
+  EXPECT_GT(plan.cost_rad(), 0.0);
+  for (const auto& movement : plan.movements()) {
+    if (movement.trajectory().points_size() > 0) {
+      EXPECT_EQ(movement.path_source(), v1::PATH_SOURCE_PLANNED);
+    }
+  }
+}
+
+TEST_F(PlanActionTest, AHumanStandingInTheRobotIsNamedAndChangesNothing) {
+  v1::SetHumanStateRequest set;
+  set.mutable_human()->mutable_pose()->mutable_position()->set_x(0.0);  // on the track, where the robot stands
+  set.mutable_human()->mutable_pose()->mutable_orientation()->set_w(1.0);
+  v1::SetHumanStateResponse set_response;
+  ASSERT_TRUE(scenes_->SetHumanState(Context().get(), set, &set_response).ok());
+  v1::GetSceneResponse before;
+  ASSERT_TRUE(scenes_->GetScene(Context().get(), {}, &before).ok());
+  v1::PlanActionResponse plan;
+  grpc::Status status = Plan("blue", "B2", v1::ACTION_STRATEGY_MULTI_GOAL, 1, &plan);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_THAT(status.error_message(), HasSubstr("human: the mannequin"));
+  v1::GetSceneResponse after;
+  ASSERT_TRUE(scenes_->GetScene(Context().get(), {}, &after).ok());
+  EXPECT_EQ(after.scene().SerializeAsString(), before.scene().SerializeAsString());
+  v1::PlanActionRequest without = Request("blue", "B2", v1::ACTION_STRATEGY_MULTI_GOAL, 1);
+  without.mutable_human()->set_absent(true);
+  status = planner_->PlanAction(Context().get(), without, &plan);
+  EXPECT_TRUE(status.ok()) << status.error_message();
+}
+
+TEST_F(PlanActionTest, DeadlineAndCancellationStopThePlannerWithin100Ms) {
+  // A budget the planner cannot use up: the deadline or the cancellation ends the call, 150 ms in (goal
+  // generation alone takes longer here).
+  v1::PlanActionRequest request = Request("blue", "J5", v1::ACTION_STRATEGY_LOOKAHEAD, 1);
+  request.set_time_budget_s(60);
+  v1::PlanActionResponse plan;
+  grpc::Status status = planner_->PlanAction(Context(0.15).get(), request, &plan);
+  if (status.error_code() != grpc::StatusCode::OK) {
+    EXPECT_EQ(status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
+    // The server's own account of the call, once it stopped planning.
+    for (int i = 0; i < 50 && LoggedMilliseconds("DEADLINE_EXCEEDED") < 0; ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    const double ms = LoggedMilliseconds("DEADLINE_EXCEEDED");
+    EXPECT_GT(ms, 100.0);
+    EXPECT_LT(ms, 250.0);
+  }
+  grpc::ClientContext context;
+  std::thread cancel([&context] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(150));
+    context.TryCancel();
+  });
+  status = planner_->PlanAction(&context, request, &plan);
+  cancel.join();
+  if (status.error_code() != grpc::StatusCode::OK) {
+    EXPECT_EQ(status.error_code(), grpc::StatusCode::CANCELLED);
+    for (int i = 0; i < 50 && LoggedMilliseconds("CANCELLED") < 0; ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    const double ms = LoggedMilliseconds("CANCELLED");
+    EXPECT_GT(ms, 100.0);
+    EXPECT_LT(ms, 250.0);
+  }
+  // The server is still serving.
+  status = Plan("blue", "B2", v1::ACTION_STRATEGY_MULTI_GOAL, 1, &plan);
+  EXPECT_TRUE(status.ok()) << status.error_message();
+}
+
 TEST_F(PlanActionTest, BadRequestsAreNamed) {
   v1::PlanActionResponse response;
   grpc::Status status = Plan("purple", "B2", v1::ACTION_STRATEGY_MULTI_GOAL, 1, &response);
@@ -147,8 +253,20 @@ TEST_F(PlanActionTest, BadRequestsAreNamed) {
   status = Plan("blue", "Z9", v1::ACTION_STRATEGY_MULTI_GOAL, 1, &response);
   EXPECT_EQ(status.error_code(), grpc::StatusCode::NOT_FOUND);
   EXPECT_THAT(status.error_message(), HasSubstr("Z9"));
-  status = Plan("blue", "B2", v1::ACTION_STRATEGY_PRECOMPUTED, 1, &response);
-  EXPECT_EQ(status.error_code(), grpc::StatusCode::UNIMPLEMENTED);
+  v1::PlanActionRequest request = Request("blue", "B2", v1::ACTION_STRATEGY_MULTI_GOAL, 1);
+  request.mutable_human()->set_reach_slot_label("Q9");
+  status = planner_->PlanAction(Context().get(), request, &response);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_THAT(status.error_message(), HasSubstr("human.reach_slot_label: slot \"Q9\" unknown"));
+  request.mutable_human()->set_reach_slot_label("E3");
+  request.mutable_human()->set_absent(true);
+  status = planner_->PlanAction(Context().get(), request, &response);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(status.error_message(), HasSubstr("human.reach_slot_label"));
+  request.set_strategy(static_cast<v1::ActionStrategy>(42));
+  status = planner_->PlanAction(Context().get(), request, &response);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(status.error_message(), HasSubstr("strategy: unknown enum value 42"));
   v1::PlanActionRequest empty;
   empty.set_slot_label("B2");
   status = planner_->PlanAction(Context().get(), empty, &response);
