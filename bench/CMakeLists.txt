@@ -18,3 +18,9 @@ add_executable(task_planning_bench task_planning_bench.cc)
 target_include_directories(task_planning_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(task_planning_bench PRIVATE tandem_process tandem_robot tandem_server_lib)
 tandem_warnings(task_planning_bench)
+
+# The paper's Experiment 2: a driver writing its own JSON and markdown.
+add_executable(action_planning_bench action_planning_bench.cc)
+target_include_directories(action_planning_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(action_planning_bench PRIVATE tandem_action tandem_process tandem_robot tandem_server_lib)
+tandem_warnings(action_planning_bench)

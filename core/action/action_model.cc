@@ -30,6 +30,7 @@ std::string_view ToString(TargetKind target) {
     case TargetKind::kPostGrasp: return "post_grasp";
     case TargetKind::kPrePlace: return "pre_place";
     case TargetKind::kPlace: return "place";
+    case TargetKind::kPostPlace: return "post_place";
   }
   return "unknown";
 }
@@ -51,6 +52,7 @@ ActionModel PickAndPlace(const PickAndPlaceOptions& options) {
       Move("place", TargetKind::kPlace, true),
       Gripper(GripperCommand::kOpen, options.gripper_open_s, false),
   };
+  if (options.retreat_after_place) model.movements.push_back(Move("post_place", TargetKind::kPostPlace, false));
   return model;
 }
 

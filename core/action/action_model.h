@@ -18,6 +18,7 @@ enum class TargetKind {
   kPostGrasp,  // the retreat pose above the grasp, the object held
   kPrePlace,   // the approach pose above the slot's place pose, the object held
   kPlace,      // the place pose: the object's centre at the slot's pose
+  kPostPlace,  // the retreat pose above the place pose, the object left in the slot
 };
 
 enum class GripperCommand { kOpen, kClose };
@@ -41,17 +42,27 @@ struct Movement {
 struct ActionModel {
   std::string name;
   std::vector<Movement> movements;
-  double approach_offset_m = 0.10;  // height of pre_pick / post_grasp / pre_place above their grasp pose
+  double approach_offset_m = 0.06;  // height of the approach and retreat poses above their grasp pose
 };
 
 struct PickAndPlaceOptions {
-  double approach_offset_m = 0.10;  // along the vertical, above the grasp and the place pose
+  // Along the vertical, above the grasp and the place pose. 6 cm keeps the fingertips 1 cm above the
+  // neighbouring cubes at the approach pose. The approach is a straight line in joint space, so the tool
+  // bows off the vertical. With 10 cm the bow exceeded the fingers' 2.5 mm clearance to the neighbours of a
+  // filled slot: in Experiment 2, 3 of ~75 place movements then took 5-8 rad detours, and none with 6 cm.
+  double approach_offset_m = 0.06;
   double gripper_open_s = 0.5;
   double gripper_close_s = 0.5;
+  // Lift the open gripper back to the approach height after the place (post_place). Without it the
+  // action ends with the fingers around the cube just placed, 2.5 mm from its neighbours. The next action
+  // would then have to start by threading out of that slot, a narrow passage RRT* finds only by luck:
+  // single-goal timed out on 6 of 25 tasks so. DESIGN.md's eight movements are the pick-and-place without it.
+  bool retreat_after_place = true;
 };
 
-// The eight movements of a pick-and-place: pre_pick, open_gripper, pick, close_gripper, post_grasp,
-// pre_place, place, open_gripper. The object counts as attached from close_gripper up to the final open.
+// The movements of a pick-and-place: pre_pick, open_gripper, pick, close_gripper, post_grasp, pre_place,
+// place, open_gripper and, with retreat_after_place, post_place. The object counts as attached from
+// close_gripper up to the final open.
 ActionModel PickAndPlace(const PickAndPlaceOptions& options = {});
 
 }  // namespace tandem::action

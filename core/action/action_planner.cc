@@ -83,6 +83,32 @@ size_t Nearest(const MovementContext& c) {
   return nearest;
 }
 
+// kSingleGoal: the nearest candidate; when the planner fails on it (no path within the budget), the next
+// nearest, up to single_goal_attempts goals, each with the full budget, as a user of a single-goal planner
+// would retry rather than give up the task.
+absl::StatusOr<MovementChoice> PlanSingleGoal(const MovementContext& c, std::vector<size_t> order) {
+  if (order.empty()) {
+    order = c.candidates;
+    std::sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+      return c.metric.Distance(c.current, c.goals[a].q) < c.metric.Distance(c.current, c.goals[b].q);
+    });
+  }
+  double total_time = 0.0;
+  absl::StatusOr<MovementChoice> choice;
+  for (int attempt = 0; attempt < c.options.single_goal_attempts && attempt < static_cast<int>(order.size()); ++attempt) {
+    choice = PlanTo(c, {order[attempt]}, c.options.movement);
+    if (!choice.ok()) return choice;
+    total_time += choice->result.planning_time_s;
+    const motion::MovementStatus status = choice->result.status;
+    if (status == motion::MovementStatus::kExactSolution || status == motion::MovementStatus::kCancelled ||
+        status == motion::MovementStatus::kInvalidStart) {
+      break;
+    }
+  }
+  choice->result.planning_time_s = total_time;
+  return choice;
+}
+
 // kPrecomputed: the nearest goal's path from the cache, re-checked in the current world.
 absl::StatusOr<MovementChoice> PlanPrecomputed(const MovementContext& c, const PathQuery& query_base) {
   const size_t goal = Nearest(c);
@@ -104,8 +130,12 @@ absl::StatusOr<MovementChoice> PlanPrecomputed(const MovementContext& c, const P
       return choice;
     }
   }
-  // Blind to what moved since, or unplannable on the cache's world: plan this one online.
-  auto online = PlanTo(c, {goal}, c.options.movement);
+  // Blind to what moved since, or unplannable on the cache's world: plan this one online, as single-goal.
+  std::vector<size_t> order = c.candidates;
+  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+    return c.metric.Distance(c.current, c.goals[a].q) < c.metric.Distance(c.current, c.goals[b].q);
+  });
+  auto online = PlanSingleGoal(c, order);
   if (online.ok()) online->source = PathSource::kCacheFallback;
   return online;
 }
@@ -183,6 +213,24 @@ absl::StatusOr<std::optional<motion::Trajectory>> ParametrizeCollisionFree(
   return std::nullopt;
 }
 
+// `world` with `object_id` moved to the slot `slot_label`, as it is once released there.
+absl::StatusOr<std::shared_ptr<const collision::CollisionWorld>> PlacedWorld(const model::Scene& scene,
+                                                                            const collision::CollisionWorld& world,
+                                                                            const std::string& object_id,
+                                                                            const std::string& slot_label) {
+  model::Scene placed = scene;
+  const auto slot = std::find_if(placed.slots.begin(), placed.slots.end(),
+                                 [&](const model::Slot& s) { return s.label == slot_label; });
+  if (slot == placed.slots.end()) return absl::NotFoundError(StrCat("slot ", slot_label, " unknown"));
+  for (model::Object& object : placed.objects) {
+    if (object.id != object_id) continue;
+    object.pose = slot->pose;
+    object.state = model::ObjectState::kPlaced;
+    object.slot_label = slot_label;
+  }
+  return collision::CollisionWorld::Create(world.robot(), placed, world.acm());
+}
+
 }  // namespace
 
 std::string_view ToString(ActionStrategy strategy) {
@@ -213,17 +261,20 @@ absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr
   if (options.strategy == ActionStrategy::kPrecomputed && options.path_cache == nullptr) {
     return absl::InvalidArgumentError("strategy precomputed needs a path cache");
   }
+  if (options.single_goal_attempts < 1) {
+    return absl::InvalidArgumentError(StrCat("single_goal_attempts: ", options.single_goal_attempts, " must be >= 1"));
+  }
   if (options.lookahead_goals < 1) {
     return absl::InvalidArgumentError(StrCat("lookahead_goals: ", options.lookahead_goals, " must be >= 1"));
   }
   const auto& joints = ik.kinematics().joints();
   const motion::JointMetric metric(joints, options.movement.prismatic_weight);
-  collision::CollisionChecker checker(world);
-  if (auto s = checker.SetHumanCapsules(options.human); !s.ok()) return s;
+  auto checker = std::make_unique<collision::CollisionChecker>(world);
+  if (auto s = checker->SetHumanCapsules(options.human); !s.ok()) return s;
   GoalGenerationOptions goal_options = options.goals;
   if (goal_options.seed.empty()) goal_options.seed = start;
   if (!goal_options.cancelled) goal_options.cancelled = options.movement.cancelled;
-  auto goals = GenerateGoals(scene, action, selector, slot_label, ik, checker, goal_options);
+  auto goals = GenerateGoals(scene, action, selector, slot_label, ik, *checker, goal_options);
   if (!goals.ok()) return goals.status();
   const CostToGo cost_to_go = options.strategy == ActionStrategy::kLookahead ? ComputeCostToGo(*goals, metric) : CostToGo{};
 
@@ -251,12 +302,17 @@ absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr
         if (object && scene_object != scene.objects.end()) {
           carried.carried = CarriedObject(*scene_object, object->grasps[plan.grasp_index]);
           carried.carried_grasp = plan.grasp_index;
-          if (auto s = checker.Attach(*carried.carried); !s.ok()) return s;
+          if (auto s = checker->Attach(*carried.carried); !s.ok()) return s;
         }
-      } else if (movement.gripper == GripperCommand::kOpen && checker.has_attached_object()) {
-        checker.Detach();
+      } else if (movement.gripper == GripperCommand::kOpen && checker->has_attached_object()) {
+        // Released, the object stays in the slot: what follows is checked against it there.
+        checker->Detach();
         carried.carried.reset();
         carried.carried_grasp = -1;
+        auto placed = PlacedWorld(scene, *world, plan.object_id, slot_label);
+        if (!placed.ok()) return placed.status();
+        checker = std::make_unique<collision::CollisionChecker>(*placed);
+        if (auto s = checker->SetHumanCapsules(options.human); !s.ok()) return s;
       }
       planned.goal = current;
       planned.duration_s = movement.duration_s;
@@ -280,15 +336,15 @@ absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr
     // At the pick the gripper closes around the object: it may touch it.
     carried.allowed_objects = chosen && movement.target == TargetKind::kPick ? std::vector<std::string>{plan.object_id}
                                                                             : std::vector<std::string>{};
-    if (auto s = checker.SetAllowedObjects(carried.allowed_objects); !s.ok()) return s;
-    const MovementContext context{checker, metric, options, current, movement_goals, candidates};
+    if (auto s = checker->SetAllowedObjects(carried.allowed_objects); !s.ok()) return s;
+    const MovementContext context{*checker, metric, options, current, movement_goals, candidates};
     absl::StatusOr<MovementChoice> choice;
     switch (options.strategy) {
       case ActionStrategy::kMultiGoal:
         choice = PlanTo(context, candidates, options.movement);
         break;
       case ActionStrategy::kSingleGoal:
-        choice = PlanTo(context, {Nearest(context)}, options.movement);
+        choice = PlanSingleGoal(context, {});
         break;
       case ActionStrategy::kPrecomputed:
         choice = PlanPrecomputed(context, carried);
@@ -308,7 +364,7 @@ absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr
     // Every trajectory is checked at half the planner's resolution; a path that fails it is planned again
     // to the same goal at that resolution.
     const double fine = options.movement.resolution / 2;
-    auto trajectory = ParametrizeCollisionFree(choice->result.waypoints, timing, checker, fine, options.movement.prismatic_weight);
+    auto trajectory = ParametrizeCollisionFree(choice->result.waypoints, timing, *checker, fine, options.movement.prismatic_weight);
     if (trajectory.ok() && !trajectory->has_value()) {
       motion::MovementPlanningOptions finer = options.movement;
       finer.resolution = fine;
@@ -319,7 +375,7 @@ absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr
       again->source = choice->source == PathSource::kPlanned ? PathSource::kPlanned : PathSource::kCacheFallback;
       again->goal_count = choice->goal_count;
       choice = std::move(again);
-      trajectory = ParametrizeCollisionFree(choice->result.waypoints, timing, checker, fine, options.movement.prismatic_weight);
+      trajectory = ParametrizeCollisionFree(choice->result.waypoints, timing, *checker, fine, options.movement.prismatic_weight);
     }
     if (!trajectory.ok()) return trajectory.status();
     if (!trajectory->has_value()) {

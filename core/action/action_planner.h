@@ -24,7 +24,9 @@ namespace tandem::action {
 
 enum class ActionStrategy {
   kMultiGoal,    // plan to the whole goal set of each movement (the paper's method)
-  kSingleGoal,   // the paper's baseline: the one goal closest in joint space, same planner and budget
+  // The paper's baseline: the one goal closest in joint space, same planner and budget; the next closest
+  // when no path to it is found (single_goal_attempts).
+  kSingleGoal,
   // The paper's offline baseline: the single-goal choice, its path replayed from a PathCache planned on the
   // world the cache was made for; a replayed path that collides in the current world is planned online.
   kPrecomputed,
@@ -47,6 +49,9 @@ struct ActionPlanningOptions {
   // kLookahead: candidate goals planned per movement besides the multi-goal choice, each with
   // movement.time_budget_s / lookahead_goals; > 0.
   int lookahead_goals = 8;
+  // kSingleGoal (and kPrecomputed's online fallback): goals tried, nearest first, when the planner finds no
+  // path to one within the budget; > 0.
+  int single_goal_attempts = 3;
   // kPrecomputed: the cache to replay from and fill; required for it, unused by the others.
   PathCache* path_cache = nullptr;
 };

@@ -87,6 +87,7 @@ Eigen::Isometry3d TargetPose(TargetKind target, const Grasp& grasp, double appro
     case TargetKind::kPick: return grasp.tcp_pose;
     case TargetKind::kPrePlace: return Raised(grasp.place_tcp_pose, approach);
     case TargetKind::kPlace: return grasp.place_tcp_pose;
+    case TargetKind::kPostPlace: return Raised(grasp.place_tcp_pose, approach);
   }
   return grasp.tcp_pose;
 }
@@ -155,7 +156,8 @@ absl::StatusOr<MovementGoals> GoalsOfMovement(const Movement& movement, const Ac
   result.movement = movement.name;
   result.target = movement.target;
   // The place-side poses depend on the slot and the grasp index only: solve them once for all objects.
-  const bool at_slot = movement.target == TargetKind::kPrePlace || movement.target == TargetKind::kPlace;
+  const bool at_slot = movement.target == TargetKind::kPrePlace || movement.target == TargetKind::kPlace ||
+                       movement.target == TargetKind::kPostPlace;
   std::map<std::size_t, std::vector<std::vector<double>>> slot_solutions;
   for (std::size_t i = 0; i < objects.size(); ++i) {
     for (std::size_t g = 0; g < grasps[i].grasps.size(); ++g) {

@@ -114,4 +114,28 @@ ReachTarget ReachFor(const model::HumanState& human, const Eigen::Vector3d& poin
   return {point, in_human.y() > 0.0 ? Arm::kLeft : Arm::kRight};
 }
 
+std::vector<collision::HumanCapsule> HumanPostureClearOf(const model::HumanState& human, const ReachTarget& target,
+                                                         collision::CollisionChecker& checker, std::span<const double> q,
+                                                         const HumanBody& body) {
+  std::vector<collision::HumanCapsule> reaching = HumanPosture(human, target, body);
+  (void)checker.SetHumanCapsules({});  // an empty set: cannot fail
+  if (!checker.IsValid(q)) {
+    (void)checker.SetHumanCapsules(reaching);  // capsules of HumanPosture are well formed
+    return reaching;
+  }
+  const Eigen::Isometry3d base = model::ToIsometry(human.pose);
+  const Eigen::Vector3d hanging = base * (Leaned(body, 0.0).Shoulder(body, target.arm) - ArmLength(body) * Eigen::Vector3d::UnitZ());
+  constexpr int kSteps = 10;
+  for (int step = kSteps; step >= 0; --step) {
+    const double fraction = static_cast<double>(step) / kSteps;
+    std::vector<collision::HumanCapsule> posture =
+        step == kSteps ? reaching : HumanPosture(human, ReachTarget{hanging + fraction * (target.point - hanging), target.arm}, body);
+    (void)checker.SetHumanCapsules(posture);
+    if (checker.IsValid(q)) return posture;
+  }
+  std::vector<collision::HumanCapsule> hanging_arms = HumanPosture(human, std::nullopt, body);
+  (void)checker.SetHumanCapsules(hanging_arms);
+  return hanging_arms;
+}
+
 }  // namespace tandem::action

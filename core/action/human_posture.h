@@ -5,10 +5,12 @@
 
 #include <numbers>
 #include <optional>
+#include <span>
 #include <vector>
 
 #include <Eigen/Geometry>
 
+#include "core/collision/collision_checker.h"
 #include "core/collision/collision_types.h"
 #include "core/model/scene.h"
 
@@ -43,6 +45,15 @@ struct ReachTarget {
 // A reach for `point` (cell frame) with the arm on its side: the left arm when the point lies left of the
 // human's forward axis, else the right.
 ReachTarget ReachFor(const model::HumanState& human, const Eigen::Vector3d& point);
+
+// The reach for `target` held back where it would touch the robot standing at `q`, as a person's arm stops
+// short of a robot in its way: the first of the postures reaching 100 %, 90 %, ... 0 % of the way from the
+// hanging hand to the target that keeps clear of the robot, checked with `checker` (built on the scene's
+// world; its human capsules are left set to the result). Hanging arms when none is clear; the full reach
+// when the robot at `q` is in collision without the human too (there is nothing to yield to).
+std::vector<collision::HumanCapsule> HumanPostureClearOf(const model::HumanState& human, const ReachTarget& target,
+                                                         collision::CollisionChecker& checker, std::span<const double> q,
+                                                         const HumanBody& body = {});
 
 // The mannequin's capsules (cell frame), named "torso", "head", "right_upper_arm", "right_forearm",
 // "right_hand", "left_upper_arm", "left_forearm", "left_hand". Without a target both arms hang. With one,

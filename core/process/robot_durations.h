@@ -15,7 +15,7 @@ namespace tandem::process {
 
 struct RobotMotionTiming {
   double gripper_s = 0.5;         // each open or close
-  double approach_m = 0.10;       // height of the approach pose above the grasp
+  double approach_m = 0.06;       // height of the approach pose above the grasp (action::PickAndPlaceOptions)
   double approach_speed = 0.25;   // m/s of the straight approach and retreat
   double track_resolution_m = 0.05;
 };

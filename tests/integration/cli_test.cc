@@ -156,7 +156,7 @@ TEST_F(CliTest, PlanActionPrintsEachMovementAndWhereItsPathCameFrom) {
   ASSERT_EQ(lookahead.exit_code, 0) << lookahead.err;
   v1::PlanActionResponse parsed;
   ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(lookahead.out, &parsed).ok()) << lookahead.out;
-  EXPECT_EQ(parsed.movements_size(), 8);
+  EXPECT_EQ(parsed.movements_size(), 9);
   const auto bad = Cli({"plan", "action", "--object", "color=blue", "--slot", "B2", "--strategy", "psychic"});
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_THAT(bad.err, HasSubstr("--strategy \"psychic\""));

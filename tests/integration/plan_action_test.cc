@@ -75,7 +75,7 @@ TEST_F(PlanActionTest, TrajectoriesAreContinuousWithinLimitsCollisionFreeAndEndA
   v1::PlanActionResponse plan;
   const grpc::Status status = Plan("blue", "B2", v1::ACTION_STRATEGY_MULTI_GOAL, 1, &plan);
   ASSERT_TRUE(status.ok()) << status.error_message();
-  ASSERT_EQ(plan.movements_size(), 8);
+  ASSERT_EQ(plan.movements_size(), 9);
 
   v1::GetObjectRequest get;
   get.set_id(plan.object_id());
@@ -177,7 +177,7 @@ TEST_F(PlanActionTest, LookaheadWithTheHumanReaching) {
   v1::PlanActionResponse plan;
   const grpc::Status status = planner_->PlanAction(Context().get(), request, &plan);
   ASSERT_TRUE(status.ok()) << status.error_message();
-  ASSERT_EQ(plan.movements_size(), 8);
+  ASSERT_EQ(plan.movements_size(), 9);
   EXPECT_GT(plan.cost_rad(), 0.0);
   for (const auto& movement : plan.movements()) {
     if (movement.trajectory().points_size() > 0) {

@@ -73,20 +73,21 @@ std::vector<collision::HumanCapsule> HumanReachingFor(const model::Scene& scene,
 
 // Everything a plan must satisfy whatever its strategy: it starts at `start`, each movement continues where
 // the previous one ended and ends at its goal, every sample is within the joint and velocity limits, every
-// step between samples is collision-free at 5 mrad with what the gripper holds and the human, the tool ends
-// at the slot, and the object has the requested tags.
+// step between samples is collision-free at 5 mrad with what the gripper holds, the human, and after the
+// release the cube in its slot; the tool ends at the slot, and the object has the requested tags.
 void ExpectValidPlan(const Cell& cell, const ActionPlan& plan, const std::vector<double>& start,
                      const std::string& slot_label, const std::vector<collision::HumanCapsule>& human) {
-  ASSERT_EQ(plan.movements.size(), 8u);
+  ASSERT_EQ(plan.movements.size(), 9u);
   const auto object = std::find_if(cell.scene.objects.begin(), cell.scene.objects.end(),
                                    [&](const model::Object& o) { return o.id == plan.object_id; });
   ASSERT_NE(object, cell.scene.objects.end()) << plan.object_id;
   EXPECT_EQ(object->tags.at("color"), "blue");
   EXPECT_EQ(object->state, model::ObjectState::kFree);
 
-  collision::CollisionChecker checker(cell.world);
-  ASSERT_TRUE(checker.SetHumanCapsules(human).ok());
-  collision::MotionValidator validator(checker, {.resolution = 0.005});
+  auto checker = std::make_unique<collision::CollisionChecker>(cell.world);
+  ASSERT_TRUE(checker->SetHumanCapsules(human).ok());
+  auto validator = std::make_unique<collision::MotionValidator>(*checker, collision::MotionValidatorOptions{.resolution = 0.005});
+  bool carrying = false;
   const auto& joints = Robot().joints();
   std::vector<double> previous = start;
   for (const PlannedMovement& movement : plan.movements) {
@@ -98,12 +99,23 @@ void ExpectValidPlan(const Cell& cell, const ActionPlan& plan, const std::vector
       carried.id = object->id;
       carried.shape = model::Box{{0.048, 0.048, 0.048}};
       carried.pose_in_link = tool.inverse() * model::ToIsometry(object->pose);
-      ASSERT_TRUE(checker.Attach(carried).ok());
+      ASSERT_TRUE(checker->Attach(carried).ok());
+      carrying = true;
     }
-    if (movement.name == "open_gripper") checker.Detach();
+    if (movement.name == "open_gripper" && carrying) {
+      // From here on the cube sits in the slot.
+      model::Scene placed = cell.scene;
+      for (model::Object& o : placed.objects) {
+        if (o.id == object->id) o.pose = SlotOf(cell.scene, slot_label).pose;
+      }
+      checker = std::make_unique<collision::CollisionChecker>(WorldOf(placed));
+      ASSERT_TRUE(checker->SetHumanCapsules(human).ok());
+      validator = std::make_unique<collision::MotionValidator>(*checker, collision::MotionValidatorOptions{.resolution = 0.005});
+      carrying = false;
+    }
     const std::vector<std::string> allowed =
         movement.name == "pick" ? std::vector<std::string>{object->id} : std::vector<std::string>{};
-    ASSERT_TRUE(checker.SetAllowedObjects(allowed).ok());
+    ASSERT_TRUE(checker->SetAllowedObjects(allowed).ok());
     if (movement.trajectory.samples.empty()) {
       for (size_t j = 0; j < previous.size(); ++j) EXPECT_NEAR(movement.goal[j], previous[j], 1e-9);
       continue;
@@ -120,7 +132,7 @@ void ExpectValidPlan(const Cell& cell, const ActionPlan& plan, const std::vector
         EXPECT_LE(std::abs(samples[k].velocities[j]), joints[j].limits.velocity * (1 + 1e-3));
       }
       if (k > 0) {
-        EXPECT_TRUE(validator.Check(samples[k - 1].positions, samples[k].positions).valid)
+        EXPECT_TRUE(validator->Check(samples[k - 1].positions, samples[k].positions).valid)
             << "collision between t = " << samples[k - 1].time_s << " and " << samples[k].time_s << " s";
       }
     }
@@ -203,7 +215,7 @@ TEST(ActionPlannerTest, PrecomputedReplaysItsCacheAndPlansOnlineWhatChangedSince
     }
   }
   const int64_t paths = cache.statistics().paths;
-  EXPECT_EQ(paths, 5);
+  EXPECT_EQ(paths, 6);
 
   auto replayed = PlanAction(cell.scene, cell.world, cell.ik, PickAndPlace(), Blue(), "B2", Home(), options);
   ASSERT_TRUE(replayed.ok()) << replayed.status();
@@ -214,7 +226,7 @@ TEST(ActionPlannerTest, PrecomputedReplaysItsCacheAndPlansOnlineWhatChangedSince
       EXPECT_EQ(m.source, PathSource::kCacheHit) << m.name;
     }
   }
-  EXPECT_EQ(cache.statistics().hits, 5);
+  EXPECT_EQ(cache.statistics().hits, 6);
 
   // Something the cache never saw: a post where the cached pre_pick path has its tool half way.
   const auto& pre_pick = first->movements[0].trajectory.samples;

@@ -81,8 +81,8 @@ struct Fixture {
 
 // The grasp a goal of `target` must reach, in the cell frame.
 Eigen::Isometry3d Expected(TargetKind target, const Grasp& grasp, double approach) {
-  Eigen::Isometry3d pose = target == TargetKind::kPrePlace || target == TargetKind::kPlace ? grasp.place_tcp_pose
-                                                                                             : grasp.tcp_pose;
+  const bool at_slot = target == TargetKind::kPrePlace || target == TargetKind::kPlace || target == TargetKind::kPostPlace;
+  Eigen::Isometry3d pose = at_slot ? grasp.place_tcp_pose : grasp.tcp_pose;
   if (target != TargetKind::kPick && target != TargetKind::kPlace) pose.translation().z() += approach;
   return pose;
 }
@@ -96,7 +96,7 @@ TEST(GoalGenerationTest, BlueCubesOnlyAndEveryGoalReachesItsPoseCollisionFree) {
   ASSERT_EQ(goals->objects.size(), 2u);
   EXPECT_EQ(goals->objects[0].object_id, "cube-blue-01");
   EXPECT_EQ(goals->objects[1].object_id, "cube-blue-02");
-  ASSERT_EQ(goals->movements.size(), 5u);
+  ASSERT_EQ(goals->movements.size(), 6u);
 
   for (const ObjectGrasps& object : goals->objects) {
     ASSERT_EQ(object.grasps.size(), 4u);

@@ -6,6 +6,9 @@
 #include <cmath>
 #include <map>
 
+#include "core/collision/collision_world.h"
+#include "tests/core/collision/test_cell.h"
+
 namespace tandem::action {
 namespace {
 
@@ -97,6 +100,28 @@ TEST(HumanPostureTest, ReachForTakesTheArmOnTheTargetsSide) {
   EXPECT_EQ(ReachFor(Human(), {-0.15, 0.86, 0.775}).arm, Arm::kRight);
   EXPECT_EQ(ReachFor(Human(), {0.15, 0.86, 0.775}).arm, Arm::kLeft);
   EXPECT_EQ(ReachFor(Human(), {0.15, 0.86, 0.775}).point, Eigen::Vector3d(0.15, 0.86, 0.775));
+}
+
+TEST(HumanPostureTest, ReachStopsShortOfTheRobotInItsWay) {
+  // The robot's tool right above the point the human reaches for.
+  const Eigen::Vector3d target(0.0, 0.75, 0.80);
+  const std::vector<double> q = collision::testing::TcpDownAt({0.0, 0.75, 0.85});
+  auto world = collision::CollisionWorld::Create(collision::testing::Robot(), collision::testing::Cell(),
+                                                 collision::testing::SampledAcm());
+  ASSERT_TRUE(world.ok()) << world.status();
+  collision::CollisionChecker checker(*world);
+  const ReachTarget reach{target, Arm::kRight};
+  ASSERT_TRUE(checker.SetHumanCapsules(HumanPosture(Human(), reach)).ok());
+  ASSERT_FALSE(checker.IsValid(q)) << "the full reach must touch the robot for this test";
+
+  const auto posture = HumanPostureClearOf(Human(), reach, checker, q);
+  EXPECT_TRUE(checker.IsValid(q));
+  const Eigen::Vector3d hand = End(ByName(posture).at("right_hand"), +1);
+  EXPECT_GT((hand - target).norm(), 0.01) << "the hand stopped short";
+  // Without the robot in the way, the reach is the full one.
+  const std::vector<double> away = collision::testing::TcpDownAt({0.6, 0.3, 1.0});
+  const auto full = HumanPostureClearOf(Human(), reach, checker, away);
+  EXPECT_LT((End(ByName(full).at("right_hand"), +1) - End(ByName(HumanPosture(Human(), reach)).at("right_hand"), +1)).norm(), 1e-12);
 }
 
 }  // namespace

@@ -1,0 +1,573 @@
+// action_planning: the paper's Experiment 2 on our cell. The robot's 25 pick-and-place tasks of one fixed
+// feasible task plan of the 50-cube mosaic, executed in the plan's order, each planned online against the
+// scene as it is by then, with the human present.
+//
+// Protocol:
+// - The task plan: FEASIBLE (a random feasible plan) of the mosaic-50 model as the server builds it, the
+//   first seed from 1 up whose plan gives the robot 25 tasks (as in the paper); its robot tasks in order of
+//   expected start.
+// - The scene evolves: before each robot task, the human tasks that end by its expected start are done (the
+//   human takes the free cube of the colour nearest to it); after it, the robot's cube sits in its slot.
+// - The human: the capsule mannequin (core/action/human_posture) at the scene's human pose, reaching with
+//   the arm on that side toward the slot of the human task running when the robot task starts (else the
+//   next one to start).
+// - Each robot task starts where the previous one ended (home for the first).
+// - Strategies: multi_goal, single_goal, precomputed and lookahead, each `runs` runs with seeds 1..runs and
+//   the server's settings (1 s budget per movement, goals at the nearest turn copy). precomputed replays a
+//   path cache filled by one run before the measured ones (its offline phase, timed apart), on the scene
+//   as it was before the first task.
+// - reference: one run, multi-goal with 10 s per movement and no convergence stop (2 s with --quick), as the
+//   best cost reachable.
+// - paired: in the first multi-goal runs, each task is also planned single-goal and look-ahead from the
+//   very same state (not executed), so that costs compare on identical problems.
+// - goal_set_size: the first robot tasks planned multi-goal with the planner keeping only the N goals
+//   nearest by straight-line bound per movement (N = 1 is the single-goal choice).
+// Distances are joint-space path lengths (rad, a metre of track counted as a radian); execution times are
+// the time-parametrized trajectories plus gripper times; planning time per action includes goal generation.
+//
+// Usage: action_planning_bench --data DIR --out FILE.json --markdown FILE.md [--quick]
+
+#include <google/protobuf/util/json_util.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <numeric>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "core/action/action_planner.h"
+#include "core/action/human_posture.h"
+#include "core/collision/allowed_collision_sampling.h"
+#include "core/collision/collision_world.h"
+#include "core/collision/collision_checker.h"
+#include "core/model/eigen_pose.h"
+#include "core/process/mosaic_model.h"
+#include "core/process/process_planner.h"
+#include "core/process/robot_durations.h"
+#include "core/robot/inverse_kinematics.h"
+#include "server/scene_convert.h"
+
+namespace {
+
+using namespace tandem;
+
+constexpr int kRobotTasks = 25;
+
+// The paper's Experiment 2 (Table II): 25 robot tasks on its cell.
+struct PaperRow {
+  double distance_rad;
+  double exec_time_s;
+  double planning_s_per_action;  // < 0: not reported
+};
+const std::map<std::string, PaperRow> kPaper = {{"precomputed", {1487, 632, -1}},
+                                                {"single_goal", {1480, 629, 0.567}},
+                                                {"multi_goal", {768, 500, 2.65}}};
+
+double Median(std::vector<double> values) {
+  if (values.empty()) return 0.0;
+  std::sort(values.begin(), values.end());
+  const size_t n = values.size();
+  return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
+}
+
+double Mean(const std::vector<double>& values) {
+  return values.empty() ? 0.0 : std::accumulate(values.begin(), values.end(), 0.0) / static_cast<double>(values.size());
+}
+
+double Stdev(const std::vector<double>& values) {
+  if (values.size() < 2) return 0.0;
+  const double mean = Mean(values);
+  double sum = 0.0;
+  for (double v : values) sum += (v - mean) * (v - mean);
+  return std::sqrt(sum / static_cast<double>(values.size() - 1));
+}
+
+std::string Number(double value, int decimals = 3) {
+  std::ostringstream out;
+  out.setf(std::ios::fixed);
+  out.precision(decimals);
+  out << value;
+  return out.str();
+}
+
+struct TaskRef {
+  std::string slot;
+  std::string colour;
+  double start_s = 0.0;
+  double end_s = 0.0;
+};
+
+// The cell: robot, IK, the allowed-collision matrix (computed once; it depends on the fixtures only).
+struct Cell {
+  robot::RobotModel robot;
+  std::shared_ptr<const robot::InverseKinematics> ik;
+  collision::AllowedCollisionMatrix acm;
+  model::Scene initial;
+};
+
+const model::Slot& SlotOf(const model::Scene& scene, const std::string& label) {
+  for (const auto& slot : scene.slots) {
+    if (slot.label == label) return slot;
+  }
+  throw std::runtime_error("no slot " + label);
+}
+
+void Place(model::Scene& scene, const std::string& object_id, const std::string& slot_label) {
+  const model::Slot& slot = SlotOf(scene, slot_label);
+  for (auto& object : scene.objects) {
+    if (object.id != object_id) continue;
+    object.state = model::ObjectState::kPlaced;
+    object.slot_label = slot_label;
+    object.pose = slot.pose;
+  }
+}
+
+// The human's move: the free cube of the colour nearest to the human into the slot.
+void HumanDoes(model::Scene& scene, const TaskRef& task) {
+  const Eigen::Vector3d human = model::ToIsometry(scene.human.pose).translation();
+  const model::Object* nearest = nullptr;
+  double best = 1e9;
+  for (const auto& object : scene.objects) {
+    if (object.state != model::ObjectState::kFree || object.tags.at("color") != task.colour) continue;
+    const double d = (model::ToIsometry(object.pose).translation() - human).norm();
+    if (d < best) {
+      best = d;
+      nearest = &object;
+    }
+  }
+  if (nearest == nullptr) throw std::runtime_error("no free " + task.colour + " cube for the human");
+  Place(scene, nearest->id, task.slot);
+}
+
+action::ActionModel Action() {
+  action::PickAndPlaceOptions o;
+  if (const char* offset = std::getenv("TANDEM_BENCH_OFFSET")) o.approach_offset_m = std::atof(offset);
+  return action::PickAndPlace(o);
+}
+
+struct Setting {
+  std::string name;
+  action::ActionStrategy strategy = action::ActionStrategy::kMultiGoal;
+  double budget_s = 1.0;
+  bool converge = true;
+  int max_goals = 100;
+};
+
+action::ActionPlanningOptions OptionsOf(const Setting& setting, std::uint64_t seed) {
+  action::ActionPlanningOptions options;
+  options.strategy = setting.strategy;
+  options.movement.time_budget_s = setting.budget_s;
+  options.movement.seed = seed;
+  options.movement.max_goals = setting.max_goals;
+  if (!setting.converge) options.movement.convergence_fraction = 0.0;
+  options.goals.turn_copies = robot::TurnCopies::kNearest;  // as the server plans
+  return options;
+}
+
+struct TaskResult {
+  bool ok = false;
+  std::string error;
+  double cost_rad = 0.0;
+  double duration_s = 0.0;
+  double planning_s = 0.0;
+  std::map<std::string, int> sources;
+};
+
+TaskResult ResultOf(const absl::StatusOr<action::ActionPlan>& plan) {
+  TaskResult result;
+  if (!plan.ok()) {
+    result.error = std::string(plan.status().message());
+    return result;
+  }
+  result.ok = true;
+  result.cost_rad = plan->cost_rad;
+  result.duration_s = plan->duration_s;
+  result.planning_s = plan->planning_time_s;
+  for (const auto& m : plan->movements) {
+    if (!m.trajectory.samples.empty()) ++result.sources[std::string(action::ToString(m.source))];
+  }
+  return result;
+}
+
+struct Paired {
+  std::vector<double> multi, single, lookahead;  // per task, from identical states
+};
+
+struct RunResult {
+  std::vector<TaskResult> tasks;
+  double distance_rad = 0.0;
+  double exec_time_s = 0.0;
+  int failures = 0;
+  int waits = 0;  // tasks planned again once the human's reaching arm was out of the way
+};
+
+// One execution of the robot's tasks in order. `paired` (optional) also plans single-goal and look-ahead
+// from each state, not executed.
+RunResult Execute(const Cell& cell, const std::vector<TaskRef>& robot_tasks, const std::vector<TaskRef>& human_tasks,
+                  const Setting& setting, std::uint64_t seed, action::PathCache* cache, Paired* paired,
+                  size_t task_limit = kRobotTasks) {
+  model::Scene scene = cell.initial;
+  std::vector<double> q = scene.robot.positions;
+  std::vector<bool> human_done(human_tasks.size(), false);
+  RunResult run;
+  for (size_t t = 0; t < robot_tasks.size() && t < task_limit; ++t) {
+    const TaskRef& task = robot_tasks[t];
+    for (size_t h = 0; h < human_tasks.size(); ++h) {
+      if (!human_done[h] && human_tasks[h].end_s <= task.start_s) {
+        HumanDoes(scene, human_tasks[h]);
+        human_done[h] = true;
+      }
+    }
+    // The human's task meanwhile: the one running at the robot task's start, else the next to start.
+    const TaskRef* concurrent = nullptr;
+    for (size_t h = 0; h < human_tasks.size(); ++h) {
+      if (human_done[h]) continue;
+      if (concurrent == nullptr || human_tasks[h].start_s < concurrent->start_s) concurrent = &human_tasks[h];
+    }
+    action::ActionPlanningOptions options = OptionsOf(setting, seed * 1000 + t);
+    auto world = collision::CollisionWorld::Create(cell.robot, scene, cell.acm);
+    if (!world.ok()) throw std::runtime_error(std::string(world.status().message()));
+    if (concurrent) {
+      // The human's arm stops short of the robot where it stands (e.g. still over the slot it just filled).
+      collision::CollisionChecker checker(*world);
+      const Eigen::Vector3d point = model::ToIsometry(SlotOf(scene, concurrent->slot).pose).translation();
+      options.human = action::HumanPostureClearOf(scene.human, action::ReachFor(scene.human, point), checker, q);
+    } else {
+      options.human = action::HumanPosture(scene.human);
+    }
+    options.path_cache = cache;
+    action::ObjectSelector selector;
+    selector.tags = {{"color", task.colour}};
+    const auto started = std::chrono::steady_clock::now();
+    auto plan = action::PlanAction(scene, *world, *cell.ik, Action(), selector, task.slot, q, options);
+    double failed_attempt_s = 0.0;
+    if (!plan.ok() && concurrent) {
+      // The human's arm is where the robot must go: the robot waits for it to withdraw, then plans again.
+      failed_attempt_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+      ++run.waits;
+      std::cerr << setting.name << " seed " << seed << " task " << task.slot << " waits for the human: " << plan.status() << "\n";
+      options.human = action::HumanPosture(scene.human);
+      plan = action::PlanAction(scene, *world, *cell.ik, Action(), selector, task.slot, q, options);
+    }
+    if (paired) {
+      auto single_options = options;
+      single_options.strategy = action::ActionStrategy::kSingleGoal;
+      auto lookahead_options = options;
+      lookahead_options.strategy = action::ActionStrategy::kLookahead;
+      const auto single = action::PlanAction(scene, *world, *cell.ik, Action(), selector, task.slot, q, single_options);
+      const auto look = action::PlanAction(scene, *world, *cell.ik, Action(), selector, task.slot, q, lookahead_options);
+      const double nan = std::nan("");
+      paired->multi.push_back(plan.ok() ? plan->cost_rad : nan);
+      paired->single.push_back(single.ok() ? single->cost_rad : nan);
+      paired->lookahead.push_back(look.ok() ? look->cost_rad : nan);
+    }
+    TaskResult result = ResultOf(plan);
+    if (plan.ok() && std::getenv("TANDEM_BENCH_DEBUG")) {
+      std::cerr << "  " << setting.name << " " << task.slot << " " << plan->object_id << " g" << plan->grasp_index << ":";
+      for (const auto& m : plan->movements) {
+        if (!m.trajectory.samples.empty()) std::cerr << " " << m.name << "=" << Number(m.cost_rad, 2) << "/" << m.goal_count;
+      }
+      std::cerr << " total " << Number(plan->cost_rad, 2) << " plan " << Number(plan->planning_time_s, 2) << " s\n";
+    }
+    result.planning_s += failed_attempt_s;  // the attempt before the wait was planning time too
+    if (plan.ok()) {
+      run.distance_rad += plan->cost_rad;
+      run.exec_time_s += plan->duration_s;
+      q = plan->movements.back().goal;
+      Place(scene, plan->object_id, task.slot);
+    } else {
+      ++run.failures;
+      std::cerr << setting.name << " seed " << seed << " task " << task.slot << ": " << plan.status() << "\n";
+      if (std::getenv("TANDEM_BENCH_DEBUG")) {
+        collision::CollisionChecker checker(*world);
+        (void)checker.SetHumanCapsules(options.human);
+        for (const auto& c : checker.Contacts(q)) std::cerr << "   contact " << c.robot.name << " - " << collision::ToString(c.other.kind) << ":" << c.other.name << " depth " << c.penetration_depth << "\n";
+      }
+    }
+    run.tasks.push_back(std::move(result));
+  }
+  return run;
+}
+
+struct StrategySummary {
+  std::vector<double> distance, exec_time, planning_per_action;
+  int failures = 0;
+  int waits = 0;
+  int runs = 0;
+  std::map<std::string, int> sources;
+};
+
+StrategySummary Summarize(const std::vector<RunResult>& runs) {
+  StrategySummary summary;
+  for (const RunResult& run : runs) {
+    ++summary.runs;
+    summary.distance.push_back(run.distance_rad);
+    summary.exec_time.push_back(run.exec_time_s);
+    summary.failures += run.failures;
+    summary.waits += run.waits;
+    for (const TaskResult& task : run.tasks) {
+      if (!task.ok) continue;
+      summary.planning_per_action.push_back(task.planning_s);
+      for (const auto& [source, count] : task.sources) summary.sources[source] += count;
+    }
+  }
+  return summary;
+}
+
+std::string StatJson(const std::vector<double>& values) {
+  return "{\"mean\": " + Number(Mean(values), 4) + ", \"std\": " + Number(Stdev(values), 4) + "}";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string data_dir = "data";
+  std::string out_file = "bench/results/action_planning.json";
+  std::string markdown_file = "bench/results/action_planning.md";
+  bool quick = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "--data" && i + 1 < argc) data_dir = argv[++i];
+    else if (arg == "--out" && i + 1 < argc) out_file = argv[++i];
+    else if (arg == "--markdown" && i + 1 < argc) markdown_file = argv[++i];
+    else if (arg == "--quick") quick = true;
+    else {
+      std::cerr << "usage: action_planning_bench --data DIR --out FILE.json --markdown FILE.md [--quick]\n";
+      return 2;
+    }
+  }
+  const int runs = quick ? 3 : 20;
+  const int paired_runs = quick ? 1 : 5;
+  const double reference_budget_s = quick ? 2.0 : 10.0;
+  const int sweep_tasks = quick ? 3 : 5;
+  const int sweep_seeds = quick ? 1 : 3;
+
+  auto robot = robot::RobotModel::FromUrdfFile(data_dir + "/robot/ur5_track.urdf");
+  if (!robot.ok()) {
+    std::cerr << robot.status() << "\n";
+    return 1;
+  }
+  std::ifstream in(data_dir + "/scenes/mosaic-50.json");
+  std::stringstream text;
+  text << in.rdbuf();
+  v1::Scene proto;
+  if (!google::protobuf::util::JsonStringToMessage(text.str(), &proto).ok()) {
+    std::cerr << "cannot read mosaic-50\n";
+    return 1;
+  }
+  auto parsed = server::FromProto(proto);
+  if (!parsed.ok()) {
+    std::cerr << parsed.status() << "\n";
+    return 1;
+  }
+  const model::Scene scene = *parsed;
+  auto acm = collision::ComputeAllowedCollisionMatrix(*robot, scene, {2000, 1});
+  if (!acm.ok()) {
+    std::cerr << acm.status() << "\n";
+    return 1;
+  }
+  Cell cell{*robot, std::make_shared<const robot::InverseKinematics>(*robot), *acm, scene};
+
+  // The fixed feasible task plan.
+  process::MosaicModelOptions model_options;
+  model_options.robot_duration = process::RobotJointMotionDuration(cell.ik, scene);
+  model_options.human_duration = process::HumanReachDuration(scene.human);
+  auto model = process::BuildMosaicModel(scene, model_options);
+  if (!model.ok()) {
+    std::cerr << model.status() << "\n";
+    return 1;
+  }
+  std::vector<TaskRef> robot_tasks, human_tasks;
+  std::uint64_t plan_seed = 0;
+  double plan_makespan = 0.0;
+  for (std::uint64_t seed = 1; seed <= 200 && plan_seed == 0; ++seed) {
+    timeline::Termination termination;
+    termination.deadline = std::chrono::steady_clock::now() + std::chrono::seconds(2);
+    auto planned = process::PlanProcess(*model, {process::ProcessStrategy::kFeasible, seed, 0.0}, termination);
+    if (!planned.ok()) continue;
+    std::vector<TaskRef> robot_side, human_side;
+    for (const auto& timeline : planned->plan.timelines) {
+      if (timeline.worker_id.empty()) continue;
+      for (const auto& token : timeline.tokens) {
+        if (token.value.rfind("PickPlace_", 0) != 0) continue;
+        TaskRef ref{token.value.substr(10), "", token.expected_start_s, token.expected_end_s};
+        ref.colour = SlotOf(scene, ref.slot).required_tags.at("color");
+        (timeline.worker_id == "robot" ? robot_side : human_side).push_back(ref);
+      }
+    }
+    if (static_cast<int>(robot_side.size()) != kRobotTasks) continue;
+    plan_seed = seed;
+    plan_makespan = planned->plan.makespan_s;
+    robot_tasks = robot_side;
+    human_tasks = human_side;
+  }
+  if (plan_seed == 0) {
+    std::cerr << "no feasible plan with " << kRobotTasks << " robot tasks in seeds 1..200\n";
+    return 1;
+  }
+  const auto by_start = [](const TaskRef& a, const TaskRef& b) { return a.start_s < b.start_s; };
+  std::sort(robot_tasks.begin(), robot_tasks.end(), by_start);
+  std::sort(human_tasks.begin(), human_tasks.end(), by_start);
+  std::cerr << "task plan: FEASIBLE seed " << plan_seed << ", " << robot_tasks.size() << " robot / " << human_tasks.size()
+            << " human tasks, expected makespan " << plan_makespan << " s\n";
+
+  const std::vector<Setting> settings = {{"multi_goal", action::ActionStrategy::kMultiGoal},
+                                         {"single_goal", action::ActionStrategy::kSingleGoal},
+                                         {"precomputed", action::ActionStrategy::kPrecomputed},
+                                         {"lookahead", action::ActionStrategy::kLookahead}};
+  std::map<std::string, StrategySummary> summaries;
+  Paired paired;
+  double offline_s = 0.0;
+  action::PathCacheStatistics cache_statistics;
+  for (const Setting& setting : settings) {
+    std::vector<RunResult> results;
+    std::unique_ptr<action::PathCache> cache;
+    if (setting.strategy == action::ActionStrategy::kPrecomputed) {
+      // The offline phase: one run on the scene before the first task fills the cache.
+      auto world = collision::CollisionWorld::Create(cell.robot, cell.initial, cell.acm);
+      cache = std::make_unique<action::PathCache>(*world);
+      Execute(cell, robot_tasks, human_tasks, setting, 1, cache.get(), nullptr);
+      offline_s = cache->statistics().offline_planning_time_s;
+    }
+    for (int r = 1; r <= runs; ++r) {
+      Paired* pairing = setting.strategy == action::ActionStrategy::kMultiGoal && r <= paired_runs ? &paired : nullptr;
+      results.push_back(Execute(cell, robot_tasks, human_tasks, setting, r, cache.get(), pairing));
+      std::cerr << setting.name << " run " << r << ": " << results.back().distance_rad << " rad, "
+                << results.back().exec_time_s << " s\n";
+    }
+    if (cache) cache_statistics = cache->statistics();
+    summaries[setting.name] = Summarize(results);
+  }
+  const Setting reference_setting{"reference", action::ActionStrategy::kMultiGoal, reference_budget_s, false};
+  const RunResult reference = Execute(cell, robot_tasks, human_tasks, reference_setting, 1, nullptr, nullptr);
+  std::cerr << "reference: " << reference.distance_rad << " rad\n";
+
+  // Planning time and cost against the goal-set size.
+  const std::vector<int> sizes = {1, 2, 5, 10, 20, 50, 100, 200};
+  std::vector<std::pair<double, double>> sweep;  // (median planning s per action, mean cost rad per action)
+  for (int size : sizes) {
+    Setting setting{"sweep", action::ActionStrategy::kMultiGoal};
+    setting.max_goals = size;
+    std::vector<double> times, costs;
+    for (int s = 1; s <= sweep_seeds; ++s) {
+      const RunResult run = Execute(cell, robot_tasks, human_tasks, setting, s, nullptr, nullptr, sweep_tasks);
+      for (const TaskResult& task : run.tasks) {
+        if (!task.ok) continue;
+        times.push_back(task.planning_s);
+        costs.push_back(task.cost_rad);
+      }
+    }
+    sweep.push_back({Median(times), Mean(costs)});
+    std::cerr << "goal set " << size << ": " << sweep.back().first << " s, " << sweep.back().second << " rad\n";
+  }
+
+  // Paired comparisons on identical problems.
+  int single_better = 0, lookahead_worse = 0, compared = 0;
+  std::vector<double> single_ratio, lookahead_ratio;
+  for (size_t i = 0; i < paired.multi.size(); ++i) {
+    if (std::isnan(paired.multi[i]) || std::isnan(paired.single[i]) || std::isnan(paired.lookahead[i])) continue;
+    ++compared;
+    if (paired.multi[i] > paired.single[i] * 1.05) ++single_better;
+    if (paired.lookahead[i] > paired.multi[i] * 1.05) ++lookahead_worse;
+    single_ratio.push_back(paired.multi[i] / paired.single[i]);
+    lookahead_ratio.push_back(paired.lookahead[i] / paired.multi[i]);
+  }
+
+  // JSON.
+  std::ostringstream json;
+  json << "{\n  \"benchmark\": \"action_planning\",\n  \"quick\": " << (quick ? "true" : "false") << ",\n  \"runs\": " << runs
+       << ",\n  \"task_plan\": {\"strategy\": \"feasible\", \"seed\": " << plan_seed << ", \"robot_tasks\": " << robot_tasks.size()
+       << ", \"human_tasks\": " << human_tasks.size() << ", \"expected_makespan_s\": " << Number(plan_makespan, 2)
+       << "},\n  \"budget_per_movement_s\": 1.0,\n  \"strategies\": {";
+  bool first = true;
+  for (const Setting& setting : settings) {
+    const StrategySummary& s = summaries[setting.name];
+    json << (first ? "" : ",") << "\n    \"" << setting.name << "\": {\"distance_rad\": " << StatJson(s.distance)
+         << ", \"exec_time_s\": " << StatJson(s.exec_time) << ", \"planning_time_s_per_action\": {\"median\": "
+         << Number(Median(s.planning_per_action), 4) << ", \"mean\": " << Number(Mean(s.planning_per_action), 4)
+         << "}, \"failed_tasks\": " << s.failures << ", \"waits_for_human\": " << s.waits << ", \"path_sources\": {";
+    bool first_source = true;
+    for (const auto& [source, count] : s.sources) {
+      json << (first_source ? "" : ", ") << "\"" << source << "\": " << count;
+      first_source = false;
+    }
+    json << "}";
+    if (setting.strategy == action::ActionStrategy::kPrecomputed) {
+      json << ", \"offline_planning_time_s\": " << Number(offline_s, 2) << ", \"cached_paths\": " << cache_statistics.paths;
+    }
+    json << "}";
+    first = false;
+  }
+  json << ",\n    \"reference\": {\"distance_rad\": {\"mean\": " << Number(reference.distance_rad, 4)
+       << ", \"std\": 0}, \"exec_time_s\": {\"mean\": " << Number(reference.exec_time_s, 4)
+       << ", \"std\": 0}, \"budget_per_movement_s\": " << reference_budget_s << ", \"failed_tasks\": " << reference.failures
+       << "}\n  },\n  \"paired\": {\"tasks\": " << compared << ", \"multi_over_single_cost_ratio_mean\": "
+       << Number(Mean(single_ratio), 4) << ", \"tasks_multi_worse_than_single_by_5pct\": " << single_better
+       << ", \"lookahead_over_multi_cost_ratio_mean\": " << Number(Mean(lookahead_ratio), 4)
+       << ", \"tasks_lookahead_worse_than_multi_by_5pct\": " << lookahead_worse << "},\n  \"goal_set_size\": [";
+  for (size_t i = 0; i < sizes.size(); ++i) {
+    json << (i ? ", " : "") << "{\"goals\": " << sizes[i] << ", \"planning_time_s_per_action_median\": "
+         << Number(sweep[i].first, 4) << ", \"cost_rad_per_action_mean\": " << Number(sweep[i].second, 4) << "}";
+  }
+  json << "],\n  \"paper\": {";
+  first = true;
+  for (const auto& [name, row] : kPaper) {
+    json << (first ? "" : ", ") << "\"" << name << "\": {\"distance_rad\": " << row.distance_rad
+         << ", \"exec_time_s\": " << row.exec_time_s;
+    if (row.planning_s_per_action >= 0) json << ", \"planning_time_s_per_action\": " << row.planning_s_per_action;
+    json << "}";
+    first = false;
+  }
+  json << "}\n}\n";
+
+  // Markdown.
+  std::ostringstream md;
+  md << "Experiment 2 on mosaic-50: " << robot_tasks.size() << " robot tasks of the FEASIBLE plan (seed " << plan_seed
+     << "), " << runs << " runs per strategy, 1 s budget per movement, human reaching for its concurrent task.\n\n";
+  md << "| strategy | distance (rad) | exec time (s) | planning / action, median (s) | mean (s) | failed tasks | waits for the human | paper distance | paper exec | paper planning |\n";
+  md << "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  for (const Setting& setting : settings) {
+    const StrategySummary& s = summaries[setting.name];
+    const auto paper = kPaper.find(setting.name);
+    md << "| " << setting.name << " | " << Number(Mean(s.distance), 1) << " ± " << Number(Stdev(s.distance), 1) << " | "
+       << Number(Mean(s.exec_time), 1) << " ± " << Number(Stdev(s.exec_time), 1) << " | "
+       << Number(Median(s.planning_per_action), 3) << " | " << Number(Mean(s.planning_per_action), 3) << " | "
+       << s.failures << " | " << s.waits << " | ";
+    if (paper != kPaper.end()) {
+      md << paper->second.distance_rad << " | " << paper->second.exec_time_s << " | "
+         << (paper->second.planning_s_per_action >= 0 ? Number(paper->second.planning_s_per_action, 3) : "-") << " |\n";
+    } else {
+      md << "- | - | - |\n";
+    }
+  }
+  md << "| reference (" << reference_budget_s << " s / movement, 1 run) | " << Number(reference.distance_rad, 1) << " | "
+     << Number(reference.exec_time_s, 1) << " | - | - | " << reference.failures << " | " << reference.waits << " | - | - | - |\n\n";
+  const double multi = Mean(summaries["multi_goal"].distance);
+  const auto change = [&](const std::string& name) {
+    return Number(100.0 * (multi / Mean(summaries[name].distance) - 1.0), 1) + " %";
+  };
+  md << "Multi-goal distance against single-goal " << change("single_goal") << ", against pre-computed "
+     << change("precomputed") << " (paper: -48 %); against the reference "
+     << Number(100.0 * (multi / reference.distance_rad - 1.0), 1) << " %. Look-ahead against greedy multi-goal: "
+     << Number(100.0 * (Mean(summaries["lookahead"].distance) / multi - 1.0), 1) << " %.\n\n";
+  md << "Paired, on " << compared << " identical problems: multi/single cost ratio " << Number(Mean(single_ratio), 3)
+     << " (multi worse by > 5 % on " << single_better << "), look-ahead/multi " << Number(Mean(lookahead_ratio), 3)
+     << " (look-ahead worse by > 5 % on " << lookahead_worse << ").\n\n";
+  md << "Pre-computed: offline phase " << Number(offline_s, 1) << " s for " << cache_statistics.paths << " paths; path sources";
+  for (const auto& [source, count] : summaries["precomputed"].sources) md << " " << source << " " << count;
+  md << ".\n\n| goals per movement | planning / action, median (s) | cost / action, mean (rad) |\n|---:|---:|---:|\n";
+  for (size_t i = 0; i < sizes.size(); ++i) {
+    md << "| " << sizes[i] << " | " << Number(sweep[i].first, 3) << " | " << Number(sweep[i].second, 2) << " |\n";
+  }
+
+  std::ofstream(out_file) << json.str();
+  std::ofstream(markdown_file) << md.str();
+  return 0;
+}
