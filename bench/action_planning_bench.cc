@@ -40,6 +40,7 @@
 #include <optional>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/action/action_planner.h"
@@ -264,6 +265,16 @@ RunResult Execute(const Cell& cell, const std::vector<TaskRef>& robot_tasks, con
       const auto single = action::PlanAction(scene, *world, *cell.ik, Action(), selector, task.slot, q, single_options);
       const auto look = action::PlanAction(scene, *world, *cell.ik, Action(), selector, task.slot, q, lookahead_options);
       const double nan = std::nan("");
+      if (std::getenv("TANDEM_BENCH_DEBUG")) {
+        for (const absl::StatusOr<action::ActionPlan>* p : {&std::as_const(plan), &single, &look}) {
+          if (!p->ok()) continue;
+          std::cerr << "   paired " << task.slot << " " << (*p)->object_id << " g" << (*p)->grasp_index << ":";
+          for (const auto& m : (*p)->movements) {
+            if (!m.trajectory.samples.empty()) std::cerr << " " << m.name << "=" << Number(m.cost_rad, 2);
+          }
+          std::cerr << " total " << Number((*p)->cost_rad, 2) << "\n";
+        }
+      }
       paired->multi.push_back(plan.ok() ? plan->cost_rad : nan);
       paired->single.push_back(single.ok() ? single->cost_rad : nan);
       paired->lookahead.push_back(look.ok() ? look->cost_rad : nan);
@@ -560,7 +571,7 @@ int main(int argc, char** argv) {
   md << "Paired, on " << compared << " identical problems: multi/single cost ratio " << Number(Mean(single_ratio), 3)
      << " (multi worse by > 5 % on " << single_better << "), look-ahead/multi " << Number(Mean(lookahead_ratio), 3)
      << " (look-ahead worse by > 5 % on " << lookahead_worse << ").\n\n";
-  md << "Pre-computed: offline phase " << Number(offline_s, 1) << " s for " << cache_statistics.paths << " paths; path sources";
+  md << "Pre-computed: offline phase " << Number(offline_s, 2) << " s for " << cache_statistics.paths << " paths; path sources";
   for (const auto& [source, count] : summaries["precomputed"].sources) md << " " << source << " " << count;
   md << ".\n\n| goals per movement | planning / action, median (s) | cost / action, mean (rad) |\n|---:|---:|---:|\n";
   for (size_t i = 0; i < sizes.size(); ++i) {

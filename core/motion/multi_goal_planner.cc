@@ -293,6 +293,108 @@ class CostConvergence {
   unsigned reference_iteration_ = 0;
 };
 
+// One InformedRRT* search from `start` to the goals `searched` (a subset of the kept goals, sorted by
+// bound), in the box spanned by them and the start. The shortcut path when one was found.
+struct Search {
+  MovementStatus status = MovementStatus::kNoSolution;
+  std::vector<std::vector<double>> waypoints;
+  int goal_index = -1;
+  double cost = std::numeric_limits<double>::infinity();
+  int iterations = 0;
+};
+
+Search SearchGoals(const JointSpace& space, collision::CollisionChecker& checker, std::span<const double> start,
+                   const std::vector<std::vector<double>>& goals, const std::vector<KeptGoal>& searched,
+                   const MovementPlanningOptions& options, const collision::MotionValidatorOptions& validator_options,
+                   Clock::time_point deadline) {
+  Search search;
+  auto state_space = std::make_shared<ob::RealVectorStateSpace>(space.size());
+  ob::RealVectorBounds bounds(space.size());
+  for (int i = 0; i < space.size(); ++i) {
+    double low = start[i], high = start[i];
+    for (const KeptGoal& goal : searched) {
+      low = std::min(low, goals[goal.index][i]);
+      high = std::max(high, goals[goal.index][i]);
+    }
+    const double margin = options.search_margin / space.weights[i];
+    bounds.setLow(i, std::max(space.lower[i], low - margin) * space.weights[i]);
+    bounds.setHigh(i, std::min(space.upper[i], high + margin) * space.weights[i]);
+  }
+  state_space->setBounds(bounds);
+  auto si = std::make_shared<ob::SpaceInformation>(state_space);
+  si->setStateValidityChecker(std::make_shared<CheckerValidity>(si, space, checker));
+  si->setMotionValidator(std::make_shared<CollisionMotionValidator>(si, space, checker, validator_options));
+
+  auto pdef = std::make_shared<ob::ProblemDefinition>(si);
+  ob::ScopedState<> state(state_space);
+  space.ToState(start, state.get());
+  pdef->addStartState(state);
+  auto goal_states = std::make_shared<ob::GoalStates>(si);
+  for (const KeptGoal& goal : searched) {
+    space.ToState(goals[goal.index], state.get());
+    goal_states->addState(state);
+  }
+  pdef->setGoal(goal_states);
+  auto objective = std::make_shared<ob::PathLengthOptimizationObjective>(si);
+  // No path to the nearest goal is shorter than its straight line, so within the fraction of it no path
+  // can improve by more than the fraction: stop there instead of running to the budget.
+  objective->setCostThreshold(ob::Cost(searched.front().lower_bound * (1.0 + options.convergence_fraction)));
+  pdef->setOptimizationObjective(objective);
+
+  std::shared_ptr<SeededInformedRrtStar> planner;
+  std::unique_ptr<og::PathSimplifier> simplifier;
+  {
+    const std::lock_guard<std::mutex> lock(SeedMutex());
+    RestartOmplSeeds(options.seed);
+    si->setup();
+    planner = std::make_shared<SeededInformedRrtStar>(si);
+    if (options.range > 0) planner->setRange(options.range);
+    planner->setProblemDefinition(pdef);
+    planner->setup();
+    planner->AllocateSamplers();
+    simplifier = std::make_unique<og::PathSimplifier>(si);
+  }
+
+  bool timed_out = false;
+  bool cancelled = false;
+  CostConvergence converged(*planner, options.convergence_fraction, options.convergence_iterations);
+  const ob::PlannerTerminationCondition ptc = ob::plannerOrTerminationCondition(
+      ob::plannerOrTerminationCondition(
+          ob::PlannerTerminationCondition([&] { return timed_out = timed_out || Clock::now() >= deadline; }),
+          ob::PlannerTerminationCondition([&] {
+            return cancelled = cancelled || (options.cancelled && options.cancelled());
+          })),
+      ob::PlannerTerminationCondition([&] { return converged(); }));
+  const ob::PlannerStatus solved = planner->solve(ptc);
+  search.iterations = static_cast<int>(planner->numIterations());
+  if (cancelled) {
+    search.status = MovementStatus::kCancelled;
+    return search;
+  }
+  if (solved != ob::PlannerStatus::EXACT_SOLUTION || !pdef->hasExactSolution()) {
+    search.status = timed_out ? MovementStatus::kTimeout : MovementStatus::kNoSolution;
+    return search;
+  }
+
+  og::PathGeometric path(*pdef->getSolutionPath()->as<og::PathGeometric>());
+  std::vector<double> end(space.weights.size());
+  space.FromState(path.getStates().back(), end);
+  const int reached = ReachedGoal(space, searched, goals, end);
+  std::vector<std::vector<double>> raw = ToWaypoints(space, path, start, goals[reached]);
+  if (options.simplify) {
+    simplifier->reduceVertices(path);
+    simplifier->shortcutPath(path);
+    std::vector<std::vector<double>> simplified = ToWaypoints(space, path, start, goals[reached]);
+    if (AllSegmentsValid(space, checker, validator_options, simplified)) raw = std::move(simplified);
+  }
+  if (!AllSegmentsValid(space, checker, validator_options, raw)) return search;  // kNoSolution
+  search.status = MovementStatus::kExactSolution;
+  search.goal_index = reached;
+  search.cost = PathCost(space, raw);
+  search.waypoints = std::move(raw);
+  return search;
+}
+
 }  // namespace
 
 std::string_view ToString(MovementStatus status) {
@@ -334,104 +436,73 @@ absl::StatusOr<MovementResult> PlanToGoalSet(collision::CollisionChecker& checke
   }
   const collision::MotionValidatorOptions validator_options{.resolution = options.resolution,
                                                             .prismatic_weight = options.prismatic_weight};
-  // A free straight segment to a goal costs exactly that goal's lower bound, and every other goal's bound
-  // is at least as large (kept is sorted by bound): the first free one, in bound order, is optimal. This
-  // settles the short approach and retreat moves at once, which RRT* would only find by sampling a
-  // narrow passage (the fingers between neighbouring cubes).
+  // A free straight segment to a goal costs exactly that goal's lower bound. For the first goal in bound
+  // order that is optimal: no path to any goal is shorter. For a later one it is only an upper bound: a
+  // detour to a nearer goal whose own segment is blocked may still be shorter, so RRT* then searches the
+  // goals whose bound can beat it and the direct path stands unless it finds better. This settles the
+  // short approach and retreat moves at once, which RRT* would only find by sampling a narrow passage (the
+  // fingers between neighbouring cubes).
+  std::optional<KeptGoal> direct_goal;
   {
     collision::MotionValidator direct(checker, validator_options);
     for (const KeptGoal& goal : kept) {
       if (Clock::now() >= deadline || (options.cancelled && options.cancelled())) break;
       if (direct.Check(start, goals[goal.index]).valid) {
-        result.waypoints = {std::vector<double>(start.begin(), start.end()), goals[goal.index]};
-        result.goal_index = goal.index;
-        result.cost = goal.lower_bound;
-        return finish(MovementStatus::kExactSolution);
+        direct_goal = goal;
+        break;
       }
     }
   }
+  const auto direct_result = [&] {
+    result.waypoints = {std::vector<double>(start.begin(), start.end()), goals[direct_goal->index]};
+    result.goal_index = direct_goal->index;
+    result.cost = direct_goal->lower_bound;
+    return finish(MovementStatus::kExactSolution);
+  };
+  std::vector<KeptGoal> searched = kept;
+  if (direct_goal) {
+    // Only a goal whose bound beats the direct path by more than the convergence fraction is worth a search.
+    std::erase_if(searched, [&](const KeptGoal& g) {
+      return g.lower_bound >= direct_goal->lower_bound * (1.0 - options.convergence_fraction);
+    });
+    if (searched.empty()) return direct_result();
+  }
 
-  auto state_space = std::make_shared<ob::RealVectorStateSpace>(space.size());
-  ob::RealVectorBounds bounds(space.size());
-  for (int i = 0; i < space.size(); ++i) {
-    double low = start[i], high = start[i];
-    for (const KeptGoal& goal : kept) {
-      low = std::min(low, goals[goal.index][i]);
-      high = std::max(high, goals[goal.index][i]);
+  // The search runs in two bands of the bound: first the goals within search_margin of the nearest one's
+  // bound, in a box around them that stays small and so is sampled densely (what makes single-goal RRT*
+  // quick); then, with the time left, every goal whose bound can still beat the best path found, at once.
+  // One search over all goals spreads its samples over the span of every goal, and before its first
+  // solution (when informed sampling starts) that can miss a detour to the nearest goal that the small box
+  // finds: multi-goal then did worse than single-goal.
+  std::optional<Search> best;
+  if (direct_goal) {
+    best = Search{MovementStatus::kExactSolution, {}, direct_goal->index, direct_goal->lower_bound, 0};
+  }
+  MovementStatus last_status = MovementStatus::kNoSolution;
+  const double near_band = searched.front().lower_bound + options.search_margin;
+  std::vector<KeptGoal> near, far;
+  for (const KeptGoal& goal : searched) (goal.lower_bound <= near_band ? near : far).push_back(goal);
+  for (std::vector<KeptGoal>* band : {&near, &far}) {
+    if (best) {
+      const double beat = best->cost * (1.0 - options.convergence_fraction);
+      std::erase_if(*band, [&](const KeptGoal& g) { return g.lower_bound >= beat; });
     }
-    const double margin = options.search_margin / space.weights[i];
-    bounds.setLow(i, std::max(space.lower[i], low - margin) * space.weights[i]);
-    bounds.setHigh(i, std::min(space.upper[i], high + margin) * space.weights[i]);
+    if (band->empty()) continue;
+    if (Clock::now() >= deadline) {
+      if (!best) last_status = MovementStatus::kTimeout;
+      continue;
+    }
+    Search found = SearchGoals(space, checker, start, goals, *band, options, validator_options, deadline);
+    result.iterations += found.iterations;
+    if (found.status == MovementStatus::kCancelled) return finish(MovementStatus::kCancelled);
+    last_status = found.status;
+    if (found.status == MovementStatus::kExactSolution && (!best || found.cost < best->cost)) best = std::move(found);
   }
-  state_space->setBounds(bounds);
-  auto si = std::make_shared<ob::SpaceInformation>(state_space);
-  si->setStateValidityChecker(std::make_shared<CheckerValidity>(si, space, checker));
-  si->setMotionValidator(std::make_shared<CollisionMotionValidator>(si, space, checker, validator_options));
-
-  auto pdef = std::make_shared<ob::ProblemDefinition>(si);
-  ob::ScopedState<> state(state_space);
-  space.ToState(start, state.get());
-  pdef->addStartState(state);
-  auto goal_states = std::make_shared<ob::GoalStates>(si);
-  for (const KeptGoal& goal : kept) {
-    space.ToState(goals[goal.index], state.get());
-    goal_states->addState(state);
-  }
-  pdef->setGoal(goal_states);
-  auto objective = std::make_shared<ob::PathLengthOptimizationObjective>(si);
-  // No path to the nearest goal is shorter than its straight line, so within the fraction of it no path
-  // can improve by more than the fraction: stop there instead of running to the budget.
-  objective->setCostThreshold(ob::Cost(kept.front().lower_bound * (1.0 + options.convergence_fraction)));
-  pdef->setOptimizationObjective(objective);
-
-  std::shared_ptr<SeededInformedRrtStar> planner;
-  std::unique_ptr<og::PathSimplifier> simplifier;
-  {
-    const std::lock_guard<std::mutex> lock(SeedMutex());
-    RestartOmplSeeds(options.seed);
-    si->setup();
-    planner = std::make_shared<SeededInformedRrtStar>(si);
-    if (options.range > 0) planner->setRange(options.range);
-    planner->setProblemDefinition(pdef);
-    planner->setup();
-    planner->AllocateSamplers();
-    simplifier = std::make_unique<og::PathSimplifier>(si);
-  }
-
-  bool timed_out = false;
-  bool cancelled = false;
-  CostConvergence converged(*planner, options.convergence_fraction, options.convergence_iterations);
-  const ob::PlannerTerminationCondition ptc = ob::plannerOrTerminationCondition(
-      ob::plannerOrTerminationCondition(
-          ob::PlannerTerminationCondition([&] { return timed_out = timed_out || Clock::now() >= deadline; }),
-          ob::PlannerTerminationCondition([&] {
-            return cancelled = cancelled || (options.cancelled && options.cancelled());
-          })),
-      ob::PlannerTerminationCondition([&] { return converged(); }));
-  const ob::PlannerStatus solved = planner->solve(ptc);
-  result.iterations = static_cast<int>(planner->numIterations());
-  if (cancelled) return finish(MovementStatus::kCancelled);
-  if (solved != ob::PlannerStatus::EXACT_SOLUTION || !pdef->hasExactSolution()) {
-    return finish(timed_out ? MovementStatus::kTimeout : MovementStatus::kNoSolution);
-  }
-
-  og::PathGeometric path(*pdef->getSolutionPath()->as<og::PathGeometric>());
-  std::vector<double> end(space.weights.size());
-  space.FromState(path.getStates().back(), end);
-  result.goal_index = ReachedGoal(space, kept, goals, end);
-  std::vector<std::vector<double>> raw = ToWaypoints(space, path, start, goals[result.goal_index]);
-  if (options.simplify) {
-    simplifier->reduceVertices(path);
-    simplifier->shortcutPath(path);
-    std::vector<std::vector<double>> simplified = ToWaypoints(space, path, start, goals[result.goal_index]);
-    if (AllSegmentsValid(space, checker, validator_options, simplified)) raw = std::move(simplified);
-  }
-  if (!AllSegmentsValid(space, checker, validator_options, raw)) {
-    result.goal_index = -1;
-    return finish(MovementStatus::kNoSolution);
-  }
-  result.waypoints = std::move(raw);
-  result.cost = PathCost(space, result.waypoints);
+  if (!best) return finish(last_status);
+  if (best->waypoints.empty()) return direct_result();
+  result.waypoints = std::move(best->waypoints);
+  result.goal_index = best->goal_index;
+  result.cost = best->cost;
   return finish(MovementStatus::kExactSolution);
 }
 
