@@ -26,6 +26,7 @@
 // the time-parametrized trajectories plus gripper times; planning time per action includes goal generation.
 //
 // Usage: action_planning_bench --data DIR --out FILE.json --markdown FILE.md [--quick]
+// TANDEM_BENCH_DEBUG=1 also prints every plan's movements and the contacts behind a failed start.
 
 #include <google/protobuf/util/json_util.h>
 
@@ -179,6 +180,8 @@ struct TaskResult {
   double duration_s = 0.0;
   double planning_s = 0.0;
   std::map<std::string, int> sources;
+  int moves = 0;
+  int straight_moves = 0;  // paths that are one straight joint-space segment
 };
 
 TaskResult ResultOf(const absl::StatusOr<action::ActionPlan>& plan) {
@@ -192,7 +195,10 @@ TaskResult ResultOf(const absl::StatusOr<action::ActionPlan>& plan) {
   result.duration_s = plan->duration_s;
   result.planning_s = plan->planning_time_s;
   for (const auto& m : plan->movements) {
-    if (!m.trajectory.samples.empty()) ++result.sources[std::string(action::ToString(m.source))];
+    if (m.trajectory.samples.empty()) continue;
+    ++result.sources[std::string(action::ToString(m.source))];
+    ++result.moves;
+    if (m.waypoints == 2) ++result.straight_moves;
   }
   return result;
 }
@@ -312,6 +318,8 @@ struct StrategySummary {
   int failures = 0;
   int waits = 0;
   int runs = 0;
+  int moves = 0;
+  int straight_moves = 0;
   std::map<std::string, int> sources;
 };
 
@@ -326,6 +334,8 @@ StrategySummary Summarize(const std::vector<RunResult>& runs) {
     for (const TaskResult& task : run.tasks) {
       if (!task.ok) continue;
       summary.planning_per_action.push_back(task.planning_s);
+      summary.moves += task.moves;
+      summary.straight_moves += task.straight_moves;
       for (const auto& [source, count] : task.sources) summary.sources[source] += count;
     }
   }
@@ -357,8 +367,8 @@ int main(int argc, char** argv) {
   const int runs = quick ? 3 : 20;
   const int paired_runs = quick ? 1 : 5;
   const double reference_budget_s = quick ? 2.0 : 10.0;
-  const int sweep_tasks = quick ? 3 : 5;
-  const int sweep_seeds = quick ? 1 : 3;
+  const int sweep_tasks = quick ? 5 : kRobotTasks;
+  const int sweep_seeds = quick ? 1 : 2;
 
   auto robot = robot::RobotModel::FromUrdfFile(data_dir + "/robot/ur5_track.urdf");
   if (!robot.ok()) {
@@ -503,7 +513,9 @@ int main(int argc, char** argv) {
     json << (first ? "" : ",") << "\n    \"" << setting.name << "\": {\"distance_rad\": " << StatJson(s.distance)
          << ", \"exec_time_s\": " << StatJson(s.exec_time) << ", \"planning_time_s_per_action\": {\"median\": "
          << Number(Median(s.planning_per_action), 4) << ", \"mean\": " << Number(Mean(s.planning_per_action), 4)
-         << "}, \"failed_tasks\": " << s.failures << ", \"waits_for_human\": " << s.waits << ", \"path_sources\": {";
+         << "}, \"failed_tasks\": " << s.failures << ", \"waits_for_human\": " << s.waits
+         << ", \"straight_segment_movements\": " << Number(s.moves ? double(s.straight_moves) / s.moves : 0.0, 4)
+         << ", \"path_sources\": {";
     bool first_source = true;
     for (const auto& [source, count] : s.sources) {
       json << (first_source ? "" : ", ") << "\"" << source << "\": " << count;
@@ -542,15 +554,16 @@ int main(int argc, char** argv) {
   std::ostringstream md;
   md << "Experiment 2 on mosaic-50: " << robot_tasks.size() << " robot tasks of the FEASIBLE plan (seed " << plan_seed
      << "), " << runs << " runs per strategy, 1 s budget per movement, human reaching for its concurrent task.\n\n";
-  md << "| strategy | distance (rad) | exec time (s) | planning / action, median (s) | mean (s) | failed tasks | waits for the human | paper distance | paper exec | paper planning |\n";
-  md << "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  md << "| strategy | distance (rad) | exec time (s) | planning / action, median (s) | mean (s) | failed tasks | waits for the human | straight-segment movements | paper distance | paper exec | paper planning |\n";
+  md << "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   for (const Setting& setting : settings) {
     const StrategySummary& s = summaries[setting.name];
     const auto paper = kPaper.find(setting.name);
     md << "| " << setting.name << " | " << Number(Mean(s.distance), 1) << " ± " << Number(Stdev(s.distance), 1) << " | "
        << Number(Mean(s.exec_time), 1) << " ± " << Number(Stdev(s.exec_time), 1) << " | "
        << Number(Median(s.planning_per_action), 3) << " | " << Number(Mean(s.planning_per_action), 3) << " | "
-       << s.failures << " | " << s.waits << " | ";
+       << s.failures << " | " << s.waits << " | "
+       << Number(s.moves ? 100.0 * s.straight_moves / s.moves : 0.0, 1) << " % | ";
     if (paper != kPaper.end()) {
       md << paper->second.distance_rad << " | " << paper->second.exec_time_s << " | "
          << (paper->second.planning_s_per_action >= 0 ? Number(paper->second.planning_s_per_action, 3) : "-") << " |\n";
@@ -559,7 +572,8 @@ int main(int argc, char** argv) {
     }
   }
   md << "| reference (" << reference_budget_s << " s / movement, 1 run) | " << Number(reference.distance_rad, 1) << " | "
-     << Number(reference.exec_time_s, 1) << " | - | - | " << reference.failures << " | " << reference.waits << " | - | - | - |\n\n";
+     << Number(reference.exec_time_s, 1) << " | - | - | " << reference.failures << " | " << reference.waits
+     << " | - | - | - | - |\n\n";
   const double multi = Mean(summaries["multi_goal"].distance);
   const auto change = [&](const std::string& name) {
     return Number(100.0 * (multi / Mean(summaries[name].distance) - 1.0), 1) + " %";

@@ -92,8 +92,9 @@ grpc::Status PlannerService::PlanProcess(grpc::ServerContext* context, const v1:
   }
   if (request->has_mosaic() && request->mosaic().use_action_planner_durations()) {
     return {grpc::StatusCode::UNIMPLEMENTED,
-            "mosaic.use_action_planner_durations needs PlanAction, which is not built yet; leave it false for "
-            "durations from the robot's joint motion"};
+            "mosaic.use_action_planner_durations is not built yet: it would plan every (cube, slot) pair of "
+            "the mosaic with PlanAction (about 1400 plans on mosaic-50); leave it false for durations from the "
+            "robot's joint motion"};
   }
   const bool movement_level = request->strategy() == v1::PROCESS_STRATEGY_MOVEMENT_LEVEL;
   if (movement_level && request->model_source_case() != v1::PlanProcessRequest::kMosaic) {

@@ -388,6 +388,7 @@ absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr
     planned.trajectory = **std::move(trajectory);
     planned.goal_count = choice->goal_count;
     planned.source = choice->source;
+    planned.waypoints = static_cast<int>(choice->result.waypoints.size());
     plan.cost_rad += planned.cost_rad;
     plan.duration_s += planned.duration_s;
     current = reached.q;

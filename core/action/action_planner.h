@@ -74,6 +74,7 @@ struct PlannedMovement {
   double duration_s = 0.0;
   int goal_count = 0;               // goals it was planned to (after filtering)
   PathSource source = PathSource::kPlanned;
+  int waypoints = 0;  // of the path before time parametrization; 2: one straight joint-space segment
 };
 
 struct ActionPlan {
