@@ -393,6 +393,11 @@ absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr
     plan.duration_s += planned.duration_s;
     current = reached.q;
     plan.movements.push_back(std::move(planned));
+    // A movement whose last steps (a free straight segment, the time parametrization) ran past a
+    // cancellation still ends the call: the caller asked for no plan.
+    if (options.movement.cancelled && options.movement.cancelled()) {
+      return absl::CancelledError(StrCat("cancelled after movement ", movement.name));
+    }
   }
   plan.planning_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   return plan;

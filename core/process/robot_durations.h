@@ -15,7 +15,11 @@ namespace tandem::process {
 
 struct RobotMotionTiming {
   double gripper_s = 0.5;         // each open or close
-  double approach_m = 0.06;       // height of the approach pose above the grasp (action::PickAndPlaceOptions)
+  // Height of the approach pose above the grasp. The action planner approaches from 6 cm
+  // (action::PickAndPlaceOptions); this estimate keeps 10 cm, the height its task-planning figures were
+  // measured with, and so overestimates a pick-and-place by about 0.6 s (16 cm more of approach and
+  // retreat at approach_speed).
+  double approach_m = 0.10;
   double approach_speed = 0.25;   // m/s of the straight approach and retreat
   double track_resolution_m = 0.05;
 };

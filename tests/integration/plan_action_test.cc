@@ -208,6 +208,10 @@ TEST_F(PlanActionTest, AHumanStandingInTheRobotIsNamedAndChangesNothing) {
 }
 
 TEST_F(PlanActionTest, DeadlineAndCancellationStopThePlannerWithin100Ms) {
+  // The scene's collision world (and its allowed-collision matrix, sampled once per scene version, not
+  // cancellable) is built by the first call: a call that fails at its slot builds it here.
+  v1::PlanActionResponse warm_up;
+  ASSERT_EQ(Plan("blue", "Z9", v1::ACTION_STRATEGY_MULTI_GOAL, 1, &warm_up).error_code(), grpc::StatusCode::NOT_FOUND);
   // A budget the planner cannot use up: the deadline or the cancellation ends the call, 150 ms in (goal
   // generation alone takes longer here).
   v1::PlanActionRequest request = Request("blue", "J5", v1::ACTION_STRATEGY_LOOKAHEAD, 1);
