@@ -28,8 +28,6 @@
 // Usage: action_planning_bench --data DIR --out FILE.json --markdown FILE.md [--quick]
 // TANDEM_BENCH_DEBUG=1 also prints every plan's movements and the contacts behind a failed start.
 
-#include <google/protobuf/util/json_util.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -44,17 +42,17 @@
 #include <utility>
 #include <vector>
 
+#include "bench/driver_util.h"
 #include "core/action/action_planner.h"
 #include "core/action/human_posture.h"
 #include "core/collision/allowed_collision_sampling.h"
-#include "core/collision/collision_world.h"
 #include "core/collision/collision_checker.h"
+#include "core/collision/collision_world.h"
 #include "core/model/eigen_pose.h"
 #include "core/process/mosaic_model.h"
 #include "core/process/process_planner.h"
 #include "core/process/robot_durations.h"
 #include "core/robot/inverse_kinematics.h"
-#include "server/scene_convert.h"
 
 namespace {
 
@@ -72,32 +70,10 @@ const std::map<std::string, PaperRow> kPaper = {{"precomputed", {1487, 632, -1}}
                                                 {"single_goal", {1480, 629, 0.567}},
                                                 {"multi_goal", {768, 500, 2.65}}};
 
-double Median(std::vector<double> values) {
-  if (values.empty()) return 0.0;
-  std::sort(values.begin(), values.end());
-  const size_t n = values.size();
-  return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
-}
-
-double Mean(const std::vector<double>& values) {
-  return values.empty() ? 0.0 : std::accumulate(values.begin(), values.end(), 0.0) / static_cast<double>(values.size());
-}
-
-double Stdev(const std::vector<double>& values) {
-  if (values.size() < 2) return 0.0;
-  const double mean = Mean(values);
-  double sum = 0.0;
-  for (double v : values) sum += (v - mean) * (v - mean);
-  return std::sqrt(sum / static_cast<double>(values.size() - 1));
-}
-
-std::string Number(double value, int decimals = 3) {
-  std::ostringstream out;
-  out.setf(std::ios::fixed);
-  out.precision(decimals);
-  out << value;
-  return out.str();
-}
+using bench::Mean;
+using bench::Median;
+using bench::Number;
+using bench::Stdev;
 
 struct TaskRef {
   std::string slot;
@@ -349,21 +325,10 @@ std::string StatJson(const std::vector<double>& values) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string data_dir = "data";
-  std::string out_file = "bench/results/action_planning.json";
-  std::string markdown_file = "bench/results/action_planning.md";
-  bool quick = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    if (arg == "--data" && i + 1 < argc) data_dir = argv[++i];
-    else if (arg == "--out" && i + 1 < argc) out_file = argv[++i];
-    else if (arg == "--markdown" && i + 1 < argc) markdown_file = argv[++i];
-    else if (arg == "--quick") quick = true;
-    else {
-      std::cerr << "usage: action_planning_bench --data DIR --out FILE.json --markdown FILE.md [--quick]\n";
-      return 2;
-    }
-  }
+  const auto arguments = bench::ParseDriverArguments(argc, argv, "action_planning");
+  if (!arguments) return 2;
+  const std::string& data_dir = arguments->data_dir;
+  const bool quick = arguments->quick;
   const int runs = quick ? 3 : 20;
   const int paired_runs = quick ? 1 : 5;
   const double reference_budget_s = quick ? 2.0 : 10.0;
@@ -375,20 +340,12 @@ int main(int argc, char** argv) {
     std::cerr << robot.status() << "\n";
     return 1;
   }
-  std::ifstream in(data_dir + "/scenes/mosaic-50.json");
-  std::stringstream text;
-  text << in.rdbuf();
-  v1::Scene proto;
-  if (!google::protobuf::util::JsonStringToMessage(text.str(), &proto).ok()) {
-    std::cerr << "cannot read mosaic-50\n";
-    return 1;
-  }
-  auto parsed = server::FromProto(proto);
+  const auto parsed = bench::LoadScene(data_dir, "mosaic-50");
   if (!parsed.ok()) {
     std::cerr << parsed.status() << "\n";
     return 1;
   }
-  const model::Scene scene = *parsed;
+  const model::Scene& scene = *parsed;
   auto acm = collision::ComputeAllowedCollisionMatrix(*robot, scene, {2000, 1});
   if (!acm.ok()) {
     std::cerr << acm.status() << "\n";
@@ -592,7 +549,7 @@ int main(int argc, char** argv) {
     md << "| " << sizes[i] << " | " << Number(sweep[i].first, 3) << " | " << Number(sweep[i].second, 2) << " |\n";
   }
 
-  std::ofstream(out_file) << json.str();
-  std::ofstream(markdown_file) << md.str();
+  std::ofstream(arguments->out_file) << json.str();
+  std::ofstream(arguments->markdown_file) << md.str();
   return 0;
 }

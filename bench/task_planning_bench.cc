@@ -11,8 +11,6 @@
 //
 // Usage: task_planning_bench --data DIR --out FILE.json --markdown FILE.md [--quick]
 
-#include <google/protobuf/util/json_util.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -24,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/driver_util.h"
 #include "core/model/process_bounds.h"
 #include "core/process/mosaic_model.h"
 #include "core/process/movement_level.h"
@@ -31,7 +30,6 @@
 #include "core/process/process_planner.h"
 #include "core/process/robot_durations.h"
 #include "core/robot/inverse_kinematics.h"
-#include "server/scene_convert.h"
 
 namespace {
 
@@ -43,19 +41,8 @@ struct Row {
   double stop_gap;
 };
 
-double Median(std::vector<double> values) {
-  std::sort(values.begin(), values.end());
-  const size_t n = values.size();
-  return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
-}
-
-std::string Number(double value, int decimals = 3) {
-  std::ostringstream out;
-  out.setf(std::ios::fixed);
-  out.precision(decimals);
-  out << value;
-  return out.str();
-}
+using bench::Median;
+using bench::Number;
 
 // One planning run as the benchmark sees it: the result and the model its plan is checked against.
 struct Run {
@@ -99,21 +86,12 @@ int Tasks(const model::ProcessPlan& plan, const std::string& worker) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string data_dir = "data";
-  std::string out_file = "bench/results/task_planning.json";
-  std::string markdown_file = "bench/results/task_planning.md";
-  bool quick = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    if (arg == "--data" && i + 1 < argc) data_dir = argv[++i];
-    else if (arg == "--out" && i + 1 < argc) out_file = argv[++i];
-    else if (arg == "--markdown" && i + 1 < argc) markdown_file = argv[++i];
-    else if (arg == "--quick") quick = true;
-    else {
-      std::cerr << "usage: task_planning_bench --data DIR --out FILE.json --markdown FILE.md [--quick]\n";
-      return 2;
-    }
-  }
+  const auto arguments = bench::ParseDriverArguments(argc, argv, "task_planning");
+  if (!arguments) return 2;
+  const std::string& data_dir = arguments->data_dir;
+  const std::string& out_file = arguments->out_file;
+  const std::string& markdown_file = arguments->markdown_file;
+  const bool quick = arguments->quick;
   const int repetitions = quick ? 3 : 10;
   auto robot = robot::RobotModel::FromUrdfFile(data_dir + "/robot/ur5_track.urdf");
   if (!robot.ok()) {
@@ -138,15 +116,12 @@ int main(int argc, char** argv) {
   md << "|---|---|---:|---:|---:|---:|---:|---:|---|---|\n";
   bool first_mosaic = true;
   for (const std::string name : {"mosaic-4", "mosaic-9", "mosaic-16", "mosaic-50"}) {
-    std::ifstream in(data_dir + "/scenes/" + name + ".json");
-    std::stringstream text;
-    text << in.rdbuf();
-    v1::Scene proto;
-    if (!google::protobuf::util::JsonStringToMessage(text.str(), &proto).ok()) {
-      std::cerr << "cannot read " << name << "\n";
+    const auto loaded = bench::LoadScene(data_dir, name);
+    if (!loaded.ok()) {
+      std::cerr << loaded.status() << "\n";
       return 1;
     }
-    const model::Scene scene = *server::FromProto(proto);
+    const model::Scene& scene = *loaded;
     process::MosaicModelOptions options;
     options.robot_duration = process::RobotJointMotionDuration(ik, scene);
     options.human_duration = process::HumanReachDuration(scene.human);

@@ -265,7 +265,8 @@ grpc::Status PlannerService::PlanAction(grpc::ServerContext* context, const v1::
   };
   auto plan = action::PlanAction(*scene, *world, *ik_, action::PickAndPlace(), selector, request->slot_label(), *start, options);
   if (!plan.ok()) {
-    if (std::chrono::system_clock::now() >= context->deadline()) {
+    // gRPC marks a call whose deadline expired as cancelled, possibly a moment before this clock reaches it.
+    if (std::chrono::system_clock::now() + std::chrono::milliseconds(20) >= context->deadline()) {
       return {grpc::StatusCode::DEADLINE_EXCEEDED, StrCat("PlanAction ran out of the call's deadline: ", plan.status().message())};
     }
     return ToGrpcStatus(plan.status());

@@ -7,7 +7,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <sstream>
 #include <thread>
+#include <utility>
+#include <vector>
 
 #include "tandem/v1/planner.grpc.pb.h"
 #include "tandem/v1/robot.grpc.pb.h"
@@ -55,13 +58,31 @@ class PlanActionTest : public ::testing::Test {
     return planner_->PlanAction(Context().get(), Request(color, slot, strategy, seed), response);
   }
 
-  // The server's own time for the last PlanAction that ended with `code`, from its request log, ms.
-  double LoggedMilliseconds(const std::string& code) const {
-    const std::string log = server_->Log();
-    const std::string key = "/tandem.v1.PlannerService/PlanAction " + code + " ";
-    const size_t at = log.rfind(key);
-    if (at == std::string::npos) return -1.0;
-    return std::stod(log.substr(at + key.size()));
+  // The server's own account of each PlanAction call so far, from its request log: (status code, ms).
+  std::vector<std::pair<std::string, double>> LoggedPlanActions() const {
+    std::vector<std::pair<std::string, double>> calls;
+    std::istringstream log(server_->Log());
+    const std::string key = "/tandem.v1.PlannerService/PlanAction ";
+    for (std::string line; std::getline(log, line);) {
+      const size_t at = line.find(key);
+      if (at == std::string::npos) continue;
+      std::istringstream fields(line.substr(at + key.size()));
+      std::string code;
+      double ms = -1.0;
+      fields >> code >> ms;
+      calls.push_back({code, ms});
+    }
+    return calls;
+  }
+
+  // The log entry of call number `index` (0-based), waiting up to 2 s for the server to write it.
+  std::pair<std::string, double> LoggedPlanAction(size_t index) const {
+    for (int i = 0; i < 100; ++i) {
+      const auto calls = LoggedPlanActions();
+      if (calls.size() > index) return calls[index];
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    return {"(not logged)", -1.0};
   }
 
   TemporaryDirectory directory_;
@@ -217,14 +238,14 @@ TEST_F(PlanActionTest, DeadlineAndCancellationStopThePlannerWithin100Ms) {
   v1::PlanActionRequest request = Request("blue", "J5", v1::ACTION_STRATEGY_LOOKAHEAD, 1);
   request.set_time_budget_s(60);
   v1::PlanActionResponse plan;
+  size_t call = LoggedPlanActions().size();
   grpc::Status status = planner_->PlanAction(Context(0.15).get(), request, &plan);
   if (status.error_code() != grpc::StatusCode::OK) {
     EXPECT_EQ(status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
-    // The server's own account of the call, once it stopped planning.
-    for (int i = 0; i < 50 && LoggedMilliseconds("DEADLINE_EXCEEDED") < 0; ++i) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-    const double ms = LoggedMilliseconds("DEADLINE_EXCEEDED");
+    // The server's own account of the call, once it stopped planning. It may see the expired deadline as a
+    // cancellation of the call: either way it must have stopped.
+    const auto [code, ms] = LoggedPlanAction(call);
+    EXPECT_TRUE(code == "DEADLINE_EXCEEDED" || code == "CANCELLED") << code;
     EXPECT_GT(ms, 100.0);
     EXPECT_LT(ms, 250.0);
   }
@@ -233,14 +254,13 @@ TEST_F(PlanActionTest, DeadlineAndCancellationStopThePlannerWithin100Ms) {
     std::this_thread::sleep_for(std::chrono::milliseconds(150));
     context.TryCancel();
   });
+  call = LoggedPlanActions().size();
   status = planner_->PlanAction(&context, request, &plan);
   cancel.join();
   if (status.error_code() != grpc::StatusCode::OK) {
     EXPECT_EQ(status.error_code(), grpc::StatusCode::CANCELLED);
-    for (int i = 0; i < 50 && LoggedMilliseconds("CANCELLED") < 0; ++i) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-    const double ms = LoggedMilliseconds("CANCELLED");
+    const auto [code, ms] = LoggedPlanAction(call);
+    EXPECT_EQ(code, "CANCELLED");
     EXPECT_GT(ms, 100.0);
     EXPECT_LT(ms, 250.0);
   }
