@@ -56,7 +56,8 @@ struct PickAndPlaceOptions {
   // Lift the open gripper back to the approach height after the place (post_place). Without it the
   // action ends with the fingers around the cube just placed, 2.5 mm from its neighbours. The next action
   // would then have to start by threading out of that slot, a narrow passage RRT* finds only by luck:
-  // single-goal timed out on 6 of 25 tasks so. DESIGN.md's eight movements are the pick-and-place without it.
+  // single-goal timed out on 6-7 of the 25 tasks of Experiment 2 so. DESIGN.md's eight movements are the
+  // pick-and-place without it.
   bool retreat_after_place = true;
 };
 
