@@ -69,30 +69,23 @@ absl::StatusOr<MovementChoice> PlanTo(const MovementContext& c, const std::vecto
   return choice;
 }
 
-// The single-goal baseline's choice: the candidate closest to the current configuration in joint space.
-size_t Nearest(const MovementContext& c) {
-  size_t nearest = c.candidates.front();
-  double best = kInfinity;
-  for (size_t i : c.candidates) {
-    const double d = c.metric.Distance(c.current, c.goals[i].q);
-    if (d < best) {
-      best = d;
-      nearest = i;
-    }
-  }
-  return nearest;
+// The candidates, closest to the current configuration in joint space first: the single-goal baseline's
+// order of choice.
+std::vector<size_t> NearestFirst(const MovementContext& c) {
+  std::vector<std::pair<double, size_t>> by_distance;
+  for (size_t i : c.candidates) by_distance.push_back({c.metric.Distance(c.current, c.goals[i].q), i});
+  std::stable_sort(by_distance.begin(), by_distance.end(),
+                   [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::vector<size_t> order;
+  for (const auto& entry : by_distance) order.push_back(entry.second);
+  return order;
 }
 
 // kSingleGoal: the nearest candidate; when the planner fails on it (no path within the budget), the next
 // nearest, up to single_goal_attempts goals, each with the full budget, as a user of a single-goal planner
 // would retry rather than give up the task.
-absl::StatusOr<MovementChoice> PlanSingleGoal(const MovementContext& c, std::vector<size_t> order) {
-  if (order.empty()) {
-    order = c.candidates;
-    std::sort(order.begin(), order.end(), [&](size_t a, size_t b) {
-      return c.metric.Distance(c.current, c.goals[a].q) < c.metric.Distance(c.current, c.goals[b].q);
-    });
-  }
+// `order`: the candidates as NearestFirst gives them.
+absl::StatusOr<MovementChoice> PlanSingleGoal(const MovementContext& c, const std::vector<size_t>& order) {
   double total_time = 0.0;
   absl::StatusOr<MovementChoice> choice;
   for (int attempt = 0; attempt < c.options.single_goal_attempts && attempt < static_cast<int>(order.size()); ++attempt) {
@@ -111,7 +104,8 @@ absl::StatusOr<MovementChoice> PlanSingleGoal(const MovementContext& c, std::vec
 
 // kPrecomputed: the nearest goal's path from the cache, re-checked in the current world.
 absl::StatusOr<MovementChoice> PlanPrecomputed(const MovementContext& c, const PathQuery& query_base) {
-  const size_t goal = Nearest(c);
+  const std::vector<size_t> order = NearestFirst(c);
+  const size_t goal = order.front();
   PathQuery query = query_base;
   query.from = c.current;
   query.to = c.goals[goal].q;
@@ -131,10 +125,6 @@ absl::StatusOr<MovementChoice> PlanPrecomputed(const MovementContext& c, const P
     }
   }
   // Blind to what moved since, or unplannable on the cache's world: plan this one online, as single-goal.
-  std::vector<size_t> order = c.candidates;
-  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) {
-    return c.metric.Distance(c.current, c.goals[a].q) < c.metric.Distance(c.current, c.goals[b].q);
-  });
   auto online = PlanSingleGoal(c, order);
   if (online.ok()) online->source = PathSource::kCacheFallback;
   return online;
@@ -219,14 +209,8 @@ absl::StatusOr<std::shared_ptr<const collision::CollisionWorld>> PlacedWorld(con
                                                                             const std::string& object_id,
                                                                             const std::string& slot_label) {
   model::Scene placed = scene;
-  const auto slot = std::find_if(placed.slots.begin(), placed.slots.end(),
-                                 [&](const model::Slot& s) { return s.label == slot_label; });
-  if (slot == placed.slots.end()) return absl::NotFoundError(StrCat("slot ", slot_label, " unknown"));
-  for (model::Object& object : placed.objects) {
-    if (object.id != object_id) continue;
-    object.pose = slot->pose;
-    object.state = model::ObjectState::kPlaced;
-    object.slot_label = slot_label;
+  if (!model::PlaceObjectInSlot(placed, object_id, slot_label)) {
+    return absl::NotFoundError(StrCat("object ", object_id, " or slot ", slot_label, " unknown"));
   }
   return collision::CollisionWorld::Create(world.robot(), placed, world.acm());
 }
@@ -344,7 +328,7 @@ absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr
         choice = PlanTo(context, candidates, options.movement);
         break;
       case ActionStrategy::kSingleGoal:
-        choice = PlanSingleGoal(context, {});
+        choice = PlanSingleGoal(context, NearestFirst(context));
         break;
       case ActionStrategy::kPrecomputed:
         choice = PlanPrecomputed(context, carried);

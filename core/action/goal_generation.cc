@@ -210,9 +210,8 @@ absl::StatusOr<ActionGoals> GenerateGoals(const model::Scene& scene, const Actio
                                           const ObjectSelector& selector, std::string_view slot_label,
                                           const robot::InverseKinematics& ik, collision::CollisionChecker& checker,
                                           const GoalGenerationOptions& options) {
-  const auto slot = std::find_if(scene.slots.begin(), scene.slots.end(),
-                                 [&](const model::Slot& s) { return s.label == slot_label; });
-  if (slot == scene.slots.end()) return absl::NotFoundError(StrCat("slot ", slot_label, " unknown"));
+  const model::Slot* slot = model::FindSlot(scene, slot_label);
+  if (slot == nullptr) return absl::NotFoundError(StrCat("slot ", slot_label, " unknown"));
   if (options.cube_yaw_symmetry < 1) {
     return absl::InvalidArgumentError(StrCat("cube_yaw_symmetry must be >= 1, got ", options.cube_yaw_symmetry));
   }

@@ -49,4 +49,24 @@ bool HasAllTags(const Tags& tags, const Tags& required) {
   return true;
 }
 
+const Slot* FindSlot(const Scene& scene, std::string_view label) {
+  for (const Slot& slot : scene.slots) {
+    if (slot.label == label) return &slot;
+  }
+  return nullptr;
+}
+
+bool PlaceObjectInSlot(Scene& scene, std::string_view object_id, std::string_view slot_label) {
+  const Slot* slot = FindSlot(scene, slot_label);
+  if (slot == nullptr) return false;
+  for (Object& object : scene.objects) {
+    if (object.id != object_id) continue;
+    object.pose = slot->pose;
+    object.state = ObjectState::kPlaced;
+    object.slot_label = slot->label;
+    return true;
+  }
+  return false;
+}
+
 }  // namespace tandem::model

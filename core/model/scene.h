@@ -122,4 +122,11 @@ struct Scene {
 // True when `tags` carries every key of `required` with the same value.
 bool HasAllTags(const Tags& tags, const Tags& required);
 
+// The slot labelled `label`, or nullptr.
+const Slot* FindSlot(const Scene& scene, std::string_view label);
+
+// Puts the object `object_id` into the slot `slot_label`, as it is once released there: the slot's pose,
+// state placed. False (the scene unchanged) when either is unknown.
+bool PlaceObjectInSlot(Scene& scene, std::string_view object_id, std::string_view slot_label);
+
 }  // namespace tandem::model

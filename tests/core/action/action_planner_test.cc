@@ -59,9 +59,7 @@ ActionPlanningOptions Options(ActionStrategy strategy, std::uint64_t seed = 1) {
 }
 
 const model::Slot& SlotOf(const model::Scene& scene, const std::string& label) {
-  for (const model::Slot& slot : scene.slots) {
-    if (slot.label == label) return slot;
-  }
+  if (const model::Slot* slot = model::FindSlot(scene, label)) return *slot;
   throw std::runtime_error("no slot " + label);
 }
 

@@ -237,9 +237,7 @@ TEST(GoalGenerationTest, LastSlotOfAFilledMosaicIsPlaceable) {
       kept_one_blue = true;
       object = &scene.objects.at(next_object++);
     }
-    object->state = model::ObjectState::kPlaced;
-    object->slot_label = slot.label;
-    object->pose = slot.pose;
+    ASSERT_TRUE(model::PlaceObjectInSlot(scene, object->id, slot.label));
   }
   ASSERT_TRUE(kept_one_blue);
   Fixture f(scene);

@@ -157,6 +157,26 @@ TEST(SceneTags, HasAllTagsMatchesSubsets) {
   EXPECT_FALSE(HasAllTags(tags, {{"shape", "cube"}}));
 }
 
+TEST(SceneSlots, FindSlotAndPlaceObjectInSlot) {
+  Scene scene = testing::SmallScene();
+  ASSERT_NE(FindSlot(scene, "A2"), nullptr);
+  EXPECT_EQ(FindSlot(scene, "A2")->label, "A2");
+  EXPECT_EQ(FindSlot(scene, "Z9"), nullptr);
+
+  const Scene before = scene;
+  EXPECT_FALSE(PlaceObjectInSlot(scene, "cube-blue-01", "Z9"));
+  EXPECT_FALSE(PlaceObjectInSlot(scene, "cube-red-01", "A1"));
+  EXPECT_EQ(scene, before);
+
+  ASSERT_TRUE(PlaceObjectInSlot(scene, "cube-blue-01", "A1"));
+  const Object& placed = scene.objects[0];
+  EXPECT_EQ(placed.id, "cube-blue-01");
+  EXPECT_EQ(placed.state, ObjectState::kPlaced);
+  EXPECT_EQ(placed.slot_label, "A1");
+  EXPECT_EQ(placed.pose, FindSlot(scene, "A1")->pose);
+  EXPECT_TRUE(ValidateScene(scene).ok());
+}
+
 TEST(SceneNames, ParseInvertsToString) {
   for (ObjectState state : {ObjectState::kFree, ObjectState::kGrasped, ObjectState::kPlaced}) {
     EXPECT_EQ(ParseObjectState(ToString(state)), state);
