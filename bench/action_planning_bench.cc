@@ -91,19 +91,13 @@ struct Cell {
 };
 
 const model::Slot& SlotOf(const model::Scene& scene, const std::string& label) {
-  for (const auto& slot : scene.slots) {
-    if (slot.label == label) return slot;
-  }
+  if (const model::Slot* slot = model::FindSlot(scene, label)) return *slot;
   throw std::runtime_error("no slot " + label);
 }
 
 void Place(model::Scene& scene, const std::string& object_id, const std::string& slot_label) {
-  const model::Slot& slot = SlotOf(scene, slot_label);
-  for (auto& object : scene.objects) {
-    if (object.id != object_id) continue;
-    object.state = model::ObjectState::kPlaced;
-    object.slot_label = slot_label;
-    object.pose = slot.pose;
+  if (!model::PlaceObjectInSlot(scene, object_id, slot_label)) {
+    throw std::runtime_error("cannot place " + object_id + " into " + slot_label);
   }
 }
 
@@ -220,8 +214,9 @@ RunResult Execute(const Cell& cell, const std::vector<TaskRef>& robot_tasks, con
     if (concurrent) {
       // The human's arm stops short of the robot where it stands (e.g. still over the slot it just filled).
       collision::CollisionChecker checker(*world);
-      const Eigen::Vector3d point = model::ToIsometry(SlotOf(scene, concurrent->slot).pose).translation();
-      options.human = action::HumanPostureClearOf(scene.human, action::ReachFor(scene.human, point), checker, q);
+      auto reaching = action::HumanReachingForSlot(scene, concurrent->slot, checker, q);
+      if (!reaching.ok()) throw std::runtime_error(std::string(reaching.status().message()));
+      options.human = *std::move(reaching);
     } else {
       options.human = action::HumanPosture(scene.human);
     }

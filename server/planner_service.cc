@@ -9,7 +9,6 @@
 #include "core/action/action_planner.h"
 #include "core/action/human_posture.h"
 #include "core/collision/collision_checker.h"
-#include "core/model/eigen_pose.h"
 #include "core/model/scene_validation.h"
 #include "core/process/movement_level.h"
 #include "server/scene_convert.h"
@@ -163,8 +162,11 @@ std::shared_ptr<action::PathCache> PlannerService::PathCacheFor(const model::Sce
 
 namespace {
 
-// The mannequin as the request describes it, at the scene's human pose.
-absl::StatusOr<std::vector<collision::HumanCapsule>> HumanOf(const v1::HumanPresence& presence, const model::Scene& scene) {
+// The mannequin as the request describes it, at the scene's human pose; a reaching arm stops short of the
+// robot at `start`. `checker` is left with no human set.
+absl::StatusOr<std::vector<collision::HumanCapsule>> HumanOf(const v1::HumanPresence& presence, const model::Scene& scene,
+                                                             collision::CollisionChecker& checker,
+                                                             const std::vector<double>& start) {
   if (presence.absent()) {
     if (!presence.reach_slot_label().empty()) {
       return absl::InvalidArgumentError(StrCat("human.reach_slot_label: \"", presence.reach_slot_label(),
@@ -173,13 +175,10 @@ absl::StatusOr<std::vector<collision::HumanCapsule>> HumanOf(const v1::HumanPres
     return std::vector<collision::HumanCapsule>{};
   }
   if (presence.reach_slot_label().empty()) return action::HumanPosture(scene.human);
-  const auto slot = std::find_if(scene.slots.begin(), scene.slots.end(),
-                                 [&](const model::Slot& s) { return s.label == presence.reach_slot_label(); });
-  if (slot == scene.slots.end()) {
-    return absl::NotFoundError(StrCat("human.reach_slot_label: slot \"", presence.reach_slot_label(), "\" unknown"));
-  }
-  const Eigen::Vector3d point = model::ToIsometry(slot->pose).translation();
-  return action::HumanPosture(scene.human, action::ReachFor(scene.human, point));
+  auto reaching = action::HumanReachingForSlot(scene, presence.reach_slot_label(), checker, start);
+  (void)checker.SetHumanCapsules({});  // an empty set: cannot fail
+  if (!reaching.ok()) return absl::Status(reaching.status().code(), StrCat("human.reach_slot_label: ", reaching.status().message()));
+  return reaching;
 }
 
 v1::PathSource ToProto(action::PathSource source) {
@@ -232,13 +231,13 @@ grpc::Status PlannerService::PlanAction(grpc::ServerContext* context, const v1::
   if (!start.ok()) return ToGrpcStatus(start.status());
   auto world = worlds_.World(*scene);
   if (!world.ok()) return ToGrpcStatus(world.status());
-  auto human = HumanOf(request->human(), *scene);
-  if (!human.ok()) return ToGrpcStatus(human.status());
-  options.human = *std::move(human);
   {
+    collision::CollisionChecker checker(*world);
+    auto human = HumanOf(request->human(), *scene, checker, *start);
+    if (!human.ok()) return ToGrpcStatus(human.status());
+    options.human = *std::move(human);
     // A mannequin standing in the robot (e.g. a scene that never set its human) would fail every movement
     // with an invalid start; say what is wrong instead.
-    collision::CollisionChecker checker(*world);
     const bool free_alone = checker.IsValid(*start);
     if (auto s = checker.SetHumanCapsules(options.human); !s.ok()) return ToGrpcStatus(s);
     if (free_alone && !checker.IsValid(*start)) {

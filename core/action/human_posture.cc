@@ -5,6 +5,8 @@
 #include <limits>
 #include <string>
 
+#include "absl/status/status.h"
+#include "core/common/str_cat.h"
 #include "core/model/eigen_pose.h"
 
 namespace tandem::action {
@@ -136,6 +138,17 @@ std::vector<collision::HumanCapsule> HumanPostureClearOf(const model::HumanState
   std::vector<collision::HumanCapsule> hanging_arms = HumanPosture(human, std::nullopt, body);
   (void)checker.SetHumanCapsules(hanging_arms);
   return hanging_arms;
+}
+
+absl::StatusOr<std::vector<collision::HumanCapsule>> HumanReachingForSlot(const model::Scene& scene,
+                                                                         std::string_view slot_label,
+                                                                         collision::CollisionChecker& checker,
+                                                                         std::span<const double> q,
+                                                                         const HumanBody& body) {
+  const model::Slot* slot = model::FindSlot(scene, slot_label);
+  if (slot == nullptr) return absl::NotFoundError(StrCat("slot \"", slot_label, "\" unknown"));
+  const Eigen::Vector3d point = model::ToIsometry(slot->pose).translation();
+  return HumanPostureClearOf(scene.human, ReachFor(scene.human, point), checker, q, body);
 }
 
 }  // namespace tandem::action

@@ -6,10 +6,12 @@
 #include <numbers>
 #include <optional>
 #include <span>
+#include <string_view>
 #include <vector>
 
 #include <Eigen/Geometry>
 
+#include "absl/status/statusor.h"
 #include "core/collision/collision_checker.h"
 #include "core/collision/collision_types.h"
 #include "core/model/scene.h"
@@ -54,6 +56,15 @@ ReachTarget ReachFor(const model::HumanState& human, const Eigen::Vector3d& poin
 std::vector<collision::HumanCapsule> HumanPostureClearOf(const model::HumanState& human, const ReachTarget& target,
                                                          collision::CollisionChecker& checker, std::span<const double> q,
                                                          const HumanBody& body = {});
+
+// The human of `scene` reaching for the centre of the slot `slot_label` with the arm on its side, held back
+// clear of the robot at `q` as HumanPostureClearOf does (same `checker` contract). NOT_FOUND
+// `slot "X" unknown`.
+absl::StatusOr<std::vector<collision::HumanCapsule>> HumanReachingForSlot(const model::Scene& scene,
+                                                                         std::string_view slot_label,
+                                                                         collision::CollisionChecker& checker,
+                                                                         std::span<const double> q,
+                                                                         const HumanBody& body = {});
 
 // The mannequin's capsules (cell frame), named "torso", "head", "right_upper_arm", "right_forearm",
 // "right_hand", "left_upper_arm", "left_forearm", "left_hand". Without a target both arms hang. With one,

@@ -6,6 +6,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <thread>
@@ -205,6 +206,24 @@ TEST_F(PlanActionTest, LookaheadWithTheHumanReaching) {
       EXPECT_EQ(movement.path_source(), v1::PATH_SOURCE_PLANNED);
     }
   }
+}
+
+TEST_F(PlanActionTest, AReachingArmStopsShortOfTheRobotAtItsStart) {
+  // The robot starts with its tool right at slot E5, where the human reaches: the arm holds back instead of
+  // the call failing on the human in the robot (as it did while the server posed the full reach).
+  v1::ComputeIkRequest ik;
+  ik.set_slot_label("E5");
+  v1::ComputeIkResponse solutions;
+  ASSERT_TRUE(robot_->ComputeIk(Context().get(), ik, &solutions).ok());
+  const auto free = std::find_if(solutions.solutions().begin(), solutions.solutions().end(),
+                                 [](const auto& s) { return !s.in_collision(); });
+  ASSERT_NE(free, solutions.solutions().end());
+  v1::PlanActionRequest request = Request("blue", "B2", v1::ACTION_STRATEGY_MULTI_GOAL, 1);
+  *request.mutable_start() = free->configuration();
+  request.mutable_human()->set_reach_slot_label("E5");
+  v1::PlanActionResponse plan;
+  const grpc::Status status = planner_->PlanAction(Context().get(), request, &plan);
+  EXPECT_TRUE(status.ok()) << status.error_message();
 }
 
 TEST_F(PlanActionTest, AHumanStandingInTheRobotIsNamedAndChangesNothing) {
