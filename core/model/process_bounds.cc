@@ -1,5 +1,7 @@
 #include "core/model/process_bounds.h"
 
+#include "core/common/str_cat.h"
+
 #include <algorithm>
 #include <cstdint>
 #include <cmath>
@@ -13,14 +15,25 @@
 namespace tandem::model {
 namespace {
 
-// Nominal duration of each task per worker index (infinity where the worker may not do it).
-std::vector<std::vector<double>> DurationTable(const ProcessModel& model) {
+constexpr size_t kMaxExhaustiveTasks = 12;
+constexpr std::int64_t kMaxExhaustiveNodes = 50'000'000;
+
+// Each task's duration per worker index (infinity where the worker may not do it): the nominal one, or
+// with `upper` the longest one the plan must allow for (the worker chooses it unless it is controllable).
+std::vector<std::vector<double>> DurationTable(const ProcessModel& model, bool upper = false) {
   std::map<std::string, size_t> worker_index;
   for (size_t w = 0; w < model.workers.size(); ++w) worker_index[model.workers[w].id] = w;
+  auto duration_of = [&](const TaskDuration& duration) {
+    if (!upper) return duration.nominal_s;
+    const Worker& worker = model.workers[worker_index.at(duration.worker_id)];
+    return EffectiveControllability(worker) == Controllability::kControllable ? duration.min_s() : duration.max_s();
+  };
   std::vector<std::vector<double>> table(model.tasks.size(),
                                          std::vector<double>(model.workers.size(), std::numeric_limits<double>::infinity()));
   for (size_t t = 0; t < model.tasks.size(); ++t) {
-    for (const auto& duration : model.tasks[t].durations) table[t][worker_index.at(duration.worker_id)] = duration.nominal_s;
+    for (const auto& duration : model.tasks[t].durations) {
+      table[t][worker_index.at(duration.worker_id)] = duration_of(duration);
+    }
   }
   return table;
 }
@@ -73,7 +86,8 @@ double LoadBound(const std::vector<std::vector<double>>& table, size_t workers) 
   return workers == 0 ? 0.0 : total / static_cast<double>(workers);
 }
 
-double CriticalPath(const ProcessModel& model, const std::vector<std::vector<double>>& table) {
+// The longest chain of precedences with each task at its least duration in `table`, and its last task.
+ChainBound CriticalPath(const ProcessModel& model, const std::vector<std::vector<double>>& table) {
   // Each task and each target is a node; a target spans its tasks (starts with the first, ends with the last).
   std::map<std::string, double> fastest;
   for (size_t t = 0; t < model.tasks.size(); ++t) {
@@ -112,49 +126,145 @@ double CriticalPath(const ProcessModel& model, const std::vector<std::vector<dou
     if (auto target = target_of.find(id); target != target_of.end()) add(target->second);
     return start;
   };
-  double longest = 0.0;
-  for (const auto& task : model.tasks) longest = std::max(longest, earliest_finish(task.id));
+  ChainBound longest;
+  for (const auto& task : model.tasks) {
+    if (const double finish = earliest_finish(task.id); finish > longest.finish_s) longest = {finish, task.id};
+  }
   return longest;
 }
+
+// Every schedule a plan can have, by branch and bound: tasks are appended one at a time to a worker's
+// sequence, each starting as early as its worker and its predecessors allow (as the plan's expected
+// schedule does), in increasing (start, task index) order so that each set of worker sequences is met
+// once. The expected makespan is minimized over the schedules whose worst case (every duration the
+// workers choose at its upper bound) ends within the horizon: those whose durations can be guaranteed.
+class ExhaustiveSchedules {
+ public:
+  ExhaustiveSchedules(const ProcessModel& model, bool fixed_durations)
+      : nominal_(DurationTable(model)),
+        worst_(fixed_durations ? nominal_ : DurationTable(model, /*upper=*/true)),
+        horizon_(model.max_process_time_s > 0.0 ? model.max_process_time_s : std::numeric_limits<double>::infinity()),
+        predecessors_(model.tasks.size()),
+        end_(model.tasks.size(), 0.0),
+        worst_end_(model.tasks.size(), 0.0),
+        placed_(model.tasks.size(), false),
+        worker_end_(model.workers.size(), 0.0),
+        worker_worst_end_(model.workers.size(), 0.0),
+        worker_last_task_(model.workers.size(), -1),
+        orders_matter_(!model.precedences.empty()) {
+    // Precedences between targets hold between each of their tasks.
+    std::map<std::string, std::vector<size_t>> members;
+    for (size_t t = 0; t < model.tasks.size(); ++t) members[model.tasks[t].id] = {t};
+    std::map<std::string, size_t> task_index;
+    for (size_t t = 0; t < model.tasks.size(); ++t) task_index[model.tasks[t].id] = t;
+    for (const Target& target : model.targets) {
+      for (const std::string& task : target.task_ids) members[target.id].push_back(task_index.at(task));
+    }
+    for (const Precedence& precedence : model.precedences) {
+      for (size_t after : members[precedence.after]) {
+        for (size_t before : members[precedence.before]) predecessors_[after].push_back({before, precedence.min_gap_s});
+      }
+    }
+  }
+
+  // False when the enumeration was cut off at kMaxExhaustiveNodes.
+  bool Run() {
+    Place(0, -std::numeric_limits<double>::infinity(), 0, 0.0);
+    return nodes_ <= kMaxExhaustiveNodes;
+  }
+  // The least expected makespan, or infinity if no schedule can be guaranteed within the horizon.
+  double best() const { return best_; }
+
+ private:
+  struct Predecessor {
+    size_t task;
+    double gap_s;
+  };
+
+  void Place(size_t placed, double last_start, size_t last_task, double makespan) {
+    if (++nodes_ > kMaxExhaustiveNodes) return;
+    if (placed == placed_.size()) {
+      best_ = std::min(best_, makespan);
+      return;
+    }
+    for (size_t t = 0; t < placed_.size(); ++t) {
+      if (placed_[t]) continue;
+      double ready = 0.0;
+      double worst_ready = 0.0;
+      bool predecessors_placed = true;
+      for (const Predecessor& p : predecessors_[t]) {
+        predecessors_placed = predecessors_placed && placed_[p.task];
+        ready = std::max(ready, end_[p.task] + p.gap_s);
+        worst_ready = std::max(worst_ready, worst_end_[p.task] + p.gap_s);
+      }
+      if (!predecessors_placed) continue;
+      for (size_t w = 0; w < worker_end_.size(); ++w) {
+        if (!std::isfinite(nominal_[t][w])) continue;
+        const double start = std::max(ready, worker_end_[w]);
+        if (start < last_start || (start == last_start && t < last_task)) continue;
+        if (!orders_matter_ && static_cast<int>(t) < worker_last_task_[w]) continue;
+        const double end = start + nominal_[t][w];
+        const double worst_end = std::max(worst_ready, worker_worst_end_[w]) + worst_[t][w];
+        if (worst_end > horizon_ + 1e-9 || std::max(makespan, end) >= best_) continue;
+        const double saved_end = worker_end_[w];
+        const double saved_worst_end = worker_worst_end_[w];
+        const int saved_last_task = worker_last_task_[w];
+        worker_last_task_[w] = static_cast<int>(t);
+        placed_[t] = true;
+        end_[t] = end;
+        worst_end_[t] = worst_end;
+        worker_end_[w] = end;
+        worker_worst_end_[w] = worst_end;
+        Place(placed + 1, start, t, std::max(makespan, end));
+        worker_end_[w] = saved_end;
+        worker_worst_end_[w] = saved_worst_end;
+        worker_last_task_[w] = saved_last_task;
+        placed_[t] = false;
+      }
+    }
+  }
+
+  const std::vector<std::vector<double>> nominal_;
+  const std::vector<std::vector<double>> worst_;
+  const double horizon_;
+  std::vector<std::vector<Predecessor>> predecessors_;
+  std::vector<double> end_;
+  std::vector<double> worst_end_;
+  std::vector<bool> placed_;
+  std::vector<double> worker_end_;
+  std::vector<double> worker_worst_end_;
+  std::vector<int> worker_last_task_;
+  // Without precedences a worker's tasks run back to back in any order: one order per allocation is enough.
+  const bool orders_matter_;
+  double best_ = std::numeric_limits<double>::infinity();
+  std::int64_t nodes_ = 0;
+};
 
 }  // namespace
 
 MakespanLowerBound ComputeMakespanLowerBound(const ProcessModel& model) {
   const auto table = DurationTable(model);
-  return {CriticalPath(model, table), LoadBound(table, model.workers.size())};
+  return {CriticalPath(model, table).finish_s, LoadBound(table, model.workers.size())};
 }
 
-absl::StatusOr<double> ExhaustiveMakespanOptimum(const ProcessModel& model) {
-  constexpr size_t kMaxShared = 24;
-  if (model.workers.size() != 2 || !model.precedences.empty()) {
-    return absl::InvalidArgumentError("exhaustive optimum: two workers and no precedences only");
+ChainBound ComputeGuaranteedCriticalPath(const ProcessModel& model) {
+  return CriticalPath(model, DurationTable(model, /*upper=*/true));
+}
+
+absl::StatusOr<double> ExhaustiveMakespanOptimum(const ProcessModel& model, bool fixed_durations) {
+  const size_t tasks = model.tasks.size();
+  if (tasks > kMaxExhaustiveTasks) {
+    return absl::InvalidArgumentError(StrCat("exhaustive optimum: ", tasks, " tasks, at most ", kMaxExhaustiveTasks));
   }
-  const auto table = DurationTable(model);
-  double fixed[2] = {0.0, 0.0};
-  std::vector<std::pair<double, double>> shared;
-  for (const auto& row : table) {
-    if (std::isfinite(row[0]) && std::isfinite(row[1])) {
-      shared.emplace_back(row[0], row[1]);
-    } else {
-      fixed[std::isfinite(row[0]) ? 0 : 1] += std::isfinite(row[0]) ? row[0] : row[1];
-    }
+  ExhaustiveSchedules search(model, fixed_durations);
+  if (!search.Run()) {
+    return absl::InvalidArgumentError(
+        StrCat("exhaustive optimum: more than ", kMaxExhaustiveNodes, " schedules to enumerate"));
   }
-  if (shared.size() > kMaxShared) {
-    return absl::InvalidArgumentError("exhaustive optimum: more than 24 tasks either worker may do");
+  if (!std::isfinite(search.best())) {
+    return absl::FailedPreconditionError("exhaustive optimum: no plan keeps every duration within max_process_time_s");
   }
-  double best = std::numeric_limits<double>::infinity();
-  for (std::uint64_t mask = 0; mask < (std::uint64_t{1} << shared.size()); ++mask) {
-    double load[2] = {fixed[0], fixed[1]};
-    for (size_t i = 0; i < shared.size(); ++i) {
-      if (mask >> i & 1) {
-        load[0] += shared[i].first;
-      } else {
-        load[1] += shared[i].second;
-      }
-    }
-    best = std::min(best, std::max(load[0], load[1]));
-  }
-  return best;
+  return search.best();
 }
 
 }  // namespace tandem::model

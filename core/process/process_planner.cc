@@ -39,6 +39,26 @@ timeline::PlannerOptions SearchOptions(const ProcessPlanningOptions& options) {
   return search;
 }
 
+// FAILED_PRECONDITION when max_process_time_s is shorter than a chain of tasks takes when its workers take
+// their longest durations: every plan would promise a bound that nobody can keep.
+absl::Status CheckHorizonCanBeGuaranteed(const model::ProcessModel& model) {
+  if (model.max_process_time_s <= 0.0) return absl::OkStatus();
+  const model::ChainBound chain = model::ComputeGuaranteedCriticalPath(model);
+  if (chain.finish_s <= model.max_process_time_s + temporal::kTimeTolerance) return absl::OkStatus();
+  std::string durations;
+  for (const model::Task& task : model.tasks) {
+    if (task.id != chain.last_task_id) continue;
+    for (const model::TaskDuration& d : task.durations) {
+      durations += StrCat(durations.empty() ? "" : ", ", d.worker_id, " ", d.nominal_s, " +/- ", d.delta_s, " s");
+    }
+  }
+  return absl::FailedPreconditionError(StrCat(
+      "max_process_time_s ", model.max_process_time_s, " cannot be guaranteed: task ", chain.last_task_id, " (",
+      durations, ") may end at ", chain.finish_s,
+      " s when its workers and those of the tasks before it take their longest durations, so every plan "
+      "would squeeze a duration bound that the workers need not keep"));
+}
+
 }  // namespace
 
 absl::StatusOr<ProcessPlanningResult> PlanProcess(const model::ProcessModel& model,
@@ -47,6 +67,9 @@ absl::StatusOr<ProcessPlanningResult> PlanProcess(const model::ProcessModel& mod
   if (auto status = model::ValidateProcessModel(model); !status.ok()) return status;
   CompileOptions compile;
   compile.fixed_durations = options.strategy == ProcessStrategy::kFixedDuration;
+  if (!compile.fixed_durations) {
+    if (auto status = CheckHorizonCanBeGuaranteed(model); !status.ok()) return status;
+  }
   const CompiledProcess compiled = CompileProcess(model, compile);
   auto searched = timeline::Solve(compiled.domain, SearchOptions(options), termination);
   if (!searched.ok()) return searched.status();
@@ -58,6 +81,11 @@ absl::StatusOr<ProcessPlanningResult> PlanProcess(const model::ProcessModel& mod
     case timeline::PlannerStatus::kCancelled:
       return absl::CancelledError("process planning cancelled before a plan was found");
     case timeline::PlannerStatus::kInfeasible:
+      if (!found.controllability_conflict.empty()) {
+        return absl::FailedPreconditionError(
+            StrCat("no plan can guarantee every worker's duration bounds (search exhausted after ", found.nodes_expanded,
+                   " nodes); for example: ", found.controllability_conflict));
+      }
       return absl::FailedPreconditionError(
           StrCat("no plan satisfies the model's constraints (search exhausted after ", found.nodes_expanded,
                  " nodes); check the precedences against max_process_time_s ", model.max_process_time_s));
@@ -73,7 +101,9 @@ absl::StatusOr<ProcessPlanningResult> PlanProcess(const model::ProcessModel& mod
   result.nodes_expanded = found.nodes_expanded;
   result.nodes_generated = found.nodes_generated;
   result.planning_time_s = found.planning_time_s;
-  result.search_complete = found.status == timeline::PlannerStatus::kExactSolution;
+  // Proven optimal by the search or by the model's own bound.
+  result.search_complete = found.status == timeline::PlannerStatus::kExactSolution ||
+                           result.lower_bound_s >= result.plan.makespan_s - temporal::kTimeTolerance;
   return result;
 }
 

@@ -35,7 +35,7 @@ struct ProcessPlanningResult {
   std::int64_t nodes_expanded = 0;
   std::int64_t nodes_generated = 0;
   double planning_time_s = 0.0;
-  bool search_complete = false;  // the strategy's search space was exhausted
+  bool search_complete = false;  // the plan is proven optimal: lower_bound_s equals its makespan
 };
 
 // INVALID_ARGUMENT / FAILED_PRECONDITION from ValidateProcessModel; DEADLINE_EXCEEDED when the budget ran

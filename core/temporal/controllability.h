@@ -3,12 +3,14 @@
 // environment chooses (a human's task, the end of a robot's task), everything else is ours to schedule.
 //
 // - Pseudo-controllability: propagation has not squeezed any contingent link, i.e. the network alone
-//   still allows every duration in [l, u]. O(links), from the matrix; the planner checks it on every
-//   partial plan.
+//   still allows every duration in [l, u]. O(links), from the matrix; the timeline planner prunes every
+//   child plan that fails it.
 // - Dynamic controllability (DC): a strategy exists that schedules our points, reacting to contingent
-//   events as they are observed, so that every constraint holds whatever the durations in [l, u]. Checked
-//   on final plans with Morris's O(n^3) algorithm (P. Morris, "Dynamic controllability and dispatchability
-//   relationships", CPAIOR 2014). DC implies pseudo-controllability, which implies consistency.
+//   events as they are observed, so that every constraint holds whatever the durations in [l, u]. The
+//   timeline planner records only plans that pass it (and, where its domain has deadlines, prunes the
+//   partial plans that fail it). Morris's O(n^3) algorithm (P. Morris, "Dynamic controllability and
+//   dispatchability relationships", CPAIOR 2014). DC implies pseudo-controllability, which implies
+//   consistency.
 
 #include <optional>
 #include <vector>

@@ -1,9 +1,14 @@
 #include "core/timeline/planner.h"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <numeric>
 #include <random>
+#include <string>
+
+#include "core/common/str_cat.h"
+#include "core/temporal/controllability.h"
 
 namespace tandem::timeline {
 namespace {
@@ -106,6 +111,20 @@ bool WeaklyDominates(const Estimate& a, const Estimate& b) {
   return a.makespan <= b.makespan + kEpsilon && a.synergy <= b.synergy + kEpsilon;
 }
 
+// Whether the domain bounds any time from above besides the contingent durations: a horizon or a
+// maximum gap of a requirement.
+bool HasDeadlines(const Domain& domain) {
+  if (std::isfinite(domain.horizon)) return true;
+  for (const SynchronizationRule& rule : domain.rules) {
+    for (const RuleAlternative& alternative : rule.alternatives) {
+      for (const Requirement& requirement : alternative.requirements) {
+        if (std::isfinite(requirement.gap.ub)) return true;
+      }
+    }
+  }
+  return false;
+}
+
 // An open node: its parent plan (shared by its siblings) and the resolver that makes it.
 struct Node {
   std::shared_ptr<const PartialPlan> parent;
@@ -117,13 +136,24 @@ struct Node {
 
 class Search {
  public:
-  Search(const PlannerOptions& options, const Termination& termination)
-      : options_(options), termination_(termination), random_(options.seed), start_(Clock::now()) {}
+  Search(const Domain& domain, const PlannerOptions& options, const Termination& termination)
+      : options_(options),
+        termination_(termination),
+        checks_dynamic_controllability_(HasDeadlines(domain)),
+        random_(options.seed),
+        start_(Clock::now()) {}
+
+  // What went wrong inside the search itself (OK unless a bug surfaced).
+  const absl::Status& internal_error() const { return internal_error_; }
 
   PlanResult Run(PartialPlan root) {
     const Estimate root_estimate = root.Evaluate();
     result_.lower_bound = root_estimate.makespan;
-    auto current = std::make_shared<PartialPlan>(std::move(root));
+    std::shared_ptr<PartialPlan> current;
+    if (PseudoControllable(root)) {
+      current = std::make_shared<PartialPlan>(std::move(root));
+      held_bound_ = root_estimate.makespan;
+    }
     int depth = 0;
     bool stopped = false;
     while (true) {
@@ -137,6 +167,7 @@ class Search {
         const std::optional<Flaw> flaw = SelectFlaw(*current);
         if (!flaw) {
           Record(*current);
+          held_bound_ = kNoBound;
           if (options_.first_solution_only || WithinStopGap()) break;
         } else {
           ++result_.nodes_expanded;
@@ -144,13 +175,28 @@ class Search {
         }
       }
       current.reset();
+      // The child chosen to expand next is off the fringe: its bound still counts until it is expanded.
+      held_bound_ = next ? next->estimate.makespan : kNoBound;
       if (result_.best && (result_.nodes_expanded & 31) == 0 && WithinStopGap()) break;
       // Until a plan is found, dive into the best child; afterwards the strategy picks from the fringe.
       if (!next) next = Pop();
       if (!next) break;
-      if (Pruned(next->estimate)) continue;
+      held_bound_ = next->estimate.makespan;
+      if (Pruned(next->estimate)) {
+        held_bound_ = kNoBound;
+        continue;
+      }
       auto plan = std::make_shared<PartialPlan>(*next->parent);
-      if (!Apply(*plan, next->resolver).ok()) continue;  // cannot happen: it was applied when generated
+      if (absl::Status applied = Apply(*plan, next->resolver); !applied.ok()) {
+        // It was applied to the same parent when it was generated: the refinement is not deterministic.
+        internal_error_ = absl::InternalError(
+            StrCat("a resolver that applied when generated failed when replayed: ", applied.message()));
+        break;
+      }
+      if (checks_dynamic_controllability_ && !DynamicallyControllable(*plan)) {
+        held_bound_ = kNoBound;
+        continue;
+      }
       current = std::move(plan);
       depth = next->depth;
     }
@@ -168,9 +214,9 @@ class Search {
     return result_.nodes_expanded >= termination_.max_nodes;
   }
 
-  // The least makespan estimate of any open node (dropped ones included).
+  // The least makespan estimate of any open node (dropped ones and the one held for expansion included).
   double OpenBound() const {
-    double bound = least_dropped_;
+    double bound = std::min(least_dropped_, held_bound_);
     for (const Node& node : fringe_) bound = std::min(bound, node.estimate.makespan);
     return bound;
   }
@@ -202,6 +248,7 @@ class Search {
       PartialPlan child = *plan;
       if (!Apply(child, resolver).ok()) continue;
       ++result_.nodes_generated;
+      if (!PseudoControllable(child)) continue;
       const Estimate estimate = child.Evaluate();
       if (Pruned(estimate)) continue;
       children.push_back({plan, resolver, estimate, depth + 1, order_++});
@@ -307,7 +354,28 @@ class Search {
     fringe_.resize(keep);
   }
 
+  // Prunes a plan whose network squeezes a contingent link: refinements only add constraints, so no
+  // completion gives the environment back the durations it may choose. Keeps the first such conflict.
+  bool PseudoControllable(const PartialPlan& plan) {
+    if (temporal::FindSqueezedContingentLinks(plan.network()).empty()) return true;
+    if (result_.controllability_conflict.empty()) {
+      result_.controllability_conflict = std::string(temporal::CheckPseudoControllability(plan.network()).message());
+    }
+    return false;
+  }
+
+  // Whether a strategy exists that meets every constraint whatever the contingent durations (Morris 2014);
+  // adding constraints never makes a network controllable again, so a failing plan is pruned whole.
+  bool DynamicallyControllable(const PartialPlan& plan) {
+    if (!temporal::FindDynamicControllabilityConflict(plan.network()).has_value()) return true;
+    if (result_.controllability_conflict.empty()) {
+      result_.controllability_conflict = std::string(temporal::CheckDynamicControllability(plan.network()).message());
+    }
+    return false;
+  }
+
   void Record(const PartialPlan& plan) {
+    if (!DynamicallyControllable(plan)) return;
     const Estimate estimate = plan.Evaluate();
     auto& front = result_.pareto_front;
     for (const Estimate& found : front) {
@@ -335,7 +403,8 @@ class Search {
       const bool exhausted = fringe_.empty() && !stopped && least_dropped_ == std::numeric_limits<double>::infinity() &&
                              !options_.first_solution_only;
       result_.lower_bound = exhausted ? best : std::max(result_.lower_bound, std::min(best, open_bound));
-      result_.status = exhausted ? PlannerStatus::kExactSolution : PlannerStatus::kApproximateSolution;
+      const bool proven = result_.lower_bound >= best - kEpsilon;
+      result_.status = proven ? PlannerStatus::kExactSolution : PlannerStatus::kApproximateSolution;
     } else {
       result_.status = cancelled_ ? PlannerStatus::kCancelled
                        : stopped  ? PlannerStatus::kTimeout
@@ -343,15 +412,23 @@ class Search {
     }
   }
 
+  static constexpr double kNoBound = std::numeric_limits<double>::infinity();
+
   const PlannerOptions& options_;
   const Termination& termination_;
+  // Partial plans are checked for dynamic controllability too (not only complete ones) where the domain
+  // has deadlines, the constraints that make a consistent, unsqueezed network uncontrollable in practice.
+  const bool checks_dynamic_controllability_;
   std::mt19937_64 random_;
   Clock::time_point start_;
   PlanResult result_;
   std::vector<Node> fringe_;
   std::uint64_t order_ = 0;
-  double least_dropped_ = std::numeric_limits<double>::infinity();
+  double least_dropped_ = kNoBound;
+  // The bound of the node taken off the fringe and not yet expanded (kNoBound if none).
+  double held_bound_ = kNoBound;
   bool cancelled_ = false;
+  absl::Status internal_error_;
 };
 
 }  // namespace
@@ -360,8 +437,10 @@ absl::StatusOr<PlanResult> Solve(const Domain& domain, const PlannerOptions& opt
   auto index = std::make_shared<const DomainIndex>(domain);
   auto root = PartialPlan::Initial(index);
   if (!root.ok()) return root.status();
-  Search search(options, termination);
-  return search.Run(*std::move(root));
+  Search search(domain, options, termination);
+  PlanResult result = search.Run(*std::move(root));
+  if (!search.internal_error().ok()) return search.internal_error();
+  return result;
 }
 
 }  // namespace tandem::timeline

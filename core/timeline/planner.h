@@ -6,6 +6,11 @@
 // rule triggers before variables in rule bodies, planning before scheduling on the same level, and among
 // planning flaws the one with the largest expected duration first (the most constraining choice).
 //
+// Only controllable plans are kept: a child whose temporal network squeezes a contingent link (a duration
+// the environment chooses) is pruned, and a plan is recorded only when it is dynamically controllable, so
+// every duration bound a plan shows is one a dispatcher can keep. Where the domain has deadlines, partial
+// plans are checked for dynamic controllability too, when they are taken up for expansion.
+//
 // The search is anytime: a greedy dive gives a first plan, then the strategy's search continues under the
 // time budget, pruning every partial plan that a plan found already dominates, and returns the best plan
 // (the Pareto front of all plans found) with a lower bound on the makespan.
@@ -16,6 +21,7 @@
 #include <functional>
 #include <memory>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "absl/status/statusor.h"
@@ -59,7 +65,7 @@ struct PlannerOptions {
 };
 
 enum class PlannerStatus {
-  kExactSolution,       // the search space was exhausted: the best plan is optimal for the strategy
+  kExactSolution,       // proven: no plan has a smaller expected makespan than the best (lower_bound == it)
   kApproximateSolution, // stopped by the budget with a plan
   kTimeout,             // stopped by the budget before any plan
   kCancelled,
@@ -72,6 +78,9 @@ struct PlanResult {
   Estimate best_estimate;
   std::vector<Estimate> pareto_front;  // non-dominated (makespan, synergy) of all plans found
   double lower_bound = 0.0;            // no plan has a smaller expected makespan
+  // Why a partial plan was pruned as uncontrollable (the first one; empty if none was): with no plan,
+  // it names a duration that constraints would squeeze or a conflict no dispatching strategy escapes.
+  std::string controllability_conflict;
   std::int64_t nodes_expanded = 0;
   std::int64_t nodes_generated = 0;
   double planning_time_s = 0.0;

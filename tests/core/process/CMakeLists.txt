@@ -1,1 +1,2 @@
 tandem_test(process_planner_test SOURCES process_planner_test.cc LIBS tandem_process tandem_server_lib)
+tandem_test(planner_bounds_test SOURCES planner_bounds_test.cc LIBS tandem_process)

@@ -92,9 +92,13 @@ TEST(ProcessPlanner, OptimizedMatchesTheExhaustiveOptimumOnSmallMosaics) {
   for (const char* scene : {"mosaic-4", "mosaic-9"}) {
     SCOPED_TRACE(scene);
     const model::ProcessModel process = MosaicModel(scene);
-    auto result = PlanProcess(process, {}, Budget(2.0));
+    timeline::Termination node_cap;
+    node_cap.max_nodes = 200000;
+    auto result = PlanProcess(process, {}, node_cap);
     ASSERT_TRUE(result.ok()) << result.status();
+    EXPECT_TRUE(result->search_complete) << result->nodes_expanded << " nodes";
     EXPECT_NEAR(result->plan.makespan_s, *model::ExhaustiveMakespanOptimum(process), 1e-6);
+    EXPECT_NEAR(result->lower_bound_s, result->plan.makespan_s, 1e-6);
   }
 }
 
