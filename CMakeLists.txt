@@ -37,6 +37,10 @@ function(tandem_warnings target)
 endfunction()
 
 include(GNUInstallDirs)
+# The build tree mirrors the installed layout for the server's data (see server/CMakeLists.txt): the
+# binaries in build/<dir>/ find build/share/tandem as they would find PREFIX/share/tandem.
+file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/share)
+file(CREATE_LINK ${PROJECT_SOURCE_DIR}/data ${CMAKE_BINARY_DIR}/share/tandem SYMBOLIC)
 
 add_subdirectory(proto)
 add_subdirectory(core)

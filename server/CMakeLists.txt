@@ -17,7 +17,9 @@ tandem_warnings(tandem_server_lib)
 
 add_executable(tandem-server main.cc)
 target_link_libraries(tandem-server PRIVATE tandem_server_lib gRPC::grpc++_reflection CLI11::CLI11)
-target_compile_definitions(tandem-server PRIVATE TANDEM_SOURCE_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
-                           TANDEM_INSTALLED_DATA_DIR="${CMAKE_INSTALL_FULLDATADIR}/tandem")
+# The shipped data (robot URDF, scenes) relative to the server's executable: installed, bin/ -> share/tandem;
+# in the build tree (top-level CMakeLists.txt) share/tandem beside server/ links to the source's data/.
+file(RELATIVE_PATH TANDEM_DATA_DIR_FROM_BINARY ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_DATADIR}/tandem)
+target_compile_definitions(tandem-server PRIVATE TANDEM_DATA_DIR_FROM_BINARY="${TANDEM_DATA_DIR_FROM_BINARY}")
 tandem_warnings(tandem-server)
 install(TARGETS tandem-server RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -44,11 +44,14 @@ std::string DefaultDatabasePath() {
   return "tandem.db";
 }
 
-// The robot description shipped with the server: installed beside it, else the source tree's.
+// The robot description shipped with the server, found relative to the executable (installed:
+// PREFIX/bin -> PREFIX/share/tandem; in the build tree, build/share/tandem links to the source's data/),
+// so that an installed tree works wherever it is put and never reads the tree it was built from.
 std::string DefaultRobotUrdf() {
-  const std::filesystem::path installed = std::filesystem::path(TANDEM_INSTALLED_DATA_DIR) / "robot/ur5_track.urdf";
-  if (std::filesystem::exists(installed)) return installed.string();
-  return std::string(TANDEM_SOURCE_DATA_DIR) + "/robot/ur5_track.urdf";
+  std::error_code error;
+  const std::filesystem::path executable = std::filesystem::read_symlink("/proc/self/exe", error);
+  const std::filesystem::path data = executable.parent_path() / TANDEM_DATA_DIR_FROM_BINARY;
+  return (data / "robot/ur5_track.urdf").lexically_normal().string();
 }
 
 // Written atomically (write then rename) so a reader never sees a partial number.

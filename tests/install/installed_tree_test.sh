@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# Installs the build into a temporary prefix and runs the installed tandem-server and tandem from a
+# directory outside the source and build trees: health, import of a shipped scene, a process plan and a
+# robot action plan. The server must load the robot from the installed share/tandem, nowhere else.
+# Usage: installed_tree_test.sh BUILD_DIR
+set -euo pipefail
+build_dir=$(cd "$1" && pwd)
+work=$(mktemp -d)
+server_pid=""
+cleanup() {
+  [ -n "$server_pid" ] && kill -9 "$server_pid" 2>/dev/null || true
+  rm -rf "$work"
+}
+trap cleanup EXIT
+
+prefix="$work/prefix"
+cmake --install "$build_dir" --prefix "$prefix" >"$work/install.log"
+mkdir "$work/run"
+cd "$work/run"
+
+"$prefix/bin/tandem-server" --listen 127.0.0.1:0 --port-file "$work/port" --db "$work/db/tandem.db" \
+  >"$work/server.log" 2>&1 &
+server_pid=$!
+for _ in $(seq 1 100); do
+  [ -s "$work/port" ] && break
+  kill -0 "$server_pid" 2>/dev/null || { cat "$work/server.log"; echo "FAIL: the installed server exited"; exit 1; }
+  sleep 0.1
+done
+[ -s "$work/port" ] || { cat "$work/server.log"; echo "FAIL: no port file"; exit 1; }
+cli=("$prefix/bin/tandem" --server "127.0.0.1:$(cat "$work/port")" --timeout 60)
+
+"${cli[@]}" health
+grep -q "from $prefix/share/tandem/robot/ur5_track.urdf" "$work/server.log" ||
+  { cat "$work/server.log"; echo "FAIL: the robot was not loaded from the installed tree"; exit 1; }
+"${cli[@]}" scene import "$prefix/share/tandem/scenes/mosaic-9.json"
+"${cli[@]}" plan process --mosaic mosaic-9 --budget 1s >"$work/process.txt"
+grep -q "makespan" "$work/process.txt" || { cat "$work/process.txt"; echo "FAIL: no process plan"; exit 1; }
+"${cli[@]}" plan action --object color=blue --slot B2 --budget 1s --seed 1 >"$work/action.txt"
+grep -q "place" "$work/action.txt" || { cat "$work/action.txt"; echo "FAIL: no action plan"; exit 1; }
+
+kill -TERM "$server_pid"
+status=0
+wait "$server_pid" || status=$?
+server_pid=""
+[ "$status" -eq 0 ] || { cat "$work/server.log"; echo "FAIL: SIGTERM exit status $status"; exit 1; }
+echo "installed tree: 1 passed, 0 failed"
