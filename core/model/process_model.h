@@ -68,6 +68,13 @@ struct SynergyEntry {
   double extra_s = 0.0;
 };
 
+// A task already under way when the process is (re)planned, e.g. by the executive: it stays with its
+// worker, before that worker's other tasks. Its durations list that worker alone, with what is left.
+struct RunningTask {
+  std::string task_id;
+  std::string worker_id;
+};
+
 struct ProcessModel {
   std::string name;
   std::vector<Worker> workers;
@@ -76,6 +83,7 @@ struct ProcessModel {
   std::vector<Precedence> precedences;
   std::vector<SynergyEntry> synergy;
   double max_process_time_s = 0.0;  // 0: no bound
+  std::vector<RunningTask> running;
 };
 
 // A closed interval of times, seconds.

@@ -153,6 +153,26 @@ absl::Status ValidateProcessModel(const ProcessModel& model) {
     if (!std::isfinite(entry.extra_s)) return Invalid(field + ".extra_s", StrCat(entry.extra_s, " is not finite"));
   }
   if (auto s = CheckSeconds(model.max_process_time_s, "max_process_time_s", true); !s.ok()) return s;
+  std::set<std::string> running_workers;
+  std::set<std::string> running_tasks;
+  for (size_t r = 0; r < model.running.size(); ++r) {
+    const RunningTask& running = model.running[r];
+    const std::string field = StrCat("running[", r, "]");
+    auto allowed = allowed_workers.find(running.task_id);
+    if (allowed == allowed_workers.end()) {
+      return Invalid(field + ".task_id", StrCat("\"", running.task_id, "\" names no task"));
+    }
+    if (allowed->second.size() != 1 || !allowed->second.count(running.worker_id)) {
+      return Invalid(field + ".worker_id", StrCat("\"", running.worker_id, "\" must be the only worker in task \"",
+                                                  running.task_id, "\"'s durations"));
+    }
+    if (!running_tasks.insert(running.task_id).second) {
+      return Invalid(field + ".task_id", StrCat("\"", running.task_id, "\" appears twice"));
+    }
+    if (!running_workers.insert(running.worker_id).second) {
+      return Invalid(field + ".worker_id", StrCat("\"", running.worker_id, "\" runs two tasks at once"));
+    }
+  }
 
   // Well formed; now what makes it unplannable.
   for (const Task& task : model.tasks) {

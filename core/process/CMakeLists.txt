@@ -4,6 +4,7 @@ add_library(tandem_process
   mosaic_model.cc
   movement_level.cc
   plan_checker.cc
+  plan_network.cc
   process_compiler.cc
   process_planner.cc
   robot_durations.cc)

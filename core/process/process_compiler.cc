@@ -98,6 +98,15 @@ CompiledProcess CompileProcess(const model::ProcessModel& model, const CompileOp
     domain.rules.push_back(std::move(rule));
   }
 
+  // A running task comes first on its worker's timeline: before every other value of that worker.
+  for (const model::RunningTask& running : model.running) {
+    const size_t w = worker_index.at(running.worker_id);
+    const int variable = out.worker_variables[w];
+    const int value = worker_value[w].at(running.task_id);
+    for (int other = 0; other < static_cast<int>(domain.state_variables[variable].values.size()); ++other) {
+      if (other != value) domain.orderings.push_back({{variable, value}, {variable, other}, 0.0});
+    }
+  }
   for (const model::Precedence& precedence : model.precedences) {
     auto ref = [&](const std::string& id) {
       auto task = task_value.find(id);

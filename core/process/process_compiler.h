@@ -7,6 +7,7 @@
 //   - one exclusive behaviour variable per worker whose values are the tasks F allows it, with the
 //     worker's duration interval and controllability: a task's token requires, as alternatives, a token
 //     of the same task on one allowed worker's timeline at the same time (equals);
+//   - a running task before every other task of its worker (value orderings on that worker's variable);
 //   - precedences as orderings, the synergy matrix as overlap costs between robot and human values, the
 //     maximum process time as the horizon.
 

@@ -1,5 +1,6 @@
 add_subdirectory(action)
 add_subdirectory(collision)
+add_subdirectory(execution)
 add_subdirectory(model)
 add_subdirectory(motion)
 add_subdirectory(process)

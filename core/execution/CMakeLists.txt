@@ -1,0 +1,8 @@
+# The executive: dispatches a process plan on a clock, takes the workers' feedback, plans robot actions
+# online, replans. Plain C++: the service (server/) and the simulated cell drive it.
+add_library(tandem_execution
+  clock.cc
+  executive.cc)
+target_include_directories(tandem_execution PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(tandem_execution PUBLIC tandem_process tandem_action tandem_temporal tandem_model absl::status absl::statusor)
+tandem_warnings(tandem_execution)

@@ -1,0 +1,42 @@
+#pragma once
+// The executive's notion of time: seconds since the execution started. A real clock for a cell, and a
+// virtual one that its caller advances (the simulated cell, tests), so that a whole process can be
+// executed in far less time than it takes.
+
+#include "absl/status/status.h"
+
+#include <chrono>
+
+namespace tandem::execution {
+
+class Clock {
+ public:
+  virtual ~Clock() = default;
+  // Seconds since the clock started; never decreases.
+  virtual double NowS() const = 0;
+};
+
+// Real time (std::chrono::steady_clock) from construction.
+class SteadyClock final : public Clock {
+ public:
+  SteadyClock() : start_(std::chrono::steady_clock::now()) {}
+  double NowS() const override {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  }
+
+ private:
+  std::chrono::steady_clock::time_point start_;
+};
+
+// Time that moves only when told to. Not thread-safe: its owner advances it between executive calls.
+class VirtualClock final : public Clock {
+ public:
+  double NowS() const override { return now_s_; }
+  // INVALID_ARGUMENT, and no change, if `time_s` is not finite or earlier than now.
+  absl::Status AdvanceTo(double time_s);
+
+ private:
+  double now_s_ = 0.0;
+};
+
+}  // namespace tandem::execution

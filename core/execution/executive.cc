@@ -1,0 +1,492 @@
+#include "core/execution/executive.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "core/common/str_cat.h"
+#include "core/model/process_validation.h"
+#include "core/temporal/controllability.h"
+
+namespace tandem::execution {
+namespace {
+
+using temporal::kInfinity;
+using temporal::kOrigin;
+
+// A task under way past its nominal duration is expected to need another quarter of it, give or take as much.
+constexpr double kOverrunRemainingFraction = 0.25;
+
+model::TimeInterval Window(const temporal::TemporalNetwork& network, temporal::TimePoint point, double origin_s) {
+  return {origin_s + network.Earliest(point), origin_s + network.Latest(point)};
+}
+
+// What is left of a task that started `elapsed_s` ago: the durations it may still take.
+model::TaskDuration Remaining(const model::TaskDuration& duration, double elapsed_s) {
+  const double lowest = std::max(0.0, duration.min_s() - elapsed_s);
+  const double highest = duration.max_s() - elapsed_s;
+  if (highest <= lowest || highest <= 0.0) {
+    const double nominal = kOverrunRemainingFraction * duration.nominal_s;
+    return {duration.worker_id, nominal, nominal};
+  }
+  return {duration.worker_id, 0.5 * (lowest + highest), 0.5 * (highest - lowest)};
+}
+
+}  // namespace
+
+std::string_view ToString(WorkerEventKind kind) {
+  static constexpr std::string_view kNames[] = {"STARTED", "FINISHED", "FAILED", "REFUSED"};
+  return kNames[static_cast<int>(kind)];
+}
+
+std::string_view ToString(ExecutionState state) {
+  static constexpr std::string_view kNames[] = {"RUNNING", "SUCCEEDED", "FAILED", "CANCELLED"};
+  return kNames[static_cast<int>(state)];
+}
+
+std::string_view ToString(ExecutionEventKind kind) {
+  static constexpr std::string_view kNames[] = {"dispatched", "started",     "finished",    "failed",
+                                                "refused",    "overrun",     "action retry", "reallocated",
+                                                "replanned",  "succeeded",   "aborted",     "cancelled"};
+  return kNames[static_cast<int>(kind)];
+}
+
+std::string_view ToString(TaskStatus status) {
+  static constexpr std::string_view kNames[] = {"pending", "dispatched", "running", "done"};
+  return kNames[static_cast<int>(status)];
+}
+
+Executive::Executive(model::ProcessModel model, const Clock& clock, RobotActionPlanner& robot_planner,
+                     ExecutiveOptions options)
+    : model_(std::move(model)), clock_(clock), robot_planner_(robot_planner), options_(std::move(options)) {
+  for (const model::Worker& worker : model_.workers) workers_[worker.id] = &worker;
+  for (const model::Task& task : model_.tasks) {
+    tasks_[task.id] = &task;
+    records_[task.id];
+  }
+}
+
+absl::StatusOr<std::unique_ptr<Executive>> Executive::Start(model::ProcessModel model, model::ProcessPlan plan,
+                                                             const Clock& clock, RobotActionPlanner& robot_planner,
+                                                             ExecutiveOptions options) {
+  if (auto status = model::ValidateProcessModel(model); !status.ok()) return status;
+  if (!model.running.empty()) {
+    return absl::InvalidArgumentError("model.running: an execution starts with no task under way");
+  }
+  std::unique_ptr<Executive> executive(new Executive(std::move(model), clock, robot_planner, std::move(options)));
+  executive->start_s_ = clock.NowS();
+  if (auto status = executive->Adopt(executive->model_, std::move(plan), executive->start_s_); !status.ok()) return status;
+  return executive;
+}
+
+absl::Status Executive::Adopt(const model::ProcessModel& planned_model, model::ProcessPlan plan, double origin_s) {
+  auto network = process::BuildPlanNetwork(planned_model, plan);
+  if (!network.ok()) return absl::FailedPreconditionError(StrCat("plan: ", network.status().message()));
+  // Only a plan whose promises a dispatcher can keep is dispatched.
+  if (auto status = temporal::CheckDynamicControllability(network->network); !status.ok()) {
+    return absl::FailedPreconditionError(StrCat("plan: ", status.message()));
+  }
+  for (const auto& [task, planned] : network->tasks) records_[task].worker_id = planned.worker_id;
+  network_ = *std::move(network);
+  plan_ = std::move(plan);
+  origin_s_ = origin_s;
+  // Tasks already under way started before this plan's origin: their remaining durations start at it.
+  for (const model::RunningTask& running : planned_model.running) {
+    if (records_[running.task_id].status == TaskStatus::kRunning) {
+      if (!Observe(network_.tasks.at(running.task_id).start, origin_s)) {
+        return absl::InternalError(StrCat("replanned network refused the start of running task ", running.task_id));
+      }
+    }
+  }
+  return absl::OkStatus();
+}
+
+bool Executive::Observe(temporal::TimePoint point, double time_s) {
+  const double t = time_s - origin_s_;
+  const temporal::Interval window = network_.network.Distance(kOrigin, point);
+  // Within the tolerance of the window, the observation is taken at the window's edge.
+  const double clamped = std::clamp(t, std::min(window.lb, t + options_.tolerance_s), std::max(window.ub, t - options_.tolerance_s));
+  return network_.network.AddConstraint(kOrigin, point, clamped, clamped).ok();
+}
+
+double Executive::LatestEnd(const process::PlannedTask& task) const {
+  // A running task's start is observed (after a replan, at the new plan's origin, with what was left of
+  // its duration), so its earliest start is when it started.
+  return origin_s_ + network_.network.Earliest(task.start) + task.duration.max_s();
+}
+
+bool Executive::IsRobot(const std::string& worker) const {
+  auto it = workers_.find(worker);
+  return it != workers_.end() && it->second->kind == model::WorkerKind::kRobot;
+}
+
+void Executive::Log(double time_s, ExecutionEventKind kind, const std::string& task, const std::string& worker,
+                    std::string detail) {
+  history_.push_back({time_s, kind, task, worker, std::move(detail)});
+}
+
+void Executive::Fail(double now_s, const std::string& why) {
+  state_ = ExecutionState::kFailed;
+  failure_ = why;
+  Log(now_s, ExecutionEventKind::kAborted, {}, {}, why);
+}
+
+void Executive::Cancel(const std::string& reason) {
+  if (state_ != ExecutionState::kRunning) return;
+  state_ = ExecutionState::kCancelled;
+  failure_ = reason;
+  Log(clock_.NowS(), ExecutionEventKind::kCancelled, {}, {}, reason);
+}
+
+bool Executive::IsDue(const std::string& task, double now_s) const {
+  const TaskRecord& record = records_.at(task);
+  if (record.status != TaskStatus::kPending || record.retry_at_s > now_s || !PredecessorsDone(task)) return false;
+  const double opens = origin_s_ + network_.network.Earliest(network_.tasks.at(task).start);
+  return now_s + options_.tolerance_s >= opens;
+}
+
+bool Executive::PredecessorsDone(const std::string& task) const {
+  const TaskRecord& record = records_.at(task);
+  // The tasks before it on its worker's timeline have ended.
+  for (const std::string& other : network_.sequences.find(record.worker_id)->second) {
+    if (other == task) break;
+    if (records_.at(other).status != TaskStatus::kDone) return false;
+  }
+  if (auto predecessors = network_.predecessors.find(task); predecessors != network_.predecessors.end()) {
+    for (const auto& [before, gap] : predecessors->second) {
+      if (records_.at(before).status != TaskStatus::kDone) return false;
+    }
+  }
+  return true;
+}
+
+std::optional<Dispatch> Executive::DispatchTask(const std::string& task, double now_s) {
+  TaskRecord& record = records_[task];
+  const process::PlannedTask& planned = network_.tasks.at(task);
+  Dispatch dispatch{task, record.worker_id, Window(network_.network, planned.start, origin_s_),
+                    Window(network_.network, planned.end, origin_s_), std::nullopt};
+  if (IsRobot(record.worker_id)) {
+    RobotActionRequest request{task, record.worker_id, {}};
+    for (const auto& [other, other_record] : records_) {
+      const bool under_way = other_record.status == TaskStatus::kDispatched || other_record.status == TaskStatus::kRunning;
+      if (under_way && !IsRobot(other_record.worker_id)) request.concurrent_human_tasks.push_back(other);
+    }
+    absl::StatusOr<action::ActionPlan> planned_action = robot_planner_.Plan(request);
+    if (!planned_action.ok()) {
+      ++record.failed_attempts;
+      const std::string why = StrCat("its action cannot be planned: ", planned_action.status().message());
+      if (record.failed_attempts < options_.robot_action_attempts) {
+        record.retry_at_s = now_s + options_.retry_wait_s;
+        Log(now_s, ExecutionEventKind::kActionRetry, task, record.worker_id,
+            StrCat(why, " (attempt ", record.failed_attempts, " of ", options_.robot_action_attempts, ")"));
+      } else {
+        record.failed_attempts = 0;
+        Reallocate(task, now_s, why);
+      }
+      return std::nullopt;
+    }
+    record.failed_attempts = 0;
+    record.distance_rad = planned_action->cost_rad;
+    dispatch.action = *std::move(planned_action);
+  }
+  record.status = TaskStatus::kDispatched;
+  record.dispatched_s = now_s;
+  Log(now_s, ExecutionEventKind::kDispatched, task, record.worker_id,
+      StrCat("start in [", dispatch.start_window.lower_s, ", ", dispatch.start_window.upper_s, "] s"));
+  return dispatch;
+}
+
+std::vector<Dispatch> Executive::Step() {
+  std::vector<Dispatch> dispatches;
+  const double now = clock_.NowS();
+  if (state_ != ExecutionState::kRunning) return dispatches;
+  // Overruns and late starts: the plan no longer holds.
+  for (const auto& [task, record] : records_) {
+    auto in_plan = network_.tasks.find(task);  // done tasks are not in a replanned network
+    if (in_plan == network_.tasks.end() || record.status == TaskStatus::kDone) continue;
+    const process::PlannedTask& planned = in_plan->second;
+    if (record.status == TaskStatus::kRunning && planned.contingent && now > LatestEnd(planned) + options_.tolerance_s) {
+      Log(now, ExecutionEventKind::kOverrun, task, record.worker_id,
+          StrCat("still running ", now - *record.start_s, " s after its start, past its longest duration"));
+      Replan(now, StrCat(task, " ran past its longest duration"));
+      break;
+    }
+    if (record.status == TaskStatus::kDispatched &&
+        now > origin_s_ + network_.network.Latest(planned.start) + options_.tolerance_s) {
+      Log(now, ExecutionEventKind::kOverrun, task, record.worker_id, "not started when its start window closed");
+      Replan(now, StrCat(task, " did not start within its window"));
+      break;
+    }
+  }
+  // Dispatch until nothing more is due (a replan after a failed action may make other tasks due).
+  for (bool progress = true; progress && state_ == ExecutionState::kRunning;) {
+    progress = false;
+    for (const auto& [worker, sequence] : network_.sequences) {
+      for (const std::string& task : sequence) {
+        if (state_ != ExecutionState::kRunning) break;
+        if (!IsDue(task, now)) continue;
+        const int replans_before = replans_;
+        if (auto dispatch = DispatchTask(task, now)) {
+          dispatches.push_back(*std::move(dispatch));
+          progress = true;
+        }
+        // A replan replaced the sequences being walked: start over on the new ones.
+        if (replans_ != replans_before) {
+          progress = true;
+          break;
+        }
+      }
+      if (progress) break;
+    }
+  }
+  return dispatches;
+}
+
+absl::Status Executive::Report(const WorkerEvent& event) {
+  const double now = clock_.NowS();
+  if (state_ != ExecutionState::kRunning) {
+    return absl::FailedPreconditionError(StrCat("the execution is ", ToString(state_), ": no more events"));
+  }
+  if (!workers_.count(event.worker_id)) {
+    return absl::InvalidArgumentError(StrCat("worker_id: \"", event.worker_id, "\" is not a worker of the model"));
+  }
+  auto found = records_.find(event.task_id);
+  if (found == records_.end()) {
+    return absl::InvalidArgumentError(StrCat("task_id: \"", event.task_id, "\" is not a task of the model"));
+  }
+  TaskRecord& record = found->second;
+  const std::string what = StrCat(ToString(event.kind), " of task ", event.task_id, " from worker ", event.worker_id);
+  if (!std::isfinite(event.time_s) || event.time_s > now + options_.tolerance_s) {
+    return absl::InvalidArgumentError(StrCat("time_s: ", event.time_s, " for ", what, " is not a time up to now (", now, " s)"));
+  }
+  const bool dispatched_here = record.worker_id == event.worker_id && record.status != TaskStatus::kPending &&
+                               record.status != TaskStatus::kDone;
+  if (!dispatched_here) {
+    return absl::FailedPreconditionError(StrCat(what, ": the task is ", ToString(record.status),
+                                                record.status == TaskStatus::kPending ? "" : StrCat(" on ", record.worker_id),
+                                                ", not dispatched to this worker"));
+  }
+  const bool needs_running = event.kind == WorkerEventKind::kFinished || event.kind == WorkerEventKind::kFailed;
+  if (needs_running != (record.status == TaskStatus::kRunning)) {
+    return absl::FailedPreconditionError(StrCat(what, ": the task is ", ToString(record.status),
+                                                needs_running ? " (not started yet)" : " (already started)"));
+  }
+  const double earliest = needs_running ? *record.start_s : record.dispatched_s;
+  if (event.time_s < earliest - options_.tolerance_s) {
+    return absl::InvalidArgumentError(StrCat("time_s: ", event.time_s, " for ", what, " is before the task was ",
+                                             needs_running ? "started" : "dispatched", " (", earliest, " s)"));
+  }
+  if (event.kind == WorkerEventKind::kFinished && (!std::isfinite(event.safety_hold_s) || event.safety_hold_s < 0.0 ||
+                                                   event.safety_hold_s > event.time_s - *record.start_s + options_.tolerance_s)) {
+    return absl::InvalidArgumentError(StrCat("safety_hold_s: ", event.safety_hold_s, " for ", what,
+                                             " must be in [0, the task's duration]"));
+  }
+
+  const process::PlannedTask& planned = network_.tasks.at(event.task_id);
+  switch (event.kind) {
+    case WorkerEventKind::kStarted: {
+      record.status = TaskStatus::kRunning;
+      record.start_s = event.time_s;
+      Log(event.time_s, ExecutionEventKind::kStarted, event.task_id, event.worker_id);
+      if (!Observe(planned.start, event.time_s)) {
+        Log(now, ExecutionEventKind::kOverrun, event.task_id, event.worker_id, "started outside its window");
+        Replan(now, StrCat(event.task_id, " started outside its window"));
+      }
+      break;
+    }
+    case WorkerEventKind::kFinished: {
+      record.status = TaskStatus::kDone;
+      record.end_s = event.time_s;
+      record.object_id = event.object_id;
+      record.safety_hold_s = event.safety_hold_s;
+      Log(event.time_s, ExecutionEventKind::kFinished, event.task_id, event.worker_id, event.object_id);
+      if (options_.on_task_done) options_.on_task_done(ProgressOf(event.task_id));
+      const bool all_done = std::all_of(records_.begin(), records_.end(),
+                                        [](const auto& entry) { return entry.second.status == TaskStatus::kDone; });
+      if (all_done) {
+        state_ = ExecutionState::kSucceeded;
+        Log(now, ExecutionEventKind::kSucceeded, {}, {});
+      } else if (!Observe(planned.end, event.time_s)) {
+        Log(now, ExecutionEventKind::kOverrun, event.task_id, event.worker_id, "ended outside its window");
+        Replan(now, StrCat(event.task_id, " ended outside its window"));
+      }
+      break;
+    }
+    case WorkerEventKind::kFailed:
+    case WorkerEventKind::kRefused: {
+      const bool refused = event.kind == WorkerEventKind::kRefused;
+      Log(event.time_s, refused ? ExecutionEventKind::kRefused : ExecutionEventKind::kFailed, event.task_id,
+          event.worker_id, event.reason);
+      record.status = TaskStatus::kPending;
+      record.start_s.reset();
+      record.distance_rad = 0.0;
+      Reallocate(event.task_id, now, StrCat(refused ? "refused" : "failed", " by ", event.worker_id,
+                                            event.reason.empty() ? "" : StrCat(" (", event.reason, ")")));
+      break;
+    }
+  }
+  return absl::OkStatus();
+}
+
+void Executive::Reallocate(const std::string& task, double now_s, const std::string& why) {
+  const std::string worker = records_[task].worker_id;
+  excluded_workers_[task].insert(worker);
+  const model::Task& model_task = *tasks_.at(task);
+  const bool another = std::any_of(model_task.durations.begin(), model_task.durations.end(), [&](const auto& d) {
+    return !excluded_workers_[task].count(d.worker_id);
+  });
+  if (!another) {
+    Fail(now_s, StrCat("task ", task, ": ", why, "; no other worker may do it"));
+    return;
+  }
+  Log(now_s, ExecutionEventKind::kReallocated, task, worker, why);
+  Replan(now_s, StrCat(task, ": ", why));
+}
+
+absl::StatusOr<model::ProcessModel> Executive::RemainingModel(double now_s) const {
+  model::ProcessModel remaining;
+  remaining.name = model_.name;
+  remaining.workers = model_.workers;
+  if (model_.max_process_time_s > 0.0) {
+    remaining.max_process_time_s = model_.max_process_time_s - now_s;
+    if (remaining.max_process_time_s <= 0.0) {
+      return absl::FailedPreconditionError(StrCat("max_process_time_s ", model_.max_process_time_s, " has passed"));
+    }
+  }
+  for (const model::Task& task : model_.tasks) {
+    const TaskRecord& record = records_.at(task.id);
+    if (record.status == TaskStatus::kDone) continue;
+    model::Task left{task.id, {}};
+    if (record.status == TaskStatus::kPending) {
+      for (const model::TaskDuration& duration : task.durations) {
+        if (!excluded_workers_.count(task.id) || !excluded_workers_.at(task.id).count(duration.worker_id)) {
+          left.durations.push_back(duration);
+        }
+      }
+    } else {
+      // Dispatched or running: it stays with its worker, first, with what is left of its duration.
+      const auto duration = std::find_if(task.durations.begin(), task.durations.end(),
+                                         [&](const auto& d) { return d.worker_id == record.worker_id; });
+      const double elapsed = record.start_s ? now_s - *record.start_s : 0.0;
+      left.durations.push_back(Remaining(*duration, elapsed));
+      remaining.running.push_back({task.id, record.worker_id});
+    }
+    remaining.tasks.push_back(std::move(left));
+  }
+  for (const model::Target& target : model_.targets) {
+    model::Target left{target.id, {}};
+    for (const std::string& task : target.task_ids) {
+      if (records_.at(task).status != TaskStatus::kDone) left.task_ids.push_back(task);
+    }
+    if (!left.task_ids.empty()) remaining.targets.push_back(std::move(left));
+  }
+  // Precedences between the tasks still to start. One whose earlier side is done holds already; its gap
+  // after that task's end is not carried over (the model has no release times).
+  for (const auto& [after, predecessors] : network_.predecessors) {
+    if (records_.at(after).status != TaskStatus::kPending) continue;
+    for (const auto& [before, gap] : predecessors) {
+      if (records_.at(before).status != TaskStatus::kDone) remaining.precedences.push_back({before, after, gap});
+    }
+  }
+  for (const model::SynergyEntry& entry : model_.synergy) {
+    if (records_.at(entry.robot_task_id).status != TaskStatus::kDone &&
+        records_.at(entry.human_task_id).status != TaskStatus::kDone) {
+      remaining.synergy.push_back(entry);
+    }
+  }
+  return remaining;
+}
+
+void Executive::Replan(double now_s, const std::string& why) {
+  absl::StatusOr<model::ProcessModel> remaining = RemainingModel(now_s);
+  if (!remaining.ok()) {
+    Fail(now_s, StrCat("cannot replan after ", why, ": ", remaining.status().message()));
+    return;
+  }
+  timeline::Termination termination;
+  termination.deadline = std::chrono::steady_clock::now() +
+                         std::chrono::microseconds(static_cast<std::int64_t>(options_.replanning_budget_s * 1e6));
+  termination.max_nodes = options_.replanning_max_nodes;
+  absl::StatusOr<process::ProcessPlanningResult> replanned = process::PlanProcess(*remaining, options_.replanning, termination);
+  if (!replanned.ok()) {
+    Fail(now_s, StrCat("cannot replan after ", why, ": ", replanned.status().message()));
+    return;
+  }
+  if (auto status = Adopt(*remaining, std::move(replanned->plan), now_s); !status.ok()) {
+    Fail(now_s, StrCat("cannot replan after ", why, ": ", status.message()));
+    return;
+  }
+  ++replans_;
+  Log(now_s, ExecutionEventKind::kReplanned, {}, {},
+      StrCat(why, "; ", remaining->tasks.size(), " tasks left, expected to end at ", now_s + plan_.makespan_s,
+             " s (planned in ", replanned->planning_time_s * 1e3, " ms)"));
+}
+
+TaskProgress Executive::ProgressOf(const std::string& task) const {
+  const TaskRecord& record = records_.at(task);
+  TaskProgress progress{task, record.worker_id, record.status, {}, {}, record.start_s, record.end_s, record.object_id};
+  if (auto planned = network_.tasks.find(task); planned != network_.tasks.end()) {
+    progress.start_window = Window(network_.network, planned->second.start, origin_s_);
+    progress.end_window = Window(network_.network, planned->second.end, origin_s_);
+  }
+  if (record.start_s) progress.start_window = {*record.start_s, *record.start_s};
+  if (record.end_s) progress.end_window = {*record.end_s, *record.end_s};
+  return progress;
+}
+
+std::vector<TaskProgress> Executive::Progress() const {
+  std::vector<TaskProgress> progress;
+  for (const model::Task& task : model_.tasks) progress.push_back(ProgressOf(task.id));
+  return progress;
+}
+
+ExecutionMetrics Executive::Metrics() const {
+  ExecutionMetrics metrics;
+  for (const auto& [task, record] : records_) {
+    if (record.status != TaskStatus::kDone) continue;
+    if (IsRobot(record.worker_id)) {
+      metrics.robot_time_s = std::max(metrics.robot_time_s, *record.end_s - start_s_);
+      metrics.safety_stop_time_s += record.safety_hold_s;
+      metrics.robot_distance_rad += record.distance_rad;
+    } else {
+      metrics.human_time_s = std::max(metrics.human_time_s, *record.end_s - start_s_);
+    }
+  }
+  metrics.process_time_s = std::max(metrics.robot_time_s, metrics.human_time_s);
+  if (metrics.process_time_s > 0.0) {
+    metrics.idle_time_percent = 100.0 * std::abs(metrics.robot_time_s - metrics.human_time_s) / metrics.process_time_s;
+    metrics.concurrent_time_percent =
+        100.0 * (std::min(metrics.robot_time_s, metrics.human_time_s) - metrics.safety_stop_time_s) / metrics.process_time_s;
+  }
+  metrics.replans = replans_;
+  return metrics;
+}
+
+double Executive::NextDueS() const {
+  if (state_ != ExecutionState::kRunning) return kInfinity;
+  double next = kInfinity;
+  for (const auto& [task, record] : records_) {
+    auto in_plan = network_.tasks.find(task);
+    if (in_plan == network_.tasks.end()) continue;
+    const process::PlannedTask& planned = in_plan->second;
+    switch (record.status) {
+      case TaskStatus::kPending:
+        // Tasks still waiting for others move on with a report, not with time.
+        if (PredecessorsDone(task)) {
+          next = std::min(next, std::max(origin_s_ + network_.network.Earliest(planned.start), record.retry_at_s));
+        }
+        break;
+      case TaskStatus::kDispatched:
+        next = std::min(next, origin_s_ + network_.network.Latest(planned.start) + 2 * options_.tolerance_s);
+        break;
+      case TaskStatus::kRunning:
+        if (planned.contingent) next = std::min(next, LatestEnd(planned) + 2 * options_.tolerance_s);
+        break;
+      case TaskStatus::kDone:
+        break;
+    }
+  }
+  return next;
+}
+
+}  // namespace tandem::execution

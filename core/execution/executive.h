@@ -1,0 +1,247 @@
+#pragma once
+// The executive (the paper's Task Plan Execution, sense-plan-act): dispatches a flexible process plan to
+// its workers, takes their feedback, propagates every observed time through the plan's temporal network,
+// plans each robot task's action when it is dispatched (online, against the scene as it is then), and
+// replans the rest of the process when the plan can no longer be kept.
+//
+// Dispatch. A task is due when the tasks before it on its worker's timeline and its precedences have
+// ended and its start window (as the observations so far have tightened it) has opened. A robot task's
+// action is planned then; a human task is offered to the human's worker (an HMI). Its start is what the
+// worker reports.
+//
+// Contingencies, each one an event of the history:
+// - a duration inside its bounds: absorbed by the flexible plan, nothing to do;
+// - a task running past its longest duration, starting after its window closed, or an observed time the
+//   network cannot take: the rest of the process is replanned from the current state (done tasks fixed,
+//   dispatched and running tasks kept first on their worker);
+// - a refusal or a failure reported by a worker: the task is re-allocated to another worker the model
+//   allows (by replanning without that worker for it), else the execution fails naming the task;
+// - a robot action that cannot be planned: retried after a wait, a bounded number of times, then
+//   re-allocated as above.
+//
+// Not thread-safe: one caller at a time (the service serializes its calls). Times are seconds on the
+// executive's Clock, 0 at the start of the execution.
+
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+#include <set>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "core/action/action_planner.h"
+#include "core/execution/clock.h"
+#include "core/model/process_model.h"
+#include "core/process/plan_network.h"
+#include "core/process/process_planner.h"
+
+namespace tandem::execution {
+
+// What the robot's action planner is asked when a robot task is dispatched.
+struct RobotActionRequest {
+  std::string task_id;
+  std::string worker_id;
+  // The human tasks dispatched or under way at that moment (the human's posture depends on them).
+  std::vector<std::string> concurrent_human_tasks;
+};
+
+// Plans a robot task's action on the current scene (e.g. the multi-goal planner of core/action).
+class RobotActionPlanner {
+ public:
+  virtual ~RobotActionPlanner() = default;
+  // An error means no action now (no path, the human in the way, no free object): the executive retries.
+  virtual absl::StatusOr<action::ActionPlan> Plan(const RobotActionRequest& request) = 0;
+};
+
+// A task sent to its worker.
+struct Dispatch {
+  std::string task_id;
+  std::string worker_id;
+  // When it should start and may end, as the plan and the observations so far allow (execution time, s).
+  model::TimeInterval start_window;
+  model::TimeInterval end_window;
+  // Robot tasks: the action planned for it at dispatch time.
+  std::optional<action::ActionPlan> action;
+};
+
+enum class WorkerEventKind { kStarted, kFinished, kFailed, kRefused };
+std::string_view ToString(WorkerEventKind kind);
+
+// What a worker reports about a task dispatched to it.
+struct WorkerEvent {
+  WorkerEventKind kind = WorkerEventKind::kStarted;
+  std::string worker_id;
+  std::string task_id;
+  double time_s = 0.0;        // when it happened, on the execution's clock
+  std::string object_id;      // kFinished: the object the worker used, if it knows
+  double safety_hold_s = 0.0; // kFinished by a robot: time it was held by speed-and-separation monitoring
+  std::string reason;         // kFailed, kRefused: why, in the worker's words
+};
+
+enum class ExecutionState { kRunning, kSucceeded, kFailed, kCancelled };
+std::string_view ToString(ExecutionState state);
+
+enum class ExecutionEventKind {
+  kDispatched,
+  kStarted,
+  kFinished,
+  kFailed,       // a worker reported a task failed
+  kRefused,
+  kOverrun,      // a task ran past its longest duration or started after its window
+  kActionRetry,  // a robot action could not be planned; retried later
+  kReallocated,  // a task moved away from a worker that refused or failed it
+  kReplanned,
+  kSucceeded,    // every task is done
+  kAborted,      // the execution failed
+  kCancelled,
+};
+std::string_view ToString(ExecutionEventKind kind);
+
+// One entry of an execution's history.
+struct ExecutionEvent {
+  double time_s = 0.0;
+  ExecutionEventKind kind = ExecutionEventKind::kDispatched;
+  std::string task_id;
+  std::string worker_id;
+  std::string detail;
+};
+
+enum class TaskStatus { kPending, kDispatched, kRunning, kDone };
+std::string_view ToString(TaskStatus status);
+
+// A task as the execution stands: its worker in the current plan, its current windows, what happened.
+struct TaskProgress {
+  std::string task_id;
+  std::string worker_id;
+  TaskStatus status = TaskStatus::kPending;
+  model::TimeInterval start_window;  // execution time, s; as the current plan and observations allow
+  model::TimeInterval end_window;
+  std::optional<double> actual_start_s;
+  std::optional<double> actual_end_s;
+  std::string object_id;  // the object used, once done
+};
+
+// The paper's Experiment 3 indexes, from the recorded events (ExecutionMetrics in execution.proto).
+struct ExecutionMetrics {
+  double process_time_s = 0.0;  // ET_P = max(ET_R, ET_H)
+  double robot_time_s = 0.0;    // ET_R: when the robots' last task ended
+  double human_time_s = 0.0;    // ET_H: when the humans' last task ended
+  double idle_time_percent = 0.0;        // IT = 100 |ET_R - ET_H| / ET_P
+  double concurrent_time_percent = 0.0;  // CT = 100 (min(ET_R, ET_H) - ST) / ET_P
+  double safety_stop_time_s = 0.0;       // ST: the robots' reported safety holds
+  double robot_distance_rad = 0.0;       // joint-space length of the finished robot actions
+  int replans = 0;
+};
+
+struct ExecutiveOptions {
+  // How the rest of the process is replanned: strategy and seed, and the search's bounds.
+  process::ProcessPlanningOptions replanning;
+  double replanning_budget_s = 0.5;
+  std::int64_t replanning_max_nodes = 200000;
+  // A robot action that cannot be planned is tried this many times in all, `retry_wait_s` apart.
+  int robot_action_attempts = 3;
+  double retry_wait_s = 2.0;
+  // Observed times may differ from the network's bounds by this much (clock skew, rounding), seconds.
+  double tolerance_s = 1e-3;
+  // Called when a task is done (e.g. to record the cube in its slot in the scene).
+  std::function<void(const TaskProgress&)> on_task_done;
+};
+
+class Executive {
+ public:
+  // Starts executing `plan` (made for `model`, e.g. by PlanProcess); the plan's time 0 is clock.NowS().
+  // INVALID_ARGUMENT / FAILED_PRECONDITION when the model is invalid or the plan
+  // is not one of it (process::BuildPlanNetwork's reasons). `clock` and `robot_planner` must outlive it.
+  static absl::StatusOr<std::unique_ptr<Executive>> Start(model::ProcessModel model, model::ProcessPlan plan,
+                                                          const Clock& clock, RobotActionPlanner& robot_planner,
+                                                          ExecutiveOptions options = {});
+
+  // Does what is due at clock.NowS(): detects overruns and late starts (and replans), plans and
+  // dispatches every task that is due. Returns the dispatches to send, in order.
+  std::vector<Dispatch> Step();
+
+  // A worker's report. Nothing changes on error: FAILED_PRECONDITION when the execution has ended, the
+  // task is not dispatched to or running on that worker as the event requires (FINISHED before STARTED,
+  // a second FINISHED, ...); INVALID_ARGUMENT for an unknown worker or task, a time that is not finite,
+  // in the future, or before the task was dispatched or started.
+  absl::Status Report(const WorkerEvent& event);
+
+  // Ends the execution as cancelled (its workers are to be told to stop). No effect once it has ended.
+  void Cancel(const std::string& reason);
+
+  ExecutionState state() const { return state_; }
+  // Why the execution failed or was cancelled; empty otherwise.
+  const std::string& failure() const { return failure_; }
+  const std::vector<ExecutionEvent>& history() const { return history_; }
+  // The current plan (its times relative to plan_origin_s()) and the model it was made for.
+  const model::ProcessPlan& plan() const { return plan_; }
+  double plan_origin_s() const { return origin_s_; }
+  std::vector<TaskProgress> Progress() const;
+  ExecutionMetrics Metrics() const;
+  // The next time at which Step() may have something to do without a new report: a window opening, a
+  // retry, a duration running out. +infinity when only a report can move the execution on.
+  double NextDueS() const;
+
+ private:
+  struct TaskRecord {
+    TaskStatus status = TaskStatus::kPending;
+    std::string worker_id;  // in the current plan
+    double dispatched_s = 0.0;
+    std::optional<double> start_s;
+    std::optional<double> end_s;
+    int failed_attempts = 0;  // robot actions that could not be planned, since the last success
+    double retry_at_s = 0.0;
+    double distance_rad = 0.0;
+    double safety_hold_s = 0.0;
+    std::string object_id;
+  };
+
+  Executive(model::ProcessModel model, const Clock& clock, RobotActionPlanner& robot_planner, ExecutiveOptions options);
+
+  // Makes `plan` (of `planned_model`) the current plan from `origin_s`.
+  absl::Status Adopt(const model::ProcessModel& planned_model, model::ProcessPlan plan, double origin_s);
+  // Replans every task not done from `now_s`; on failure the execution fails.
+  void Replan(double now_s, const std::string& why);
+  // The process still to do at `now_s`, as a model PlanProcess takes.
+  absl::StatusOr<model::ProcessModel> RemainingModel(double now_s) const;
+  // Moves `task` away from its current worker (who refused or failed it): replans, or fails if no other
+  // worker may do it.
+  void Reallocate(const std::string& task, double now_s, const std::string& why);
+  void Fail(double now_s, const std::string& why);
+  // Adds the observation `point` at `time_s`; false if the network cannot take it.
+  bool Observe(temporal::TimePoint point, double time_s);
+  bool IsDue(const std::string& task, double now_s) const;
+  // The tasks before `task` on its worker's timeline and by precedence have ended.
+  bool PredecessorsDone(const std::string& task) const;
+  std::optional<Dispatch> DispatchTask(const std::string& task, double now_s);
+  TaskProgress ProgressOf(const std::string& task) const;
+  void Log(double time_s, ExecutionEventKind kind, const std::string& task, const std::string& worker,
+           std::string detail = {});
+  bool IsRobot(const std::string& worker) const;
+  // When a running task's longest duration runs out.
+  double LatestEnd(const process::PlannedTask& task) const;
+
+  const model::ProcessModel model_;
+  const Clock& clock_;
+  RobotActionPlanner& robot_planner_;
+  const ExecutiveOptions options_;
+  std::map<std::string, const model::Worker*> workers_;
+  std::map<std::string, const model::Task*> tasks_;
+
+  ExecutionState state_ = ExecutionState::kRunning;
+  std::string failure_;
+  std::vector<ExecutionEvent> history_;
+  std::map<std::string, TaskRecord> records_;
+  std::map<std::string, std::set<std::string>> excluded_workers_;  // task -> workers that refused or failed it
+  model::ProcessPlan plan_;
+  process::PlanNetwork network_;
+  double start_s_ = 0.0;   // clock time of the execution's start
+  double origin_s_ = 0.0;  // clock time of the current plan's time 0
+  int replans_ = 0;
+};
+
+}  // namespace tandem::execution

@@ -1,0 +1,94 @@
+#include "core/process/plan_network.h"
+
+#include <algorithm>
+
+#include "core/common/str_cat.h"
+
+namespace tandem::process {
+namespace {
+
+using temporal::kInfinity;
+using temporal::kOrigin;
+
+absl::Status Violation(const std::string& what) { return absl::FailedPreconditionError(what); }
+
+}  // namespace
+
+absl::StatusOr<PlanNetwork> BuildPlanNetwork(const model::ProcessModel& model, const model::ProcessPlan& plan,
+                                             const PlanNetworkOptions& options) {
+  std::map<std::string, const model::Worker*> workers;
+  for (const auto& worker : model.workers) workers[worker.id] = &worker;
+  std::map<std::string, const model::Task*> tasks;
+  for (const auto& task : model.tasks) tasks[task.id] = &task;
+
+  PlanNetwork out;
+  temporal::TemporalNetwork& network = out.network;
+  for (const auto& timeline : plan.timelines) {
+    if (timeline.worker_id.empty()) continue;
+    auto worker = workers.find(timeline.worker_id);
+    if (worker == workers.end()) return Violation(StrCat("timeline of unknown worker \"", timeline.worker_id, "\""));
+    const bool contingent = !options.fixed_durations && model::EffectiveControllability(*worker->second) !=
+                                                            model::Controllability::kControllable;
+    std::vector<std::string>& sequence = out.sequences[timeline.worker_id];
+    for (const auto& token : timeline.tokens) {
+      auto task = tasks.find(token.value);
+      if (task == tasks.end()) return Violation(StrCat("worker \"", timeline.worker_id, "\" does unknown task \"", token.value, "\""));
+      const auto duration = std::find_if(task->second->durations.begin(), task->second->durations.end(),
+                                         [&](const auto& d) { return d.worker_id == timeline.worker_id; });
+      if (duration == task->second->durations.end()) {
+        return Violation(StrCat("task \"", token.value, "\" is done by \"", timeline.worker_id, "\", who may not do it"));
+      }
+      if (auto done = out.tasks.find(token.value); done != out.tasks.end()) {
+        return Violation(StrCat("task \"", token.value, "\" is done twice (by \"", done->second.worker_id, "\" and \"",
+                                timeline.worker_id, "\")"));
+      }
+      const auto start = network.AddPoint(StrCat("start(", token.value, ")"));
+      const auto end = network.AddPoint(StrCat("end(", token.value, ")"));
+      const double lb = options.fixed_durations ? duration->nominal_s : duration->min_s();
+      const double ub = options.fixed_durations ? duration->nominal_s : duration->max_s();
+      absl::Status status = contingent ? network.AddContingentLink(start, end, lb, ub) : network.AddConstraint(start, end, lb, ub);
+      if (status.ok()) status = network.AddConstraint(kOrigin, start, 0.0, kInfinity);
+      if (status.ok() && options.plan_windows) {
+        status = network.AddConstraint(kOrigin, start, token.start.lower_s - options.tolerance,
+                                       token.start.upper_s + options.tolerance);
+      }
+      // A timeline's tokens never overlap: each starts after the previous one ends.
+      if (status.ok() && !sequence.empty()) status = network.AddConstraint(out.tasks[sequence.back()].end, start, 0.0, kInfinity);
+      if (!status.ok()) return Violation(StrCat("timeline of \"", timeline.worker_id, "\" at task \"", token.value, "\": ", status.message()));
+      out.tasks[token.value] = {start, end, timeline.worker_id, *duration, contingent};
+      sequence.push_back(token.value);
+    }
+  }
+  for (const auto& task : model.tasks) {
+    if (!out.tasks.count(task.id)) return Violation(StrCat("task \"", task.id, "\" is done by nobody"));
+  }
+  std::map<std::string, std::vector<std::string>> members;
+  for (const auto& target : model.targets) members[target.id] = target.task_ids;
+  auto tasks_of = [&](const std::string& id) {
+    auto target = members.find(id);
+    return target != members.end() ? target->second : std::vector<std::string>{id};
+  };
+  for (const auto& precedence : model.precedences) {
+    for (const auto& before : tasks_of(precedence.before)) {
+      for (const auto& after : tasks_of(precedence.after)) {
+        const absl::Status status =
+            network.AddConstraint(out.tasks[before].end, out.tasks[after].start, precedence.min_gap_s, kInfinity);
+        if (!status.ok()) {
+          return Violation(StrCat("precedence \"", precedence.before, "\" before \"", precedence.after, "\": ", status.message()));
+        }
+        out.predecessors[after].emplace_back(before, precedence.min_gap_s);
+      }
+    }
+  }
+  if (model.max_process_time_s > 0.0) {
+    for (const auto& [task, token] : out.tasks) {
+      if (auto s = network.AddConstraint(kOrigin, token.end, 0.0, model.max_process_time_s + options.tolerance); !s.ok()) {
+        return Violation(StrCat("task \"", task, "\" cannot end within max_process_time_s ", model.max_process_time_s,
+                                ": ", s.message()));
+      }
+    }
+  }
+  return out;
+}
+
+}  // namespace tandem::process

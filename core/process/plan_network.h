@@ -1,0 +1,49 @@
+#pragma once
+// The temporal network of a process plan, rebuilt from the plan's worker timelines and the model alone:
+// each worker's tokens in timeline order, every task's duration from the model (a contingent link unless
+// its worker is controllable), the precedences between tasks (a target's precedence holds for each of its
+// tasks) and the horizon. The plan checker judges a plan on it; the executive dispatches on it.
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "core/model/process_model.h"
+#include "core/temporal/temporal_network.h"
+
+namespace tandem::process {
+
+// A task's token in a PlanNetwork.
+struct PlannedTask {
+  temporal::TimePoint start = temporal::kOrigin;
+  temporal::TimePoint end = temporal::kOrigin;
+  std::string worker_id;
+  model::TaskDuration duration;  // the worker's, from the model
+  bool contingent = false;       // its end is observed, not chosen
+};
+
+struct PlanNetwork {
+  temporal::TemporalNetwork network;
+  std::map<std::string, PlannedTask> tasks;             // by task id
+  std::map<std::string, std::vector<std::string>> sequences;  // worker id -> its task ids, in order
+  // Task-level precedences: after task id -> (before task id, min gap).
+  std::map<std::string, std::vector<std::pair<std::string, double>>> predecessors;
+};
+
+struct PlanNetworkOptions {
+  // Nominal durations, every worker controllable (the FIXED_DURATION baseline's view).
+  bool fixed_durations = false;
+  // Also constrain each token's start to the window the plan states (the checker's reading of a plan).
+  bool plan_windows = false;
+  // Windows and horizons are widened by this slack, seconds.
+  double tolerance = 1e-6;
+};
+
+// FAILED_PRECONDITION naming the worker, task or constraint when the timelines do not make a plan of the
+// model: an unknown worker or task, a task done by a worker not allowed to, twice or by nobody, or a
+// constraint the network cannot take.
+absl::StatusOr<PlanNetwork> BuildPlanNetwork(const model::ProcessModel& model, const model::ProcessPlan& plan,
+                                             const PlanNetworkOptions& options = {});
+
+}  // namespace tandem::process

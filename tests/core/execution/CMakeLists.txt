@@ -1,0 +1,1 @@
+tandem_test(executive_test SOURCES executive_test.cc LIBS tandem_execution)

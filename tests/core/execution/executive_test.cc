@@ -1,0 +1,438 @@
+// The executive on a virtual clock with scripted workers: every task done once by a worker allowed to do
+// it, durations inside their bounds absorbed without replanning, a late human replanned around, refusals
+// and unplannable robot actions re-allocated (or the execution failed, named), windows that follow the
+// observations, metrics that add up, bad reports refused without effect, the same run for the same seed.
+
+#include "core/execution/executive.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <map>
+#include <random>
+#include <set>
+
+#include "core/process/process_planner.h"
+
+namespace tandem::execution {
+namespace {
+
+using ::testing::HasSubstr;
+
+// A mosaic-like cell: one robot, one human; robot-only, human-only and shared tasks in three targets.
+model::ProcessModel CellModel() {
+  model::ProcessModel m;
+  m.name = "cell";
+  m.workers = {{"robot", model::WorkerKind::kRobot, {}}, {"human", model::WorkerKind::kHuman, {}}};
+  const char* kinds[] = {"robot", "human", "both"};
+  for (int t = 0; t < 9; ++t) {
+    model::Task task{"task" + std::to_string(t), {}};
+    const std::string kind = kinds[t % 3];
+    if (kind != "human") task.durations.push_back({"robot", 6.0 + t % 2, 0.5});
+    if (kind != "robot") task.durations.push_back({"human", 5.0 + t % 3, 2.0});
+    m.tasks.push_back(std::move(task));
+  }
+  for (int g = 0; g < 3; ++g) {
+    model::Target target{"row" + std::to_string(g), {}};
+    for (int t = 3 * g; t < 3 * g + 3; ++t) target.task_ids.push_back("task" + std::to_string(t));
+    m.targets.push_back(std::move(target));
+  }
+  m.precedences = {{"row0", "row2", 0.0}};
+  return m;
+}
+
+model::ProcessPlan PlanOf(const model::ProcessModel& m) {
+  timeline::Termination termination;
+  termination.max_nodes = 20000;
+  auto result = process::PlanProcess(m, {}, termination);
+  EXPECT_TRUE(result.ok()) << result.status();
+  return result->plan;
+}
+
+// Plans every robot task as a fixed action, except the tasks told to fail.
+class ScriptedActionPlanner : public RobotActionPlanner {
+ public:
+  std::set<std::string> failing;
+  std::vector<RobotActionRequest> requests;
+  absl::StatusOr<action::ActionPlan> Plan(const RobotActionRequest& request) override {
+    requests.push_back(request);
+    if (failing.count(request.task_id)) return absl::FailedPreconditionError("no path: the human is in the way");
+    action::ActionPlan plan;
+    plan.object_id = "cube-for-" + request.task_id;
+    plan.cost_rad = 1.5;
+    return plan;
+  }
+};
+
+// Workers that do what they are dispatched: start at once, take the duration the script gives (the
+// nominal one by default), refuse the tasks listed.
+struct ScriptedWorkers {
+  std::function<double(const model::TaskDuration&, const std::string& task)> duration =
+      [](const model::TaskDuration& d, const std::string&) { return d.nominal_s; };
+  std::set<std::string> refusing;
+  double safety_hold_s = 0.0;  // per robot task
+};
+
+struct ExecutionRun {
+  ExecutionState state;
+  std::vector<ExecutionEvent> history;
+  ExecutionMetrics metrics;
+  std::map<std::string, std::string> done_by;  // task -> worker
+  std::vector<TaskProgress> progress;
+  std::string failure;
+};
+
+ExecutionRun Execute(const model::ProcessModel& m, ScriptedWorkers workers, ScriptedActionPlanner& planner,
+            ExecutiveOptions options = {}) {
+  VirtualClock clock;
+  std::map<std::string, std::string> done_by;
+  options.on_task_done = [&](const TaskProgress& p) { done_by[p.task_id] = p.worker_id; };
+  auto executive = Executive::Start(m, PlanOf(m), clock, planner, options);
+  EXPECT_TRUE(executive.ok()) << executive.status();
+  std::multimap<double, WorkerEvent> pending;  // worker reports by time
+  for (int step = 0; step < 10000 && (*executive)->state() == ExecutionState::kRunning; ++step) {
+    for (const Dispatch& dispatch : (*executive)->Step()) {
+      const double now = clock.NowS();
+      if (workers.refusing.count(dispatch.task_id) && dispatch.worker_id == "human") {
+        pending.insert({now, {WorkerEventKind::kRefused, dispatch.worker_id, dispatch.task_id, now, {}, 0.0, "busy"}});
+        continue;
+      }
+      const model::Task& task = *std::find_if(m.tasks.begin(), m.tasks.end(), [&](const auto& t) { return t.id == dispatch.task_id; });
+      const auto duration = *std::find_if(task.durations.begin(), task.durations.end(),
+                                          [&](const auto& d) { return d.worker_id == dispatch.worker_id; });
+      const double end = now + workers.duration(duration, task.id);
+      pending.insert({now, {WorkerEventKind::kStarted, dispatch.worker_id, dispatch.task_id, now, {}, 0.0, {}}});
+      const bool robot = dispatch.action.has_value();
+      pending.insert({end, {WorkerEventKind::kFinished, dispatch.worker_id, dispatch.task_id, end,
+                            robot ? dispatch.action->object_id : "", robot ? workers.safety_hold_s : 0.0, {}}});
+    }
+    const double next = std::min(pending.empty() ? temporal::kInfinity : pending.begin()->first, (*executive)->NextDueS());
+    if (!std::isfinite(next)) break;
+    EXPECT_TRUE(clock.AdvanceTo(std::max(next, clock.NowS())).ok());
+    while (!pending.empty() && pending.begin()->first <= clock.NowS()) {
+      const WorkerEvent event = pending.begin()->second;
+      pending.erase(pending.begin());
+      const absl::Status status = (*executive)->Report(event);
+      // A worker's report about a task that a replan has since moved elsewhere is refused, and said so.
+      EXPECT_TRUE(status.ok() || (*executive)->state() != ExecutionState::kRunning) << status;
+    }
+  }
+  return {(*executive)->state(), (*executive)->history(), (*executive)->Metrics(), done_by, (*executive)->Progress(),
+          (*executive)->failure()};
+}
+
+int Count(const ExecutionRun& run, ExecutionEventKind kind) {
+  return static_cast<int>(std::count_if(run.history.begin(), run.history.end(), [&](const auto& e) { return e.kind == kind; }));
+}
+
+void ExpectEveryTaskDoneOnceByAnAllowedWorker(const model::ProcessModel& m, const ExecutionRun& run) {
+  ASSERT_EQ(run.done_by.size(), m.tasks.size());
+  for (const model::Task& task : m.tasks) {
+    const std::string& worker = run.done_by.at(task.id);
+    EXPECT_TRUE(std::any_of(task.durations.begin(), task.durations.end(), [&](const auto& d) { return d.worker_id == worker; }))
+        << task.id << " done by " << worker;
+  }
+  EXPECT_EQ(Count(run, ExecutionEventKind::kFinished), static_cast<int>(m.tasks.size()));
+}
+
+TEST(Executive, DurationsInsideTheirBoundsAreAbsorbedWithoutReplanning) {
+  const model::ProcessModel m = CellModel();
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    SCOPED_TRACE(seed);
+    std::mt19937_64 random(seed);
+    ScriptedWorkers workers;
+    workers.duration = [&](const model::TaskDuration& d, const std::string&) {
+      return std::uniform_real_distribution<double>(d.min_s(), d.max_s())(random);
+    };
+    ScriptedActionPlanner planner;
+    const ExecutionRun run = Execute(m, workers, planner);
+    ASSERT_EQ(run.state, ExecutionState::kSucceeded) << run.failure;
+    ExpectEveryTaskDoneOnceByAnAllowedWorker(m, run);
+    EXPECT_EQ(run.metrics.replans, 0);
+    EXPECT_EQ(Count(run, ExecutionEventKind::kOverrun), 0);
+  }
+}
+
+TEST(Executive, MetricsAddUp) {
+  const model::ProcessModel m = CellModel();
+  ScriptedWorkers workers;
+  workers.safety_hold_s = 0.5;
+  ScriptedActionPlanner planner;
+  const ExecutionRun run = Execute(m, workers, planner);
+  ASSERT_EQ(run.state, ExecutionState::kSucceeded) << run.failure;
+  double robot_end = 0.0, human_end = 0.0;
+  int robot_tasks = 0;
+  for (const TaskProgress& p : run.progress) {
+    ASSERT_TRUE(p.actual_end_s.has_value());
+    if (p.worker_id == "robot") {
+      robot_end = std::max(robot_end, *p.actual_end_s);
+      ++robot_tasks;
+    } else {
+      human_end = std::max(human_end, *p.actual_end_s);
+    }
+  }
+  const ExecutionMetrics& metrics = run.metrics;
+  EXPECT_DOUBLE_EQ(metrics.robot_time_s, robot_end);
+  EXPECT_DOUBLE_EQ(metrics.human_time_s, human_end);
+  EXPECT_DOUBLE_EQ(metrics.process_time_s, std::max(robot_end, human_end));
+  EXPECT_DOUBLE_EQ(metrics.safety_stop_time_s, 0.5 * robot_tasks);
+  EXPECT_DOUBLE_EQ(metrics.robot_distance_rad, 1.5 * robot_tasks);
+  EXPECT_NEAR(metrics.idle_time_percent, 100.0 * std::abs(robot_end - human_end) / metrics.process_time_s, 1e-9);
+  EXPECT_NEAR(metrics.concurrent_time_percent,
+              100.0 * (std::min(robot_end, human_end) - 0.5 * robot_tasks) / metrics.process_time_s, 1e-9);
+  // With nominal durations the execution takes what the plan expected.
+  EXPECT_NEAR(metrics.process_time_s, PlanOf(m).makespan_s, 1e-6);
+}
+
+TEST(Executive, ALateHumanCausesOneReplanAndTheProcessStillFinishes) {
+  const model::ProcessModel m = CellModel();
+  const model::ProcessPlan plan = PlanOf(m);
+  std::string late;  // the human's first task
+  for (const auto& timeline : plan.timelines) {
+    if (timeline.worker_id == "human") late = timeline.tokens.front().value;
+  }
+  ScriptedWorkers workers;
+  workers.duration = [&](const model::TaskDuration& d, const std::string& task) {
+    return task == late ? d.max_s() + 3.0 : d.nominal_s;
+  };
+  ScriptedActionPlanner planner;
+  const ExecutionRun run = Execute(m, workers, planner);
+  ASSERT_EQ(run.state, ExecutionState::kSucceeded) << run.failure;
+  ExpectEveryTaskDoneOnceByAnAllowedWorker(m, run);
+  EXPECT_EQ(run.metrics.replans, 1);
+  EXPECT_EQ(Count(run, ExecutionEventKind::kOverrun), 1);
+  const auto overrun = std::find_if(run.history.begin(), run.history.end(),
+                                    [](const auto& e) { return e.kind == ExecutionEventKind::kOverrun; });
+  EXPECT_EQ(overrun->task_id, late);
+  // Detected when its longest duration ran out, not when it finally ended.
+  const auto& duration = m.tasks[std::stoi(late.substr(4))].durations.back();
+  EXPECT_NEAR(overrun->time_s, duration.max_s(), 0.01);
+}
+
+TEST(Executive, ARefusedTaskMovesToTheRobotWhenTheAllocationAllows) {
+  const model::ProcessModel m = CellModel();
+  const model::ProcessPlan plan = PlanOf(m);
+  std::string shared_on_human;
+  for (const auto& timeline : plan.timelines) {
+    if (timeline.worker_id != "human") continue;
+    for (const auto& token : timeline.tokens) {
+      if (std::stoi(token.value.substr(4)) % 3 == 2) shared_on_human = token.value;
+    }
+  }
+  ASSERT_FALSE(shared_on_human.empty()) << "the plan gives the human no shared task";
+  ScriptedWorkers workers;
+  workers.refusing = {shared_on_human};
+  ScriptedActionPlanner planner;
+  const ExecutionRun run = Execute(m, workers, planner);
+  ASSERT_EQ(run.state, ExecutionState::kSucceeded) << run.failure;
+  ExpectEveryTaskDoneOnceByAnAllowedWorker(m, run);
+  EXPECT_EQ(run.done_by.at(shared_on_human), "robot");
+  EXPECT_EQ(Count(run, ExecutionEventKind::kRefused), 1);
+  EXPECT_EQ(Count(run, ExecutionEventKind::kReallocated), 1);
+  EXPECT_EQ(run.metrics.replans, 1);
+}
+
+TEST(Executive, ARefusedTaskNoOtherWorkerMayDoFailsTheExecutionNamingIt) {
+  const model::ProcessModel m = CellModel();
+  ScriptedWorkers workers;
+  workers.refusing = {"task1"};  // human only
+  ScriptedActionPlanner planner;
+  const ExecutionRun run = Execute(m, workers, planner);
+  EXPECT_EQ(run.state, ExecutionState::kFailed);
+  EXPECT_THAT(run.failure, HasSubstr("task task1: refused by human (busy)"));
+  EXPECT_THAT(run.failure, HasSubstr("no other worker may do it"));
+}
+
+TEST(Executive, AnUnplannableRobotActionIsRetriedThenMovedToTheHuman) {
+  const model::ProcessModel m = CellModel();
+  const model::ProcessPlan plan = PlanOf(m);
+  std::string shared_on_robot;
+  for (const auto& timeline : plan.timelines) {
+    if (timeline.worker_id != "robot") continue;
+    for (const auto& token : timeline.tokens) {
+      if (std::stoi(token.value.substr(4)) % 3 == 2) shared_on_robot = token.value;
+    }
+  }
+  ASSERT_FALSE(shared_on_robot.empty()) << "the plan gives the robot no shared task";
+  ScriptedActionPlanner planner;
+  planner.failing = {shared_on_robot};
+  ExecutiveOptions options;
+  options.robot_action_attempts = 3;
+  options.retry_wait_s = 1.5;
+  const ExecutionRun run = Execute(m, {}, planner, options);
+  ASSERT_EQ(run.state, ExecutionState::kSucceeded) << run.failure;
+  ExpectEveryTaskDoneOnceByAnAllowedWorker(m, run);
+  EXPECT_EQ(run.done_by.at(shared_on_robot), "human");
+  EXPECT_EQ(Count(run, ExecutionEventKind::kActionRetry), 2);
+  EXPECT_EQ(Count(run, ExecutionEventKind::kReallocated), 1);
+  // The retries were a wait apart.
+  std::vector<double> attempts;
+  for (const auto& e : run.history) {
+    if (e.task_id == shared_on_robot && (e.kind == ExecutionEventKind::kActionRetry || e.kind == ExecutionEventKind::kReallocated)) {
+      attempts.push_back(e.time_s);
+    }
+  }
+  ASSERT_EQ(attempts.size(), 3u);
+  EXPECT_NEAR(attempts[1] - attempts[0], 1.5, 1e-9);
+  EXPECT_NEAR(attempts[2] - attempts[1], 1.5, 1e-9);
+}
+
+TEST(Executive, AnUnplannableRobotOnlyTaskFailsTheExecutionNamingWhy) {
+  const model::ProcessModel m = CellModel();
+  ScriptedActionPlanner planner;
+  planner.failing = {"task0"};  // robot only
+  const ExecutionRun run = Execute(m, {}, planner);
+  EXPECT_EQ(run.state, ExecutionState::kFailed);
+  EXPECT_THAT(run.failure, HasSubstr("task task0: its action cannot be planned: no path: the human is in the way; no other worker may do it"));
+}
+
+TEST(Executive, TheRobotIsToldWhatTheHumanIsDoing) {
+  const model::ProcessModel m = CellModel();
+  ScriptedActionPlanner planner;
+  const ExecutionRun run = Execute(m, {}, planner);
+  ASSERT_EQ(run.state, ExecutionState::kSucceeded);
+  const bool some_concurrent = std::any_of(planner.requests.begin(), planner.requests.end(),
+                                           [](const auto& r) { return !r.concurrent_human_tasks.empty(); });
+  EXPECT_TRUE(some_concurrent);
+  for (const auto& request : planner.requests) {
+    for (const auto& task : request.concurrent_human_tasks) EXPECT_EQ(run.done_by.at(task), "human") << task;
+  }
+}
+
+TEST(Executive, AnEarlyEndOpensTheNextWindowEarly) {
+  // Two tasks in sequence across workers: b may start as soon as a has ended.
+  model::ProcessModel m;
+  m.workers = {{"robot", model::WorkerKind::kRobot, {}}, {"human", model::WorkerKind::kHuman, {}}};
+  m.tasks = {{"a", {{"human", 10.0, 4.0}}}, {"b", {{"robot", 5.0, 0.5}}}};
+  m.targets = {{"all", {"a", "b"}}};
+  m.precedences = {{"a", "b", 0.0}};
+  ScriptedWorkers workers;
+  workers.duration = [](const model::TaskDuration& d, const std::string& task) { return task == "a" ? d.min_s() : d.nominal_s; };
+  ScriptedActionPlanner planner;
+  const ExecutionRun run = Execute(m, workers, planner);
+  ASSERT_EQ(run.state, ExecutionState::kSucceeded);
+  const auto dispatched_b = std::find_if(run.history.begin(), run.history.end(), [](const auto& e) {
+    return e.kind == ExecutionEventKind::kDispatched && e.task_id == "b";
+  });
+  EXPECT_DOUBLE_EQ(dispatched_b->time_s, 6.0);
+  EXPECT_DOUBLE_EQ(run.metrics.process_time_s, 11.0);
+}
+
+TEST(Executive, TheSameScriptGivesTheSameRun) {
+  const model::ProcessModel m = CellModel();
+  auto run_with_seed = [&](std::uint64_t seed) {
+    std::mt19937_64 random(seed);
+    ScriptedWorkers workers;
+    workers.duration = [&](const model::TaskDuration& d, const std::string&) {
+      return std::uniform_real_distribution<double>(d.min_s(), d.max_s() + 2.0)(random);
+    };
+    ScriptedActionPlanner planner;
+    return Execute(m, workers, planner);
+  };
+  const ExecutionRun first = run_with_seed(5);
+  const ExecutionRun second = run_with_seed(5);
+  ASSERT_EQ(first.history.size(), second.history.size());
+  for (size_t i = 0; i < first.history.size(); ++i) {
+    EXPECT_EQ(first.history[i].kind, second.history[i].kind) << i;
+    EXPECT_EQ(first.history[i].task_id, second.history[i].task_id) << i;
+    EXPECT_DOUBLE_EQ(first.history[i].time_s, second.history[i].time_s) << i;
+  }
+}
+
+WorkerEvent Event(WorkerEventKind kind, const std::string& worker, const std::string& task, double time_s) {
+  WorkerEvent event;
+  event.kind = kind;
+  event.worker_id = worker;
+  event.task_id = task;
+  event.time_s = time_s;
+  return event;
+}
+
+class BadReports : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    auto started = Executive::Start(model_, PlanOf(model_), clock_, planner_);
+    ASSERT_TRUE(started.ok()) << started.status();
+    executive_ = *std::move(started);
+    dispatches_ = executive_->Step();
+    ASSERT_FALSE(dispatches_.empty());
+    ASSERT_TRUE(clock_.AdvanceTo(1.0).ok());
+  }
+  // The report must be refused with `code` and a message containing `words`, changing nothing.
+  void ExpectRefused(const WorkerEvent& event, absl::StatusCode code, const std::string& words) {
+    const size_t history = executive_->history().size();
+    const absl::Status status = executive_->Report(event);
+    EXPECT_EQ(status.code(), code) << status;
+    EXPECT_THAT(std::string(status.message()), HasSubstr(words));
+    EXPECT_EQ(executive_->history().size(), history);
+    EXPECT_EQ(executive_->state(), ExecutionState::kRunning);
+  }
+
+  model::ProcessModel model_ = CellModel();
+  VirtualClock clock_;
+  ScriptedActionPlanner planner_;
+  std::unique_ptr<Executive> executive_;
+  std::vector<Dispatch> dispatches_;
+};
+
+TEST_F(BadReports, AreRefusedWithTheReasonAndChangeNothing) {
+  const Dispatch& d = dispatches_.front();
+  std::string other_worker = d.worker_id == "robot" ? "human" : "robot";
+  ExpectRefused(Event(WorkerEventKind::kStarted, "welder", d.task_id, 0.5), absl::StatusCode::kInvalidArgument, "\"welder\" is not a worker");
+  ExpectRefused(Event(WorkerEventKind::kStarted, d.worker_id, "task42", 0.5), absl::StatusCode::kInvalidArgument, "\"task42\" is not a task");
+  ExpectRefused(Event(WorkerEventKind::kStarted, other_worker, d.task_id, 0.5), absl::StatusCode::kFailedPrecondition,
+                "not dispatched to this worker");
+  ExpectRefused(Event(WorkerEventKind::kFinished, d.worker_id, d.task_id, 0.5), absl::StatusCode::kFailedPrecondition,
+                "not started yet");
+  ExpectRefused(Event(WorkerEventKind::kStarted, d.worker_id, d.task_id, std::nan("")), absl::StatusCode::kInvalidArgument,
+                "is not a time up to now");
+  ExpectRefused(Event(WorkerEventKind::kStarted, d.worker_id, d.task_id, 5.0), absl::StatusCode::kInvalidArgument,
+                "is not a time up to now");
+  ExpectRefused(Event(WorkerEventKind::kStarted, d.worker_id, d.task_id, -3.0), absl::StatusCode::kInvalidArgument,
+                "before the task was dispatched");
+
+  ASSERT_TRUE(executive_->Report(Event(WorkerEventKind::kStarted, d.worker_id, d.task_id, 0.5)).ok());
+  ExpectRefused(Event(WorkerEventKind::kStarted, d.worker_id, d.task_id, 0.6), absl::StatusCode::kFailedPrecondition,
+                "already started");
+  ExpectRefused(Event(WorkerEventKind::kFinished, d.worker_id, d.task_id, 0.4), absl::StatusCode::kInvalidArgument,
+                "before the task was started");
+  ASSERT_TRUE(executive_->Report(Event(WorkerEventKind::kFinished, d.worker_id, d.task_id, 1.0)).ok());
+  ExpectRefused(Event(WorkerEventKind::kFinished, d.worker_id, d.task_id, 1.0), absl::StatusCode::kFailedPrecondition,
+                "the task is done");
+}
+
+TEST_F(BadReports, NoneAreTakenOnceCancelled) {
+  executive_->Cancel("operator stop");
+  EXPECT_EQ(executive_->state(), ExecutionState::kCancelled);
+  EXPECT_EQ(executive_->failure(), "operator stop");
+  const Dispatch& d = dispatches_.front();
+  const absl::Status status = executive_->Report(Event(WorkerEventKind::kStarted, d.worker_id, d.task_id, 0.5));
+  EXPECT_EQ(status.code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_TRUE(executive_->Step().empty());
+}
+
+TEST(Executive, APlanThatDoesNotFitItsModelIsRefusedAtStart) {
+  const model::ProcessModel m = CellModel();
+  model::ProcessPlan plan = PlanOf(m);
+  for (auto& timeline : plan.timelines) {
+    if (timeline.worker_id == "human" && !timeline.tokens.empty()) timeline.tokens.pop_back();
+  }
+  VirtualClock clock;
+  ScriptedActionPlanner planner;
+  auto started = Executive::Start(m, plan, clock, planner);
+  EXPECT_EQ(started.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(std::string(started.status().message()), HasSubstr("is done by nobody"));
+}
+
+TEST(VirtualClock, MovesOnlyForward) {
+  VirtualClock clock;
+  EXPECT_TRUE(clock.AdvanceTo(2.5).ok());
+  EXPECT_EQ(clock.AdvanceTo(1.0).code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(clock.AdvanceTo(std::nan("")).code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_DOUBLE_EQ(clock.NowS(), 2.5);
+}
+
+}  // namespace
+}  // namespace tandem::execution
