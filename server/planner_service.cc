@@ -8,7 +8,6 @@
 #include "core/common/str_cat.h"
 #include "core/action/action_planner.h"
 #include "core/action/human_posture.h"
-#include "core/collision/collision_checker.h"
 #include "core/model/scene_validation.h"
 #include "core/process/movement_level.h"
 #include "server/scene_convert.h"
@@ -162,25 +161,6 @@ std::shared_ptr<action::PathCache> PlannerService::PathCacheFor(const model::Sce
 
 namespace {
 
-// The mannequin as the request describes it, at the scene's human pose; a reaching arm stops short of the
-// robot at `start`. `checker` is left with no human set.
-absl::StatusOr<std::vector<collision::HumanCapsule>> HumanOf(const v1::HumanPresence& presence, const model::Scene& scene,
-                                                             collision::CollisionChecker& checker,
-                                                             const std::vector<double>& start) {
-  if (presence.absent()) {
-    if (!presence.reach_slot_label().empty()) {
-      return absl::InvalidArgumentError(StrCat("human.reach_slot_label: \"", presence.reach_slot_label(),
-                                               "\" given with human.absent; give one or the other"));
-    }
-    return std::vector<collision::HumanCapsule>{};
-  }
-  if (presence.reach_slot_label().empty()) return action::HumanPosture(scene.human);
-  auto reaching = action::HumanReachingForSlot(scene, presence.reach_slot_label(), checker, start);
-  (void)checker.SetHumanCapsules({});  // an empty set: cannot fail
-  if (!reaching.ok()) return absl::Status(reaching.status().code(), StrCat("human.reach_slot_label: ", reaching.status().message()));
-  return reaching;
-}
-
 v1::PathSource ToProto(action::PathSource source) {
   switch (source) {
     case action::PathSource::kPlanned: return v1::PATH_SOURCE_PLANNED;
@@ -231,22 +211,10 @@ grpc::Status PlannerService::PlanAction(grpc::ServerContext* context, const v1::
   if (!start.ok()) return ToGrpcStatus(start.status());
   auto world = worlds_.World(*scene);
   if (!world.ok()) return ToGrpcStatus(world.status());
-  {
-    collision::CollisionChecker checker(*world);
-    auto human = HumanOf(request->human(), *scene, checker, *start);
-    if (!human.ok()) return ToGrpcStatus(human.status());
-    options.human = *std::move(human);
-    // A mannequin standing in the robot (e.g. a scene that never set its human) would fail every movement
-    // with an invalid start; say what is wrong instead.
-    const bool free_alone = checker.IsValid(*start);
-    if (auto s = checker.SetHumanCapsules(options.human); !s.ok()) return ToGrpcStatus(s);
-    if (free_alone && !checker.IsValid(*start)) {
-      const auto& p = scene->human.pose.position;
-      return {grpc::StatusCode::FAILED_PRECONDITION,
-              StrCat("human: the mannequin at the scene's human pose (", p.x, ", ", p.y, ", ", p.z,
-                     ") touches the robot at its start; set it with SetHumanState, or plan with human.absent")};
-    }
-  }
+  auto human = action::HumanForPlanning({request->human().absent(), request->human().reach_slot_label()}, *scene,
+                                        *world, *start);
+  if (!human.ok()) return ToGrpcStatus(human.status());
+  options.human = *std::move(human);
   if (options.strategy == action::ActionStrategy::kPrecomputed) {
     path_cache = PathCacheFor(*scene, *world);
     options.path_cache = path_cache.get();

@@ -151,4 +151,39 @@ absl::StatusOr<std::vector<collision::HumanCapsule>> HumanReachingForSlot(const 
   return HumanPostureClearOf(scene.human, ReachFor(scene.human, point), checker, q, body);
 }
 
+absl::StatusOr<std::vector<collision::HumanCapsule>> HumanForPlanning(const HumanPresence& presence,
+                                                                     const model::Scene& scene,
+                                                                     std::shared_ptr<const collision::CollisionWorld> world,
+                                                                     std::span<const double> start) {
+  if (presence.absent) {
+    if (!presence.reach_slot_label.empty()) {
+      return absl::InvalidArgumentError(StrCat("human.reach_slot_label: \"", presence.reach_slot_label,
+                                               "\" given with human.absent; give one or the other"));
+    }
+    return std::vector<collision::HumanCapsule>{};
+  }
+  collision::CollisionChecker checker(std::move(world));
+  const bool free_alone = checker.IsValid(start);
+  std::vector<collision::HumanCapsule> human;
+  if (presence.reach_slot_label.empty()) {
+    human = HumanPosture(scene.human);
+  } else {
+    auto reaching = HumanReachingForSlot(scene, presence.reach_slot_label, checker, start);
+    if (!reaching.ok()) {
+      return absl::Status(reaching.status().code(), StrCat("human.reach_slot_label: ", reaching.status().message()));
+    }
+    human = *std::move(reaching);
+  }
+  // A mannequin standing in the robot (e.g. a scene that never set its human) would fail every movement
+  // with an invalid start; say what is wrong instead.
+  if (auto s = checker.SetHumanCapsules(human); !s.ok()) return s;
+  if (free_alone && !checker.IsValid(start)) {
+    const auto& p = scene.human.pose.position;
+    return absl::FailedPreconditionError(StrCat("human: the mannequin at the scene's human pose (", p.x, ", ", p.y, ", ",
+                                                p.z, ") touches the robot at its start; set it with SetHumanState, "
+                                                "or plan with human.absent"));
+  }
+  return human;
+}
+
 }  // namespace tandem::action

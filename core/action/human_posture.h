@@ -3,9 +3,11 @@
 // pose, optionally reaching with one hand for a point: goal generation checks the robot against it, and
 // the simulated cell poses it the same way, so both see one body.
 
+#include <memory>
 #include <numbers>
 #include <optional>
 #include <span>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -74,5 +76,20 @@ absl::StatusOr<std::vector<collision::HumanCapsule>> HumanReachingForSlot(const 
 std::vector<collision::HumanCapsule> HumanPosture(const model::HumanState& human,
                                                   const std::optional<ReachTarget>& target = std::nullopt,
                                                   const HumanBody& body = {});
+
+// Whether and how the human is in the cell while the robot plans.
+struct HumanPresence {
+  bool absent = false;           // nobody to keep clear of
+  std::string reach_slot_label;  // reaching for this slot; empty: standing with the arms hanging
+};
+
+// The mannequin the robot must keep clear of when it starts at `start` in `world` (the scene's): nothing
+// when absent, hanging arms, or the reach for a slot held back clear of the robot. INVALID_ARGUMENT for
+// absent with a slot; NOT_FOUND naming an unknown slot; FAILED_PRECONDITION when the mannequin at the
+// scene's human pose touches the robot at its start (every movement would start in collision).
+absl::StatusOr<std::vector<collision::HumanCapsule>> HumanForPlanning(const HumanPresence& presence,
+                                                                     const model::Scene& scene,
+                                                                     std::shared_ptr<const collision::CollisionWorld> world,
+                                                                     std::span<const double> start);
 
 }  // namespace tandem::action

@@ -2,7 +2,8 @@
 # online, replans. Plain C++: the service (server/) and the simulated cell drive it.
 add_library(tandem_execution
   clock.cc
-  executive.cc)
+  executive.cc
+  scene_action_planner.cc)
 target_include_directories(tandem_execution PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(tandem_execution PUBLIC tandem_process tandem_action tandem_temporal tandem_model absl::status absl::statusor)
 tandem_warnings(tandem_execution)

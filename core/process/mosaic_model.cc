@@ -41,6 +41,19 @@ PickPlaceDuration HumanReachDuration(const model::HumanState& human, double hand
   };
 }
 
+namespace {
+constexpr std::string_view kMosaicTaskPrefix = "PickPlace_";
+}  // namespace
+
+std::string MosaicTaskId(std::string_view slot_label) { return StrCat(kMosaicTaskPrefix, slot_label); }
+
+std::optional<std::string> SlotOfMosaicTask(std::string_view task_id) {
+  if (task_id.substr(0, kMosaicTaskPrefix.size()) != kMosaicTaskPrefix || task_id.size() == kMosaicTaskPrefix.size()) {
+    return std::nullopt;
+  }
+  return std::string(task_id.substr(kMosaicTaskPrefix.size()));
+}
+
 absl::StatusOr<model::ProcessModel> BuildMosaicModel(const model::Scene& scene, const MosaicModelOptions& options) {
   if (scene.slots.empty()) return absl::FailedPreconditionError("the stored scene has no slots: import a mosaic scene first");
   model::ProcessModel process;
@@ -80,7 +93,7 @@ absl::StatusOr<model::ProcessModel> BuildMosaicModel(const model::Scene& scene, 
       return absl::FailedPreconditionError(StrCat("no free cube with color \"", colour, "\" for slot \"", slot.label, "\""));
     }
     model::Task task;
-    task.id = StrCat("PickPlace_", slot.label);
+    task.id = MosaicTaskId(slot.label);
     Placed record{task.id, slot.pose.position};
     if (allowed->second.count(model::WorkerKind::kRobot)) {
       // An infinite estimate: the robot cannot reach the cube or the slot.

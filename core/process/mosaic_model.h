@@ -5,8 +5,10 @@
 
 #include <functional>
 #include <map>
+#include <optional>
 #include <set>
 #include <string>
+#include <string_view>
 
 #include "absl/status/statusor.h"
 #include "core/model/process_model.h"
@@ -39,6 +41,11 @@ struct MosaicModelOptions {
 // the shoulder to the cube, to the slot and back at a comfortable hand speed.
 PickPlaceDuration HumanReachDuration(const model::HumanState& human, double hand_speed_m_s = 0.6,
                                      double grasp_release_s = 2.0);
+
+// The task that fills slot `slot_label` ("PickPlace_B2"), and the slot a mosaic task fills (nullopt for a
+// task of another model).
+std::string MosaicTaskId(std::string_view slot_label);
+std::optional<std::string> SlotOfMosaicTask(std::string_view task_id);
 
 // FAILED_PRECONDITION when the scene has no slots, a slot's colour has no allocation, or no free cube of
 // a slot's colour exists (naming the slot).

@@ -33,7 +33,7 @@ absl::StatusOr<MovementLevelResult> PlanMovementLevel(const model::Scene& scene,
   domain.overlap_costs.clear();
 
   std::map<std::string, const model::Slot*> slot_of_task;
-  for (const auto& slot : scene.slots) slot_of_task[StrCat("PickPlace_", slot.label)] = &slot;
+  for (const auto& slot : scene.slots) slot_of_task[MosaicTaskId(slot.label)] = &slot;
   std::map<std::string, int> cube_variable;
   for (const auto& object : scene.objects) {
     if (object.state != model::ObjectState::kFree) continue;

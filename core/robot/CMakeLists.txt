@@ -5,6 +5,7 @@ find_package(urdfdom REQUIRED GLOBAL)
 
 add_library(tandem_robot
   inverse_kinematics.cc
+  joint_vector.cc
   kinematics.cc
   robot_model.cc
   ur_ik.cc)

@@ -1,0 +1,40 @@
+#pragma once
+// Online geometric reasoning for the executive: a mosaic robot task (PickPlace_<slot>) becomes the action
+// planner's pick-and-place of a free object with the slot's required tags into the slot, planned against
+// the scene as it is at dispatch time (read through `scene`), from the robot's stored configuration, around
+// the human reaching for the slot of the human task under way (standing, arms hanging, when there is none).
+
+#include <functional>
+#include <memory>
+
+#include "absl/status/statusor.h"
+#include "core/action/action_planner.h"
+#include "core/collision/collision_world.h"
+#include "core/execution/executive.h"
+#include "core/model/scene.h"
+#include "core/robot/inverse_kinematics.h"
+
+namespace tandem::execution {
+
+class SceneActionPlanner final : public RobotActionPlanner {
+ public:
+  using SceneSource = std::function<absl::StatusOr<model::Scene>()>;
+  using WorldSource = std::function<absl::StatusOr<std::shared_ptr<const collision::CollisionWorld>>(const model::Scene&)>;
+
+  // `options` gives the strategy, the per-movement budget and seed, cancellation and (for PRECOMPUTED) the
+  // path cache; its goals and human are set per task. `ik` must outlive the planner.
+  SceneActionPlanner(SceneSource scene, WorldSource world, const robot::InverseKinematics& ik,
+                     action::ActionPlanningOptions options);
+
+  // INVALID_ARGUMENT for a task that is not a mosaic pick-and-place; the scene's, the human's and the
+  // action planner's errors as they come (each means: no action now).
+  absl::StatusOr<action::ActionPlan> Plan(const RobotActionRequest& request) override;
+
+ private:
+  SceneSource scene_;
+  WorldSource world_;
+  const robot::InverseKinematics& ik_;
+  action::ActionPlanningOptions options_;
+};
+
+}  // namespace tandem::execution
