@@ -1,6 +1,8 @@
 # The `tandem` CLI: a thin gRPC caller of the API (depends on proto only, never on core or db).
 add_executable(tandem
   cli.cc
+  exec_commands.cc
+  gantt.cc
   main.cc
   plan_commands.cc
   robot_commands.cc

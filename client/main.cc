@@ -5,6 +5,7 @@
 
 #include "CLI/CLI.hpp"
 #include "client/cli.h"
+#include "client/exec_commands.h"
 #include "client/plan_commands.h"
 #include "client/robot_commands.h"
 #include "client/scene_commands.h"
@@ -51,6 +52,7 @@ int main(int argc, char** argv) {
   tandem::client::AddSceneCommands(app, options, exit_code);
   tandem::client::AddRobotCommands(app, options, exit_code);
   tandem::client::AddPlanCommands(app, options, exit_code);
+  tandem::client::AddExecCommands(app, options, exit_code);
 
   try {
     app.parse(argc, argv);

@@ -1,5 +1,8 @@
 # gRPC services (proto <-> core), request logging, and the tandem-server executable.
 add_library(tandem_server_lib
+  action_convert.cc
+  execution_convert.cc
+  execution_service.cc
   joint_vector.cc
   planner_service.cc
   process_convert.cc
@@ -8,10 +11,9 @@ add_library(tandem_server_lib
   scene_change_hub.cc
   scene_convert.cc
   scene_service.cc
-  unimplemented_services.cc
   world_cache.cc)
 target_include_directories(tandem_server_lib PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(tandem_server_lib PUBLIC tandem_proto tandem_db tandem_process tandem_action tandem_collision tandem_robot tandem_model spdlog::spdlog
+target_link_libraries(tandem_server_lib PUBLIC tandem_proto tandem_db tandem_execution tandem_process tandem_action tandem_collision tandem_robot tandem_model spdlog::spdlog
                       gRPC::grpc++)
 tandem_warnings(tandem_server_lib)
 

@@ -18,12 +18,12 @@
 #include "db/scene_store.h"
 #include "server/request_logging.h"
 #include "server/scene_change_hub.h"
+#include "server/execution_service.h"
 #include "server/scene_service.h"
 #include "core/process/robot_durations.h"
 #include "core/robot/inverse_kinematics.h"
 #include "server/planner_service.h"
 #include "server/robot_service.h"
-#include "server/unimplemented_services.h"
 
 namespace {
 
@@ -35,6 +35,7 @@ struct ServerOptions {
   std::string robot_urdf;
   int max_message_bytes = 16 * 1024 * 1024;
   double shutdown_grace_s = 5.0;
+  double worker_timeout_s = 10.0;
 };
 
 // The embedded default: a file under the user's data directory, so a plain `tandem-server` keeps its scene.
@@ -97,6 +98,10 @@ int main(int argc, char** argv) {
   app.add_option("--shutdown-grace", options.shutdown_grace_s, "seconds in-flight calls get at shutdown")
       ->check(CLI::Range(0.0, 300.0))
       ->capture_default_str();
+  app.add_option("--worker-timeout", options.worker_timeout_s,
+                 "seconds a worker whose stream dropped mid-task has to reconnect before its task fails")
+      ->check(CLI::Range(0.0, 3600.0))
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   spdlog::set_level(spdlog::level::from_str(options.log_level));
 
@@ -124,14 +129,15 @@ int main(int argc, char** argv) {
   tandem::server::SceneChangeHub changes;
   tandem::server::SceneService scene_service(**store, changes);
   tandem::server::WorldCache worlds(*robot);
-  tandem::server::PlannerService planner_service(
-      **store,
-      [inverse_kinematics](const tandem::model::Scene& scene) {
-        return tandem::process::RobotJointMotionDuration(inverse_kinematics, scene);
-      },
-      *robot, inverse_kinematics, worlds);
+  const tandem::server::RobotDurationFactory robot_durations = [inverse_kinematics](const tandem::model::Scene& scene) {
+    return tandem::process::RobotJointMotionDuration(inverse_kinematics, scene);
+  };
+  tandem::server::PlannerService planner_service(**store, robot_durations, *robot, inverse_kinematics, worlds);
   tandem::server::RobotService robot_service(*robot, inverse_kinematics, **store, worlds);
-  tandem::server::ExecutionService execution_service;
+  tandem::server::ExecutionServiceOptions execution_options;
+  execution_options.worker_timeout_s = options.worker_timeout_s;
+  tandem::server::ExecutionService execution_service(**store, scene_service, robot_durations, *robot, inverse_kinematics,
+                                                     worlds, execution_options);
 
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
@@ -167,6 +173,7 @@ int main(int argc, char** argv) {
                options.shutdown_grace_s);
   server->GetHealthCheckService()->Shutdown();
   changes.Close();  // ends WatchScene streams, which would otherwise hold the shutdown to its deadline
+  execution_service.Close();  // likewise worker and WatchExecution streams
   server->Shutdown(std::chrono::system_clock::now() +
                    std::chrono::milliseconds(static_cast<int64_t>(options.shutdown_grace_s * 1000)));
   server->Wait();

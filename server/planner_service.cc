@@ -12,6 +12,7 @@
 #include "core/process/movement_level.h"
 #include "server/scene_convert.h"
 #include "core/process/process_planner.h"
+#include "server/action_convert.h"
 #include "server/grpc_status.h"
 #include "server/joint_vector.h"
 #include "server/process_convert.h"
@@ -22,7 +23,9 @@ namespace {
 // The anytime search's budget when the request gives none.
 constexpr double kDefaultBudgetS = 1.0;
 
-absl::StatusOr<process::ProcessStrategy> StrategyFromProto(v1::ProcessStrategy strategy) {
+}  // namespace
+
+absl::StatusOr<process::ProcessStrategy> ProcessStrategyFromProto(v1::ProcessStrategy strategy) {
   switch (strategy) {
     case v1::PROCESS_STRATEGY_UNSPECIFIED:
     case v1::PROCESS_STRATEGY_OPTIMIZED:
@@ -44,11 +47,25 @@ absl::StatusOr<process::ProcessStrategy> StrategyFromProto(v1::ProcessStrategy s
   }
 }
 
-}  // namespace
+absl::StatusOr<action::ActionStrategy> ActionStrategyFromProto(v1::ActionStrategy strategy) {
+  switch (strategy) {
+    case v1::ACTION_STRATEGY_UNSPECIFIED:
+    case v1::ACTION_STRATEGY_MULTI_GOAL:
+      return action::ActionStrategy::kMultiGoal;
+    case v1::ACTION_STRATEGY_SINGLE_GOAL:
+      return action::ActionStrategy::kSingleGoal;
+    case v1::ACTION_STRATEGY_PRECOMPUTED:
+      return action::ActionStrategy::kPrecomputed;
+    case v1::ACTION_STRATEGY_LOOKAHEAD:
+      return action::ActionStrategy::kLookahead;
+    default:
+      return absl::InvalidArgumentError(StrCat("strategy: unknown enum value ", static_cast<int>(strategy)));
+  }
+}
 
-process::MosaicModelOptions PlannerService::MosaicOptions(const model::Scene& scene) const {
+process::MosaicModelOptions MosaicOptionsFor(const model::Scene& scene, const RobotDurationFactory& robot_durations) {
   process::MosaicModelOptions options;
-  options.robot_duration = robot_durations_(scene);
+  options.robot_duration = robot_durations(scene);
   options.human_duration = process::HumanReachDuration(scene.human);
   return options;
 }
@@ -68,7 +85,7 @@ absl::StatusOr<model::ProcessModel> PlannerService::ModelOf(const v1::PlanProces
     case v1::PlanProcessRequest::kMosaic: {
       auto scene = store_.GetScene();
       if (!scene.ok()) return scene.status();
-      return process::BuildMosaicModel(*scene, MosaicOptions(*scene));
+      return process::BuildMosaicModel(*scene, MosaicOptionsFor(*scene, robot_durations_));
     }
     case v1::PlanProcessRequest::MODEL_SOURCE_NOT_SET:
       break;
@@ -78,7 +95,7 @@ absl::StatusOr<model::ProcessModel> PlannerService::ModelOf(const v1::PlanProces
 
 grpc::Status PlannerService::PlanProcess(grpc::ServerContext* context, const v1::PlanProcessRequest* request,
                                          v1::PlanProcessResponse* response) {
-  auto strategy = StrategyFromProto(request->strategy());
+  auto strategy = ProcessStrategyFromProto(request->strategy());
   if (!strategy.ok()) return ToGrpcStatus(strategy.status());
   const double budget = request->time_budget_s() == 0.0 ? kDefaultBudgetS : request->time_budget_s();
   if (!std::isfinite(budget) || budget < 0.0 || budget > 3600.0) {
@@ -120,7 +137,7 @@ grpc::Status PlannerService::PlanProcess(grpc::ServerContext* context, const v1:
   if (movement_level) {
     auto scene = store_.GetScene();
     if (!scene.ok()) return ToGrpcStatus(scene.status());
-    auto planned = process::PlanMovementLevel(*scene, MosaicOptions(*scene), options, termination);
+    auto planned = process::PlanMovementLevel(*scene, MosaicOptionsFor(*scene, robot_durations_), options, termination);
     if (!planned.ok()) return ToGrpcStatus(planned.status());
     model = std::move(planned->realized_model);
     result = std::move(planned->planning);
@@ -159,41 +176,14 @@ std::shared_ptr<action::PathCache> PlannerService::PathCacheFor(const model::Sce
   return path_cache_;
 }
 
-namespace {
-
-v1::PathSource ToProto(action::PathSource source) {
-  switch (source) {
-    case action::PathSource::kPlanned: return v1::PATH_SOURCE_PLANNED;
-    case action::PathSource::kCacheHit: return v1::PATH_SOURCE_CACHE_HIT;
-    case action::PathSource::kCacheMiss: return v1::PATH_SOURCE_CACHE_MISS;
-    case action::PathSource::kCacheFallback: return v1::PATH_SOURCE_CACHE_FALLBACK;
-  }
-  return v1::PATH_SOURCE_UNSPECIFIED;
-}
-
-}  // namespace
 
 grpc::Status PlannerService::PlanAction(grpc::ServerContext* context, const v1::PlanActionRequest* request,
                                         v1::PlanActionResponse* response) {
   action::ActionPlanningOptions options;
   std::shared_ptr<action::PathCache> path_cache;  // kept alive for the call, even if replaced meanwhile
-  switch (request->strategy()) {
-    case v1::ACTION_STRATEGY_UNSPECIFIED:
-    case v1::ACTION_STRATEGY_MULTI_GOAL:
-      options.strategy = action::ActionStrategy::kMultiGoal;
-      break;
-    case v1::ACTION_STRATEGY_SINGLE_GOAL:
-      options.strategy = action::ActionStrategy::kSingleGoal;
-      break;
-    case v1::ACTION_STRATEGY_PRECOMPUTED:
-      options.strategy = action::ActionStrategy::kPrecomputed;
-      break;
-    case v1::ACTION_STRATEGY_LOOKAHEAD:
-      options.strategy = action::ActionStrategy::kLookahead;
-      break;
-    default:
-      return {grpc::StatusCode::INVALID_ARGUMENT, StrCat("strategy: unknown enum value ", static_cast<int>(request->strategy()))};
-  }
+  auto strategy = ActionStrategyFromProto(request->strategy());
+  if (!strategy.ok()) return ToGrpcStatus(strategy.status());
+  options.strategy = *strategy;
   const double budget = request->time_budget_s() == 0.0 ? kDefaultBudgetS : request->time_budget_s();
   if (!std::isfinite(budget) || budget <= 0.0 || budget > 600.0) {
     return {grpc::StatusCode::INVALID_ARGUMENT, StrCat("time_budget_s: ", request->time_budget_s(), " must be in (0, 600] s")};
@@ -240,23 +230,7 @@ grpc::Status PlannerService::PlanAction(grpc::ServerContext* context, const v1::
   }
   const std::vector<std::string> names = robot_.joint_names();
   response->set_object_id(plan->object_id);
-  for (const auto& movement : plan->movements) {
-    auto* m = response->add_movements();
-    m->set_name(movement.name);
-    for (const auto& name : names) m->mutable_goal()->add_joint_names(name);
-    for (double q : movement.goal) m->mutable_goal()->add_positions(q);
-    for (const auto& name : names) m->mutable_trajectory()->add_joint_names(name);
-    for (const auto& sample : movement.trajectory.samples) {
-      auto* point = m->mutable_trajectory()->add_points();
-      for (double q : sample.positions) point->add_positions(q);
-      for (double v : sample.velocities) point->add_velocities(v);
-      point->set_time_from_start_s(sample.time_s);
-    }
-    m->set_cost_rad(movement.cost_rad);
-    m->set_duration_s(movement.duration_s);
-    m->set_goal_count(movement.goal_count);
-    m->set_path_source(ToProto(movement.source));
-  }
+  for (const auto& movement : plan->movements) *response->add_movements() = ToProto(movement, names);
   response->set_cost_rad(plan->cost_rad);
   response->set_duration_s(plan->duration_s);
   response->set_planning_time_s(plan->planning_time_s);

@@ -9,10 +9,12 @@
 #include <optional>
 #include <vector>
 
+#include "core/action/action_planner.h"
 #include "core/action/path_cache.h"
 
 #include "core/model/scene.h"
 #include "core/process/mosaic_model.h"
+#include "core/process/process_planner.h"
 #include "core/robot/inverse_kinematics.h"
 #include "db/scene_store.h"
 #include "server/world_cache.h"
@@ -22,6 +24,14 @@ namespace tandem::server {
 
 // Makes the robot's pick-and-place duration estimate for a scene (its robot base and configuration).
 using RobotDurationFactory = std::function<process::PickPlaceDuration(const model::Scene&)>;
+
+// The API's strategies as the core's; INVALID_ARGUMENT for an unknown value. MOVEMENT_LEVEL maps to
+// OPTIMIZED: it is a different model (the movements), searched the same way.
+absl::StatusOr<process::ProcessStrategy> ProcessStrategyFromProto(v1::ProcessStrategy strategy);
+absl::StatusOr<action::ActionStrategy> ActionStrategyFromProto(v1::ActionStrategy strategy);
+
+// The mosaic builder's options for `scene`: the robot's estimate from `robot_durations`, the human's reach.
+process::MosaicModelOptions MosaicOptionsFor(const model::Scene& scene, const RobotDurationFactory& robot_durations);
 
 class PlannerService final : public v1::PlannerService::Service {
  public:
@@ -36,7 +46,6 @@ class PlannerService final : public v1::PlannerService::Service {
 
  private:
   absl::StatusOr<model::ProcessModel> ModelOf(const v1::PlanProcessRequest& request);
-  process::MosaicModelOptions MosaicOptions(const model::Scene& scene) const;
   // PRECOMPUTED's path cache: made on the scene of its first use, kept while the cell's fixtures (obstacles,
   // robot base) stay as they were then, replaced when they change. Objects moving and the human are what
   // the baseline is blind to; the fixtures are what it was computed for.

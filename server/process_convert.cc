@@ -156,4 +156,29 @@ v1::ProcessPlan ToProto(const model::ProcessPlan& plan) {
   return out;
 }
 
+absl::StatusOr<model::ProcessPlan> FromProto(const v1::ProcessPlan& plan) {
+  model::ProcessPlan out;
+  for (int t = 0; t < plan.timelines_size(); ++t) {
+    const v1::Timeline& timeline = plan.timelines(t);
+    model::PlannedTimeline converted{timeline.state_variable(), timeline.worker_id(), {}};
+    for (int k = 0; k < timeline.tokens_size(); ++k) {
+      const v1::Token& token = timeline.tokens(k);
+      const std::string field = StrCat("plan.timelines[", t, "].tokens[", k, "]");
+      auto controllability = ControllabilityFromProto(token.controllability(), field + ".controllability");
+      if (!controllability.ok()) return controllability.status();
+      converted.tokens.push_back({token.value(),
+                                  {token.start().lower_s(), token.start().upper_s()},
+                                  {token.end().lower_s(), token.end().upper_s()},
+                                  {token.duration().lower_s(), token.duration().upper_s()},
+                                  *controllability,
+                                  token.expected_start_s(),
+                                  token.expected_end_s()});
+    }
+    out.timelines.push_back(std::move(converted));
+  }
+  out.makespan_s = plan.objectives().makespan_s();
+  out.synergy_s = plan.objectives().synergy_s();
+  return out;
+}
+
 }  // namespace tandem::server

@@ -13,5 +13,8 @@ namespace tandem::server {
 absl::StatusOr<model::ProcessModel> FromProto(const v1::ProcessModel& process);
 v1::ProcessModel ToProto(const model::ProcessModel& process);
 v1::ProcessPlan ToProto(const model::ProcessPlan& plan);
+// INVALID_ARGUMENT naming the field of an unknown enum value; whether the plan fits a model is the
+// executive's check (process::BuildPlanNetwork).
+absl::StatusOr<model::ProcessPlan> FromProto(const v1::ProcessPlan& plan);
 
 }  // namespace tandem::server

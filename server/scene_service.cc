@@ -348,4 +348,39 @@ grpc::Status SceneService::WatchScene(grpc::ServerContext* context, const v1::Wa
   return grpc::Status::CANCELLED;
 }
 
+absl::Status SceneService::PlaceObject(const std::string& object_id, const std::string& slot_label) {
+  // The update validates the slot again inside its transaction (it must exist and be free).
+  auto slot = store_.GetSlot(slot_label);
+  if (!slot.ok()) return slot.status();
+  model::Object placed;
+  const grpc::Status status = WriteAndPublish(
+      [&]() -> absl::StatusOr<std::int64_t> {
+        auto result = store_.UpdateObject(object_id, [&](model::Object& object) -> absl::Status {
+          object.pose = slot->pose;
+          object.state = model::ObjectState::kPlaced;
+          object.slot_label = slot_label;
+          return absl::OkStatus();
+        });
+        if (!result.ok()) return result.status();
+        placed = result->first;
+        return result->second;
+      },
+      [&](std::int64_t) {
+        auto change = Change(v1::SCENE_CHANGE_KIND_OBJECT_UPDATED, object_id);
+        *change.mutable_object() = ToProto(placed);
+        return change;
+      });
+  return absl::Status(static_cast<absl::StatusCode>(status.error_code()), status.error_message());
+}
+
+absl::Status SceneService::RecordRobotConfiguration(const model::RobotConfiguration& robot) {
+  const grpc::Status status = WriteAndPublish([&] { return store_.SetRobotConfiguration(robot); },
+                                              [&](std::int64_t) {
+                                                auto change = Change(v1::SCENE_CHANGE_KIND_ROBOT_MOVED);
+                                                *change.mutable_robot() = ToProto(robot);
+                                                return change;
+                                              });
+  return absl::Status(static_cast<absl::StatusCode>(status.error_code()), status.error_message());
+}
+
 }  // namespace tandem::server

@@ -46,6 +46,11 @@ class SceneService final : public v1::SceneService::Service {
   grpc::Status WatchScene(grpc::ServerContext* context, const v1::WatchSceneRequest* request,
                           grpc::ServerWriter<v1::WatchSceneResponse>* writer) override;
 
+ // Writes of the executive, published to WatchScene like the RPCs' own: `object_id` placed in the slot
+  // `slot_label` (the slot's pose, state placed); the robot's configuration. The store's errors as they come.
+  absl::Status PlaceObject(const std::string& object_id, const std::string& slot_label);
+  absl::Status RecordRobotConfiguration(const model::RobotConfiguration& robot);
+
  private:
   // Runs a store write and publishes its change while holding write_mutex_, so that watchers see changes
   // in version order. `write` returns the new version or an error; `describe` fills in the change.

@@ -187,6 +187,7 @@ std::optional<Dispatch> Executive::DispatchTask(const std::string& task, double 
     }
     record.failed_attempts = 0;
     record.distance_rad = planned_action->cost_rad;
+    record.action_object_id = planned_action->object_id;
     dispatch.action = *std::move(planned_action);
   }
   record.status = TaskStatus::kDispatched;
@@ -297,10 +298,10 @@ absl::Status Executive::Report(const WorkerEvent& event) {
     case WorkerEventKind::kFinished: {
       record.status = TaskStatus::kDone;
       record.end_s = event.time_s;
-      record.object_id = event.object_id;
+      record.object_id = event.object_id.empty() ? record.action_object_id : event.object_id;
       record.safety_hold_s = event.safety_hold_s;
-      Log(event.time_s, ExecutionEventKind::kFinished, event.task_id, event.worker_id, event.object_id);
-      if (options_.on_task_done) options_.on_task_done(ProgressOf(event.task_id));
+      if (options_.on_task_done) record.object_id = options_.on_task_done(ProgressOf(event.task_id));
+      Log(event.time_s, ExecutionEventKind::kFinished, event.task_id, event.worker_id, record.object_id);
       const bool all_done = std::all_of(records_.begin(), records_.end(),
                                         [](const auto& entry) { return entry.second.status == TaskStatus::kDone; });
       if (all_done) {

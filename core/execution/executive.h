@@ -147,8 +147,9 @@ struct ExecutiveOptions {
   double retry_wait_s = 2.0;
   // Observed times may differ from the network's bounds by this much (clock skew, rounding), seconds.
   double tolerance_s = 1e-3;
-  // Called when a task is done (e.g. to record the cube in its slot in the scene).
-  std::function<void(const TaskProgress&)> on_task_done;
+  // Called when a task is done (e.g. to record the cube in its slot in the scene); returns the object the
+  // task used as recorded (the worker's, the robot action's, or one the callee chose), empty if none.
+  std::function<std::string(const TaskProgress&)> on_task_done;
 };
 
 class Executive {
@@ -197,7 +198,8 @@ class Executive {
     double retry_at_s = 0.0;
     double distance_rad = 0.0;
     double safety_hold_s = 0.0;
-    std::string object_id;
+    std::string object_id;         // the object used, once done
+    std::string action_object_id;  // a robot task's: the object its dispatched action picks
   };
 
   Executive(model::ProcessModel model, const Clock& clock, RobotActionPlanner& robot_planner, ExecutiveOptions options);

@@ -344,13 +344,5 @@ TEST_F(SceneServiceTest, ConcurrentReadersAndWritersSeeConsistentScenes) {
   EXPECT_FALSE(failed);
 }
 
-TEST_F(SceneServiceTest, CapabilitiesNotBuiltYetAnswerUnimplemented) {
-  auto execution = v1::ExecutionService::NewStub(server_->channel());
-  v1::GetExecutionResponse got;
-  const grpc::Status status = execution->GetExecution(Context().get(), {}, &got);
-  EXPECT_EQ(status.error_code(), grpc::StatusCode::UNIMPLEMENTED);
-  EXPECT_THAT(status.error_message(), HasSubstr("not built yet"));
-}
-
 }  // namespace
 }  // namespace tandem::testing

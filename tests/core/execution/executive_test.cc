@@ -88,7 +88,10 @@ ExecutionRun Execute(const model::ProcessModel& m, ScriptedWorkers workers, Scri
             ExecutiveOptions options = {}) {
   VirtualClock clock;
   std::map<std::string, std::string> done_by;
-  options.on_task_done = [&](const TaskProgress& p) { done_by[p.task_id] = p.worker_id; };
+  options.on_task_done = [&](const TaskProgress& p) {
+    done_by[p.task_id] = p.worker_id;
+    return p.object_id;
+  };
   auto executive = Executive::Start(m, PlanOf(m), clock, planner, options);
   EXPECT_TRUE(executive.ok()) << executive.status();
   std::multimap<double, WorkerEvent> pending;  // worker reports by time

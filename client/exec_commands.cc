@@ -1,0 +1,398 @@
+#include "client/exec_commands.h"
+
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <deque>
+#include <iostream>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <thread>
+
+#include "client/gantt.h"
+#include "client/table.h"
+#include "tandem/v1/execution.grpc.pb.h"
+
+namespace tandem::client {
+namespace {
+
+using WorkerStream = grpc::ClientReaderWriter<v1::ConnectWorkerRequest, v1::ConnectWorkerResponse>;
+
+struct StartArguments {
+  std::string strategy = "optimized";
+  std::string action_strategy = "multi-goal";
+  bool virtual_clock = false;
+  std::uint64_t seed = 1;
+};
+
+struct ShowArguments {
+  std::string id;
+  std::string svg_file;
+};
+
+std::string StateName(v1::ExecutionState state) {
+  std::string name = v1::ExecutionState_Name(state);
+  return name.substr(std::string("EXECUTION_STATE_").size());
+}
+
+std::string TaskStatusName(v1::TaskStatus status) {
+  std::string name = v1::TaskStatus_Name(status);
+  return name.substr(std::string("TASK_STATUS_").size());
+}
+
+std::string Time(double seconds) { return seconds < 0 ? "-" : FormatNumber(seconds, 1); }
+
+// What happened, as a plan: each worker's tasks over their actual (or, not yet done, current) spans.
+v1::ProcessPlan ActualTimelines(const v1::Execution& execution, double* end) {
+  v1::ProcessPlan actual;
+  std::map<std::string, v1::Timeline*> by_worker;
+  *end = 0.0;
+  for (const auto& task : execution.tasks()) {
+    if (task.actual_start_s() < 0) continue;
+    v1::Timeline*& timeline = by_worker[task.worker_id()];
+    if (!timeline) {
+      timeline = actual.add_timelines();
+      timeline->set_worker_id(task.worker_id());
+    }
+    auto* token = timeline->add_tokens();
+    token->set_value(task.task_id());
+    const double finish = task.actual_end_s() >= 0 ? task.actual_end_s() : execution.now_s();
+    token->set_expected_start_s(task.actual_start_s());
+    token->set_expected_end_s(finish);
+    *token->mutable_start() = task.start_window();
+    *token->mutable_end() = task.end_window();
+    *end = std::max(*end, finish);
+  }
+  return actual;
+}
+
+void PrintMetrics(const v1::ExecutionMetrics& m) {
+  std::cout << "process time ET_P " << FormatNumber(m.process_time_s(), 1) << " s (robot " << FormatNumber(m.robot_time_s(), 1)
+            << " s, human " << FormatNumber(m.human_time_s(), 1) << " s), idle IT " << FormatNumber(m.idle_time_percent(), 1)
+            << " %, concurrent CT " << FormatNumber(m.concurrent_time_percent(), 1) << " %, safety holds ST "
+            << FormatNumber(m.safety_stop_time_s(), 1) << " s, robot distance " << FormatNumber(m.robot_distance_rad(), 2)
+            << " rad, replans " << m.replans() << "\n";
+}
+
+void PrintExecution(const v1::Execution& execution, const std::string& svg_file) {
+  std::cout << "execution " << execution.id() << ": " << StateName(execution.state())
+            << (execution.failure().empty() ? "" : " (" + execution.failure() + ")") << ", at "
+            << FormatNumber(execution.now_s(), 1) << " s\n";
+  Table table({"TASK", "WORKER", "STATUS", "START WINDOW", "END WINDOW", "STARTED", "ENDED", "OBJECT"});
+  for (const auto& task : execution.tasks()) {
+    table.AddRow({task.task_id(), task.worker_id(), TaskStatusName(task.status()), Window(task.start_window()),
+                  Window(task.end_window()), Time(task.actual_start_s()), Time(task.actual_end_s()), task.object_id()});
+  }
+  table.Print(std::cout);
+  PrintMetrics(execution.metrics());
+  double end = 0.0;
+  const v1::ProcessPlan actual = ActualTimelines(execution, &end);
+  if (end > 0) {
+    std::cout << "\n";
+    PrintGantt(actual, end, std::cout, "what happened");
+    if (!svg_file.empty()) {
+      WriteSvg(actual, end, svg_file);
+      std::cout << "Gantt chart written to " << svg_file << "\n";
+    }
+  }
+}
+
+int Start(const GlobalOptions& options, const StartArguments& arguments) {
+  static const std::map<std::string, v1::ProcessStrategy> process = {
+      {"optimized", v1::PROCESS_STRATEGY_OPTIMIZED}, {"hr-balancing", v1::PROCESS_STRATEGY_HR_BALANCING},
+      {"depth-first", v1::PROCESS_STRATEGY_DEPTH_FIRST}, {"weighted-a-star", v1::PROCESS_STRATEGY_WEIGHTED_A_STAR},
+      {"feasible", v1::PROCESS_STRATEGY_FEASIBLE}, {"fixed-duration", v1::PROCESS_STRATEGY_FIXED_DURATION}};
+  static const std::map<std::string, v1::ActionStrategy> action = {
+      {"multi-goal", v1::ACTION_STRATEGY_MULTI_GOAL}, {"single-goal", v1::ACTION_STRATEGY_SINGLE_GOAL},
+      {"precomputed", v1::ACTION_STRATEGY_PRECOMPUTED}, {"lookahead", v1::ACTION_STRATEGY_LOOKAHEAD}};
+  v1::StartExecutionRequest request;
+  request.mutable_mosaic();
+  auto p = process.find(arguments.strategy);
+  auto a = action.find(arguments.action_strategy);
+  if (p == process.end() || a == action.end()) {
+    std::cerr << "tandem: unknown --strategy \"" << arguments.strategy << "\" or --action-strategy \""
+              << arguments.action_strategy << "\"\n";
+    return kExitUsage;
+  }
+  request.set_process_strategy(p->second);
+  request.set_action_strategy(a->second);
+  request.set_clock(arguments.virtual_clock ? v1::CLOCK_MODE_VIRTUAL : v1::CLOCK_MODE_REAL);
+  request.set_seed(arguments.seed);
+  GlobalOptions call = options;
+  call.timeout_s = std::max(options.timeout_s, 30.0);
+  v1::StartExecutionResponse response;
+  const grpc::Status status = v1::ExecutionService::NewStub(Channel(options))->StartExecution(CallContext(call).get(), request, &response);
+  if (!status.ok()) return ReportFailure("exec start", status, options);
+  if (options.json) {
+    PrintJson(response);
+  } else {
+    std::cout << "execution " << response.execution().id() << " started (" << response.execution().tasks_size()
+              << " tasks, expected process time " << FormatNumber(response.execution().plan().objectives().makespan_s(), 1)
+              << " s, " << (arguments.virtual_clock ? "virtual" : "real") << " clock)\n";
+  }
+  return kExitOk;
+}
+
+std::optional<v1::Execution> Get(const GlobalOptions& options, const std::string& id, int* exit_code) {
+  v1::GetExecutionRequest request;
+  request.set_execution_id(id);
+  v1::GetExecutionResponse response;
+  const grpc::Status status = v1::ExecutionService::NewStub(Channel(options))->GetExecution(CallContext(options).get(), request, &response);
+  if (!status.ok()) {
+    *exit_code = ReportFailure("exec get", status, options);
+    return std::nullopt;
+  }
+  return response.execution();
+}
+
+int Show(const GlobalOptions& options, const ShowArguments& arguments) {
+  int exit_code = kExitOk;
+  auto execution = Get(options, arguments.id, &exit_code);
+  if (!execution) return exit_code;
+  if (options.json) {
+    PrintJson(*execution);
+  } else {
+    PrintExecution(*execution, arguments.svg_file);
+  }
+  return kExitOk;
+}
+
+int List(const GlobalOptions& options) {
+  v1::ListExecutionsRequest request;
+  v1::ListExecutionsResponse response;
+  const grpc::Status status = v1::ExecutionService::NewStub(Channel(options))->ListExecutions(CallContext(options).get(), request, &response);
+  if (!status.ok()) return ReportFailure("exec list", status, options);
+  if (options.json) {
+    PrintJson(response);
+    return kExitOk;
+  }
+  Table table({"ID", "STATE", "CLOCK", "NOW (s)", "PROCESS TIME (s)", "REPLANS"});
+  for (const auto& e : response.executions()) {
+    table.AddRow({e.id(), StateName(e.state()), v1::ClockMode_Name(e.clock()).substr(std::string("CLOCK_MODE_").size()),
+                  FormatNumber(e.now_s(), 1), FormatNumber(e.metrics().process_time_s(), 1), std::to_string(e.metrics().replans())});
+  }
+  table.Print(std::cout);
+  return kExitOk;
+}
+
+int Cancel(const GlobalOptions& options, const std::string& id) {
+  v1::CancelExecutionRequest request;
+  request.set_execution_id(id);
+  v1::CancelExecutionResponse response;
+  const grpc::Status status = v1::ExecutionService::NewStub(Channel(options))->CancelExecution(CallContext(options).get(), request, &response);
+  if (!status.ok()) return ReportFailure("exec cancel", status, options);
+  if (options.json) PrintJson(response);
+  else std::cout << "execution " << id << ": " << StateName(response.execution().state()) << "\n";
+  return kExitOk;
+}
+
+int Watch(const GlobalOptions& options, const ShowArguments& arguments) {
+  grpc::ClientContext context;  // no deadline: a watch lasts as long as the execution
+  v1::WatchExecutionRequest request;
+  request.set_execution_id(arguments.id);
+  auto reader = v1::ExecutionService::NewStub(Channel(options))->WatchExecution(&context, request);
+  v1::WatchExecutionResponse update;
+  std::optional<v1::Execution> last;
+  while (reader->Read(&update)) {
+    if (options.json) PrintJson(update);
+    else std::cout << FormatNumber(update.execution().now_s(), 1) << " s  " << update.description() << "\n";
+    last = update.execution();
+  }
+  const grpc::Status status = reader->Finish();
+  if (!status.ok()) return ReportFailure("exec watch", status, options);
+  if (last && !options.json) {
+    std::cout << "\n";
+    PrintExecution(*last, arguments.svg_file);
+  }
+  return kExitOk;
+}
+
+// Scripted workers on one execution with a virtual clock: every worker of the plan starts what it is sent
+// at once and finishes it after its expected duration; time jumps to the next end. The executive's own
+// feedback loop, without a simulated body (tandem-cell is that).
+class ScriptedWorkers {
+ public:
+  ScriptedWorkers(const GlobalOptions& options, const v1::Execution& execution)
+      : options_(options), id_(execution.id()), stub_(v1::ExecutionService::NewStub(Channel(options))) {
+    for (const auto& timeline : execution.plan().timelines()) {
+      if (!timeline.worker_id().empty()) Connect(timeline.worker_id());
+    }
+  }
+  ~ScriptedWorkers() {
+    for (auto& [id, worker] : workers_) {
+      worker->stream->WritesDone();
+      if (worker->reader.joinable()) worker->reader.join();
+      worker->stream->Finish();
+    }
+  }
+
+  // Runs to the end of the execution; false if it stalled.
+  bool Run() {
+    std::multimap<double, std::pair<std::string, std::string>> ends;  // time -> (worker, task)
+    for (int step = 0; step < 100000; ++step) {
+      int exit_code = kExitOk;
+      auto execution = Get(options_, id_, &exit_code);
+      if (!execution) return false;
+      if (execution->state() != v1::EXECUTION_STATE_RUNNING) return true;
+      for (const auto& task : execution->tasks()) {
+        if (task.status() != v1::TASK_STATUS_DISPATCHED) continue;
+        if (!Take(task.worker_id(), task.task_id())) return false;
+        Send(task.worker_id(), v1::TASK_EVENT_KIND_STARTED, task.task_id());
+        if (!WaitFor(task.task_id(), v1::TASK_STATUS_RUNNING)) return false;
+        ends.insert({now_ + ExpectedDuration(*execution, task.worker_id(), task.task_id()), {task.worker_id(), task.task_id()}});
+      }
+      if (ends.empty()) {
+        now_ += 0.5;  // nothing under way: let a window open
+        Send(workers_.begin()->first, v1::TASK_EVENT_KIND_UNSPECIFIED, "");
+        continue;
+      }
+      const auto next = ends.begin();
+      now_ = next->first;
+      const auto [worker, task] = next->second;
+      ends.erase(next);
+      Send(worker, v1::TASK_EVENT_KIND_FINISHED, task);
+      if (!WaitFor(task, v1::TASK_STATUS_DONE)) return false;
+    }
+    return false;
+  }
+
+ private:
+  struct Worker {
+    grpc::ClientContext context;
+    std::unique_ptr<WorkerStream> stream;
+    std::thread reader;
+    std::mutex mutex;
+    std::condition_variable ready;
+    std::deque<v1::ConnectWorkerResponse> received;
+  };
+
+  void Connect(const std::string& id) {
+    auto worker = std::make_unique<Worker>();
+    worker->stream = stub_->ConnectWorker(&worker->context);
+    Worker* w = worker.get();
+    workers_[id] = std::move(worker);
+    Send(id, v1::TASK_EVENT_KIND_UNSPECIFIED, "");
+    w->reader = std::thread([w] {
+      v1::ConnectWorkerResponse response;
+      while (w->stream->Read(&response)) {
+        std::lock_guard lock(w->mutex);
+        w->received.push_back(response);
+        w->ready.notify_all();
+      }
+    });
+  }
+
+  void Send(const std::string& worker, v1::TaskEventKind event, const std::string& task) {
+    v1::ConnectWorkerRequest request;
+    request.set_execution_id(id_);
+    request.set_worker_id(worker);
+    request.set_task_id(task);
+    request.set_event(event);
+    request.set_time_s(now_);
+    workers_.at(worker)->stream->Write(request);
+  }
+
+  // Takes the dispatch of `task` off the worker's stream.
+  bool Take(const std::string& worker_id, const std::string& task) {
+    Worker& worker = *workers_.at(worker_id);
+    std::unique_lock lock(worker.mutex);
+    while (true) {
+      if (!worker.ready.wait_for(lock, std::chrono::seconds(30), [&] { return !worker.received.empty(); })) return false;
+      const v1::ConnectWorkerResponse message = worker.received.front();
+      worker.received.pop_front();
+      if (message.task_id() == task) return true;
+    }
+  }
+
+  // Polls until the server has taken the report about `task` (reports are handled asynchronously).
+  bool WaitFor(const std::string& task, v1::TaskStatus status) {
+    for (int i = 0; i < 6000; ++i) {
+      int exit_code = kExitOk;
+      auto execution = Get(options_, id_, &exit_code);
+      if (!execution) return false;
+      if (execution->state() != v1::EXECUTION_STATE_RUNNING) return true;
+      for (const auto& t : execution->tasks()) {
+        if (t.task_id() == task && t.status() == status) return true;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    return false;
+  }
+
+  static double ExpectedDuration(const v1::Execution& execution, const std::string& worker, const std::string& task) {
+    for (const auto& timeline : execution.plan().timelines()) {
+      if (timeline.worker_id() != worker) continue;
+      for (const auto& token : timeline.tokens()) {
+        if (token.value() == task) return token.expected_end_s() - token.expected_start_s();
+      }
+    }
+    return 1.0;
+  }
+
+  const GlobalOptions& options_;
+  std::string id_;
+  std::unique_ptr<v1::ExecutionService::Stub> stub_;
+  std::map<std::string, std::unique_ptr<Worker>> workers_;
+  double now_ = 0.0;
+};
+
+int RunScripted(const GlobalOptions& options, const ShowArguments& arguments) {
+  int exit_code = kExitOk;
+  auto execution = Get(options, arguments.id, &exit_code);
+  if (!execution) return exit_code;
+  if (execution->clock() != v1::CLOCK_MODE_VIRTUAL) {
+    std::cerr << "tandem: execution " << arguments.id << " runs on the real clock; scripted workers need a virtual one"
+              << " (exec start --virtual)\n";
+    return kExitUsage;
+  }
+  bool finished = false;
+  {
+    ScriptedWorkers workers(options, *execution);
+    finished = workers.Run();
+  }
+  execution = Get(options, arguments.id, &exit_code);
+  if (!execution) return exit_code;
+  if (options.json) PrintJson(*execution);
+  else PrintExecution(*execution, arguments.svg_file);
+  if (!finished) std::cerr << "tandem: the scripted workers stalled\n";
+  return finished && execution->state() == v1::EXECUTION_STATE_SUCCEEDED ? kExitOk : kExitCallFailed;
+}
+
+}  // namespace
+
+void AddExecCommands(CLI::App& app, const GlobalOptions& options, int& exit_code) {
+  CLI::App* exec = app.add_subcommand("exec", "run the process plan in the cell: start, watch, get, list, cancel");
+  exec->require_subcommand(1);
+
+  static StartArguments start;
+  CLI::App* start_command = exec->add_subcommand("start", "plan the stored mosaic and start executing it");
+  start_command->add_option("--strategy", start.strategy, "process strategy of the plan and of every replan")->capture_default_str();
+  start_command->add_option("--action-strategy", start.action_strategy,
+                            "how robot actions are planned at dispatch: multi-goal, single-goal, precomputed, lookahead")
+      ->capture_default_str();
+  start_command->add_flag("--virtual", start.virtual_clock, "virtual clock: time moves with the workers' reports");
+  start_command->add_option("--seed", start.seed, "planners' seed")->capture_default_str();
+  start_command->callback([&] { exit_code = Start(options, start); });
+
+  static ShowArguments show;
+  for (const char* name : {"get", "watch", "run-scripted"}) {
+    CLI::App* command = exec->add_subcommand(
+        name, std::string(name) == "get"     ? "show an execution: tasks, planned windows vs actual, metrics, Gantt"
+              : std::string(name) == "watch" ? "follow an execution's every change until it ends"
+                                             : "do every task of a virtual-clock execution with scripted workers");
+    command->add_option("id", show.id, "execution id")->required();
+    command->add_option("--svg", show.svg_file, "also write the Gantt chart of what happened as SVG");
+    const std::string which = name;
+    command->callback([&, which] {
+      exit_code = which == "get" ? Show(options, show) : which == "watch" ? Watch(options, show) : RunScripted(options, show);
+    });
+  }
+  exec->add_subcommand("list", "executions, newest first")->callback([&] { exit_code = List(options); });
+  static std::string cancel_id;
+  CLI::App* cancel = exec->add_subcommand("cancel", "stop an execution (its workers are told to stop)");
+  cancel->add_option("id", cancel_id, "execution id")->required();
+  cancel->callback([&] { exit_code = Cancel(options, cancel_id); });
+}
+
+}  // namespace tandem::client

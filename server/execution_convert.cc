@@ -1,0 +1,105 @@
+#include "server/execution_convert.h"
+
+#include "core/common/str_cat.h"
+#include "server/action_convert.h"
+
+namespace tandem::server {
+namespace {
+
+v1::TimeInterval ToProto(const model::TimeInterval& interval) {
+  v1::TimeInterval out;
+  out.set_lower_s(interval.lower_s);
+  out.set_upper_s(interval.upper_s);
+  return out;
+}
+
+}  // namespace
+
+v1::ExecutionState ToProto(execution::ExecutionState state) {
+  switch (state) {
+    case execution::ExecutionState::kRunning: return v1::EXECUTION_STATE_RUNNING;
+    case execution::ExecutionState::kSucceeded: return v1::EXECUTION_STATE_SUCCEEDED;
+    case execution::ExecutionState::kFailed: return v1::EXECUTION_STATE_FAILED;
+    case execution::ExecutionState::kCancelled: return v1::EXECUTION_STATE_CANCELLED;
+  }
+  return v1::EXECUTION_STATE_UNSPECIFIED;
+}
+
+v1::ExecutionEventKind ToProto(execution::ExecutionEventKind kind) {
+  // The enums list the same kinds in the same order, the API's after its UNSPECIFIED.
+  return static_cast<v1::ExecutionEventKind>(static_cast<int>(kind) + 1);
+}
+
+v1::TaskStatus ToProto(execution::TaskStatus status) {
+  return static_cast<v1::TaskStatus>(static_cast<int>(status) + 1);
+}
+
+v1::ExecutionMetrics ToProto(const execution::ExecutionMetrics& metrics) {
+  v1::ExecutionMetrics out;
+  out.set_process_time_s(metrics.process_time_s);
+  out.set_robot_time_s(metrics.robot_time_s);
+  out.set_human_time_s(metrics.human_time_s);
+  out.set_idle_time_percent(metrics.idle_time_percent);
+  out.set_concurrent_time_percent(metrics.concurrent_time_percent);
+  out.set_safety_stop_time_s(metrics.safety_stop_time_s);
+  out.set_robot_distance_rad(metrics.robot_distance_rad);
+  out.set_replans(metrics.replans);
+  return out;
+}
+
+v1::TaskProgress ToProto(const execution::TaskProgress& progress) {
+  v1::TaskProgress out;
+  out.set_task_id(progress.task_id);
+  out.set_worker_id(progress.worker_id);
+  out.set_status(ToProto(progress.status));
+  *out.mutable_start_window() = ToProto(progress.start_window);
+  *out.mutable_end_window() = ToProto(progress.end_window);
+  out.set_actual_start_s(progress.actual_start_s.value_or(-1.0));
+  out.set_actual_end_s(progress.actual_end_s.value_or(-1.0));
+  out.set_object_id(progress.object_id);
+  return out;
+}
+
+v1::ExecutionEvent ToProto(const execution::ExecutionEvent& event) {
+  v1::ExecutionEvent out;
+  out.set_time_s(event.time_s);
+  out.set_kind(ToProto(event.kind));
+  out.set_task_id(event.task_id);
+  out.set_worker_id(event.worker_id);
+  out.set_detail(event.detail);
+  return out;
+}
+
+v1::ConnectWorkerResponse ToProto(const execution::Dispatch& dispatch, const std::vector<std::string>& joint_names) {
+  v1::ConnectWorkerResponse out;
+  out.set_task_id(dispatch.task_id);
+  *out.mutable_start_window() = ToProto(dispatch.start_window);
+  *out.mutable_end_window() = ToProto(dispatch.end_window);
+  if (dispatch.action) {
+    out.set_object_id(dispatch.action->object_id);
+    for (const auto& movement : dispatch.action->movements) *out.add_movements() = ToProto(movement, joint_names);
+  }
+  return out;
+}
+
+absl::StatusOr<execution::WorkerEvent> FromProto(const v1::ConnectWorkerRequest& request) {
+  execution::WorkerEvent event;
+  switch (request.event()) {
+    case v1::TASK_EVENT_KIND_STARTED: event.kind = execution::WorkerEventKind::kStarted; break;
+    case v1::TASK_EVENT_KIND_FINISHED: event.kind = execution::WorkerEventKind::kFinished; break;
+    case v1::TASK_EVENT_KIND_FAILED: event.kind = execution::WorkerEventKind::kFailed; break;
+    case v1::TASK_EVENT_KIND_REFUSED: event.kind = execution::WorkerEventKind::kRefused; break;
+    default:
+      return absl::InvalidArgumentError(StrCat("event: ", static_cast<int>(request.event()),
+                                               " is not STARTED, FINISHED, FAILED or REFUSED"));
+  }
+  event.worker_id = request.worker_id();
+  event.task_id = request.task_id();
+  event.time_s = request.time_s();
+  event.object_id = request.object_id();
+  event.safety_hold_s = request.safety_hold_s();
+  event.reason = request.message();
+  return event;
+}
+
+}  // namespace tandem::server

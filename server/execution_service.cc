@@ -1,0 +1,497 @@
+#include "server/execution_service.h"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/common/str_cat.h"
+#include "core/process/mosaic_model.h"
+#include "server/execution_convert.h"
+#include "server/grpc_status.h"
+#include "server/process_convert.h"
+
+namespace tandem::server {
+namespace {
+
+using SteadyTime = std::chrono::steady_clock::time_point;
+
+constexpr int kDefaultPageSize = 50;
+constexpr int kMaxPageSize = 500;
+// How often a stream's writer looks at its call's cancellation while nothing is queued.
+constexpr auto kWriterPoll = std::chrono::milliseconds(100);
+
+}  // namespace
+
+struct ExecutionService::Session {
+  struct Worker {
+    bool connected = false;
+    std::deque<v1::ConnectWorkerResponse> outbox;  // dispatches not yet written, kept while disconnected
+    std::optional<SteadyTime> disconnected_at;     // mid-execution drop, until it reconnects or times out
+  };
+  struct Watcher {
+    std::deque<v1::WatchExecutionResponse> queue;
+  };
+
+  std::string id;
+  v1::ClockMode clock_mode = v1::CLOCK_MODE_REAL;
+  model::ProcessModel model;
+
+  std::mutex mutex;
+  std::condition_variable changed;  // an outbox, a watcher's queue or the state changed
+  std::unique_ptr<execution::Clock> clock;
+  execution::VirtualClock* virtual_clock = nullptr;  // clock, when virtual
+  std::unique_ptr<action::PathCache> path_cache;     // PRECOMPUTED only
+  std::unique_ptr<execution::SceneActionPlanner> action_planner;
+  std::unique_ptr<execution::Executive> executive;
+  std::map<std::string, Worker> workers;
+  std::vector<std::shared_ptr<Watcher>> watchers;
+  std::map<std::string, action::ActionPlan> actions;  // robot tasks' dispatched actions
+  size_t published_history = 0;
+  bool stop_sent = false;
+  bool closed = false;  // server shutdown
+
+  bool Running() const { return executive->state() == execution::ExecutionState::kRunning; }
+};
+
+ExecutionService::ExecutionService(db::SceneStore& store, SceneService& scene, RobotDurationFactory robot_durations,
+                                   const robot::RobotModel& robot, std::shared_ptr<const robot::InverseKinematics> ik,
+                                   WorldCache& worlds, ExecutionServiceOptions options)
+    : store_(store),
+      scene_(scene),
+      robot_durations_(std::move(robot_durations)),
+      robot_(robot),
+      ik_(std::move(ik)),
+      worlds_(worlds),
+      options_(options),
+      ticker_([this] { Tick(); }) {}
+
+ExecutionService::~ExecutionService() {
+  Close();
+  if (ticker_.joinable()) ticker_.join();
+}
+
+void ExecutionService::Close() {
+  std::vector<std::shared_ptr<Session>> sessions;
+  {
+    std::lock_guard lock(mutex_);
+    closed_ = true;
+    sessions = sessions_;
+  }
+  ticker_wake_.notify_all();
+  for (const auto& session : sessions) {
+    std::lock_guard lock(session->mutex);
+    session->closed = true;
+    session->changed.notify_all();
+  }
+}
+
+std::shared_ptr<ExecutionService::Session> ExecutionService::Find(const std::string& id) {
+  std::lock_guard lock(mutex_);
+  for (const auto& session : sessions_) {
+    if (session->id == id) return session;
+  }
+  return nullptr;
+}
+
+v1::Execution ExecutionService::Snapshot(const Session& session, bool details) const {
+  const execution::Executive& executive = *session.executive;
+  v1::Execution out;
+  out.set_id(session.id);
+  out.set_state(ToProto(executive.state()));
+  *out.mutable_plan() = ToProto(executive.plan());
+  *out.mutable_metrics() = ToProto(executive.Metrics());
+  out.set_failure(executive.failure());
+  out.set_plan_origin_s(executive.plan_origin_s());
+  out.set_clock(session.clock_mode);
+  out.set_now_s(session.clock->NowS());
+  if (details) {
+    for (const auto& task : executive.Progress()) *out.add_tasks() = ToProto(task);
+    for (const auto& event : executive.history()) *out.add_history() = ToProto(event);
+  }
+  return out;
+}
+
+void ExecutionService::StepAndPublish(Session& session, const std::string& cause) {
+  for (const execution::Dispatch& dispatch : session.executive->Step()) {
+    if (dispatch.action) session.actions[dispatch.task_id] = *dispatch.action;
+    session.workers[dispatch.worker_id].outbox.push_back(ToProto(dispatch, robot_.joint_names()));
+  }
+  const auto& history = session.executive->history();
+  if (history.size() > session.published_history || !cause.empty()) {
+    std::string description = cause;
+    for (size_t i = session.published_history; i < history.size(); ++i) {
+      const auto& event = history[i];
+      description += StrCat(description.empty() ? "" : "; ", execution::ToString(event.kind),
+                            event.task_id.empty() ? "" : StrCat(" ", event.task_id),
+                            event.worker_id.empty() ? "" : StrCat(" (", event.worker_id, ")"));
+    }
+    session.published_history = history.size();
+    v1::WatchExecutionResponse update;
+    *update.mutable_execution() = Snapshot(session, /*details=*/true);
+    update.set_description(description);
+    for (const auto& watcher : session.watchers) watcher->queue.push_back(update);
+  }
+  if (!session.Running() && !session.stop_sent) {
+    session.stop_sent = true;
+    for (const model::Worker& worker : session.model.workers) {
+      v1::ConnectWorkerResponse stop;
+      stop.set_stop(true);
+      stop.set_stop_reason(StrCat("execution ", session.id, " ", execution::ToString(session.executive->state()),
+                                  session.executive->failure().empty() ? "" : StrCat(": ", session.executive->failure())));
+      session.workers[worker.id].outbox.push_back(std::move(stop));
+    }
+  }
+  session.changed.notify_all();
+}
+
+std::string ExecutionService::RecordInScene(Session& session, const execution::TaskProgress& done) {
+  const std::optional<std::string> slot = process::SlotOfMosaicTask(done.task_id);
+  if (!slot) return done.object_id;  // not a mosaic task: nothing in the scene to record
+  std::string object = done.object_id;
+  if (auto action = session.actions.find(done.task_id); action != session.actions.end()) {
+    if (object.empty()) object = action->second.object_id;
+    if (!action->second.movements.empty()) {
+      const model::RobotConfiguration at_end{robot_.joint_names(), action->second.movements.back().goal};
+      if (auto s = scene_.RecordRobotConfiguration(at_end); !s.ok()) {
+        spdlog::warn("execution {}: cannot record the robot's configuration after {}: {}", session.id, done.task_id, s.ToString());
+      }
+    }
+  }
+  if (object.empty()) {
+    // The worker did not say which cube it used: a free one the slot accepts.
+    auto required = store_.GetSlot(*slot);
+    if (required.ok()) {
+      db::ObjectQuery query;
+      query.tags = required->required_tags;
+      query.state = model::ObjectState::kFree;
+      query.limit = 1;
+      if (auto free = store_.ListObjects(query); free.ok() && !free->items.empty()) object = free->items.front().id;
+    }
+  }
+  if (object.empty()) {
+    spdlog::warn("execution {}: {} done, but no free object for slot {} is in the scene", session.id, done.task_id, *slot);
+    return {};
+  }
+  if (auto s = scene_.PlaceObject(object, *slot); !s.ok()) {
+    spdlog::warn("execution {}: cannot record {} in slot {}: {}", session.id, object, *slot, s.ToString());
+  }
+  return object;
+}
+
+grpc::Status ExecutionService::StartExecution(grpc::ServerContext*, const v1::StartExecutionRequest* request,
+                                              v1::StartExecutionResponse* response) {
+  auto process_strategy = ProcessStrategyFromProto(request->process_strategy());
+  if (!process_strategy.ok()) {
+    return {grpc::StatusCode::INVALID_ARGUMENT, StrCat("process_", process_strategy.status().message())};
+  }
+  auto action_strategy = ActionStrategyFromProto(request->action_strategy());
+  if (!action_strategy.ok()) {
+    return {grpc::StatusCode::INVALID_ARGUMENT, StrCat("action_", action_strategy.status().message())};
+  }
+  const v1::ClockMode clock_mode = request->clock() == v1::CLOCK_MODE_UNSPECIFIED ? v1::CLOCK_MODE_REAL : request->clock();
+  if (!v1::ClockMode_IsValid(clock_mode)) {
+    return {grpc::StatusCode::INVALID_ARGUMENT, StrCat("clock: unknown enum value ", static_cast<int>(request->clock()))};
+  }
+  const std::uint64_t seed = request->seed() == 0 ? 1 : request->seed();
+
+  // One execution at a time in the cell; starts are serialized so that two cannot both pass this check.
+  std::lock_guard lock(mutex_);
+  for (const auto& session : sessions_) {
+    std::lock_guard session_lock(session->mutex);
+    if (session->Running()) {
+      return {grpc::StatusCode::FAILED_PRECONDITION,
+              StrCat("execution ", session->id, " is running in the cell; cancel it or wait for it to end")};
+    }
+  }
+
+  auto session = std::make_shared<Session>();
+  session->id = StrCat("exec-", next_id_);
+  session->clock_mode = clock_mode;
+  model::ProcessPlan plan;
+  if (request->has_mosaic()) {
+    if (request->has_model() || request->has_plan()) {
+      return {grpc::StatusCode::INVALID_ARGUMENT, "mosaic: give either mosaic or model and plan, not both"};
+    }
+    if (request->mosaic().use_action_planner_durations()) {
+      return {grpc::StatusCode::UNIMPLEMENTED, "mosaic.use_action_planner_durations is not built yet; leave it false"};
+    }
+    auto scene = store_.GetScene();
+    if (!scene.ok()) return ToGrpcStatus(scene.status());
+    auto built = process::BuildMosaicModel(*scene, MosaicOptionsFor(*scene, robot_durations_));
+    if (!built.ok()) return ToGrpcStatus(built.status());
+    session->model = *std::move(built);
+    process::ProcessPlanningOptions planning;
+    planning.strategy = *process_strategy;
+    planning.seed = seed;
+    timeline::Termination termination;
+    termination.deadline = std::chrono::steady_clock::now() +
+                           std::chrono::microseconds(static_cast<std::int64_t>(options_.planning_budget_s * 1e6));
+    auto planned = process::PlanProcess(session->model, planning, termination);
+    if (!planned.ok()) return ToGrpcStatus(planned.status());
+    plan = std::move(planned->plan);
+  } else {
+    if (!request->has_model() || !request->has_plan()) {
+      return {grpc::StatusCode::INVALID_ARGUMENT, "model, plan: give both (e.g. PlanProcess's model and plan), or mosaic"};
+    }
+    auto model = FromProto(request->model());
+    if (!model.ok()) return ToGrpcStatus(model.status());
+    session->model = *std::move(model);
+    auto converted = FromProto(request->plan());
+    if (!converted.ok()) return ToGrpcStatus(converted.status());
+    plan = *std::move(converted);
+  }
+
+  if (clock_mode == v1::CLOCK_MODE_VIRTUAL) {
+    auto clock = std::make_unique<execution::VirtualClock>();
+    session->virtual_clock = clock.get();
+    session->clock = std::move(clock);
+  } else {
+    session->clock = std::make_unique<execution::SteadyClock>();
+  }
+  action::ActionPlanningOptions action_options;
+  action_options.strategy = *action_strategy;
+  action_options.movement.time_budget_s = options_.action_budget_s;
+  action_options.movement.seed = seed;
+  if (*action_strategy == action::ActionStrategy::kPrecomputed) {
+    // The baseline's paths are computed for the cell as it stands at the start, then replayed blind.
+    auto scene = store_.GetScene();
+    if (!scene.ok()) return ToGrpcStatus(scene.status());
+    auto world = worlds_.World(*scene);
+    if (!world.ok()) return ToGrpcStatus(world.status());
+    session->path_cache = std::make_unique<action::PathCache>(*world);
+    action_options.path_cache = session->path_cache.get();
+  }
+  session->action_planner = std::make_unique<execution::SceneActionPlanner>(
+      [this] { return store_.GetScene(); }, [this](const model::Scene& scene) { return worlds_.World(scene); }, *ik_,
+      action_options);
+
+  execution::ExecutiveOptions executive_options;
+  executive_options.replanning.strategy = *process_strategy;
+  executive_options.replanning.seed = seed;
+  Session* raw = session.get();
+  executive_options.on_task_done = [this, raw](const execution::TaskProgress& done) { return RecordInScene(*raw, done); };
+  auto executive = execution::Executive::Start(session->model, std::move(plan), *session->clock, *session->action_planner,
+                                               std::move(executive_options));
+  if (!executive.ok()) return ToGrpcStatus(executive.status());
+  session->executive = *std::move(executive);
+  ++next_id_;
+  {
+    std::lock_guard session_lock(session->mutex);
+    StepAndPublish(*session, "started");
+    *response->mutable_execution() = Snapshot(*session, /*details=*/true);
+  }
+  sessions_.push_back(session);
+  spdlog::info("execution {} started: {} tasks, {} clock", session->id, session->model.tasks.size(),
+               v1::ClockMode_Name(clock_mode));
+  return grpc::Status::OK;
+}
+
+grpc::Status ExecutionService::HandleReport(Session& session, const std::string& worker_id,
+                                            const v1::ConnectWorkerRequest& request) {
+  if (!request.execution_id().empty() && request.execution_id() != session.id) {
+    return {grpc::StatusCode::INVALID_ARGUMENT,
+            StrCat("execution_id: \"", request.execution_id(), "\", but this stream is for ", session.id)};
+  }
+  if (!request.worker_id().empty() && request.worker_id() != worker_id) {
+    return {grpc::StatusCode::INVALID_ARGUMENT,
+            StrCat("worker_id: \"", request.worker_id(), "\", but this stream is worker ", worker_id, "'s")};
+  }
+  if (!std::isfinite(request.time_s())) {
+    return {grpc::StatusCode::INVALID_ARGUMENT, StrCat("time_s: ", request.time_s(), " is not a time")};
+  }
+  std::lock_guard lock(session.mutex);
+  // A virtual clock moves to the latest time a worker reports; what falls due on the way is done first.
+  if (session.virtual_clock && request.time_s() > session.virtual_clock->NowS() && session.Running()) {
+    if (auto s = session.virtual_clock->AdvanceTo(request.time_s()); !s.ok()) return ToGrpcStatus(s);
+    StepAndPublish(session, {});
+  }
+  if (request.event() == v1::TASK_EVENT_KIND_UNSPECIFIED) return grpc::Status::OK;  // a heartbeat
+  auto event = FromProto(request);
+  if (!event.ok()) return ToGrpcStatus(event.status());
+  event->worker_id = worker_id;
+  if (auto s = session.executive->Report(*event); !s.ok()) return ToGrpcStatus(s);
+  StepAndPublish(session, {});
+  return grpc::Status::OK;
+}
+
+grpc::Status ExecutionService::ConnectWorker(
+    grpc::ServerContext* context, grpc::ServerReaderWriter<v1::ConnectWorkerResponse, v1::ConnectWorkerRequest>* stream) {
+  v1::ConnectWorkerRequest first;
+  if (!stream->Read(&first)) return {grpc::StatusCode::INVALID_ARGUMENT, "the stream closed before its first message"};
+  if (first.worker_id().empty()) {
+    return {grpc::StatusCode::INVALID_ARGUMENT, "worker_id: the first message must name the worker"};
+  }
+  const std::shared_ptr<Session> session = Find(first.execution_id());
+  if (!session) return {grpc::StatusCode::NOT_FOUND, StrCat("execution \"", first.execution_id(), "\" not found")};
+  const std::string worker_id = first.worker_id();
+  Session::Worker* worker = nullptr;
+  {
+    std::lock_guard lock(session->mutex);
+    const bool in_model = std::any_of(session->model.workers.begin(), session->model.workers.end(),
+                                      [&](const model::Worker& w) { return w.id == worker_id; });
+    if (!in_model) {
+      return {grpc::StatusCode::INVALID_ARGUMENT,
+              StrCat("worker_id: \"", worker_id, "\" is not a worker of execution ", session->id, "'s model")};
+    }
+    worker = &session->workers[worker_id];
+    if (worker->connected) {
+      return {grpc::StatusCode::FAILED_PRECONDITION,
+              StrCat("worker ", worker_id, " is already connected to execution ", session->id, " on another stream")};
+    }
+    worker->connected = true;
+    worker->disconnected_at.reset();
+  }
+
+  bool reading_done = false;  // guarded by session->mutex
+  std::thread writer([&] {
+    std::unique_lock lock(session->mutex);
+    while (true) {
+      session->changed.wait_for(lock, kWriterPoll, [&] { return !worker->outbox.empty() || reading_done || session->closed; });
+      if (!worker->outbox.empty()) {
+        const v1::ConnectWorkerResponse message = std::move(worker->outbox.front());
+        worker->outbox.pop_front();
+        lock.unlock();
+        const bool written = stream->Write(message);
+        lock.lock();
+        if (!written || message.stop()) break;
+        continue;
+      }
+      if (reading_done || session->closed || context->IsCancelled()) break;
+    }
+  });
+  grpc::Status status = HandleReport(*session, worker_id, first);
+  v1::ConnectWorkerRequest message;
+  while (status.ok() && stream->Read(&message)) status = HandleReport(*session, worker_id, message);
+  {
+    std::lock_guard lock(session->mutex);
+    reading_done = true;
+    session->changed.notify_all();
+  }
+  writer.join();
+  std::lock_guard lock(session->mutex);
+  worker->connected = false;
+  if (session->Running()) worker->disconnected_at = std::chrono::steady_clock::now();
+  return status;
+}
+
+grpc::Status ExecutionService::WatchExecution(grpc::ServerContext* context, const v1::WatchExecutionRequest* request,
+                                              grpc::ServerWriter<v1::WatchExecutionResponse>* writer) {
+  const std::shared_ptr<Session> session = Find(request->execution_id());
+  if (!session) return {grpc::StatusCode::NOT_FOUND, StrCat("execution \"", request->execution_id(), "\" not found")};
+  auto watcher = std::make_shared<Session::Watcher>();
+  std::unique_lock lock(session->mutex);
+  v1::WatchExecutionResponse current;
+  *current.mutable_execution() = Snapshot(*session, /*details=*/true);
+  current.set_description("current state");
+  watcher->queue.push_back(std::move(current));
+  session->watchers.push_back(watcher);
+  while (!context->IsCancelled() && !session->closed) {
+    if (watcher->queue.empty()) {
+      if (!session->Running()) break;  // the last update, the end, has been written
+      session->changed.wait_for(lock, kWriterPoll);
+      continue;
+    }
+    const v1::WatchExecutionResponse update = std::move(watcher->queue.front());
+    watcher->queue.pop_front();
+    lock.unlock();
+    const bool written = writer->Write(update);
+    lock.lock();
+    if (!written) break;
+  }
+  session->watchers.erase(std::find(session->watchers.begin(), session->watchers.end(), watcher));
+  return grpc::Status::OK;
+}
+
+grpc::Status ExecutionService::GetExecution(grpc::ServerContext*, const v1::GetExecutionRequest* request,
+                                            v1::GetExecutionResponse* response) {
+  const std::shared_ptr<Session> session = Find(request->execution_id());
+  if (!session) return {grpc::StatusCode::NOT_FOUND, StrCat("execution \"", request->execution_id(), "\" not found")};
+  std::lock_guard lock(session->mutex);
+  *response->mutable_execution() = Snapshot(*session, /*details=*/true);
+  return grpc::Status::OK;
+}
+
+grpc::Status ExecutionService::ListExecutions(grpc::ServerContext*, const v1::ListExecutionsRequest* request,
+                                              v1::ListExecutionsResponse* response) {
+  if (request->page_size() < 0 || request->page_size() > kMaxPageSize) {
+    return {grpc::StatusCode::INVALID_ARGUMENT, StrCat("page_size: ", request->page_size(), " must be in [0, ", kMaxPageSize, "]")};
+  }
+  const int page_size = request->page_size() == 0 ? kDefaultPageSize : request->page_size();
+  size_t offset = 0;
+  if (!request->page_token().empty()) {
+    const std::string& token = request->page_token();
+    const bool digits = token.size() <= 9 && std::all_of(token.begin(), token.end(), [](char c) { return c >= '0' && c <= '9'; });
+    if (!digits) return {grpc::StatusCode::INVALID_ARGUMENT, "page_token: not a token this service gave"};
+    offset = std::stoul(token);
+  }
+  std::vector<std::shared_ptr<Session>> sessions;
+  {
+    std::lock_guard lock(mutex_);
+    sessions.assign(sessions_.rbegin(), sessions_.rend());  // newest first
+  }
+  for (size_t i = offset; i < sessions.size() && i < offset + static_cast<size_t>(page_size); ++i) {
+    std::lock_guard lock(sessions[i]->mutex);
+    *response->add_executions() = Snapshot(*sessions[i], /*details=*/false);
+  }
+  if (offset + static_cast<size_t>(page_size) < sessions.size()) {
+    response->set_next_page_token(std::to_string(offset + static_cast<size_t>(page_size)));
+  }
+  return grpc::Status::OK;
+}
+
+grpc::Status ExecutionService::CancelExecution(grpc::ServerContext*, const v1::CancelExecutionRequest* request,
+                                               v1::CancelExecutionResponse* response) {
+  const std::shared_ptr<Session> session = Find(request->execution_id());
+  if (!session) return {grpc::StatusCode::NOT_FOUND, StrCat("execution \"", request->execution_id(), "\" not found")};
+  std::lock_guard lock(session->mutex);
+  if (!session->Running()) {
+    return {grpc::StatusCode::FAILED_PRECONDITION,
+            StrCat("execution ", session->id, " has already ended (", execution::ToString(session->executive->state()), ")")};
+  }
+  session->executive->Cancel("cancelled by a caller");
+  StepAndPublish(*session, {});
+  *response->mutable_execution() = Snapshot(*session, /*details=*/true);
+  return grpc::Status::OK;
+}
+
+void ExecutionService::Tick() {
+  const auto period = std::chrono::microseconds(static_cast<std::int64_t>(options_.tick_s * 1e6));
+  const auto timeout = std::chrono::microseconds(static_cast<std::int64_t>(options_.worker_timeout_s * 1e6));
+  std::unique_lock lock(mutex_);
+  while (!closed_) {
+    ticker_wake_.wait_for(lock, period);
+    if (closed_) break;
+    const std::vector<std::shared_ptr<Session>> sessions = sessions_;
+    lock.unlock();
+    for (const auto& session : sessions) {
+      std::lock_guard session_lock(session->mutex);
+      if (!session->Running()) continue;
+      // A worker gone longer than the timeout: its task has failed.
+      for (auto& [worker_id, worker] : session->workers) {
+        if (!worker.disconnected_at || std::chrono::steady_clock::now() - *worker.disconnected_at < timeout) continue;
+        worker.disconnected_at.reset();
+        for (const execution::TaskProgress& task : session->executive->Progress()) {
+          const bool held = task.worker_id == worker_id && (task.status == execution::TaskStatus::kDispatched ||
+                                                            task.status == execution::TaskStatus::kRunning);
+          if (!held || !session->Running()) continue;
+          execution::WorkerEvent failed;
+          failed.kind = task.status == execution::TaskStatus::kRunning ? execution::WorkerEventKind::kFailed
+                                                                       : execution::WorkerEventKind::kRefused;
+          failed.worker_id = worker_id;
+          failed.task_id = task.task_id;
+          failed.time_s = session->clock->NowS();
+          failed.reason = StrCat("worker disconnected for more than ", options_.worker_timeout_s, " s");
+          if (auto s = session->executive->Report(failed); !s.ok()) {
+            spdlog::warn("execution {}: {}", session->id, s.ToString());
+          }
+        }
+      }
+      if (session->Running() && session->clock_mode == v1::CLOCK_MODE_REAL) StepAndPublish(*session, {});
+      else if (session->published_history != session->executive->history().size()) StepAndPublish(*session, {});
+    }
+    lock.lock();
+  }
+}
+
+}  // namespace tandem::server

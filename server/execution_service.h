@@ -1,0 +1,101 @@
+#pragma once
+// ExecutionService: runs the executive (core/execution) for the cell, one execution at a time. Workers
+// connect on one bidirectional stream each: dispatches go down (a robot task with its planned movements, a
+// human task with its windows), reports come up. Robot actions are planned online on the stored scene,
+// and the scene follows the work: a finished pick-and-place records its cube in its slot (and the robot's
+// final configuration), published to WatchScene.
+//
+// Clocks: REAL runs on wall time, a ticker steps the executive; VIRTUAL moves only with the workers' reports
+// (events and heartbeats, a report with no event), so a simulated cell runs a mosaic in seconds.
+//
+// Executions live in memory: a server restart forgets them (persistence is not built yet).
+
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "core/execution/executive.h"
+#include "core/execution/scene_action_planner.h"
+#include "core/robot/inverse_kinematics.h"
+#include "db/scene_store.h"
+#include "server/planner_service.h"
+#include "server/scene_service.h"
+#include "server/world_cache.h"
+#include "tandem/v1/execution.grpc.pb.h"
+
+namespace tandem::server {
+
+struct ExecutionServiceOptions {
+  // A worker whose stream dropped mid-task has this long (wall time) to reconnect before its task fails.
+  double worker_timeout_s = 10.0;
+  // How often a real-time execution is stepped and worker timeouts are checked, seconds.
+  double tick_s = 0.05;
+  // Per movement of a robot action planned at dispatch.
+  double action_budget_s = 1.0;
+  // The mosaic's plan at the start of an execution.
+  double planning_budget_s = 1.0;
+};
+
+class ExecutionService final : public v1::ExecutionService::Service {
+ public:
+  ExecutionService(db::SceneStore& store, SceneService& scene, RobotDurationFactory robot_durations,
+                   const robot::RobotModel& robot, std::shared_ptr<const robot::InverseKinematics> ik,
+                   WorldCache& worlds, ExecutionServiceOptions options = {});
+  ~ExecutionService() override;
+
+  grpc::Status StartExecution(grpc::ServerContext* context, const v1::StartExecutionRequest* request,
+                              v1::StartExecutionResponse* response) override;
+  grpc::Status ConnectWorker(
+      grpc::ServerContext* context,
+      grpc::ServerReaderWriter<v1::ConnectWorkerResponse, v1::ConnectWorkerRequest>* stream) override;
+  grpc::Status WatchExecution(grpc::ServerContext* context, const v1::WatchExecutionRequest* request,
+                              grpc::ServerWriter<v1::WatchExecutionResponse>* writer) override;
+  grpc::Status GetExecution(grpc::ServerContext* context, const v1::GetExecutionRequest* request,
+                            v1::GetExecutionResponse* response) override;
+  grpc::Status ListExecutions(grpc::ServerContext* context, const v1::ListExecutionsRequest* request,
+                              v1::ListExecutionsResponse* response) override;
+  grpc::Status CancelExecution(grpc::ServerContext* context, const v1::CancelExecutionRequest* request,
+                               v1::CancelExecutionResponse* response) override;
+
+  // Ends every stream (server shutdown): workers and watchers are told to stop.
+  void Close();
+
+ private:
+  struct Session;
+
+  std::shared_ptr<Session> Find(const std::string& id);
+  // Steps the session's executive and hands out what changed: dispatches to the workers' outboxes, a
+  // snapshot to the watchers, a stop to everyone once it has ended. Holds session.mutex.
+  void StepAndPublish(Session& session, const std::string& cause);
+  // Records a finished task in the scene (its cube in its slot, the robot's configuration); returns the
+  // object recorded, empty if none.
+  std::string RecordInScene(Session& session, const execution::TaskProgress& done);
+  // Handles one message of a worker's stream (a report or a heartbeat).
+  grpc::Status HandleReport(Session& session, const std::string& worker_id, const v1::ConnectWorkerRequest& request);
+  v1::Execution Snapshot(const Session& session, bool details) const;
+  void Tick();
+
+  db::SceneStore& store_;
+  SceneService& scene_;
+  RobotDurationFactory robot_durations_;
+  const robot::RobotModel& robot_;
+  std::shared_ptr<const robot::InverseKinematics> ik_;
+  WorldCache& worlds_;
+  const ExecutionServiceOptions options_;
+
+  std::mutex mutex_;
+  std::vector<std::shared_ptr<Session>> sessions_;  // in start order
+  int next_id_ = 1;
+  bool closed_ = false;
+  std::condition_variable ticker_wake_;
+  std::thread ticker_;
+};
+
+}  // namespace tandem::server
