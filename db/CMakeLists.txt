@@ -1,5 +1,6 @@
 # The SQLite scene store: schema, migrations, queries. The only code that speaks SQL.
 add_library(tandem_db
+  execution_store.cc
   migrations.cc
   scene_store.cc)
 target_include_directories(tandem_db PUBLIC ${PROJECT_SOURCE_DIR})

@@ -76,6 +76,28 @@ CREATE TABLE object_tags (
 );
 CREATE INDEX object_tags_by_value ON object_tags(key, value);
 )sql",
+      // 2: executions and their histories. The snapshot is the server's serialization of the execution
+      // (the API's JSON mapping), kept opaque here; state is a column so that a restart can find the
+      // executions it interrupted.
+      R"sql(
+CREATE TABLE executions (
+  seq INTEGER PRIMARY KEY AUTOINCREMENT,
+  id TEXT NOT NULL UNIQUE,
+  state TEXT NOT NULL CHECK (state IN ('running', 'succeeded', 'failed', 'cancelled', 'interrupted')),
+  snapshot TEXT NOT NULL
+);
+
+CREATE TABLE execution_events (
+  execution_id TEXT NOT NULL REFERENCES executions(id) ON DELETE CASCADE,
+  event_index INTEGER NOT NULL,
+  time_s REAL NOT NULL,
+  kind TEXT NOT NULL,
+  task_id TEXT NOT NULL,
+  worker_id TEXT NOT NULL,
+  detail TEXT NOT NULL,
+  PRIMARY KEY (execution_id, event_index)
+);
+)sql",
   };
   return migrations;
 }

@@ -1,8 +1,10 @@
 #include "server/execution_service.h"
 
+#include <google/protobuf/util/json_util.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 
 #include "core/common/str_cat.h"
@@ -16,10 +18,28 @@ namespace {
 
 using SteadyTime = std::chrono::steady_clock::time_point;
 
+constexpr std::string_view kIdPrefix = "exec-";
 constexpr int kDefaultPageSize = 50;
 constexpr int kMaxPageSize = 500;
 // How often a stream's writer looks at its call's cancellation while nothing is queued.
 constexpr auto kWriterPoll = std::chrono::milliseconds(100);
+
+constexpr const char* kInterrupted = "interrupted";
+
+// A state as the store keeps it: lower case.
+std::string StoredState(execution::ExecutionState state) {
+  std::string name(execution::ToString(state));
+  std::transform(name.begin(), name.end(), name.begin(), [](unsigned char c) { return std::tolower(c); });
+  return name;
+}
+
+v1::ExecutionEventKind EventKindFromStored(const std::string& name) {
+  for (int k = 0; k <= static_cast<int>(execution::ExecutionEventKind::kCancelled); ++k) {
+    const auto kind = static_cast<execution::ExecutionEventKind>(k);
+    if (execution::ToString(kind) == name) return ToProto(kind);
+  }
+  return v1::EXECUTION_EVENT_KIND_UNSPECIFIED;
+}
 
 }  // namespace
 
@@ -48,23 +68,42 @@ struct ExecutionService::Session {
   std::vector<std::shared_ptr<Watcher>> watchers;
   std::map<std::string, action::ActionPlan> actions;  // robot tasks' dispatched actions
   size_t published_history = 0;
+  size_t stored_history = 0;
   bool stop_sent = false;
   bool closed = false;  // server shutdown
 
   bool Running() const { return executive->state() == execution::ExecutionState::kRunning; }
 };
 
-ExecutionService::ExecutionService(db::SceneStore& store, SceneService& scene, RobotDurationFactory robot_durations,
-                                   const robot::RobotModel& robot, std::shared_ptr<const robot::InverseKinematics> ik,
-                                   WorldCache& worlds, ExecutionServiceOptions options)
+ExecutionService::ExecutionService(db::SceneStore& store, db::ExecutionStore& executions, SceneService& scene,
+                                   RobotDurationFactory robot_durations, const robot::RobotModel& robot,
+                                   std::shared_ptr<const robot::InverseKinematics> ik, WorldCache& worlds,
+                                   ExecutionServiceOptions options)
     : store_(store),
+      executions_(executions),
       scene_(scene),
       robot_durations_(std::move(robot_durations)),
       robot_(robot),
       ik_(std::move(ik)),
       worlds_(worlds),
-      options_(options),
-      ticker_([this] { Tick(); }) {}
+      options_(options) {
+  if (auto interrupted = executions_.MarkRunningInterrupted(); !interrupted.ok()) {
+    spdlog::error("{}", interrupted.status().ToString());
+  } else {
+    for (const std::string& id : *interrupted) spdlog::warn("execution {} was interrupted by a server stop", id);
+  }
+  // Ids continue after the stored ones.
+  if (auto stored = executions_.List(); stored.ok()) {
+    for (const db::StoredExecution& execution : *stored) {
+      if (execution.id.rfind(kIdPrefix, 0) != 0) continue;
+      const std::string number = execution.id.substr(kIdPrefix.size());
+      if (!number.empty() && number.size() < 9 && std::all_of(number.begin(), number.end(), ::isdigit)) {
+        next_id_ = std::max(next_id_, std::stoi(number) + 1);
+      }
+    }
+  }
+  ticker_ = std::thread([this] { Tick(); });
+}
 
 ExecutionService::~ExecutionService() {
   Close();
@@ -132,6 +171,7 @@ void ExecutionService::StepAndPublish(Session& session, const std::string& cause
     update.set_description(description);
     for (const auto& watcher : session.watchers) watcher->queue.push_back(update);
   }
+  Persist(session);
   if (!session.Running() && !session.stop_sent) {
     session.stop_sent = true;
     for (const model::Worker& worker : session.model.workers) {
@@ -143,6 +183,59 @@ void ExecutionService::StepAndPublish(Session& session, const std::string& cause
     }
   }
   session.changed.notify_all();
+}
+
+void ExecutionService::Persist(Session& session) {
+  const auto& history = session.executive->history();
+  db::StoredExecution stored{session.id, StoredState(session.executive->state()), {}};
+  v1::Execution snapshot = Snapshot(session, /*details=*/true);
+  snapshot.clear_history();  // stored as rows
+  google::protobuf::util::JsonPrintOptions print;
+  if (!google::protobuf::util::MessageToJsonString(snapshot, &stored.snapshot, print).ok()) return;
+  std::vector<db::StoredExecutionEvent> events;
+  for (size_t i = session.stored_history; i < history.size(); ++i) {
+    const execution::ExecutionEvent& e = history[i];
+    events.push_back({e.time_s, std::string(execution::ToString(e.kind)), e.task_id, e.worker_id, e.detail});
+  }
+  if (auto s = executions_.Update(stored, static_cast<std::int64_t>(session.stored_history), events); !s.ok()) {
+    spdlog::error("execution {}: {}", session.id, s.ToString());
+    return;
+  }
+  session.stored_history = history.size();
+}
+
+absl::StatusOr<v1::Execution> ExecutionService::Stored(const std::string& id, bool details) {
+  auto stored = executions_.Get(id);
+  if (!stored.ok()) return stored.status();
+  return FromStored(*stored, details);
+}
+
+absl::StatusOr<v1::Execution> ExecutionService::FromStored(const db::StoredExecution& stored, bool details) {
+  const std::string& id = stored.id;
+  v1::Execution execution;
+  google::protobuf::util::JsonParseOptions parse;
+  if (!google::protobuf::util::JsonStringToMessage(stored.snapshot, &execution, parse).ok()) {
+    return absl::DataLossError(StrCat("execution ", id, ": its stored snapshot cannot be read"));
+  }
+  if (stored.state == kInterrupted) {
+    execution.set_state(v1::EXECUTION_STATE_INTERRUPTED);
+    execution.set_failure("the server stopped while it ran; its history ends at the last report it took");
+  }
+  if (!details) {
+    execution.clear_tasks();
+    return execution;
+  }
+  auto events = executions_.Events(id);
+  if (!events.ok()) return events.status();
+  for (const db::StoredExecutionEvent& e : *events) {
+    v1::ExecutionEvent* event = execution.add_history();
+    event->set_time_s(e.time_s);
+    event->set_kind(EventKindFromStored(e.kind));
+    event->set_task_id(e.task_id);
+    event->set_worker_id(e.worker_id);
+    event->set_detail(e.detail);
+  }
+  return execution;
 }
 
 std::string ExecutionService::RecordInScene(Session& session, const execution::TaskProgress& done) {
@@ -206,7 +299,7 @@ grpc::Status ExecutionService::StartExecution(grpc::ServerContext*, const v1::St
   }
 
   auto session = std::make_shared<Session>();
-  session->id = StrCat("exec-", next_id_);
+  session->id = StrCat(kIdPrefix, next_id_);
   session->clock_mode = clock_mode;
   model::ProcessPlan plan;
   if (request->has_mosaic()) {
@@ -275,6 +368,9 @@ grpc::Status ExecutionService::StartExecution(grpc::ServerContext*, const v1::St
                                                std::move(executive_options));
   if (!executive.ok()) return ToGrpcStatus(executive.status());
   session->executive = *std::move(executive);
+  if (auto s = executions_.Create({session->id, StoredState(session->executive->state()), "{}"}); !s.ok()) {
+    return ToGrpcStatus(s);
+  }
   ++next_id_;
   {
     std::lock_guard session_lock(session->mutex);
@@ -378,7 +474,16 @@ grpc::Status ExecutionService::ConnectWorker(
 grpc::Status ExecutionService::WatchExecution(grpc::ServerContext* context, const v1::WatchExecutionRequest* request,
                                               grpc::ServerWriter<v1::WatchExecutionResponse>* writer) {
   const std::shared_ptr<Session> session = Find(request->execution_id());
-  if (!session) return {grpc::StatusCode::NOT_FOUND, StrCat("execution \"", request->execution_id(), "\" not found")};
+  if (!session) {
+    // An execution of an earlier run has ended: its state is all there is to watch.
+    auto stored = Stored(request->execution_id(), /*details=*/true);
+    if (!stored.ok()) return ToGrpcStatus(stored.status());
+    v1::WatchExecutionResponse update;
+    *update.mutable_execution() = *std::move(stored);
+    update.set_description("stored state");
+    writer->Write(update);
+    return grpc::Status::OK;
+  }
   auto watcher = std::make_shared<Session::Watcher>();
   std::unique_lock lock(session->mutex);
   v1::WatchExecutionResponse current;
@@ -406,7 +511,12 @@ grpc::Status ExecutionService::WatchExecution(grpc::ServerContext* context, cons
 grpc::Status ExecutionService::GetExecution(grpc::ServerContext*, const v1::GetExecutionRequest* request,
                                             v1::GetExecutionResponse* response) {
   const std::shared_ptr<Session> session = Find(request->execution_id());
-  if (!session) return {grpc::StatusCode::NOT_FOUND, StrCat("execution \"", request->execution_id(), "\" not found")};
+  if (!session) {
+    auto stored = Stored(request->execution_id(), /*details=*/true);
+    if (!stored.ok()) return ToGrpcStatus(stored.status());
+    *response->mutable_execution() = *std::move(stored);
+    return grpc::Status::OK;
+  }
   std::lock_guard lock(session->mutex);
   *response->mutable_execution() = Snapshot(*session, /*details=*/true);
   return grpc::Status::OK;
@@ -425,16 +535,15 @@ grpc::Status ExecutionService::ListExecutions(grpc::ServerContext*, const v1::Li
     if (!digits) return {grpc::StatusCode::INVALID_ARGUMENT, "page_token: not a token this service gave"};
     offset = std::stoul(token);
   }
-  std::vector<std::shared_ptr<Session>> sessions;
-  {
-    std::lock_guard lock(mutex_);
-    sessions.assign(sessions_.rbegin(), sessions_.rend());  // newest first
+  // The store holds every execution, this run's (stored at each change) and earlier runs'.
+  auto stored = executions_.List();
+  if (!stored.ok()) return ToGrpcStatus(stored.status());
+  for (size_t i = offset; i < stored->size() && i < offset + static_cast<size_t>(page_size); ++i) {
+    auto execution = FromStored((*stored)[i], /*details=*/false);
+    if (!execution.ok()) return ToGrpcStatus(execution.status());
+    *response->add_executions() = *std::move(execution);
   }
-  for (size_t i = offset; i < sessions.size() && i < offset + static_cast<size_t>(page_size); ++i) {
-    std::lock_guard lock(sessions[i]->mutex);
-    *response->add_executions() = Snapshot(*sessions[i], /*details=*/false);
-  }
-  if (offset + static_cast<size_t>(page_size) < sessions.size()) {
+  if (offset + static_cast<size_t>(page_size) < stored->size()) {
     response->set_next_page_token(std::to_string(offset + static_cast<size_t>(page_size)));
   }
   return grpc::Status::OK;
@@ -443,7 +552,12 @@ grpc::Status ExecutionService::ListExecutions(grpc::ServerContext*, const v1::Li
 grpc::Status ExecutionService::CancelExecution(grpc::ServerContext*, const v1::CancelExecutionRequest* request,
                                                v1::CancelExecutionResponse* response) {
   const std::shared_ptr<Session> session = Find(request->execution_id());
-  if (!session) return {grpc::StatusCode::NOT_FOUND, StrCat("execution \"", request->execution_id(), "\" not found")};
+  if (!session) {
+    auto stored = Stored(request->execution_id(), /*details=*/false);
+    if (!stored.ok()) return ToGrpcStatus(stored.status());
+    return {grpc::StatusCode::FAILED_PRECONDITION,
+            StrCat("execution ", request->execution_id(), " has already ended (", v1::ExecutionState_Name(stored->state()), ")")};
+  }
   std::lock_guard lock(session->mutex);
   if (!session->Running()) {
     return {grpc::StatusCode::FAILED_PRECONDITION,

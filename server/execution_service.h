@@ -8,7 +8,9 @@
 // Clocks: REAL runs on wall time, a ticker steps the executive; VIRTUAL moves only with the workers' reports
 // (events and heartbeats, a report with no event), so a simulated cell runs a mosaic in seconds.
 //
-// Executions live in memory: a server restart forgets them (persistence is not built yet).
+// Executions and their histories are stored (db::ExecutionStore) at every change, before a worker's report
+// is answered: a server that stops while one runs reports it INTERRUPTED after its restart, with its
+// history up to the last report it took.
 
 #include <chrono>
 #include <condition_variable>
@@ -24,6 +26,7 @@
 #include "core/execution/executive.h"
 #include "core/execution/scene_action_planner.h"
 #include "core/robot/inverse_kinematics.h"
+#include "db/execution_store.h"
 #include "db/scene_store.h"
 #include "server/planner_service.h"
 #include "server/scene_service.h"
@@ -45,7 +48,9 @@ struct ExecutionServiceOptions {
 
 class ExecutionService final : public v1::ExecutionService::Service {
  public:
-  ExecutionService(db::SceneStore& store, SceneService& scene, RobotDurationFactory robot_durations,
+  // Marks the executions stored as running interrupted (this server did not run them).
+  ExecutionService(db::SceneStore& store, db::ExecutionStore& executions, SceneService& scene,
+                   RobotDurationFactory robot_durations,
                    const robot::RobotModel& robot, std::shared_ptr<const robot::InverseKinematics> ik,
                    WorldCache& worlds, ExecutionServiceOptions options = {});
   ~ExecutionService() override;
@@ -80,9 +85,15 @@ class ExecutionService final : public v1::ExecutionService::Service {
   // Handles one message of a worker's stream (a report or a heartbeat).
   grpc::Status HandleReport(Session& session, const std::string& worker_id, const v1::ConnectWorkerRequest& request);
   v1::Execution Snapshot(const Session& session, bool details) const;
+  // Stores the session's state and the history entries not stored yet. Holds session.mutex.
+  void Persist(Session& session);
+  // An execution of an earlier server run, as stored (with its history); NOT_FOUND if there is none.
+  absl::StatusOr<v1::Execution> Stored(const std::string& id, bool details);
+  absl::StatusOr<v1::Execution> FromStored(const db::StoredExecution& stored, bool details);
   void Tick();
 
   db::SceneStore& store_;
+  db::ExecutionStore& executions_;
   SceneService& scene_;
   RobotDurationFactory robot_durations_;
   const robot::RobotModel& robot_;

@@ -117,6 +117,11 @@ int main(int argc, char** argv) {
     spdlog::critical("{}", store.status().ToString());
     return 1;
   }
+  auto execution_store = tandem::db::ExecutionStore::Open(options.db_path);
+  if (!execution_store.ok()) {
+    spdlog::critical("{}", execution_store.status().ToString());
+    return 1;
+  }
   auto robot = tandem::robot::RobotModel::FromUrdfFile(options.robot_urdf);
   if (!robot.ok()) {
     spdlog::critical("cannot load the robot model: {}", robot.status().ToString());
@@ -136,8 +141,8 @@ int main(int argc, char** argv) {
   tandem::server::RobotService robot_service(*robot, inverse_kinematics, **store, worlds);
   tandem::server::ExecutionServiceOptions execution_options;
   execution_options.worker_timeout_s = options.worker_timeout_s;
-  tandem::server::ExecutionService execution_service(**store, scene_service, robot_durations, *robot, inverse_kinematics,
-                                                     worlds, execution_options);
+  tandem::server::ExecutionService execution_service(**store, **execution_store, scene_service, robot_durations, *robot,
+                                                     inverse_kinematics, worlds, execution_options);
 
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();

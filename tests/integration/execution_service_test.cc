@@ -9,11 +9,14 @@
 #include <chrono>
 #include <condition_variable>
 #include <deque>
+#include <functional>
 #include <map>
+#include <set>
 #include <mutex>
 #include <thread>
 
 #include "tandem/v1/execution.grpc.pb.h"
+#include "tandem/v1/robot.grpc.pb.h"
 #include "tandem/v1/scene.grpc.pb.h"
 #include "tests/integration/server_process.h"
 
@@ -88,6 +91,18 @@ class Worker {
   grpc::Status status_;
 };
 
+// The nominal duration of `task` on `worker` in the plan's expected schedule.
+double ExpectedDuration(const v1::Execution& execution, const std::string& worker, const std::string& task) {
+  for (const auto& timeline : execution.plan().timelines()) {
+    if (timeline.worker_id() != worker) continue;
+    for (const auto& token : timeline.tokens()) {
+      if (token.value() == task) return token.expected_end_s() - token.expected_start_s();
+    }
+  }
+  ADD_FAILURE() << task << " is not on " << worker << "'s timeline";
+  return 1.0;
+}
+
 class ExecutionServiceTest : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -128,16 +143,102 @@ class ExecutionServiceTest : public ::testing::Test {
     return nullptr;
   }
 
-  // Polls until `task` has `status` (the server handles a stream's reports in order, asynchronously).
-  v1::Execution WaitFor(const std::string& execution, const std::string& task, v1::TaskStatus status) {
+  // Polls until `task` has `status`, or is on `worker` (the server handles a stream's reports in order,
+  // asynchronously).
+  v1::Execution WaitFor(const std::string& execution, const std::string& task, v1::TaskStatus status,
+                        const std::string& worker = {}) {
     for (int i = 0; i < 2000; ++i) {
       v1::Execution now = Get(execution);
       const v1::TaskProgress* progress = Task(now, task);
-      if ((progress && progress->status() == status) || now.state() != v1::EXECUTION_STATE_RUNNING) return now;
+      // With `worker`: until the task has moved to that worker, whatever its status.
+      const bool reached = progress && (worker.empty() ? progress->status() == status : progress->worker_id() == worker);
+      if (reached || now.state() != v1::EXECUTION_STATE_RUNNING) return now;
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
     ADD_FAILURE() << task << " never reached status " << v1::TaskStatus_Name(status);
     return Get(execution);
+  }
+
+  // A discrete-event run of scripted workers on their own streams: each starts what it is sent at once
+  // (or refuses it, if listed) and finishes after `duration` (the plan's expected one by default); time
+  // moves to the next end. `on_dispatch` sees every dispatch first.
+  struct Script {
+    std::function<double(const std::string& worker, const std::string& task, double expected)> duration =
+        [](const std::string&, const std::string&, double expected) { return expected; };
+    std::set<std::string> refusing;  // human tasks the human refuses
+    std::function<void(const std::string& worker, const v1::ConnectWorkerResponse&)> on_dispatch;
+    std::map<std::string, std::unique_ptr<Worker>> workers;
+    int robot_actions = 0;
+  };
+
+  void Drive(const v1::Execution& started, Script& script) {
+    for (const char* id : {"robot", "human"}) script.workers[id] = std::make_unique<Worker>(*executions_, started.id(), id);
+    double now = 0.0;
+    std::multimap<double, std::pair<std::string, v1::ConnectWorkerResponse>> ends;  // time -> (worker, dispatch)
+    for (int step = 0; step < 200; ++step) {
+      v1::Execution current = Get(started.id());
+      if (current.state() != v1::EXECUTION_STATE_RUNNING) return;
+      for (const auto& task : current.tasks()) {
+        if (task.status() != v1::TASK_STATUS_DISPATCHED) continue;
+        Worker& worker = *script.workers.at(task.worker_id());
+        std::optional<v1::ConnectWorkerResponse> dispatch;
+        do {
+          dispatch = worker.Next();  // a replan may have re-sent windows of an earlier dispatch
+        } while (dispatch && dispatch->task_id() != task.task_id() && !dispatch->stop());
+        ASSERT_TRUE(dispatch.has_value()) << "no dispatch of " << task.task_id() << " reached " << task.worker_id();
+        ASSERT_EQ(dispatch->task_id(), task.task_id());
+        if (script.on_dispatch) script.on_dispatch(task.worker_id(), *dispatch);
+        if (task.worker_id() == "robot") {
+          EXPECT_FALSE(dispatch->object_id().empty());
+          EXPECT_GE(dispatch->movements_size(), 8) << "a pick-and-place's movements";
+          ++script.robot_actions;
+        }
+        if (task.worker_id() == "human" && script.refusing.erase(task.task_id())) {
+          worker.Send(v1::TASK_EVENT_KIND_REFUSED, task.task_id(), now);
+          WaitFor(started.id(), task.task_id(), v1::TASK_STATUS_PENDING, "robot");
+          continue;
+        }
+        worker.Send(v1::TASK_EVENT_KIND_STARTED, task.task_id(), now);
+        WaitFor(started.id(), task.task_id(), v1::TASK_STATUS_RUNNING);
+        const double expected = ExpectedDuration(current, task.worker_id(), task.task_id());
+        ends.insert({now + script.duration(task.worker_id(), task.task_id(), expected), {task.worker_id(), *dispatch}});
+      }
+      if (ends.empty()) {
+        now += 0.5;  // nothing under way: let time pass for a window to open
+        script.workers.at("robot")->Send(v1::TASK_EVENT_KIND_UNSPECIFIED, "", now);
+        continue;
+      }
+      const auto next = ends.begin();
+      now = next->first;
+      const auto [worker, dispatch] = next->second;
+      ends.erase(next);
+      script.workers.at(worker)->Send(v1::TASK_EVENT_KIND_FINISHED, dispatch.task_id(), now,
+                                      worker == "robot" ? dispatch.object_id() : "");
+      WaitFor(started.id(), dispatch.task_id(), v1::TASK_STATUS_DONE);
+    }
+    ADD_FAILURE() << "the execution did not end within 200 steps";
+  }
+
+  // The scene's slots each hold a placed cube of the colour they require.
+  void ExpectEverySlotFilledRight() {
+    v1::GetSceneResponse scene;
+    ASSERT_TRUE(scenes_->GetScene(Context().get(), {}, &scene).ok());
+    std::map<std::string, const v1::Object*> in_slot;
+    for (const auto& object : scene.scene().objects()) {
+      if (object.state() == v1::OBJECT_STATE_PLACED) in_slot[object.slot_label()] = &object;
+    }
+    for (const auto& slot : scene.scene().slots()) {
+      ASSERT_TRUE(in_slot.count(slot.label())) << slot.label() << " is empty";
+      for (const auto& [key, value] : slot.required_tags()) {
+        EXPECT_EQ(in_slot.at(slot.label())->tags().at(key), value) << slot.label();
+      }
+    }
+  }
+
+  int Count(const v1::Execution& execution, v1::ExecutionEventKind kind) {
+    int count = 0;
+    for (const auto& event : execution.history()) count += event.kind() == kind;
+    return count;
   }
 
   TemporaryDirectory directory_;
@@ -146,63 +247,14 @@ class ExecutionServiceTest : public ::testing::Test {
   std::unique_ptr<v1::SceneService::Stub> scenes_;
 };
 
-// The nominal duration of `task` on `worker` in the plan's expected schedule.
-double ExpectedDuration(const v1::Execution& execution, const std::string& worker, const std::string& task) {
-  for (const auto& timeline : execution.plan().timelines()) {
-    if (timeline.worker_id() != worker) continue;
-    for (const auto& token : timeline.tokens()) {
-      if (token.value() == task) return token.expected_end_s() - token.expected_start_s();
-    }
-  }
-  ADD_FAILURE() << task << " is not on " << worker << "'s timeline";
-  return 1.0;
-}
-
 TEST_F(ExecutionServiceTest, AMosaicIsExecutedByScriptedWorkersAndTheSceneFollows) {
   const v1::Execution started = StartMosaic();
   ASSERT_EQ(started.state(), v1::EXECUTION_STATE_RUNNING);
   ASSERT_EQ(started.tasks_size(), 9);
-  std::map<std::string, std::unique_ptr<Worker>> workers;
-  workers["robot"] = std::make_unique<Worker>(*executions_, started.id(), "robot");
-  workers["human"] = std::make_unique<Worker>(*executions_, started.id(), "human");
-
-  // A discrete-event run: each worker starts what it is sent at once and finishes after the plan's
-  // expected duration; time moves to the next end.
-  double now = 0.0;
-  std::multimap<double, std::pair<std::string, v1::ConnectWorkerResponse>> ends;  // time -> (worker, task)
-  std::map<std::string, int> received;  // dispatches taken per worker
-  int robot_actions = 0;
-  for (int step = 0; step < 100; ++step) {
-    v1::Execution current = Get(started.id());
-    if (current.state() != v1::EXECUTION_STATE_RUNNING) break;
-    for (const auto& task : current.tasks()) {
-      if (task.status() != v1::TASK_STATUS_DISPATCHED) continue;
-      auto dispatch = workers.at(task.worker_id())->Next();
-      ASSERT_TRUE(dispatch.has_value()) << "no dispatch of " << task.task_id() << " reached " << task.worker_id();
-      ASSERT_EQ(dispatch->task_id(), task.task_id());
-      if (task.worker_id() == "robot") {
-        EXPECT_FALSE(dispatch->object_id().empty());
-        EXPECT_GE(dispatch->movements_size(), 8) << "a pick-and-place's movements";
-        ++robot_actions;
-      }
-      workers.at(task.worker_id())->Send(v1::TASK_EVENT_KIND_STARTED, task.task_id(), now);
-      WaitFor(started.id(), task.task_id(), v1::TASK_STATUS_RUNNING);
-      ends.insert({now + ExpectedDuration(current, task.worker_id(), task.task_id()), {task.worker_id(), *dispatch}});
-    }
-    if (ends.empty()) {
-      // Nothing under way: let time pass for a window to open.
-      now += 0.5;
-      workers.at("robot")->Send(v1::TASK_EVENT_KIND_UNSPECIFIED, "", now);
-      continue;
-    }
-    const auto next = ends.begin();
-    now = next->first;
-    const auto [worker, dispatch] = next->second;
-    ends.erase(next);
-    workers.at(worker)->Send(v1::TASK_EVENT_KIND_FINISHED, dispatch.task_id(), now,
-                             worker == "robot" ? dispatch.object_id() : "");
-    WaitFor(started.id(), dispatch.task_id(), v1::TASK_STATUS_DONE);
-  }
+  Script script;
+  Drive(started, script);
+  const int robot_actions = script.robot_actions;
+  std::map<std::string, std::unique_ptr<Worker>>& workers = script.workers;
 
   const v1::Execution done = Get(started.id());
   ASSERT_EQ(done.state(), v1::EXECUTION_STATE_SUCCEEDED) << done.failure();
@@ -224,23 +276,17 @@ TEST_F(ExecutionServiceTest, AMosaicIsExecutedByScriptedWorkersAndTheSceneFollow
     EXPECT_TRUE(worker->Close().ok()) << id;
   }
 
-  // The scene followed the work: each slot holds a placed cube of the colour it requires.
+  // The scene followed the work: each slot holds a placed cube of the colour it requires, the one the
+  // execution names.
+  ExpectEverySlotFilledRight();
   v1::GetSceneResponse scene;
   ASSERT_TRUE(scenes_->GetScene(Context().get(), {}, &scene).ok());
-  std::map<std::string, const v1::Object*> in_slot;
-  for (const auto& object : scene.scene().objects()) {
-    if (object.state() == v1::OBJECT_STATE_PLACED) in_slot[object.slot_label()] = &object;
-  }
   ASSERT_EQ(scene.scene().slots_size(), 9);
-  for (const auto& slot : scene.scene().slots()) {
-    ASSERT_TRUE(in_slot.count(slot.label())) << slot.label() << " is empty";
-    // The execution names the cube it recorded there.
-    const v1::TaskProgress* task = Task(done, "PickPlace_" + slot.label());
+  for (const auto& object : scene.scene().objects()) {
+    if (object.state() != v1::OBJECT_STATE_PLACED) continue;
+    const v1::TaskProgress* task = Task(done, "PickPlace_" + object.slot_label());
     ASSERT_NE(task, nullptr);
-    EXPECT_EQ(task->object_id(), in_slot.at(slot.label())->id()) << slot.label();
-    for (const auto& [key, value] : slot.required_tags()) {
-      EXPECT_EQ(in_slot.at(slot.label())->tags().at(key), value) << slot.label();
-    }
+    EXPECT_EQ(task->object_id(), object.id()) << object.slot_label();
   }
 }
 
@@ -312,6 +358,134 @@ TEST_F(ExecutionServiceTest, BadStreamsAndReportsGetAClearStatus) {
   EXPECT_THAT(status.error_message(), HasSubstr("not started yet"));
   EXPECT_EQ(Get(execution.id()).history_size(), history) << "a refused report changes nothing";
   EXPECT_EQ(Get(execution.id()).state(), v1::EXECUTION_STATE_RUNNING);
+}
+
+
+TEST_F(ExecutionServiceTest, ALateHumanIsReplannedAroundOnceAndTheMosaicStillFills) {
+  const v1::Execution started = StartMosaic();
+  std::string late;  // the human's first task, which runs 3 s past its longest duration
+  double longest = 0.0;
+  for (const auto& timeline : started.plan().timelines()) {
+    if (timeline.worker_id() != "human" || timeline.tokens().empty()) continue;
+    late = timeline.tokens(0).value();
+    longest = timeline.tokens(0).duration().upper_s();
+  }
+  ASSERT_FALSE(late.empty());
+  Script script;
+  script.duration = [&](const std::string&, const std::string& task, double expected) {
+    return task == late ? longest + 3.0 : expected;
+  };
+  Drive(started, script);
+  const v1::Execution done = Get(started.id());
+  ASSERT_EQ(done.state(), v1::EXECUTION_STATE_SUCCEEDED) << done.failure();
+  EXPECT_EQ(done.metrics().replans(), 1);
+  EXPECT_EQ(Count(done, v1::EXECUTION_EVENT_KIND_OVERRUN), 1);
+  ExpectEverySlotFilledRight();
+}
+
+TEST_F(ExecutionServiceTest, ARefusedTaskMovesToTheRobot) {
+  const v1::Execution started = StartMosaic();
+  std::string shared;  // a blue task the plan gives the human
+  for (const auto& timeline : started.plan().timelines()) {
+    if (timeline.worker_id() != "human") continue;
+    for (const auto& token : timeline.tokens()) {
+      const std::string slot = token.value().substr(std::string("PickPlace_").size());
+      if (slot == "A1" || slot == "B1" || slot == "B2" || slot == "B3" || slot == "C3") shared = token.value();
+    }
+  }
+  ASSERT_FALSE(shared.empty()) << "the plan gives the human no blue task";
+  Script script;
+  script.refusing = {shared};
+  Drive(started, script);
+  const v1::Execution done = Get(started.id());
+  ASSERT_EQ(done.state(), v1::EXECUTION_STATE_SUCCEEDED) << done.failure();
+  EXPECT_EQ(Task(done, shared)->worker_id(), "robot");
+  EXPECT_EQ(Count(done, v1::EXECUTION_EVENT_KIND_REFUSED), 1);
+  EXPECT_EQ(Count(done, v1::EXECUTION_EVENT_KIND_REALLOCATED), 1);
+  ExpectEverySlotFilledRight();
+}
+
+TEST_F(ExecutionServiceTest, ACubeMovedMidExecutionIsPickedWhereItNowIs) {
+  const v1::Execution started = StartMosaic();
+  auto robot_service = v1::RobotService::NewStub(server_->channel());
+  std::string moved;
+  int checked = 0;
+  Script script;
+  script.on_dispatch = [&](const std::string& worker, const v1::ConnectWorkerResponse& dispatch) {
+    if (worker != "robot") return;
+    if (moved.empty()) {
+      // After the first robot dispatch, move an orange cube it does not pick to another spot of the table.
+      moved = dispatch.object_id() == "cube-orange-02" ? "cube-orange-01" : "cube-orange-02";
+      v1::UpdateObjectRequest update;
+      update.mutable_object()->set_id(moved);
+      auto* position = update.mutable_object()->mutable_pose()->mutable_position();
+      position->set_x(0.4);
+      position->set_y(0.30);
+      position->set_z(0.775);
+      update.mutable_object()->mutable_pose()->mutable_orientation()->set_w(1.0);
+      update.mutable_update_mask()->add_paths("pose");
+      v1::UpdateObjectResponse updated;
+      const grpc::Status status = scenes_->UpdateObject(Context().get(), update, &updated);
+      ASSERT_TRUE(status.ok()) << status.error_message();
+      return;
+    }
+    if (dispatch.object_id() != moved) return;
+    // Its pick puts the tool over the cube's new place.
+    for (const auto& movement : dispatch.movements()) {
+      if (movement.name() != "pick") continue;
+      v1::ComputeFkRequest fk;
+      *fk.mutable_configuration() = movement.goal();
+      v1::ComputeFkResponse tool;
+      ASSERT_TRUE(robot_service->ComputeFk(Context().get(), fk, &tool).ok());
+      EXPECT_NEAR(tool.tool().pose().position().x(), 0.4, 0.02);
+      EXPECT_NEAR(tool.tool().pose().position().y(), 0.30, 0.02);
+      ++checked;
+    }
+  };
+  Drive(started, script);
+  const v1::Execution done = Get(started.id());
+  ASSERT_EQ(done.state(), v1::EXECUTION_STATE_SUCCEEDED) << done.failure();
+  EXPECT_EQ(checked, 1) << "the moved cube " << moved << " was picked once, from where it was moved to";
+  ExpectEverySlotFilledRight();
+}
+
+TEST_F(ExecutionServiceTest, AKilledServerReportsTheExecutionInterruptedWithItsHistory) {
+  const v1::Execution started = StartMosaic();
+  {
+    Worker robot(*executions_, started.id(), "robot");
+    auto dispatch = robot.Next();
+    ASSERT_TRUE(dispatch.has_value());
+    robot.Send(v1::TASK_EVENT_KIND_STARTED, dispatch->task_id(), 0.0);
+    WaitFor(started.id(), dispatch->task_id(), v1::TASK_STATUS_RUNNING);
+  }
+  const v1::Execution before = Get(started.id());
+  server_->Kill();
+  server_ = ServerProcess::Start(directory_.path() / "tandem.db", directory_.path() / "server.log");
+  ASSERT_NE(server_, nullptr);
+  executions_ = v1::ExecutionService::NewStub(server_->channel());
+  scenes_ = v1::SceneService::NewStub(server_->channel());
+  const v1::Execution after = Get(started.id());
+  EXPECT_EQ(after.state(), v1::EXECUTION_STATE_INTERRUPTED);
+  EXPECT_THAT(after.failure(), HasSubstr("server stopped"));
+  // Nothing acknowledged is forgotten: the history up to the kill, event by event.
+  ASSERT_GE(after.history_size(), before.history_size());
+  for (int i = 0; i < before.history_size(); ++i) {
+    EXPECT_EQ(after.history(i).kind(), before.history(i).kind()) << i;
+    EXPECT_EQ(after.history(i).task_id(), before.history(i).task_id()) << i;
+  }
+  EXPECT_EQ(Count(after, v1::EXECUTION_EVENT_KIND_STARTED), 1);
+  // The cell is free: a new execution starts, with a new id, and the list has both.
+  const v1::Execution next = StartMosaic();
+  EXPECT_NE(next.id(), started.id());
+  v1::ListExecutionsResponse listed;
+  ASSERT_TRUE(executions_->ListExecutions(Context().get(), {}, &listed).ok());
+  ASSERT_EQ(listed.executions_size(), 2);
+  EXPECT_EQ(listed.executions(1).state(), v1::EXECUTION_STATE_INTERRUPTED);
+  v1::CancelExecutionRequest cancel;
+  cancel.set_execution_id(started.id());
+  v1::CancelExecutionResponse cancelled;
+  EXPECT_EQ(executions_->CancelExecution(Context().get(), cancel, &cancelled).error_code(),
+            grpc::StatusCode::FAILED_PRECONDITION);
 }
 
 }  // namespace

@@ -1,0 +1,59 @@
+#pragma once
+// ExecutionStore: executions and their event histories in the scene database (schema migration 2). Every
+// write is one transaction with synchronous=FULL, so an event the server acknowledged survives a crash.
+// The execution's snapshot is the server's own serialization, stored as it is given. Thread-safe (one
+// connection, calls serialized); open it after SceneStore::Open has migrated the file.
+
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "SQLiteCpp/Database.h"
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+
+namespace tandem::db {
+
+// Life cycle states as stored: "running", "succeeded", "failed", "cancelled", "interrupted".
+struct StoredExecution {
+  std::string id;
+  std::string state;
+  std::string snapshot;
+};
+
+struct StoredExecutionEvent {
+  double time_s = 0.0;
+  std::string kind;
+  std::string task_id;
+  std::string worker_id;
+  std::string detail;
+};
+
+class ExecutionStore {
+ public:
+  static absl::StatusOr<std::unique_ptr<ExecutionStore>> Open(const std::string& path);
+
+  // ALREADY_EXISTS for a taken id.
+  absl::Status Create(const StoredExecution& execution);
+  // Replaces state and snapshot and appends `events` as the history's entries from `first_index` on, in one
+  // transaction. NOT_FOUND for an unknown id.
+  absl::Status Update(const StoredExecution& execution, std::int64_t first_index,
+                      const std::vector<StoredExecutionEvent>& events);
+  // Every execution still stored as running becomes interrupted (a server that stopped while they ran);
+  // returns their ids.
+  absl::StatusOr<std::vector<std::string>> MarkRunningInterrupted();
+  // Newest first.
+  absl::StatusOr<std::vector<StoredExecution>> List();
+  absl::StatusOr<StoredExecution> Get(const std::string& id);
+  absl::StatusOr<std::vector<StoredExecutionEvent>> Events(const std::string& id);
+
+ private:
+  explicit ExecutionStore(std::unique_ptr<SQLite::Database> database) : database_(std::move(database)) {}
+
+  std::mutex mutex_;
+  std::unique_ptr<SQLite::Database> database_;
+};
+
+}  // namespace tandem::db
