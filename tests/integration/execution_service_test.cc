@@ -488,5 +488,54 @@ TEST_F(ExecutionServiceTest, AKilledServerReportsTheExecutionInterruptedWithItsH
             grpc::StatusCode::FAILED_PRECONDITION);
 }
 
+
+TEST_F(ExecutionServiceTest, AWorkerThatReconnectsResumesAndOneThatStaysAwayHasItsTaskFailed) {
+  executions_.reset();  // our channel would hold the graceful stop to its grace period
+  scenes_.reset();
+  server_->Stop();
+  server_ = ServerProcess::Start(directory_.path() / "tandem.db", directory_.path() / "server.log",
+                                 {"--worker-timeout", "0.5"});
+  ASSERT_NE(server_, nullptr);
+  executions_ = v1::ExecutionService::NewStub(server_->channel());
+  scenes_ = v1::SceneService::NewStub(server_->channel());
+  const v1::Execution started = StartMosaic();
+  std::string task;
+  {
+    Worker robot(*executions_, started.id(), "robot");
+    auto dispatch = robot.Next();
+    ASSERT_TRUE(dispatch.has_value());
+    task = dispatch->task_id();
+    robot.Send(v1::TASK_EVENT_KIND_STARTED, task, 0.0);
+    WaitFor(started.id(), task, v1::TASK_STATUS_RUNNING);
+  }
+  // Back within the timeout, the same worker id resumes its task.
+  {
+    Worker robot(*executions_, started.id(), "robot");
+    robot.Send(v1::TASK_EVENT_KIND_FINISHED, task, 3.0);
+    EXPECT_EQ(WaitFor(started.id(), task, v1::TASK_STATUS_DONE).state(), v1::EXECUTION_STATE_RUNNING);
+    auto next = robot.Next();
+    ASSERT_TRUE(next.has_value());
+    task = next->task_id();
+    robot.Send(v1::TASK_EVENT_KIND_STARTED, task, 3.0);
+    WaitFor(started.id(), task, v1::TASK_STATUS_RUNNING);
+  }
+  // Away for longer: its running task is failed, and moved or the execution failed, named.
+  v1::Execution after;
+  for (int i = 0; i < 100; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    after = Get(started.id());
+    if (Count(after, v1::EXECUTION_EVENT_KIND_FAILED) > 0) break;
+  }
+  ASSERT_EQ(Count(after, v1::EXECUTION_EVENT_KIND_FAILED), 1);
+  for (const auto& event : after.history()) {
+    if (event.kind() != v1::EXECUTION_EVENT_KIND_FAILED) continue;
+    EXPECT_EQ(event.task_id(), task);
+    EXPECT_THAT(event.detail(), HasSubstr("worker disconnected for more than 0.5 s"));
+  }
+  const bool moved = Count(after, v1::EXECUTION_EVENT_KIND_REALLOCATED) == 1 && Task(after, task)->worker_id() == "human";
+  const bool named = after.state() == v1::EXECUTION_STATE_FAILED && after.failure().find(task) != std::string::npos;
+  EXPECT_TRUE(moved || named) << after.failure();
+}
+
 }  // namespace
 }  // namespace tandem::testing
