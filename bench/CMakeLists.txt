@@ -24,3 +24,9 @@ add_executable(action_planning_bench action_planning_bench.cc)
 target_include_directories(action_planning_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(action_planning_bench PRIVATE tandem_action tandem_process tandem_robot tandem_server_lib)
 tandem_warnings(action_planning_bench)
+
+# The executive: replanning after a late human, overhead per event, a whole mosaic-50 on the virtual clock.
+add_executable(execution_bench execution_bench.cc)
+target_include_directories(execution_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(execution_bench PRIVATE tandem_execution tandem_collision tandem_process tandem_robot tandem_server_lib)
+tandem_warnings(execution_bench)

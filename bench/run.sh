@@ -20,7 +20,7 @@ cmake --build build --target "${name}_bench"
 
 mkdir -p bench/results
 # Drivers write the benchmark's own JSON shape; the others are Google Benchmark binaries summarized here.
-drivers="task_planning action_planning"
+drivers="task_planning action_planning execution"
 if grep -qw "$name" <<<"$drivers"; then
   "build/bench/${name}_bench" --data data --out "bench/results/$name.json" --markdown "bench/results/$name.md" \
     $( ((quick)) && echo --quick)

@@ -3,6 +3,7 @@ add_executable(tandem
   cli.cc
   exec_commands.cc
   gantt.cc
+  hmi_command.cc
   main.cc
   plan_commands.cc
   robot_commands.cc

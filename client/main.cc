@@ -6,6 +6,7 @@
 #include "CLI/CLI.hpp"
 #include "client/cli.h"
 #include "client/exec_commands.h"
+#include "client/hmi_command.h"
 #include "client/plan_commands.h"
 #include "client/robot_commands.h"
 #include "client/scene_commands.h"
@@ -53,6 +54,7 @@ int main(int argc, char** argv) {
   tandem::client::AddRobotCommands(app, options, exit_code);
   tandem::client::AddPlanCommands(app, options, exit_code);
   tandem::client::AddExecCommands(app, options, exit_code);
+  tandem::client::AddHmiCommand(app, options, exit_code);
 
   try {
     app.parse(argc, argv);

@@ -14,8 +14,9 @@ namespace {
 using temporal::kInfinity;
 using temporal::kOrigin;
 
-// A task under way past its nominal duration is expected to need another quarter of it, give or take as much.
-constexpr double kOverrunRemainingFraction = 0.25;
+// A task under way past its longest duration may need up to its nominal duration again: half of it
+// expected, give or take as much.
+constexpr double kOverrunRemainingFraction = 0.5;
 
 model::TimeInterval Window(const temporal::TemporalNetwork& network, temporal::TimePoint point, double origin_s) {
   return {origin_s + network.Earliest(point), origin_s + network.Latest(point)};

@@ -138,9 +138,10 @@ struct ExecutionMetrics {
 };
 
 struct ExecutiveOptions {
-  // How the rest of the process is replanned: strategy and seed, and the search's bounds.
-  process::ProcessPlanningOptions replanning;
-  double replanning_budget_s = 0.5;
+  // How the rest of the process is replanned: strategy and seed, and the search's bounds. The cell waits
+  // for a replan, so it stops within 1 % of the lower bound or after 0.1 s, whichever comes first.
+  process::ProcessPlanningOptions replanning{process::ProcessStrategy::kOptimized, 1, /*stop_gap=*/0.01};
+  double replanning_budget_s = 0.1;
   std::int64_t replanning_max_nodes = 200000;
   // A robot action that cannot be planned is tried this many times in all, `retry_wait_s` apart.
   int robot_action_attempts = 3;

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -25,9 +26,9 @@ class CliTest : public ::testing::Test {
     ASSERT_NE(server_, nullptr);
   }
 
-  CommandResult Cli(std::vector<std::string> arguments) {
+  CommandResult Cli(std::vector<std::string> arguments, const std::string& input = {}) {
     arguments.insert(arguments.begin(), {"--server", server_->address()});
-    return RunCli(arguments);
+    return RunCli(arguments, {}, input);
   }
 
   static std::string DataPath(const std::string& relative) { return std::string(TANDEM_DATA_DIR) + "/" + relative; }
@@ -172,6 +173,46 @@ TEST_F(CliTest, UsageErrorsExitTwo) {
   const auto bad_budget = Cli({"plan", "process", "--stored-mosaic", "--budget", "soon"});
   EXPECT_EQ(bad_budget.exit_code, 2);
   EXPECT_THAT(bad_budget.err, HasSubstr("--budget \"soon\""));
+}
+
+
+TEST_F(CliTest, ExecRunsAVirtualExecutionWithScriptedWorkersAndShowsWhatHappened) {
+  ASSERT_EQ(Cli({"scene", "import", DataPath("scenes/mosaic-9.json")}).exit_code, 0);
+  const auto started = Cli({"exec", "start", "--virtual"});
+  ASSERT_EQ(started.exit_code, 0) << started.err;
+  EXPECT_THAT(started.out, HasSubstr("execution exec-1 started (9 tasks"));
+  const std::string svg = (directory_.path() / "execution.svg").string();
+  const auto run = Cli({"--timeout", "60", "exec", "run-scripted", "exec-1", "--svg", svg});
+  EXPECT_EQ(run.exit_code, 0) << run.err << run.out;
+  EXPECT_THAT(run.out, HasSubstr("execution exec-1: SUCCEEDED"));
+  EXPECT_THAT(run.out, HasSubstr("replans 0"));
+  EXPECT_THAT(run.out, HasSubstr("Gantt (what happened"));
+  EXPECT_TRUE(std::filesystem::exists(svg));
+  const auto listed = Cli({"exec", "list"});
+  EXPECT_THAT(listed.out, HasSubstr("exec-1  SUCCEEDED  VIRTUAL"));
+  const auto got = Cli({"exec", "get", "exec-1", "--json"});
+  EXPECT_EQ(got.exit_code, 0);
+  EXPECT_THAT(got.out, HasSubstr("\"state\": \"EXECUTION_STATE_SUCCEEDED\""));
+  const auto missing = Cli({"exec", "get", "exec-7"});
+  EXPECT_EQ(missing.exit_code, 1);
+  EXPECT_THAT(missing.err, HasSubstr("NOT_FOUND"));
+}
+
+TEST_F(CliTest, TheHmiReportsWhatThePersonTypes) {
+  ASSERT_EQ(Cli({"scene", "import", DataPath("scenes/mosaic-9.json")}).exit_code, 0);
+  ASSERT_EQ(Cli({"exec", "start"}).exit_code, 0);
+  // Enter: the offered task started; Enter: finished; then q.
+  const auto hmi = Cli({"hmi", "--execution", "exec-1", "--worker", "human"}, "\n\nq\n");
+  EXPECT_EQ(hmi.exit_code, 0) << hmi.err;
+  EXPECT_THAT(hmi.out, HasSubstr("connected to exec-1 as human"));
+  EXPECT_THAT(hmi.out, HasSubstr("started PickPlace_"));
+  EXPECT_THAT(hmi.out, HasSubstr("finished PickPlace_"));
+  const auto got = Cli({"exec", "get", "exec-1"});
+  EXPECT_THAT(got.out, HasSubstr("human   DONE"));
+  // A virtual-clock execution is no place for a person.
+  ASSERT_EQ(Cli({"exec", "cancel", "exec-1"}).exit_code, 0);
+  ASSERT_EQ(Cli({"exec", "start", "--virtual"}).exit_code, 0);
+  EXPECT_EQ(Cli({"hmi", "--execution", "exec-2"}).exit_code, 2);
 }
 
 }  // namespace

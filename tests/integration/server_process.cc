@@ -27,7 +27,8 @@ std::string ReadFile(const std::filesystem::path& path) {
 
 // posix_spawn with stdout/stderr redirected to files; returns the pid or -1.
 pid_t Spawn(const std::vector<std::string>& argv, const std::vector<std::string>& extra_environment,
-            const std::filesystem::path& out, const std::filesystem::path& err) {
+            const std::filesystem::path& out, const std::filesystem::path& err,
+            const std::filesystem::path& in = "/dev/null") {
   std::vector<char*> args;
   for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
   args.push_back(nullptr);
@@ -39,7 +40,7 @@ pid_t Spawn(const std::vector<std::string>& argv, const std::vector<std::string>
 
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
+  posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, in.c_str(), O_RDONLY, 0);
   posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, err.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
   pid_t pid = -1;
@@ -137,14 +138,16 @@ void ServerProcess::Kill() {
 std::string ServerProcess::Log() const { return ReadFile(log_file_); }
 
 CommandResult Run(const std::string& binary, const std::vector<std::string>& arguments,
-                  const std::vector<std::string>& environment) {
+                  const std::vector<std::string>& environment, const std::string& input) {
   TemporaryDirectory directory;
   std::vector<std::string> argv = {binary};
   argv.insert(argv.end(), arguments.begin(), arguments.end());
   const auto out = directory.path() / "out";
   const auto err = directory.path() / "err";
+  const auto in = directory.path() / "in";
+  std::ofstream(in) << input;
   CommandResult result;
-  const pid_t pid = Spawn(argv, environment, out, err);
+  const pid_t pid = Spawn(argv, environment, out, err, in);
   if (pid < 0) return result;
   result.exit_code = WaitFor(pid, 60.0).value_or(-1);
   result.out = ReadFile(out);

@@ -59,13 +59,13 @@ struct CommandResult {
 };
 
 // Runs `binary` with `arguments` (and extra environment entries "NAME=value") to its end (at most 60 s),
-// capturing its output.
+// capturing its output; `input` is its standard input.
 CommandResult Run(const std::string& binary, const std::vector<std::string>& arguments,
-                  const std::vector<std::string>& environment = {});
+                  const std::vector<std::string>& environment = {}, const std::string& input = {});
 // Run() of the tandem CLI.
 inline CommandResult RunCli(const std::vector<std::string>& arguments,
-                            const std::vector<std::string>& environment = {}) {
-  return Run(TANDEM_CLI_BIN, arguments, environment);
+                            const std::vector<std::string>& environment = {}, const std::string& input = {}) {
+  return Run(TANDEM_CLI_BIN, arguments, environment, input);
 }
 
 // The content of a file under data/, e.g. "scenes/mosaic-50.json".
