@@ -20,6 +20,7 @@ namespace {
 struct ProcessArguments {
   std::string mosaic;      // the expected stored scene's name, or empty
   bool use_mosaic = false;
+  bool durations_from_history = false;
   std::string model_file;
   std::string strategy = "optimized";
   std::string budget = "1s";
@@ -68,7 +69,7 @@ int PlanProcess(const GlobalOptions& options, const ProcessArguments& arguments)
     content << in.rdbuf();
     request.set_model_json(content.str());
   } else {
-    request.mutable_mosaic();
+    request.mutable_mosaic()->set_durations_from_history(arguments.durations_from_history);
     if (!arguments.mosaic.empty()) {
       // The mosaic is the stored scene's: make sure it is the one the user means.
       auto scenes = v1::SceneService::NewStub(Channel(options));
@@ -224,6 +225,8 @@ void AddPlanCommands(CLI::App& app, const GlobalOptions& options, int& exit_code
       ->each([arguments](const std::string&) { arguments->use_mosaic = true; });
   process->add_flag_callback("--stored-mosaic", [arguments] { arguments->use_mosaic = true; },
                              "plan the stored scene's mosaic, whatever its name");
+  process->add_flag("--durations-from-history", arguments->durations_from_history,
+                    "the mosaic's durations as executions measured them, the estimate where none did");
   process->add_option("--model", arguments->model_file, "a process model file (JSON of tandem.v1.ProcessModel)");
   process->add_option("--strategy", arguments->strategy,
                       "optimized, depth-first, hr-balancing, weighted-a-star, feasible, fixed-duration, movement-level")

@@ -1,5 +1,8 @@
 #include "db/execution_store.h"
 
+#include <algorithm>
+#include <cmath>
+
 #include "SQLiteCpp/Exception.h"
 #include "SQLiteCpp/Statement.h"
 #include "SQLiteCpp/Transaction.h"
@@ -134,6 +137,42 @@ absl::StatusOr<std::vector<StoredExecutionEvent>> ExecutionStore::Events(const s
     return events;
   } catch (const SQLite::Exception& e) {
     return Unavailable("cannot read an execution's history", e);
+  }
+}
+
+absl::Status ExecutionStore::RecordTaskDuration(const std::string& worker_id, const std::string& task_id,
+                                                double duration_s, const std::string& execution_id) {
+  if (!std::isfinite(duration_s) || duration_s < 0.0) {
+    return absl::InvalidArgumentError(StrCat("duration_s: ", duration_s, " is not a duration"));
+  }
+  std::lock_guard lock(mutex_);
+  try {
+    SQLite::Statement insert(*database_,
+                             "INSERT INTO task_durations (worker_id, task_id, duration_s, execution_id) VALUES (?, ?, ?, ?)");
+    insert.bind(1, worker_id);
+    insert.bind(2, task_id);
+    insert.bind(3, duration_s);
+    insert.bind(4, execution_id);
+    insert.exec();
+    return absl::OkStatus();
+  } catch (const SQLite::Exception& e) {
+    return Unavailable("cannot store a task duration", e);
+  }
+}
+
+absl::StatusOr<std::map<std::pair<std::string, std::string>, std::vector<double>>> ExecutionStore::TaskDurations(int per_task) {
+  std::lock_guard lock(mutex_);
+  try {
+    std::map<std::pair<std::string, std::string>, std::vector<double>> durations;
+    SQLite::Statement query(*database_, "SELECT worker_id, task_id, duration_s FROM task_durations ORDER BY seq DESC");
+    while (query.executeStep()) {
+      auto& samples = durations[{query.getColumn(0).getString(), query.getColumn(1).getString()}];
+      if (static_cast<int>(samples.size()) < per_task) samples.push_back(query.getColumn(2).getDouble());
+    }
+    for (auto& [key, samples] : durations) std::reverse(samples.begin(), samples.end());
+    return durations;
+  } catch (const SQLite::Exception& e) {
+    return Unavailable("cannot read task durations", e);
   }
 }
 

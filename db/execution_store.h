@@ -5,6 +5,8 @@
 // connection, calls serialized); open it after SceneStore::Open has migrated the file.
 
 #include <cstdint>
+#include <map>
+#include <utility>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -48,6 +50,12 @@ class ExecutionStore {
   absl::StatusOr<std::vector<StoredExecution>> List();
   absl::StatusOr<StoredExecution> Get(const std::string& id);
   absl::StatusOr<std::vector<StoredExecutionEvent>> Events(const std::string& id);
+
+  // What a finished task took. INVALID_ARGUMENT for a negative or non-finite duration.
+  absl::Status RecordTaskDuration(const std::string& worker_id, const std::string& task_id, double duration_s,
+                                  const std::string& execution_id);
+  // The latest `per_task` durations of every (worker, task) observed, oldest first.
+  absl::StatusOr<std::map<std::pair<std::string, std::string>, std::vector<double>>> TaskDurations(int per_task = 50);
 
  private:
   explicit ExecutionStore(std::unique_ptr<SQLite::Database> database) : database_(std::move(database)) {}

@@ -98,6 +98,17 @@ CREATE TABLE execution_events (
   PRIMARY KEY (execution_id, event_index)
 );
 )sql",
+      // 3: what finished tasks took, per worker and task, for plans that learn durations from execution.
+      R"sql(
+CREATE TABLE task_durations (
+  seq INTEGER PRIMARY KEY AUTOINCREMENT,
+  worker_id TEXT NOT NULL,
+  task_id TEXT NOT NULL,
+  duration_s REAL NOT NULL CHECK (duration_s >= 0),
+  execution_id TEXT NOT NULL
+);
+CREATE INDEX task_durations_by_task ON task_durations(worker_id, task_id);
+)sql",
   };
   return migrations;
 }

@@ -239,6 +239,12 @@ absl::StatusOr<v1::Execution> ExecutionService::FromStored(const db::StoredExecu
 }
 
 std::string ExecutionService::RecordInScene(Session& session, const execution::TaskProgress& done) {
+  if (done.actual_start_s && done.actual_end_s) {
+    const double took = *done.actual_end_s - *done.actual_start_s;
+    if (auto s = executions_.RecordTaskDuration(done.worker_id, done.task_id, took, session.id); !s.ok()) {
+      spdlog::warn("execution {}: cannot record how long {} took: {}", session.id, done.task_id, s.ToString());
+    }
+  }
   const std::optional<std::string> slot = process::SlotOfMosaicTask(done.task_id);
   if (!slot) return done.object_id;  // not a mosaic task: nothing in the scene to record
   std::string object = done.object_id;
@@ -306,12 +312,7 @@ grpc::Status ExecutionService::StartExecution(grpc::ServerContext*, const v1::St
     if (request->has_model() || request->has_plan()) {
       return {grpc::StatusCode::INVALID_ARGUMENT, "mosaic: give either mosaic or model and plan, not both"};
     }
-    if (request->mosaic().use_action_planner_durations()) {
-      return {grpc::StatusCode::UNIMPLEMENTED, "mosaic.use_action_planner_durations is not built yet; leave it false"};
-    }
-    auto scene = store_.GetScene();
-    if (!scene.ok()) return ToGrpcStatus(scene.status());
-    auto built = process::BuildMosaicModel(*scene, MosaicOptionsFor(*scene, robot_durations_));
+    auto built = MosaicModelFor(request->mosaic(), store_, executions_, robot_durations_);
     if (!built.ok()) return ToGrpcStatus(built.status());
     session->model = *std::move(built);
     process::ProcessPlanningOptions planning;

@@ -137,7 +137,8 @@ int main(int argc, char** argv) {
   const tandem::server::RobotDurationFactory robot_durations = [inverse_kinematics](const tandem::model::Scene& scene) {
     return tandem::process::RobotJointMotionDuration(inverse_kinematics, scene);
   };
-  tandem::server::PlannerService planner_service(**store, robot_durations, *robot, inverse_kinematics, worlds);
+  tandem::server::PlannerService planner_service(**store, **execution_store, robot_durations, *robot, inverse_kinematics,
+                                                 worlds);
   tandem::server::RobotService robot_service(*robot, inverse_kinematics, **store, worlds);
   tandem::server::ExecutionServiceOptions execution_options;
   execution_options.worker_timeout_s = options.worker_timeout_s;

@@ -9,6 +9,7 @@
 #include "core/action/action_planner.h"
 #include "core/action/human_posture.h"
 #include "core/model/scene_validation.h"
+#include "core/process/duration_history.h"
 #include "core/process/movement_level.h"
 #include "server/scene_convert.h"
 #include "core/process/process_planner.h"
@@ -70,6 +71,28 @@ process::MosaicModelOptions MosaicOptionsFor(const model::Scene& scene, const Ro
   return options;
 }
 
+absl::StatusOr<model::ProcessModel> MosaicModelFor(const v1::MosaicGoal& goal, db::SceneStore& store,
+                                                   db::ExecutionStore& executions,
+                                                   const RobotDurationFactory& robot_durations) {
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wdeprecated-declarations"  // refusing the deprecated field reads it
+  const bool action_planner_durations = goal.use_action_planner_durations();
+#pragma GCC diagnostic pop
+  if (action_planner_durations) {
+    return absl::InvalidArgumentError(
+        "mosaic.use_action_planner_durations: deprecated and never built; set mosaic.durations_from_history to plan "
+        "with the durations executions measured");
+  }
+  auto scene = store.GetScene();
+  if (!scene.ok()) return scene.status();
+  auto model = process::BuildMosaicModel(*scene, MosaicOptionsFor(*scene, robot_durations));
+  if (!model.ok() || !goal.durations_from_history()) return model;
+  auto history = executions.TaskDurations();
+  if (!history.ok()) return history.status();
+  process::ApplyDurationHistory(*history, *model);
+  return model;
+}
+
 absl::StatusOr<model::ProcessModel> PlannerService::ModelOf(const v1::PlanProcessRequest& request) {
   switch (request.model_source_case()) {
     case v1::PlanProcessRequest::kModel:
@@ -82,11 +105,8 @@ absl::StatusOr<model::ProcessModel> PlannerService::ModelOf(const v1::PlanProces
       if (!status.ok()) return absl::InvalidArgumentError(StrCat("model_json: ", status.message().as_string()));
       return FromProto(parsed);
     }
-    case v1::PlanProcessRequest::kMosaic: {
-      auto scene = store_.GetScene();
-      if (!scene.ok()) return scene.status();
-      return process::BuildMosaicModel(*scene, MosaicOptionsFor(*scene, robot_durations_));
-    }
+    case v1::PlanProcessRequest::kMosaic:
+      return MosaicModelFor(request.mosaic(), store_, executions_, robot_durations_);
     case v1::PlanProcessRequest::MODEL_SOURCE_NOT_SET:
       break;
   }
@@ -104,12 +124,6 @@ grpc::Status PlannerService::PlanProcess(grpc::ServerContext* context, const v1:
   }
   if (!std::isfinite(request->stop_gap()) || request->stop_gap() < 0.0) {
     return {grpc::StatusCode::INVALID_ARGUMENT, StrCat("stop_gap: ", request->stop_gap(), " must be >= 0")};
-  }
-  if (request->has_mosaic() && request->mosaic().use_action_planner_durations()) {
-    return {grpc::StatusCode::UNIMPLEMENTED,
-            "mosaic.use_action_planner_durations is not built yet: it would plan every (cube, slot) pair of "
-            "the mosaic with PlanAction (about 1400 plans on mosaic-50); leave it false for durations from the "
-            "robot's joint motion"};
   }
   const bool movement_level = request->strategy() == v1::PROCESS_STRATEGY_MOVEMENT_LEVEL;
   if (movement_level && request->model_source_case() != v1::PlanProcessRequest::kMosaic) {

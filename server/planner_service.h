@@ -16,6 +16,7 @@
 #include "core/process/mosaic_model.h"
 #include "core/process/process_planner.h"
 #include "core/robot/inverse_kinematics.h"
+#include "db/execution_store.h"
 #include "db/scene_store.h"
 #include "server/world_cache.h"
 #include "tandem/v1/planner.grpc.pb.h"
@@ -33,11 +34,23 @@ absl::StatusOr<action::ActionStrategy> ActionStrategyFromProto(v1::ActionStrateg
 // The mosaic builder's options for `scene`: the robot's estimate from `robot_durations`, the human's reach.
 process::MosaicModelOptions MosaicOptionsFor(const model::Scene& scene, const RobotDurationFactory& robot_durations);
 
+// The process model of the stored scene's mosaic as `goal` asks for it: the geometric estimates, or with
+// durations_from_history what executions observed where they did. INVALID_ARGUMENT for the deprecated
+// use_action_planner_durations; the store's and the mosaic builder's errors as they come.
+absl::StatusOr<model::ProcessModel> MosaicModelFor(const v1::MosaicGoal& goal, db::SceneStore& store,
+                                                   db::ExecutionStore& executions,
+                                                   const RobotDurationFactory& robot_durations);
+
 class PlannerService final : public v1::PlannerService::Service {
  public:
-  PlannerService(db::SceneStore& store, RobotDurationFactory robot_durations, const robot::RobotModel& robot,
-                 std::shared_ptr<const robot::InverseKinematics> ik, WorldCache& worlds)
-      : store_(store), robot_durations_(std::move(robot_durations)), robot_(robot), ik_(std::move(ik)), worlds_(worlds) {}
+  PlannerService(db::SceneStore& store, db::ExecutionStore& executions, RobotDurationFactory robot_durations,
+                 const robot::RobotModel& robot, std::shared_ptr<const robot::InverseKinematics> ik, WorldCache& worlds)
+      : store_(store),
+        executions_(executions),
+        robot_durations_(std::move(robot_durations)),
+        robot_(robot),
+        ik_(std::move(ik)),
+        worlds_(worlds) {}
 
   grpc::Status PlanProcess(grpc::ServerContext* context, const v1::PlanProcessRequest* request,
                            v1::PlanProcessResponse* response) override;
@@ -53,6 +66,7 @@ class PlannerService final : public v1::PlannerService::Service {
                                                   std::shared_ptr<const collision::CollisionWorld> world);
 
   db::SceneStore& store_;
+  db::ExecutionStore& executions_;
   RobotDurationFactory robot_durations_;
   const robot::RobotModel& robot_;
   std::shared_ptr<const robot::InverseKinematics> ik_;

@@ -1,6 +1,7 @@
 # Process planning on the timeline engine: compiling a process model into a timeline domain, decoding
 # plans into per-worker flexible timelines, an independent plan checker, and the mosaic model builder.
 add_library(tandem_process
+  duration_history.cc
   mosaic_model.cc
   movement_level.cc
   plan_checker.cc

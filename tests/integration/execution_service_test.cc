@@ -16,6 +16,7 @@
 #include <thread>
 
 #include "tandem/v1/execution.grpc.pb.h"
+#include "tandem/v1/planner.grpc.pb.h"
 #include "tandem/v1/robot.grpc.pb.h"
 #include "tandem/v1/scene.grpc.pb.h"
 #include "tests/integration/server_process.h"
@@ -535,6 +536,56 @@ TEST_F(ExecutionServiceTest, AWorkerThatReconnectsResumesAndOneThatStaysAwayHasI
   const bool moved = Count(after, v1::EXECUTION_EVENT_KIND_REALLOCATED) == 1 && Task(after, task)->worker_id() == "human";
   const bool named = after.state() == v1::EXECUTION_STATE_FAILED && after.failure().find(task) != std::string::npos;
   EXPECT_TRUE(moved || named) << after.failure();
+}
+
+
+TEST_F(ExecutionServiceTest, PlansLearnTheDurationsExecutionsMeasured) {
+  const v1::Execution started = StartMosaic();
+  // The human takes 1.2 times the plan's expectation for every task, the robot as expected.
+  Script script;
+  std::map<std::string, double> took;
+  script.duration = [&](const std::string& worker, const std::string& task, double expected) {
+    const double duration = worker == "human" ? 1.2 * expected : expected;
+    took[task] = duration;
+    return duration;
+  };
+  Drive(started, script);
+  ASSERT_EQ(Get(started.id()).state(), v1::EXECUTION_STATE_SUCCEEDED);
+  const v1::Execution done = Get(started.id());
+
+  // Empty the mosaic again (a new import; the durations are the cell's history, not the scene's), and plan
+  // it with the durations learned.
+  v1::ImportSceneRequest import;
+  import.set_scene_json(ReadDataFile("scenes/mosaic-9.json"));
+  v1::ImportSceneResponse imported;
+  ASSERT_TRUE(scenes_->ImportScene(Context().get(), import, &imported).ok());
+  auto planner = v1::PlannerService::NewStub(server_->channel());
+  v1::PlanProcessRequest request;
+  request.mutable_mosaic()->set_durations_from_history(true);
+  request.set_time_budget_s(1.0);
+  v1::PlanProcessResponse learned;
+  ASSERT_TRUE(planner->PlanProcess(Context().get(), request, &learned).ok());
+  request.mutable_mosaic()->set_durations_from_history(false);
+  v1::PlanProcessResponse estimated;
+  ASSERT_TRUE(planner->PlanProcess(Context().get(), request, &estimated).ok());
+  int checked = 0;
+  for (const auto& task : done.tasks()) {
+    for (int t = 0; t < learned.model().tasks_size(); ++t) {
+      const auto& model_task = learned.model().tasks(t);
+      if (model_task.id() != task.task_id()) continue;
+      for (int d = 0; d < model_task.durations_size(); ++d) {
+        const auto& duration = model_task.durations(d);
+        if (duration.worker_id() == task.worker_id()) {
+          EXPECT_NEAR(duration.nominal_s(), took.at(task.task_id()), 1e-6) << task.task_id();
+          ++checked;
+        } else {
+          // Not observed on that worker: the estimate stays.
+          EXPECT_DOUBLE_EQ(duration.nominal_s(), estimated.model().tasks(t).durations(d).nominal_s()) << task.task_id();
+        }
+      }
+    }
+  }
+  EXPECT_EQ(checked, 9);
 }
 
 }  // namespace

@@ -191,9 +191,14 @@ TEST_F(PlannerServiceTest, BadRequestsAreNamed) {
   EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_THAT(status.error_message(), HasSubstr("use the mosaic goal"));
   v1::PlanProcessRequest mosaic;
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wdeprecated-declarations"  // the deprecated field is refused, by name
   mosaic.mutable_mosaic()->set_use_action_planner_durations(true);
-  EXPECT_EQ(Plan(mosaic, &response).error_code(), grpc::StatusCode::UNIMPLEMENTED);
+  status = Plan(mosaic, &response);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(status.error_message(), HasSubstr("mosaic.use_action_planner_durations: deprecated"));
   mosaic.mutable_mosaic()->set_use_action_planner_durations(false);
+#pragma GCC diagnostic pop
   status = Plan(mosaic, &response);  // nothing imported yet
   EXPECT_EQ(status.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
   EXPECT_THAT(status.error_message(), HasSubstr("no slots"));
