@@ -20,6 +20,8 @@ using SteadyTime = std::chrono::steady_clock::time_point;
 
 constexpr std::string_view kIdPrefix = "exec-";
 constexpr int kDefaultPageSize = 50;
+// Most cubes a human's dispatch lists.
+constexpr int kMaxObjectChoices = 100;
 constexpr int kMaxPageSize = 500;
 // How often a stream's writer looks at its call's cancellation while nothing is queued.
 constexpr auto kWriterPoll = std::chrono::milliseconds(100);
@@ -151,10 +153,31 @@ v1::Execution ExecutionService::Snapshot(const Session& session, bool details) c
   return out;
 }
 
+std::vector<std::string> ExecutionService::ObjectChoices(const std::string& task_id) {
+  std::vector<std::string> choices;
+  const std::optional<std::string> slot_label = process::SlotOfMosaicTask(task_id);
+  if (!slot_label) return choices;
+  auto slot = store_.GetSlot(*slot_label);
+  if (!slot.ok()) return choices;
+  db::ObjectQuery query;
+  query.tags = slot->required_tags;
+  query.state = model::ObjectState::kFree;
+  query.limit = kMaxObjectChoices;
+  if (auto free = store_.ListObjects(query); free.ok()) {
+    for (const model::Object& object : free->items) choices.push_back(object.id);
+  }
+  return choices;
+}
+
 void ExecutionService::StepAndPublish(Session& session, const std::string& cause) {
   for (const execution::Dispatch& dispatch : session.executive->Step()) {
-    if (dispatch.action) session.actions[dispatch.task_id] = *dispatch.action;
-    session.workers[dispatch.worker_id].outbox.push_back(ToProto(dispatch, robot_.joint_names()));
+    v1::ConnectWorkerResponse message = ToProto(dispatch, robot_.joint_names());
+    if (dispatch.action) {
+      session.actions[dispatch.task_id] = *dispatch.action;
+    } else {
+      for (const std::string& choice : ObjectChoices(dispatch.task_id)) message.add_object_choices(choice);
+    }
+    session.workers[dispatch.worker_id].outbox.push_back(std::move(message));
   }
   const auto& history = session.executive->history();
   if (history.size() > session.published_history || !cause.empty()) {

@@ -189,6 +189,9 @@ class ExecutionServiceTest : public ::testing::Test {
         ASSERT_TRUE(dispatch.has_value()) << "no dispatch of " << task.task_id() << " reached " << task.worker_id();
         ASSERT_EQ(dispatch->task_id(), task.task_id());
         if (script.on_dispatch) script.on_dispatch(task.worker_id(), *dispatch);
+        if (task.worker_id() == "human") {
+          EXPECT_GT(dispatch->object_choices_size(), 0) << task.task_id();
+        }
         if (task.worker_id() == "robot") {
           EXPECT_FALSE(dispatch->object_id().empty());
           EXPECT_GE(dispatch->movements_size(), 8) << "a pick-and-place's movements";
@@ -586,6 +589,18 @@ TEST_F(ExecutionServiceTest, PlansLearnTheDurationsExecutionsMeasured) {
     }
   }
   EXPECT_EQ(checked, 9);
+}
+
+
+TEST_F(ExecutionServiceTest, ARefusedTaskNoOtherWorkerMayDoFailsTheExecutionNamingIt) {
+  const v1::Execution started = StartMosaic();
+  Script script;
+  script.refusing = {"PickPlace_C1"};  // white: the human's only
+  Drive(started, script);
+  const v1::Execution done = Get(started.id());
+  EXPECT_EQ(done.state(), v1::EXECUTION_STATE_FAILED);
+  EXPECT_THAT(done.failure(), HasSubstr("task PickPlace_C1: refused by human"));
+  EXPECT_THAT(done.failure(), HasSubstr("no other worker may do it"));
 }
 
 }  // namespace
