@@ -35,6 +35,7 @@ struct RunTimes {
   double wall_s = 0.0;
   double executive_ms = 0.0;   // inside Step() and Report(), action planning included
   double replan_ms = -1.0;     // the call in which the replan happened
+  double replan_gap_pct = -1.0;  // the replan's distance to its lower bound
   int events = 0;              // reports and dispatches
   int replans = 0;
   execution::ExecutionState state = execution::ExecutionState::kRunning;
@@ -90,6 +91,10 @@ RunTimes Execute(const model::ProcessModel& model, const model::ProcessPlan& pla
     }
   }
   times.wall_s = std::chrono::duration<double>(Clock::now() - start).count();
+  if (!(*executive)->replans().empty()) {
+    const execution::ReplanRecord& replan = (*executive)->replans().front();
+    times.replan_gap_pct = 100.0 * (replan.makespan_s - replan.lower_bound_s) / replan.lower_bound_s;
+  }
   times.replans = (*executive)->Metrics().replans;
   times.state = (*executive)->state();
   times.process_time_s = (*executive)->Metrics().process_time_s;
@@ -159,6 +164,7 @@ int main(int argc, char** argv) {
   const Cell cell{*robot, std::make_shared<const robot::InverseKinematics>(*robot), *acm};
 
   std::map<std::string, std::vector<double>> replan_ms;
+  std::map<std::string, std::vector<double>> replan_gap_pct;
   std::vector<double> overhead_ms;
   for (const char* name : {"mosaic-16", "mosaic-50"}) {
     auto mosaic = PlanMosaic(cell, arguments->data_dir, name);
@@ -178,6 +184,7 @@ int main(int argc, char** argv) {
         return 1;
       }
       replan_ms[name].push_back(run.replan_ms);
+      replan_gap_pct[name].push_back(run.replan_gap_pct);
       if (std::string(name) == "mosaic-50") {
         const RunTimes nominal = Execute(mosaic->model, mosaic->plan, planner,
                                          [](const model::TaskDuration& d, const std::string&) { return d.nominal_s; });
@@ -250,7 +257,8 @@ int main(int argc, char** argv) {
   json << "{\n  \"replan_ms\": {";
   bool first = true;
   for (const auto& [name, values] : replan_ms) {
-    json << (first ? "" : ", ") << "\"" << name << "\": {\"median\": " << bench::Median(values) << ", \"runs\": " << values.size() << "}";
+    json << (first ? "" : ", ") << "\"" << name << "\": {\"median\": " << bench::Median(values)
+         << ", \"gap_pct\": " << bench::Median(replan_gap_pct[name]) << ", \"runs\": " << values.size() << "}";
     first = false;
   }
   json << "},\n  \"dispatch_overhead_ms\": {\"median\": " << bench::Median(overhead_ms) << ", \"runs\": " << overhead_ms.size()
@@ -258,8 +266,12 @@ int main(int argc, char** argv) {
        << ", \"process_time_s\": " << process_time_s << "}\n}\n";
   std::ofstream md(arguments->markdown_file);
   md << "| measure | median | target |\n|---|---:|---:|\n";
-  md << "| replan after a late human, mosaic-16 (ms) | " << bench::Number(bench::Median(replan_ms["mosaic-16"]), 2) << " | |\n";
-  md << "| replan after a late human, mosaic-50 (ms) | " << bench::Number(bench::Median(replan_ms["mosaic-50"]), 2) << " | <= 100 |\n";
+  for (const char* name : {"mosaic-16", "mosaic-50"}) {
+    md << "| replan after a late human, " << name << " (ms) | " << bench::Number(bench::Median(replan_ms[name]), 2)
+       << " | " << (std::string(name) == "mosaic-50" ? "<= 100" : "") << " |\n";
+    md << "| its plan's gap to the lower bound, " << name << " (%) | "
+       << bench::Number(bench::Median(replan_gap_pct[name]), 2) << " | |\n";
+  }
   md << "| executive overhead per event, mosaic-50 (ms) | " << bench::Number(bench::Median(overhead_ms), 3) << " | |\n";
   md << "| mosaic-50 on the virtual clock, robot actions planned online (s wall) | " << bench::Number(bench::Median(virtual_run_s), 1)
      << " | <= 60 |\n\n";

@@ -2,19 +2,9 @@
 
 #include "core/common/str_cat.h"
 #include "server/action_convert.h"
+#include "server/process_convert.h"
 
 namespace tandem::server {
-namespace {
-
-v1::TimeInterval ToProto(const model::TimeInterval& interval) {
-  v1::TimeInterval out;
-  out.set_lower_s(interval.lower_s);
-  out.set_upper_s(interval.upper_s);
-  return out;
-}
-
-}  // namespace
-
 v1::ExecutionState ToProto(execution::ExecutionState state) {
   switch (state) {
     case execution::ExecutionState::kRunning: return v1::EXECUTION_STATE_RUNNING;

@@ -59,14 +59,14 @@ v1::WorkerKind ToProto(model::WorkerKind kind) {
   return v1::WORKER_KIND_UNSPECIFIED;
 }
 
+}  // namespace
+
 v1::TimeInterval ToProto(const model::TimeInterval& interval) {
   v1::TimeInterval out;
   out.set_lower_s(interval.lower_s);
   out.set_upper_s(interval.upper_s);
   return out;
 }
-
-}  // namespace
 
 absl::StatusOr<model::ProcessModel> FromProto(const v1::ProcessModel& process) {
   model::ProcessModel out;

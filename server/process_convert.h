@@ -13,6 +13,7 @@ namespace tandem::server {
 absl::StatusOr<model::ProcessModel> FromProto(const v1::ProcessModel& process);
 v1::ProcessModel ToProto(const model::ProcessModel& process);
 v1::ProcessPlan ToProto(const model::ProcessPlan& plan);
+v1::TimeInterval ToProto(const model::TimeInterval& interval);
 // INVALID_ARGUMENT naming the field of an unknown enum value; whether the plan fits a model is the
 // executive's check (process::BuildPlanNetwork).
 absl::StatusOr<model::ProcessPlan> FromProto(const v1::ProcessPlan& plan);

@@ -227,13 +227,13 @@ std::vector<Dispatch> Executive::Step() {
       for (const std::string& task : sequence) {
         if (state_ != ExecutionState::kRunning) break;
         if (!IsDue(task, now)) continue;
-        const int replans_before = replans_;
+        const size_t replans_before = replans_.size();
         if (auto dispatch = DispatchTask(task, now)) {
           dispatches.push_back(*std::move(dispatch));
           progress = true;
         }
         // A replan replaced the sequences being walked: start over on the new ones.
-        if (replans_ != replans_before) {
+        if (replans_.size() != replans_before) {
           progress = true;
           break;
         }
@@ -418,10 +418,13 @@ void Executive::Replan(double now_s, const std::string& why) {
     Fail(now_s, StrCat("cannot replan after ", why, ": ", status.message()));
     return;
   }
-  ++replans_;
+  replans_.push_back({now_s, replanned->planning_time_s, plan_.makespan_s, replanned->lower_bound_s});
+  const double gap = replanned->lower_bound_s > 0.0
+                         ? 100.0 * (plan_.makespan_s - replanned->lower_bound_s) / replanned->lower_bound_s
+                         : 0.0;
   Log(now_s, ExecutionEventKind::kReplanned, {}, {},
       StrCat(why, "; ", remaining->tasks.size(), " tasks left, expected to end at ", now_s + plan_.makespan_s,
-             " s (planned in ", replanned->planning_time_s * 1e3, " ms)"));
+             " s, within ", gap, " % of the lower bound (planned in ", replanned->planning_time_s * 1e3, " ms)"));
 }
 
 TaskProgress Executive::ProgressOf(const std::string& task) const {
@@ -460,7 +463,7 @@ ExecutionMetrics Executive::Metrics() const {
     metrics.concurrent_time_percent =
         100.0 * (std::min(metrics.robot_time_s, metrics.human_time_s) - metrics.safety_stop_time_s) / metrics.process_time_s;
   }
-  metrics.replans = replans_;
+  metrics.replans = static_cast<int>(replans_.size());
   return metrics;
 }
 

@@ -125,6 +125,14 @@ struct TaskProgress {
   std::string object_id;  // the object used, once done
 };
 
+// One replan: when, how long its search took and how good its plan is.
+struct ReplanRecord {
+  double time_s = 0.0;
+  double planning_time_s = 0.0;
+  double makespan_s = 0.0;     // expected, from time_s on
+  double lower_bound_s = 0.0;  // of that makespan
+};
+
 // The paper's Experiment 3 indexes, from the recorded events (ExecutionMetrics in execution.proto).
 struct ExecutionMetrics {
   double process_time_s = 0.0;  // ET_P = max(ET_R, ET_H)
@@ -139,9 +147,10 @@ struct ExecutionMetrics {
 
 struct ExecutiveOptions {
   // How the rest of the process is replanned: strategy and seed, and the search's bounds. The cell waits
-  // for a replan, so it stops within 1 % of the lower bound or after 0.1 s, whichever comes first.
+  // for a replan, so its search stops within 1 % of the lower bound or after 90 ms, whichever comes first,
+  // leaving the rest of 100 ms to building the remaining model and checking the new plan.
   process::ProcessPlanningOptions replanning{process::ProcessStrategy::kOptimized, 1, /*stop_gap=*/0.01};
-  double replanning_budget_s = 0.1;
+  double replanning_budget_s = 0.09;
   std::int64_t replanning_max_nodes = 200000;
   // A robot action that cannot be planned is tried this many times in all, `retry_wait_s` apart.
   int robot_action_attempts = 3;
@@ -179,6 +188,7 @@ class Executive {
   // Why the execution failed or was cancelled; empty otherwise.
   const std::string& failure() const { return failure_; }
   const std::vector<ExecutionEvent>& history() const { return history_; }
+  const std::vector<ReplanRecord>& replans() const { return replans_; }
   // The current plan (its times relative to plan_origin_s()) and the model it was made for.
   const model::ProcessPlan& plan() const { return plan_; }
   double plan_origin_s() const { return origin_s_; }
@@ -244,7 +254,7 @@ class Executive {
   process::PlanNetwork network_;
   double start_s_ = 0.0;   // clock time of the execution's start
   double origin_s_ = 0.0;  // clock time of the current plan's time 0
-  int replans_ = 0;
+  std::vector<ReplanRecord> replans_;
 };
 
 }  // namespace tandem::execution
