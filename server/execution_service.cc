@@ -36,7 +36,7 @@ std::string StoredState(execution::ExecutionState state) {
 }
 
 v1::ExecutionEventKind EventKindFromStored(const std::string& name) {
-  for (int k = 0; k <= static_cast<int>(execution::ExecutionEventKind::kCancelled); ++k) {
+  for (int k = 0; k <= static_cast<int>(execution::ExecutionEventKind::kReopened); ++k) {
     const auto kind = static_cast<execution::ExecutionEventKind>(k);
     if (execution::ToString(kind) == name) return ToProto(kind);
   }
@@ -78,12 +78,14 @@ struct ExecutionService::Session {
 };
 
 ExecutionService::ExecutionService(db::SceneStore& store, db::ExecutionStore& executions, SceneService& scene,
-                                   RobotDurationFactory robot_durations, const robot::RobotModel& robot,
+                                   SceneChangeHub& changes, RobotDurationFactory robot_durations,
+                                   const robot::RobotModel& robot,
                                    std::shared_ptr<const robot::InverseKinematics> ik, WorldCache& worlds,
                                    ExecutionServiceOptions options)
     : store_(store),
       executions_(executions),
       scene_(scene),
+      changes_(changes),
       robot_durations_(std::move(robot_durations)),
       robot_(robot),
       ik_(std::move(ik)),
@@ -105,11 +107,13 @@ ExecutionService::ExecutionService(db::SceneStore& store, db::ExecutionStore& ex
     }
   }
   ticker_ = std::thread([this] { Tick(); });
+  scene_follower_ = std::thread([this] { FollowScene(); });
 }
 
 ExecutionService::~ExecutionService() {
   Close();
   if (ticker_.joinable()) ticker_.join();
+  if (scene_follower_.joinable()) scene_follower_.join();
 }
 
 void ExecutionService::Close() {
@@ -591,6 +595,52 @@ grpc::Status ExecutionService::CancelExecution(grpc::ServerContext*, const v1::C
   StepAndPublish(*session, {});
   *response->mutable_execution() = Snapshot(*session, /*details=*/true);
   return grpc::Status::OK;
+}
+
+void ExecutionService::ReopenEmptiedSlots(Session& session) {
+  for (const execution::TaskProgress& task : session.executive->Progress()) {
+    if (task.status != execution::TaskStatus::kDone || !session.Running()) continue;
+    const std::optional<std::string> label = process::SlotOfMosaicTask(task.task_id);
+    if (!label) continue;
+    auto slot = store_.GetSlot(*label);
+    if (!slot.ok() || !slot->filled_by.empty()) continue;
+    if (auto s = session.executive->Reopen(task.task_id, StrCat("slot ", *label, " is empty again")); !s.ok()) {
+      spdlog::warn("execution {}: {}", session.id, s.ToString());
+    }
+  }
+  StepAndPublish(session, {});
+}
+
+void ExecutionService::FollowScene() {
+  auto subscription = changes_.Subscribe();
+  v1::WatchSceneResponse change;
+  while (true) {
+    {
+      std::lock_guard lock(mutex_);
+      if (closed_) break;
+    }
+    const auto wait = subscription->Next(kWriterPoll, change);
+    if (wait == SceneChangeHub::Subscription::Wait::kClosed) break;
+    if (wait == SceneChangeHub::Subscription::Wait::kTimeout) continue;
+    if (wait == SceneChangeHub::Subscription::Wait::kOverflowed) {
+      // Changes were lost: look at every slot all the same, on a fresh subscription.
+      changes_.Unsubscribe(subscription);
+      subscription = changes_.Subscribe();
+    } else if (change.kind() != v1::SCENE_CHANGE_KIND_OBJECT_UPDATED &&
+               change.kind() != v1::SCENE_CHANGE_KIND_OBJECT_DELETED && change.kind() != v1::SCENE_CHANGE_KIND_IMPORTED) {
+      continue;  // nothing that can empty a slot
+    }
+    std::vector<std::shared_ptr<Session>> sessions;
+    {
+      std::lock_guard lock(mutex_);
+      sessions = sessions_;
+    }
+    for (const auto& session : sessions) {
+      std::lock_guard lock(session->mutex);
+      if (session->Running()) ReopenEmptiedSlots(*session);
+    }
+  }
+  changes_.Unsubscribe(subscription);
 }
 
 void ExecutionService::Tick() {

@@ -3,7 +3,7 @@
 // connect on one bidirectional stream each: dispatches go down (a robot task with its planned movements, a
 // human task with its windows), reports come up. Robot actions are planned online on the stored scene,
 // and the scene follows the work: a finished pick-and-place records its cube in its slot (and the robot's
-// final configuration), published to WatchScene.
+// final configuration), published to WatchScene; a cube taken out of a filled slot reopens its task.
 //
 // Clocks: REAL runs on wall time, a ticker steps the executive; VIRTUAL moves only with the workers' reports
 // (events and heartbeats, a report with no event), so a simulated cell runs a mosaic in seconds.
@@ -29,6 +29,7 @@
 #include "db/execution_store.h"
 #include "db/scene_store.h"
 #include "server/planner_service.h"
+#include "server/scene_change_hub.h"
 #include "server/scene_service.h"
 #include "server/world_cache.h"
 #include "tandem/v1/execution.grpc.pb.h"
@@ -50,7 +51,7 @@ class ExecutionService final : public v1::ExecutionService::Service {
  public:
   // Marks the executions stored as running interrupted (this server did not run them).
   ExecutionService(db::SceneStore& store, db::ExecutionStore& executions, SceneService& scene,
-                   RobotDurationFactory robot_durations,
+                   SceneChangeHub& changes, RobotDurationFactory robot_durations,
                    const robot::RobotModel& robot, std::shared_ptr<const robot::InverseKinematics> ik,
                    WorldCache& worlds, ExecutionServiceOptions options = {});
   ~ExecutionService() override;
@@ -93,10 +94,14 @@ class ExecutionService final : public v1::ExecutionService::Service {
   absl::StatusOr<v1::Execution> Stored(const std::string& id, bool details);
   absl::StatusOr<v1::Execution> FromStored(const db::StoredExecution& stored, bool details);
   void Tick();
+  // Follows the scene's changes: a done mosaic task whose slot is empty again is reopened.
+  void FollowScene();
+  void ReopenEmptiedSlots(Session& session);
 
   db::SceneStore& store_;
   db::ExecutionStore& executions_;
   SceneService& scene_;
+  SceneChangeHub& changes_;
   RobotDurationFactory robot_durations_;
   const robot::RobotModel& robot_;
   std::shared_ptr<const robot::InverseKinematics> ik_;
@@ -109,6 +114,7 @@ class ExecutionService final : public v1::ExecutionService::Service {
   bool closed_ = false;
   std::condition_variable ticker_wake_;
   std::thread ticker_;
+  std::thread scene_follower_;
 };
 
 }  // namespace tandem::server

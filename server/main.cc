@@ -142,8 +142,8 @@ int main(int argc, char** argv) {
   tandem::server::RobotService robot_service(*robot, inverse_kinematics, **store, worlds);
   tandem::server::ExecutionServiceOptions execution_options;
   execution_options.worker_timeout_s = options.worker_timeout_s;
-  tandem::server::ExecutionService execution_service(**store, **execution_store, scene_service, robot_durations, *robot,
-                                                     inverse_kinematics, worlds, execution_options);
+  tandem::server::ExecutionService execution_service(**store, **execution_store, scene_service, changes, robot_durations,
+                                                     *robot, inverse_kinematics, worlds, execution_options);
 
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();

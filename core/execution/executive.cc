@@ -46,9 +46,10 @@ std::string_view ToString(ExecutionState state) {
 }
 
 std::string_view ToString(ExecutionEventKind kind) {
-  static constexpr std::string_view kNames[] = {"dispatched", "started",     "finished",    "failed",
-                                                "refused",    "overrun",     "action retry", "reallocated",
-                                                "replanned",  "succeeded",   "aborted",     "cancelled"};
+  static constexpr std::string_view kNames[] = {"dispatched", "started",   "finished",     "failed",
+                                                "refused",    "overrun",   "action retry", "reallocated",
+                                                "replanned",  "succeeded", "aborted",      "cancelled",
+                                                "reopened"};
   return kNames[static_cast<int>(kind)];
 }
 
@@ -65,6 +66,7 @@ Executive::Executive(model::ProcessModel model, const Clock& clock, RobotActionP
     tasks_[task.id] = &task;
     records_[task.id];
   }
+  task_precedences_ = model::TaskPrecedences(model_);
 }
 
 absl::StatusOr<std::unique_ptr<Executive>> Executive::Start(model::ProcessModel model, model::ProcessPlan plan,
@@ -330,6 +332,25 @@ absl::Status Executive::Report(const WorkerEvent& event) {
   return absl::OkStatus();
 }
 
+absl::Status Executive::Reopen(const std::string& task_id, const std::string& why) {
+  const double now = clock_.NowS();
+  if (state_ != ExecutionState::kRunning) {
+    return absl::FailedPreconditionError(StrCat("the execution is ", ToString(state_), ": nothing to reopen"));
+  }
+  auto found = records_.find(task_id);
+  if (found == records_.end()) return absl::InvalidArgumentError(StrCat("task_id: \"", task_id, "\" is not a task of the model"));
+  TaskRecord& record = found->second;
+  if (record.status != TaskStatus::kDone) {
+    return absl::FailedPreconditionError(StrCat("task ", task_id, " is ", ToString(record.status), ", not done"));
+  }
+  const std::string worker = record.worker_id;
+  record = TaskRecord{};
+  record.worker_id = worker;
+  Log(now, ExecutionEventKind::kReopened, task_id, worker, why);
+  Replan(now, StrCat(task_id, " reopened: ", why));
+  return absl::OkStatus();
+}
+
 void Executive::Reallocate(const std::string& task, double now_s, const std::string& why) {
   const std::string worker = records_[task].worker_id;
   excluded_workers_[task].insert(worker);
@@ -382,13 +403,12 @@ absl::StatusOr<model::ProcessModel> Executive::RemainingModel(double now_s) cons
     }
     if (!left.task_ids.empty()) remaining.targets.push_back(std::move(left));
   }
-  // Precedences between the tasks still to start. One whose earlier side is done holds already; its gap
-  // after that task's end is not carried over (the model has no release times).
-  for (const auto& [after, predecessors] : network_.predecessors) {
-    if (records_.at(after).status != TaskStatus::kPending) continue;
-    for (const auto& [before, gap] : predecessors) {
-      if (records_.at(before).status != TaskStatus::kDone) remaining.precedences.push_back({before, after, gap});
-    }
+  // The model's precedences between the tasks still to start (a target's hold for each of its tasks). One
+  // whose earlier side is done holds already; its gap after that task's end is not carried over (the
+  // model has no release times).
+  for (const model::Precedence& precedence : task_precedences_) {
+    if (records_.at(precedence.after).status != TaskStatus::kPending) continue;
+    if (records_.at(precedence.before).status != TaskStatus::kDone) remaining.precedences.push_back(precedence);
   }
   for (const model::SynergyEntry& entry : model_.synergy) {
     if (records_.at(entry.robot_task_id).status != TaskStatus::kDone &&

@@ -98,6 +98,7 @@ enum class ExecutionEventKind {
   kSucceeded,    // every task is done
   kAborted,      // the execution failed
   kCancelled,
+  kReopened,     // a done task's result was undone (e.g. its cube taken out of its slot)
 };
 std::string_view ToString(ExecutionEventKind kind);
 
@@ -184,6 +185,11 @@ class Executive {
   // Ends the execution as cancelled (its workers are to be told to stop). No effect once it has ended.
   void Cancel(const std::string& reason);
 
+  // A done task must be done again (its result is gone, e.g. its cube left its slot): it is pending again
+  // and the rest of the process is replanned. FAILED_PRECONDITION when the execution has ended or the task
+  // is not done; INVALID_ARGUMENT for an unknown task.
+  absl::Status Reopen(const std::string& task_id, const std::string& why);
+
   ExecutionState state() const { return state_; }
   // Why the execution failed or was cancelled; empty otherwise.
   const std::string& failure() const { return failure_; }
@@ -244,6 +250,7 @@ class Executive {
   const ExecutiveOptions options_;
   std::map<std::string, const model::Worker*> workers_;
   std::map<std::string, const model::Task*> tasks_;
+  std::vector<model::Precedence> task_precedences_;  // the model's, between tasks (targets expanded)
 
   ExecutionState state_ = ExecutionState::kRunning;
   std::string failure_;

@@ -152,18 +152,10 @@ class ExhaustiveSchedules {
         worker_worst_end_(model.workers.size(), 0.0),
         worker_last_task_(model.workers.size(), -1),
         orders_matter_(!model.precedences.empty()) {
-    // Precedences between targets hold between each of their tasks.
-    std::map<std::string, std::vector<size_t>> members;
-    for (size_t t = 0; t < model.tasks.size(); ++t) members[model.tasks[t].id] = {t};
     std::map<std::string, size_t> task_index;
     for (size_t t = 0; t < model.tasks.size(); ++t) task_index[model.tasks[t].id] = t;
-    for (const Target& target : model.targets) {
-      for (const std::string& task : target.task_ids) members[target.id].push_back(task_index.at(task));
-    }
-    for (const Precedence& precedence : model.precedences) {
-      for (size_t after : members[precedence.after]) {
-        for (size_t before : members[precedence.before]) predecessors_[after].push_back({before, precedence.min_gap_s});
-      }
+    for (const Precedence& precedence : TaskPrecedences(model)) {
+      predecessors_[task_index.at(precedence.after)].push_back({task_index.at(precedence.before), precedence.min_gap_s});
     }
   }
 

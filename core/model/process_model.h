@@ -86,6 +86,9 @@ struct ProcessModel {
   std::vector<RunningTask> running;
 };
 
+// The precedences between tasks: a precedence of a target holds for each of its tasks. Assumes known ids.
+std::vector<Precedence> TaskPrecedences(const ProcessModel& model);
+
 // A closed interval of times, seconds.
 struct TimeInterval {
   double lower_s = 0.0;

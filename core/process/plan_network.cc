@@ -62,23 +62,13 @@ absl::StatusOr<PlanNetwork> BuildPlanNetwork(const model::ProcessModel& model, c
   for (const auto& task : model.tasks) {
     if (!out.tasks.count(task.id)) return Violation(StrCat("task \"", task.id, "\" is done by nobody"));
   }
-  std::map<std::string, std::vector<std::string>> members;
-  for (const auto& target : model.targets) members[target.id] = target.task_ids;
-  auto tasks_of = [&](const std::string& id) {
-    auto target = members.find(id);
-    return target != members.end() ? target->second : std::vector<std::string>{id};
-  };
-  for (const auto& precedence : model.precedences) {
-    for (const auto& before : tasks_of(precedence.before)) {
-      for (const auto& after : tasks_of(precedence.after)) {
-        const absl::Status status =
-            network.AddConstraint(out.tasks[before].end, out.tasks[after].start, precedence.min_gap_s, kInfinity);
-        if (!status.ok()) {
-          return Violation(StrCat("precedence \"", precedence.before, "\" before \"", precedence.after, "\": ", status.message()));
-        }
-        out.predecessors[after].emplace_back(before, precedence.min_gap_s);
-      }
+  for (const model::Precedence& precedence : model::TaskPrecedences(model)) {
+    const absl::Status status = network.AddConstraint(out.tasks[precedence.before].end, out.tasks[precedence.after].start,
+                                                      precedence.min_gap_s, kInfinity);
+    if (!status.ok()) {
+      return Violation(StrCat("precedence \"", precedence.before, "\" before \"", precedence.after, "\": ", status.message()));
     }
+    out.predecessors[precedence.after].emplace_back(precedence.before, precedence.min_gap_s);
   }
   if (model.max_process_time_s > 0.0) {
     for (const auto& [task, token] : out.tasks) {

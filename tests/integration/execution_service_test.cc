@@ -168,6 +168,7 @@ class ExecutionServiceTest : public ::testing::Test {
         [](const std::string&, const std::string&, double expected) { return expected; };
     std::set<std::string> refusing;  // human tasks the human refuses
     std::function<void(const std::string& worker, const v1::ConnectWorkerResponse&)> on_dispatch;
+    std::function<void(const std::string& task)> on_done;
     std::map<std::string, std::unique_ptr<Worker>> workers;
     int robot_actions = 0;
   };
@@ -219,6 +220,7 @@ class ExecutionServiceTest : public ::testing::Test {
       script.workers.at(worker)->Send(v1::TASK_EVENT_KIND_FINISHED, dispatch.task_id(), now,
                                       worker == "robot" ? dispatch.object_id() : "");
       WaitFor(started.id(), dispatch.task_id(), v1::TASK_STATUS_DONE);
+      if (script.on_done) script.on_done(dispatch.task_id());
     }
     ADD_FAILURE() << "the execution did not end within 200 steps";
   }
@@ -601,6 +603,52 @@ TEST_F(ExecutionServiceTest, ARefusedTaskNoOtherWorkerMayDoFailsTheExecutionNami
   EXPECT_EQ(done.state(), v1::EXECUTION_STATE_FAILED);
   EXPECT_THAT(done.failure(), HasSubstr("task PickPlace_C1: refused by human"));
   EXPECT_THAT(done.failure(), HasSubstr("no other worker may do it"));
+}
+
+
+TEST_F(ExecutionServiceTest, ACubeTakenOutOfItsSlotReopensItsTask) {
+  v1::GetSceneResponse initial;
+  ASSERT_TRUE(scenes_->GetScene(Context().get(), {}, &initial).ok());
+  const v1::Execution started = StartMosaic();
+  std::string reopened;
+  Script script;
+  script.on_done = [&](const std::string& task) {
+    if (!reopened.empty()) return;
+    reopened = task;
+    // Someone takes the cube out of the slot and puts it back where it came from.
+    v1::GetSceneResponse now;
+    ASSERT_TRUE(scenes_->GetScene(Context().get(), {}, &now).ok());
+    const std::string slot = task.substr(std::string("PickPlace_").size());
+    for (const auto& object : now.scene().objects()) {
+      if (object.slot_label() != slot) continue;
+      v1::UpdateObjectRequest update;
+      for (const auto& original : initial.scene().objects()) {
+        if (original.id() == object.id()) *update.mutable_object() = original;
+      }
+      update.mutable_update_mask()->add_paths("pose");
+      update.mutable_update_mask()->add_paths("state");
+      update.mutable_update_mask()->add_paths("slot_label");
+      v1::UpdateObjectResponse updated;
+      ASSERT_TRUE(scenes_->UpdateObject(Context().get(), update, &updated).ok());
+    }
+    // The executive notices: the task is to be done again.
+    for (int i = 0; i < 400; ++i) {
+      const v1::TaskProgress* progress = Task(Get(started.id()), task);
+      if (progress->status() != v1::TASK_STATUS_DONE) return;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    ADD_FAILURE() << task << " was not reopened";
+  };
+  Drive(started, script);
+  const v1::Execution done = Get(started.id());
+  ASSERT_EQ(done.state(), v1::EXECUTION_STATE_SUCCEEDED) << done.failure();
+  EXPECT_EQ(Count(done, v1::EXECUTION_EVENT_KIND_REOPENED), 1);
+  int finished = 0;
+  for (const auto& event : done.history()) {
+    finished += event.kind() == v1::EXECUTION_EVENT_KIND_FINISHED && event.task_id() == reopened;
+  }
+  EXPECT_EQ(finished, 2) << reopened << " is done twice";
+  ExpectEverySlotFilledRight();
 }
 
 }  // namespace

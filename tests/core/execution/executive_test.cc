@@ -416,6 +416,22 @@ TEST_F(BadReports, NoneAreTakenOnceCancelled) {
   EXPECT_TRUE(executive_->Step().empty());
 }
 
+TEST_F(BadReports, ReopeningNeedsADoneTask) {
+  const Dispatch& d = dispatches_.front();
+  EXPECT_EQ(executive_->Reopen(d.task_id, "x").code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_EQ(executive_->Reopen("task42", "x").code(), absl::StatusCode::kInvalidArgument);
+  ASSERT_TRUE(executive_->Report(Event(WorkerEventKind::kStarted, d.worker_id, d.task_id, 0.5)).ok());
+  ASSERT_TRUE(executive_->Report(Event(WorkerEventKind::kFinished, d.worker_id, d.task_id, 1.0)).ok());
+  const int replans = executive_->Metrics().replans;  // ending so early was one already
+  ASSERT_TRUE(executive_->Reopen(d.task_id, "its cube left its slot").ok());
+  EXPECT_EQ(executive_->Metrics().replans, replans + 1);
+  const auto progress = executive_->Progress();
+  const auto reopened = std::find_if(progress.begin(), progress.end(), [&](const auto& p) { return p.task_id == d.task_id; });
+  EXPECT_EQ(reopened->status, TaskStatus::kPending);
+  EXPECT_FALSE(reopened->actual_end_s.has_value());
+  EXPECT_EQ(executive_->history().back().kind, ExecutionEventKind::kReplanned);
+}
+
 TEST(Executive, APlanThatDoesNotFitItsModelIsRefusedAtStart) {
   const model::ProcessModel m = CellModel();
   model::ProcessPlan plan = PlanOf(m);
