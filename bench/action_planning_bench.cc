@@ -363,7 +363,7 @@ int main(int argc, char** argv) {
   for (std::uint64_t seed = 1; seed <= 200 && plan_seed == 0; ++seed) {
     timeline::Termination termination;
     termination.deadline = std::chrono::steady_clock::now() + std::chrono::seconds(2);
-    auto planned = process::PlanProcess(*model, {process::ProcessStrategy::kFeasible, seed, 0.0}, termination);
+    auto planned = process::PlanProcess(*model, {process::ProcessStrategy::kFeasible, seed, 0.0, std::nullopt}, termination);
     if (!planned.ok()) continue;
     std::vector<TaskRef> robot_side, human_side;
     for (const auto& timeline : planned->plan.timelines) {

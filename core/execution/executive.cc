@@ -429,7 +429,10 @@ void Executive::Replan(double now_s, const std::string& why) {
   termination.deadline = std::chrono::steady_clock::now() +
                          std::chrono::microseconds(static_cast<std::int64_t>(options_.replanning_budget_s * 1e6));
   termination.max_nodes = options_.replanning_max_nodes;
-  absl::StatusOr<process::ProcessPlanningResult> replanned = process::PlanProcess(*remaining, options_.replanning, termination);
+  // Warm start: the search begins from the plan being replaced (its allocation and order).
+  process::ProcessPlanningOptions planning = options_.replanning;
+  planning.warm_start = plan_;
+  absl::StatusOr<process::ProcessPlanningResult> replanned = process::PlanProcess(*remaining, planning, termination);
   if (!replanned.ok()) {
     Fail(now_s, StrCat("cannot replan after ", why, ": ", replanned.status().message()));
     return;

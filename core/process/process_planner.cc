@@ -14,6 +14,18 @@ timeline::PlannerOptions SearchOptions(const ProcessPlanningOptions& options) {
   timeline::PlannerOptions search;
   search.seed = options.seed;
   search.stop_gap = options.stop_gap;
+  if (options.warm_start) {
+    // Worker timelines are the state variables named by the worker ids; their values by the task ids.
+    timeline::PlanHint hint;
+    for (const model::PlannedTimeline& timeline : options.warm_start->timelines) {
+      if (timeline.worker_id.empty()) continue;
+      for (size_t k = 0; k < timeline.tokens.size(); ++k) {
+        hint.timeline_of_value[timeline.tokens[k].value] = timeline.worker_id;
+        hint.rank_of_value[timeline.tokens[k].value] = static_cast<int>(k);
+      }
+    }
+    search.hint = std::move(hint);
+  }
   switch (options.strategy) {
     case ProcessStrategy::kOptimized:
       search.strategy = timeline::Strategy::kParetoBestFirst;

@@ -4,6 +4,7 @@
 // front found, a lower bound and statistics. Baselines (FEASIBLE, FIXED_DURATION) are strategies here.
 
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "absl/status/statusor.h"
@@ -26,6 +27,9 @@ struct ProcessPlanningOptions {
   std::uint64_t seed = 1;
   // Stop once the makespan is proven within this fraction of the lower bound (0: proven optimal).
   double stop_gap = 0.0;
+  // A plan to start from (its workers' timelines; e.g. the plan being replanned): the search's first plan
+  // keeps its allocation and order wherever they are still valid, and the search improves on it.
+  std::optional<model::ProcessPlan> warm_start;
 };
 
 struct ProcessPlanningResult {

@@ -150,6 +150,16 @@ class Search {
     const Estimate root_estimate = root.Evaluate();
     result_.lower_bound = root_estimate.makespan;
     std::shared_ptr<PartialPlan> current;
+    if (options_.hint && PseudoControllable(root)) {
+      // The root is still open: its bound is all that is known below the warm start.
+      held_bound_ = root_estimate.makespan;
+      FollowHint(root);
+      // The warm start alone may be good enough: the root bound proves it within the gap.
+      if (result_.best && WithinStopGap()) {
+        Finish(/*stopped=*/false);
+        return std::move(result_);
+      }
+    }
     if (PseudoControllable(root)) {
       current = std::make_shared<PartialPlan>(std::move(root));
       held_bound_ = root_estimate.makespan;
@@ -167,6 +177,7 @@ class Search {
         const std::optional<Flaw> flaw = SelectFlaw(*current);
         if (!flaw) {
           Record(*current);
+          dive_done_ = true;
           held_bound_ = kNoBound;
           if (options_.first_solution_only || WithinStopGap()) break;
         } else {
@@ -235,7 +246,8 @@ class Search {
     return false;
   }
 
-  bool Diving() const { return !result_.best.has_value() || Stack(); }
+  // The greedy dive lasts until the search's own first plan (a warm start's incumbent does not end it).
+  bool Diving() const { return !dive_done_ || Stack(); }
   bool Stack() const {
     return options_.strategy == Strategy::kDepthFirst || options_.strategy == Strategy::kBalancing ||
            options_.strategy == Strategy::kRandomFeasible;
@@ -298,6 +310,56 @@ class Search {
       case Strategy::kWeightedAStar:
         std::stable_sort(children.begin(), children.end(), by_estimate);
         break;
+    }
+  }
+
+  // The resolver of `flaw` that follows the hint; the only one where there is no choice; nullopt where the
+  // hint says nothing about a choice.
+  std::optional<int> HintedChoice(const PartialPlan& plan, const Flaw& flaw) const {
+    const Domain& domain = plan.index().domain;
+    const Token& token = plan.tokens()[flaw.token];
+    const std::string& name = domain.value(token.value).name;
+    if (flaw.kind == FlawKind::kPlanning) {
+      const int rule = plan.index().rule_of[token.value.state_variable][token.value.value];
+      const auto& alternatives = domain.rules[rule].alternatives;
+      auto timeline = options_.hint->timeline_of_value.find(name);
+      // A rule without a choice needs no hint (e.g. a target requiring all its tasks).
+      if (timeline == options_.hint->timeline_of_value.end()) {
+        return alternatives.size() == 1 ? std::optional<int>(0) : std::nullopt;
+      }
+      for (int a = 0; a < static_cast<int>(alternatives.size()); ++a) {
+        for (const Requirement& requirement : alternatives[a].requirements) {
+          if (domain.state_variables[requirement.value.state_variable].name == timeline->second) return a;
+        }
+      }
+      return std::nullopt;
+    }
+    const auto& ranks = options_.hint->rank_of_value;
+    auto rank = ranks.find(name);
+    if (rank == ranks.end()) return std::nullopt;
+    int position = 0;  // after every placed token the hint puts earlier
+    for (int placed : plan.sequence(token.value.state_variable)) {
+      auto other = ranks.find(domain.value(plan.tokens()[placed].value).name);
+      if (other != ranks.end() && other->second < rank->second) ++position;
+    }
+    return position;
+  }
+
+  // A warm start: refines `root` along the hint alone (no siblings kept) and records the plan it reaches,
+  // the incumbent the search then improves on. Stops where the hint says nothing or no longer applies.
+  void FollowHint(const PartialPlan& root) {
+    PartialPlan plan = root;
+    while (!ShouldStop()) {
+      const std::optional<Flaw> flaw = SelectFlaw(plan);
+      if (!flaw) {
+        Record(plan);
+        return;
+      }
+      ++result_.nodes_expanded;
+      const std::optional<int> choice = HintedChoice(plan, *flaw);
+      if (!choice) return;
+      if (!Apply(plan, {*flaw, *choice}).ok() || !PseudoControllable(plan)) return;
+      if (checks_dynamic_controllability_ && !DynamicallyControllable(plan)) return;
     }
   }
 
@@ -400,7 +462,8 @@ class Search {
     const double open_bound = OpenBound();
     if (result_.best) {
       const double best = result_.best_estimate.makespan;
-      const bool exhausted = fringe_.empty() && !stopped && least_dropped_ == std::numeric_limits<double>::infinity() &&
+      // Exhausted: no open node left anywhere, the one held for expansion included.
+      const bool exhausted = fringe_.empty() && held_bound_ == kNoBound && !stopped && least_dropped_ == kNoBound &&
                              !options_.first_solution_only;
       result_.lower_bound = exhausted ? best : std::max(result_.lower_bound, std::min(best, open_bound));
       const bool proven = result_.lower_bound >= best - kEpsilon;
@@ -427,6 +490,7 @@ class Search {
   double least_dropped_ = kNoBound;
   // The bound of the node taken off the fringe and not yet expanded (kNoBound if none).
   double held_bound_ = kNoBound;
+  bool dive_done_ = false;
   bool cancelled_ = false;
   absl::Status internal_error_;
 };

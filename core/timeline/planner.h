@@ -19,6 +19,7 @@
 #include <chrono>
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -52,6 +53,15 @@ struct Termination {
   std::int64_t max_nodes = std::numeric_limits<std::int64_t>::max();
 };
 
+// A plan to start from (a warm start, e.g. the plan being replanned): before its own search, the planner
+// refines the root along the hint alone (each value on its hinted timeline, at the place its hinted rank
+// gives it) and records the plan this reaches when the hint is still valid for the domain. The search then
+// has that plan as its incumbent: it can only improve on it, and stops at once if it is within the gap.
+struct PlanHint {
+  std::map<std::string, std::string> timeline_of_value;  // value name -> state variable name
+  std::map<std::string, int> rank_of_value;               // value name -> place on its timeline
+};
+
 struct PlannerOptions {
   Strategy strategy = Strategy::kParetoBestFirst;
   std::uint64_t seed = 1;
@@ -62,6 +72,7 @@ struct PlannerOptions {
   // Stop once the best plan's makespan is proven within this fraction of the lower bound (0: once it is
   // proven optimal; the budget ends the search in any case).
   double stop_gap = 0.0;
+  std::optional<PlanHint> hint;
 };
 
 enum class PlannerStatus {

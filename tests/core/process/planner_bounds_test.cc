@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <map>
 #include <random>
 #include <string>
 
@@ -227,6 +228,56 @@ TEST(Controllability, TightButFeasibleHorizonIsPlannedAndProvenOptimal) {
   EXPECT_TRUE(result->search_complete);
   EXPECT_DOUBLE_EQ(result->plan.makespan_s, 10.0);
   EXPECT_DOUBLE_EQ(result->lower_bound_s, 10.0);
+}
+
+
+// The workers' sequences of task ids.
+std::map<std::string, std::vector<std::string>> Sequences(const model::ProcessPlan& plan) {
+  std::map<std::string, std::vector<std::string>> sequences;
+  for (const auto& timeline : plan.timelines) {
+    if (timeline.worker_id.empty()) continue;
+    for (const auto& token : timeline.tokens) sequences[timeline.worker_id].push_back(token.value);
+  }
+  return sequences;
+}
+
+TEST(WarmStart, TheSearchStartsFromTheHintAndNeverEndsWorse) {
+  int differ_without_hint = 0;
+  for (std::uint64_t seed = 1; seed <= 40; ++seed) {
+    model::ProcessModel m = RandomModel(seed);
+    SCOPED_TRACE(m.name);
+    ProcessPlanningOptions random;
+    random.strategy = ProcessStrategy::kFeasible;
+    random.seed = seed;
+    auto hint = PlanProcess(m, random, NodeCap());
+    ASSERT_TRUE(hint.ok()) << hint.status();
+
+    // Any plan is good enough: the search keeps the warm start itself.
+    ProcessPlanningOptions accept_any;
+    accept_any.stop_gap = 100.0;
+    auto unhinted = PlanProcess(m, accept_any, NodeCap());
+    accept_any.warm_start = hint->plan;
+    auto hinted = PlanProcess(m, accept_any, NodeCap());
+    ASSERT_TRUE(hinted.ok() && unhinted.ok());
+    EXPECT_EQ(Sequences(hinted->plan), Sequences(hint->plan));
+    differ_without_hint += Sequences(unhinted->plan) != Sequences(hint->plan);
+
+    // Optimizing from it never ends worse than it, and its bounds stay honest.
+    const double optimum = *model::ExhaustiveMakespanOptimum(m);
+    EXPECT_LE(hinted->lower_bound_s, optimum + kTolerance);
+    for (double gap : {0.0, 0.05}) {
+      ProcessPlanningOptions optimize;
+      optimize.stop_gap = gap;
+      optimize.warm_start = hint->plan;
+      auto improved = PlanProcess(m, optimize, NodeCap());
+      ASSERT_TRUE(improved.ok());
+      EXPECT_LE(improved->plan.makespan_s, hint->plan.makespan_s + kTolerance);
+      EXPECT_LE(improved->lower_bound_s, optimum + kTolerance) << "gap " << gap;
+      EXPECT_LE(improved->plan.makespan_s, optimum * (1.0 + gap) + kTolerance) << "gap " << gap;
+      EXPECT_TRUE(CheckPlan(m, improved->plan).ok());
+    }
+  }
+  EXPECT_GT(differ_without_hint, 10) << "the hint must be what makes the difference";
 }
 
 }  // namespace
