@@ -10,6 +10,8 @@
 #include <optional>
 #include <thread>
 
+#include <unistd.h>
+
 #include "client/gantt.h"
 #include "client/table.h"
 #include "tandem/v1/execution.grpc.pb.h"
@@ -75,7 +77,8 @@ void PrintMetrics(const v1::ExecutionMetrics& m) {
             << " rad, replans " << m.replans() << "\n";
 }
 
-void PrintExecution(const v1::Execution& execution, const std::string& svg_file) {
+// The state line, each task's planned window next to what happened, and the metrics.
+void PrintTasks(const v1::Execution& execution) {
   std::cout << "execution " << execution.id() << ": " << StateName(execution.state())
             << (execution.failure().empty() ? "" : " (" + execution.failure() + ")") << ", at "
             << FormatNumber(execution.now_s(), 1) << " s\n";
@@ -86,6 +89,10 @@ void PrintExecution(const v1::Execution& execution, const std::string& svg_file)
   }
   table.Print(std::cout);
   PrintMetrics(execution.metrics());
+}
+
+void PrintExecution(const v1::Execution& execution, const std::string& svg_file) {
+  PrintTasks(execution);
   double end = 0.0;
   const v1::ProcessPlan actual = ActualTimelines(execution, &end);
   if (end > 0) {
@@ -194,9 +201,18 @@ int Watch(const GlobalOptions& options, const ShowArguments& arguments) {
   auto reader = v1::ExecutionService::NewStub(Channel(options))->WatchExecution(&context, request);
   v1::WatchExecutionResponse update;
   std::optional<v1::Execution> last;
+  // On a terminal, a live table redrawn at every change; otherwise (a log, a pipe) one line per change.
+  const bool live = !options.json && isatty(STDOUT_FILENO);
   while (reader->Read(&update)) {
-    if (options.json) PrintJson(update);
-    else std::cout << FormatNumber(update.execution().now_s(), 1) << " s  " << update.description() << "\n";
+    if (options.json) {
+      PrintJson(update);
+    } else if (live) {
+      std::cout << "\033[H\033[2J" << FormatNumber(update.execution().now_s(), 1) << " s  " << update.description() << "\n";
+      PrintTasks(update.execution());
+      std::cout << std::flush;
+    } else {
+      std::cout << FormatNumber(update.execution().now_s(), 1) << " s  " << update.description() << "\n";
+    }
     last = update.execution();
   }
   const grpc::Status status = reader->Finish();

@@ -190,6 +190,11 @@ TEST_F(CliTest, ExecRunsAVirtualExecutionWithScriptedWorkersAndShowsWhatHappened
   EXPECT_TRUE(std::filesystem::exists(svg));
   const auto listed = Cli({"exec", "list"});
   EXPECT_THAT(listed.out, HasSubstr("exec-1  SUCCEEDED  VIRTUAL"));
+  // Watching an execution that has ended shows where it stands, then the summary, and returns.
+  const auto watched = Cli({"exec", "watch", "exec-1"});
+  EXPECT_EQ(watched.exit_code, 0) << watched.err;
+  EXPECT_THAT(watched.out, HasSubstr("current state"));
+  EXPECT_THAT(watched.out, HasSubstr("execution exec-1: SUCCEEDED"));
   const auto got = Cli({"exec", "get", "exec-1", "--json"});
   EXPECT_EQ(got.exit_code, 0);
   EXPECT_THAT(got.out, HasSubstr("\"state\": \"EXECUTION_STATE_SUCCEEDED\""));
