@@ -14,8 +14,13 @@ std::string ShortName(const std::string& value) {
 }
 
 std::string Window(const v1::TimeInterval& interval) {
-  const std::string upper = std::isfinite(interval.upper_s()) ? FormatNumber(interval.upper_s(), 1) : "inf";
-  return "[" + FormatNumber(interval.lower_s(), 1) + ", " + upper + "]";
+  // Appended piece by piece: GCC 12 at -O3 warns falsely (-Wrestrict) on the chain of operator+.
+  std::string text = "[";
+  text += FormatNumber(interval.lower_s(), 1);
+  text += ", ";
+  text += std::isfinite(interval.upper_s()) ? FormatNumber(interval.upper_s(), 1) : std::string("inf");
+  text += "]";
+  return text;
 }
 
 // One row per worker: each token drawn over its expected span, its label inside when it fits.
