@@ -247,41 +247,41 @@ TEST_F(PlanActionTest, AHumanStandingInTheRobotIsNamedAndChangesNothing) {
   EXPECT_TRUE(status.ok()) << status.error_message();
 }
 
-TEST_F(PlanActionTest, DeadlineAndCancellationStopThePlannerWithin100Ms) {
+TEST_F(PlanActionTest, DeadlineAndCancellationStopThePlannerWithin100MsOfTheirTime) {
   // The scene's collision world (and its allowed-collision matrix, sampled once per scene version, not
   // cancellable) is built by the first call: a call that fails at its slot builds it here.
   v1::PlanActionResponse warm_up;
   ASSERT_EQ(Plan("blue", "Z9", v1::ACTION_STRATEGY_MULTI_GOAL, 1, &warm_up).error_code(), grpc::StatusCode::NOT_FOUND);
-  // A budget the planner cannot use up: the deadline or the cancellation ends the call, 150 ms in (goal
-  // generation alone takes longer here).
+  // This look-ahead pick-and-place takes about 0.5 s here: the deadline or the cancellation, 50 ms in,
+  // comes first on any machine within a factor of 10, and the call must fail with it.
   v1::PlanActionRequest request = Request("blue", "J5", v1::ACTION_STRATEGY_LOOKAHEAD, 1);
   request.set_time_budget_s(60);
   v1::PlanActionResponse plan;
   size_t call = LoggedPlanActions().size();
-  grpc::Status status = planner_->PlanAction(Context(0.15).get(), request, &plan);
-  if (status.error_code() != grpc::StatusCode::OK) {
-    EXPECT_EQ(status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
+  grpc::Status status = planner_->PlanAction(Context(0.05).get(), request, &plan);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << status.error_message();
+  {
     // The server's own account of the call, once it stopped planning. It may see the expired deadline as a
-    // cancellation of the call: either way it must have stopped.
+    // cancellation of the call: either way it must have stopped within 100 ms of it.
     const auto [code, ms] = LoggedPlanAction(call);
     EXPECT_TRUE(code == "DEADLINE_EXCEEDED" || code == "CANCELLED") << code;
-    EXPECT_GT(ms, 100.0);
-    EXPECT_LT(ms, 250.0);
+    EXPECT_GT(ms, 40.0);
+    EXPECT_LT(ms, 150.0);
   }
   grpc::ClientContext context;
   std::thread cancel([&context] {
-    std::this_thread::sleep_for(std::chrono::milliseconds(150));
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
     context.TryCancel();
   });
   call = LoggedPlanActions().size();
   status = planner_->PlanAction(&context, request, &plan);
   cancel.join();
-  if (status.error_code() != grpc::StatusCode::OK) {
-    EXPECT_EQ(status.error_code(), grpc::StatusCode::CANCELLED);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::CANCELLED) << status.error_message();
+  {
     const auto [code, ms] = LoggedPlanAction(call);
     EXPECT_EQ(code, "CANCELLED");
-    EXPECT_GT(ms, 100.0);
-    EXPECT_LT(ms, 250.0);
+    EXPECT_GT(ms, 40.0);
+    EXPECT_LT(ms, 150.0);
   }
   // The server is still serving.
   status = Plan("blue", "B2", v1::ACTION_STRATEGY_MULTI_GOAL, 1, &plan);
