@@ -7,8 +7,11 @@ services:
       context: ..
       dockerfile: docker/Dockerfile
     image: tandem:latest
+    # Loopback only: the server has no TLS or authentication yet, so it is no service for a plant network.
     ports:
-      - "50051:50051"
+      - "127.0.0.1:50051:50051"
+    # In-flight calls (a plan, a worker's report) get 25 s of the 30 s stop grace below to finish.
+    command: ["--shutdown-grace", "25"]
     environment:
       TANDEM_LOG_LEVEL: info
     volumes:

@@ -67,6 +67,8 @@ spec:
         - name: tandem
           image: tandem:latest
           imagePullPolicy: IfNotPresent
+          # In-flight calls get 25 s of terminationGracePeriodSeconds (30) to finish before SIGKILL.
+          args: ["--shutdown-grace", "25"]
           env:
             - name: TANDEM_LISTEN
               value: "0.0.0.0:50051"
