@@ -71,6 +71,7 @@ struct ExecutionService::Session {
   std::map<std::string, action::ActionPlan> actions;  // robot tasks' dispatched actions
   size_t published_history = 0;
   size_t stored_history = 0;
+  bool snapshot_stored = false;
   bool stop_sent = false;
   bool closed = false;  // server shutdown
 
@@ -214,6 +215,9 @@ void ExecutionService::StepAndPublish(Session& session, const std::string& cause
 
 void ExecutionService::Persist(Session& session) {
   const auto& history = session.executive->history();
+  // Every change of state is an event of the history: without a new one (a heartbeat, a real-time tick)
+  // there is nothing new to store, and no reason for a synchronous write.
+  if (session.snapshot_stored && history.size() == session.stored_history) return;
   db::StoredExecution stored{session.id, StoredState(session.executive->state()), {}};
   v1::Execution snapshot = Snapshot(session, /*details=*/true);
   snapshot.clear_history();  // stored as rows
@@ -229,6 +233,7 @@ void ExecutionService::Persist(Session& session) {
     return;
   }
   session.stored_history = history.size();
+  session.snapshot_stored = true;
 }
 
 absl::StatusOr<v1::Execution> ExecutionService::Stored(const std::string& id, bool details) {
