@@ -17,7 +17,7 @@
 #include "absl/status/statusor.h"
 #include "core/common/str_cat.h"
 #include "core/model/scene.h"
-#include "server/scene_convert.h"
+#include "proto/convert/scene_convert.h"
 
 namespace tandem::bench {
 
@@ -56,7 +56,7 @@ inline absl::StatusOr<model::Scene> LoadScene(const std::string& data_dir, const
   if (!google::protobuf::util::JsonStringToMessage(text.str(), &proto).ok()) {
     return absl::InvalidArgumentError(StrCat("cannot read ", data_dir, "/scenes/", name, ".json"));
   }
-  return server::FromProto(proto);
+  return convert::FromProto(proto);
 }
 
 inline double Median(std::vector<double> values) {

@@ -17,7 +17,7 @@
 #include "core/robot/tool_pose.h"
 #include "core/robot/inverse_kinematics.h"
 #include "core/robot/ur_ik.h"
-#include "server/scene_convert.h"
+#include "proto/convert/scene_convert.h"
 
 namespace {
 
@@ -33,7 +33,7 @@ struct Cell {
     json << in.rdbuf();
     v1::Scene proto;
     if (!google::protobuf::util::JsonStringToMessage(json.str(), &proto).ok()) std::abort();
-    scene = *server::FromProto(proto);
+    scene = *convert::FromProto(proto);
     world = *collision::CollisionWorld::Create(*robot, scene, *collision::ComputeAllowedCollisionMatrix(*robot, scene));
     // Collision-free configurations spread over the workspace: IK solutions above the cubes.
     const Eigen::Isometry3d base = model::ToIsometry(scene.robot_base);

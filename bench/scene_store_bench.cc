@@ -9,7 +9,7 @@
 #include <sstream>
 
 #include "db/scene_store.h"
-#include "server/scene_convert.h"
+#include "proto/convert/scene_convert.h"
 
 namespace {
 
@@ -19,7 +19,7 @@ tandem::model::Scene LoadMosaic50() {
   json << in.rdbuf();
   tandem::v1::Scene proto;
   if (!google::protobuf::util::JsonStringToMessage(json.str(), &proto).ok()) std::abort();
-  return *tandem::server::FromProto(proto);
+  return *tandem::convert::FromProto(proto);
 }
 
 // A store in a fresh file holding the 50-cube mosaic.

@@ -20,3 +20,4 @@ protobuf_generate(TARGET tandem_proto LANGUAGE grpc
 target_include_directories(tandem_proto PUBLIC ${TANDEM_PROTO_OUT})
 target_link_libraries(tandem_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
 set_target_properties(tandem_proto PROPERTIES POSITION_INDEPENDENT_CODE ON)
+add_subdirectory(convert)

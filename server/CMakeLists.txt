@@ -5,15 +5,13 @@ add_library(tandem_server_lib
   execution_service.cc
   joint_vector.cc
   planner_service.cc
-  process_convert.cc
   request_logging.cc
   robot_service.cc
   scene_change_hub.cc
-  scene_convert.cc
   scene_service.cc
   world_cache.cc)
 target_include_directories(tandem_server_lib PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(tandem_server_lib PUBLIC tandem_proto tandem_db tandem_execution tandem_process tandem_action tandem_collision tandem_robot tandem_model spdlog::spdlog
+target_link_libraries(tandem_server_lib PUBLIC tandem_proto tandem_convert tandem_db tandem_execution tandem_process tandem_action tandem_collision tandem_robot tandem_model spdlog::spdlog
                       gRPC::grpc++)
 tandem_warnings(tandem_server_lib)
 

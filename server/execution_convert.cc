@@ -2,9 +2,12 @@
 
 #include "core/common/str_cat.h"
 #include "server/action_convert.h"
-#include "server/process_convert.h"
+#include "proto/convert/process_convert.h"
 
 namespace tandem::server {
+
+using convert::FromProto;
+using convert::ToProto;
 v1::ExecutionState ToProto(execution::ExecutionState state) {
   switch (state) {
     case execution::ExecutionState::kRunning: return v1::EXECUTION_STATE_RUNNING;

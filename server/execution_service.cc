@@ -11,9 +11,12 @@
 #include "core/process/mosaic_model.h"
 #include "server/execution_convert.h"
 #include "server/grpc_status.h"
-#include "server/process_convert.h"
+#include "proto/convert/process_convert.h"
 
 namespace tandem::server {
+
+using convert::FromProto;
+using convert::ToProto;
 namespace {
 
 using SteadyTime = std::chrono::steady_clock::time_point;

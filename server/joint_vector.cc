@@ -1,9 +1,12 @@
 #include "server/joint_vector.h"
 
 #include "core/robot/joint_vector.h"
-#include "server/scene_convert.h"
+#include "proto/convert/scene_convert.h"
 
 namespace tandem::server {
+
+using convert::FromProto;
+using convert::ToProto;
 
 absl::StatusOr<std::vector<double>> JointVectorFromProto(const robot::RobotModel& robot,
                                                          const v1::RobotConfiguration& configuration,

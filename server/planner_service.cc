@@ -11,14 +11,17 @@
 #include "core/model/scene_validation.h"
 #include "core/process/duration_history.h"
 #include "core/process/movement_level.h"
-#include "server/scene_convert.h"
+#include "proto/convert/scene_convert.h"
 #include "core/process/process_planner.h"
 #include "server/action_convert.h"
 #include "server/grpc_status.h"
 #include "server/joint_vector.h"
-#include "server/process_convert.h"
+#include "proto/convert/process_convert.h"
 
 namespace tandem::server {
+
+using convert::FromProto;
+using convert::ToProto;
 namespace {
 
 // The anytime search's budget when the request gives none.

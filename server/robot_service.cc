@@ -10,9 +10,12 @@
 #include "core/robot/tool_pose.h"
 #include "server/grpc_status.h"
 #include "server/joint_vector.h"
-#include "server/scene_convert.h"
+#include "proto/convert/scene_convert.h"
 
 namespace tandem::server {
+
+using convert::FromProto;
+using convert::ToProto;
 namespace {
 
 constexpr int kDefaultMaxSolutions = 1000;

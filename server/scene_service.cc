@@ -12,9 +12,13 @@
 #include "core/common/str_cat.h"
 #include "core/model/scene_validation.h"
 #include "server/grpc_status.h"
-#include "server/scene_convert.h"
+#include "proto/convert/scene_convert.h"
 
 namespace tandem::server {
+
+using convert::FromProto;
+using convert::ToProto;
+using convert::StateFilterFromProto;
 namespace {
 
 constexpr int kDefaultPageSize = 100;

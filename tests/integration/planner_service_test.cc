@@ -7,7 +7,7 @@
 #include <chrono>
 
 #include "core/process/plan_checker.h"
-#include "server/process_convert.h"
+#include "proto/convert/process_convert.h"
 #include "tandem/v1/planner.grpc.pb.h"
 #include "tandem/v1/scene.grpc.pb.h"
 #include "tests/integration/server_process.h"
@@ -96,7 +96,7 @@ TEST_F(PlannerServiceTest, PlansTheStoredMosaicAndThePlanPassesTheChecker) {
     EXPECT_EQ(response.model().tasks_size(), 16);
     EXPECT_GE(response.plan().objectives().makespan_s(), response.lower_bound_s() - 1e-9);
     EXPECT_GT(response.statistics().nodes_expanded(), 0);
-    auto model = server::FromProto(response.model());
+    auto model = convert::FromProto(response.model());
     ASSERT_TRUE(model.ok());
     model::ProcessPlan plan;
     plan.makespan_s = response.plan().objectives().makespan_s();

@@ -16,7 +16,7 @@
 #include "core/process/mosaic_model.h"
 #include "core/process/movement_level.h"
 #include "core/process/plan_checker.h"
-#include "server/scene_convert.h"
+#include "proto/convert/scene_convert.h"
 
 namespace tandem::process {
 namespace {
@@ -29,7 +29,7 @@ model::Scene LoadScene(const std::string& name) {
   json << in.rdbuf();
   v1::Scene proto;
   EXPECT_TRUE(google::protobuf::util::JsonStringToMessage(json.str(), &proto).ok()) << name;
-  return *server::FromProto(proto);
+  return *convert::FromProto(proto);
 }
 
 // A stand-in for the robot's geometric estimate: gripper times plus the tool's straight path from the

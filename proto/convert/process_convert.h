@@ -8,7 +8,7 @@
 #include "core/model/process_model.h"
 #include "tandem/v1/process.pb.h"
 
-namespace tandem::server {
+namespace tandem::convert {
 
 absl::StatusOr<model::ProcessModel> FromProto(const v1::ProcessModel& process);
 v1::ProcessModel ToProto(const model::ProcessModel& process);
@@ -18,4 +18,4 @@ v1::TimeInterval ToProto(const model::TimeInterval& interval);
 // executive's check (process::BuildPlanNetwork).
 absl::StatusOr<model::ProcessPlan> FromProto(const v1::ProcessPlan& plan);
 
-}  // namespace tandem::server
+}  // namespace tandem::convert

@@ -9,7 +9,7 @@
 #include "core/model/scene.h"
 #include "tandem/v1/scene.pb.h"
 
-namespace tandem::server {
+namespace tandem::convert {
 
 model::Pose FromProto(const v1::Pose& pose);  // an absent orientation is the identity
 model::Tags FromProto(const google::protobuf::Map<std::string, std::string>& tags);
@@ -28,4 +28,4 @@ v1::RobotConfiguration ToProto(const model::RobotConfiguration& robot);
 v1::HumanState ToProto(const model::HumanState& human);
 v1::Scene ToProto(const model::Scene& scene);
 
-}  // namespace tandem::server
+}  // namespace tandem::convert

@@ -1,8 +1,8 @@
-#include "server/process_convert.h"
+#include "proto/convert/process_convert.h"
 
 #include "core/common/str_cat.h"
 
-namespace tandem::server {
+namespace tandem::convert {
 namespace {
 
 absl::StatusOr<model::WorkerKind> KindFromProto(v1::WorkerKind kind, const std::string& field) {
@@ -181,4 +181,4 @@ absl::StatusOr<model::ProcessPlan> FromProto(const v1::ProcessPlan& plan) {
   return out;
 }
 
-}  // namespace tandem::server
+}  // namespace tandem::convert

@@ -1,8 +1,8 @@
-#include "server/scene_convert.h"
+#include "proto/convert/scene_convert.h"
 
 #include "core/common/str_cat.h"
 
-namespace tandem::server {
+namespace tandem::convert {
 namespace {
 
 absl::Status UnknownEnum(std::string_view field, int value) {
@@ -219,4 +219,4 @@ v1::Scene ToProto(const model::Scene& scene) {
   return out;
 }
 
-}  // namespace tandem::server
+}  // namespace tandem::convert
