@@ -1,15 +1,25 @@
-# The `tandem` CLI: a thin gRPC caller of the API (depends on proto only, never on core or db).
-add_executable(tandem
+# The `tandem` CLI: a thin gRPC caller of the API (depends on proto only, never on core or db), and the
+# simulated cell (cell/).
+add_library(tandem_client_common
   cli.cc
-  exec_commands.cc
+  execution_report.cc
   gantt.cc
+  strategy_names.cc
+  table.cc)
+target_include_directories(tandem_client_common PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(tandem_client_common PUBLIC tandem_proto gRPC::grpc++)
+tandem_warnings(tandem_client_common)
+
+add_executable(tandem
+  exec_commands.cc
   hmi_command.cc
   main.cc
   plan_commands.cc
   robot_commands.cc
-  scene_commands.cc
-  table.cc)
+  scene_commands.cc)
 target_include_directories(tandem PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(tandem PRIVATE tandem_proto CLI11::CLI11 gRPC::grpc++)
+target_link_libraries(tandem PRIVATE tandem_client_common CLI11::CLI11)
 tandem_warnings(tandem)
 install(TARGETS tandem RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+add_subdirectory(cell)

@@ -12,7 +12,8 @@
 
 #include <unistd.h>
 
-#include "client/gantt.h"
+#include "client/execution_report.h"
+#include "client/strategy_names.h"
 #include "client/table.h"
 #include "tandem/v1/execution.grpc.pb.h"
 
@@ -33,86 +34,9 @@ struct ShowArguments {
   std::string svg_file;
 };
 
-std::string StateName(v1::ExecutionState state) {
-  std::string name = v1::ExecutionState_Name(state);
-  return name.substr(std::string("EXECUTION_STATE_").size());
-}
-
-std::string TaskStatusName(v1::TaskStatus status) {
-  std::string name = v1::TaskStatus_Name(status);
-  return name.substr(std::string("TASK_STATUS_").size());
-}
-
-std::string Time(double seconds) { return seconds < 0 ? "-" : FormatNumber(seconds, 1); }
-
-// What happened, as a plan: each worker's tasks over their actual (or, not yet done, current) spans.
-v1::ProcessPlan ActualTimelines(const v1::Execution& execution, double* end) {
-  v1::ProcessPlan actual;
-  std::map<std::string, v1::Timeline*> by_worker;
-  *end = 0.0;
-  for (const auto& task : execution.tasks()) {
-    if (task.actual_start_s() < 0) continue;
-    v1::Timeline*& timeline = by_worker[task.worker_id()];
-    if (!timeline) {
-      timeline = actual.add_timelines();
-      timeline->set_worker_id(task.worker_id());
-    }
-    auto* token = timeline->add_tokens();
-    token->set_value(task.task_id());
-    const double finish = task.actual_end_s() >= 0 ? task.actual_end_s() : execution.now_s();
-    token->set_expected_start_s(task.actual_start_s());
-    token->set_expected_end_s(finish);
-    *token->mutable_start() = task.start_window();
-    *token->mutable_end() = task.end_window();
-    *end = std::max(*end, finish);
-  }
-  return actual;
-}
-
-void PrintMetrics(const v1::ExecutionMetrics& m) {
-  std::cout << "process time ET_P " << FormatNumber(m.process_time_s(), 1) << " s (robot " << FormatNumber(m.robot_time_s(), 1)
-            << " s, human " << FormatNumber(m.human_time_s(), 1) << " s), idle IT " << FormatNumber(m.idle_time_percent(), 1)
-            << " %, concurrent CT " << FormatNumber(m.concurrent_time_percent(), 1) << " %, safety holds ST "
-            << FormatNumber(m.safety_stop_time_s(), 1) << " s, robot distance " << FormatNumber(m.robot_distance_rad(), 2)
-            << " rad, replans " << m.replans() << "\n";
-}
-
-// The state line, each task's planned window next to what happened, and the metrics.
-void PrintTasks(const v1::Execution& execution) {
-  std::cout << "execution " << execution.id() << ": " << StateName(execution.state())
-            << (execution.failure().empty() ? "" : " (" + execution.failure() + ")") << ", at "
-            << FormatNumber(execution.now_s(), 1) << " s\n";
-  Table table({"TASK", "WORKER", "STATUS", "START WINDOW", "END WINDOW", "STARTED", "ENDED", "OBJECT"});
-  for (const auto& task : execution.tasks()) {
-    table.AddRow({task.task_id(), task.worker_id(), TaskStatusName(task.status()), Window(task.start_window()),
-                  Window(task.end_window()), Time(task.actual_start_s()), Time(task.actual_end_s()), task.object_id()});
-  }
-  table.Print(std::cout);
-  PrintMetrics(execution.metrics());
-}
-
-void PrintExecution(const v1::Execution& execution, const std::string& svg_file) {
-  PrintTasks(execution);
-  double end = 0.0;
-  const v1::ProcessPlan actual = ActualTimelines(execution, &end);
-  if (end > 0) {
-    std::cout << "\n";
-    PrintGantt(actual, end, std::cout, "what happened");
-    if (!svg_file.empty()) {
-      WriteSvg(actual, end, svg_file);
-      std::cout << "Gantt chart written to " << svg_file << "\n";
-    }
-  }
-}
-
 int Start(const GlobalOptions& options, const StartArguments& arguments) {
-  static const std::map<std::string, v1::ProcessStrategy> process = {
-      {"optimized", v1::PROCESS_STRATEGY_OPTIMIZED}, {"hr-balancing", v1::PROCESS_STRATEGY_HR_BALANCING},
-      {"depth-first", v1::PROCESS_STRATEGY_DEPTH_FIRST}, {"weighted-a-star", v1::PROCESS_STRATEGY_WEIGHTED_A_STAR},
-      {"feasible", v1::PROCESS_STRATEGY_FEASIBLE}, {"fixed-duration", v1::PROCESS_STRATEGY_FIXED_DURATION}};
-  static const std::map<std::string, v1::ActionStrategy> action = {
-      {"multi-goal", v1::ACTION_STRATEGY_MULTI_GOAL}, {"single-goal", v1::ACTION_STRATEGY_SINGLE_GOAL},
-      {"precomputed", v1::ACTION_STRATEGY_PRECOMPUTED}, {"lookahead", v1::ACTION_STRATEGY_LOOKAHEAD}};
+  const auto& process = ProcessStrategyNames();
+  const auto& action = ActionStrategyNames();
   v1::StartExecutionRequest request;
   request.mutable_mosaic();
   auto p = process.find(arguments.strategy);

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "client/gantt.h"
+#include "client/strategy_names.h"
 #include "client/table.h"
 #include "tandem/v1/planner.grpc.pb.h"
 #include "tandem/v1/scene.grpc.pb.h"
@@ -43,14 +44,6 @@ double ParseBudget(const std::string& text) {
   return -1.0;
 }
 
-const std::map<std::string, v1::ProcessStrategy>& Strategies() {
-  static const std::map<std::string, v1::ProcessStrategy> strategies = {
-      {"optimized", v1::PROCESS_STRATEGY_OPTIMIZED},         {"depth-first", v1::PROCESS_STRATEGY_DEPTH_FIRST},
-      {"hr-balancing", v1::PROCESS_STRATEGY_HR_BALANCING},   {"weighted-a-star", v1::PROCESS_STRATEGY_WEIGHTED_A_STAR},
-      {"feasible", v1::PROCESS_STRATEGY_FEASIBLE},           {"movement-level", v1::PROCESS_STRATEGY_MOVEMENT_LEVEL},
-      {"fixed-duration", v1::PROCESS_STRATEGY_FIXED_DURATION}};
-  return strategies;
-}
 
 
 int PlanProcess(const GlobalOptions& options, const ProcessArguments& arguments) {
@@ -83,10 +76,10 @@ int PlanProcess(const GlobalOptions& options, const ProcessArguments& arguments)
       }
     }
   }
-  auto strategy = Strategies().find(arguments.strategy);
-  if (strategy == Strategies().end()) {
+  auto strategy = ProcessStrategyNames().find(arguments.strategy);
+  if (strategy == ProcessStrategyNames().end()) {
     std::cerr << "tandem: --strategy \"" << arguments.strategy << "\" is not one of:";
-    for (const auto& [name, unused] : Strategies()) std::cerr << " " << name;
+    for (const auto& [name, unused] : ProcessStrategyNames()) std::cerr << " " << name;
     std::cerr << "\n";
     return kExitUsage;
   }
@@ -169,13 +162,9 @@ int PlanAction(const GlobalOptions& options, const ActionArguments& arguments) {
   }
   request.mutable_object()->set_object_id(arguments.object_id);
   request.set_slot_label(arguments.slot);
-  const std::map<std::string, v1::ActionStrategy> strategies = {{"multi-goal", v1::ACTION_STRATEGY_MULTI_GOAL},
-                                                                 {"single-goal", v1::ACTION_STRATEGY_SINGLE_GOAL},
-                                                                 {"precomputed", v1::ACTION_STRATEGY_PRECOMPUTED},
-                                                                 {"lookahead", v1::ACTION_STRATEGY_LOOKAHEAD}};
-  auto strategy = strategies.find(arguments.strategy);
-  if (strategy == strategies.end()) {
-    std::cerr << "tandem: --strategy \"" << arguments.strategy << "\" is not one of: multi-goal single-goal precomputed lookahead\n";
+  auto strategy = ActionStrategyNames().find(arguments.strategy);
+  if (strategy == ActionStrategyNames().end()) {
+    std::cerr << "tandem: --strategy \"" << arguments.strategy << "\" is not one of: " << NamesOf(ActionStrategyNames()) << "\n";
     return kExitUsage;
   }
   request.set_strategy(strategy->second);

@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <set>
 #include <cctype>
 #include <cmath>
 
@@ -161,8 +162,14 @@ v1::Execution ExecutionService::Snapshot(const Session& session, bool details) c
   return out;
 }
 
-std::vector<std::string> ExecutionService::ObjectChoices(const std::string& task_id) {
+std::vector<std::string> ExecutionService::ObjectChoices(const Session& session, const std::string& task_id) {
   std::vector<std::string> choices;
+  std::set<std::string> taken;
+  for (const execution::TaskProgress& task : session.executive->Progress()) {
+    const auto action = session.actions.find(task.task_id);
+    const bool in_flight = task.status == execution::TaskStatus::kDispatched || task.status == execution::TaskStatus::kRunning;
+    if (in_flight && action != session.actions.end()) taken.insert(action->second.object_id);
+  }
   const std::optional<std::string> slot_label = process::SlotOfMosaicTask(task_id);
   if (!slot_label) return choices;
   auto slot = store_.GetSlot(*slot_label);
@@ -172,18 +179,23 @@ std::vector<std::string> ExecutionService::ObjectChoices(const std::string& task
   query.state = model::ObjectState::kFree;
   query.limit = kMaxObjectChoices;
   if (auto free = store_.ListObjects(query); free.ok()) {
-    for (const model::Object& object : free->items) choices.push_back(object.id);
+    for (const model::Object& object : free->items) {
+      if (!taken.count(object.id)) choices.push_back(object.id);
+    }
   }
   return choices;
 }
 
 void ExecutionService::StepAndPublish(Session& session, const std::string& cause) {
-  for (const execution::Dispatch& dispatch : session.executive->Step()) {
+  const std::vector<execution::Dispatch> dispatches = session.executive->Step();
+  // Robot actions first: the cubes they take are no human's choice.
+  for (const execution::Dispatch& dispatch : dispatches) {
+    if (dispatch.action) session.actions[dispatch.task_id] = *dispatch.action;
+  }
+  for (const execution::Dispatch& dispatch : dispatches) {
     v1::ConnectWorkerResponse message = ToProto(dispatch, robot_.joint_names());
-    if (dispatch.action) {
-      session.actions[dispatch.task_id] = *dispatch.action;
-    } else {
-      for (const std::string& choice : ObjectChoices(dispatch.task_id)) message.add_object_choices(choice);
+    if (!dispatch.action) {
+      for (const std::string& choice : ObjectChoices(session, dispatch.task_id)) message.add_object_choices(choice);
     }
     session.workers[dispatch.worker_id].outbox.push_back(std::move(message));
   }
@@ -492,9 +504,21 @@ grpc::Status ExecutionService::ConnectWorker(
       if (reading_done || session->closed || context->IsCancelled()) break;
     }
   });
-  grpc::Status status = HandleReport(*session, worker_id, first);
+  // Handles a message and, when it asks, answers it after everything it caused is queued.
+  const auto handle = [&](const v1::ConnectWorkerRequest& request) {
+    grpc::Status handled = HandleReport(*session, worker_id, request);
+    if (handled.ok() && request.sequence() > 0) {
+      v1::ConnectWorkerResponse acknowledgement;
+      acknowledgement.set_acknowledged_sequence(request.sequence());
+      std::lock_guard lock(session->mutex);
+      worker->outbox.push_back(std::move(acknowledgement));
+      session->changed.notify_all();
+    }
+    return handled;
+  };
+  grpc::Status status = handle(first);
   v1::ConnectWorkerRequest message;
-  while (status.ok() && stream->Read(&message)) status = HandleReport(*session, worker_id, message);
+  while (status.ok() && stream->Read(&message)) status = handle(message);
   {
     std::lock_guard lock(session->mutex);
     reading_done = true;

@@ -87,7 +87,9 @@ class ExecutionService final : public v1::ExecutionService::Service {
   grpc::Status HandleReport(Session& session, const std::string& worker_id, const v1::ConnectWorkerRequest& request);
   v1::Execution Snapshot(const Session& session, bool details) const;
   // A human's mosaic task: the free objects with its slot's required tags (at most 100).
-  std::vector<std::string> ObjectChoices(const std::string& task_id);
+  // The free cubes a human's mosaic task may use: the slot's required tags, less the cubes the robot's
+  // dispatched or running actions are about to take.
+  std::vector<std::string> ObjectChoices(const Session& session, const std::string& task_id);
   // Stores the session's state and the history entries not stored yet. Holds session.mutex.
   void Persist(Session& session);
   // An execution of an earlier server run, as stored (with its history); NOT_FOUND if there is none.

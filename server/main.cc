@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "core/common/shipped_data.h"
 #include "CLI/CLI.hpp"
 #include "db/scene_store.h"
 #include "server/request_logging.h"
@@ -45,15 +46,7 @@ std::string DefaultDatabasePath() {
   return "tandem.db";
 }
 
-// The robot description shipped with the server, found relative to the executable (installed:
-// PREFIX/bin -> PREFIX/share/tandem; in the build tree, build/share/tandem links to the source's data/),
-// so that an installed tree works wherever it is put and never reads the tree it was built from.
-std::string DefaultRobotUrdf() {
-  std::error_code error;
-  const std::filesystem::path executable = std::filesystem::read_symlink("/proc/self/exe", error);
-  const std::filesystem::path data = executable.parent_path() / TANDEM_DATA_DIR_FROM_BINARY;
-  return (data / "robot/ur5_track.urdf").lexically_normal().string();
-}
+std::string DefaultRobotUrdf() { return tandem::ShippedDataFile(TANDEM_DATA_DIR_FROM_BINARY, "robot/ur5_track.urdf"); }
 
 // Written atomically (write then rename) so a reader never sees a partial number.
 bool WritePortFile(const std::string& path, int port) {

@@ -89,6 +89,10 @@ absl::StatusOr<model::ProcessModel> MosaicModelFor(const v1::MosaicGoal& goal, d
   auto scene = store.GetScene();
   if (!scene.ok()) return scene.status();
   auto model = process::BuildMosaicModel(*scene, MosaicOptionsFor(*scene, robot_durations));
+  if (model.ok() && model->tasks.empty()) {
+    return absl::FailedPreconditionError(StrCat("every slot of the stored mosaic (", scene->slots.size(),
+                                                ") is filled: nothing to do; import the scene again to start over"));
+  }
   if (!model.ok() || !goal.durations_from_history()) return model;
   auto history = executions.TaskDurations();
   if (!history.ok()) return history.status();

@@ -1,0 +1,210 @@
+// tandem-cell: the simulated cell, the robot's driver and the human of an execution over the service's
+// gRPC API. Starts an execution of the stored scene's mosaic (or joins --execution ID), runs it to its end
+// and prints the metrics and a Gantt chart of planned vs actual. Exit: 0 when the execution succeeded, 1 when
+// it did not or a call failed, 2 for a bad command line.
+
+#include <google/protobuf/util/json_util.h>
+
+#include <iostream>
+#include <sstream>
+
+#include "CLI/CLI.hpp"
+#include "client/cell/simulated_cell.h"
+#include "client/cli.h"
+#include "client/execution_report.h"
+#include "client/strategy_names.h"
+#include "client/table.h"
+#include "core/common/shipped_data.h"
+#include "tandem/v1/execution.grpc.pb.h"
+
+namespace {
+
+using tandem::client::kExitCallFailed;
+using tandem::client::kExitOk;
+using tandem::client::kExitUsage;
+
+struct StartOptions {
+  std::string strategy = "optimized";
+  std::string action_strategy = "multi-goal";
+  std::uint64_t seed = 1;
+};
+
+// "ID@T" -> (ID, T); "ID@T:x,y,z" also sets the position.
+bool ParsePerturbation(const std::string& text, bool with_position, tandem::cell::ScenePerturbation& out) {
+  const size_t at = text.rfind('@');
+  if (at == std::string::npos || at == 0) return false;
+  out.object_id = text.substr(0, at);
+  std::string rest = text.substr(at + 1);
+  try {
+    size_t used = 0;
+    if (with_position) {
+      const size_t colon = rest.find(':');
+      if (colon == std::string::npos) return false;
+      out.at_s = std::stod(rest.substr(0, colon), &used);
+      if (used != colon) return false;
+      std::stringstream coordinates(rest.substr(colon + 1));
+      char c1 = 0, c2 = 0;
+      if (!(coordinates >> out.position.x >> c1 >> out.position.y >> c2 >> out.position.z) || c1 != ',' || c2 != ',') return false;
+      std::string trailing;
+      if (coordinates >> trailing) return false;
+    } else {
+      out.at_s = std::stod(rest, &used);
+      if (used != rest.size()) return false;
+    }
+  } catch (const std::exception&) {
+    return false;
+  }
+  return true;
+}
+
+std::string CellJson(const tandem::cell::CellReport& report) {
+  google::protobuf::util::JsonPrintOptions options;
+  options.always_print_primitive_fields = true;
+  std::string execution;
+  if (!google::protobuf::util::MessageToJsonString(report.execution, &execution, options).ok()) execution = "{}";
+  const auto number = [](double v) { return std::isfinite(v) ? tandem::client::FormatNumber(v, 4) : std::string("null"); };
+  std::ostringstream out;
+  out << "{\"execution\": " << execution << ", \"cell\": {\"robotTasks\": " << report.robot_tasks
+      << ", \"humanTasks\": " << report.human_tasks << ", \"refusals\": " << report.refusals
+      << ", \"graspFailures\": " << report.grasp_failures << ", \"robotHeldS\": " << number(report.robot_held_s)
+      << ", \"robotSlowedS\": " << number(report.robot_slowed_s)
+      << ", \"minDistanceMovingM\": " << number(report.min_distance_moving_m)
+      << ", \"minDistanceM\": " << number(report.min_distance_m) << ", \"wallTimeS\": " << number(report.wall_time_s)
+      << "}}\n";
+  return out.str();
+}
+
+int StartMosaicExecution(const tandem::client::GlobalOptions& global, const StartOptions& start, bool real_time,
+                         std::string* id) {
+  namespace v1 = tandem::v1;
+  const auto process = tandem::client::ProcessStrategyNames().find(start.strategy);
+  const auto action = tandem::client::ActionStrategyNames().find(start.action_strategy);
+  if (process == tandem::client::ProcessStrategyNames().end() || action == tandem::client::ActionStrategyNames().end()) {
+    std::cerr << "tandem-cell: --strategy is one of: " << tandem::client::NamesOf(tandem::client::ProcessStrategyNames())
+              << "; --action-strategy one of: " << tandem::client::NamesOf(tandem::client::ActionStrategyNames()) << "\n";
+    return kExitUsage;
+  }
+  v1::StartExecutionRequest request;
+  request.mutable_mosaic();
+  request.set_process_strategy(process->second);
+  request.set_action_strategy(action->second);
+  request.set_clock(real_time ? v1::CLOCK_MODE_REAL : v1::CLOCK_MODE_VIRTUAL);
+  request.set_seed(start.seed);
+  v1::StartExecutionResponse response;
+  tandem::client::GlobalOptions call = global;
+  call.timeout_s = std::max(global.timeout_s, 60.0);
+  const grpc::Status status = v1::ExecutionService::NewStub(tandem::client::Channel(global))
+                                  ->StartExecution(tandem::client::CallContext(call).get(), request, &response);
+  if (!status.ok()) return tandem::client::ReportFailure("start execution", status, global);
+  *id = response.execution().id();
+  return kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  tandem::client::GlobalOptions global;
+  tandem::cell::CellOptions cell;
+  StartOptions start;
+  std::string robot_urdf = tandem::ShippedDataFile(TANDEM_DATA_DIR_FROM_BINARY, "robot/ur5_track.urdf");
+  std::string svg_file;
+  std::vector<std::string> moves, removals, late_humans;
+  double human_delta = -1.0;
+
+  CLI::App app{"tandem-cell: the simulated cell (robot driver + human) executing a plan over tandem-server's API"};
+  app.add_option("--server", global.server, "tandem-server address, host:port")->envname("TANDEM_SERVER")->capture_default_str();
+  app.add_option("--execution", cell.execution_id, "join this execution (default: start one on the stored mosaic)");
+  app.add_option("--strategy", start.strategy, "process strategy of a started execution")->capture_default_str();
+  app.add_option("--action-strategy", start.action_strategy, "action strategy of a started execution")->capture_default_str();
+  app.add_option("--seed", cell.seed, "seed of the cell (human durations, refusals) and of a started execution's planners")
+      ->capture_default_str();
+  app.add_flag("--real-time", cell.real_time, "run on the real clock (default: the execution's virtual clock)");
+  app.add_option("--step", cell.step_s, "simulation step, seconds")->capture_default_str();
+  app.add_option("--human-delta", human_delta, "human durations drawn in nominal +- this, seconds (default: the plan's bound)");
+  app.add_option("--refusal-probability", cell.refusal_probability, "probability the human refuses a task")->capture_default_str();
+  app.add_option("--protective-distance", cell.monitor.protective_distance_m, "robot held at or below this distance to the human, m")
+      ->capture_default_str();
+  app.add_option("--slowdown-distance", cell.monitor.slowdown_distance_m, "robot at full speed beyond this distance, m")
+      ->capture_default_str();
+  app.add_option("--move-cube", moves, "move a cube at an execution time: ID@T:x,y,z");
+  app.add_option("--remove-cube", removals, "take a cube out of the cell at an execution time: ID@T");
+  app.add_option("--late-human", late_humans, "the human starts TASK this many seconds after its dispatch: TASK@S");
+  app.add_option("--robot-worker", cell.robot_worker, "the robot's worker id")->capture_default_str();
+  app.add_option("--human-worker", cell.human_worker, "the human's worker id")->capture_default_str();
+  app.add_option("--robot-urdf", robot_urdf, "URDF of the cell's robot (the server's)")->capture_default_str();
+  app.add_option("--svg", svg_file, "also write the Gantt chart of what happened as SVG");
+  app.add_flag("--json", global.json, "print the execution and the cell's figures as JSON");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& error) {
+    return app.exit(error) == 0 ? kExitOk : kExitUsage;
+  }
+  if (human_delta >= 0.0) cell.human_delta_s = human_delta;
+  for (const std::string& text : moves) {
+    tandem::cell::ScenePerturbation p;
+    if (!ParsePerturbation(text, true, p)) {
+      std::cerr << "tandem-cell: --move-cube \"" << text << "\" is not ID@T:x,y,z (e.g. cube-blue-01@20:0.3,0.3,0.775)\n";
+      return kExitUsage;
+    }
+    cell.perturbations.push_back(p);
+  }
+  for (const std::string& text : removals) {
+    tandem::cell::ScenePerturbation p;
+    p.kind = tandem::cell::ScenePerturbation::Kind::kRemoveCube;
+    if (!ParsePerturbation(text, false, p)) {
+      std::cerr << "tandem-cell: --remove-cube \"" << text << "\" is not ID@T (e.g. cube-blue-01@20)\n";
+      return kExitUsage;
+    }
+    cell.perturbations.push_back(p);
+  }
+  for (const std::string& text : late_humans) {
+    tandem::cell::ScenePerturbation p;  // same ID@T shape
+    if (!ParsePerturbation(text, false, p)) {
+      std::cerr << "tandem-cell: --late-human \"" << text << "\" is not TASK@S (e.g. PickPlace_A1@8)\n";
+      return kExitUsage;
+    }
+    cell.late_starts.push_back({p.object_id, p.at_s});
+  }
+  auto robot = tandem::robot::RobotModel::FromUrdfFile(robot_urdf);
+  if (!robot.ok()) {
+    std::cerr << "tandem-cell: " << robot.status().message() << "\n";
+    return tandem::client::kExitInputError;
+  }
+  {
+    tandem::cell::CellOptions check = cell;
+    if (check.execution_id.empty()) check.execution_id = "-";
+    if (auto s = tandem::cell::ValidateCellOptions(check); !s.ok()) {
+      std::cerr << "tandem-cell: " << s.message() << "\n";
+      return kExitUsage;
+    }
+  }
+  const bool started_here = cell.execution_id.empty();
+  if (started_here) {
+    if (int code = StartMosaicExecution(global, start, cell.real_time, &cell.execution_id); code != kExitOk) return code;
+  }
+  auto report = tandem::cell::RunSimulatedCell(tandem::client::Channel(global), *robot, cell);
+  if (!report.ok()) {
+    std::cerr << "tandem-cell: execution " << cell.execution_id << ": " << report.status().ToString() << "\n";
+    if (started_here) {  // nobody else drives it: do not leave the cell blocked by it
+      tandem::v1::CancelExecutionRequest request;
+      request.set_execution_id(cell.execution_id);
+      tandem::v1::CancelExecutionResponse response;
+      (void)tandem::v1::ExecutionService::NewStub(tandem::client::Channel(global))
+          ->CancelExecution(tandem::client::CallContext(global).get(), request, &response);
+    }
+    return kExitCallFailed;
+  }
+  if (global.json) {
+    std::cout << CellJson(*report);
+  } else {
+    tandem::client::PrintExecution(report->execution, svg_file);
+    std::cout << "cell: " << report->robot_tasks << " robot and " << report->human_tasks << " human tasks taken, "
+              << report->refusals << " refused, " << report->grasp_failures << " grasps failed; robot held "
+              << tandem::client::FormatNumber(report->robot_held_s, 1) << " s, slowed "
+              << tandem::client::FormatNumber(report->robot_slowed_s, 1) << " s; least distance to the human "
+              << tandem::client::FormatNumber(report->min_distance_m, 3) << " m, while moving "
+              << tandem::client::FormatNumber(report->min_distance_moving_m, 3) << " m; "
+              << tandem::client::FormatNumber(report->wall_time_s, 1) << " s wall time\n";
+  }
+  return report->execution.state() == tandem::v1::EXECUTION_STATE_SUCCEEDED ? kExitOk : kExitCallFailed;
+}

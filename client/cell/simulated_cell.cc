@@ -1,0 +1,547 @@
+#include "client/cell/simulated_cell.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <deque>
+#include <limits>
+#include <map>
+#include <set>
+#include <thread>
+
+#include "client/cell/trajectory_playback.h"
+#include "client/cell/worker_link.h"
+#include "core/collision/allowed_collision_sampling.h"
+#include "core/collision/collision_checker.h"
+#include "core/collision/collision_world.h"
+#include "core/common/str_cat.h"
+#include "core/process/mosaic_model.h"
+#include "proto/convert/scene_convert.h"
+#include "tandem/v1/execution.grpc.pb.h"
+#include "tandem/v1/scene.grpc.pb.h"
+
+namespace tandem::cell {
+namespace {
+
+// ACM samples for the cell's monitoring world, as the server takes them.
+constexpr int kAcmSamples = 2000;
+// A cube this far from where its action was planned is not where the gripper closes.
+constexpr double kGraspTolerance_m = 0.01;
+constexpr double kShortestHumanTask_s = 1.0;
+
+absl::Status FromGrpc(const grpc::Status& status, std::string_view what) {
+  return absl::Status(static_cast<absl::StatusCode>(status.error_code()), StrCat(what, ": ", status.error_message()));
+}
+
+Eigen::Vector3d ToEigen(const model::Vector3& v) { return {v.x, v.y, v.z}; }
+
+double Distance(const model::Vector3& a, const model::Vector3& b) { return (ToEigen(a) - ToEigen(b)).norm(); }
+
+v1::ConnectWorkerRequest Report(v1::TaskEventKind kind, const std::string& task_id, const std::string& message = {}) {
+  v1::ConnectWorkerRequest request;
+  request.set_event(kind);
+  request.set_task_id(task_id);
+  request.set_message(message);
+  return request;
+}
+
+// A dispatched action's movements in the robot model's joint order, from the robot at `start`. A movement
+// without a trajectory (a gripper command) keeps the robot where it is for its duration.
+absl::StatusOr<TrajectoryPlayback> PlaybackOf(const v1::ConnectWorkerResponse& dispatch, const robot::RobotModel& robot,
+                                              const std::vector<double>& start) {
+  std::vector<TimedMovement> movements;
+  for (const v1::Movement& movement : dispatch.movements()) {
+    if (movement.trajectory().points().empty()) {
+      const std::vector<double>& at = movements.empty() ? start : movements.back().positions.back();
+      movements.push_back({movement.name(), {0.0, std::max(0.0, movement.duration_s())}, {at, at}});
+      continue;
+    }
+    const v1::JointTrajectory& trajectory = movement.trajectory();
+    std::vector<int> index;  // model joint -> trajectory column
+    for (const robot::Joint& joint : robot.joints()) {
+      const auto found = std::find(trajectory.joint_names().begin(), trajectory.joint_names().end(), joint.name);
+      if (found == trajectory.joint_names().end()) {
+        return absl::InvalidArgumentError(StrCat("movement ", movement.name(), ": no joint ", joint.name));
+      }
+      index.push_back(static_cast<int>(found - trajectory.joint_names().begin()));
+    }
+    TimedMovement timed{movement.name(), {}, {}};
+    for (const v1::TrajectoryPoint& point : trajectory.points()) {
+      std::vector<double> q;
+      for (int column : index) {
+        if (column >= point.positions_size()) {
+          return absl::InvalidArgumentError(StrCat("movement ", movement.name(), ": a point has ", point.positions_size(), " positions"));
+        }
+        q.push_back(point.positions(column));
+      }
+      timed.times_s.push_back(point.time_from_start_s());
+      timed.positions.push_back(std::move(q));
+    }
+    movements.push_back(std::move(timed));
+  }
+  return TrajectoryPlayback::Create(std::move(movements));
+}
+
+class Cell {
+ public:
+  Cell(const std::shared_ptr<grpc::Channel>& channel, const robot::RobotModel& robot, const CellOptions& options)
+      : robot_(robot),
+        options_(options),
+        executions_(v1::ExecutionService::NewStub(channel)),
+        scene_(v1::SceneService::NewStub(channel)),
+        random_(options.seed) {}
+
+  absl::StatusOr<CellReport> Run();
+
+ private:
+  struct RobotTask {
+    std::string task_id;
+    std::string object_id;
+    TrajectoryPlayback playback;
+    double progress_s = 0.0;  // into the trajectory
+    double held_s = 0.0;
+    std::optional<model::Vector3> object_position;  // where the cube was when the action was dispatched
+    bool grasp_checked = false;
+  };
+  struct HumanTask {
+    std::string task_id;
+    std::string object_id;
+    double start_at_s = 0.0;
+    bool started = false;
+    HumanTaskMotion motion;
+    double elapsed_s = 0.0;
+  };
+
+  absl::Status Load();
+  absl::StatusOr<model::Scene> ReadScene();
+  absl::StatusOr<v1::Execution> ReadExecution();
+  // Sends every queued report (a heartbeat when `heartbeat` and none is queued) and handles what comes back.
+  absl::Status Flush(bool heartbeat);
+  absl::Status Handle(const std::string& worker, const v1::ConnectWorkerResponse& message);
+  absl::Status TakeRobotTask(const v1::ConnectWorkerResponse& dispatch);
+  absl::Status TakeHumanTask(const v1::ConnectWorkerResponse& dispatch);
+  absl::Status ApplyPerturbations();
+  absl::Status StepRobot();
+  absl::Status StepHuman();
+  // The human begins its task: reports it and takes its cube (GRASPED in the scene), so that no robot
+  // action is planned for the cube in its hand.
+  absl::Status StartHumanTask();
+  absl::Status PublishHuman();
+  double HumanDistance(std::span<const double> q);
+  bool Stopped() const { return robot_link_->stopped() && human_link_->stopped(); }
+
+  const robot::RobotModel& robot_;
+  CellOptions options_;
+  std::unique_ptr<v1::ExecutionService::Stub> executions_;
+  std::unique_ptr<v1::SceneService::Stub> scene_;
+  std::mt19937_64 random_;
+  std::unique_ptr<WorkerLink> robot_link_;
+  std::unique_ptr<WorkerLink> human_link_;
+  std::map<std::string, std::deque<v1::ConnectWorkerRequest>> reports_;  // per worker, to send
+  std::optional<collision::CollisionChecker> checker_;
+  model::HumanState home_;
+  std::vector<double> q_;
+  std::optional<RobotTask> robot_task_;
+  std::optional<HumanTask> human_task_;
+  HumanSnapshot human_;
+  std::optional<model::HumanState> published_;
+  double published_at_s_ = -std::numeric_limits<double>::infinity();
+  std::set<size_t> applied_;
+  std::set<std::string> delayed_;  // late starts already taken
+  double now_s_ = 0.0;
+  CellReport report_;
+};
+
+absl::StatusOr<model::Scene> Cell::ReadScene() {
+  grpc::ClientContext context;
+  v1::GetSceneRequest request;
+  v1::GetSceneResponse response;
+  if (auto s = scene_->GetScene(&context, request, &response); !s.ok()) return FromGrpc(s, "GetScene");
+  return convert::FromProto(response.scene());
+}
+
+absl::StatusOr<v1::Execution> Cell::ReadExecution() {
+  grpc::ClientContext context;
+  v1::GetExecutionRequest request;
+  request.set_execution_id(options_.execution_id);
+  v1::GetExecutionResponse response;
+  if (auto s = executions_->GetExecution(&context, request, &response); !s.ok()) return FromGrpc(s, "GetExecution");
+  return response.execution();
+}
+
+absl::Status Cell::Load() {
+  auto execution = ReadExecution();
+  if (!execution.ok()) return execution.status();
+  if (execution->state() != v1::EXECUTION_STATE_RUNNING && execution->state() != v1::EXECUTION_STATE_REPLANNING) {
+    return absl::FailedPreconditionError(StrCat("execution ", options_.execution_id, " has ended (",
+                                                v1::ExecutionState_Name(execution->state()), ")"));
+  }
+  const v1::ClockMode wanted = options_.real_time ? v1::CLOCK_MODE_REAL : v1::CLOCK_MODE_VIRTUAL;
+  if (execution->clock() != wanted) {
+    return absl::FailedPreconditionError(StrCat("execution ", options_.execution_id, " runs on ",
+                                                v1::ClockMode_Name(execution->clock()), "; the cell was asked for ",
+                                                v1::ClockMode_Name(wanted), options_.real_time ? "" : " (--real-time)"));
+  }
+  now_s_ = execution->now_s();
+  auto scene = ReadScene();
+  if (!scene.ok()) return scene.status();
+  for (const ScenePerturbation& perturbation : options_.perturbations) {
+    const bool known = std::any_of(scene->objects.begin(), scene->objects.end(),
+                                   [&](const model::Object& o) { return o.id == perturbation.object_id; });
+    if (!known) return absl::InvalidArgumentError(StrCat("perturbation: no object \"", perturbation.object_id, "\" in the scene"));
+  }
+  home_ = scene->human;
+  human_ = IdleHuman(home_, options_.human);
+  // The robot configuration, in the model's order.
+  for (const robot::Joint& joint : robot_.joints()) {
+    const auto& names = scene->robot.joint_names;
+    const auto found = std::find(names.begin(), names.end(), joint.name);
+    if (found == names.end()) return absl::FailedPreconditionError(StrCat("the scene's robot has no joint ", joint.name));
+    q_.push_back(scene->robot.positions[static_cast<size_t>(found - names.begin())]);
+  }
+  // Monitoring measures the robot against the human: the fixtures are enough, the cubes would only cost.
+  model::Scene fixtures = *scene;
+  fixtures.objects.clear();
+  auto acm = collision::ComputeAllowedCollisionMatrix(robot_, fixtures, {kAcmSamples, 1});
+  if (!acm.ok()) return acm.status();
+  auto world = collision::CollisionWorld::Create(robot_, fixtures, *acm);
+  if (!world.ok()) return world.status();
+  checker_.emplace(*world);
+  robot_link_ = std::make_unique<WorkerLink>(*executions_, options_.execution_id, options_.robot_worker);
+  human_link_ = std::make_unique<WorkerLink>(*executions_, options_.execution_id, options_.human_worker);
+  return absl::OkStatus();
+}
+
+double Cell::HumanDistance(std::span<const double> q) {
+  (void)checker_->SetHumanCapsules(human_.capsules);
+  return checker_->Distance(q, options_.monitor.slowdown_distance_m + 1.0).human.distance;
+}
+
+absl::Status Cell::Flush(bool heartbeat) {
+  // A fixed order (robot, then human) keeps a virtual-clock run the same for the same seed.
+  for (int round = 0; round < 16; ++round) {
+    bool sent = false;
+    for (WorkerLink* link : {robot_link_.get(), human_link_.get()}) {
+      std::deque<v1::ConnectWorkerRequest>& queue = reports_[link->worker_id()];
+      if (queue.empty() && heartbeat && round == 0) queue.push_back(v1::ConnectWorkerRequest{});
+      while (!queue.empty() && !link->stopped()) {
+        v1::ConnectWorkerRequest request = std::move(queue.front());
+        queue.pop_front();
+        request.set_time_s(now_s_);
+        auto received = link->Exchange(std::move(request));
+        if (!received.ok()) return received.status();
+        sent = true;
+        for (const v1::ConnectWorkerResponse& message : *received) {
+          if (auto s = Handle(link->worker_id(), message); !s.ok()) return s;
+        }
+      }
+      queue.clear();
+    }
+    if (!sent) return absl::OkStatus();
+  }
+  return absl::OkStatus();
+}
+
+absl::Status Cell::Handle(const std::string& worker, const v1::ConnectWorkerResponse& message) {
+  if (message.stop()) {
+    report_.stop_reason = message.stop_reason();
+    return absl::OkStatus();
+  }
+  if (message.task_id().empty()) return absl::OkStatus();
+  return worker == options_.robot_worker ? TakeRobotTask(message) : TakeHumanTask(message);
+}
+
+absl::Status Cell::TakeRobotTask(const v1::ConnectWorkerResponse& dispatch) {
+  auto& queue = reports_[options_.robot_worker];
+  if (robot_task_) {
+    queue.push_back(Report(v1::TASK_EVENT_KIND_REFUSED, dispatch.task_id(), StrCat("busy with ", robot_task_->task_id)));
+    return absl::OkStatus();
+  }
+  auto playback = PlaybackOf(dispatch, robot_, q_);
+  if (!playback.ok()) {
+    queue.push_back(Report(v1::TASK_EVENT_KIND_REFUSED, dispatch.task_id(), StrCat("unplayable action: ", playback.status().message())));
+    return absl::OkStatus();
+  }
+  RobotTask task{dispatch.task_id(), dispatch.object_id(), std::move(*playback), 0.0, 0.0, std::nullopt, false};
+  if (!dispatch.object_id().empty()) {
+    grpc::ClientContext context;
+    v1::GetObjectRequest request;
+    request.set_id(dispatch.object_id());
+    v1::GetObjectResponse response;
+    if (scene_->GetObject(&context, request, &response).ok()) {
+      task.object_position = convert::FromProto(response.object().pose()).position;
+    }
+  }
+  robot_task_ = std::move(task);
+  ++report_.robot_tasks;
+  queue.push_back(Report(v1::TASK_EVENT_KIND_STARTED, dispatch.task_id()));
+  return absl::OkStatus();
+}
+
+absl::Status Cell::TakeHumanTask(const v1::ConnectWorkerResponse& dispatch) {
+  auto& queue = reports_[options_.human_worker];
+  if (human_task_) {
+    queue.push_back(Report(v1::TASK_EVENT_KIND_REFUSED, dispatch.task_id(), StrCat("busy with ", human_task_->task_id)));
+    return absl::OkStatus();
+  }
+  if (std::uniform_real_distribution<double>(0.0, 1.0)(random_) < options_.refusal_probability) {
+    ++report_.refusals;
+    queue.push_back(Report(v1::TASK_EVENT_KIND_REFUSED, dispatch.task_id(), "the simulated human refused the task"));
+    return absl::OkStatus();
+  }
+  auto scene = ReadScene();
+  if (!scene.ok()) return scene.status();
+  const std::optional<std::string> label = process::SlotOfMosaicTask(dispatch.task_id());
+  const auto slot = label ? std::find_if(scene->slots.begin(), scene->slots.end(),
+                                         [&](const model::Slot& s) { return s.label == *label; })
+                          : scene->slots.end();
+  // The nearest of the cubes offered that is still free.
+  const model::Object* cube = nullptr;
+  for (const std::string& choice : dispatch.object_choices()) {
+    for (const model::Object& object : scene->objects) {
+      if (object.id != choice || object.state != model::ObjectState::kFree) continue;
+      if (!cube || Distance(object.pose.position, home_.pose.position) < Distance(cube->pose.position, home_.pose.position)) {
+        cube = &object;
+      }
+    }
+  }
+  if (slot == scene->slots.end() || !cube) {
+    queue.push_back(Report(v1::TASK_EVENT_KIND_REFUSED, dispatch.task_id(),
+                           slot == scene->slots.end() ? "no slot to place into" : "no free cube offered"));
+    return absl::OkStatus();
+  }
+  // Nominal duration and bound from the plan being executed.
+  auto execution = ReadExecution();
+  if (!execution.ok()) return execution.status();
+  double nominal = 0.0, delta = 0.0;
+  for (const v1::Timeline& timeline : execution->plan().timelines()) {
+    if (timeline.worker_id() != options_.human_worker) continue;
+    for (const v1::Token& token : timeline.tokens()) {
+      if (token.value() != dispatch.task_id()) continue;
+      nominal = 0.5 * (token.duration().lower_s() + token.duration().upper_s());
+      delta = 0.5 * (token.duration().upper_s() - token.duration().lower_s());
+    }
+  }
+  delta = options_.human_delta_s.value_or(delta);
+  const double duration = std::max(kShortestHumanTask_s,
+                                   std::uniform_real_distribution<double>(nominal - delta, nominal + delta)(random_));
+  double delay = 0.0;
+  for (const LateStart& late : options_.late_starts) {
+    if (late.task_id == dispatch.task_id() && delayed_.insert(late.task_id).second) delay = late.delay_s;
+  }
+  human_task_ = HumanTask{dispatch.task_id(), cube->id, now_s_ + delay, false,
+                          HumanTaskMotion(home_, ToEigen(cube->pose.position), ToEigen(slot->pose.position), duration,
+                                          options_.human),
+                          0.0};
+  ++report_.human_tasks;
+  return delay <= 0.0 ? StartHumanTask() : absl::OkStatus();
+}
+
+absl::Status Cell::StartHumanTask() {
+  human_task_->started = true;
+  reports_[options_.human_worker].push_back(Report(v1::TASK_EVENT_KIND_STARTED, human_task_->task_id));
+  grpc::ClientContext context;
+  v1::UpdateObjectRequest request;
+  request.mutable_object()->set_id(human_task_->object_id);
+  request.mutable_object()->set_state(v1::OBJECT_STATE_GRASPED);
+  request.mutable_update_mask()->add_paths("state");
+  v1::UpdateObjectResponse response;
+  if (auto s = scene_->UpdateObject(&context, request, &response); !s.ok()) return FromGrpc(s, "UpdateObject");
+  return absl::OkStatus();
+}
+
+absl::Status Cell::ApplyPerturbations() {
+  for (size_t i = 0; i < options_.perturbations.size(); ++i) {
+    const ScenePerturbation& perturbation = options_.perturbations[i];
+    if (perturbation.at_s > now_s_ + 1e-9 || applied_.count(i)) continue;
+    applied_.insert(i);
+    grpc::ClientContext context;
+    if (perturbation.kind == ScenePerturbation::Kind::kRemoveCube) {
+      v1::DeleteObjectRequest request;
+      request.set_id(perturbation.object_id);
+      v1::DeleteObjectResponse response;
+      if (auto s = scene_->DeleteObject(&context, request, &response); !s.ok()) return FromGrpc(s, "DeleteObject");
+      continue;
+    }
+    v1::UpdateObjectRequest request;
+    request.mutable_object()->set_id(perturbation.object_id);
+    request.mutable_object()->set_state(v1::OBJECT_STATE_FREE);
+    v1::Pose* pose = request.mutable_object()->mutable_pose();
+    pose->mutable_position()->set_x(perturbation.position.x);
+    pose->mutable_position()->set_y(perturbation.position.y);
+    pose->mutable_position()->set_z(perturbation.position.z);
+    pose->mutable_orientation()->set_w(1.0);
+    for (const char* path : {"pose", "state", "slot_label"}) request.mutable_update_mask()->add_paths(path);
+    v1::UpdateObjectResponse response;
+    if (auto s = scene_->UpdateObject(&context, request, &response); !s.ok()) return FromGrpc(s, "UpdateObject");
+  }
+  return absl::OkStatus();
+}
+
+absl::Status Cell::StepHuman() {
+  if (human_task_ && !human_task_->started && now_s_ + 1e-9 >= human_task_->start_at_s) {
+    if (auto s = StartHumanTask(); !s.ok()) return s;
+  }
+  if (!human_task_ || !human_task_->started) {
+    human_ = IdleHuman(home_, options_.human);
+    return absl::OkStatus();
+  }
+  human_task_->elapsed_s += options_.step_s;
+  human_ = human_task_->motion.At(human_task_->elapsed_s);
+  if (human_task_->elapsed_s + 1e-9 >= human_task_->motion.duration_s()) {
+    v1::ConnectWorkerRequest finished = Report(v1::TASK_EVENT_KIND_FINISHED, human_task_->task_id);
+    finished.set_object_id(human_task_->object_id);
+    reports_[options_.human_worker].push_back(std::move(finished));
+    human_task_.reset();
+  }
+  return absl::OkStatus();
+}
+
+absl::Status Cell::StepRobot() {
+  const double distance = HumanDistance(q_);
+  report_.min_distance_m = std::min(report_.min_distance_m, distance);
+  if (!robot_task_) return absl::OkStatus();
+  RobotTask& task = *robot_task_;
+  const double dt = options_.step_s;
+  double scale = SpeedScale(options_.monitor, distance);
+  std::vector<double> next;
+  double next_distance = distance;
+  if (scale > 0.0) {
+    next = task.playback.PositionAt(task.progress_s + scale * dt);
+    next_distance = HumanDistance(next);
+    // The step itself must not bring the robot within the protective distance.
+    if (next_distance <= options_.monitor.protective_distance_m) scale = 0.0;
+  }
+  if (scale == 0.0) {
+    task.held_s += dt;
+    report_.robot_held_s += dt;
+  } else {
+    if (scale < 1.0) report_.robot_slowed_s += dt;
+    task.progress_s += scale * dt;
+    q_ = std::move(next);
+    report_.min_distance_moving_m = std::min(report_.min_distance_moving_m, next_distance);
+  }
+  if (!task.grasp_checked && task.object_position && task.playback.MovementAt(task.progress_s) == "close_gripper") {
+    task.grasp_checked = true;
+    grpc::ClientContext context;
+    v1::GetObjectRequest request;
+    request.set_id(task.object_id);
+    v1::GetObjectResponse response;
+    const grpc::Status found = scene_->GetObject(&context, request, &response);
+    if (found.error_code() != grpc::StatusCode::OK && found.error_code() != grpc::StatusCode::NOT_FOUND) {
+      return FromGrpc(found, "GetObject");
+    }
+    if (!found.ok() || Distance(convert::FromProto(response.object().pose()).position, *task.object_position) > kGraspTolerance_m) {
+      ++report_.grasp_failures;
+      reports_[options_.robot_worker].push_back(
+          Report(v1::TASK_EVENT_KIND_FAILED, task.task_id,
+                 StrCat("cube ", task.object_id, found.ok() ? " is not where the action was planned to grasp it" : " is gone")));
+      robot_task_.reset();
+      return absl::OkStatus();
+    }
+  }
+  if (task.progress_s + 1e-9 >= task.playback.duration_s()) {
+    v1::ConnectWorkerRequest finished = Report(v1::TASK_EVENT_KIND_FINISHED, task.task_id);
+    finished.set_object_id(task.object_id);
+    finished.set_safety_hold_s(task.held_s);
+    reports_[options_.robot_worker].push_back(std::move(finished));
+    robot_task_.reset();
+  }
+  return absl::OkStatus();
+}
+
+absl::Status Cell::PublishHuman() {
+  if (published_ && *published_ == human_.base) return absl::OkStatus();
+  if (published_ && now_s_ - published_at_s_ + 1e-9 < options_.human_publish_period_s) return absl::OkStatus();
+  grpc::ClientContext context;
+  v1::SetHumanStateRequest request;
+  *request.mutable_human() = convert::ToProto(human_.base);
+  v1::SetHumanStateResponse response;
+  if (auto s = scene_->SetHumanState(&context, request, &response); !s.ok()) return FromGrpc(s, "SetHumanState");
+  published_ = human_.base;
+  published_at_s_ = now_s_;
+  return absl::OkStatus();
+}
+
+absl::StatusOr<CellReport> Cell::Run() {
+  const auto wall_start = std::chrono::steady_clock::now();
+  report_.min_distance_m = report_.min_distance_moving_m = std::numeric_limits<double>::infinity();
+  if (auto s = Load(); !s.ok()) return s;
+  const double start_s = now_s_;
+  if (auto s = Flush(/*heartbeat=*/true); !s.ok()) return s;
+  while (!Stopped()) {
+    if (now_s_ - start_s > options_.max_time_s) {
+      return absl::DeadlineExceededError(StrCat("execution ", options_.execution_id, " did not end within ",
+                                                options_.max_time_s, " s of execution time"));
+    }
+    if (auto s = ApplyPerturbations(); !s.ok()) return s;
+    now_s_ += options_.step_s;
+    if (auto s = StepHuman(); !s.ok()) return s;
+    if (auto s = StepRobot(); !s.ok()) return s;
+    if (auto s = PublishHuman(); !s.ok()) return s;
+    if (options_.real_time) {
+      std::this_thread::sleep_until(wall_start + std::chrono::duration<double>(now_s_ - start_s));
+    }
+    if (auto s = Flush(/*heartbeat=*/true); !s.ok()) return s;
+  }
+  // Back home when it is over, so the stored scene does not keep a human mid-step.
+  human_ = IdleHuman(home_, options_.human);
+  published_at_s_ = -std::numeric_limits<double>::infinity();
+  if (auto s = PublishHuman(); !s.ok()) return s;
+  auto execution = ReadExecution();
+  if (!execution.ok()) return execution.status();
+  report_.execution = *execution;
+  report_.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  return report_;
+}
+
+}  // namespace
+
+absl::Status ValidateCellOptions(const CellOptions& options) {
+  if (auto s = ValidateSeparationMonitorOptions(options.monitor); !s.ok()) return s;
+  const auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
+  if (options.execution_id.empty()) return absl::InvalidArgumentError("execution: an execution id is needed");
+  if (options.robot_worker.empty() || options.human_worker.empty() || options.robot_worker == options.human_worker) {
+    return absl::InvalidArgumentError(StrCat("workers: \"", options.robot_worker, "\" and \"", options.human_worker,
+                                             "\" must be two different ids"));
+  }
+  if (!positive(options.step_s) || options.step_s > 1.0) {
+    return absl::InvalidArgumentError(StrCat("step_s: ", options.step_s, " is not in (0, 1] s"));
+  }
+  if (options.human_delta_s && !(std::isfinite(*options.human_delta_s) && *options.human_delta_s >= 0.0)) {
+    return absl::InvalidArgumentError(StrCat("human_delta_s: ", *options.human_delta_s, " is not a duration >= 0"));
+  }
+  if (!(options.refusal_probability >= 0.0 && options.refusal_probability <= 1.0)) {
+    return absl::InvalidArgumentError(StrCat("refusal_probability: ", options.refusal_probability, " is not in [0, 1]"));
+  }
+  if (!positive(options.human_publish_period_s) || options.human_publish_period_s > 0.1 + 1e-12) {
+    return absl::InvalidArgumentError(
+        StrCat("human_publish_period_s: ", options.human_publish_period_s, " is not in (0, 0.1] s (10 Hz at least)"));
+  }
+  if (!positive(options.max_time_s)) return absl::InvalidArgumentError(StrCat("max_time_s: ", options.max_time_s, " is not > 0"));
+  for (const ScenePerturbation& p : options.perturbations) {
+    if (!std::isfinite(p.at_s) || p.at_s < 0.0) {
+      return absl::InvalidArgumentError(StrCat("perturbation of ", p.object_id, ": time ", p.at_s, " is not >= 0"));
+    }
+    const model::Vector3& v = p.position;
+    if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z) || std::abs(v.x) > 10 || std::abs(v.y) > 10 ||
+        std::abs(v.z) > 10) {
+      return absl::InvalidArgumentError(StrCat("perturbation of ", p.object_id, ": position is not within 10 m of the cell origin"));
+    }
+  }
+  for (const LateStart& late : options.late_starts) {
+    if (!std::isfinite(late.delay_s) || late.delay_s < 0.0 || late.delay_s > 3600.0) {
+      return absl::InvalidArgumentError(StrCat("late start of ", late.task_id, ": ", late.delay_s, " s is not in [0, 3600]"));
+    }
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<CellReport> RunSimulatedCell(const std::shared_ptr<grpc::Channel>& channel,
+                                            const robot::RobotModel& robot, const CellOptions& options) {
+  if (auto s = ValidateCellOptions(options); !s.ok()) return s;
+  Cell cell(channel, robot, options);
+  return cell.Run();
+}
+
+}  // namespace tandem::cell
