@@ -27,6 +27,7 @@ struct StartOptions {
   std::string strategy = "optimized";
   std::string action_strategy = "multi-goal";
   std::uint64_t seed = 1;
+  bool durations_from_history = false;
 };
 
 // "ID@T" -> (ID, T); "ID@T:x,y,z" also sets the position.
@@ -85,7 +86,7 @@ int StartMosaicExecution(const tandem::client::GlobalOptions& global, const Star
     return kExitUsage;
   }
   v1::StartExecutionRequest request;
-  request.mutable_mosaic();
+  request.mutable_mosaic()->set_durations_from_history(start.durations_from_history);
   request.set_process_strategy(process->second);
   request.set_action_strategy(action->second);
   request.set_clock(real_time ? v1::CLOCK_MODE_REAL : v1::CLOCK_MODE_VIRTUAL);
@@ -118,6 +119,8 @@ int main(int argc, char** argv) {
   app.add_option("--action-strategy", start.action_strategy, "action strategy of a started execution")->capture_default_str();
   app.add_option("--seed", cell.seed, "seed of the cell (human durations, refusals) and of a started execution's planners")
       ->capture_default_str();
+  app.add_flag("--durations-from-history", start.durations_from_history,
+               "plan a started execution with the task durations earlier executions measured");
   app.add_flag("--real-time", cell.real_time, "run on the real clock (default: the execution's virtual clock)");
   app.add_option("--step", cell.step_s, "simulation step, seconds")->capture_default_str();
   app.add_option("--human-delta", human_delta, "human durations drawn in nominal +- this, seconds (default: the plan's bound)");

@@ -176,19 +176,22 @@ std::optional<Dispatch> Executive::DispatchTask(const std::string& task, double 
     }
     absl::StatusOr<action::ActionPlan> planned_action = robot_planner_.Plan(request);
     if (!planned_action.ok()) {
-      ++record.failed_attempts;
+      const bool beside_human = !request.concurrent_human_tasks.empty();
+      int& attempts = beside_human ? record.failed_attempts_beside_human : record.failed_attempts;
+      const int allowed = beside_human ? options_.robot_action_attempts_beside_human : options_.robot_action_attempts;
+      ++attempts;
       const std::string why = StrCat("its action cannot be planned: ", planned_action.status().message());
-      if (record.failed_attempts < options_.robot_action_attempts) {
+      if (attempts < allowed) {
         record.retry_at_s = now_s + options_.retry_wait_s;
         Log(now_s, ExecutionEventKind::kActionRetry, task, record.worker_id,
-            StrCat(why, " (attempt ", record.failed_attempts, " of ", options_.robot_action_attempts, ")"));
+            StrCat(why, " (attempt ", attempts, " of ", allowed, beside_human ? " beside a human task" : "", ")"));
       } else {
-        record.failed_attempts = 0;
+        record.failed_attempts = record.failed_attempts_beside_human = 0;
         Reallocate(task, now_s, why);
       }
       return std::nullopt;
     }
-    record.failed_attempts = 0;
+    record.failed_attempts = record.failed_attempts_beside_human = 0;
     record.distance_rad = planned_action->cost_rad;
     record.action_object_id = planned_action->object_id;
     dispatch.action = *std::move(planned_action);

@@ -155,6 +155,9 @@ struct ExecutiveOptions {
   std::int64_t replanning_max_nodes = 200000;
   // A robot action that cannot be planned is tried this many times in all, `retry_wait_s` apart.
   int robot_action_attempts = 3;
+  // Attempts made while a human task is under way count apart, up to this many: the human's reach may be
+  // what blocks the action, and it ends.
+  int robot_action_attempts_beside_human = 20;
   double retry_wait_s = 2.0;
   // Observed times may differ from the network's bounds by this much (clock skew, rounding), seconds.
   double tolerance_s = 1e-3;
@@ -212,6 +215,7 @@ class Executive {
     std::optional<double> start_s;
     std::optional<double> end_s;
     int failed_attempts = 0;  // robot actions that could not be planned, since the last success
+    int failed_attempts_beside_human = 0;  // of those, made while a human task was under way
     double retry_at_s = 0.0;
     double distance_rad = 0.0;
     double safety_hold_s = 0.0;

@@ -55,10 +55,12 @@ model::ProcessPlan PlanOf(const model::ProcessModel& m) {
 class ScriptedActionPlanner : public RobotActionPlanner {
  public:
   std::set<std::string> failing;
+  std::set<std::string> failing_beside_human;  // only while a human task is under way
   std::vector<RobotActionRequest> requests;
   absl::StatusOr<action::ActionPlan> Plan(const RobotActionRequest& request) override {
     requests.push_back(request);
-    if (failing.count(request.task_id)) return absl::FailedPreconditionError("no path: the human is in the way");
+    const bool blocked = failing_beside_human.count(request.task_id) && !request.concurrent_human_tasks.empty();
+    if (failing.count(request.task_id) || blocked) return absl::FailedPreconditionError("no path: the human is in the way");
     action::ActionPlan plan;
     plan.object_id = "cube-for-" + request.task_id;
     plan.cost_rad = 1.5;
@@ -263,12 +265,15 @@ TEST(Executive, AnUnplannableRobotActionIsRetriedThenMovedToTheHuman) {
   planner.failing = {shared_on_robot};
   ExecutiveOptions options;
   options.robot_action_attempts = 3;
+  options.robot_action_attempts_beside_human = 3;  // the same budget whether a human works beside or not
   options.retry_wait_s = 1.5;
   const ExecutionRun run = Execute(m, {}, planner, options);
   ASSERT_EQ(run.state, ExecutionState::kSucceeded) << run.failure;
   ExpectEveryTaskDoneOnceByAnAllowedWorker(m, run);
   EXPECT_EQ(run.done_by.at(shared_on_robot), "human");
-  EXPECT_EQ(Count(run, ExecutionEventKind::kActionRetry), 2);
+  // Two retries on one of the budgets, at most two more on the other.
+  EXPECT_GE(Count(run, ExecutionEventKind::kActionRetry), 2);
+  EXPECT_LE(Count(run, ExecutionEventKind::kActionRetry), 4);
   EXPECT_EQ(Count(run, ExecutionEventKind::kReallocated), 1);
   // The retries were a wait apart.
   std::vector<double> attempts;
@@ -277,9 +282,23 @@ TEST(Executive, AnUnplannableRobotActionIsRetriedThenMovedToTheHuman) {
       attempts.push_back(e.time_s);
     }
   }
-  ASSERT_EQ(attempts.size(), 3u);
-  EXPECT_NEAR(attempts[1] - attempts[0], 1.5, 1e-9);
-  EXPECT_NEAR(attempts[2] - attempts[1], 1.5, 1e-9);
+  ASSERT_GE(attempts.size(), 3u);
+  for (size_t i = 1; i < attempts.size(); ++i) EXPECT_NEAR(attempts[i] - attempts[i - 1], 1.5, 1e-9);
+}
+
+TEST(Executive, AnActionBlockedBesideAHumanWaitsForTheHumanInsteadOfGivingUp) {
+  const model::ProcessModel m = CellModel();
+  ScriptedActionPlanner planner;
+  planner.failing_beside_human = {"task0"};  // robot only: giving up would fail the execution
+  ExecutiveOptions options;
+  options.robot_action_attempts = 1;
+  options.retry_wait_s = 0.5;
+  const ExecutionRun run = Execute(m, {}, planner, options);
+  ASSERT_EQ(run.state, ExecutionState::kSucceeded) << run.failure;
+  ExpectEveryTaskDoneOnceByAnAllowedWorker(m, run);
+  EXPECT_EQ(run.done_by.at("task0"), "robot");
+  EXPECT_EQ(Count(run, ExecutionEventKind::kReallocated), 0);
+  EXPECT_GE(Count(run, ExecutionEventKind::kActionRetry), 1) << "task0 was never planned beside a human task";
 }
 
 TEST(Executive, AnUnplannableRobotOnlyTaskFailsTheExecutionNamingWhy) {

@@ -20,9 +20,20 @@ TEST(DurationHistory, TheMeanAndTheLargestDeviationOfSeveralSamples) {
   ApplyDurationHistory({{{"human", "a"}, {7.0, 9.0, 8.0}}}, m);
   EXPECT_DOUBLE_EQ(m.tasks[0].durations[1].nominal_s, 8.0);
   EXPECT_DOUBLE_EQ(m.tasks[0].durations[1].delta_s, 1.0);
-  // Not observed: as estimated.
+  // A worker never observed keeps its estimate.
   EXPECT_DOUBLE_EQ(m.tasks[0].durations[0].nominal_s, 4.0);
-  EXPECT_DOUBLE_EQ(m.tasks[1].durations[0].nominal_s, 5.0);
+}
+
+TEST(DurationHistory, AnUnobservedTaskIsScaledByItsWorkersCalibration) {
+  model::ProcessModel m = TwoTasks();
+  m.tasks.push_back({"c", {{"human", 10.0, 2.0}}});
+  m.targets[0].task_ids.push_back("c");
+  // Human: a took 8/6 of its estimate, b 6/5: the median of the two ratios is 4/3 (the upper middle).
+  ApplyDurationHistory({{{"human", "a"}, {8.0}}, {{"human", "b"}, {6.0}}}, m);
+  EXPECT_DOUBLE_EQ(WorkerCalibration({{{"human", "a"}, {8.0}}, {{"human", "b"}, {6.0}}}, TwoTasks()).at("human"), 8.0 / 6.0);
+  EXPECT_DOUBLE_EQ(m.tasks[2].durations[0].nominal_s, 10.0 * 8.0 / 6.0);
+  EXPECT_DOUBLE_EQ(m.tasks[2].durations[0].delta_s, 2.0 * 8.0 / 6.0);
+  EXPECT_DOUBLE_EQ(m.tasks[0].durations[0].nominal_s, 4.0);  // the robot: no observation, no calibration
 }
 
 TEST(DurationHistory, OneSampleKeepsTheEstimatesRelativeSpread) {
