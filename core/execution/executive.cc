@@ -362,7 +362,20 @@ void Executive::Reallocate(const std::string& task, double now_s, const std::str
     return !excluded_workers_[task].count(d.worker_id);
   });
   if (!another) {
-    Fail(now_s, StrCat("task ", task, ": ", why, "; no other worker may do it"));
+    // Its only worker gets it back, later in a new plan: a refusal or a failed grasp is seldom for good.
+    int& given_back = given_back_[task];
+    if (given_back < options_.sole_worker_attempts - 1) {
+      ++given_back;
+      excluded_workers_[task].erase(worker);
+      records_[task].retry_at_s = now_s + options_.retry_wait_s;  // not offered again at once
+      Log(now_s, ExecutionEventKind::kReallocated, task, worker,
+          StrCat(why, "; no other worker may do it: back to ", worker, " (", given_back, " of ",
+                 options_.sole_worker_attempts - 1, ")"));
+      Replan(now_s, StrCat(task, ": ", why));
+      return;
+    }
+    Fail(now_s, StrCat("task ", task, ": ", why, "; no other worker may do it (given back to ", worker, " ", given_back,
+                       " times)"));
     return;
   }
   Log(now_s, ExecutionEventKind::kReallocated, task, worker, why);
@@ -455,7 +468,9 @@ void Executive::Replan(double now_s, const std::string& why) {
 
 TaskProgress Executive::ProgressOf(const std::string& task) const {
   const TaskRecord& record = records_.at(task);
-  TaskProgress progress{task, record.worker_id, record.status, {}, {}, record.start_s, record.end_s, record.object_id};
+  const bool in_flight = record.status == TaskStatus::kDispatched || record.status == TaskStatus::kRunning;
+  TaskProgress progress{task, record.worker_id, record.status, {}, {}, record.start_s, record.end_s,
+                        in_flight && record.object_id.empty() ? record.action_object_id : record.object_id};
   if (auto planned = network_.tasks.find(task); planned != network_.tasks.end()) {
     progress.start_window = Window(network_.network, planned->second.start, origin_s_);
     progress.end_window = Window(network_.network, planned->second.end, origin_s_);

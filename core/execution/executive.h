@@ -123,7 +123,8 @@ struct TaskProgress {
   model::TimeInterval end_window;
   std::optional<double> actual_start_s;
   std::optional<double> actual_end_s;
-  std::string object_id;  // the object used, once done
+  // The object used, once done; before, a dispatched or running robot task's: the one its action picks.
+  std::string object_id;
 };
 
 // One replan: when, how long its search took and how good its plan is.
@@ -155,6 +156,9 @@ struct ExecutiveOptions {
   std::int64_t replanning_max_nodes = 200000;
   // A robot action that cannot be planned is tried this many times in all, `retry_wait_s` apart.
   int robot_action_attempts = 3;
+  // A task refused or failed by the only worker that may do it goes back to that worker in a replan, not
+  // before retry_wait_s, up to this many attempts in all; then the execution fails.
+  int sole_worker_attempts = 5;
   // Attempts made while a human task is under way count apart, up to this many: the human's reach may be
   // what blocks the action, and it ends.
   int robot_action_attempts_beside_human = 20;
@@ -261,6 +265,7 @@ class Executive {
   std::vector<ExecutionEvent> history_;
   std::map<std::string, TaskRecord> records_;
   std::map<std::string, std::set<std::string>> excluded_workers_;  // task -> workers that refused or failed it
+  std::map<std::string, int> given_back_;  // task -> times given back to its only worker
   model::ProcessPlan plan_;
   process::PlanNetwork network_;
   double start_s_ = 0.0;   // clock time of the execution's start

@@ -160,13 +160,28 @@ class ExecutionServiceTest : public ::testing::Test {
     return Get(execution);
   }
 
+  static int Count(const v1::Execution& execution, v1::ExecutionEventKind kind) {
+    return static_cast<int>(std::count_if(execution.history().begin(), execution.history().end(),
+                                          [&](const v1::ExecutionEvent& e) { return e.kind() == kind; }));
+  }
+
+  // Polls until the history holds `count` events of `kind`, or the execution ended.
+  void WaitForEvents(const std::string& execution, v1::ExecutionEventKind kind, int count) {
+    for (int i = 0; i < 2000; ++i) {
+      const v1::Execution now = Get(execution);
+      if (Count(now, kind) >= count || now.state() != v1::EXECUTION_STATE_RUNNING) return;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    ADD_FAILURE() << "never " << count << " events " << v1::ExecutionEventKind_Name(kind);
+  }
+
   // A discrete-event run of scripted workers on their own streams: each starts what it is sent at once
   // (or refuses it, if listed) and finishes after `duration` (the plan's expected one by default); time
   // moves to the next end. `on_dispatch` sees every dispatch first.
   struct Script {
     std::function<double(const std::string& worker, const std::string& task, double expected)> duration =
         [](const std::string&, const std::string&, double expected) { return expected; };
-    std::set<std::string> refusing;  // human tasks the human refuses
+    std::multiset<std::string> refusing;  // human tasks the human refuses, once per entry
     std::function<void(const std::string& worker, const v1::ConnectWorkerResponse&)> on_dispatch;
     std::function<void(const std::string& task)> on_done;
     std::map<std::string, std::unique_ptr<Worker>> workers;
@@ -198,9 +213,12 @@ class ExecutionServiceTest : public ::testing::Test {
           EXPECT_GE(dispatch->movements_size(), 8) << "a pick-and-place's movements";
           ++script.robot_actions;
         }
-        if (task.worker_id() == "human" && script.refusing.erase(task.task_id())) {
+        if (const auto refusal = script.refusing.find(task.task_id());
+            task.worker_id() == "human" && refusal != script.refusing.end()) {
+          script.refusing.erase(refusal);
+          const int before = Count(current, v1::EXECUTION_EVENT_KIND_REFUSED);
           worker.Send(v1::TASK_EVENT_KIND_REFUSED, task.task_id(), now);
-          WaitFor(started.id(), task.task_id(), v1::TASK_STATUS_PENDING, "robot");
+          WaitForEvents(started.id(), v1::EXECUTION_EVENT_KIND_REFUSED, before + 1);
           continue;
         }
         worker.Send(v1::TASK_EVENT_KIND_STARTED, task.task_id(), now);
@@ -239,12 +257,6 @@ class ExecutionServiceTest : public ::testing::Test {
         EXPECT_EQ(in_slot.at(slot.label())->tags().at(key), value) << slot.label();
       }
     }
-  }
-
-  int Count(const v1::Execution& execution, v1::ExecutionEventKind kind) {
-    int count = 0;
-    for (const auto& event : execution.history()) count += event.kind() == kind;
-    return count;
   }
 
   TemporaryDirectory directory_;
@@ -573,6 +585,22 @@ TEST_F(ExecutionServiceTest, PlansLearnTheDurationsExecutionsMeasured) {
   request.mutable_mosaic()->set_durations_from_history(false);
   v1::PlanProcessResponse estimated;
   ASSERT_TRUE(planner->PlanProcess(Context().get(), request, &estimated).ok());
+  // Per worker: the median (upper middle) over its observed tasks of took / estimated, as the server's.
+  const auto Calibration = [&](const std::string& worker) {
+    std::vector<double> ratios;
+    for (const auto& task : done.tasks()) {
+      if (task.worker_id() != worker) continue;
+      for (const auto& model_task : estimated.model().tasks()) {
+        if (model_task.id() != task.task_id()) continue;
+        for (const auto& duration : model_task.durations()) {
+          if (duration.worker_id() == worker) ratios.push_back(took.at(task.task_id()) / duration.nominal_s());
+        }
+      }
+    }
+    if (ratios.empty()) return 1.0;
+    std::nth_element(ratios.begin(), ratios.begin() + static_cast<std::ptrdiff_t>(ratios.size() / 2), ratios.end());
+    return ratios[ratios.size() / 2];
+  };
   int checked = 0;
   for (const auto& task : done.tasks()) {
     for (int t = 0; t < learned.model().tasks_size(); ++t) {
@@ -584,8 +612,10 @@ TEST_F(ExecutionServiceTest, PlansLearnTheDurationsExecutionsMeasured) {
           EXPECT_NEAR(duration.nominal_s(), took.at(task.task_id()), 1e-6) << task.task_id();
           ++checked;
         } else {
-          // Not observed on that worker: the estimate stays.
-          EXPECT_DOUBLE_EQ(duration.nominal_s(), estimated.model().tasks(t).durations(d).nominal_s()) << task.task_id();
+          // Not observed on that worker: the estimate, calibrated by what the worker's other tasks took.
+          EXPECT_NEAR(duration.nominal_s(),
+                      estimated.model().tasks(t).durations(d).nominal_s() * Calibration(duration.worker_id()), 1e-6)
+              << task.task_id();
         }
       }
     }
@@ -594,15 +624,29 @@ TEST_F(ExecutionServiceTest, PlansLearnTheDurationsExecutionsMeasured) {
 }
 
 
-TEST_F(ExecutionServiceTest, ARefusedTaskNoOtherWorkerMayDoFailsTheExecutionNamingIt) {
+TEST_F(ExecutionServiceTest, ATaskRefusedByItsOnlyWorkerGoesBackToItAndARefusalThatPersistsFailsTheExecution) {
+  {
+    const v1::Execution started = StartMosaic();
+    Script script;
+    script.refusing = {"PickPlace_C1", "PickPlace_C1"};  // white: the human's only; the third offer is taken
+    Drive(started, script);
+    const v1::Execution done = Get(started.id());
+    EXPECT_EQ(done.state(), v1::EXECUTION_STATE_SUCCEEDED) << done.failure();
+    EXPECT_EQ(Count(done, v1::EXECUTION_EVENT_KIND_REFUSED), 2);
+    EXPECT_EQ(Task(done, "PickPlace_C1")->worker_id(), "human");
+  }
+  v1::ImportSceneRequest import;
+  import.set_scene_json(ReadDataFile("scenes/mosaic-9.json"));
+  v1::ImportSceneResponse imported;
+  ASSERT_TRUE(scenes_->ImportScene(Context().get(), import, &imported).ok());
   const v1::Execution started = StartMosaic();
   Script script;
-  script.refusing = {"PickPlace_C1"};  // white: the human's only
+  script.refusing = {"PickPlace_C1", "PickPlace_C1", "PickPlace_C1", "PickPlace_C1", "PickPlace_C1"};
   Drive(started, script);
   const v1::Execution done = Get(started.id());
   EXPECT_EQ(done.state(), v1::EXECUTION_STATE_FAILED);
   EXPECT_THAT(done.failure(), HasSubstr("task PickPlace_C1: refused by human"));
-  EXPECT_THAT(done.failure(), HasSubstr("no other worker may do it"));
+  EXPECT_THAT(done.failure(), HasSubstr("no other worker may do it (given back to human 4 times)"));
 }
 
 

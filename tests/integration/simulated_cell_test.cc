@@ -1,0 +1,220 @@
+// The simulated cell over real gRPC: the real server on a loopback port with a real database file, the
+// cell as its robot driver and human (client/cell, the library tandem-cell runs). A whole mosaic-9 run
+// fills every slot with the right colour and its metrics add up; speed-and-separation monitoring slows and
+// holds the robot near the mannequin and never moves it within the protective distance; a refusal and a
+// moved cube are handled end to end; the virtual clock gives the same run for the same seed.
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "client/cell/simulated_cell.h"
+#include "core/common/shipped_data.h"
+#include "tandem/v1/execution.grpc.pb.h"
+#include "tandem/v1/scene.grpc.pb.h"
+#include "tests/integration/server_process.h"
+
+namespace tandem::testing {
+namespace {
+
+using ::testing::HasSubstr;
+
+std::unique_ptr<grpc::ClientContext> Context(double seconds = 60) {
+  auto context = std::make_unique<grpc::ClientContext>();
+  context->set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(int64_t(seconds * 1000)));
+  return context;
+}
+
+int Count(const v1::Execution& execution, v1::ExecutionEventKind kind) {
+  return static_cast<int>(std::count_if(execution.history().begin(), execution.history().end(),
+                                        [&](const v1::ExecutionEvent& e) { return e.kind() == kind; }));
+}
+
+class SimulatedCellTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    server_ = ServerProcess::Start(directory_.path() / "tandem.db", directory_.path() / "server.log");
+    ASSERT_NE(server_, nullptr);
+    executions_ = v1::ExecutionService::NewStub(server_->channel());
+    scenes_ = v1::SceneService::NewStub(server_->channel());
+    auto robot = robot::RobotModel::FromUrdfFile(std::string(TANDEM_DATA_DIR) + "/robot/ur5_track.urdf");
+    ASSERT_TRUE(robot.ok()) << robot.status();
+    robot_ = std::make_unique<robot::RobotModel>(*std::move(robot));
+  }
+
+  // A fresh mosaic-9 scene and a virtual-clock execution of its optimized plan.
+  v1::Execution Start(std::uint64_t seed = 1) {
+    v1::ImportSceneRequest import;
+    import.set_scene_json(ReadDataFile("scenes/mosaic-9.json"));
+    v1::ImportSceneResponse imported;
+    EXPECT_TRUE(scenes_->ImportScene(Context().get(), import, &imported).ok());
+    v1::StartExecutionRequest request;
+    request.mutable_mosaic();
+    request.set_clock(v1::CLOCK_MODE_VIRTUAL);
+    request.set_seed(seed);
+    v1::StartExecutionResponse response;
+    const grpc::Status status = executions_->StartExecution(Context().get(), request, &response);
+    EXPECT_TRUE(status.ok()) << status.error_message();
+    return response.execution();
+  }
+
+  cell::CellReport Run(cell::CellOptions options) {
+    auto report = cell::RunSimulatedCell(server_->channel(), *robot_, options);
+    EXPECT_TRUE(report.ok()) << report.status() << "\n" << server_->Log();
+    return report.ok() ? *report : cell::CellReport{};
+  }
+
+  v1::Scene Scene() {
+    v1::GetSceneRequest request;
+    v1::GetSceneResponse response;
+    EXPECT_TRUE(scenes_->GetScene(Context().get(), request, &response).ok());
+    return response.scene();
+  }
+
+  // Every slot holds exactly one cube, of the colour it requires, and every cube is in one slot at most.
+  void ExpectEverySlotFilledOnceWithTheRightColour() {
+    const v1::Scene scene = Scene();
+    std::map<std::string, int> cubes_in_slot;
+    for (const v1::Object& object : scene.objects()) {
+      if (object.state() != v1::OBJECT_STATE_PLACED) continue;
+      ++cubes_in_slot[object.slot_label()];
+      const auto slot = std::find_if(scene.slots().begin(), scene.slots().end(),
+                                     [&](const v1::Slot& s) { return s.label() == object.slot_label(); });
+      ASSERT_NE(slot, scene.slots().end()) << object.id() << " is placed in unknown slot " << object.slot_label();
+      EXPECT_EQ(object.tags().at("color"), slot->required_tags().at("color")) << object.id() << " in " << slot->label();
+    }
+    for (const v1::Slot& slot : scene.slots()) EXPECT_EQ(cubes_in_slot[slot.label()], 1) << slot.label();
+  }
+
+  TemporaryDirectory directory_;
+  std::unique_ptr<ServerProcess> server_;
+  std::unique_ptr<v1::ExecutionService::Stub> executions_;
+  std::unique_ptr<v1::SceneService::Stub> scenes_;
+  std::unique_ptr<robot::RobotModel> robot_;
+};
+
+TEST_F(SimulatedCellTest, AWholeMosaicRunFillsEverySlotAndItsMetricsAddUp) {
+  cell::CellOptions options;
+  options.execution_id = Start().id();
+  const cell::CellReport report = Run(options);
+  const v1::Execution& execution = report.execution;
+  ASSERT_EQ(execution.state(), v1::EXECUTION_STATE_SUCCEEDED) << execution.failure();
+  ExpectEverySlotFilledOnceWithTheRightColour();
+  for (const v1::TaskProgress& task : execution.tasks()) {
+    EXPECT_EQ(task.status(), v1::TASK_STATUS_DONE) << task.task_id();
+    EXPECT_LE(task.actual_start_s(), task.actual_end_s()) << task.task_id();
+  }
+  // The paper's definitions, from the workers' own times.
+  const v1::ExecutionMetrics& m = execution.metrics();
+  double robot_end = 0, human_end = 0;
+  for (const v1::TaskProgress& task : execution.tasks()) {
+    (task.worker_id() == "robot" ? robot_end : human_end) =
+        std::max(task.worker_id() == "robot" ? robot_end : human_end, task.actual_end_s());
+  }
+  EXPECT_NEAR(m.robot_time_s(), robot_end, 1e-6);
+  EXPECT_NEAR(m.human_time_s(), human_end, 1e-6);
+  EXPECT_NEAR(m.process_time_s(), std::max(robot_end, human_end), 1e-6);
+  EXPECT_NEAR(m.idle_time_percent(), 100.0 * std::abs(robot_end - human_end) / m.process_time_s(), 1e-6);
+  EXPECT_NEAR(m.concurrent_time_percent(),
+              100.0 * (std::min(robot_end, human_end) - m.safety_stop_time_s()) / m.process_time_s(), 1e-6);
+  EXPECT_NEAR(m.safety_stop_time_s(), report.robot_held_s, 1e-6);
+  EXPECT_EQ(m.replans(), Count(execution, v1::EXECUTION_EVENT_KIND_REPLANNED));
+  EXPECT_GT(m.robot_distance_rad(), 0.0);
+  // The monitoring never let the robot move within the protective distance.
+  EXPECT_GT(report.min_distance_moving_m, options.monitor.protective_distance_m);
+  // The human published where it stands, and is back home at the end.
+  const v1::Scene scene = Scene();
+  EXPECT_NEAR(scene.human().pose().position().x(), 0.0, 1e-9);
+}
+
+TEST_F(SimulatedCellTest, MonitoringSlowsAndHoldsTheRobotNearTheHumanAndNeverMovesItTooClose) {
+  cell::CellOptions options;
+  options.execution_id = Start().id();
+  // A wide monitored zone: the shared mosaic is always within it.
+  options.monitor.protective_distance_m = 0.20;
+  options.monitor.slowdown_distance_m = 0.60;
+  const cell::CellReport report = Run(options);
+  ASSERT_EQ(report.execution.state(), v1::EXECUTION_STATE_SUCCEEDED) << report.execution.failure();
+  EXPECT_GT(report.robot_slowed_s, 0.0);
+  EXPECT_GT(report.robot_held_s, 0.0);
+  EXPECT_GT(report.execution.metrics().safety_stop_time_s(), 0.0);
+  EXPECT_GT(report.min_distance_moving_m, 0.20);
+  // The human came closer than that while the robot stood still: the hold is what kept them apart.
+  EXPECT_LT(report.min_distance_m, 0.20);
+  ExpectEverySlotFilledOnceWithTheRightColour();
+}
+
+TEST_F(SimulatedCellTest, ARefusalAndAMovedCubeAreHandledEndToEnd) {
+  const v1::Execution started = Start();
+  // The cube the robot's first action picks, moved away before the gripper closes on it.
+  std::string picked;
+  for (const v1::TaskProgress& task : started.tasks()) {
+    if (task.worker_id() == "robot" && task.status() == v1::TASK_STATUS_DISPATCHED) picked = task.object_id();
+  }
+  ASSERT_FALSE(picked.empty()) << "no robot action dispatched at the start";
+  cell::CellOptions options;
+  options.execution_id = started.id();
+  options.refusal_probability = 0.3;
+  options.seed = 2;
+  options.perturbations.push_back({cell::ScenePerturbation::Kind::kMoveCube, picked, 0.5, {0.6, 0.75, 0.775}});
+  const cell::CellReport report = Run(options);
+  const v1::Execution& execution = report.execution;
+  ASSERT_EQ(execution.state(), v1::EXECUTION_STATE_SUCCEEDED) << execution.failure();
+  ExpectEverySlotFilledOnceWithTheRightColour();
+  EXPECT_EQ(report.grasp_failures, 1);
+  const bool grasp_failed = std::any_of(execution.history().begin(), execution.history().end(), [&](const v1::ExecutionEvent& e) {
+    return e.kind() == v1::EXECUTION_EVENT_KIND_FAILED && e.detail().find(picked) != std::string::npos;
+  });
+  EXPECT_TRUE(grasp_failed) << "no FAILED event names " << picked;
+  EXPECT_GT(report.refusals, 0);
+  int human_refusals = 0;
+  for (const v1::ExecutionEvent& e : execution.history()) {
+    if (e.kind() == v1::EXECUTION_EVENT_KIND_REFUSED && e.worker_id() == "human") ++human_refusals;
+  }
+  EXPECT_EQ(human_refusals, report.refusals);
+  EXPECT_GE(execution.metrics().replans(), report.refusals + 1);
+}
+
+TEST_F(SimulatedCellTest, TheVirtualClockGivesTheSameRunForTheSameSeed) {
+  std::vector<v1::Execution> runs;
+  for (int i = 0; i < 2; ++i) {
+    cell::CellOptions options;
+    options.execution_id = Start(3).id();
+    options.seed = 5;
+    options.human_delta_s = 2.0;
+    runs.push_back(Run(options).execution);
+    ASSERT_EQ(runs.back().state(), v1::EXECUTION_STATE_SUCCEEDED) << runs.back().failure();
+  }
+  ASSERT_EQ(runs[0].tasks_size(), runs[1].tasks_size());
+  for (int i = 0; i < runs[0].tasks_size(); ++i) {
+    const v1::TaskProgress& a = runs[0].tasks(i);
+    const v1::TaskProgress& b = runs[1].tasks(i);
+    EXPECT_EQ(a.worker_id(), b.worker_id()) << a.task_id();
+    EXPECT_EQ(a.object_id(), b.object_id()) << a.task_id();
+    EXPECT_DOUBLE_EQ(a.actual_start_s(), b.actual_start_s()) << a.task_id();
+    EXPECT_DOUBLE_EQ(a.actual_end_s(), b.actual_end_s()) << a.task_id();
+  }
+  EXPECT_DOUBLE_EQ(runs[0].metrics().process_time_s(), runs[1].metrics().process_time_s());
+  EXPECT_DOUBLE_EQ(runs[0].metrics().robot_distance_rad(), runs[1].metrics().robot_distance_rad());
+}
+
+TEST_F(SimulatedCellTest, BadOptionsAndAWrongClockAreRefusedNamingWhy) {
+  cell::CellOptions options;
+  options.execution_id = Start().id();
+  options.monitor.slowdown_distance_m = 0.01;
+  auto bad = cell::RunSimulatedCell(server_->channel(), *robot_, options);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_THAT(std::string(bad.status().message()), HasSubstr("slowdown_distance_m: 0.01"));
+  options.monitor = {};
+  options.real_time = true;
+  auto wrong_clock = cell::RunSimulatedCell(server_->channel(), *robot_, options);
+  ASSERT_FALSE(wrong_clock.ok());
+  EXPECT_EQ(wrong_clock.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(std::string(wrong_clock.status().message()), HasSubstr("CLOCK_MODE_VIRTUAL"));
+}
+
+}  // namespace
+}  // namespace tandem::testing
