@@ -8,7 +8,9 @@ cd "$(dirname "$0")/.."
 name="${1:-}"
 quick=0
 [ "${2:-}" = "--quick" ] && quick=1
-available=$(sed -n 's/^add_executable(\([a-z_]*\)_bench .*/\1/p' bench/CMakeLists.txt | tr '\n' ' ')
+# The simulated cell's experiments (bench/cell_experiments.py) and the NAME_bench targets.
+cell_experiments="tamp robustness online_vs_precomputed"
+available="$cell_experiments $(sed -n 's/^add_executable(\([a-z_]*\)_bench .*/\1/p' bench/CMakeLists.txt | tr '\n' ' ')"
 if [ -z "$name" ] || ! grep -qw "$name" <<<"$available"; then
   echo "usage: bench/run.sh NAME [--quick]; NAME one of: $available" >&2
   exit 2
@@ -16,6 +18,14 @@ fi
 
 scripts/setup --no-build
 [ -f build/build.ninja ] || cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo
+mkdir -p bench/results
+if grep -qw "$name" <<<"$cell_experiments"; then
+  cmake --build build --target tandem-server tandem tandem-cell
+  /usr/bin/python3 bench/cell_experiments.py "$name" --out "bench/results/$name.json" --markdown "bench/results/$name.md" \
+    $( ((quick)) && echo --quick)
+  cat "bench/results/$name.md"
+  exit 0
+fi
 cmake --build build --target "${name}_bench"
 
 mkdir -p bench/results

@@ -5,6 +5,7 @@
 
 #include <google/protobuf/util/json_util.h>
 
+#include <fstream>
 #include <iostream>
 #include <sstream>
 
@@ -16,6 +17,7 @@
 #include "client/table.h"
 #include "core/common/shipped_data.h"
 #include "tandem/v1/execution.grpc.pb.h"
+#include "tandem/v1/planner.grpc.pb.h"
 
 namespace {
 
@@ -28,6 +30,7 @@ struct StartOptions {
   std::string action_strategy = "multi-goal";
   std::uint64_t seed = 1;
   bool durations_from_history = false;
+  std::string model_file;  // a ProcessModel (JSON) to plan and execute instead of the stored mosaic
 };
 
 // "ID@T" -> (ID, T); "ID@T:x,y,z" also sets the position.
@@ -86,7 +89,30 @@ int StartMosaicExecution(const tandem::client::GlobalOptions& global, const Star
     return kExitUsage;
   }
   v1::StartExecutionRequest request;
-  request.mutable_mosaic()->set_durations_from_history(start.durations_from_history);
+  if (start.model_file.empty()) {
+    request.mutable_mosaic()->set_durations_from_history(start.durations_from_history);
+  } else {
+    // The given model: planned here (PlanProcess), then executed with its plan.
+    std::ifstream file(start.model_file);
+    std::stringstream content;
+    content << file.rdbuf();
+    if (!file) {
+      std::cerr << "tandem-cell: cannot read --model " << start.model_file << "\n";
+      return tandem::client::kExitInputError;
+    }
+    v1::PlanProcessRequest plan_request;
+    plan_request.set_model_json(content.str());
+    plan_request.set_strategy(process->second);
+    plan_request.set_seed(start.seed);
+    v1::PlanProcessResponse planned;
+    tandem::client::GlobalOptions call = global;
+    call.timeout_s = std::max(global.timeout_s, 60.0);
+    const grpc::Status status = v1::PlannerService::NewStub(tandem::client::Channel(global))
+                                    ->PlanProcess(tandem::client::CallContext(call).get(), plan_request, &planned);
+    if (!status.ok()) return tandem::client::ReportFailure("plan process", status, global);
+    *request.mutable_model() = planned.model();
+    *request.mutable_plan() = planned.plan();
+  }
   request.set_process_strategy(process->second);
   request.set_action_strategy(action->second);
   request.set_clock(real_time ? v1::CLOCK_MODE_REAL : v1::CLOCK_MODE_VIRTUAL);
@@ -119,6 +145,7 @@ int main(int argc, char** argv) {
   app.add_option("--action-strategy", start.action_strategy, "action strategy of a started execution")->capture_default_str();
   app.add_option("--seed", cell.seed, "seed of the cell (human durations, refusals) and of a started execution's planners")
       ->capture_default_str();
+  app.add_option("--model", start.model_file, "plan and execute this process model (JSON) instead of the stored mosaic");
   app.add_flag("--durations-from-history", start.durations_from_history,
                "plan a started execution with the task durations earlier executions measured");
   app.add_flag("--real-time", cell.real_time, "run on the real clock (default: the execution's virtual clock)");

@@ -323,8 +323,12 @@ absl::Status Cell::TakeHumanTask(const v1::ConnectWorkerResponse& dispatch) {
     }
   }
   delta = options_.human_delta_s.value_or(delta);
-  const double duration = std::max(kShortestHumanTask_s,
-                                   std::uniform_real_distribution<double>(nominal - delta, nominal + delta)(random_));
+  const double lowest = std::max(kShortestHumanTask_s, nominal - delta), longest = std::max(lowest, nominal + delta);
+  // On whole steps, so the task ends when drawn (a step later would be past a bound drawn at its edge).
+  const double step = options_.step_s;
+  double duration = std::round(std::uniform_real_distribution<double>(lowest, longest)(random_) / step) * step;
+  if (duration > longest) duration -= step;
+  if (duration < lowest) duration += step;
   double delay = 0.0;
   for (const LateStart& late : options_.late_starts) {
     if (late.task_id == dispatch.task_id() && delayed_.insert(late.task_id).second) delay = late.delay_s;

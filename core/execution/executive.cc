@@ -83,7 +83,11 @@ absl::StatusOr<std::unique_ptr<Executive>> Executive::Start(model::ProcessModel 
 }
 
 absl::Status Executive::Adopt(const model::ProcessModel& planned_model, model::ProcessPlan plan, double origin_s) {
-  auto network = process::BuildPlanNetwork(planned_model, plan);
+  // A FIXED_DURATION plan is held to what it planned (nominal durations, no flexibility): every deviation
+  // is a contingency, as the baseline prescribes.
+  process::PlanNetworkOptions view;
+  view.fixed_durations = options_.replanning.strategy == process::ProcessStrategy::kFixedDuration;
+  auto network = process::BuildPlanNetwork(planned_model, plan, view);
   if (!network.ok()) return absl::FailedPreconditionError(StrCat("plan: ", network.status().message()));
   // Only a plan whose promises a dispatcher can keep is dispatched.
   if (auto status = temporal::CheckDynamicControllability(network->network); !status.ok()) {

@@ -43,10 +43,13 @@ model::ProcessModel CellModel() {
   return m;
 }
 
-model::ProcessPlan PlanOf(const model::ProcessModel& m) {
+model::ProcessPlan PlanOf(const model::ProcessModel& m,
+                          process::ProcessStrategy strategy = process::ProcessStrategy::kOptimized) {
   timeline::Termination termination;
   termination.max_nodes = 20000;
-  auto result = process::PlanProcess(m, {}, termination);
+  process::ProcessPlanningOptions options;
+  options.strategy = strategy;
+  auto result = process::PlanProcess(m, options, termination);
   EXPECT_TRUE(result.ok()) << result.status();
   return result->plan;
 }
@@ -94,7 +97,7 @@ ExecutionRun Execute(const model::ProcessModel& m, ScriptedWorkers workers, Scri
     done_by[p.task_id] = p.worker_id;
     return p.object_id;
   };
-  auto executive = Executive::Start(m, PlanOf(m), clock, planner, options);
+  auto executive = Executive::Start(m, PlanOf(m, options.replanning.strategy), clock, planner, options);
   EXPECT_TRUE(executive.ok()) << executive.status();
   std::multimap<double, WorkerEvent> pending;  // worker reports by time
   for (int step = 0; step < 10000 && (*executive)->state() == ExecutionState::kRunning; ++step) {
@@ -158,6 +161,29 @@ TEST(Executive, DurationsInsideTheirBoundsAreAbsorbedWithoutReplanning) {
     EXPECT_EQ(run.metrics.replans, 0);
     EXPECT_EQ(Count(run, ExecutionEventKind::kOverrun), 0);
   }
+}
+
+TEST(Executive, AFixedDurationPlanIsHeldToItsNominalDurationsAndReplansAtEveryDeviation) {
+  const model::ProcessModel m = CellModel();
+  ExecutiveOptions options;
+  options.replanning.strategy = process::ProcessStrategy::kFixedDuration;
+  // As planned: nothing to replan.
+  ScriptedActionPlanner planner;
+  const ExecutionRun nominal = Execute(m, {}, planner, options);
+  ASSERT_EQ(nominal.state, ExecutionState::kSucceeded) << nominal.failure;
+  EXPECT_EQ(nominal.metrics.replans, 0);
+  // Every task 10 % past its nominal duration, well inside the model's bounds: the flexible plan absorbs it,
+  // the fixed one does not.
+  ScriptedWorkers late;
+  late.duration = [](const model::TaskDuration& d, const std::string&) { return std::min(d.max_s(), 1.1 * d.nominal_s); };
+  const ExecutionRun fixed = Execute(m, late, planner, options);
+  ASSERT_EQ(fixed.state, ExecutionState::kSucceeded) << fixed.failure;
+  ExpectEveryTaskDoneOnceByAnAllowedWorker(m, fixed);
+  EXPECT_GT(fixed.metrics.replans, 0);
+  EXPECT_GT(Count(fixed, ExecutionEventKind::kOverrun), 0);
+  const ExecutionRun flexible = Execute(m, late, planner);
+  ASSERT_EQ(flexible.state, ExecutionState::kSucceeded) << flexible.failure;
+  EXPECT_EQ(flexible.metrics.replans, 0);
 }
 
 TEST(Executive, MetricsAddUp) {

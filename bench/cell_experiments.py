@@ -1,0 +1,293 @@
+#!/usr/bin/env python3
+"""The paper's execution experiments, run in the simulated cell (tandem-cell) against a real tandem-server.
+
+  tamp                   Experiment 3: optimized vs feasible plans on mosaic-50 (ET_P, IT, CT, ST, replans).
+  robustness             Experiment 1.2: flexible vs FIXED_DURATION plans, human durations +-5 s, mosaic-4/9/16.
+  online_vs_precomputed  Experiment 1.1: PRECOMPUTED vs MULTI_GOAL actions, needed cubes and all 50 in supply.
+
+Every run gets a fresh server on a copy of one database and a fresh import of its scene, so both sides of a
+comparison see the same model; both sides use the same seeds. tamp and robustness plan with durations
+calibrated by one execution run first (durations_from_history): the geometric robot estimate is short of
+the planned trajectories, and both sides are to be judged on a model that fits the cell. Standard library
+only. Writes JSON (means and standard deviations per side) and a markdown table beside the paper's figures.
+"""
+import argparse
+import json
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SERVER = os.path.join(ROOT, "build/server/tandem-server")
+CLI = os.path.join(ROOT, "build/client/tandem")
+CELL = os.path.join(ROOT, "build/client/tandem-cell")
+
+PAPER = {
+    "tamp": {"optimized": {"etp_s": 467, "it_pct": 2.36, "ct_pct": 79.6},
+             "feasible": {"etp_s": 557, "it_pct": 44.2, "ct_pct": 45.8}},
+    "robustness": {"mosaic-4": (43, 65), "mosaic-9": (85, 180), "mosaic-16": (166, 197)},
+    "online_vs_precomputed": {"mosaic-4": (-14, -44), "mosaic-9": (-12, -22), "mosaic-16": (-20, -34)},
+}
+
+
+class Server:
+    """tandem-server on a free loopback port with the database file `db`."""
+
+    def __init__(self, db, work):
+        self.port_file = os.path.join(work, "port")
+        if os.path.exists(self.port_file):
+            os.remove(self.port_file)
+        self.log = open(os.path.join(work, "server.log"), "ab")
+        self.process = subprocess.Popen([SERVER, "--listen", "127.0.0.1:0", "--port-file", self.port_file, "--db", db],
+                                        stdout=self.log, stderr=subprocess.STDOUT)
+        for _ in range(300):
+            if os.path.exists(self.port_file) and open(self.port_file).read().strip():
+                break
+            if self.process.poll() is not None:
+                raise RuntimeError("tandem-server did not start; see " + self.log.name)
+            time.sleep(0.05)
+        self.address = "127.0.0.1:" + open(self.port_file).read().strip()
+
+    def stop(self):
+        self.process.terminate()
+        self.process.wait(timeout=30)
+        self.log.close()
+
+
+def run(command, **kwargs):
+    result = subprocess.run(command, capture_output=True, text=True, **kwargs)
+    return result
+
+
+def cell_run(server, scene, seed, strategy="optimized", action="multi-goal", history=False, human_delta=None,
+             model=None):
+    imported = run([CLI, "--server", server.address, "scene", "import", os.path.join(ROOT, "data/scenes", scene + ".json")])
+    if imported.returncode != 0:
+        raise RuntimeError(imported.stderr)
+    command = [CELL, "--server", server.address, "--seed", str(seed), "--strategy", strategy, "--action-strategy", action,
+               "--json"]
+    if model:
+        command += ["--model", model]
+    elif history:
+        command.append("--durations-from-history")
+    if human_delta is not None:
+        command += ["--human-delta", str(human_delta)]
+    result = run(command, timeout=900)
+    if not result.stdout.strip():
+        raise RuntimeError("tandem-cell: " + result.stderr)
+    report = json.loads(result.stdout)
+    execution = report["execution"]
+    metrics = execution.get("metrics", {})
+    tasks = execution.get("tasks", [])
+    return {
+        "succeeded": execution.get("state") == "EXECUTION_STATE_SUCCEEDED",
+        "etp_s": metrics.get("processTimeS", 0.0),
+        "it_pct": metrics.get("idleTimePercent", 0.0),
+        "ct_pct": metrics.get("concurrentTimePercent", 0.0),
+        "st_s": metrics.get("safetyStopTimeS", 0.0),
+        "replans": metrics.get("replans", 0),
+        "distance_rad": metrics.get("robotDistanceRad", 0.0),
+        "robot_tasks": sum(1 for t in tasks if t.get("workerId") == "robot"),
+        "human_tasks": sum(1 for t in tasks if t.get("workerId") == "human"),
+        "wall_s": report["cell"]["wallTimeS"],
+        "overruns_robot": sum(1 for h in execution.get("history", []) if h.get("kind") == "EXECUTION_EVENT_KIND_OVERRUN"
+                              and h.get("workerId") == "robot"),
+        "overruns_human": sum(1 for h in execution.get("history", []) if h.get("kind") == "EXECUTION_EVENT_KIND_OVERRUN"
+                              and h.get("workerId") == "human"),
+        "failure": execution.get("failure", ""),
+    }
+
+
+def summary(values):
+    return {"mean": statistics.fmean(values), "std": statistics.pstdev(values) if len(values) > 1 else 0.0,
+            "median": statistics.median(values)}
+
+
+def side(runs, keys):
+    ok = [r for r in runs if r["succeeded"]]
+    out = {"runs": len(runs), "succeeded": len(ok)}
+    for key in keys:
+        out[key] = summary([r[key] for r in ok]) if ok else None
+    out["failures"] = sorted({r["failure"] for r in runs if not r["succeeded"]})
+    return out
+
+
+class Cell:
+    """One working directory; a calibrated database copied for every run."""
+
+    def __init__(self, work):
+        self.work = work
+        self.base_db = os.path.join(work, "base.db")
+
+    def calibrate(self, scene, runs=3):
+        """Executions whose measured durations (mean and spread per task) the measured runs plan with."""
+        server = Server(self.base_db, self.work)
+        try:
+            for seed in range(1000, 1000 + runs):
+                cell_run(server, scene, seed, history=seed > 1000)
+        finally:
+            server.stop()
+
+    def model(self, scene, human_delta_s):
+        """The scene's mosaic model with the calibrated durations, every human bound set to +-human_delta_s."""
+        db = os.path.join(self.work, "model.db")
+        shutil.copy(self.base_db, db)
+        server = Server(db, self.work)
+        try:
+            run([CLI, "--server", server.address, "scene", "import", os.path.join(ROOT, "data/scenes", scene + ".json")])
+            planned = run([CLI, "--server", server.address, "--json", "plan", "process", "--stored-mosaic",
+                           "--durations-from-history", "--budget", "1s"])
+            if planned.returncode != 0:
+                raise RuntimeError(planned.stderr)
+            model = json.loads(planned.stdout)["model"]
+        finally:
+            server.stop()
+            os.remove(db)
+        workers = {w["id"]: w.get("kind") for w in model["workers"]}
+        for task in model["tasks"]:
+            for duration in task["durations"]:
+                if workers[duration["workerId"]] == "WORKER_KIND_HUMAN":
+                    duration["deltaS"] = min(human_delta_s, duration["nominalS"])
+        path = os.path.join(self.work, scene + "-model.json")
+        with open(path, "w") as out:
+            json.dump(model, out)
+        return path
+
+    def measure(self, scene, seed, calibrated=True, **kwargs):
+        db = os.path.join(self.work, "run.db")
+        for suffix in ("", "-wal", "-shm"):
+            if os.path.exists(db + suffix):
+                os.remove(db + suffix)
+        if calibrated and os.path.exists(self.base_db):
+            shutil.copy(self.base_db, db)
+        server = Server(db, self.work)
+        try:
+            return cell_run(server, scene, seed, history=calibrated, **kwargs)
+        finally:
+            server.stop()
+
+
+def tamp(cell, runs):
+    cell.calibrate("mosaic-50")
+    keys = ["etp_s", "it_pct", "ct_pct", "st_s", "replans", "robot_tasks", "human_tasks", "wall_s"]
+    sides = {"optimized": [], "feasible": []}
+    for seed in range(1, runs + 1):
+        for strategy in sides:
+            sides[strategy].append(cell.measure("mosaic-50", seed, strategy=strategy))
+            print(f"tamp seed {seed} {strategy}: {sides[strategy][-1]['etp_s']:.1f} s", file=sys.stderr)
+    result = {name: side(r, keys) for name, r in sides.items()}
+    o, f = result["optimized"], result["feasible"]
+    result["etp_ratio"] = o["etp_s"]["mean"] / f["etp_s"]["mean"] if o["etp_s"] and f["etp_s"] else None
+    rows = ["| plan | ET_P s (paper) | IT % (paper) | CT % (paper) | ST s | replans | robot / human tasks | wall s |",
+            "|---|---|---|---|---|---|---|---|"]
+    for name in ("optimized", "feasible"):
+        s, p = result[name], PAPER["tamp"][name]
+        if not s["etp_s"]:
+            rows.append(f"| {name} | no run succeeded: {s['failures']} |||||||")
+            continue
+        rows.append(f"| {name} ({s['succeeded']}/{s['runs']}) | {s['etp_s']['mean']:.1f} ± {s['etp_s']['std']:.1f} ({p['etp_s']}) "
+                    f"| {s['it_pct']['mean']:.2f} ± {s['it_pct']['std']:.2f} ({p['it_pct']}) "
+                    f"| {s['ct_pct']['mean']:.1f} ± {s['ct_pct']['std']:.1f} ({p['ct_pct']}) | {s['st_s']['mean']:.1f} "
+                    f"| {s['replans']['mean']:.1f} | {s['robot_tasks']['mean']:.1f} / {s['human_tasks']['mean']:.1f} "
+                    f"| {s['wall_s']['median']:.1f} |")
+    if result["etp_ratio"]:
+        rows.append(f"\nOptimized ET_P / feasible ET_P = {result['etp_ratio']:.3f} (paper 467/557 = 0.838; target <= 0.84).")
+    return result, rows
+
+
+def robustness(cell, runs, scenes=("mosaic-4", "mosaic-9", "mosaic-16")):
+    result, rows = {}, ["| mosaic | flexible exec s (paper) | flexible replans (robot / human overruns) "
+                        "| fixed-duration exec s (paper) | fixed replans (robot / human overruns) |", "|---|---|---|---|---|"]
+    for scene in scenes:
+        if os.path.exists(cell.base_db):
+            os.remove(cell.base_db)
+        cell.calibrate(scene)
+        # Both plans are made for the noise the human brings: its bounds are +-5 s (the flexible plan keeps
+        # them, the fixed-duration one plans the nominal durations only).
+        model = cell.model(scene, 5.0)
+        sides = {"flexible": [], "fixed_duration": []}
+        for seed in range(1, runs + 1):
+            for name, strategy in (("flexible", "optimized"), ("fixed_duration", "fixed-duration")):
+                sides[name].append(cell.measure(scene, seed, strategy=strategy, human_delta=5.0, model=model))
+            print(f"robustness {scene} seed {seed}: {sides['flexible'][-1]['etp_s']:.1f} vs "
+                  f"{sides['fixed_duration'][-1]['etp_s']:.1f} s", file=sys.stderr)
+        entry = {}
+        for name, r in sides.items():
+            s = side(r, ["etp_s", "replans", "overruns_robot", "overruns_human"])
+            entry[name] = {"exec_s": s["etp_s"], "replans": s["replans"], "overruns_robot": s["overruns_robot"],
+                           "overruns_human": s["overruns_human"], "runs": s["runs"], "succeeded": s["succeeded"],
+                           "failures": s["failures"]}
+        result[scene] = entry
+        fl, fx, p = entry["flexible"], entry["fixed_duration"], PAPER["robustness"][scene]
+        fmt = lambda s: f"{s['mean']:.1f} ± {s['std']:.1f}" if s else "n/a"
+        over = lambda e: (f"{e['overruns_robot']['mean']:.1f} / {e['overruns_human']['mean']:.1f}"
+                          if e["overruns_robot"] else "n/a")
+        rows.append(f"| {scene} | {fmt(fl['exec_s'])} ({p[0]}) | {fmt(fl['replans'])} ({over(fl)}) "
+                    f"| {fmt(fx['exec_s'])} ({p[1]}) | {fmt(fx['replans'])} ({over(fx)}) |")
+    return result, rows
+
+
+def online_vs_precomputed(cell, runs, scenes=("mosaic-4", "mosaic-9", "mosaic-16")):
+    result = {}
+    rows = ["| mosaic | supply | precomputed exec s / rad | multi-goal exec s / rad | exec time change (paper) | distance change |",
+            "|---|---|---|---|---|---|"]
+    for scene in scenes:
+        result[scene] = {}
+        for supply, file in (("needed", scene), ("all_cubes", scene + "-all-cubes")):
+            sides = {"precomputed": [], "multi_goal": []}
+            for seed in range(1, runs + 1):
+                for name, action in (("precomputed", "precomputed"), ("multi_goal", "multi-goal")):
+                    sides[name].append(cell.measure(file, seed, calibrated=False, action=action))
+            entry = {}
+            for name, r in sides.items():
+                s = side(r, ["etp_s", "distance_rad"])
+                entry[name] = {"exec_s": s["etp_s"], "distance_rad": s["distance_rad"], "runs": s["runs"],
+                               "succeeded": s["succeeded"], "failures": s["failures"]}
+            pre, mg = entry["precomputed"], entry["multi_goal"]
+            if pre["exec_s"] and mg["exec_s"]:
+                entry["exec_change_pct"] = 100.0 * (mg["exec_s"]["mean"] / pre["exec_s"]["mean"] - 1.0)
+                entry["distance_change_pct"] = 100.0 * (mg["distance_rad"]["mean"] / pre["distance_rad"]["mean"] - 1.0)
+            result[scene][supply] = entry
+            paper = PAPER["online_vs_precomputed"][scene][0 if supply == "needed" else 1]
+            if "exec_change_pct" in entry:
+                rows.append(f"| {scene} | {supply} | {pre['exec_s']['mean']:.1f} / {pre['distance_rad']['mean']:.1f} "
+                            f"| {mg['exec_s']['mean']:.1f} / {mg['distance_rad']['mean']:.1f} "
+                            f"| {entry['exec_change_pct']:+.1f} % ({paper:+d} %) | {entry['distance_change_pct']:+.1f} % |")
+            else:
+                rows.append(f"| {scene} | {supply} | failed: {pre['failures'] + mg['failures']} |||||")
+            print(f"online_vs_precomputed {scene} {supply}: {rows[-1]}", file=sys.stderr)
+    return result, rows
+
+
+def main():
+    parser = argparse.ArgumentParser()
+    parser.add_argument("name", choices=["tamp", "robustness", "online_vs_precomputed"])
+    parser.add_argument("--out", required=True)
+    parser.add_argument("--markdown", required=True)
+    parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--runs", type=int, default=0)
+    args = parser.parse_args()
+    runs = args.runs or (3 if args.quick else {"tamp": 20, "robustness": 20, "online_vs_precomputed": 5}[args.name])
+    work = tempfile.mkdtemp(prefix="tandem-bench-")
+    started = time.time()
+    try:
+        cell = Cell(work)
+        result, rows = {"tamp": tamp, "robustness": robustness, "online_vs_precomputed": online_vs_precomputed}[args.name](cell, runs)
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    result["runs_per_side"] = runs
+    result["bench_wall_s"] = time.time() - started
+    with open(args.out, "w") as out:
+        json.dump(result, out, indent=2)
+        out.write("\n")
+    header = [f"# {args.name}: simulated cell, {runs} seeded runs per side (means ± std over succeeded runs)", ""]
+    with open(args.markdown, "w") as out:
+        out.write("\n".join(header + rows) + "\n")
+
+
+if __name__ == "__main__":
+    main()
