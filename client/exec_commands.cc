@@ -2,13 +2,9 @@
 
 #include <chrono>
 #include <cmath>
-#include <condition_variable>
-#include <deque>
 #include <iostream>
 #include <map>
-#include <mutex>
 #include <optional>
-#include <thread>
 
 #include <unistd.h>
 
@@ -19,8 +15,6 @@
 
 namespace tandem::client {
 namespace {
-
-using WorkerStream = grpc::ClientReaderWriter<v1::ConnectWorkerRequest, v1::ConnectWorkerResponse>;
 
 struct StartArguments {
   std::string strategy = "optimized";
@@ -151,154 +145,6 @@ int Watch(const GlobalOptions& options, const ShowArguments& arguments) {
 // Scripted workers on one execution with a virtual clock: every worker of the plan starts what it is sent
 // at once and finishes it after its expected duration; time jumps to the next end. The executive's own
 // feedback loop, without a simulated body (tandem-cell is that).
-class ScriptedWorkers {
- public:
-  ScriptedWorkers(const GlobalOptions& options, const v1::Execution& execution)
-      : options_(options), id_(execution.id()), stub_(v1::ExecutionService::NewStub(Channel(options))) {
-    for (const auto& timeline : execution.plan().timelines()) {
-      if (!timeline.worker_id().empty()) Connect(timeline.worker_id());
-    }
-  }
-  ~ScriptedWorkers() {
-    for (auto& [id, worker] : workers_) {
-      worker->stream->WritesDone();
-      if (worker->reader.joinable()) worker->reader.join();
-      worker->stream->Finish();
-    }
-  }
-
-  // Runs to the end of the execution; false if it stalled.
-  bool Run() {
-    std::multimap<double, std::pair<std::string, std::string>> ends;  // time -> (worker, task)
-    for (int step = 0; step < 100000; ++step) {
-      int exit_code = kExitOk;
-      auto execution = Get(options_, id_, &exit_code);
-      if (!execution) return false;
-      if (execution->state() != v1::EXECUTION_STATE_RUNNING) return true;
-      for (const auto& task : execution->tasks()) {
-        if (task.status() != v1::TASK_STATUS_DISPATCHED) continue;
-        if (!Take(task.worker_id(), task.task_id())) return false;
-        Send(task.worker_id(), v1::TASK_EVENT_KIND_STARTED, task.task_id());
-        if (!WaitFor(task.task_id(), v1::TASK_STATUS_RUNNING)) return false;
-        ends.insert({now_ + ExpectedDuration(*execution, task.worker_id(), task.task_id()), {task.worker_id(), task.task_id()}});
-      }
-      if (ends.empty()) {
-        now_ += 0.5;  // nothing under way: let a window open
-        Send(workers_.begin()->first, v1::TASK_EVENT_KIND_UNSPECIFIED, "");
-        continue;
-      }
-      const auto next = ends.begin();
-      now_ = next->first;
-      const auto [worker, task] = next->second;
-      ends.erase(next);
-      Send(worker, v1::TASK_EVENT_KIND_FINISHED, task);
-      if (!WaitFor(task, v1::TASK_STATUS_DONE)) return false;
-    }
-    return false;
-  }
-
- private:
-  struct Worker {
-    grpc::ClientContext context;
-    std::unique_ptr<WorkerStream> stream;
-    std::thread reader;
-    std::mutex mutex;
-    std::condition_variable ready;
-    std::deque<v1::ConnectWorkerResponse> received;
-  };
-
-  void Connect(const std::string& id) {
-    auto worker = std::make_unique<Worker>();
-    worker->stream = stub_->ConnectWorker(&worker->context);
-    Worker* w = worker.get();
-    workers_[id] = std::move(worker);
-    Send(id, v1::TASK_EVENT_KIND_UNSPECIFIED, "");
-    w->reader = std::thread([w] {
-      v1::ConnectWorkerResponse response;
-      while (w->stream->Read(&response)) {
-        std::lock_guard lock(w->mutex);
-        w->received.push_back(response);
-        w->ready.notify_all();
-      }
-    });
-  }
-
-  void Send(const std::string& worker, v1::TaskEventKind event, const std::string& task) {
-    v1::ConnectWorkerRequest request;
-    request.set_execution_id(id_);
-    request.set_worker_id(worker);
-    request.set_task_id(task);
-    request.set_event(event);
-    request.set_time_s(now_);
-    workers_.at(worker)->stream->Write(request);
-  }
-
-  // Takes the dispatch of `task` off the worker's stream.
-  bool Take(const std::string& worker_id, const std::string& task) {
-    Worker& worker = *workers_.at(worker_id);
-    std::unique_lock lock(worker.mutex);
-    while (true) {
-      if (!worker.ready.wait_for(lock, std::chrono::seconds(30), [&] { return !worker.received.empty(); })) return false;
-      const v1::ConnectWorkerResponse message = worker.received.front();
-      worker.received.pop_front();
-      if (message.task_id() == task) return true;
-    }
-  }
-
-  // Polls until the server has taken the report about `task` (reports are handled asynchronously).
-  bool WaitFor(const std::string& task, v1::TaskStatus status) {
-    for (int i = 0; i < 6000; ++i) {
-      int exit_code = kExitOk;
-      auto execution = Get(options_, id_, &exit_code);
-      if (!execution) return false;
-      if (execution->state() != v1::EXECUTION_STATE_RUNNING) return true;
-      for (const auto& t : execution->tasks()) {
-        if (t.task_id() == task && t.status() == status) return true;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    }
-    return false;
-  }
-
-  static double ExpectedDuration(const v1::Execution& execution, const std::string& worker, const std::string& task) {
-    for (const auto& timeline : execution.plan().timelines()) {
-      if (timeline.worker_id() != worker) continue;
-      for (const auto& token : timeline.tokens()) {
-        if (token.value() == task) return token.expected_end_s() - token.expected_start_s();
-      }
-    }
-    return 1.0;
-  }
-
-  const GlobalOptions& options_;
-  std::string id_;
-  std::unique_ptr<v1::ExecutionService::Stub> stub_;
-  std::map<std::string, std::unique_ptr<Worker>> workers_;
-  double now_ = 0.0;
-};
-
-int RunScripted(const GlobalOptions& options, const ShowArguments& arguments) {
-  int exit_code = kExitOk;
-  auto execution = Get(options, arguments.id, &exit_code);
-  if (!execution) return exit_code;
-  if (execution->clock() != v1::CLOCK_MODE_VIRTUAL) {
-    std::cerr << "tandem: execution " << arguments.id << " runs on the real clock; scripted workers need a virtual one"
-              << " (exec start --virtual)\n";
-    return kExitUsage;
-  }
-  bool finished = false;
-  {
-    ScriptedWorkers workers(options, *execution);
-    finished = workers.Run();
-  }
-  execution = Get(options, arguments.id, &exit_code);
-  if (!execution) return exit_code;
-  if (options.json) PrintJson(*execution);
-  else PrintExecution(*execution, arguments.svg_file);
-  if (!finished) std::cerr << "tandem: the scripted workers stalled\n";
-  return finished && execution->state() == v1::EXECUTION_STATE_SUCCEEDED ? kExitOk : kExitCallFailed;
-}
-
 }  // namespace
 
 void AddExecCommands(CLI::App& app, const GlobalOptions& options, int& exit_code) {
@@ -316,16 +162,15 @@ void AddExecCommands(CLI::App& app, const GlobalOptions& options, int& exit_code
   start_command->callback([&] { exit_code = Start(options, start); });
 
   static ShowArguments show;
-  for (const char* name : {"get", "watch", "run-scripted"}) {
+  for (const char* name : {"get", "watch"}) {
     CLI::App* command = exec->add_subcommand(
-        name, std::string(name) == "get"     ? "show an execution: tasks, planned windows vs actual, metrics, Gantt"
-              : std::string(name) == "watch" ? "follow an execution's every change until it ends"
-                                             : "do every task of a virtual-clock execution with scripted workers");
+        name, std::string(name) == "get" ? "show an execution: tasks, planned windows vs actual, metrics, Gantt"
+                                         : "follow an execution's every change until it ends");
     command->add_option("id", show.id, "execution id")->required();
     command->add_option("--svg", show.svg_file, "also write the Gantt chart of what happened as SVG");
     const std::string which = name;
     command->callback([&, which] {
-      exit_code = which == "get" ? Show(options, show) : which == "watch" ? Watch(options, show) : RunScripted(options, show);
+      exit_code = which == "get" ? Show(options, show) : Watch(options, show);
     });
   }
   exec->add_subcommand("list", "executions, newest first")->callback([&] { exit_code = List(options); });

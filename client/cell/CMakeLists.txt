@@ -1,9 +1,11 @@
 # tandem-cell: the simulated cell (robot driver + human) as a gRPC caller of the service. It uses core for
 # the mannequin and collision distance, never server/ or db/.
 add_library(tandem_cell_lib
+  action_playback.cc
   human_motion.cc
   separation_monitor.cc
   simulated_cell.cc
+  synergy_estimate.cc
   trajectory_playback.cc
   worker_link.cc)
 target_include_directories(tandem_cell_lib PUBLIC ${PROJECT_SOURCE_DIR})

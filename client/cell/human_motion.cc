@@ -40,8 +40,9 @@ HumanTaskMotion::HumanTaskMotion(const model::HumanState& home, const Eigen::Vec
 model::HumanState HumanTaskMotion::StandingBefore(const Eigen::Vector3d& point) const {
   const Eigen::Isometry3d pose = model::ToIsometry(home_.pose);
   const Eigen::Vector3d left = pose.linear() * Eigen::Vector3d::UnitY();
+  const Eigen::Vector3d forward = pose.linear() * Eigen::Vector3d::UnitX();
   const double step = std::clamp(left.dot(point - pose.translation()), -options_.max_step_m, options_.max_step_m);
-  return Translated(home_, pose.translation() + step * left);
+  return Translated(home_, pose.translation() + step * left + options_.forward_step_m * forward);
 }
 
 Eigen::Vector3d HumanTaskMotion::RestingHand(const model::HumanState& base, action::Arm arm) const {

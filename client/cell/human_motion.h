@@ -28,6 +28,9 @@ struct HumanMotionOptions {
   HumanTaskPhases phases;
   // How far the human steps sideways from where it stands, at most, metres.
   double max_step_m = 0.35;
+  // How far it steps forward (towards the table) to reach, metres: to the table's edge from where the
+  // cell's human stands.
+  double forward_step_m = 0.15;
 };
 
 // Where the human is at one instant: its base (what SetHumanState publishes) and its capsules.
@@ -50,7 +53,8 @@ class HumanTaskMotion {
   double duration_s() const { return duration_s_; }
 
  private:
-  // The base stepped sideways (along the human's left axis) towards `point`, as far as max_step_m.
+  // The base stepped sideways (along the human's left axis) towards `point`, as far as max_step_m, and
+  // forward_step_m forward.
   model::HumanState StandingBefore(const Eigen::Vector3d& point) const;
   // The hand's resting point (arm hanging) of the arm that reaches for `point`, from `base`.
   Eigen::Vector3d RestingHand(const model::HumanState& base, action::Arm arm) const;

@@ -9,11 +9,9 @@
 #include <set>
 #include <thread>
 
+#include "client/cell/action_playback.h"
 #include "client/cell/trajectory_playback.h"
 #include "client/cell/worker_link.h"
-#include "core/collision/allowed_collision_sampling.h"
-#include "core/collision/collision_checker.h"
-#include "core/collision/collision_world.h"
 #include "core/common/str_cat.h"
 #include "core/process/mosaic_model.h"
 #include "proto/convert/scene_convert.h"
@@ -23,8 +21,6 @@
 namespace tandem::cell {
 namespace {
 
-// ACM samples for the cell's monitoring world, as the server takes them.
-constexpr int kAcmSamples = 2000;
 // A cube this far from where its action was planned is not where the gripper closes.
 constexpr double kGraspTolerance_m = 0.01;
 constexpr double kShortestHumanTask_s = 1.0;
@@ -43,43 +39,6 @@ v1::ConnectWorkerRequest Report(v1::TaskEventKind kind, const std::string& task_
   request.set_task_id(task_id);
   request.set_message(message);
   return request;
-}
-
-// A dispatched action's movements in the robot model's joint order, from the robot at `start`. A movement
-// without a trajectory (a gripper command) keeps the robot where it is for its duration.
-absl::StatusOr<TrajectoryPlayback> PlaybackOf(const v1::ConnectWorkerResponse& dispatch, const robot::RobotModel& robot,
-                                              const std::vector<double>& start) {
-  std::vector<TimedMovement> movements;
-  for (const v1::Movement& movement : dispatch.movements()) {
-    if (movement.trajectory().points().empty()) {
-      const std::vector<double>& at = movements.empty() ? start : movements.back().positions.back();
-      movements.push_back({movement.name(), {0.0, std::max(0.0, movement.duration_s())}, {at, at}});
-      continue;
-    }
-    const v1::JointTrajectory& trajectory = movement.trajectory();
-    std::vector<int> index;  // model joint -> trajectory column
-    for (const robot::Joint& joint : robot.joints()) {
-      const auto found = std::find(trajectory.joint_names().begin(), trajectory.joint_names().end(), joint.name);
-      if (found == trajectory.joint_names().end()) {
-        return absl::InvalidArgumentError(StrCat("movement ", movement.name(), ": no joint ", joint.name));
-      }
-      index.push_back(static_cast<int>(found - trajectory.joint_names().begin()));
-    }
-    TimedMovement timed{movement.name(), {}, {}};
-    for (const v1::TrajectoryPoint& point : trajectory.points()) {
-      std::vector<double> q;
-      for (int column : index) {
-        if (column >= point.positions_size()) {
-          return absl::InvalidArgumentError(StrCat("movement ", movement.name(), ": a point has ", point.positions_size(), " positions"));
-        }
-        q.push_back(point.positions(column));
-      }
-      timed.times_s.push_back(point.time_from_start_s());
-      timed.positions.push_back(std::move(q));
-    }
-    movements.push_back(std::move(timed));
-  }
-  return TrajectoryPlayback::Create(std::move(movements));
 }
 
 class Cell {
@@ -127,7 +86,6 @@ class Cell {
   // action is planned for the cube in its hand.
   absl::Status StartHumanTask();
   absl::Status PublishHuman();
-  double HumanDistance(std::span<const double> q);
   bool Stopped() const { return robot_link_->stopped() && human_link_->stopped(); }
 
   const robot::RobotModel& robot_;
@@ -138,7 +96,7 @@ class Cell {
   std::unique_ptr<WorkerLink> robot_link_;
   std::unique_ptr<WorkerLink> human_link_;
   std::map<std::string, std::deque<v1::ConnectWorkerRequest>> reports_;  // per worker, to send
-  std::optional<collision::CollisionChecker> checker_;
+  std::optional<SeparationMonitor> monitor_;
   model::HumanState home_;
   std::vector<double> q_;
   std::optional<RobotTask> robot_task_;
@@ -199,22 +157,12 @@ absl::Status Cell::Load() {
     if (found == names.end()) return absl::FailedPreconditionError(StrCat("the scene's robot has no joint ", joint.name));
     q_.push_back(scene->robot.positions[static_cast<size_t>(found - names.begin())]);
   }
-  // Monitoring measures the robot against the human: the fixtures are enough, the cubes would only cost.
-  model::Scene fixtures = *scene;
-  fixtures.objects.clear();
-  auto acm = collision::ComputeAllowedCollisionMatrix(robot_, fixtures, {kAcmSamples, 1});
-  if (!acm.ok()) return acm.status();
-  auto world = collision::CollisionWorld::Create(robot_, fixtures, *acm);
-  if (!world.ok()) return world.status();
-  checker_.emplace(*world);
+  auto monitor = SeparationMonitor::Create(robot_, *scene, options_.monitor);
+  if (!monitor.ok()) return monitor.status();
+  monitor_.emplace(*std::move(monitor));
   robot_link_ = std::make_unique<WorkerLink>(*executions_, options_.execution_id, options_.robot_worker);
   human_link_ = std::make_unique<WorkerLink>(*executions_, options_.execution_id, options_.human_worker);
   return absl::OkStatus();
-}
-
-double Cell::HumanDistance(std::span<const double> q) {
-  (void)checker_->SetHumanCapsules(human_.capsules);
-  return checker_->Distance(q, options_.monitor.slowdown_distance_m + 1.0).human.distance;
 }
 
 absl::Status Cell::Flush(bool heartbeat) {
@@ -257,7 +205,7 @@ absl::Status Cell::TakeRobotTask(const v1::ConnectWorkerResponse& dispatch) {
     queue.push_back(Report(v1::TASK_EVENT_KIND_REFUSED, dispatch.task_id(), StrCat("busy with ", robot_task_->task_id)));
     return absl::OkStatus();
   }
-  auto playback = PlaybackOf(dispatch, robot_, q_);
+  auto playback = PlaybackOf(dispatch.movements(), robot_, q_);
   if (!playback.ok()) {
     queue.push_back(Report(v1::TASK_EVENT_KIND_REFUSED, dispatch.task_id(), StrCat("unplayable action: ", playback.status().message())));
     return absl::OkStatus();
@@ -402,28 +350,22 @@ absl::Status Cell::StepHuman() {
 }
 
 absl::Status Cell::StepRobot() {
-  const double distance = HumanDistance(q_);
-  report_.min_distance_m = std::min(report_.min_distance_m, distance);
-  if (!robot_task_) return absl::OkStatus();
+  if (!robot_task_) {
+    report_.min_distance_m = std::min(report_.min_distance_m, monitor_->Distance(q_, human_.capsules));
+    return absl::OkStatus();
+  }
   RobotTask& task = *robot_task_;
   const double dt = options_.step_s;
-  double scale = SpeedScale(options_.monitor, distance);
-  std::vector<double> next;
-  double next_distance = distance;
-  if (scale > 0.0) {
-    next = task.playback.PositionAt(task.progress_s + scale * dt);
-    next_distance = HumanDistance(next);
-    // The step itself must not bring the robot within the protective distance.
-    if (next_distance <= options_.monitor.protective_distance_m) scale = 0.0;
-  }
-  if (scale == 0.0) {
+  MonitoredStep step = monitor_->Step(task.playback, task.progress_s, q_, human_.capsules, dt);
+  report_.min_distance_m = std::min(report_.min_distance_m, step.distance_m);
+  if (step.scale == 0.0) {
     task.held_s += dt;
     report_.robot_held_s += dt;
   } else {
-    if (scale < 1.0) report_.robot_slowed_s += dt;
-    task.progress_s += scale * dt;
-    q_ = std::move(next);
-    report_.min_distance_moving_m = std::min(report_.min_distance_moving_m, next_distance);
+    if (step.scale < 1.0) report_.robot_slowed_s += dt;
+    task.progress_s = step.progress_s;
+    q_ = std::move(step.q);
+    report_.min_distance_moving_m = std::min(report_.min_distance_moving_m, step.distance_m);
   }
   if (!task.grasp_checked && task.object_position && task.playback.MovementAt(task.progress_s) == "close_gripper") {
     task.grasp_checked = true;

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs the build into a temporary prefix and runs the installed tandem-server and tandem from a
-# directory outside the source and build trees: health, import of a shipped scene, a process plan and a
-# robot action plan. The server must load the robot from the installed share/tandem, nowhere else.
+# directory outside the source and build trees: health, import of a shipped scene, a process plan, a
+# robot action plan and the simulated cell executing the mosaic. The server must load the robot from the installed share/tandem, nowhere else.
 # Usage: installed_tree_test.sh BUILD_DIR
 set -euo pipefail
 build_dir=$(cd "$1" && pwd)
@@ -37,6 +37,10 @@ grep -q "from $prefix/share/tandem/robot/ur5_track.urdf" "$work/server.log" ||
 grep -q "makespan" "$work/process.txt" || { cat "$work/process.txt"; echo "FAIL: no process plan"; exit 1; }
 "${cli[@]}" plan action --object color=blue --slot B2 --budget 1s --seed 1 >"$work/action.txt"
 grep -q "place" "$work/action.txt" || { cat "$work/action.txt"; echo "FAIL: no action plan"; exit 1; }
+# The installed simulated cell finds the installed robot and executes the mosaic to its end.
+"$prefix/bin/tandem-cell" --server "127.0.0.1:$(cat "$work/port")" --seed 1 >"$work/cell.txt" ||
+  { cat "$work/cell.txt"; echo "FAIL: the installed tandem-cell did not complete the mosaic"; exit 1; }
+grep -q "SUCCEEDED" "$work/cell.txt" || { cat "$work/cell.txt"; echo "FAIL: no successful execution"; exit 1; }
 
 kill -TERM "$server_pid"
 status=0

@@ -6,8 +6,9 @@ target_link_libraries(tandem_test_harness PUBLIC tandem_proto gRPC::grpc++)
 target_compile_definitions(tandem_test_harness PUBLIC
   TANDEM_SERVER_BIN="$<TARGET_FILE:tandem-server>"
   TANDEM_CLI_BIN="$<TARGET_FILE:tandem>"
+  TANDEM_CELL_BIN="$<TARGET_FILE:tandem-cell>"
   TANDEM_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
-add_dependencies(tandem_test_harness tandem-server tandem)
+add_dependencies(tandem_test_harness tandem-server tandem tandem-cell)
 tandem_warnings(tandem_test_harness)
 
 tandem_test(scene_service_test SOURCES scene_service_test.cc LIBS tandem_test_harness)

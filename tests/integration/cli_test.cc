@@ -176,18 +176,21 @@ TEST_F(CliTest, UsageErrorsExitTwo) {
 }
 
 
-TEST_F(CliTest, ExecRunsAVirtualExecutionWithScriptedWorkersAndShowsWhatHappened) {
+TEST_F(CliTest, TheSimulatedCellRunsAVirtualExecutionAndTheCliShowsWhatHappened) {
   ASSERT_EQ(Cli({"scene", "import", DataPath("scenes/mosaic-9.json")}).exit_code, 0);
   const auto started = Cli({"exec", "start", "--virtual"});
   ASSERT_EQ(started.exit_code, 0) << started.err;
   EXPECT_THAT(started.out, HasSubstr("execution exec-1 started (9 tasks"));
   const std::string svg = (directory_.path() / "execution.svg").string();
-  const auto run = Cli({"--timeout", "60", "exec", "run-scripted", "exec-1", "--svg", svg});
+  const auto run = testing::Run(TANDEM_CELL_BIN, {"--server", server_->address(), "--execution", "exec-1", "--svg", svg});
   EXPECT_EQ(run.exit_code, 0) << run.err << run.out;
   EXPECT_THAT(run.out, HasSubstr("execution exec-1: SUCCEEDED"));
-  EXPECT_THAT(run.out, HasSubstr("replans 0"));
   EXPECT_THAT(run.out, HasSubstr("Gantt (what happened"));
+  EXPECT_THAT(run.out, HasSubstr("least distance to the human"));
   EXPECT_TRUE(std::filesystem::exists(svg));
+  const auto bad = testing::Run(TANDEM_CELL_BIN, {"--server", server_->address(), "--move-cube", "cube-blue-01@soon"});
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_THAT(bad.err, HasSubstr("--move-cube \"cube-blue-01@soon\" is not ID@T:x,y,z"));
   const auto listed = Cli({"exec", "list"});
   EXPECT_THAT(listed.out, HasSubstr("exec-1  SUCCEEDED  VIRTUAL"));
   // Watching an execution that has ended shows where it stands, then the summary, and returns.
