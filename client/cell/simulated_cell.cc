@@ -65,7 +65,7 @@ class Cell {
   struct HumanTask {
     std::string task_id;
     std::string object_id;
-    double start_at_s = 0.0;
+    double start_at_s = 0.0;  // not before its start window opens
     bool started = false;
     HumanTaskMotion motion;
     double elapsed_s = 0.0;
@@ -86,6 +86,11 @@ class Cell {
   // action is planned for the cube in its hand.
   absl::Status StartHumanTask();
   absl::Status PublishHuman();
+  // The time a report carries: the step's on the virtual clock, the clock's own on the real one.
+  double ReportTime() const {
+    if (!options_.real_time) return now_s_;
+    return origin_s_ + std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_origin_).count();
+  }
   bool Stopped() const { return robot_link_->stopped() && human_link_->stopped(); }
 
   const robot::RobotModel& robot_;
@@ -106,7 +111,9 @@ class Cell {
   double published_at_s_ = -std::numeric_limits<double>::infinity();
   std::set<size_t> applied_;
   std::set<std::string> delayed_;  // late starts already taken
-  double now_s_ = 0.0;
+  double now_s_ = 0.0;     // simulated time, on the step grid
+  double origin_s_ = 0.0;  // the execution's time when this cell joined
+  std::chrono::steady_clock::time_point clock_origin_;
   CellReport report_;
 };
 
@@ -128,6 +135,9 @@ absl::StatusOr<v1::Execution> Cell::ReadExecution() {
 }
 
 absl::Status Cell::Load() {
+  // Taken before the execution's time is read: on the real clock this cell's clock then runs a call's
+  // latency ahead of the server's, never behind, so no report precedes what the server saw first.
+  clock_origin_ = std::chrono::steady_clock::now();
   auto execution = ReadExecution();
   if (!execution.ok()) return execution.status();
   if (execution->state() != v1::EXECUTION_STATE_RUNNING && execution->state() != v1::EXECUTION_STATE_REPLANNING) {
@@ -140,7 +150,7 @@ absl::Status Cell::Load() {
                                                 v1::ClockMode_Name(execution->clock()), "; the cell was asked for ",
                                                 v1::ClockMode_Name(wanted), options_.real_time ? "" : " (--real-time)"));
   }
-  now_s_ = execution->now_s();
+  now_s_ = origin_s_ = execution->now_s();
   auto scene = ReadScene();
   if (!scene.ok()) return scene.status();
   for (const ScenePerturbation& perturbation : options_.perturbations) {
@@ -175,7 +185,9 @@ absl::Status Cell::Flush(bool heartbeat) {
       while (!queue.empty() && !link->stopped()) {
         v1::ConnectWorkerRequest request = std::move(queue.front());
         queue.pop_front();
-        request.set_time_s(now_s_);
+        // A report may carry the earliest time it can have (a start not before its dispatch, which on the
+        // real clock the server may have stamped a little ahead of this cell's clock).
+        request.set_time_s(std::max(ReportTime(), request.time_s()));
         auto received = link->Exchange(std::move(request));
         if (!received.ok()) return received.status();
         sent = true;
@@ -223,6 +235,7 @@ absl::Status Cell::TakeRobotTask(const v1::ConnectWorkerResponse& dispatch) {
   robot_task_ = std::move(task);
   ++report_.robot_tasks;
   queue.push_back(Report(v1::TASK_EVENT_KIND_STARTED, dispatch.task_id()));
+  queue.back().set_time_s(dispatch.start_window().lower_s());
   return absl::OkStatus();
 }
 
@@ -281,7 +294,7 @@ absl::Status Cell::TakeHumanTask(const v1::ConnectWorkerResponse& dispatch) {
   for (const LateStart& late : options_.late_starts) {
     if (late.task_id == dispatch.task_id() && delayed_.insert(late.task_id).second) delay = late.delay_s;
   }
-  human_task_ = HumanTask{dispatch.task_id(), cube->id, now_s_ + delay, false,
+  human_task_ = HumanTask{dispatch.task_id(), cube->id, std::max(now_s_, dispatch.start_window().lower_s()) + delay, false,
                           HumanTaskMotion(home_, ToEigen(cube->pose.position), ToEigen(slot->pose.position), duration,
                                           options_.human),
                           0.0};
@@ -292,6 +305,7 @@ absl::Status Cell::TakeHumanTask(const v1::ConnectWorkerResponse& dispatch) {
 absl::Status Cell::StartHumanTask() {
   human_task_->started = true;
   reports_[options_.human_worker].push_back(Report(v1::TASK_EVENT_KIND_STARTED, human_task_->task_id));
+  reports_[options_.human_worker].back().set_time_s(human_task_->start_at_s);
   grpc::ClientContext context;
   v1::UpdateObjectRequest request;
   request.mutable_object()->set_id(human_task_->object_id);
@@ -413,7 +427,7 @@ absl::StatusOr<CellReport> Cell::Run() {
   const auto wall_start = std::chrono::steady_clock::now();
   report_.min_distance_m = report_.min_distance_moving_m = std::numeric_limits<double>::infinity();
   if (auto s = Load(); !s.ok()) return s;
-  const double start_s = now_s_;
+  const double start_s = origin_s_;
   if (auto s = Flush(/*heartbeat=*/true); !s.ok()) return s;
   while (!Stopped()) {
     if (now_s_ - start_s > options_.max_time_s) {
@@ -426,7 +440,8 @@ absl::StatusOr<CellReport> Cell::Run() {
     if (auto s = StepRobot(); !s.ok()) return s;
     if (auto s = PublishHuman(); !s.ok()) return s;
     if (options_.real_time) {
-      std::this_thread::sleep_until(wall_start + std::chrono::duration<double>(now_s_ - start_s));
+      std::this_thread::sleep_until(clock_origin_ + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                       std::chrono::duration<double>(now_s_ - start_s)));
     }
     if (auto s = Flush(/*heartbeat=*/true); !s.ok()) return s;
   }

@@ -45,15 +45,16 @@ class SimulatedCellTest : public ::testing::Test {
     robot_ = std::make_unique<robot::RobotModel>(*std::move(robot));
   }
 
-  // A fresh mosaic-9 scene and a virtual-clock execution of its optimized plan.
-  v1::Execution Start(std::uint64_t seed = 1) {
+  // A fresh mosaic scene and an execution of its optimized plan (virtual clock unless `clock` says).
+  v1::Execution Start(std::uint64_t seed = 1, const std::string& scene = "mosaic-9",
+                      v1::ClockMode clock = v1::CLOCK_MODE_VIRTUAL) {
     v1::ImportSceneRequest import;
-    import.set_scene_json(ReadDataFile("scenes/mosaic-9.json"));
+    import.set_scene_json(ReadDataFile("scenes/" + scene + ".json"));
     v1::ImportSceneResponse imported;
     EXPECT_TRUE(scenes_->ImportScene(Context().get(), import, &imported).ok());
     v1::StartExecutionRequest request;
     request.mutable_mosaic();
-    request.set_clock(v1::CLOCK_MODE_VIRTUAL);
+    request.set_clock(clock);
     request.set_seed(seed);
     v1::StartExecutionResponse response;
     const grpc::Status status = executions_->StartExecution(Context().get(), request, &response);
@@ -199,6 +200,16 @@ TEST_F(SimulatedCellTest, TheVirtualClockGivesTheSameRunForTheSameSeed) {
   }
   EXPECT_DOUBLE_EQ(runs[0].metrics().process_time_s(), runs[1].metrics().process_time_s());
   EXPECT_DOUBLE_EQ(runs[0].metrics().robot_distance_rad(), runs[1].metrics().robot_distance_rad());
+}
+
+TEST_F(SimulatedCellTest, OnTheRealClockAMosaicTakesItsOwnTime) {
+  cell::CellOptions options;
+  options.execution_id = Start(1, "mosaic-4", v1::CLOCK_MODE_REAL).id();
+  options.real_time = true;
+  const cell::CellReport report = Run(options);
+  ASSERT_EQ(report.execution.state(), v1::EXECUTION_STATE_SUCCEEDED) << report.execution.failure();
+  ExpectEverySlotFilledOnceWithTheRightColour();
+  EXPECT_GE(report.wall_time_s, 0.95 * report.execution.metrics().process_time_s());
 }
 
 TEST_F(SimulatedCellTest, BadOptionsAndAWrongClockAreRefusedNamingWhy) {
