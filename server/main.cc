@@ -125,7 +125,7 @@ int main(int argc, char** argv) {
                tandem::robot::ToString(inverse_kinematics->method()));
 
   tandem::server::SceneChangeHub changes;
-  tandem::server::SceneService scene_service(**store, changes);
+  tandem::server::SceneService scene_service(**store, changes, *robot);
   tandem::server::WorldCache worlds(*robot);
   const tandem::server::RobotDurationFactory robot_durations = [inverse_kinematics](const tandem::model::Scene& scene) {
     return tandem::process::RobotJointMotionDuration(inverse_kinematics, scene);

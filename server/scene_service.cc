@@ -1,5 +1,8 @@
 #include "server/scene_service.h"
 
+#include "core/model/scene_validation.h"
+#include "core/robot/joint_vector.h"
+
 #include <google/protobuf/util/json_util.h>
 
 #include <algorithm>
@@ -111,6 +114,11 @@ grpc::Status SceneService::ImportScene(grpc::ServerContext*, const v1::ImportSce
   }
   auto converted = FromProto(*scene);
   if (!converted.ok()) return ToGrpcStatus(converted.status());
+  // The scene's own checks first (their messages name the file's fields), then the robot's.
+  if (auto valid = model::ValidateScene(*converted); !valid.ok()) return ToGrpcStatus(valid);
+  if (!converted->robot.positions.empty()) {
+    if (auto q = robot::JointVector(robot_, converted->robot, "scene.robot"); !q.ok()) return ToGrpcStatus(q.status());
+  }
   return WriteAndPublish([&] { return store_.ImportScene(*converted); },
                          [&](std::int64_t version) {
                            response->set_version(version);
@@ -302,6 +310,8 @@ grpc::Status SceneService::SetRobotConfiguration(grpc::ServerContext*,
                                                  const v1::SetRobotConfigurationRequest* request,
                                                  v1::SetRobotConfigurationResponse* response) {
   const model::RobotConfiguration robot = FromProto(request->configuration());
+  if (auto valid = model::ValidateRobotConfiguration(robot, "configuration"); !valid.ok()) return ToGrpcStatus(valid);
+  if (auto q = robot::JointVector(robot_, robot, "configuration"); !q.ok()) return ToGrpcStatus(q.status());
   return WriteAndPublish([&] { return store_.SetRobotConfiguration(robot); },
                          [&](std::int64_t version) {
                            response->set_version(version);

@@ -5,6 +5,7 @@
 #include <atomic>
 #include <mutex>
 
+#include "core/robot/robot_model.h"
 #include "db/scene_store.h"
 #include "server/scene_change_hub.h"
 #include "tandem/v1/scene.grpc.pb.h"
@@ -13,7 +14,9 @@ namespace tandem::server {
 
 class SceneService final : public v1::SceneService::Service {
  public:
-  SceneService(db::SceneStore& store, SceneChangeHub& changes) : store_(store), changes_(changes) {}
+  // A stored robot configuration must fit `robot` (its joint names, within its limits).
+  SceneService(db::SceneStore& store, SceneChangeHub& changes, const robot::RobotModel& robot)
+      : store_(store), changes_(changes), robot_(robot) {}
 
   grpc::Status ImportScene(grpc::ServerContext* context, const v1::ImportSceneRequest* request,
                            v1::ImportSceneResponse* response) override;
@@ -59,6 +62,7 @@ class SceneService final : public v1::SceneService::Service {
 
   db::SceneStore& store_;
   SceneChangeHub& changes_;
+  const robot::RobotModel& robot_;
   std::mutex write_mutex_;
 };
 

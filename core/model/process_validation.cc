@@ -20,8 +20,11 @@ absl::Status Invalid(const std::string& field, const std::string& what) {
 }
 
 absl::Status CheckSeconds(double value, const std::string& field, bool allow_zero) {
-  if (std::isfinite(value) && (value > 0.0 || (allow_zero && value == 0.0))) return absl::OkStatus();
-  return Invalid(field, StrCat(value, allow_zero ? " must be a finite number >= 0" : " must be a finite number > 0"));
+  if (std::isfinite(value) && (value > 0.0 || (allow_zero && value == 0.0)) && value <= kMaxDuration_s) {
+    return absl::OkStatus();
+  }
+  return Invalid(field, StrCat(value, allow_zero ? " must be a duration >= 0" : " must be a duration > 0", " and <= ",
+                               kMaxDuration_s, " s"));
 }
 
 // A precedence cycle as "a -> b -> a", found by depth-first search over task and target ids; a target

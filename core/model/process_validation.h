@@ -8,6 +8,9 @@
 
 namespace tandem::model {
 
+// The longest duration, delta or horizon a model may state: a day, far beyond any cell's process.
+inline constexpr double kMaxDuration_s = 86400.0;
+
 absl::Status ValidateProcessModel(const ProcessModel& model);
 
 }  // namespace tandem::model

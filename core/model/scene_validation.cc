@@ -40,9 +40,15 @@ absl::Status ValidateFinite(double value, std::string_view field) {
   return Invalid(field, StrCat(value, " is not a finite number"));
 }
 
+absl::Status ValidateCoordinate(double value, std::string_view field) {
+  if (std::isfinite(value) && std::abs(value) <= kMaxCoordinate_m) return absl::OkStatus();
+  return Invalid(field, StrCat(value, " m is not a coordinate within ", kMaxCoordinate_m, " m of the cell's origin"));
+}
+
+// A size, radius or length: positive and at most kMaxSize_m.
 absl::Status ValidatePositive(double value, std::string_view field) {
-  if (std::isfinite(value) && value > 0.0) return absl::OkStatus();
-  return Invalid(field, StrCat(value, " must be a finite number > 0"));
+  if (std::isfinite(value) && value > 0.0 && value <= kMaxSize_m) return absl::OkStatus();
+  return Invalid(field, StrCat(value, " must be a length > 0 and <= ", kMaxSize_m, " m"));
 }
 
 absl::Status ValidateVector(const Vector3& v, std::string_view field,
@@ -109,7 +115,7 @@ absl::Status ValidateTags(const Tags& tags, std::string_view field) {
 }
 
 absl::Status ValidatePose(const Pose& pose, std::string_view field) {
-  if (auto s = ValidateVector(pose.position, StrCat(field, ".position"), ValidateFinite); !s.ok()) return s;
+  if (auto s = ValidateVector(pose.position, StrCat(field, ".position"), ValidateCoordinate); !s.ok()) return s;
   const Quaternion& q = pose.orientation;
   const std::string orientation = StrCat(field, ".orientation");
   for (auto [value, name] : {std::pair{q.x, "x"}, {q.y, "y"}, {q.z, "z"}, {q.w, "w"}}) {

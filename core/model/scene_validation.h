@@ -12,6 +12,11 @@ namespace tandem::model {
 
 // Quaternions whose norm differs from 1 by more than this are rejected, not normalized.
 inline constexpr double kUnitQuaternionTolerance = 1e-6;
+// Physical ranges: every coordinate of a position lies within this many metres of the cell's origin, and
+// every size, radius and length is at most kMaxSize_m. Far beyond any cell, they keep every geometry that
+// reaches FCL finite and bounded (a 1e200 m cube made its distance queries crash).
+inline constexpr double kMaxCoordinate_m = 100.0;
+inline constexpr double kMaxSize_m = 20.0;
 
 // An id: 1 to 64 characters of [A-Za-z0-9_.-].
 absl::Status ValidateId(std::string_view id, std::string_view field);
@@ -19,7 +24,7 @@ absl::Status ValidateId(std::string_view id, std::string_view field);
 absl::Status ValidateSlotLabel(std::string_view label, std::string_view field);
 // Tag keys [a-z][a-z0-9_]{0,31}; values 1 to 64 printable characters without spaces.
 absl::Status ValidateTags(const Tags& tags, std::string_view field);
-// Finite position and a unit quaternion.
+// A position within kMaxCoordinate_m of the origin on every axis and a unit quaternion.
 absl::Status ValidatePose(const Pose& pose, std::string_view field);
 
 absl::Status ValidateObject(const Object& object, std::string_view field);

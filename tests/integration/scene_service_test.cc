@@ -167,6 +167,18 @@ TEST_F(SceneServiceTest, BadImportsAreRejectedAndLeaveTheSceneAsItWas) {
        grpc::StatusCode::INVALID_ARGUMENT, "objects[0].kind: unknown enum value 42"},
       {"malformed slot label", R"({"slots": [{"label": "a-1"}]})", grpc::StatusCode::INVALID_ARGUMENT,
        "slots[0].label: \"a-1\""},
+      // Physical ranges: nothing FCL cannot handle, nothing the robot cannot take, is ever stored.
+      {"giant cube", R"({"objects": [{"id": "c", "kind": "OBJECT_KIND_CUBE", "size": {"x": 1e200, "y": 1, "z": 1}}]})",
+       grpc::StatusCode::INVALID_ARGUMENT, "objects[0].size.x: 1e+200 must be a length > 0 and <= 20 m"},
+      {"far position", R"({"human": {"pose": {"position": {"x": 1e308}}}})", grpc::StatusCode::INVALID_ARGUMENT,
+       "human.pose.position.x: 1e+308 m is not a coordinate within 100 m"},
+      {"unknown joint", R"({"robot": {"jointNames": ["elbow"], "positions": [0]}})", grpc::StatusCode::INVALID_ARGUMENT,
+       "scene.robot"},
+      {"joint beyond its limit",
+       R"({"robot": {"jointNames": ["track_joint", "shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
+                                     "wrist_1_joint", "wrist_2_joint", "wrist_3_joint"],
+                     "positions": [0, 0, -1.5708, 9, -1.5708, -1.5708, 0]}})",
+       grpc::StatusCode::INVALID_ARGUMENT, "elbow_joint"},
   };
   for (const auto& bad : cases) {
     SCOPED_TRACE(bad.name);
@@ -288,6 +300,16 @@ TEST_F(SceneServiceTest, RequestFieldsAreValidatedWithTheirNames) {
   status = stub_->SetRobotConfiguration(Context().get(), robot, &robot_response);
   EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_THAT(status.error_message(), HasSubstr("configuration: 1 joint_names but 0 positions"));
+  // Within the robot's limits, or not stored.
+  v1::SetRobotConfigurationRequest beyond;
+  for (const char* joint : {"track_joint", "shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint",
+                            "wrist_2_joint", "wrist_3_joint"}) {
+    beyond.mutable_configuration()->add_joint_names(joint);
+    beyond.mutable_configuration()->add_positions(std::string(joint) == "track_joint" ? 5.0 : 0.0);
+  }
+  status = stub_->SetRobotConfiguration(Context().get(), beyond, &robot_response);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(status.error_message(), HasSubstr("track_joint"));
   EXPECT_TRUE(Serving());
 }
 

@@ -45,6 +45,15 @@ TEST(ProcessValidation, MalformedFieldsAreNamed) {
   model = TwoRows();
   model.precedences.push_back({"Row1", "Nope", 0});
   EXPECT_THAT(std::string(ValidateProcessModel(model).message()), HasSubstr("precedences[0].after: \"Nope\""));
+
+  // Durations are bounded: 1e308 s once planned "OK" with an infinite makespan.
+  model = TwoRows();
+  model.tasks[0].durations[0].nominal_s = 1e308;
+  EXPECT_THAT(std::string(ValidateProcessModel(model).message()),
+              HasSubstr("tasks[0].durations[0].nominal_s: 1e+308 must be a duration > 0 and <= 86400 s"));
+  model = TwoRows();
+  model.max_process_time_s = 1e9;
+  EXPECT_THAT(std::string(ValidateProcessModel(model).message()), HasSubstr("max_process_time_s: 1e+09"));
 }
 
 TEST(ProcessValidation, TaskWithoutWorkerIsInfeasible) {

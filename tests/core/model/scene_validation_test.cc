@@ -31,6 +31,18 @@ TEST(SceneValidation, RejectsNonFiniteCoordinatesNamingTheField) {
   ExpectInvalid(ValidateScene(scene), "slots[0].pose.position.z", "inf");
 }
 
+TEST(SceneValidation, RejectsPositionsOutsideTheCellsRangeAndSizesBeyondTheMaximum) {
+  Scene scene = testing::SmallScene();
+  scene.objects[0].pose.position.x = kMaxCoordinate_m + 1.0;
+  ExpectInvalid(ValidateScene(scene), "objects[0].pose.position.x", "101 m is not a coordinate within 100 m");
+  scene = testing::SmallScene();
+  scene.objects[0].size.y = 1e200;
+  ExpectInvalid(ValidateScene(scene), "objects[0].size.y", "1e+200 must be a length > 0 and <= 20 m");
+  scene = testing::SmallScene();
+  scene.objects[0].pose.position.x = -kMaxCoordinate_m;  // the range's edge is inside it
+  EXPECT_TRUE(ValidateScene(scene).ok());
+}
+
 TEST(SceneValidation, RejectsNonUnitQuaternionsInsteadOfNormalizing) {
   Scene scene = testing::SmallScene();
   scene.objects[2].pose.orientation = {0, 0, 0.5, 0.5};
