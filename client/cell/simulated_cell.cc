@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "client/cell/action_playback.h"
+#include "client/cell/grpc_call.h"
 #include "client/cell/trajectory_playback.h"
 #include "client/cell/worker_link.h"
 #include "core/common/str_cat.h"
@@ -24,10 +25,6 @@ namespace {
 // A cube this far from where its action was planned is not where the gripper closes.
 constexpr double kGraspTolerance_m = 0.01;
 constexpr double kShortestHumanTask_s = 1.0;
-
-absl::Status FromGrpc(const grpc::Status& status, std::string_view what) {
-  return absl::Status(static_cast<absl::StatusCode>(status.error_code()), StrCat(what, ": ", status.error_message()));
-}
 
 Eigen::Vector3d ToEigen(const model::Vector3& v) { return {v.x, v.y, v.z}; }
 
@@ -119,6 +116,7 @@ class Cell {
 
 absl::StatusOr<model::Scene> Cell::ReadScene() {
   grpc::ClientContext context;
+  SetCallDeadline(context);
   v1::GetSceneRequest request;
   v1::GetSceneResponse response;
   if (auto s = scene_->GetScene(&context, request, &response); !s.ok()) return FromGrpc(s, "GetScene");
@@ -127,6 +125,7 @@ absl::StatusOr<model::Scene> Cell::ReadScene() {
 
 absl::StatusOr<v1::Execution> Cell::ReadExecution() {
   grpc::ClientContext context;
+  SetCallDeadline(context);
   v1::GetExecutionRequest request;
   request.set_execution_id(options_.execution_id);
   v1::GetExecutionResponse response;
@@ -225,6 +224,7 @@ absl::Status Cell::TakeRobotTask(const v1::ConnectWorkerResponse& dispatch) {
   RobotTask task{dispatch.task_id(), dispatch.object_id(), std::move(*playback), 0.0, 0.0, std::nullopt, false};
   if (!dispatch.object_id().empty()) {
     grpc::ClientContext context;
+    SetCallDeadline(context);
     v1::GetObjectRequest request;
     request.set_id(dispatch.object_id());
     v1::GetObjectResponse response;
@@ -307,6 +307,7 @@ absl::Status Cell::StartHumanTask() {
   reports_[options_.human_worker].push_back(Report(v1::TASK_EVENT_KIND_STARTED, human_task_->task_id));
   reports_[options_.human_worker].back().set_time_s(human_task_->start_at_s);
   grpc::ClientContext context;
+  SetCallDeadline(context);
   v1::UpdateObjectRequest request;
   request.mutable_object()->set_id(human_task_->object_id);
   request.mutable_object()->set_state(v1::OBJECT_STATE_GRASPED);
@@ -322,6 +323,7 @@ absl::Status Cell::ApplyPerturbations() {
     if (perturbation.at_s > now_s_ + 1e-9 || applied_.count(i)) continue;
     applied_.insert(i);
     grpc::ClientContext context;
+    SetCallDeadline(context);
     if (perturbation.kind == ScenePerturbation::Kind::kRemoveCube) {
       v1::DeleteObjectRequest request;
       request.set_id(perturbation.object_id);
@@ -384,6 +386,7 @@ absl::Status Cell::StepRobot() {
   if (!task.grasp_checked && task.object_position && task.playback.MovementAt(task.progress_s) == "close_gripper") {
     task.grasp_checked = true;
     grpc::ClientContext context;
+    SetCallDeadline(context);
     v1::GetObjectRequest request;
     request.set_id(task.object_id);
     v1::GetObjectResponse response;
@@ -414,6 +417,7 @@ absl::Status Cell::PublishHuman() {
   if (published_ && *published_ == human_.base) return absl::OkStatus();
   if (published_ && now_s_ - published_at_s_ + 1e-9 < options_.human_publish_period_s) return absl::OkStatus();
   grpc::ClientContext context;
+  SetCallDeadline(context);
   v1::SetHumanStateRequest request;
   *request.mutable_human() = convert::ToProto(human_.base);
   v1::SetHumanStateResponse response;

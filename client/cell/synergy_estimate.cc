@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "client/cell/action_playback.h"
+#include "client/cell/grpc_call.h"
 #include "core/common/str_cat.h"
 #include "core/process/mosaic_model.h"
 #include "proto/convert/scene_convert.h"
@@ -14,10 +15,6 @@
 
 namespace tandem::cell {
 namespace {
-
-absl::Status FromGrpc(const grpc::Status& status, std::string_view what) {
-  return absl::Status(static_cast<absl::StatusCode>(status.error_code()), StrCat(what, ": ", status.error_message()));
-}
 
 double SquaredDistance(const model::Vector3& a, const model::Vector3& b) {
   return (a.x - b.x) * (a.x - b.x) + (a.y - b.y) * (a.y - b.y) + (a.z - b.z) * (a.z - b.z);
@@ -67,6 +64,7 @@ absl::StatusOr<v1::ProcessModel> EstimateSynergyOverApi(const std::shared_ptr<gr
   v1::GetSceneResponse stored;
   {
     grpc::ClientContext context;
+    SetCallDeadline(context);
     if (auto s = scenes->GetScene(&context, v1::GetSceneRequest{}, &stored); !s.ok()) return FromGrpc(s, "GetScene");
   }
   auto scene = convert::FromProto(stored.scene());
@@ -103,7 +101,7 @@ absl::StatusOr<v1::ProcessModel> EstimateSynergyOverApi(const std::shared_ptr<gr
         request.set_seed(1);
         v1::PlanActionResponse planned;
         grpc::ClientContext context;
-        context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(60));
+        SetCallDeadline(context);
         if (auto s = planner->PlanAction(&context, request, &planned); !s.ok()) {
           return FromGrpc(s, StrCat("PlanAction of ", task.id()));
         }
