@@ -1,12 +1,17 @@
 #include "server/request_logging.h"
 
+#include "core/common/quote.h"
+
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <cstddef>
 #include <string>
 
 namespace tandem::server {
 namespace {
+
+constexpr std::size_t kMaxLoggedMessage = 1000;
 
 const char* CodeName(grpc::StatusCode code) {
   static constexpr const char* kNames[] = {
@@ -30,7 +35,9 @@ class RequestLogging final : public grpc::experimental::Interceptor {
       if (status.ok()) {
         spdlog::info("{} {} {:.2f} ms", method_, CodeName(status.error_code()), ms);
       } else {
-        spdlog::warn("{} {} {:.2f} ms: {}", method_, CodeName(status.error_code()), ms, status.error_message());
+        // Messages quote what callers sent: escaped and cut short, a log line stays one line of ours.
+        spdlog::warn("{} {} {:.2f} ms: {}", method_, CodeName(status.error_code()), ms,
+                     Escaped(status.error_message(), kMaxLoggedMessage, /*quotes=*/false));
       }
     }
     methods->Proceed();

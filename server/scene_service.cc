@@ -1,5 +1,6 @@
 #include "server/scene_service.h"
 
+#include "core/common/quote.h"
 #include "core/model/scene_validation.h"
 #include "core/robot/joint_vector.h"
 
@@ -48,7 +49,7 @@ absl::StatusOr<std::string> DecodePageToken(std::string_view listing, const std:
   const std::string prefix = StrCat(listing, ":");
   if (!absl::WebSafeBase64Unescape(token, &decoded) || !absl::StartsWith(decoded, prefix)) {
     return absl::InvalidArgumentError(
-        StrCat("page_token: \"", token, "\" is not a page token of ", listing, "; pass next_page_token as given"));
+        StrCat("page_token: ", Quoted(token), " is not a page token of ", listing, "; pass next_page_token as given"));
   }
   return decoded.substr(prefix.size());
 }

@@ -6,6 +6,7 @@
 #include <string>
 #include <unordered_map>
 
+#include "core/common/quote.h"
 #include "core/common/str_cat.h"
 
 namespace tandem::model {
@@ -13,22 +14,6 @@ namespace {
 
 absl::Status Invalid(std::string_view field, std::string_view what) {
   return absl::InvalidArgumentError(StrCat(field, ": ", what));
-}
-
-// Quotes a user-supplied string for a message, escaping control characters so the message stays one line.
-std::string Quoted(std::string_view text) {
-  std::string quoted = "\"";
-  for (char c : text) {
-    if (c == '"' || c == '\\') {
-      quoted += '\\';
-      quoted += c;
-    } else if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) {
-      quoted += StrCat("\\x", "0123456789abcdef"[(c >> 4) & 0xf], "0123456789abcdef"[c & 0xf]);
-    } else {
-      quoted += c;
-    }
-  }
-  return quoted + "\"";
 }
 
 bool IsIdCharacter(char c) {

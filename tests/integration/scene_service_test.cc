@@ -5,6 +5,8 @@
 #include <google/protobuf/util/message_differencer.h>
 #include <gtest/gtest.h>
 
+#include <sstream>
+
 #include <thread>
 
 #include "grpc/health/v1/health.grpc.pb.h"
@@ -310,6 +312,19 @@ TEST_F(SceneServiceTest, RequestFieldsAreValidatedWithTheirNames) {
   status = stub_->SetRobotConfiguration(Context().get(), beyond, &robot_response);
   EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_THAT(status.error_message(), HasSubstr("track_joint"));
+  EXPECT_TRUE(Serving());
+}
+
+TEST_F(SceneServiceTest, WhatACallerSentCannotForgeALogLineOrOutgrowItsMessage) {
+  v1::ListObjectsRequest request;
+  request.set_page_token("abc\nFORGED log line\n" + std::string(5000, 'x'));
+  v1::ListObjectsResponse response;
+  const grpc::Status status = stub_->ListObjects(Context().get(), request, &response);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(status.error_message(), HasSubstr("page_token: \"abc\\x0aFORGED log line"));
+  EXPECT_LT(status.error_message().size(), 400u);
+  std::istringstream log(server_->Log());
+  for (std::string line; std::getline(log, line);) EXPECT_NE(line.rfind("FORGED", 0), 0u) << line;
   EXPECT_TRUE(Serving());
 }
 

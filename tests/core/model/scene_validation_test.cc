@@ -43,6 +43,17 @@ TEST(SceneValidation, RejectsPositionsOutsideTheCellsRangeAndSizesBeyondTheMaxim
   EXPECT_TRUE(ValidateScene(scene).ok());
 }
 
+TEST(SceneValidation, AMessageQuotesOnlyAShortEscapedPrefixOfWhatWasSent) {
+  Scene scene = testing::SmallScene();
+  scene.objects[0].tags["color"] = std::string(10000, 'b');
+  const absl::Status status = ValidateScene(scene);
+  EXPECT_THAT(std::string(status.message()), HasSubstr("...(10000 bytes)"));
+  EXPECT_LT(status.message().size(), 300u);
+  scene = testing::SmallScene();
+  scene.objects[0].id = "cube\n[forged] line";
+  EXPECT_THAT(std::string(ValidateScene(scene).message()), HasSubstr("\"cube\\x0a[forged] line\""));
+}
+
 TEST(SceneValidation, RejectsNonUnitQuaternionsInsteadOfNormalizing) {
   Scene scene = testing::SmallScene();
   scene.objects[2].pose.orientation = {0, 0, 0.5, 0.5};
