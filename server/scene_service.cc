@@ -142,7 +142,7 @@ grpc::Status SceneService::ListObjects(grpc::ServerContext*, const v1::ListObjec
                                        v1::ListObjectsResponse* response) {
   db::ObjectQuery query;
   query.tags = FromProto(request->tags());
-  if (auto s = model::ValidateTags(query.tags, "tags"); !s.ok()) return ToGrpcStatus(s);
+  if (auto s = model::ValidateTagFilter(query.tags, "tags"); !s.ok()) return ToGrpcStatus(s);
   auto state = StateFilterFromProto(request->state(), "state");
   if (!state.ok()) return ToGrpcStatus(state.status());
   query.state = *state;
@@ -231,7 +231,7 @@ grpc::Status SceneService::ListSlots(grpc::ServerContext*, const v1::ListSlotsRe
                                      v1::ListSlotsResponse* response) {
   db::SlotQuery query;
   query.required_tags = FromProto(request->required_tags());
-  if (auto s = model::ValidateTags(query.required_tags, "required_tags"); !s.ok()) return ToGrpcStatus(s);
+  if (auto s = model::ValidateTagFilter(query.required_tags, "required_tags"); !s.ok()) return ToGrpcStatus(s);
   auto limit = PageSize(request->page_size());
   if (!limit.ok()) return ToGrpcStatus(limit.status());
   query.limit = *limit;

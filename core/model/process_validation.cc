@@ -5,6 +5,7 @@
 #include <functional>
 #include <map>
 #include <set>
+#include <tuple>
 #include <string>
 #include <vector>
 
@@ -85,6 +86,12 @@ absl::Status ValidateWorkers(const ProcessModel& model, std::map<std::string, Wo
 }  // namespace
 
 absl::Status ValidateProcessModel(const ProcessModel& model) {
+  for (auto [count, cap, field] : {std::tuple{model.tasks.size(), kMaxTasks, "tasks"},
+                                   std::tuple{model.workers.size(), kMaxWorkers, "workers"},
+                                   std::tuple{model.precedences.size(), kMaxPrecedences, "precedences"},
+                                   std::tuple{model.synergy.size(), kMaxSynergyEntries, "synergy"}}) {
+    if (count > cap) return Invalid(field, StrCat(count, " of them; a model holds at most ", cap));
+  }
   std::map<std::string, WorkerKind> worker_kinds;
   if (auto s = ValidateWorkers(model, worker_kinds); !s.ok()) return s;
 

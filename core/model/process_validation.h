@@ -3,6 +3,8 @@
 // path and the value); FAILED_PRECONDITION when it is well formed but cannot be planned: a task no worker
 // may do, a precedence cycle (named in order), or a maximum process time below the makespan lower bound.
 
+#include <cstddef>
+
 #include "absl/status/status.h"
 #include "core/model/process_model.h"
 
@@ -10,6 +12,12 @@ namespace tandem::model {
 
 // The longest duration, delta or horizon a model may state: a day, far beyond any cell's process.
 inline constexpr double kMaxDuration_s = 86400.0;
+// Caps on one model, refused before any planning: the planner's memory grows with the square of the task
+// count (a 5000-task chain peaked at 3 GB), and a cell has tens of tasks and a handful of workers.
+inline constexpr std::size_t kMaxTasks = 1000;
+inline constexpr std::size_t kMaxWorkers = 32;
+inline constexpr std::size_t kMaxPrecedences = 10000;
+inline constexpr std::size_t kMaxSynergyEntries = 100000;
 
 absl::Status ValidateProcessModel(const ProcessModel& model);
 

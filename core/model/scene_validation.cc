@@ -4,6 +4,7 @@
 #include <cmath>
 #include <set>
 #include <string>
+#include <tuple>
 #include <unordered_map>
 
 #include "core/common/quote.h"
@@ -99,6 +100,13 @@ absl::Status ValidateTags(const Tags& tags, std::string_view field) {
   return absl::OkStatus();
 }
 
+absl::Status ValidateTagFilter(const Tags& tags, std::string_view field) {
+  if (tags.size() > kMaxTagFilters) {
+    return Invalid(field, StrCat(tags.size(), " tags; a filter takes at most ", kMaxTagFilters));
+  }
+  return ValidateTags(tags, field);
+}
+
 absl::Status ValidatePose(const Pose& pose, std::string_view field) {
   if (auto s = ValidateVector(pose.position, StrCat(field, ".position"), ValidateCoordinate); !s.ok()) return s;
   const Quaternion& q = pose.orientation;
@@ -169,6 +177,11 @@ absl::Status ValidateHumanState(const HumanState& human, std::string_view field)
 
 absl::Status ValidateScene(const Scene& scene) {
   if (scene.name.size() > 128) return Invalid("name", StrCat(scene.name.size(), " characters; at most 128"));
+  for (auto [count, cap, field] : {std::tuple{scene.obstacles.size(), kMaxObstacles, "obstacles"},
+                                   std::tuple{scene.objects.size(), kMaxObjects, "objects"},
+                                   std::tuple{scene.slots.size(), kMaxSlots, "slots"}}) {
+    if (count > cap) return Invalid(field, StrCat(count, " of them; a scene holds at most ", cap));
+  }
   if (auto s = ValidatePose(scene.robot_base, "robot_base"); !s.ok()) return s;
   if (auto s = ValidateRobotConfiguration(scene.robot, "robot"); !s.ok()) return s;
   if (auto s = ValidateHumanState(scene.human, "human"); !s.ok()) return s;

@@ -3,6 +3,7 @@
 // whose message starts with the path of the offending field (e.g. "objects[3].pose.orientation") and names
 // the offending value, so that a user can find and fix it in the file or request they sent.
 
+#include <cstddef>
 #include <string_view>
 
 #include "absl/status/status.h"
@@ -17,6 +18,12 @@ inline constexpr double kUnitQuaternionTolerance = 1e-6;
 // reaches FCL finite and bounded (a 1e200 m cube made its distance queries crash).
 inline constexpr double kMaxCoordinate_m = 100.0;
 inline constexpr double kMaxSize_m = 20.0;
+// Caps on what one scene and one request may hold (a cell has tens of each): beyond them a request is
+// refused before any work, naming the cap.
+inline constexpr std::size_t kMaxObstacles = 1000;
+inline constexpr std::size_t kMaxObjects = 10000;
+inline constexpr std::size_t kMaxSlots = 10000;
+inline constexpr std::size_t kMaxTagFilters = 16;  // tags of one listing's filter
 
 // An id: 1 to 64 characters of [A-Za-z0-9_.-].
 absl::Status ValidateId(std::string_view id, std::string_view field);
@@ -24,6 +31,8 @@ absl::Status ValidateId(std::string_view id, std::string_view field);
 absl::Status ValidateSlotLabel(std::string_view label, std::string_view field);
 // Tag keys [a-z][a-z0-9_]{0,31}; values 1 to 64 printable characters without spaces.
 absl::Status ValidateTags(const Tags& tags, std::string_view field);
+// A listing's tag filter: ValidateTags, and at most kMaxTagFilters of them.
+absl::Status ValidateTagFilter(const Tags& tags, std::string_view field);
 // A position within kMaxCoordinate_m of the origin on every axis and a unit quaternion.
 absl::Status ValidatePose(const Pose& pose, std::string_view field);
 

@@ -323,6 +323,11 @@ TEST_F(SceneServiceTest, WhatACallerSentCannotForgeALogLineOrOutgrowItsMessage) 
   EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_THAT(status.error_message(), HasSubstr("page_token: \"abc\\x0aFORGED log line"));
   EXPECT_LT(status.error_message().size(), 400u);
+  v1::ListObjectsRequest many_tags;
+  for (int i = 0; i < 1000; ++i) (*many_tags.mutable_tags())["k" + std::to_string(i)] = "v";
+  const grpc::Status filtered = stub_->ListObjects(Context().get(), many_tags, &response);
+  EXPECT_EQ(filtered.error_code(), grpc::StatusCode::INVALID_ARGUMENT);  // once INTERNAL, from SQLite
+  EXPECT_THAT(filtered.error_message(), HasSubstr("tags: 1000 tags; a filter takes at most 16"));
   std::istringstream log(server_->Log());
   for (std::string line; std::getline(log, line);) EXPECT_NE(line.rfind("FORGED", 0), 0u) << line;
   EXPECT_TRUE(Serving());

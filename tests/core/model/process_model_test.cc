@@ -56,6 +56,12 @@ TEST(ProcessValidation, MalformedFieldsAreNamed) {
   EXPECT_THAT(std::string(ValidateProcessModel(model).message()), HasSubstr("max_process_time_s: 1e+09"));
 }
 
+TEST(ProcessValidation, AModelBeyondItsCapsIsRefusedBeforeAnyWork) {
+  ProcessModel model = TwoRows();
+  while (model.tasks.size() <= kMaxTasks) model.tasks.push_back(model.tasks.front());
+  EXPECT_THAT(std::string(ValidateProcessModel(model).message()), HasSubstr("tasks: 1001 of them; a model holds at most 1000"));
+}
+
 TEST(ProcessValidation, TaskWithoutWorkerIsInfeasible) {
   ProcessModel model = TwoRows();
   model.tasks[2].durations.clear();

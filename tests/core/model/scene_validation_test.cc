@@ -5,6 +5,7 @@
 
 #include <limits>
 
+#include "core/common/str_cat.h"
 #include "tests/common/scene_fixtures.h"
 
 namespace tandem::model {
@@ -52,6 +53,17 @@ TEST(SceneValidation, AMessageQuotesOnlyAShortEscapedPrefixOfWhatWasSent) {
   scene = testing::SmallScene();
   scene.objects[0].id = "cube\n[forged] line";
   EXPECT_THAT(std::string(ValidateScene(scene).message()), HasSubstr("\"cube\\x0a[forged] line\""));
+}
+
+TEST(SceneValidation, ASceneOrAFilterBeyondItsCapsIsRefused) {
+  Scene scene = testing::SmallScene();
+  scene.objects.resize(kMaxObjects + 1, scene.objects.front());
+  ExpectInvalid(ValidateScene(scene), "objects", "10001 of them; a scene holds at most 10000");
+  Tags filter;
+  for (size_t i = 0; i <= kMaxTagFilters; ++i) filter[StrCat("k", i)] = "v";
+  ExpectInvalid(ValidateTagFilter(filter, "tags"), "tags", "17 tags; a filter takes at most 16");
+  filter.erase(filter.begin());
+  EXPECT_TRUE(ValidateTagFilter(filter, "tags").ok());
 }
 
 TEST(SceneValidation, RejectsNonUnitQuaternionsInsteadOfNormalizing) {
