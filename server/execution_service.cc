@@ -26,6 +26,7 @@ constexpr std::string_view kIdPrefix = "exec-";
 constexpr int kDefaultPageSize = 50;
 // Most cubes a human's dispatch lists.
 constexpr int kMaxObjectChoices = 100;
+constexpr double kRealClockSkew_s = 0.5;
 constexpr int kMaxPageSize = 500;
 // How often a stream's writer looks at its call's cancellation while nothing is queued.
 constexpr auto kWriterPoll = std::chrono::milliseconds(100);
@@ -408,6 +409,8 @@ grpc::Status ExecutionService::StartExecution(grpc::ServerContext*, const v1::St
       action_options);
 
   execution::ExecutiveOptions executive_options;
+  // Real workers' clocks are their own: a report stamped a little before its dispatch is no error.
+  if (clock_mode == v1::CLOCK_MODE_REAL) executive_options.worker_clock_skew_s = kRealClockSkew_s;
   executive_options.replanning.strategy = *process_strategy;
   executive_options.replanning.seed = seed;
   Session* raw = session.get();

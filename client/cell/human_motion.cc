@@ -55,6 +55,17 @@ Eigen::Vector3d HumanTaskMotion::RestingHand(const model::HumanState& base, acti
 }
 
 HumanSnapshot HumanTaskMotion::At(double elapsed_s) const {
+  const HumanReach reach = ReachAt(elapsed_s);
+  return {reach.base, action::HumanPosture(reach.base, reach.target, options_.body)};
+}
+
+HumanSnapshot HumanTaskMotion::AtClearOf(double elapsed_s, collision::CollisionChecker& checker,
+                                         std::span<const double> q) const {
+  const HumanReach reach = ReachAt(elapsed_s);
+  return {reach.base, action::HumanPostureClearOf(reach.base, reach.target, checker, q, options_.body)};
+}
+
+HumanReach HumanTaskMotion::ReachAt(double elapsed_s) const {
   const HumanTaskPhases& p = options_.phases;
   const double f = std::clamp(elapsed_s / duration_s_, 0.0, 1.0);
   const model::HumanState at_cube = StandingBefore(cube_);
@@ -83,8 +94,7 @@ HumanSnapshot HumanTaskMotion::At(double elapsed_s) const {
     base = Lerp(Position(at_slot), Position(home_), s);
     hand = Lerp(slot_, RestingHand(Translated(home_, base), arm), s);
   }
-  const model::HumanState standing = Translated(home_, base);
-  return {standing, action::HumanPosture(standing, action::ReachTarget{hand, arm}, options_.body)};
+  return {Translated(home_, base), action::ReachTarget{hand, arm}};
 }
 
 }  // namespace tandem::cell

@@ -5,11 +5,13 @@
 // monitoring and the planners see one body.
 
 #include <optional>
+#include <span>
 #include <vector>
 
 #include <Eigen/Geometry>
 
 #include "core/action/human_posture.h"
+#include "core/collision/collision_checker.h"
 #include "core/collision/collision_types.h"
 #include "core/model/scene.h"
 
@@ -42,6 +44,12 @@ struct HumanSnapshot {
 // Standing at `home` with both arms hanging.
 HumanSnapshot IdleHuman(const model::HumanState& home, const HumanMotionOptions& options = {});
 
+// Where the human stands and what its hand reaches for at one instant.
+struct HumanReach {
+  model::HumanState base;
+  action::ReachTarget target;
+};
+
 class HumanTaskMotion {
  public:
   // From `home` to the cube at `cube` (cell frame), to the slot at `slot`, and back, in `duration_s` > 0.
@@ -50,6 +58,10 @@ class HumanTaskMotion {
 
   // The human `elapsed_s` into the task (clamped to [0, duration]).
   HumanSnapshot At(double elapsed_s) const;
+  // The same, its reach held back where it would touch the robot standing at `q`, as a person's arm stops
+  // short of a robot in its way (action::HumanPostureClearOf; `checker` is left holding the result).
+  HumanSnapshot AtClearOf(double elapsed_s, collision::CollisionChecker& checker, std::span<const double> q) const;
+  HumanReach ReachAt(double elapsed_s) const;
   double duration_s() const { return duration_s_; }
 
  private:

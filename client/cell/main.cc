@@ -294,7 +294,7 @@ int main(int argc, char** argv) {
               << report->refusals << " refused, " << report->grasp_failures << " grasps failed; robot held "
               << tandem::client::FormatNumber(report->robot_held_s, 1) << " s, slowed "
               << tandem::client::FormatNumber(report->robot_slowed_s, 1) << " s; least distance to the human "
-              << tandem::client::FormatNumber(report->min_distance_m, 3) << " m (the person may reach into a held robot), while moving "
+              << tandem::client::FormatNumber(report->min_distance_m, 3) << " m, while moving "
               << tandem::client::FormatNumber(report->min_distance_moving_m, 3) << " m; "
               << tandem::client::FormatNumber(report->wall_time_s, 1) << " s wall time\n";
   }

@@ -64,6 +64,8 @@ class SeparationMonitor {
   MonitoredStep Step(const TrajectoryPlayback& playback, double progress_s, std::span<const double> q,
                      std::span<const collision::HumanCapsule> human, double dt);
   const SeparationMonitorOptions& options() const { return options_; }
+  // The checker it measures with (the cell's fixtures), e.g. to hold the human's reach clear of the robot.
+  collision::CollisionChecker& checker() { return checker_; }
 
  private:
   SeparationMonitor(collision::CollisionChecker checker, const SeparationMonitorOptions& options)

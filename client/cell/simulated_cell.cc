@@ -355,7 +355,8 @@ absl::Status Cell::StepHuman() {
     return absl::OkStatus();
   }
   human_task_->elapsed_s += options_.step_s;
-  human_ = human_task_->motion.At(human_task_->elapsed_s);
+  // A person's arm stops short of the robot where it stands (as the planners' mannequin does).
+  human_ = human_task_->motion.AtClearOf(human_task_->elapsed_s, monitor_->checker(), q_);
   if (human_task_->elapsed_s + 1e-9 >= human_task_->motion.duration_s()) {
     v1::ConnectWorkerRequest finished = Report(v1::TASK_EVENT_KIND_FINISHED, human_task_->task_id);
     finished.set_object_id(human_task_->object_id);

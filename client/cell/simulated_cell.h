@@ -7,8 +7,9 @@
 //   STARTED / FINISHED with the time it was held. Before closing the gripper it looks at the cube (the
 //   scene): one moved or removed since the action was planned fails the task, as a grasp would.
 // - The human steps, reaches, carries and returns through each task in a duration drawn in
-//   [nominal - delta, nominal + delta], refuses a task with a given probability, picks the nearest of the
-//   cubes offered, and publishes where it stands (SetHumanState) every publish period.
+//   [nominal - delta, nominal + delta], its arm stopping short of the robot where it stands; it refuses a
+//   task with a given probability, picks the nearest of the cubes offered, and publishes where it stands
+//   (SetHumanState) every publish period while it moves.
 // - Time: the execution's virtual clock, stepped in lockstep with the server (the same seed gives the
 //   same run), or the real clock.
 

@@ -31,7 +31,7 @@ double MonitoredDuration(SeparationMonitor& monitor, const RobotTaskAction& robo
     if (progress + 1e-9 >= robot.playback.duration_s()) return t;
     const double human_t = t + options.step_s;
     const HumanSnapshot now =
-        human && human_t < human->duration_s() ? human->At(human_t) : idle;
+        human && human_t < human->duration_s() ? human->AtClearOf(human_t, monitor.checker(), q) : idle;
     MonitoredStep step = monitor.Step(robot.playback, progress, q, now.capsules, options.step_s);
     progress = step.progress_s;
     q = std::move(step.q);

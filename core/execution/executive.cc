@@ -253,7 +253,8 @@ std::vector<Dispatch> Executive::Step() {
   return dispatches;
 }
 
-absl::Status Executive::Report(const WorkerEvent& event) {
+absl::Status Executive::Report(const WorkerEvent& reported) {
+  WorkerEvent event = reported;
   const double now = clock_.NowS();
   if (state_ != ExecutionState::kRunning) {
     return absl::FailedPreconditionError(StrCat("the execution is ", ToString(state_), ": no more events"));
@@ -283,10 +284,11 @@ absl::Status Executive::Report(const WorkerEvent& event) {
                                                 needs_running ? " (not started yet)" : " (already started)"));
   }
   const double earliest = needs_running ? *record.start_s : record.dispatched_s;
-  if (event.time_s < earliest - options_.tolerance_s) {
+  if (event.time_s < earliest - options_.tolerance_s - options_.worker_clock_skew_s) {
     return absl::InvalidArgumentError(StrCat("time_s: ", event.time_s, " for ", what, " is before the task was ",
                                              needs_running ? "started" : "dispatched", " (", earliest, " s)"));
   }
+  event.time_s = std::max(event.time_s, earliest);  // a worker's clock a little behind ours
   if (event.kind == WorkerEventKind::kFinished && (!std::isfinite(event.safety_hold_s) || event.safety_hold_s < 0.0 ||
                                                    event.safety_hold_s > event.time_s - *record.start_s + options_.tolerance_s)) {
     return absl::InvalidArgumentError(StrCat("safety_hold_s: ", event.safety_hold_s, " for ", what,

@@ -165,6 +165,9 @@ struct ExecutiveOptions {
   double retry_wait_s = 2.0;
   // Observed times may differ from the network's bounds by this much (clock skew, rounding), seconds.
   double tolerance_s = 1e-3;
+  // A worker's clock may run this far behind the executive's (a real cell's clocks are not one): a report
+  // that early before its task's dispatch or start is taken at that dispatch or start.
+  double worker_clock_skew_s = 0.0;
   // Called when a task is done (e.g. to record the cube in its slot in the scene); returns the object the
   // task used as recorded (the worker's, the robot action's, or one the callee chose), empty if none.
   std::function<std::string(const TaskProgress&)> on_task_done;
@@ -186,8 +189,8 @@ class Executive {
   // A worker's report. Nothing changes on error: FAILED_PRECONDITION when the execution has ended, the
   // task is not dispatched to or running on that worker as the event requires (FINISHED before STARTED,
   // a second FINISHED, ...); INVALID_ARGUMENT for an unknown worker or task, a time that is not finite,
-  // in the future, or before the task was dispatched or started.
-  absl::Status Report(const WorkerEvent& event);
+  // in the future, or before the task was dispatched or started (by more than worker_clock_skew_s).
+  absl::Status Report(const WorkerEvent& reported);
 
   // Ends the execution as cancelled (its workers are to be told to stop). No effect once it has ended.
   void Cancel(const std::string& reason);

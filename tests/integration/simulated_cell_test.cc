@@ -124,8 +124,10 @@ TEST_F(SimulatedCellTest, AWholeMosaicRunFillsEverySlotAndItsMetricsAddUp) {
   EXPECT_NEAR(m.safety_stop_time_s(), report.robot_held_s, 1e-6);
   EXPECT_EQ(m.replans(), Count(execution, v1::EXECUTION_EVENT_KIND_REPLANNED));
   EXPECT_GT(m.robot_distance_rad(), 0.0);
-  // The monitoring never let the robot move within the protective distance.
+  // The monitoring never let the robot move within the protective distance, and the person's arm stopped
+  // short of the robot wherever it stood.
   EXPECT_GT(report.min_distance_moving_m, options.monitor.protective_distance_m);
+  EXPECT_GT(report.min_distance_m, 0.0);
   // The human published where it stands, and is back home at the end.
   const v1::Scene scene = Scene();
   EXPECT_NEAR(scene.human().pose().position().x(), 0.0, 1e-9);

@@ -398,6 +398,28 @@ WorkerEvent Event(WorkerEventKind kind, const std::string& worker, const std::st
   return event;
 }
 
+TEST(Executive, AWorkerClockALittleBehindIsTakenAtTheDispatchAndOneFarBehindIsRefused) {
+  const model::ProcessModel m = CellModel();
+  VirtualClock clock;
+  ASSERT_TRUE(clock.AdvanceTo(10.0).ok());
+  ScriptedActionPlanner planner;
+  ExecutiveOptions options;
+  options.worker_clock_skew_s = 0.5;
+  auto executive = Executive::Start(m, PlanOf(m), clock, planner, options);
+  ASSERT_TRUE(executive.ok()) << executive.status();
+  const std::vector<Dispatch> dispatches = (*executive)->Step();
+  ASSERT_GE(dispatches.size(), 2u);
+  const absl::Status far = (*executive)->Report(Event(WorkerEventKind::kStarted, dispatches[0].worker_id, dispatches[0].task_id, 9.0));
+  EXPECT_EQ(far.code(), absl::StatusCode::kInvalidArgument) << far;
+  EXPECT_THAT(std::string(far.message()), HasSubstr("before the task was dispatched (10 s)"));
+  ASSERT_TRUE((*executive)->Report(Event(WorkerEventKind::kStarted, dispatches[0].worker_id, dispatches[0].task_id, 9.7)).ok());
+  for (const TaskProgress& progress : (*executive)->Progress()) {
+    if (progress.task_id == dispatches[0].task_id) {
+      EXPECT_EQ(progress.actual_start_s, 10.0);
+    }
+  }
+}
+
 class BadReports : public ::testing::Test {
  protected:
   void SetUp() override {
