@@ -15,7 +15,10 @@ const std::map<std::string, v1::ActionStrategy>& ActionStrategyNames();
 template <typename Enum>
 std::string NamesOf(const std::map<std::string, Enum>& names) {
   std::string all;
-  for (const auto& [name, unused] : names) all += (all.empty() ? "" : " ") + name;
+  for (const auto& [name, unused] : names) {
+    if (!all.empty()) all += ' ';
+    all += name;
+  }
   return all;
 }
 

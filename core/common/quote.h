@@ -34,6 +34,12 @@ inline std::string Escaped(std::string_view text, std::size_t max_chars, bool qu
 }
 
 // `text` in double quotes for a message: Escaped, at most 64 characters.
-inline std::string Quoted(std::string_view text) { return "\"" + Escaped(text, 64) + "\""; }
+inline std::string Quoted(std::string_view text) {
+  // Appended, not a "\"" + ... chain: GCC 12 at -O3 sees a false -Wrestrict overlap in that.
+  std::string quoted = "\"";
+  quoted += Escaped(text, 64);
+  quoted += '"';
+  return quoted;
+}
 
 }  // namespace tandem
