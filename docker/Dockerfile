@@ -27,7 +27,7 @@ COPY . .
 ARG JOBS=
 RUN cmake -S . -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_INSTALL_PREFIX=/opt/tandem \
       -DTANDEM_BUILD_TESTS=OFF -DTANDEM_BUILD_BENCH=OFF \
- && cmake --build /build --target tandem-server tandem ${JOBS:+--parallel "$JOBS"} \
+ && cmake --build /build --target tandem-server tandem tandem-cell ${JOBS:+--parallel "$JOBS"} \
  && cmake --install /build --prefix /opt/tandem --strip
 
 # ---- runtime ----------------------------------------------------------------------------------------
