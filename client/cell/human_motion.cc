@@ -23,11 +23,25 @@ model::HumanState Translated(const model::HumanState& home, const Eigen::Vector3
   return moved;
 }
 
+Eigen::Vector3d ToEigen(const model::Vector3& v) { return {v.x, v.y, v.z}; }
+
 Eigen::Vector3d Position(const model::HumanState& human) {
   return {human.pose.position.x, human.pose.position.y, human.pose.position.z};
 }
 
 }  // namespace
+
+const model::Object* CubeTheHumanTakes(const std::vector<const model::Object*>& candidates,
+                                       const model::HumanState& human) {
+  const model::Object* nearest = nullptr;
+  for (const model::Object* cube : candidates) {
+    if (!nearest || (ToEigen(cube->pose.position) - Position(human)).norm() <
+                        (ToEigen(nearest->pose.position) - Position(human)).norm()) {
+      nearest = cube;
+    }
+  }
+  return nearest;
+}
 
 HumanSnapshot IdleHuman(const model::HumanState& home, const HumanMotionOptions& options) {
   return {home, action::HumanPosture(home, std::nullopt, options.body)};

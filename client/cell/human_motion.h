@@ -41,6 +41,12 @@ struct HumanSnapshot {
   std::vector<collision::HumanCapsule> capsules;
 };
 
+// The cube the simulated human takes: of `candidates` (free cubes it may use), the nearest to where it
+// stands, the first of equally near ones; nullptr when there is none. The cell and the synergy estimate
+// both take this one, so the estimate measures the motion the cell will make.
+const model::Object* CubeTheHumanTakes(const std::vector<const model::Object*>& candidates,
+                                       const model::HumanState& human);
+
 // Standing at `home` with both arms hanging.
 HumanSnapshot IdleHuman(const model::HumanState& home, const HumanMotionOptions& options = {});
 

@@ -7,6 +7,7 @@
 
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <sstream>
 
 #include "CLI/CLI.hpp"
@@ -33,6 +34,15 @@ struct StartOptions {
   bool durations_from_history = false;
   std::string model_file;  // a ProcessModel (JSON) to plan and execute instead of the stored mosaic
 };
+
+// The whole content of a file; nullopt when it cannot be read.
+std::optional<std::string> ReadFile(const std::string& path) {
+  std::ifstream file(path);
+  std::stringstream content;
+  content << file.rdbuf();
+  if (!file) return std::nullopt;
+  return content.str();
+}
 
 // "ID@T" -> (ID, T); "ID@T:x,y,z" also sets the position.
 bool ParsePerturbation(const std::string& text, bool with_position, tandem::cell::ScenePerturbation& out) {
@@ -94,15 +104,13 @@ int StartMosaicExecution(const tandem::client::GlobalOptions& global, const Star
     request.mutable_mosaic()->set_durations_from_history(start.durations_from_history);
   } else {
     // The given model: planned here (PlanProcess), then executed with its plan.
-    std::ifstream file(start.model_file);
-    std::stringstream content;
-    content << file.rdbuf();
-    if (!file) {
+    const std::optional<std::string> content = ReadFile(start.model_file);
+    if (!content) {
       std::cerr << "tandem-cell: cannot read --model " << start.model_file << "\n";
       return tandem::client::kExitInputError;
     }
     v1::PlanProcessRequest plan_request;
-    plan_request.set_model_json(content.str());
+    plan_request.set_model_json(*content);
     plan_request.set_strategy(process->second);
     plan_request.set_seed(start.seed);
     v1::PlanProcessResponse planned;
@@ -135,10 +143,8 @@ int EstimateSynergy(const tandem::client::GlobalOptions& global, const StartOpti
   namespace v1 = tandem::v1;
   v1::ProcessModel model;
   if (!start.model_file.empty()) {
-    std::ifstream file(start.model_file);
-    std::stringstream content;
-    content << file.rdbuf();
-    if (!file || !google::protobuf::util::JsonStringToMessage(content.str(), &model).ok()) {
+    const std::optional<std::string> content = ReadFile(start.model_file);
+    if (!content || !google::protobuf::util::JsonStringToMessage(*content, &model).ok()) {
       std::cerr << "tandem-cell: --model " << start.model_file << " is not a readable ProcessModel JSON file\n";
       return tandem::client::kExitInputError;
     }

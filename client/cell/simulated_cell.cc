@@ -14,6 +14,7 @@
 #include "client/cell/trajectory_playback.h"
 #include "client/cell/worker_link.h"
 #include "core/common/str_cat.h"
+#include "core/robot/joint_vector.h"
 #include "core/process/mosaic_model.h"
 #include "proto/convert/scene_convert.h"
 #include "tandem/v1/execution.grpc.pb.h"
@@ -159,13 +160,9 @@ absl::Status Cell::Load() {
   }
   home_ = scene->human;
   human_ = IdleHuman(home_, options_.human);
-  // The robot configuration, in the model's order.
-  for (const robot::Joint& joint : robot_.joints()) {
-    const auto& names = scene->robot.joint_names;
-    const auto found = std::find(names.begin(), names.end(), joint.name);
-    if (found == names.end()) return absl::FailedPreconditionError(StrCat("the scene's robot has no joint ", joint.name));
-    q_.push_back(scene->robot.positions[static_cast<size_t>(found - names.begin())]);
-  }
+  auto start = robot::JointVector(robot_, scene->robot, "stored robot configuration");
+  if (!start.ok()) return start.status();
+  q_ = *std::move(start);
   auto monitor = SeparationMonitor::Create(robot_, *scene, options_.monitor);
   if (!monitor.ok()) return monitor.status();
   monitor_.emplace(*std::move(monitor));
@@ -256,16 +253,14 @@ absl::Status Cell::TakeHumanTask(const v1::ConnectWorkerResponse& dispatch) {
   const auto slot = label ? std::find_if(scene->slots.begin(), scene->slots.end(),
                                          [&](const model::Slot& s) { return s.label == *label; })
                           : scene->slots.end();
-  // The nearest of the cubes offered that is still free.
-  const model::Object* cube = nullptr;
+  // Of the cubes offered, in the order offered, those still free.
+  std::vector<const model::Object*> offered;
   for (const std::string& choice : dispatch.object_choices()) {
     for (const model::Object& object : scene->objects) {
-      if (object.id != choice || object.state != model::ObjectState::kFree) continue;
-      if (!cube || Distance(object.pose.position, home_.pose.position) < Distance(cube->pose.position, home_.pose.position)) {
-        cube = &object;
-      }
+      if (object.id == choice && object.state == model::ObjectState::kFree) offered.push_back(&object);
     }
   }
+  const model::Object* cube = CubeTheHumanTakes(offered, home_);
   if (slot == scene->slots.end() || !cube) {
     queue.push_back(Report(v1::TASK_EVENT_KIND_REFUSED, dispatch.task_id(),
                            slot == scene->slots.end() ? "no slot to place into" : "no free cube offered"));

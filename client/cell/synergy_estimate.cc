@@ -8,20 +8,13 @@
 #include "client/cell/action_playback.h"
 #include "client/cell/grpc_call.h"
 #include "core/common/str_cat.h"
+#include "core/robot/joint_vector.h"
 #include "core/process/mosaic_model.h"
 #include "proto/convert/scene_convert.h"
 #include "tandem/v1/planner.grpc.pb.h"
 #include "tandem/v1/scene.grpc.pb.h"
 
 namespace tandem::cell {
-namespace {
-
-double SquaredDistance(const model::Vector3& a, const model::Vector3& b) {
-  return (a.x - b.x) * (a.x - b.x) + (a.y - b.y) * (a.y - b.y) + (a.z - b.z) * (a.z - b.z);
-}
-
-}  // namespace
-
 double MonitoredDuration(SeparationMonitor& monitor, const RobotTaskAction& robot, const HumanTaskMotion* human,
                          const model::HumanState& home, const SynergyEstimateOptions& options, double limit_s) {
   const HumanSnapshot idle = IdleHuman(home, options.human);
@@ -71,13 +64,9 @@ absl::StatusOr<v1::ProcessModel> EstimateSynergyOverApi(const std::shared_ptr<gr
   if (!scene.ok()) return scene.status();
   auto monitor = SeparationMonitor::Create(robot, *scene, options.monitor);
   if (!monitor.ok()) return monitor.status();
-  std::vector<double> start;
-  for (const robot::Joint& joint : robot.joints()) {
-    const auto& names = scene->robot.joint_names;
-    const auto found = std::find(names.begin(), names.end(), joint.name);
-    if (found == names.end()) return absl::FailedPreconditionError(StrCat("the scene's robot has no joint ", joint.name));
-    start.push_back(scene->robot.positions[static_cast<size_t>(found - names.begin())]);
-  }
+  auto joints = robot::JointVector(robot, scene->robot, "stored robot configuration");
+  if (!joints.ok()) return joints.status();
+  const std::vector<double> start = *std::move(joints);
   std::map<std::string, std::string> kinds;  // worker id -> "robot" / "human"
   for (const v1::Worker& worker : model.workers()) {
     kinds[worker.id()] = worker.kind() == v1::WORKER_KIND_ROBOT ? "robot" : worker.kind() == v1::WORKER_KIND_HUMAN ? "human" : "";
@@ -109,15 +98,14 @@ absl::StatusOr<v1::ProcessModel> EstimateSynergyOverApi(const std::shared_ptr<gr
         if (!playback.ok()) return playback.status();
         robot_actions.push_back({task.id(), *std::move(playback), start});
       } else if (kinds[duration.worker_id()] == "human") {
-        // The cube the simulated human would take: the nearest free one of the slot's colour.
-        const model::Object* cube = nullptr;
+        // The cube the cell's human would take: of the free ones of the slot's colour.
+        std::vector<const model::Object*> free;
         for (const model::Object& object : scene->objects) {
-          if (object.state != model::ObjectState::kFree || !model::HasAllTags(object.tags, slot->required_tags)) continue;
-          if (!cube || SquaredDistance(object.pose.position, scene->human.pose.position) <
-                           SquaredDistance(cube->pose.position, scene->human.pose.position)) {
-            cube = &object;
+          if (object.state == model::ObjectState::kFree && model::HasAllTags(object.tags, slot->required_tags)) {
+            free.push_back(&object);
           }
         }
+        const model::Object* cube = CubeTheHumanTakes(free, scene->human);
         if (!cube) return absl::FailedPreconditionError(StrCat("no free cube for ", task.id(), " in the stored scene"));
         const auto& c = cube->pose.position;
         const auto& p = slot->pose.position;
