@@ -2,8 +2,6 @@
 // What the experiment drivers (task_planning, action_planning) share: their command line, reading a scene
 // file the way the server does, and the statistics and number formatting of their tables.
 
-#include <google/protobuf/util/json_util.h>
-
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -17,7 +15,7 @@
 #include "absl/status/statusor.h"
 #include "core/common/str_cat.h"
 #include "core/model/scene.h"
-#include "proto/convert/scene_convert.h"
+#include "proto/convert/json_files.h"
 
 namespace tandem::bench {
 
@@ -49,14 +47,7 @@ inline std::optional<DriverArguments> ParseDriverArguments(int argc, char** argv
 
 // data/scenes/NAME.json through the protobuf JSON mapping and the server's conversion.
 inline absl::StatusOr<model::Scene> LoadScene(const std::string& data_dir, const std::string& name) {
-  std::ifstream in(data_dir + "/scenes/" + name + ".json");
-  std::stringstream text;
-  text << in.rdbuf();
-  v1::Scene proto;
-  if (!google::protobuf::util::JsonStringToMessage(text.str(), &proto).ok()) {
-    return absl::InvalidArgumentError(StrCat("cannot read ", data_dir, "/scenes/", name, ".json"));
-  }
-  return convert::FromProto(proto);
+  return convert::ReadSceneFile(data_dir + "/scenes/" + name + ".json");
 }
 
 inline double Median(std::vector<double> values) {

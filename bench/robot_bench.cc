@@ -4,7 +4,6 @@
 // IK < 5 us, collision < 20 us (medians).
 
 #include <benchmark/benchmark.h>
-#include <google/protobuf/util/json_util.h>
 
 #include <fstream>
 #include <random>
@@ -17,7 +16,7 @@
 #include "core/robot/tool_pose.h"
 #include "core/robot/inverse_kinematics.h"
 #include "core/robot/ur_ik.h"
-#include "proto/convert/scene_convert.h"
+#include "proto/convert/json_files.h"
 
 namespace {
 
@@ -28,12 +27,9 @@ struct Cell {
     robot = std::make_unique<robot::RobotModel>(*robot::RobotModel::FromUrdfFile(std::string(TANDEM_DATA_DIR) + "/robot/ur5_track.urdf"));
     ik = std::make_unique<robot::InverseKinematics>(*robot);
     ur = std::make_unique<robot::UrIk>(*robot::UrIk::Create(*robot));
-    std::ifstream in(std::string(TANDEM_DATA_DIR) + "/scenes/mosaic-50.json");
-    std::stringstream json;
-    json << in.rdbuf();
-    v1::Scene proto;
-    if (!google::protobuf::util::JsonStringToMessage(json.str(), &proto).ok()) std::abort();
-    scene = *convert::FromProto(proto);
+    auto loaded = convert::ReadSceneFile(std::string(TANDEM_DATA_DIR) + "/scenes/mosaic-50.json");
+    if (!loaded.ok()) std::abort();
+    scene = *std::move(loaded);
     world = *collision::CollisionWorld::Create(*robot, scene, *collision::ComputeAllowedCollisionMatrix(*robot, scene));
     // Collision-free configurations spread over the workspace: IK solutions above the cubes.
     const Eigen::Isometry3d base = model::ToIsometry(scene.robot_base);

@@ -2,24 +2,20 @@
 // transaction with synchronous=FULL), a full read, a tag-filtered listing and a single-object update.
 
 #include <benchmark/benchmark.h>
-#include <google/protobuf/util/json_util.h>
 
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
 #include "db/scene_store.h"
-#include "proto/convert/scene_convert.h"
+#include "proto/convert/json_files.h"
 
 namespace {
 
 tandem::model::Scene LoadMosaic50() {
-  std::ifstream in(std::string(TANDEM_DATA_DIR) + "/scenes/mosaic-50.json");
-  std::stringstream json;
-  json << in.rdbuf();
-  tandem::v1::Scene proto;
-  if (!google::protobuf::util::JsonStringToMessage(json.str(), &proto).ok()) std::abort();
-  return *tandem::convert::FromProto(proto);
+  auto scene = tandem::convert::ReadSceneFile(std::string(TANDEM_DATA_DIR) + "/scenes/mosaic-50.json");
+  if (!scene.ok()) std::abort();
+  return *std::move(scene);
 }
 
 // A store in a fresh file holding the 50-cube mosaic.

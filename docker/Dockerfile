@@ -17,7 +17,7 @@ RUN apt-get update -q \
       libgrpc++-dev libgrpc-dev protobuf-compiler-grpc protobuf-compiler libprotobuf-dev \
       libompl-dev libboost-serialization-dev libboost-filesystem-dev libboost-system-dev libode-dev \
       libfcl-dev liburdfdom-dev libeigen3-dev libsqlite3-dev \
-      libcli11-dev libspdlog-dev nlohmann-json3-dev libsqlitecpp-dev \
+      libcli11-dev libspdlog-dev libsqlitecpp-dev \
  && rm -rf /var/lib/apt/lists/*
 
 WORKDIR /src

@@ -1,7 +1,5 @@
 #include "server/planner_service.h"
 
-#include <google/protobuf/util/json_util.h>
-
 #include <chrono>
 #include <cmath>
 
@@ -11,6 +9,7 @@
 #include "core/model/scene_validation.h"
 #include "core/process/duration_history.h"
 #include "core/process/movement_level.h"
+#include "proto/convert/json_files.h"
 #include "proto/convert/scene_convert.h"
 #include "core/process/process_planner.h"
 #include "server/action_convert.h"
@@ -104,14 +103,8 @@ absl::StatusOr<model::ProcessModel> PlannerService::ModelOf(const v1::PlanProces
   switch (request.model_source_case()) {
     case v1::PlanProcessRequest::kModel:
       return FromProto(request.model());
-    case v1::PlanProcessRequest::kModelJson: {
-      v1::ProcessModel parsed;
-      google::protobuf::util::JsonParseOptions options;
-      options.ignore_unknown_fields = false;
-      auto status = google::protobuf::util::JsonStringToMessage(request.model_json(), &parsed, options);
-      if (!status.ok()) return absl::InvalidArgumentError(StrCat("model_json: ", status.message().as_string()));
-      return FromProto(parsed);
-    }
+    case v1::PlanProcessRequest::kModelJson:
+      return convert::ProcessModelFromJson(request.model_json(), "model_json");
     case v1::PlanProcessRequest::kMosaic:
       return MosaicModelFor(request.mosaic(), store_, executions_, robot_durations_);
     case v1::PlanProcessRequest::MODEL_SOURCE_NOT_SET:

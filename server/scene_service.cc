@@ -4,7 +4,6 @@
 #include "core/model/scene_validation.h"
 #include "core/robot/joint_vector.h"
 
-#include <google/protobuf/util/json_util.h>
 
 #include <algorithm>
 #include <chrono>
@@ -16,6 +15,7 @@
 #include "core/common/str_cat.h"
 #include "core/model/scene_validation.h"
 #include "server/grpc_status.h"
+#include "proto/convert/json_files.h"
 #include "proto/convert/scene_convert.h"
 
 namespace tandem::server {
@@ -97,23 +97,17 @@ grpc::Status SceneService::WriteAndPublish(WriteFn&& write, DescribeFn&& describ
 
 grpc::Status SceneService::ImportScene(grpc::ServerContext*, const v1::ImportSceneRequest* request,
                                        v1::ImportSceneResponse* response) {
-  v1::Scene parsed;
-  const v1::Scene* scene = &request->scene();
+  absl::StatusOr<model::Scene> converted;
   switch (request->source_case()) {
     case v1::ImportSceneRequest::kScene:
+      converted = FromProto(request->scene());
       break;
-    case v1::ImportSceneRequest::kSceneJson: {
-      google::protobuf::util::JsonParseOptions options;
-      options.ignore_unknown_fields = false;  // a misspelt field must not be silently dropped
-      auto status = google::protobuf::util::JsonStringToMessage(request->scene_json(), &parsed, options);
-      if (!status.ok()) return InvalidArgument(StrCat("scene_json: ", status.message().as_string()));
-      scene = &parsed;
+    case v1::ImportSceneRequest::kSceneJson:
+      converted = convert::SceneFromJson(request->scene_json(), "scene_json");
       break;
-    }
     case v1::ImportSceneRequest::SOURCE_NOT_SET:
       return InvalidArgument("source: set either scene or scene_json");
   }
-  auto converted = FromProto(*scene);
   if (!converted.ok()) return ToGrpcStatus(converted.status());
   // The scene's own checks first (their messages name the file's fields), then the robot's.
   if (auto valid = model::ValidateScene(*converted); !valid.ok()) return ToGrpcStatus(valid);

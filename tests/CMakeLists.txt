@@ -1,6 +1,11 @@
 # Unit tests per module and integration tests over real gRPC with a real database file.
-find_package(GTest CONFIG REQUIRED)
 include(GoogleTest)
+
+# Sanitized code runs several times slower (TSan up to ~10x): its tests get a longer timeout.
+set(TANDEM_TEST_TIMEOUT 120)
+if(TANDEM_SANITIZE)
+  set(TANDEM_TEST_TIMEOUT 900)
+endif()
 
 # tandem_test(NAME SOURCES... LIBS ...): one GoogleTest executable, its tests registered with CTest.
 function(tandem_test name)
@@ -9,11 +14,14 @@ function(tandem_test name)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest_main GTest::gmock)
   tandem_warnings(${name})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT ${TANDEM_TEST_TIMEOUT}
                        ENVIRONMENT "TANDEM_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endfunction()
 
 add_subdirectory(core)
+if(NOT TANDEM_BUILD_SERVICE)
+  return()
+endif()
 add_subdirectory(db)
 add_subdirectory(integration)
 add_subdirectory(clients)

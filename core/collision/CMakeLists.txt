@@ -1,9 +1,6 @@
 # FCL collision world: robot links posed by forward kinematics, the static scene in a broad phase, the
 # human's capsules, a carried object, the allowed-collision matrix and a joint-space motion validator.
-# FCL stays private: no public header exposes its types. GLOBAL like core/robot's packages, since the
-# static library's link interface names `fcl` in the directories that link it (tests, motion).
-find_package(fcl 0.7 CONFIG REQUIRED GLOBAL)
-
+# FCL stays private: no public header exposes its types.
 add_library(tandem_collision
   allowed_collision_matrix.cc
   allowed_collision_sampling.cc

@@ -1,8 +1,4 @@
 # Robot model from URDF (urdfdom), forward kinematics (Eigen), analytic UR and numeric inverse kinematics.
-# GLOBAL: the tests and the modules above (collision, motion) use these targets from other directories.
-find_package(Eigen3 3.3 REQUIRED NO_MODULE GLOBAL)
-find_package(urdfdom REQUIRED GLOBAL)
-
 add_library(tandem_robot
   inverse_kinematics.cc
   joint_vector.cc

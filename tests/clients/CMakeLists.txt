@@ -5,3 +5,6 @@ add_test(NAME client_checks
 set_tests_properties(client_checks PROPERTIES TIMEOUT 180)
 add_test(NAME buf_lint COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/node/node_modules/.bin/buf lint
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/proto)
+add_test(NAME buf_breaking COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/buf_breaking.sh
+         ${CMAKE_CURRENT_SOURCE_DIR}/node/node_modules/.bin/buf ${PROJECT_SOURCE_DIR})
+set_tests_properties(buf_breaking PROPERTIES SKIP_RETURN_CODE 77)

@@ -14,7 +14,6 @@
 #include "core/collision/motion_validator.h"
 #include "core/model/eigen_pose.h"
 #include "core/robot/kinematics.h"
-#include "tests/core/action/test_scenes.h"
 #include "tests/core/collision/test_cell.h"
 
 namespace tandem::action {
@@ -32,7 +31,7 @@ std::shared_ptr<const collision::CollisionWorld> WorldOf(const model::Scene& sce
 // One scene, its world and the robot's IK, shared by the tests of a binary (building a world is cheap, the
 // scene's JSON is not).
 struct Cell {
-  explicit Cell(const std::string& scene_name) : scene(LoadScene(scene_name)), world(WorldOf(scene)), ik(Robot()) {}
+  explicit Cell(const std::string& scene_name) : scene(tandem::testing::ShippedScene(scene_name)), world(WorldOf(scene)), ik(Robot()) {}
   model::Scene scene;
   std::shared_ptr<const collision::CollisionWorld> world;
   robot::InverseKinematics ik;

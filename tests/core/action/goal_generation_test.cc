@@ -11,7 +11,6 @@
 #include "core/collision/collision_world.h"
 #include "core/model/eigen_pose.h"
 #include "core/robot/inverse_kinematics.h"
-#include "tests/core/action/test_scenes.h"
 #include "tests/core/collision/test_cell.h"
 
 namespace tandem::action {
@@ -196,7 +195,7 @@ TEST(GoalGenerationTest, NamedErrors) {
 }
 
 TEST(GoalGenerationTest, Mosaic50BlueSlot) {
-  Fixture f(LoadScene("mosaic-50"));
+  Fixture f(tandem::testing::ShippedScene("mosaic-50"));
   const auto slot = std::find_if(f.scene.slots.begin(), f.scene.slots.end(), [](const model::Slot& s) {
     return s.required_tags == model::Tags{{"color", "blue"}};
   });
@@ -226,7 +225,7 @@ TEST(GoalGenerationTest, Mosaic50BlueSlot) {
 TEST(GoalGenerationTest, LastSlotOfAFilledMosaicIsPlaceable) {
   // Every slot but D3 (blue, in the middle of the mosaic) holds a cube, so D3 has neighbours on all eight
   // sides, 1 cm away; one blue cube is left in the supply.
-  model::Scene scene = LoadScene("mosaic-50");
+  model::Scene scene = tandem::testing::ShippedScene("mosaic-50");
   const std::string last = "D3";
   size_t next_object = 0;
   bool kept_one_blue = false;

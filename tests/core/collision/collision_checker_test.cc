@@ -137,7 +137,7 @@ TEST(SceneCollision, CubeUnderThePalmOrAFingerCollidesUnlessAllowed) {
 }
 
 TEST(SceneCollision, Mosaic50HomeIsFreeAndReachingIntoTheTableIsNot) {
-  const model::Scene scene = testing::LoadSceneJson(testing::SourcePath("data/scenes/mosaic-50.json"));
+  const model::Scene scene = testing::ShippedScene("mosaic-50");
   ASSERT_EQ(scene.objects.size(), 50u);
   CollisionChecker checker(MakeWorld(scene));
   EXPECT_TRUE(checker.IsValid(testing::kHome));
@@ -307,7 +307,7 @@ TEST(AttachedObject, RejectsUnknownLinksAndMissingGeometry) {
 // --- Threads ------------------------------------------------------------------------------------------
 
 TEST(CollisionChecker, CheckersSharingOneWorldAgreeAcrossThreads) {
-  const model::Scene scene = testing::LoadSceneJson(testing::SourcePath("data/scenes/mosaic-50.json"));
+  const model::Scene scene = testing::ShippedScene("mosaic-50");
   const std::shared_ptr<const CollisionWorld> world = MakeWorld(scene);
   std::mt19937_64 rng(5);
   std::vector<std::vector<double>> configurations(400, std::vector<double>(7));

@@ -1,35 +1,30 @@
 #pragma once
-// The cell for collision tests: the repository's UR5-on-a-track URDF and its scenes (read from
-// $TANDEM_SOURCE_DIR, which the test registration sets to the repository root), a small cell built in code,
-// and a sampled ACM shared by the tests of one binary.
+// The cell for collision tests: the repository's UR5-on-a-track URDF and its scenes (read by
+// tests/common/shipped_scenes.h), a small cell built in code, and a sampled ACM shared by the tests of one
+// binary.
 
 #include <cstdlib>
-#include <fstream>
 #include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include <Eigen/Dense>
-#include <nlohmann/json.hpp>
 
 #include "core/collision/allowed_collision_matrix.h"
 #include "core/collision/allowed_collision_sampling.h"
 #include "core/model/scene.h"
 #include "core/robot/kinematics.h"
 #include "core/robot/robot_model.h"
+#include "tests/common/shipped_scenes.h"
 
 namespace tandem::collision::testing {
 
 // Home, as in data/README.md.
 inline const std::vector<double> kHome = {0, 0, -1.5708, 1.5708, -1.5708, -1.5708, 0};
 
-// The path of a file of the repository, e.g. "data/robot/ur5_track.urdf".
-inline std::string SourcePath(const std::string& relative) {
-  const char* root = std::getenv("TANDEM_SOURCE_DIR");
-  if (root == nullptr) throw std::runtime_error("TANDEM_SOURCE_DIR is not set (run the test through ctest)");
-  return std::string(root) + "/" + relative;
-}
+using tandem::testing::ShippedScene;
+using tandem::testing::SourcePath;
 
 // The cell's robot, read once per test binary.
 inline const robot::RobotModel& Robot() {
@@ -71,44 +66,6 @@ inline const AllowedCollisionMatrix& SampledAcm() {
     return new AllowedCollisionMatrix(*std::move(computed));
   }();
   return *acm;
-}
-
-// Reads the parts of a tandem.v1.Scene JSON file (protobuf JSON mapping) that collision checking uses:
-// robot base, obstacles, objects (as free cubes). A test-only stand-in for the protobuf parser.
-inline model::Scene LoadSceneJson(const std::string& path) {
-  std::ifstream file(path);
-  if (!file) throw std::runtime_error("cannot read " + path);
-  const nlohmann::json json = nlohmann::json::parse(file);
-  const auto vector = [](const nlohmann::json& v) {
-    return model::Vector3{v.value("x", 0.0), v.value("y", 0.0), v.value("z", 0.0)};
-  };
-  const auto pose = [&](const nlohmann::json& p) {
-    const nlohmann::json& o = p.at("orientation");
-    return model::Pose{vector(p.at("position")),
-                       {o.value("x", 0.0), o.value("y", 0.0), o.value("z", 0.0), o.value("w", 1.0)}};
-  };
-  model::Scene scene;
-  scene.name = json.value("name", "");
-  scene.robot_base = pose(json.at("robotBase"));
-  for (const nlohmann::json& o : json.at("obstacles")) {
-    const nlohmann::json& shape = o.at("shape");
-    model::Shape parsed;
-    if (shape.contains("box")) {
-      parsed = model::Box{vector(shape["box"].at("size"))};
-    } else if (shape.contains("cylinder")) {
-      parsed = model::Cylinder{shape["cylinder"].value("radius", 0.0), shape["cylinder"].value("length", 0.0)};
-    } else if (shape.contains("sphere")) {
-      parsed = model::Sphere{shape["sphere"].value("radius", 0.0)};
-    }
-    scene.obstacles.push_back({o.at("id"), parsed, pose(o.at("pose"))});
-  }
-  for (const nlohmann::json& o : json.at("objects")) {
-    model::Object object = Cube(o.at("id"), {});
-    object.pose = pose(o.at("pose"));
-    object.size = vector(o.at("size"));
-    scene.objects.push_back(object);
-  }
-  return scene;
 }
 
 // A joint vector that puts the tcp at `position` (cell frame, robot base at the track origin of Cell())

@@ -1,3 +1,2 @@
-find_package(nlohmann_json 3 REQUIRED)
 tandem_test(time_parametrization_test SOURCES time_parametrization_test.cc LIBS tandem_motion)
-tandem_test(multi_goal_planner_test SOURCES multi_goal_planner_test.cc LIBS tandem_motion nlohmann_json::nlohmann_json)
+tandem_test(multi_goal_planner_test SOURCES multi_goal_planner_test.cc LIBS tandem_motion tandem_convert)

@@ -4,7 +4,6 @@
 #include "core/process/process_planner.h"
 
 #include <gmock/gmock.h>
-#include <google/protobuf/util/json_util.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -16,21 +15,14 @@
 #include "core/process/mosaic_model.h"
 #include "core/process/movement_level.h"
 #include "core/process/plan_checker.h"
-#include "proto/convert/scene_convert.h"
+#include "tests/common/shipped_scenes.h"
 
 namespace tandem::process {
 namespace {
 
 using ::testing::HasSubstr;
 
-model::Scene LoadScene(const std::string& name) {
-  std::ifstream in(std::string(std::getenv("TANDEM_SOURCE_DIR")) + "/data/scenes/" + name + ".json");
-  std::stringstream json;
-  json << in.rdbuf();
-  v1::Scene proto;
-  EXPECT_TRUE(google::protobuf::util::JsonStringToMessage(json.str(), &proto).ok()) << name;
-  return *convert::FromProto(proto);
-}
+using tandem::testing::ShippedScene;
 
 // A stand-in for the robot's geometric estimate: gripper times plus the tool's straight path from the
 // cube to the slot and back at 0.25 m/s. The mosaic tests need plausible, position-dependent durations.
@@ -42,7 +34,7 @@ double CartesianRobotDuration(const model::Object& cube, const model::Slot& slot
 }
 
 model::ProcessModel MosaicModel(const std::string& scene_name) {
-  const model::Scene scene = LoadScene(scene_name);
+  const model::Scene scene = ShippedScene(scene_name);
   MosaicModelOptions options;
   options.robot_duration = CartesianRobotDuration;
   options.human_duration = HumanReachDuration(scene.human);
@@ -156,7 +148,7 @@ TEST(ProcessPlanner, AllocationFollowsTheColours) {
 TEST(MovementLevel, EveryCubeServesOneSlotOfItsColourAndThePlanChecks) {
   for (const char* name : {"mosaic-9", "mosaic-9-all-cubes"}) {
     SCOPED_TRACE(name);
-    const model::Scene scene = LoadScene(name);
+    const model::Scene scene = ShippedScene(name);
     MosaicModelOptions options;
     options.robot_duration = CartesianRobotDuration;
     options.human_duration = HumanReachDuration(scene.human);
