@@ -135,7 +135,7 @@ struct Setting {
 action::ActionPlanningOptions OptionsOf(const Setting& setting, std::uint64_t seed) {
   action::ActionPlanningOptions options;
   options.strategy = setting.strategy;
-  options.movement.time_budget_s = setting.budget_s;
+  options.movement_budget_s = setting.budget_s;
   options.movement.seed = seed;
   options.movement.max_goals = setting.max_goals;
   if (!setting.converge) options.movement.convergence_fraction = 0.0;
@@ -224,7 +224,7 @@ RunResult Execute(const Cell& cell, const std::vector<TaskRef>& robot_tasks, con
     action::ObjectSelector selector;
     selector.tags = {{"color", task.colour}};
     const auto started = std::chrono::steady_clock::now();
-    auto plan = action::PlanAction(scene, *world, *cell.ik, Action(), selector, task.slot, q, options);
+    auto plan = action::PlanAction(scene, *world, *cell.ik, Action(), selector, task.slot, q, options, Termination{});
     double failed_attempt_s = 0.0;
     if (!plan.ok() && concurrent) {
       // The human's arm is where the robot must go: the robot waits for it to withdraw, then plans again.
@@ -232,15 +232,15 @@ RunResult Execute(const Cell& cell, const std::vector<TaskRef>& robot_tasks, con
       ++run.waits;
       std::cerr << setting.name << " seed " << seed << " task " << task.slot << " waits for the human: " << plan.status() << "\n";
       options.human = action::HumanPosture(scene.human);
-      plan = action::PlanAction(scene, *world, *cell.ik, Action(), selector, task.slot, q, options);
+      plan = action::PlanAction(scene, *world, *cell.ik, Action(), selector, task.slot, q, options, Termination{});
     }
     if (paired) {
       auto single_options = options;
       single_options.strategy = action::ActionStrategy::kSingleGoal;
       auto lookahead_options = options;
       lookahead_options.strategy = action::ActionStrategy::kLookahead;
-      const auto single = action::PlanAction(scene, *world, *cell.ik, Action(), selector, task.slot, q, single_options);
-      const auto look = action::PlanAction(scene, *world, *cell.ik, Action(), selector, task.slot, q, lookahead_options);
+      const auto single = action::PlanAction(scene, *world, *cell.ik, Action(), selector, task.slot, q, single_options, Termination{});
+      const auto look = action::PlanAction(scene, *world, *cell.ik, Action(), selector, task.slot, q, lookahead_options, Termination{});
       const double nan = std::nan("");
       if (std::getenv("TANDEM_BENCH_DEBUG")) {
         for (const absl::StatusOr<action::ActionPlan>* p : {&std::as_const(plan), &single, &look}) {
@@ -361,9 +361,10 @@ int main(int argc, char** argv) {
   std::uint64_t plan_seed = 0;
   double plan_makespan = 0.0;
   for (std::uint64_t seed = 1; seed <= 200 && plan_seed == 0; ++seed) {
-    timeline::Termination termination;
-    termination.deadline = std::chrono::steady_clock::now() + std::chrono::seconds(2);
-    auto planned = process::PlanProcess(*model, {process::ProcessStrategy::kFeasible, seed, 0.0, std::nullopt}, termination);
+    process::ProcessPlanningOptions feasible;
+    feasible.strategy = timeline::Strategy::kFeasible;
+    feasible.seed = seed;
+    auto planned = process::PlanProcess(*model, feasible, Termination::After(2.0));
     if (!planned.ok()) continue;
     std::vector<TaskRef> robot_side, human_side;
     for (const auto& timeline : planned->plan.timelines) {

@@ -121,8 +121,8 @@ absl::StatusOr<Mosaic> PlanMosaic(const Cell& cell, const std::string& data_dir,
   options.human_duration = process::HumanReachDuration(scene->human);
   auto model = process::BuildMosaicModel(*scene, options);
   if (!model.ok()) return model.status();
-  timeline::Termination termination;
-  termination.max_nodes = 200000;
+  Termination termination;
+  termination.max_iterations = 200000;
   process::ProcessPlanningOptions planning;
   planning.stop_gap = 0.01;
   auto planned = process::PlanProcess(*model, planning, termination);
@@ -205,9 +205,9 @@ int main(int argc, char** argv) {
   double process_time_s = 0.0;
   for (int r = 0; r < (arguments->quick ? 1 : 3); ++r) {
     model::Scene scene = mosaic->scene;
-    action::ActionPlanningOptions options;
-    options.movement.time_budget_s = 1.0;
-    options.movement.seed = static_cast<std::uint64_t>(r + 1);
+    action::PickAndPlaceRequest options;
+    options.movement_budget_s = 1.0;
+    options.seed = static_cast<std::uint64_t>(r + 1);
     std::map<std::string, action::ActionPlan> actions;
     execution::SceneActionPlanner geometry(
         [&]() -> absl::StatusOr<model::Scene> { return scene; },

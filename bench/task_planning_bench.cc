@@ -37,8 +37,9 @@ using namespace tandem;
 
 struct Row {
   std::string name;
-  process::ProcessStrategy strategy;
+  timeline::Strategy strategy;
   double stop_gap;
+  bool fixed_durations = false;
 };
 
 using bench::Median;
@@ -63,7 +64,7 @@ template <typename Plan>
 absl::StatusOr<Measured> Measure(int repetitions, Plan plan) {
   Measured measured;
   for (int r = 0; r < repetitions; ++r) {
-    timeline::Termination termination;
+    Termination termination;
     termination.deadline = std::chrono::steady_clock::now() + std::chrono::seconds(1);
     const auto start = std::chrono::steady_clock::now();
     absl::StatusOr<Run> run = plan(static_cast<std::uint64_t>(r + 1), termination);
@@ -100,13 +101,13 @@ int main(int argc, char** argv) {
   }
   auto ik = std::make_shared<const robot::InverseKinematics>(*robot);
   const std::map<std::string, double> paper_ms = {{"mosaic-4", 392}, {"mosaic-9", 1991}, {"mosaic-16", 8942}};
-  const std::vector<Row> rows = {{"optimized", process::ProcessStrategy::kOptimized, 0.01},
-                                 {"optimized_full_budget", process::ProcessStrategy::kOptimized, 0.0},
-                                 {"hr_balancing", process::ProcessStrategy::kHrBalancing, 0.01},
-                                 {"weighted_a_star", process::ProcessStrategy::kWeightedAStar, 0.01},
-                                 {"depth_first", process::ProcessStrategy::kDepthFirst, 0.01},
-                                 {"feasible", process::ProcessStrategy::kFeasible, 0.0},
-                                 {"fixed_duration", process::ProcessStrategy::kFixedDuration, 0.0}};
+  const std::vector<Row> rows = {{"optimized", timeline::Strategy::kOptimized, 0.01},
+                                 {"optimized_full_budget", timeline::Strategy::kOptimized, 0.0},
+                                 {"hr_balancing", timeline::Strategy::kHrBalancing, 0.01},
+                                 {"weighted_a_star", timeline::Strategy::kWeightedAStar, 0.01},
+                                 {"depth_first", timeline::Strategy::kDepthFirst, 0.01},
+                                 {"feasible", timeline::Strategy::kFeasible, 0.0},
+                                 {"fixed_duration", timeline::Strategy::kDepthFirst, 0.0, true}};
 
   std::ostringstream json;
   std::ostringstream md;
@@ -163,14 +164,15 @@ int main(int argc, char** argv) {
       std::cerr << name << " " << row_name << ": " << Number(median, 1) << " ms, makespan " << Number(makespan, 2) << "\n";
     };
     for (const Row& row : rows) {
-      auto measured = Measure(repetitions, [&](std::uint64_t seed, const timeline::Termination& termination) -> absl::StatusOr<Run> {
+      auto measured = Measure(repetitions, [&](std::uint64_t seed, const Termination& termination) -> absl::StatusOr<Run> {
         process::ProcessPlanningOptions planning;
         planning.strategy = row.strategy;
+        planning.fixed_durations = row.fixed_durations;
         planning.stop_gap = row.stop_gap;
         planning.seed = seed;
         auto result = process::PlanProcess(model, planning, termination);
         if (!result.ok()) return result.status();
-        return Run{*std::move(result), model, row.strategy == process::ProcessStrategy::kFixedDuration, 0};
+        return Run{*std::move(result), model, row.fixed_durations, 0};
       });
       if (!measured.ok()) {
         std::cerr << name << " " << row.name << ": " << measured.status() << "\n";
@@ -179,7 +181,7 @@ int main(int argc, char** argv) {
       emit(row.name, *measured, true);
     }
     // MOVEMENT_LEVEL: the same search on the movement-level model of the same scene (no synergy in it).
-    auto movement = Measure(repetitions, [&](std::uint64_t seed, const timeline::Termination& termination) -> absl::StatusOr<Run> {
+    auto movement = Measure(repetitions, [&](std::uint64_t seed, const Termination& termination) -> absl::StatusOr<Run> {
       process::ProcessPlanningOptions planning;
       planning.stop_gap = 0.01;
       planning.seed = seed;

@@ -24,6 +24,7 @@ struct ProcessArguments {
   bool durations_from_history = false;
   std::string model_file;
   std::string strategy = "optimized";
+  std::string level = "task";  // the mosaic's: task or movement
   std::string budget = "1s";
   double stop_gap = 0.0;
   std::uint64_t seed = 1;
@@ -63,6 +64,11 @@ int PlanProcess(const GlobalOptions& options, const ProcessArguments& arguments)
     request.set_model_json(content.str());
   } else {
     request.mutable_mosaic()->set_durations_from_history(arguments.durations_from_history);
+    if (arguments.level != "task" && arguments.level != "movement") {
+      std::cerr << "tandem: --level \"" << arguments.level << "\" is not one of: task movement\n";
+      return kExitUsage;
+    }
+    request.mutable_mosaic()->set_level(arguments.level == "movement" ? v1::MOSAIC_LEVEL_MOVEMENT : v1::MOSAIC_LEVEL_TASK);
     if (!arguments.mosaic.empty()) {
       // The mosaic is the stored scene's: make sure it is the one the user means.
       auto scenes = v1::SceneService::NewStub(Channel(options));
@@ -218,7 +224,11 @@ void AddPlanCommands(CLI::App& app, const GlobalOptions& options, int& exit_code
                     "the mosaic's durations as executions measured them, the estimate where none did");
   process->add_option("--model", arguments->model_file, "a process model file (JSON of tandem.v1.ProcessModel)");
   process->add_option("--strategy", arguments->strategy,
-                      "optimized, depth-first, hr-balancing, weighted-a-star, feasible, fixed-duration, movement-level")
+                      "optimized, depth-first, hr-balancing, weighted-a-star, feasible, fixed-duration")
+      ->capture_default_str();
+  process->add_option("--level", arguments->level,
+                      "the mosaic's model: task (the action planner picks the cube) or movement (the baseline "
+                      "that plans every cube and slot)")
       ->capture_default_str();
   process->add_option("--budget", arguments->budget, "search time budget, e.g. 2s or 500ms")->capture_default_str();
   process->add_option("--stop-gap", arguments->stop_gap, "stop once within this fraction of the lower bound");

@@ -6,8 +6,7 @@ const std::map<std::string, v1::ProcessStrategy>& ProcessStrategyNames() {
   static const std::map<std::string, v1::ProcessStrategy> names = {
       {"optimized", v1::PROCESS_STRATEGY_OPTIMIZED},       {"depth-first", v1::PROCESS_STRATEGY_DEPTH_FIRST},
       {"hr-balancing", v1::PROCESS_STRATEGY_HR_BALANCING}, {"weighted-a-star", v1::PROCESS_STRATEGY_WEIGHTED_A_STAR},
-      {"feasible", v1::PROCESS_STRATEGY_FEASIBLE},         {"movement-level", v1::PROCESS_STRATEGY_MOVEMENT_LEVEL},
-      {"fixed-duration", v1::PROCESS_STRATEGY_FIXED_DURATION}};
+      {"feasible", v1::PROCESS_STRATEGY_FEASIBLE},         {"fixed-duration", v1::PROCESS_STRATEGY_FIXED_DURATION}};
   return names;
 }
 

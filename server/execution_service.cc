@@ -328,7 +328,7 @@ std::string ExecutionService::RecordInScene(Session& session, const execution::T
 
 grpc::Status ExecutionService::StartExecution(grpc::ServerContext*, const v1::StartExecutionRequest* request,
                                               v1::StartExecutionResponse* response) {
-  auto process_strategy = ProcessStrategyFromProto(request->process_strategy());
+  auto process_strategy = PlanningOptionsFromProto(request->process_strategy());
   if (!process_strategy.ok()) {
     return {grpc::StatusCode::INVALID_ARGUMENT, StrCat("process_", process_strategy.status().message())};
   }
@@ -364,12 +364,10 @@ grpc::Status ExecutionService::StartExecution(grpc::ServerContext*, const v1::St
     if (!built.ok()) return ToGrpcStatus(built.status());
     session->model = *std::move(built);
     process::ProcessPlanningOptions planning;
-    planning.strategy = *process_strategy;
+    planning.strategy = process_strategy->strategy;
+    planning.fixed_durations = process_strategy->fixed_durations;
     planning.seed = seed;
-    timeline::Termination termination;
-    termination.deadline = std::chrono::steady_clock::now() +
-                           std::chrono::microseconds(static_cast<std::int64_t>(options_.planning_budget_s * 1e6));
-    auto planned = process::PlanProcess(session->model, planning, termination);
+    auto planned = process::PlanProcess(session->model, planning, Termination::After(options_.planning_budget_s));
     if (!planned.ok()) return ToGrpcStatus(planned.status());
     plan = std::move(planned->plan);
   } else {
@@ -391,10 +389,10 @@ grpc::Status ExecutionService::StartExecution(grpc::ServerContext*, const v1::St
   } else {
     session->clock = std::make_unique<execution::SteadyClock>();
   }
-  action::ActionPlanningOptions action_options;
-  action_options.strategy = *action_strategy;
-  action_options.movement.time_budget_s = options_.action_budget_s;
-  action_options.movement.seed = seed;
+  action::PickAndPlaceRequest action_policy;
+  action_policy.strategy = *action_strategy;
+  action_policy.movement_budget_s = options_.action_budget_s;
+  action_policy.seed = seed;
   if (*action_strategy == action::ActionStrategy::kPrecomputed) {
     // The baseline's paths are computed for the cell as it stands at the start, then replayed blind.
     auto scene = store_.GetScene();
@@ -402,16 +400,16 @@ grpc::Status ExecutionService::StartExecution(grpc::ServerContext*, const v1::St
     auto world = worlds_.World(*scene);
     if (!world.ok()) return ToGrpcStatus(world.status());
     session->path_cache = std::make_unique<action::PathCache>(*world);
-    action_options.path_cache = session->path_cache.get();
   }
   session->action_planner = std::make_unique<execution::SceneActionPlanner>(
       [this] { return store_.GetScene(); }, [this](const model::Scene& scene) { return worlds_.World(scene); }, *ik_,
-      action_options);
+      action_policy, session->path_cache.get());
 
   execution::ExecutiveOptions executive_options;
   // Real workers' clocks are their own: a report stamped a little before its dispatch is no error.
   if (clock_mode == v1::CLOCK_MODE_REAL) executive_options.worker_clock_skew_s = kRealClockSkew_s;
-  executive_options.replanning.strategy = *process_strategy;
+  executive_options.replanning.strategy = process_strategy->strategy;
+  executive_options.replanning.fixed_durations = process_strategy->fixed_durations;
   executive_options.replanning.seed = seed;
   Session* raw = session.get();
   executive_options.on_task_done = [this, raw](const execution::TaskProgress& done) { return RecordInScene(*raw, done); };

@@ -4,8 +4,7 @@
 #include <cmath>
 
 #include "core/common/str_cat.h"
-#include "core/action/action_planner.h"
-#include "core/action/human_posture.h"
+#include "core/action/pick_and_place.h"
 #include "core/model/scene_validation.h"
 #include "core/process/duration_history.h"
 #include "core/process/movement_level.h"
@@ -13,8 +12,8 @@
 #include "proto/convert/scene_convert.h"
 #include "core/process/process_planner.h"
 #include "server/action_convert.h"
+#include "server/call_termination.h"
 #include "server/grpc_status.h"
-#include "server/joint_vector.h"
 #include "proto/convert/process_convert.h"
 
 namespace tandem::server {
@@ -28,23 +27,32 @@ constexpr double kDefaultBudgetS = 1.0;
 
 }  // namespace
 
-absl::StatusOr<process::ProcessStrategy> ProcessStrategyFromProto(v1::ProcessStrategy strategy) {
+absl::StatusOr<process::ProcessPlanningOptions> PlanningOptionsFromProto(v1::ProcessStrategy strategy) {
+  process::ProcessPlanningOptions options;
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wdeprecated-declarations"  // the deprecated value is still accepted
   switch (strategy) {
     case v1::PROCESS_STRATEGY_UNSPECIFIED:
     case v1::PROCESS_STRATEGY_OPTIMIZED:
-      return process::ProcessStrategy::kOptimized;
+    case v1::PROCESS_STRATEGY_MOVEMENT_LEVEL:  // the movement-level model (MosaicLevelOf), searched as OPTIMIZED
+      options.strategy = timeline::Strategy::kOptimized;
+      return options;
+#pragma GCC diagnostic pop
     case v1::PROCESS_STRATEGY_DEPTH_FIRST:
-      return process::ProcessStrategy::kDepthFirst;
+      options.strategy = timeline::Strategy::kDepthFirst;
+      return options;
     case v1::PROCESS_STRATEGY_HR_BALANCING:
-      return process::ProcessStrategy::kHrBalancing;
+      options.strategy = timeline::Strategy::kHrBalancing;
+      return options;
     case v1::PROCESS_STRATEGY_WEIGHTED_A_STAR:
-      return process::ProcessStrategy::kWeightedAStar;
+      options.strategy = timeline::Strategy::kWeightedAStar;
+      return options;
     case v1::PROCESS_STRATEGY_FEASIBLE:
-      return process::ProcessStrategy::kFeasible;
+      options.strategy = timeline::Strategy::kFeasible;
+      return options;
     case v1::PROCESS_STRATEGY_FIXED_DURATION:
-      return process::ProcessStrategy::kFixedDuration;
-    case v1::PROCESS_STRATEGY_MOVEMENT_LEVEL:
-      return process::ProcessStrategy::kOptimized;  // the search of the movement-level model, see PlanProcess
+      options.fixed_durations = true;
+      return options;
     default:
       return absl::InvalidArgumentError(StrCat("strategy: unknown enum value ", static_cast<int>(strategy)));
   }
@@ -115,8 +123,8 @@ absl::StatusOr<model::ProcessModel> PlannerService::ModelOf(const v1::PlanProces
 
 grpc::Status PlannerService::PlanProcess(grpc::ServerContext* context, const v1::PlanProcessRequest* request,
                                          v1::PlanProcessResponse* response) {
-  auto strategy = ProcessStrategyFromProto(request->strategy());
-  if (!strategy.ok()) return ToGrpcStatus(strategy.status());
+  auto options = PlanningOptionsFromProto(request->strategy());
+  if (!options.ok()) return ToGrpcStatus(options.status());
   const double budget = request->time_budget_s() == 0.0 ? kDefaultBudgetS : request->time_budget_s();
   if (!std::isfinite(budget) || budget < 0.0 || budget > 3600.0) {
     return {grpc::StatusCode::INVALID_ARGUMENT,
@@ -125,33 +133,42 @@ grpc::Status PlannerService::PlanProcess(grpc::ServerContext* context, const v1:
   if (!std::isfinite(request->stop_gap()) || request->stop_gap() < 0.0) {
     return {grpc::StatusCode::INVALID_ARGUMENT, StrCat("stop_gap: ", request->stop_gap(), " must be >= 0")};
   }
-  const bool movement_level = request->strategy() == v1::PROCESS_STRATEGY_MOVEMENT_LEVEL;
-  if (movement_level && request->model_source_case() != v1::PlanProcessRequest::kMosaic) {
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wdeprecated-declarations"  // the deprecated strategy still asks for the level
+  const bool movement_level_strategy = request->strategy() == v1::PROCESS_STRATEGY_MOVEMENT_LEVEL;
+#pragma GCC diagnostic pop
+  if (movement_level_strategy && request->model_source_case() != v1::PlanProcessRequest::kMosaic) {
     return {grpc::StatusCode::INVALID_ARGUMENT,
-            "strategy: PROCESS_STRATEGY_MOVEMENT_LEVEL plans movements from the scene's cubes: use the mosaic goal"};
+            "strategy: PROCESS_STRATEGY_MOVEMENT_LEVEL (deprecated) plans movements from the scene's cubes: use the "
+            "mosaic goal with level MOSAIC_LEVEL_MOVEMENT"};
+  }
+  const v1::MosaicLevel level = request->mosaic().level();
+  if (!v1::MosaicLevel_IsValid(level)) {
+    return {grpc::StatusCode::INVALID_ARGUMENT, StrCat("mosaic.level: unknown enum value ", static_cast<int>(level))};
+  }
+  const bool movement_level = movement_level_strategy || (request->model_source_case() == v1::PlanProcessRequest::kMosaic &&
+                                                          level == v1::MOSAIC_LEVEL_MOVEMENT);
+  if (movement_level && request->mosaic().durations_from_history()) {
+    return {grpc::StatusCode::INVALID_ARGUMENT,
+            "mosaic.durations_from_history: the movement-level model times each (cube, slot) movement from the "
+            "geometry; plan the task level for durations from history"};
+  }
+  if (movement_level && options->fixed_durations) {
+    return {grpc::StatusCode::INVALID_ARGUMENT,
+            "strategy: PROCESS_STRATEGY_FIXED_DURATION is a task-level baseline; the movement level is searched as planned"};
   }
 
   // The search ends at the budget or the call's deadline, whichever comes first, or when cancelled.
-  timeline::Termination termination;
-  termination.deadline = std::chrono::steady_clock::now() + std::chrono::microseconds(static_cast<int64_t>(budget * 1e6));
-  const auto call_deadline = context->deadline();
-  if (call_deadline != std::chrono::system_clock::time_point::max()) {
-    const auto remaining = call_deadline - std::chrono::system_clock::now();
-    termination.deadline = std::min(termination.deadline, std::chrono::steady_clock::now() +
-                                                              std::chrono::duration_cast<std::chrono::steady_clock::duration>(remaining));
-  }
-  termination.cancel_check = [context] { return context->IsCancelled(); };
-  process::ProcessPlanningOptions options;
-  options.strategy = *strategy;
-  options.seed = request->seed() == 0 ? 1 : request->seed();
-  options.stop_gap = request->stop_gap();
+  const Termination termination = TerminationOf(*context).Within(budget);
+  options->seed = request->seed() == 0 ? 1 : request->seed();
+  options->stop_gap = request->stop_gap();
 
   absl::StatusOr<process::ProcessPlanningResult> result;
   model::ProcessModel model;
   if (movement_level) {
     auto scene = store_.GetScene();
     if (!scene.ok()) return ToGrpcStatus(scene.status());
-    auto planned = process::PlanMovementLevel(*scene, MosaicOptionsFor(*scene, robot_durations_), options, termination);
+    auto planned = process::PlanMovementLevel(*scene, MosaicOptionsFor(*scene, robot_durations_), *options, termination);
     if (!planned.ok()) return ToGrpcStatus(planned.status());
     model = std::move(planned->realized_model);
     result = std::move(planned->planning);
@@ -159,7 +176,7 @@ grpc::Status PlannerService::PlanProcess(grpc::ServerContext* context, const v1:
     auto built = ModelOf(*request);
     if (!built.ok()) return ToGrpcStatus(built.status());
     model = *std::move(built);
-    result = process::PlanProcess(model, options, termination);
+    result = process::PlanProcess(model, *options, termination);
   }
   if (!result.ok()) return ToGrpcStatus(result.status());
   if (context->IsCancelled()) return {grpc::StatusCode::CANCELLED, "PlanProcess cancelled by the caller"};
@@ -179,69 +196,28 @@ grpc::Status PlannerService::PlanProcess(grpc::ServerContext* context, const v1:
   return grpc::Status::OK;
 }
 
-std::shared_ptr<action::PathCache> PlannerService::PathCacheFor(const model::Scene& scene,
-                                                                std::shared_ptr<const collision::CollisionWorld> world) {
-  const Fixtures fixtures{scene.obstacles, scene.robot_base};
-  std::lock_guard lock(path_cache_mutex_);
-  if (!path_cache_ || path_cache_fixtures_ != fixtures) {
-    path_cache_ = std::make_shared<action::PathCache>(std::move(world));
-    path_cache_fixtures_ = fixtures;
-  }
-  return path_cache_;
-}
-
-
 grpc::Status PlannerService::PlanAction(grpc::ServerContext* context, const v1::PlanActionRequest* request,
                                         v1::PlanActionResponse* response) {
-  action::ActionPlanningOptions options;
-  std::shared_ptr<action::PathCache> path_cache;  // kept alive for the call, even if replaced meanwhile
   auto strategy = ActionStrategyFromProto(request->strategy());
   if (!strategy.ok()) return ToGrpcStatus(strategy.status());
-  options.strategy = *strategy;
-  const double budget = request->time_budget_s() == 0.0 ? kDefaultBudgetS : request->time_budget_s();
-  if (!std::isfinite(budget) || budget <= 0.0 || budget > 600.0) {
-    return {grpc::StatusCode::INVALID_ARGUMENT, StrCat("time_budget_s: ", request->time_budget_s(), " must be in (0, 600] s")};
-  }
-  if (request->slot_label().empty()) return {grpc::StatusCode::INVALID_ARGUMENT, "slot_label: must name the target slot"};
-  action::ObjectSelector selector{FromProto(request->object().tags()), request->object().object_id()};
-  if (auto s = model::ValidateTags(selector.tags, "object.tags"); !s.ok()) return ToGrpcStatus(s);
-  if (selector.tags.empty() && selector.object_id.empty()) {
-    return {grpc::StatusCode::INVALID_ARGUMENT, "object: give tags (e.g. color=blue) or an object_id"};
-  }
+  action::PickAndPlaceRequest task;
+  task.strategy = *strategy;
+  task.object = {FromProto(request->object().tags()), request->object().object_id()};
+  task.slot_label = request->slot_label();
+  if (request->has_start()) task.start = FromProto(request->start());
+  task.human = {request->human().absent(), request->human().reach_slot_label()};
+  task.movement_budget_s = request->time_budget_s() == 0.0 ? kDefaultBudgetS : request->time_budget_s();
+  task.seed = request->seed() == 0 ? 1 : request->seed();
+  task.max_iterations = request->max_iterations();
   auto scene = store_.GetScene();
   if (!scene.ok()) return ToGrpcStatus(scene.status());
-  const v1::RobotConfiguration start_proto = request->has_start() ? request->start() : ToProto(scene->robot);
-  auto start = JointVectorFromProto(robot_, start_proto, request->has_start() ? "start" : "stored robot configuration");
-  if (!start.ok()) return ToGrpcStatus(start.status());
   auto world = worlds_.World(*scene);
   if (!world.ok()) return ToGrpcStatus(world.status());
-  auto human = action::HumanForPlanning({request->human().absent(), request->human().reach_slot_label()}, *scene,
-                                        *world, *start);
-  if (!human.ok()) return ToGrpcStatus(human.status());
-  options.human = *std::move(human);
-  if (options.strategy == action::ActionStrategy::kPrecomputed) {
-    path_cache = PathCacheFor(*scene, *world);
-    options.path_cache = path_cache.get();
-  }
-
-  // Goals: every object, grasp and track sample, each arm posture at its turn copy nearest to the start
-  // (all copies are ~30x more goals, most of them far away); the planner keeps the 100 nearest per movement.
-  // No cap here: a cap by (object, grasp) could drop the pick configuration right below the chosen pre-pick.
-  options.goals.turn_copies = robot::TurnCopies::kNearest;
-  // The budget is per movement; the call's deadline and cancellation stop any movement.
-  options.movement.time_budget_s = budget;
-  options.movement.seed = request->seed() == 0 ? 1 : request->seed();
-  options.movement.cancelled = [context] {
-    return context->IsCancelled() || std::chrono::system_clock::now() >= context->deadline();
-  };
-  auto plan = action::PlanAction(*scene, *world, *ik_, action::PickAndPlace(), selector, request->slot_label(), *start, options);
-  if (!plan.ok()) {
-    // gRPC marks a call whose deadline expired as cancelled, possibly a moment before this clock reaches it.
-    if (std::chrono::system_clock::now() + std::chrono::milliseconds(20) >= context->deadline()) {
-      return {grpc::StatusCode::DEADLINE_EXCEEDED, StrCat("PlanAction ran out of the call's deadline: ", plan.status().message())};
-    }
-    return ToGrpcStatus(plan.status());
-  }
+  // Kept alive for the call, even if the fixtures change meanwhile.
+  std::shared_ptr<action::PathCache> path_cache;
+  if (task.strategy == action::ActionStrategy::kPrecomputed) path_cache = path_caches_.For(*scene, *world);
+  auto plan = action::PlanPickAndPlace(*scene, *world, *ik_, task, path_cache.get(), TerminationOf(*context));
+  if (!plan.ok()) return ToGrpcStatus(plan.status());
   const std::vector<std::string> names = robot_.joint_names();
   response->set_object_id(plan->object_id);
   for (const auto& movement : plan->movements) *response->add_movements() = ToProto(movement, names);

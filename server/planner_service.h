@@ -1,6 +1,6 @@
 #pragma once
 // PlannerService: PlanProcess on the timeline planner (a model inline, a model file's JSON, or the mosaic
-// of the stored scene; MOVEMENT_LEVEL plans the mosaic's movements from its cubes) and PlanAction on the
+// of the stored scene, at the task or the movement level) and PlanAction on the
 // multi-goal action planner against the stored scene, with the human at its stored pose.
 
 #include <functional>
@@ -11,6 +11,7 @@
 
 #include "core/action/action_planner.h"
 #include "core/action/path_cache.h"
+#include "core/action/pick_and_place.h"
 
 #include "core/model/scene.h"
 #include "core/process/mosaic_model.h"
@@ -26,9 +27,10 @@ namespace tandem::server {
 // Makes the robot's pick-and-place duration estimate for a scene (its robot base and configuration).
 using RobotDurationFactory = std::function<process::PickPlaceDuration(const model::Scene&)>;
 
-// The API's strategies as the core's; INVALID_ARGUMENT for an unknown value. MOVEMENT_LEVEL maps to
-// OPTIMIZED: it is a different model (the movements), searched the same way.
-absl::StatusOr<process::ProcessStrategy> ProcessStrategyFromProto(v1::ProcessStrategy strategy);
+// The API's process strategy as the core's planning options (the search, or the fixed-duration baseline);
+// INVALID_ARGUMENT for an unknown value. The deprecated MOVEMENT_LEVEL is OPTIMIZED: it asks for the
+// movement-level model (MosaicGoal.level), searched the same way.
+absl::StatusOr<process::ProcessPlanningOptions> PlanningOptionsFromProto(v1::ProcessStrategy strategy);
 absl::StatusOr<action::ActionStrategy> ActionStrategyFromProto(v1::ActionStrategy strategy);
 
 // The mosaic builder's options for `scene`: the robot's estimate from `robot_durations`, the human's reach.
@@ -59,11 +61,6 @@ class PlannerService final : public v1::PlannerService::Service {
 
  private:
   absl::StatusOr<model::ProcessModel> ModelOf(const v1::PlanProcessRequest& request);
-  // PRECOMPUTED's path cache: made on the scene of its first use, kept while the cell's fixtures (obstacles,
-  // robot base) stay as they were then, replaced when they change. Objects moving and the human are what
-  // the baseline is blind to; the fixtures are what it was computed for.
-  std::shared_ptr<action::PathCache> PathCacheFor(const model::Scene& scene,
-                                                  std::shared_ptr<const collision::CollisionWorld> world);
 
   db::SceneStore& store_;
   db::ExecutionStore& executions_;
@@ -71,15 +68,7 @@ class PlannerService final : public v1::PlannerService::Service {
   const robot::RobotModel& robot_;
   std::shared_ptr<const robot::InverseKinematics> ik_;
   WorldCache& worlds_;
-
-  struct Fixtures {
-    std::vector<model::Obstacle> obstacles;
-    model::Pose robot_base;
-    bool operator==(const Fixtures&) const = default;
-  };
-  std::mutex path_cache_mutex_;
-  std::optional<Fixtures> path_cache_fixtures_;
-  std::shared_ptr<action::PathCache> path_cache_;
+  action::PathCacheForFixtures path_caches_;  // PRECOMPUTED's
 };
 
 }  // namespace tandem::server

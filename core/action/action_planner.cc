@@ -31,6 +31,14 @@ absl::Status MovementFailed(const std::string& movement, const motion::MovementR
   }
 }
 
+// A cancellation at the call's deadline is the deadline's (Termination::CancelledByDeadline).
+absl::Status ByDeadline(absl::Status status, const Termination& termination) {
+  if (absl::IsCancelled(status) && termination.CancelledByDeadline()) {
+    return absl::DeadlineExceededError(StrCat("ran out of the call's deadline: ", status.message()));
+  }
+  return status;
+}
+
 std::vector<double> AccelerationLimits(const std::vector<robot::Joint>& joints, const std::vector<double>& given) {
   if (!given.empty()) return given;
   std::vector<double> limits;
@@ -54,13 +62,20 @@ struct MovementContext {
   const std::vector<double>& current;
   const std::vector<Goal>& goals;
   const std::vector<size_t>& candidates;  // indices into goals the movement may end at
+  const Termination& termination;         // the call's
 };
 
+// Plans to `targets` within `budget_s` (and the call's termination) and `iteration_share` of its cap.
 absl::StatusOr<MovementChoice> PlanTo(const MovementContext& c, const std::vector<size_t>& targets,
-                                      const motion::MovementPlanningOptions& options) {
+                                      const motion::MovementPlanningOptions& options, double budget_s,
+                                      int iteration_share = 1) {
   std::vector<std::vector<double>> configurations;
   for (size_t i : targets) configurations.push_back(c.goals[i].q);
-  auto result = motion::PlanToGoalSet(c.checker, c.current, configurations, options);
+  Termination movement = c.termination.Within(budget_s);
+  if (movement.max_iterations != std::numeric_limits<std::int64_t>::max()) {
+    movement.max_iterations = std::max<std::int64_t>(1, movement.max_iterations / iteration_share);
+  }
+  auto result = motion::PlanToGoalSet(c.checker, c.current, configurations, options, movement);
   if (!result.ok()) return result.status();
   MovementChoice choice;
   choice.goal_count = static_cast<int>(targets.size());
@@ -89,7 +104,7 @@ absl::StatusOr<MovementChoice> PlanSingleGoal(const MovementContext& c, const st
   double total_time = 0.0;
   absl::StatusOr<MovementChoice> choice;
   for (int attempt = 0; attempt < c.options.single_goal_attempts && attempt < static_cast<int>(order.size()); ++attempt) {
-    choice = PlanTo(c, {order[attempt]}, c.options.movement);
+    choice = PlanTo(c, {order[attempt]}, c.options.movement, c.options.movement_budget_s);
     if (!choice.ok()) return choice;
     total_time += choice->result.planning_time_s;
     const motion::MovementStatus status = choice->result.status;
@@ -109,7 +124,7 @@ absl::StatusOr<MovementChoice> PlanPrecomputed(const MovementContext& c, const P
   PathQuery query = query_base;
   query.from = c.current;
   query.to = c.goals[goal].q;
-  auto cached = c.options.path_cache->Path(query, c.options.movement);
+  auto cached = c.options.path_cache->Path(query, c.options.movement, c.termination.Within(c.options.movement_budget_s));
   if (!cached.ok()) return cached.status();
   if (cached->result.status == motion::MovementStatus::kCancelled) return MovementChoice{cached->result, goal, 1};
   if (cached->result.status == motion::MovementStatus::kExactSolution) {
@@ -137,8 +152,10 @@ absl::StatusOr<MovementChoice> PlanLookahead(const MovementContext& c, const std
   for (size_t i : c.candidates) {
     if (cost_to_go[i] < kInfinity) reachable.push_back(i);
   }
-  if (reachable.empty()) return PlanTo(c, c.candidates, c.options.movement);  // no chain: as multi-goal, to fail the same way
-  auto greedy = PlanTo(c, reachable, c.options.movement);
+  if (reachable.empty()) {  // no chain: as multi-goal, to fail the same way
+    return PlanTo(c, c.candidates, c.options.movement, c.options.movement_budget_s);
+  }
+  auto greedy = PlanTo(c, reachable, c.options.movement, c.options.movement_budget_s);
   if (!greedy.ok() || greedy->result.status == motion::MovementStatus::kCancelled) return greedy;
   std::optional<MovementChoice> best;
   double best_total = kInfinity;
@@ -150,7 +167,7 @@ absl::StatusOr<MovementChoice> PlanLookahead(const MovementContext& c, const std
   for (size_t i : reachable) ranked.push_back({c.metric.Distance(c.current, c.goals[i].q) + cost_to_go[i], i});
   std::sort(ranked.begin(), ranked.end());
   motion::MovementPlanningOptions each = c.options.movement;
-  each.time_budget_s = c.options.movement.time_budget_s / c.options.lookahead_goals;
+  const double each_budget_s = c.options.movement_budget_s / c.options.lookahead_goals;
   int planned = 0;
   double total_time = greedy->result.planning_time_s;
   for (const auto& [bound, i] : ranked) {
@@ -158,7 +175,7 @@ absl::StatusOr<MovementChoice> PlanLookahead(const MovementContext& c, const std
     if (best && i == best->goal) continue;
     ++planned;
     each.cost_bound = best_total < kInfinity ? std::optional<double>(best_total - cost_to_go[i]) : std::nullopt;
-    auto candidate = PlanTo(c, {i}, each);
+    auto candidate = PlanTo(c, {i}, each, each_budget_s, c.options.lookahead_goals);
     if (!candidate.ok()) return candidate.status();
     total_time += candidate->result.planning_time_s;
     if (candidate->result.status == motion::MovementStatus::kCancelled) return candidate;
@@ -240,8 +257,12 @@ std::string_view ToString(PathSource source) {
 absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr<const collision::CollisionWorld> world,
                                       const robot::InverseKinematics& ik, const ActionModel& action,
                                       const ObjectSelector& selector, const std::string& slot_label,
-                                      const std::vector<double>& start, const ActionPlanningOptions& options) {
+                                      const std::vector<double>& start, const ActionPlanningOptions& options,
+                                      const Termination& termination) {
   const auto started = std::chrono::steady_clock::now();
+  if (!(options.movement_budget_s > 0.0) || !std::isfinite(options.movement_budget_s)) {
+    return absl::InvalidArgumentError(StrCat("movement_budget_s: ", options.movement_budget_s, " must be > 0 s"));
+  }
   if (options.strategy == ActionStrategy::kPrecomputed && options.path_cache == nullptr) {
     return absl::InvalidArgumentError("strategy precomputed needs a path cache");
   }
@@ -257,9 +278,8 @@ absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr
   if (auto s = checker->SetHumanCapsules(options.human); !s.ok()) return s;
   GoalGenerationOptions goal_options = options.goals;
   if (goal_options.seed.empty()) goal_options.seed = start;
-  if (!goal_options.cancelled) goal_options.cancelled = options.movement.cancelled;
-  auto goals = GenerateGoals(scene, action, selector, slot_label, ik, *checker, goal_options);
-  if (!goals.ok()) return goals.status();
+  auto goals = GenerateGoals(scene, action, selector, slot_label, ik, *checker, goal_options, termination);
+  if (!goals.ok()) return ByDeadline(goals.status(), termination);
   const CostToGo cost_to_go = options.strategy == ActionStrategy::kLookahead ? ComputeCostToGo(*goals, metric) : CostToGo{};
 
   motion::TimeParametrizationOptions timing;
@@ -321,11 +341,11 @@ absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr
     carried.allowed_objects = chosen && movement.target == TargetKind::kPick ? std::vector<std::string>{plan.object_id}
                                                                             : std::vector<std::string>{};
     if (auto s = checker->SetAllowedObjects(carried.allowed_objects); !s.ok()) return s;
-    const MovementContext context{*checker, metric, options, current, movement_goals, candidates};
+    const MovementContext context{*checker, metric, options, current, movement_goals, candidates, termination};
     absl::StatusOr<MovementChoice> choice;
     switch (options.strategy) {
       case ActionStrategy::kMultiGoal:
-        choice = PlanTo(context, candidates, options.movement);
+        choice = PlanTo(context, candidates, options.movement, options.movement_budget_s);
         break;
       case ActionStrategy::kSingleGoal:
         choice = PlanSingleGoal(context, NearestFirst(context));
@@ -338,7 +358,9 @@ absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr
         break;
     }
     if (!choice.ok()) return choice.status();
-    if (choice->result.status != motion::MovementStatus::kExactSolution) return MovementFailed(movement.name, choice->result);
+    if (choice->result.status != motion::MovementStatus::kExactSolution) {
+      return ByDeadline(MovementFailed(movement.name, choice->result), termination);
+    }
     const Goal& reached = movement_goals[choice->goal];
     if (!chosen) {
       plan.object_id = reached.object_id;
@@ -352,9 +374,11 @@ absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr
     if (trajectory.ok() && !trajectory->has_value()) {
       motion::MovementPlanningOptions finer = options.movement;
       finer.resolution = fine;
-      auto again = PlanTo(context, {choice->goal}, finer);
+      auto again = PlanTo(context, {choice->goal}, finer, options.movement_budget_s);
       if (!again.ok()) return again.status();
-      if (again->result.status != motion::MovementStatus::kExactSolution) return MovementFailed(movement.name, again->result);
+      if (again->result.status != motion::MovementStatus::kExactSolution) {
+        return ByDeadline(MovementFailed(movement.name, again->result), termination);
+      }
       again->result.planning_time_s += choice->result.planning_time_s;
       again->source = choice->source == PathSource::kPlanned ? PathSource::kPlanned : PathSource::kCacheFallback;
       again->goal_count = choice->goal_count;
@@ -379,8 +403,8 @@ absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr
     plan.movements.push_back(std::move(planned));
     // A movement whose last steps (a free straight segment, the time parametrization) ran past a
     // cancellation still ends the call: the caller asked for no plan.
-    if (options.movement.cancelled && options.movement.cancelled()) {
-      return absl::CancelledError(StrCat("cancelled after movement ", movement.name));
+    if (termination.Cancelled()) {
+      return ByDeadline(absl::CancelledError(StrCat("cancelled after movement ", movement.name)), termination);
     }
   }
   plan.planning_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();

@@ -39,15 +39,17 @@ std::string_view ToString(ActionStrategy strategy);
 
 struct ActionPlanningOptions {
   ActionStrategy strategy = ActionStrategy::kMultiGoal;
-  motion::MovementPlanningOptions movement;  // per movement: budget, seed, cancellation, ...
-  GoalGenerationOptions goals;               // its `cancelled` defaults to movement.cancelled
+  motion::MovementPlanningOptions movement;  // per movement: seed, resolution, convergence, ...
+  // Wall-clock budget of each movement's planner, s, within the call's termination; > 0.
+  double movement_budget_s = 1.0;
+  GoalGenerationOptions goals;
   // Acceleration limits of the time parametrization per joint (the URDF gives velocities only); empty:
   // 3 rad/s^2 for revolute joints and 1 m/s^2 for prismatic ones.
   std::vector<double> max_acceleration;
   // The human as the robot must keep clear of it (human_posture.h), in goals and paths; empty: nobody.
   std::vector<collision::HumanCapsule> human;
   // kLookahead: candidate goals planned per movement besides the multi-goal choice, each with
-  // movement.time_budget_s / lookahead_goals; > 0.
+  // movement_budget_s / lookahead_goals (and the termination's iteration cap likewise shared); > 0.
   int lookahead_goals = 8;
   // kSingleGoal (and kPrecomputed's online fallback): goals tried, nearest first, when the planner finds no
   // path to one within the budget; > 0.
@@ -87,13 +89,17 @@ struct ActionPlan {
 };
 
 // Plans `action` for the selected objects into `slot_label` from `start` against `world` (the current
-// scene's). Errors name the movement that failed: FAILED_PRECONDITION (no goal, no path within the budget
-// while the search was complete), DEADLINE_EXCEEDED (the budget ran out), CANCELLED; INVALID_ARGUMENT for
-// kPrecomputed without a path_cache or lookahead_goals < 1; goal generation's errors as they come. Nothing
-// in the scene changes.
+// scene's). `termination` bounds the whole call (its deadline and cancellation) and each movement (its cap
+// on planner iterations; each movement also within movement_budget_s). Errors name the movement that failed:
+// FAILED_PRECONDITION (no goal, no path within the budget while the search was complete), DEADLINE_EXCEEDED
+// (a movement's budget or the call's deadline ran out; a cancellation at the deadline counts as the
+// deadline's, Termination::CancelledByDeadline), CANCELLED; INVALID_ARGUMENT for kPrecomputed without a
+// path_cache, lookahead_goals < 1 or a budget out of range; goal generation's errors as they come. Nothing in
+// the scene changes.
 absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr<const collision::CollisionWorld> world,
                                       const robot::InverseKinematics& ik, const ActionModel& action,
                                       const ObjectSelector& selector, const std::string& slot_label,
-                                      const std::vector<double>& start, const ActionPlanningOptions& options);
+                                      const std::vector<double>& start, const ActionPlanningOptions& options,
+                                      const Termination& termination);
 
 }  // namespace tandem::action

@@ -146,7 +146,7 @@ absl::StatusOr<MovementGoals> GoalsOfMovement(const Movement& movement, const Ac
                                               const std::vector<const model::Object*>& objects,
                                               const std::vector<ObjectGrasps>& grasps,
                                               const robot::InverseKinematics& ik, collision::CollisionChecker& checker,
-                                              const GoalGenerationOptions& options) {
+                                              const GoalGenerationOptions& options, const Termination& termination) {
   const Eigen::Isometry3d base_inverse = checker.world().robot_base().inverse();
   robot::IkOptions ik_options;
   ik_options.track_resolution = options.track_resolution;
@@ -161,7 +161,8 @@ absl::StatusOr<MovementGoals> GoalsOfMovement(const Movement& movement, const Ac
   std::map<std::size_t, std::vector<std::vector<double>>> slot_solutions;
   for (std::size_t i = 0; i < objects.size(); ++i) {
     for (std::size_t g = 0; g < grasps[i].grasps.size(); ++g) {
-      if (options.cancelled && options.cancelled()) return absl::CancelledError("goal generation cancelled");
+      if (termination.Cancelled()) return absl::CancelledError("goal generation cancelled");
+      if (termination.Expired()) return absl::DeadlineExceededError("goal generation ran out of time");
       const Grasp& grasp = grasps[i].grasps[g];
       std::vector<std::vector<double>> own;
       const std::vector<std::vector<double>>* solutions = nullptr;
@@ -209,7 +210,7 @@ absl::Status KeepCompletePairs(std::vector<MovementGoals>& movements) {
 absl::StatusOr<ActionGoals> GenerateGoals(const model::Scene& scene, const ActionModel& action,
                                           const ObjectSelector& selector, std::string_view slot_label,
                                           const robot::InverseKinematics& ik, collision::CollisionChecker& checker,
-                                          const GoalGenerationOptions& options) {
+                                          const GoalGenerationOptions& options, const Termination& termination) {
   const model::Slot* slot = model::FindSlot(scene, slot_label);
   if (slot == nullptr) return absl::NotFoundError(StrCat("slot ", slot_label, " unknown"));
   if (options.cube_yaw_symmetry < 1) {
@@ -226,7 +227,7 @@ absl::StatusOr<ActionGoals> GenerateGoals(const model::Scene& scene, const Actio
   absl::Status status;
   for (const Movement& movement : action.movements) {
     if (movement.kind != MovementKind::kMove) continue;
-    absl::StatusOr<MovementGoals> goals = GoalsOfMovement(movement, action, *objects, result.objects, ik, checker, options);
+    absl::StatusOr<MovementGoals> goals = GoalsOfMovement(movement, action, *objects, result.objects, ik, checker, options, termination);
     if (!goals.ok()) {
       status = goals.status();
       break;

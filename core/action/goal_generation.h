@@ -12,6 +12,7 @@
 #include <Eigen/Geometry>
 
 #include "absl/status/statusor.h"
+#include "core/common/termination.h"
 #include "core/action/action_model.h"
 #include "core/collision/collision_checker.h"
 #include "core/model/scene.h"
@@ -36,10 +37,6 @@ struct GoalGenerationOptions {
   // 32 copies each); kNearest keeps the copy nearest to `seed`, which shrinks the set ~30x.
   robot::TurnCopies turn_copies = robot::TurnCopies::kAll;
   std::vector<double> seed;  // the robot's current configuration, or empty (see robot::IkOptions::seed)
-  // Polled once per (object, grasp) pose solved (a few hundred microseconds of IK and collision checks
-  // each); true ends the call with CANCELLED. Goal generation takes ~0.3 s on the 50-cube scene, so without
-  // it a cancelled call would not stop within 100 ms. Empty: never cancelled.
-  std::function<bool()> cancelled;
 };
 
 // One way of holding an object.
@@ -89,11 +86,13 @@ struct ActionGoals {
 // completed. Errors: NOT_FOUND "slot X unknown" or "object X unknown"; FAILED_PRECONDITION "no free object
 // with tags {...}" (or the selected id not free); FAILED_PRECONDITION "no collision-free configuration for
 // movement M of any object" when one movement has no goal, or "no object and grasp with a collision-free
-// configuration for every movement"; CANCELLED "goal generation cancelled"; IK errors as they come. The
-// human capsules of `checker` count like any obstacle: a goal inside the human is no goal.
+// configuration for every movement"; CANCELLED "goal generation cancelled" and DEADLINE_EXCEEDED when
+// `termination` stops it (polled once per (object, grasp) pose solved, a few hundred microseconds each:
+// the whole set takes ~0.3 s on the 50-cube scene, too long to finish past a cancellation); IK errors as they
+// come. The human capsules of `checker` count like any obstacle: a goal inside the human is no goal.
 absl::StatusOr<ActionGoals> GenerateGoals(const model::Scene& scene, const ActionModel& action,
                                           const ObjectSelector& selector, std::string_view slot_label,
                                           const robot::InverseKinematics& ik, collision::CollisionChecker& checker,
-                                          const GoalGenerationOptions& options = {});
+                                          const GoalGenerationOptions& options = {}, const Termination& termination = {});
 
 }  // namespace tandem::action

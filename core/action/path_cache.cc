@@ -14,7 +14,8 @@ PathCache::Key PathCache::KeyOf(const PathQuery& query) {
           query.allowed_objects};
 }
 
-absl::StatusOr<CachedPath> PathCache::Path(const PathQuery& query, const motion::MovementPlanningOptions& options) {
+absl::StatusOr<CachedPath> PathCache::Path(const PathQuery& query, const motion::MovementPlanningOptions& options,
+                                           const Termination& termination) {
   const Key key = KeyOf(query);
   {
     std::lock_guard lock(mutex_);
@@ -28,7 +29,7 @@ absl::StatusOr<CachedPath> PathCache::Path(const PathQuery& query, const motion:
   if (query.carried) {
     if (auto s = checker.Attach(*query.carried); !s.ok()) return s;
   }
-  auto planned = motion::PlanToGoalSet(checker, query.from, {query.to}, options);
+  auto planned = motion::PlanToGoalSet(checker, query.from, {query.to}, options, termination);
   if (!planned.ok()) return planned.status();
   std::lock_guard lock(mutex_);
   ++statistics_.misses;

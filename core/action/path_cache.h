@@ -60,7 +60,8 @@ class PathCache {
 
   // The stored path of `query`, or one planned now on world() with `options` (a single goal, no human),
   // stored when the planner found it. Errors as PlanToGoalSet's and the checker's.
-  absl::StatusOr<CachedPath> Path(const PathQuery& query, const motion::MovementPlanningOptions& options);
+  absl::StatusOr<CachedPath> Path(const PathQuery& query, const motion::MovementPlanningOptions& options,
+                                  const Termination& termination);
 
   PathCacheStatistics statistics() const;
 

@@ -86,7 +86,7 @@ absl::Status Executive::Adopt(const model::ProcessModel& planned_model, model::P
   // A FIXED_DURATION plan is held to what it planned (nominal durations, no flexibility): every deviation
   // is a contingency, as the baseline prescribes.
   process::PlanNetworkOptions view;
-  view.fixed_durations = options_.replanning.strategy == process::ProcessStrategy::kFixedDuration;
+  view.fixed_durations = options_.replanning.fixed_durations;
   auto network = process::BuildPlanNetwork(planned_model, plan, view);
   if (!network.ok()) return absl::FailedPreconditionError(StrCat("plan: ", network.status().message()));
   // Only a plan whose promises a dispatcher can keep is dispatched.
@@ -447,10 +447,8 @@ void Executive::Replan(double now_s, const std::string& why) {
     Fail(now_s, StrCat("cannot replan after ", why, ": ", remaining.status().message()));
     return;
   }
-  timeline::Termination termination;
-  termination.deadline = std::chrono::steady_clock::now() +
-                         std::chrono::microseconds(static_cast<std::int64_t>(options_.replanning_budget_s * 1e6));
-  termination.max_nodes = options_.replanning_max_nodes;
+  Termination termination = Termination::After(options_.replanning_budget_s);
+  termination.max_iterations = options_.replanning_max_nodes;
   // Warm start: the search begins from the plan being replaced (its allocation and order).
   process::ProcessPlanningOptions planning = options_.replanning;
   planning.warm_start = plan_;

@@ -151,7 +151,11 @@ struct ExecutiveOptions {
   // How the rest of the process is replanned: strategy and seed, and the search's bounds. The cell waits
   // for a replan, so its search stops within 1 % of the lower bound or after 90 ms, whichever comes first,
   // leaving the rest of 100 ms to building the remaining model and checking the new plan.
-  process::ProcessPlanningOptions replanning{process::ProcessStrategy::kOptimized, 1, /*stop_gap=*/0.01, std::nullopt};
+  process::ProcessPlanningOptions replanning = [] {
+    process::ProcessPlanningOptions options;
+    options.stop_gap = 0.01;
+    return options;
+  }();
   double replanning_budget_s = 0.09;
   std::int64_t replanning_max_nodes = 200000;
   // A robot action that cannot be planned is tried this many times in all, `retry_wait_s` apart.

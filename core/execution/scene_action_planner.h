@@ -9,6 +9,7 @@
 
 #include "absl/status/statusor.h"
 #include "core/action/action_planner.h"
+#include "core/action/pick_and_place.h"
 #include "core/collision/collision_world.h"
 #include "core/execution/executive.h"
 #include "core/model/scene.h"
@@ -21,10 +22,10 @@ class SceneActionPlanner final : public RobotActionPlanner {
   using SceneSource = std::function<absl::StatusOr<model::Scene>()>;
   using WorldSource = std::function<absl::StatusOr<std::shared_ptr<const collision::CollisionWorld>>(const model::Scene&)>;
 
-  // `options` gives the strategy, the per-movement budget and seed, cancellation and (for PRECOMPUTED) the
-  // path cache; its goals and human are set per task. `ik` must outlive the planner.
+  // `policy` gives the strategy, the per-movement budget and the seed (its object, slot, start and human
+  // are set per task); `path_cache` is PRECOMPUTED's. `ik` and the cache must outlive the planner.
   SceneActionPlanner(SceneSource scene, WorldSource world, const robot::InverseKinematics& ik,
-                     action::ActionPlanningOptions options);
+                     action::PickAndPlaceRequest policy, action::PathCache* path_cache = nullptr);
 
   // INVALID_ARGUMENT for a task that is not a mosaic pick-and-place; the scene's, the human's and the
   // action planner's errors as they come (each means: no action now).
@@ -34,7 +35,8 @@ class SceneActionPlanner final : public RobotActionPlanner {
   SceneSource scene_;
   WorldSource world_;
   const robot::InverseKinematics& ik_;
-  action::ActionPlanningOptions options_;
+  action::PickAndPlaceRequest policy_;
+  action::PathCache* path_cache_;
 };
 
 }  // namespace tandem::execution

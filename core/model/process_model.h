@@ -8,20 +8,13 @@
 #include <string_view>
 #include <vector>
 
+#include "core/model/controllability.h"
+
 namespace tandem::model {
 
 enum class WorkerKind { kUnspecified, kHuman, kRobot };
 
-// Who decides when a task starts and ends (the paper's controllability tag).
-enum class Controllability {
-  kUnspecified,
-  kControllable,           // start and end decided by the planner
-  kPartiallyControllable,  // start decided, end observed (a robot)
-  kUncontrollable,         // start and end observed (a human)
-};
-
 std::string_view ToString(WorkerKind kind);
-std::string_view ToString(Controllability controllability);
 
 struct Worker {
   std::string id;

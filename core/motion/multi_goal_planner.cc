@@ -175,7 +175,6 @@ absl::Status CheckInputs(int num_joints, std::span<const double> start,
   const auto bad = [](const char* name, double value) {
     return absl::InvalidArgumentError(StrCat("options.", name, " is out of range: ", value));
   };
-  if (!(options.time_budget_s > 0) || !std::isfinite(options.time_budget_s)) return bad("time_budget_s", options.time_budget_s);
   if (!(options.convergence_fraction >= 0 && options.convergence_fraction < 1)) {
     return bad("convergence_fraction", options.convergence_fraction);
   }
@@ -306,7 +305,7 @@ struct Search {
 Search SearchGoals(const JointSpace& space, collision::CollisionChecker& checker, std::span<const double> start,
                    const std::vector<std::vector<double>>& goals, const std::vector<KeptGoal>& searched,
                    const MovementPlanningOptions& options, const collision::MotionValidatorOptions& validator_options,
-                   Clock::time_point deadline) {
+                   const Termination& termination, std::int64_t iterations_before) {
   Search search;
   auto state_space = std::make_shared<ob::RealVectorStateSpace>(space.size());
   ob::RealVectorBounds bounds(space.size());
@@ -360,10 +359,11 @@ Search SearchGoals(const JointSpace& space, collision::CollisionChecker& checker
   CostConvergence converged(*planner, options.convergence_fraction, options.convergence_iterations);
   const ob::PlannerTerminationCondition ptc = ob::plannerOrTerminationCondition(
       ob::plannerOrTerminationCondition(
-          ob::PlannerTerminationCondition([&] { return timed_out = timed_out || Clock::now() >= deadline; }),
           ob::PlannerTerminationCondition([&] {
-            return cancelled = cancelled || (options.cancelled && options.cancelled());
-          })),
+            return timed_out = timed_out || termination.Expired() ||
+                               termination.ReachedCap(iterations_before + static_cast<std::int64_t>(planner->numIterations()));
+          }),
+          ob::PlannerTerminationCondition([&] { return cancelled = cancelled || termination.Cancelled(); })),
       ob::PlannerTerminationCondition([&] { return converged(); }));
   const ob::PlannerStatus solved = planner->solve(ptc);
   search.iterations = static_cast<int>(planner->numIterations());
@@ -411,10 +411,8 @@ std::string_view ToString(MovementStatus status) {
 
 absl::StatusOr<MovementResult> PlanToGoalSet(collision::CollisionChecker& checker, std::span<const double> start,
                                              const std::vector<std::vector<double>>& goals,
-                                             const MovementPlanningOptions& options) {
+                                             const MovementPlanningOptions& options, const Termination& termination) {
   const Clock::time_point began = Clock::now();
-  const Clock::time_point deadline =
-      began + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(options.time_budget_s));
   const robot::RobotModel& robot = checker.world().robot();
   if (absl::Status status = CheckInputs(robot.num_joints(), start, goals, options); !status.ok()) return status;
 
@@ -446,7 +444,7 @@ absl::StatusOr<MovementResult> PlanToGoalSet(collision::CollisionChecker& checke
   {
     collision::MotionValidator direct(checker, validator_options);
     for (const KeptGoal& goal : kept) {
-      if (Clock::now() >= deadline || (options.cancelled && options.cancelled())) break;
+      if (termination.Expired() || termination.Cancelled()) break;
       if (direct.Check(start, goals[goal.index]).valid) {
         direct_goal = goal;
         break;
@@ -488,11 +486,11 @@ absl::StatusOr<MovementResult> PlanToGoalSet(collision::CollisionChecker& checke
       std::erase_if(*band, [&](const KeptGoal& g) { return g.lower_bound >= beat; });
     }
     if (band->empty()) continue;
-    if (Clock::now() >= deadline) {
+    if (termination.Expired() || termination.ReachedCap(result.iterations)) {
       if (!best) last_status = MovementStatus::kTimeout;
       continue;
     }
-    Search found = SearchGoals(space, checker, start, goals, *band, options, validator_options, deadline);
+    Search found = SearchGoals(space, checker, start, goals, *band, options, validator_options, termination, result.iterations);
     result.iterations += found.iterations;
     if (found.status == MovementStatus::kCancelled) return finish(MovementStatus::kCancelled);
     last_status = found.status;

@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "core/common/termination.h"
 #include "core/collision/collision_checker.h"
 
 namespace tandem::motion {
@@ -36,8 +37,8 @@ namespace tandem::motion {
 enum class MovementStatus {
   kExactSolution,  // a collision-free path to one goal (possibly stopped by the budget while improving it)
   kNoSolution,     // the planner stopped without a valid path for another reason (e.g. a path failed its re-check)
-  kTimeout,        // the time budget ran out before any path was found
-  kCancelled,      // options.cancelled returned true; no path is returned
+  kTimeout,        // the deadline or the iteration cap came before any path was found
+  kCancelled,      // the termination's cancellation returned true; no path is returned
   kInvalidStart,   // the start is in collision or outside the joint limits
   kNoValidGoal,    // every goal is in collision, outside the joint limits or pruned by cost_bound
 };
@@ -46,8 +47,6 @@ enum class MovementStatus {
 std::string_view ToString(MovementStatus status);
 
 struct MovementPlanningOptions {
-  // Wall-clock budget of the solve, s; > 0. The planner is anytime: it returns its best path when it runs out.
-  double time_budget_s = 1.0;
   // Cost convergence: the solve stops once the best cost improved by less than this fraction over the last
   // `convergence_iterations` iterations, or is within this fraction of the straight-line lower bound of
   // the nearest kept goal (no path can then improve it by more). In [0, 1).
@@ -62,9 +61,6 @@ struct MovementPlanningOptions {
   std::optional<double> cost_bound;
   // Seed of every OMPL random number generator of the call; > 0 (OMPL ignores 0).
   std::uint64_t seed = 1;
-  // Polled at every planner iteration (e.g. a gRPC deadline or cancellation); true stops the call with
-  // kCancelled. Empty: never cancelled.
-  std::function<bool()> cancelled;
   // RRT*'s extension range in weighted rad; 0 lets OMPL pick 20 % of the space's extent, which is 5.8 rad
   // for the cell's +-2 pi joints: edges of ~580 collision checks, hundreds of them per RRT* rewiring, left
   // the planner at ~200 states per second. 1 rad keeps an edge at ~100 checks.
@@ -99,11 +95,13 @@ struct MovementResult {
 
 // Plans from `start` to any of `goals` (each a joint vector in the order of RobotModel::joints()) in the
 // world and with the allowed objects, human and carried object of `checker`. A single-goal plan is a goal
-// set of size one. Errors: INVALID_ARGUMENT naming the value for a start or goal of the wrong size or with
+// set of size one. The planner is anytime: it returns its best path when `termination`'s deadline or its
+// cap on RRT* iterations (over the whole call) comes, and kCancelled as soon as its cancellation (polled
+// every iteration) returns true. With a cap and no deadline a seeded call repeats exactly. Errors: INVALID_ARGUMENT naming the value for a start or goal of the wrong size or with
 // a non-finite position, an empty goal set, or an option out of its range. Planning failures are statuses
 // of the result, not errors.
 absl::StatusOr<MovementResult> PlanToGoalSet(collision::CollisionChecker& checker, std::span<const double> start,
                                              const std::vector<std::vector<double>>& goals,
-                                             const MovementPlanningOptions& options = {});
+                                             const MovementPlanningOptions& options, const Termination& termination);
 
 }  // namespace tandem::motion

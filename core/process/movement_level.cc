@@ -23,7 +23,7 @@ struct Movement {
 
 absl::StatusOr<MovementLevelResult> PlanMovementLevel(const model::Scene& scene, const MosaicModelOptions& mosaic,
                                                       const ProcessPlanningOptions& options,
-                                                      const timeline::Termination& termination) {
+                                                      const Termination& termination) {
   auto base = BuildMosaicModel(scene, mosaic);
   if (!base.ok()) return base.status();
   model::ProcessModel task_model = *std::move(base);
@@ -58,7 +58,7 @@ absl::StatusOr<MovementLevelResult> PlanMovementLevel(const model::Scene& scene,
       const int sv = worker_variable.at(duration.worker_id);
       const bool robot = duration.worker_id == "robot";
       const auto& worker_value = domain.state_variables[sv].values;
-      const timeline::Controllability controllability = std::find_if(
+      const model::Controllability controllability = std::find_if(
           worker_value.begin(), worker_value.end(), [&](const timeline::Value& v) { return v.name == task.id; })->controllability;
       for (const auto& object : scene.objects) {
         if (object.state != model::ObjectState::kFree || !model::HasAllTags(object.tags, slot->second->required_tags)) continue;
@@ -82,7 +82,7 @@ absl::StatusOr<MovementLevelResult> PlanMovementLevel(const model::Scene& scene,
   }
 
   timeline::PlannerOptions search;
-  search.strategy = timeline::Strategy::kParetoBestFirst;
+  search.strategy = timeline::Strategy::kOptimized;
   search.seed = options.seed;
   search.stop_gap = options.stop_gap;
   auto found = timeline::Solve(domain, search, termination);

@@ -29,6 +29,6 @@ struct MovementLevelResult {
 
 absl::StatusOr<MovementLevelResult> PlanMovementLevel(const model::Scene& scene, const MosaicModelOptions& mosaic,
                                                       const ProcessPlanningOptions& options,
-                                                      const timeline::Termination& termination);
+                                                      const Termination& termination);
 
 }  // namespace tandem::process

@@ -7,29 +7,6 @@ namespace {
 
 using timeline::ValueRef;
 
-timeline::Controllability ToTimeline(model::Controllability c) {
-  switch (c) {
-    case model::Controllability::kUncontrollable:
-      return timeline::Controllability::kUncontrollable;
-    case model::Controllability::kPartiallyControllable:
-      return timeline::Controllability::kPartiallyControllable;
-    default:
-      return timeline::Controllability::kControllable;
-  }
-}
-
-model::Controllability ToModel(timeline::Controllability c) {
-  switch (c) {
-    case timeline::Controllability::kUncontrollable:
-      return model::Controllability::kUncontrollable;
-    case timeline::Controllability::kPartiallyControllable:
-      return model::Controllability::kPartiallyControllable;
-    case timeline::Controllability::kControllable:
-      break;
-  }
-  return model::Controllability::kControllable;
-}
-
 // A non-exclusive variable's value that only groups other tokens: any duration, nothing expected.
 timeline::Value GroupValue(const std::string& name) {
   timeline::Value value;
@@ -89,7 +66,7 @@ CompiledProcess CompileProcess(const model::ProcessModel& model, const CompileOp
       value.expected_duration = duration.nominal_s;
       value.duration = options.fixed_durations ? temporal::Interval{duration.nominal_s, duration.nominal_s}
                                                : temporal::Interval{duration.min_s(), duration.max_s()};
-      value.controllability = ToTimeline(out.worker_controllability[w]);
+      value.controllability = out.worker_controllability[w];
       worker_value[w][task.id] = static_cast<int>(variable.values.size());
       rule.alternatives.push_back(
           {{{{out.worker_variables[w], static_cast<int>(variable.values.size())}, timeline::Relation::kEquals}}});
@@ -157,7 +134,7 @@ model::ProcessPlan DecodePlan(const CompiledProcess& compiled, const timeline::P
     planned.end = {network.Earliest(token.end), network.Latest(token.end)};
     const temporal::Interval duration = network.Distance(token.start, token.end);
     planned.duration = {duration.lb, duration.ub};
-    planned.controllability = ToModel(value.controllability);
+    planned.controllability = value.controllability;
     planned.expected_start_s = expected[token.start];
     planned.expected_end_s = expected[token.end];
     timelines[token.value.state_variable].tokens.push_back(planned);

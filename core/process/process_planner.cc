@@ -26,28 +26,8 @@ timeline::PlannerOptions SearchOptions(const ProcessPlanningOptions& options) {
     }
     search.hint = std::move(hint);
   }
-  switch (options.strategy) {
-    case ProcessStrategy::kOptimized:
-      search.strategy = timeline::Strategy::kParetoBestFirst;
-      break;
-    case ProcessStrategy::kDepthFirst:
-      search.strategy = timeline::Strategy::kDepthFirst;
-      break;
-    case ProcessStrategy::kHrBalancing:
-      search.strategy = timeline::Strategy::kBalancing;
-      break;
-    case ProcessStrategy::kWeightedAStar:
-      search.strategy = timeline::Strategy::kWeightedAStar;
-      break;
-    case ProcessStrategy::kFeasible:
-      search.strategy = timeline::Strategy::kRandomFeasible;
-      search.first_solution_only = true;
-      break;
-    case ProcessStrategy::kFixedDuration:
-      search.strategy = timeline::Strategy::kDepthFirst;
-      search.first_solution_only = true;
-      break;
-  }
+  search.strategy = options.fixed_durations ? timeline::Strategy::kDepthFirst : options.strategy;
+  search.first_solution_only = options.fixed_durations || options.strategy == timeline::Strategy::kFeasible;
   return search;
 }
 
@@ -75,10 +55,10 @@ absl::Status CheckHorizonCanBeGuaranteed(const model::ProcessModel& model) {
 
 absl::StatusOr<ProcessPlanningResult> PlanProcess(const model::ProcessModel& model,
                                                   const ProcessPlanningOptions& options,
-                                                  const timeline::Termination& termination) {
+                                                  const Termination& termination) {
   if (auto status = model::ValidateProcessModel(model); !status.ok()) return status;
   CompileOptions compile;
-  compile.fixed_durations = options.strategy == ProcessStrategy::kFixedDuration;
+  compile.fixed_durations = options.fixed_durations;
   if (!compile.fixed_durations) {
     if (auto status = CheckHorizonCanBeGuaranteed(model); !status.ok()) return status;
   }

@@ -1,7 +1,8 @@
 #pragma once
 // PlanProcess in the core: validates a process model, compiles it for the timeline planner, searches
 // with the chosen strategy under a budget, and returns the decoded plan with its objectives, the Pareto
-// front found, a lower bound and statistics. Baselines (FEASIBLE, FIXED_DURATION) are strategies here.
+// front found, a lower bound and statistics. Baselines: FEASIBLE is a strategy, FIXED_DURATION a way of
+// compiling the model (ProcessPlanningOptions::fixed_durations).
 
 #include <cstdint>
 #include <optional>
@@ -13,17 +14,12 @@
 
 namespace tandem::process {
 
-enum class ProcessStrategy {
-  kOptimized,      // Pareto best-first (focal on makespan, synergy first)
-  kDepthFirst,
-  kHrBalancing,
-  kWeightedAStar,
-  kFeasible,       // baseline: a random feasible plan (random allocation and order)
-  kFixedDuration,  // baseline: nominal durations, no flexibility, first plan (as a PDDL2.1 planner)
-};
-
 struct ProcessPlanningOptions {
-  ProcessStrategy strategy = ProcessStrategy::kOptimized;
+  // The search (timeline::Strategy: OPTIMIZED, DEPTH_FIRST, HR_BALANCING, WEIGHTED_A_STAR, FEASIBLE).
+  timeline::Strategy strategy = timeline::Strategy::kOptimized;
+  // The FIXED_DURATION baseline (as a PDDL2.1 planner): nominal durations, no flexibility, the first plan
+  // of a depth-first search, whatever `strategy` says.
+  bool fixed_durations = false;
   std::uint64_t seed = 1;
   // Stop once the makespan is proven within this fraction of the lower bound (0: proven optimal).
   double stop_gap = 0.0;
@@ -46,6 +42,6 @@ struct ProcessPlanningResult {
 // out before any plan, CANCELLED when cancelled first; FAILED_PRECONDITION when no plan exists.
 absl::StatusOr<ProcessPlanningResult> PlanProcess(const model::ProcessModel& model,
                                                   const ProcessPlanningOptions& options,
-                                                  const timeline::Termination& termination);
+                                                  const Termination& termination);
 
 }  // namespace tandem::process

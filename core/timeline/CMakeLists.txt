@@ -4,5 +4,5 @@ add_library(tandem_timeline
   partial_plan.cc
   planner.cc)
 target_include_directories(tandem_timeline PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(tandem_timeline PUBLIC tandem_temporal absl::status absl::statusor)
+target_link_libraries(tandem_timeline PUBLIC tandem_model tandem_temporal absl::status absl::statusor)
 tandem_warnings(tandem_timeline)

@@ -7,12 +7,13 @@
 #include <string>
 #include <vector>
 
+#include "core/model/controllability.h"
 #include "core/temporal/temporal_network.h"
 
 namespace tandem::timeline {
 
-// Who decides when a token starts and ends.
-enum class Controllability { kControllable, kPartiallyControllable, kUncontrollable };
+// Who decides when a token starts and ends: model::Controllability (kUnspecified counts as controllable).
+using model::Controllability;
 
 // A value of a state variable, by index.
 struct ValueRef {

@@ -106,10 +106,12 @@ absl::StatusOr<int> PartialPlan::AddToken(ValueRef ref, const Token* shared) {
     if (auto s = network_.AddConstraint(kOrigin, token.start, 0.0, d.horizon); !s.ok()) return s;
     if (auto s = network_.AddConstraint(kOrigin, token.end, 0.0, d.horizon); !s.ok()) return s;
   }
+  // The world chooses the end of a partially controllable or uncontrollable token: a contingent link.
+  const bool contingent = value.controllability == Controllability::kPartiallyControllable ||
+                          value.controllability == Controllability::kUncontrollable;
   const absl::Status duration =
-      value.controllability == Controllability::kControllable
-          ? network_.AddConstraint(token.start, token.end, value.duration.lb, value.duration.ub)
-          : network_.AddContingentLink(token.start, token.end, value.duration.lb, value.duration.ub);
+      contingent ? network_.AddContingentLink(token.start, token.end, value.duration.lb, value.duration.ub)
+                 : network_.AddConstraint(token.start, token.end, value.duration.lb, value.duration.ub);
   if (!duration.ok()) return duration;
   for (const auto& edge : index_->orderings_of[ref.state_variable][ref.value]) {
     for (int other : tokens_of_value_[value_offset_[edge.other.state_variable] + edge.other.value]) {

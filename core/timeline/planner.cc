@@ -217,12 +217,9 @@ class Search {
 
  private:
   bool ShouldStop() {
-    if (Clock::now() >= termination_.deadline) return true;
-    if (termination_.cancelled && termination_.cancelled->load()) return (cancelled_ = true);
-    if (termination_.cancel_check && (result_.nodes_expanded & 63) == 0 && termination_.cancel_check()) {
-      return (cancelled_ = true);
-    }
-    return result_.nodes_expanded >= termination_.max_nodes;
+    if (termination_.Expired()) return true;
+    if ((result_.nodes_expanded & 63) == 0 && termination_.Cancelled()) return (cancelled_ = true);
+    return termination_.ReachedCap(result_.nodes_expanded);
   }
 
   // The least makespan estimate of any open node (dropped ones and the one held for expansion included).
@@ -249,8 +246,8 @@ class Search {
   // The greedy dive lasts until the search's own first plan (a warm start's incumbent does not end it).
   bool Diving() const { return !dive_done_ || Stack(); }
   bool Stack() const {
-    return options_.strategy == Strategy::kDepthFirst || options_.strategy == Strategy::kBalancing ||
-           options_.strategy == Strategy::kRandomFeasible;
+    return options_.strategy == Strategy::kDepthFirst || options_.strategy == Strategy::kHrBalancing ||
+           options_.strategy == Strategy::kFeasible;
   }
 
   // Generates the children; returns the one to expand next when diving, the rest go to the fringe.
@@ -295,10 +292,10 @@ class Search {
     switch (options_.strategy) {
       case Strategy::kDepthFirst:
         break;  // natural order
-      case Strategy::kRandomFeasible:
+      case Strategy::kFeasible:
         std::shuffle(children.begin(), children.end(), random_);
         break;
-      case Strategy::kBalancing:
+      case Strategy::kHrBalancing:
         std::stable_sort(children.begin(), children.end(), [&](const Node& a, const Node& b) {
           if (std::abs(a.estimate.imbalance - b.estimate.imbalance) > kEpsilon) {
             return a.estimate.imbalance < b.estimate.imbalance;
@@ -306,7 +303,7 @@ class Search {
           return by_estimate(a, b);
         });
         break;
-      case Strategy::kParetoBestFirst:
+      case Strategy::kOptimized:
       case Strategy::kWeightedAStar:
         std::stable_sort(children.begin(), children.end(), by_estimate);
         break;

@@ -15,10 +15,7 @@
 // time budget, pruning every partial plan that a plan found already dominates, and returns the best plan
 // (the Pareto front of all plans found) with a lower bound on the makespan.
 
-#include <atomic>
-#include <chrono>
 #include <cstdint>
-#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -26,31 +23,26 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "core/common/termination.h"
 #include "core/timeline/domain.h"
 #include "core/timeline/partial_plan.h"
 
 namespace tandem::timeline {
 
+// The search strategies, by the names the API gives them (v1::ProcessStrategy); the process planner adds
+// the fixed-duration baseline as a way of compiling the model, not as a search.
 enum class Strategy {
   // Best-first over Pareto dominance of (makespan, synergy): among the open plans whose makespan estimate
   // is within `focal_factor` of the least one (a focal list, as in A*-epsilon), the least synergy first.
-  kParetoBestFirst,
+  kOptimized,
   // Depth-first, resolvers in their natural order.
   kDepthFirst,
   // Depth-first, children keeping the timelines' loads most balanced first (the paper's HR balancing).
-  kBalancing,
+  kHrBalancing,
   // Best-first on load_so_far + weight * (makespan - load_so_far).
   kWeightedAStar,
   // Random resolvers, the first complete plan (the "feasible" baseline).
-  kRandomFeasible,
-};
-
-// When to stop: the time budget, a cancellation flag (e.g. the gRPC call's), or a node limit.
-struct Termination {
-  std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::time_point::max();
-  const std::atomic<bool>* cancelled = nullptr;
-  std::function<bool()> cancel_check;  // e.g. ServerContext::IsCancelled; polled every few nodes
-  std::int64_t max_nodes = std::numeric_limits<std::int64_t>::max();
+  kFeasible,
 };
 
 // A plan to start from (a warm start, e.g. the plan being replanned): before its own search, the planner
@@ -63,7 +55,7 @@ struct PlanHint {
 };
 
 struct PlannerOptions {
-  Strategy strategy = Strategy::kParetoBestFirst;
+  Strategy strategy = Strategy::kOptimized;
   std::uint64_t seed = 1;
   double focal_factor = 1.02;
   double astar_weight = 2.0;
@@ -97,7 +89,8 @@ struct PlanResult {
   double planning_time_s = 0.0;
 };
 
-// Plans `domain`; FAILED_PRECONDITION when the goals themselves are inconsistent.
+// Plans `domain` until the search is complete or `termination` stops it (its cap counts nodes expanded;
+// cancellation is polled every 64 of them); FAILED_PRECONDITION when the goals themselves are inconsistent.
 absl::StatusOr<PlanResult> Solve(const Domain& domain, const PlannerOptions& options, const Termination& termination);
 
 }  // namespace tandem::timeline

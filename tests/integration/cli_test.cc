@@ -19,13 +19,8 @@ namespace {
 using ::testing::HasSubstr;
 using ::testing::Not;
 
-class CliTest : public ::testing::Test {
+class CliTest : public ServerTest {
  protected:
-  void SetUp() override {
-    server_ = ServerProcess::Start(directory_.path() / "tandem.db", directory_.path() / "server.log");
-    ASSERT_NE(server_, nullptr);
-  }
-
   CommandResult Cli(std::vector<std::string> arguments, const std::string& input = {}) {
     arguments.insert(arguments.begin(), {"--server", server_->address()});
     return RunCli(arguments, {}, input);
@@ -34,9 +29,6 @@ class CliTest : public ::testing::Test {
   static std::string DataPath(const std::string& relative) { return std::string(TANDEM_DATA_DIR) + "/" + relative; }
 
   static int Lines(const std::string& text) { return static_cast<int>(std::count(text.begin(), text.end(), '\n')); }
-
-  TemporaryDirectory directory_;
-  std::unique_ptr<ServerProcess> server_;
 };
 
 TEST_F(CliTest, HealthReportsServing) {

@@ -27,17 +27,14 @@ namespace {
 using ::testing::HasSubstr;
 using WorkerStream = grpc::ClientReaderWriter<v1::ConnectWorkerRequest, v1::ConnectWorkerResponse>;
 
-std::unique_ptr<grpc::ClientContext> Context(double seconds = 30) {
-  auto context = std::make_unique<grpc::ClientContext>();
-  context->set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(int64_t(seconds * 1000)));
-  return context;
-}
+// Calls of this suite get 30 s unless they say otherwise.
+constexpr double kCallS = 30;
 
 // One worker's stream, with a thread that queues what the server sends down.
 class Worker {
  public:
   Worker(v1::ExecutionService::Stub& stub, const std::string& execution, const std::string& id)
-      : id_(id), execution_(execution), context_(Context(120)), stream_(stub.ConnectWorker(context_.get())) {
+      : id_(id), execution_(execution), context_(CallContext(120)), stream_(stub.ConnectWorker(context_.get())) {
     Send(v1::TASK_EVENT_KIND_UNSPECIFIED, "", 0.0);
     reader_ = std::thread([this] {
       v1::ConnectWorkerResponse response;
@@ -104,26 +101,19 @@ double ExpectedDuration(const v1::Execution& execution, const std::string& worke
   return 1.0;
 }
 
-class ExecutionServiceTest : public ::testing::Test {
+class ExecutionServiceTest : public ServerTest {
  protected:
   void SetUp() override {
-    server_ = ServerProcess::Start(directory_.path() / "tandem.db", directory_.path() / "server.log");
-    ASSERT_NE(server_, nullptr);
+    ServerTest::SetUp();
+    if (HasFatalFailure()) return;
     executions_ = v1::ExecutionService::NewStub(server_->channel());
     scenes_ = v1::SceneService::NewStub(server_->channel());
-    v1::ImportSceneRequest request;
-    request.set_scene_json(ReadDataFile("scenes/mosaic-9.json"));
-    v1::ImportSceneResponse response;
-    ASSERT_TRUE(scenes_->ImportScene(Context().get(), request, &response).ok());
+    ASSERT_TRUE(ImportDataScene(server_->channel(), "scenes/mosaic-9.json").ok());
   }
 
   v1::Execution StartMosaic(grpc::Status* status = nullptr) {
-    v1::StartExecutionRequest request;
-    request.mutable_mosaic();
-    request.set_clock(v1::CLOCK_MODE_VIRTUAL);
-    request.set_seed(1);
     v1::StartExecutionResponse response;
-    const grpc::Status started = executions_->StartExecution(Context().get(), request, &response);
+    const grpc::Status started = StartMosaicExecution(server_->channel(), 1, v1::CLOCK_MODE_VIRTUAL, &response);
     if (status) *status = started;
     else EXPECT_TRUE(started.ok()) << started.error_message();
     return response.execution();
@@ -133,7 +123,7 @@ class ExecutionServiceTest : public ::testing::Test {
     v1::GetExecutionRequest request;
     request.set_execution_id(id);
     v1::GetExecutionResponse response;
-    EXPECT_TRUE(executions_->GetExecution(Context().get(), request, &response).ok());
+    EXPECT_TRUE(executions_->GetExecution(CallContext(kCallS).get(), request, &response).ok());
     return response.execution();
   }
 
@@ -246,7 +236,7 @@ class ExecutionServiceTest : public ::testing::Test {
   // The scene's slots each hold a placed cube of the colour they require.
   void ExpectEverySlotFilledRight() {
     v1::GetSceneResponse scene;
-    ASSERT_TRUE(scenes_->GetScene(Context().get(), {}, &scene).ok());
+    ASSERT_TRUE(scenes_->GetScene(CallContext(kCallS).get(), {}, &scene).ok());
     std::map<std::string, const v1::Object*> in_slot;
     for (const auto& object : scene.scene().objects()) {
       if (object.state() == v1::OBJECT_STATE_PLACED) in_slot[object.slot_label()] = &object;
@@ -259,8 +249,6 @@ class ExecutionServiceTest : public ::testing::Test {
     }
   }
 
-  TemporaryDirectory directory_;
-  std::unique_ptr<ServerProcess> server_;
   std::unique_ptr<v1::ExecutionService::Stub> executions_;
   std::unique_ptr<v1::SceneService::Stub> scenes_;
 };
@@ -298,7 +286,7 @@ TEST_F(ExecutionServiceTest, AMosaicIsExecutedByScriptedWorkersAndTheSceneFollow
   // execution names.
   ExpectEverySlotFilledRight();
   v1::GetSceneResponse scene;
-  ASSERT_TRUE(scenes_->GetScene(Context().get(), {}, &scene).ok());
+  ASSERT_TRUE(scenes_->GetScene(CallContext(kCallS).get(), {}, &scene).ok());
   ASSERT_EQ(scene.scene().slots_size(), 9);
   for (const auto& object : scene.scene().objects()) {
     if (object.state() != v1::OBJECT_STATE_PLACED) continue;
@@ -319,7 +307,7 @@ TEST_F(ExecutionServiceTest, OneExecutionAtATimeAndCancelStopsTheWorkers) {
   v1::CancelExecutionRequest cancel;
   cancel.set_execution_id(first.id());
   v1::CancelExecutionResponse cancelled;
-  ASSERT_TRUE(executions_->CancelExecution(Context().get(), cancel, &cancelled).ok());
+  ASSERT_TRUE(executions_->CancelExecution(CallContext(kCallS).get(), cancel, &cancelled).ok());
   EXPECT_EQ(cancelled.execution().state(), v1::EXECUTION_STATE_CANCELLED);
   // The robot had a dispatch or not; the last message it gets is the stop.
   std::optional<v1::ConnectWorkerResponse> message;
@@ -332,7 +320,7 @@ TEST_F(ExecutionServiceTest, OneExecutionAtATimeAndCancelStopsTheWorkers) {
   // The cell is free again, and the list shows both, newest first.
   const v1::Execution third = StartMosaic();
   v1::ListExecutionsResponse listed;
-  ASSERT_TRUE(executions_->ListExecutions(Context().get(), {}, &listed).ok());
+  ASSERT_TRUE(executions_->ListExecutions(CallContext(kCallS).get(), {}, &listed).ok());
   ASSERT_EQ(listed.executions_size(), 2);
   EXPECT_EQ(listed.executions(0).id(), third.id());
   EXPECT_EQ(listed.executions(1).id(), first.id());
@@ -343,7 +331,7 @@ TEST_F(ExecutionServiceTest, BadStreamsAndReportsGetAClearStatus) {
     v1::GetExecutionRequest request;
     request.set_execution_id("exec-9");
     v1::GetExecutionResponse response;
-    const grpc::Status status = executions_->GetExecution(Context().get(), request, &response);
+    const grpc::Status status = executions_->GetExecution(CallContext(kCallS).get(), request, &response);
     EXPECT_EQ(status.error_code(), grpc::StatusCode::NOT_FOUND);
     EXPECT_THAT(status.error_message(), HasSubstr("\"exec-9\" not found"));
   }
@@ -443,7 +431,7 @@ TEST_F(ExecutionServiceTest, ACubeMovedMidExecutionIsPickedWhereItNowIs) {
       update.mutable_object()->mutable_pose()->mutable_orientation()->set_w(1.0);
       update.mutable_update_mask()->add_paths("pose");
       v1::UpdateObjectResponse updated;
-      const grpc::Status status = scenes_->UpdateObject(Context().get(), update, &updated);
+      const grpc::Status status = scenes_->UpdateObject(CallContext(kCallS).get(), update, &updated);
       ASSERT_TRUE(status.ok()) << status.error_message();
       return;
     }
@@ -454,7 +442,7 @@ TEST_F(ExecutionServiceTest, ACubeMovedMidExecutionIsPickedWhereItNowIs) {
       v1::ComputeFkRequest fk;
       *fk.mutable_configuration() = movement.goal();
       v1::ComputeFkResponse tool;
-      ASSERT_TRUE(robot_service->ComputeFk(Context().get(), fk, &tool).ok());
+      ASSERT_TRUE(robot_service->ComputeFk(CallContext(kCallS).get(), fk, &tool).ok());
       EXPECT_NEAR(tool.tool().pose().position().x(), 0.4, 0.02);
       EXPECT_NEAR(tool.tool().pose().position().y(), 0.30, 0.02);
       ++checked;
@@ -496,13 +484,13 @@ TEST_F(ExecutionServiceTest, AKilledServerReportsTheExecutionInterruptedWithItsH
   const v1::Execution next = StartMosaic();
   EXPECT_NE(next.id(), started.id());
   v1::ListExecutionsResponse listed;
-  ASSERT_TRUE(executions_->ListExecutions(Context().get(), {}, &listed).ok());
+  ASSERT_TRUE(executions_->ListExecutions(CallContext(kCallS).get(), {}, &listed).ok());
   ASSERT_EQ(listed.executions_size(), 2);
   EXPECT_EQ(listed.executions(1).state(), v1::EXECUTION_STATE_INTERRUPTED);
   v1::CancelExecutionRequest cancel;
   cancel.set_execution_id(started.id());
   v1::CancelExecutionResponse cancelled;
-  EXPECT_EQ(executions_->CancelExecution(Context().get(), cancel, &cancelled).error_code(),
+  EXPECT_EQ(executions_->CancelExecution(CallContext(kCallS).get(), cancel, &cancelled).error_code(),
             grpc::StatusCode::FAILED_PRECONDITION);
 }
 
@@ -572,19 +560,16 @@ TEST_F(ExecutionServiceTest, PlansLearnTheDurationsExecutionsMeasured) {
 
   // Empty the mosaic again (a new import; the durations are the cell's history, not the scene's), and plan
   // it with the durations learned.
-  v1::ImportSceneRequest import;
-  import.set_scene_json(ReadDataFile("scenes/mosaic-9.json"));
-  v1::ImportSceneResponse imported;
-  ASSERT_TRUE(scenes_->ImportScene(Context().get(), import, &imported).ok());
+  ASSERT_TRUE(ImportDataScene(server_->channel(), "scenes/mosaic-9.json").ok());
   auto planner = v1::PlannerService::NewStub(server_->channel());
   v1::PlanProcessRequest request;
   request.mutable_mosaic()->set_durations_from_history(true);
   request.set_time_budget_s(1.0);
   v1::PlanProcessResponse learned;
-  ASSERT_TRUE(planner->PlanProcess(Context().get(), request, &learned).ok());
+  ASSERT_TRUE(planner->PlanProcess(CallContext(kCallS).get(), request, &learned).ok());
   request.mutable_mosaic()->set_durations_from_history(false);
   v1::PlanProcessResponse estimated;
-  ASSERT_TRUE(planner->PlanProcess(Context().get(), request, &estimated).ok());
+  ASSERT_TRUE(planner->PlanProcess(CallContext(kCallS).get(), request, &estimated).ok());
   // Per worker: the median (upper middle) over its observed tasks of took / estimated, as the server's.
   const auto Calibration = [&](const std::string& worker) {
     std::vector<double> ratios;
@@ -635,10 +620,7 @@ TEST_F(ExecutionServiceTest, ATaskRefusedByItsOnlyWorkerGoesBackToItAndARefusalT
     EXPECT_EQ(Count(done, v1::EXECUTION_EVENT_KIND_REFUSED), 2);
     EXPECT_EQ(Task(done, "PickPlace_C1")->worker_id(), "human");
   }
-  v1::ImportSceneRequest import;
-  import.set_scene_json(ReadDataFile("scenes/mosaic-9.json"));
-  v1::ImportSceneResponse imported;
-  ASSERT_TRUE(scenes_->ImportScene(Context().get(), import, &imported).ok());
+  ASSERT_TRUE(ImportDataScene(server_->channel(), "scenes/mosaic-9.json").ok());
   const v1::Execution started = StartMosaic();
   Script script;
   script.refusing = {"PickPlace_C1", "PickPlace_C1", "PickPlace_C1", "PickPlace_C1", "PickPlace_C1"};
@@ -652,7 +634,7 @@ TEST_F(ExecutionServiceTest, ATaskRefusedByItsOnlyWorkerGoesBackToItAndARefusalT
 
 TEST_F(ExecutionServiceTest, ACubeTakenOutOfItsSlotReopensItsTask) {
   v1::GetSceneResponse initial;
-  ASSERT_TRUE(scenes_->GetScene(Context().get(), {}, &initial).ok());
+  ASSERT_TRUE(scenes_->GetScene(CallContext(kCallS).get(), {}, &initial).ok());
   const v1::Execution started = StartMosaic();
   std::string reopened;
   Script script;
@@ -661,7 +643,7 @@ TEST_F(ExecutionServiceTest, ACubeTakenOutOfItsSlotReopensItsTask) {
     reopened = task;
     // Someone takes the cube out of the slot and puts it back where it came from.
     v1::GetSceneResponse now;
-    ASSERT_TRUE(scenes_->GetScene(Context().get(), {}, &now).ok());
+    ASSERT_TRUE(scenes_->GetScene(CallContext(kCallS).get(), {}, &now).ok());
     const std::string slot = task.substr(std::string("PickPlace_").size());
     for (const auto& object : now.scene().objects()) {
       if (object.slot_label() != slot) continue;
@@ -673,7 +655,7 @@ TEST_F(ExecutionServiceTest, ACubeTakenOutOfItsSlotReopensItsTask) {
       update.mutable_update_mask()->add_paths("state");
       update.mutable_update_mask()->add_paths("slot_label");
       v1::UpdateObjectResponse updated;
-      ASSERT_TRUE(scenes_->UpdateObject(Context().get(), update, &updated).ok());
+      ASSERT_TRUE(scenes_->UpdateObject(CallContext(kCallS).get(), update, &updated).ok());
     }
     // The executive notices: the task is to be done again.
     for (int i = 0; i < 400; ++i) {

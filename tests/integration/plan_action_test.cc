@@ -23,22 +23,16 @@ namespace {
 
 using ::testing::HasSubstr;
 
-std::unique_ptr<grpc::ClientContext> Context(double seconds = 60) {
-  auto context = std::make_unique<grpc::ClientContext>();
-  context->set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(int64_t(seconds * 1000)));
-  return context;
-}
+// Calls of this suite get 60 s unless they say otherwise.
+constexpr double kCallS = 60;
 
-class PlanActionTest : public ::testing::Test {
+class PlanActionTest : public ServerTest {
  protected:
   void SetUp() override {
-    server_ = ServerProcess::Start(directory_.path() / "tandem.db", directory_.path() / "server.log");
-    ASSERT_NE(server_, nullptr);
+    ServerTest::SetUp();
+    if (HasFatalFailure()) return;
     scenes_ = v1::SceneService::NewStub(server_->channel());
-    v1::ImportSceneRequest request;
-    request.set_scene_json(ReadDataFile("scenes/mosaic-50.json"));
-    v1::ImportSceneResponse response;
-    ASSERT_TRUE(scenes_->ImportScene(Context().get(), request, &response).ok());
+    ASSERT_TRUE(ImportDataScene(server_->channel(), "scenes/mosaic-50.json").ok());
     planner_ = v1::PlannerService::NewStub(server_->channel());
     robot_ = v1::RobotService::NewStub(server_->channel());
   }
@@ -56,7 +50,7 @@ class PlanActionTest : public ::testing::Test {
 
   grpc::Status Plan(const std::string& color, const std::string& slot, v1::ActionStrategy strategy, uint64_t seed,
                     v1::PlanActionResponse* response) {
-    return planner_->PlanAction(Context().get(), Request(color, slot, strategy, seed), response);
+    return planner_->PlanAction(CallContext(kCallS).get(), Request(color, slot, strategy, seed), response);
   }
 
   // The server's own account of each PlanAction call so far, from its request log: (status code, ms).
@@ -86,8 +80,6 @@ class PlanActionTest : public ::testing::Test {
     return {"(not logged)", -1.0};
   }
 
-  TemporaryDirectory directory_;
-  std::unique_ptr<ServerProcess> server_;
   std::unique_ptr<v1::SceneService::Stub> scenes_;
   std::unique_ptr<v1::PlannerService::Stub> planner_;
   std::unique_ptr<v1::RobotService::Stub> robot_;
@@ -102,13 +94,13 @@ TEST_F(PlanActionTest, TrajectoriesAreContinuousWithinLimitsCollisionFreeAndEndA
   v1::GetObjectRequest get;
   get.set_id(plan.object_id());
   v1::GetObjectResponse object;
-  ASSERT_TRUE(scenes_->GetObject(Context().get(), get, &object).ok());
+  ASSERT_TRUE(scenes_->GetObject(CallContext(kCallS).get(), get, &object).ok());
   EXPECT_EQ(object.object().tags().at("color"), "blue");
 
   v1::GetRobotModelResponse model;
-  ASSERT_TRUE(robot_->GetRobotModel(Context().get(), {}, &model).ok());
+  ASSERT_TRUE(robot_->GetRobotModel(CallContext(kCallS).get(), {}, &model).ok());
   v1::GetSceneResponse scene;
-  ASSERT_TRUE(scenes_->GetScene(Context().get(), {}, &scene).ok());
+  ASSERT_TRUE(scenes_->GetScene(CallContext(kCallS).get(), {}, &scene).ok());
   std::vector<double> previous(scene.scene().robot().positions().begin(), scene.scene().robot().positions().end());
 
   for (const auto& movement : plan.movements()) {
@@ -129,7 +121,7 @@ TEST_F(PlanActionTest, TrajectoriesAreContinuousWithinLimitsCollisionFreeAndEndA
       v1::CheckCollisionRequest check;
       for (double q : point.positions()) check.mutable_configuration()->add_positions(q);
       v1::CheckCollisionResponse contacts;
-      ASSERT_TRUE(robot_->CheckCollision(Context().get(), check, &contacts).ok());
+      ASSERT_TRUE(robot_->CheckCollision(CallContext(kCallS).get(), check, &contacts).ok());
       EXPECT_FALSE(contacts.in_collision()) << "at t = " << point.time_from_start_s() << " s";
     }
     previous.assign(points.rbegin()->positions().begin(), points.rbegin()->positions().end());
@@ -141,11 +133,11 @@ TEST_F(PlanActionTest, TrajectoriesAreContinuousWithinLimitsCollisionFreeAndEndA
   v1::ComputeFkRequest fk;
   *fk.mutable_configuration() = place.goal();
   v1::ComputeFkResponse tool;
-  ASSERT_TRUE(robot_->ComputeFk(Context().get(), fk, &tool).ok());
+  ASSERT_TRUE(robot_->ComputeFk(CallContext(kCallS).get(), fk, &tool).ok());
   v1::GetSlotRequest get_slot;
   get_slot.set_label("B2");
   v1::GetSlotResponse slot;
-  ASSERT_TRUE(scenes_->GetSlot(Context().get(), get_slot, &slot).ok());
+  ASSERT_TRUE(scenes_->GetSlot(CallContext(kCallS).get(), get_slot, &slot).ok());
   const auto& p = tool.tool().pose().position();
   const auto& s = slot.slot().pose().position();
   EXPECT_LT(std::hypot(p.x() - s.x(), p.y() - s.y(), p.z() - s.z()), 1e-3);
@@ -158,22 +150,49 @@ TEST_F(PlanActionTest, MultiGoalIsNotWorseThanSingleGoalOnTheSameSeededProblems)
   for (const char* slot : {"B2", "E3"}) {
     for (uint64_t seed : {1, 2}) {
       SCOPED_TRACE(std::string(slot) + " seed " + std::to_string(seed));
+      // An iteration cap and a budget no movement reaches: the same calls give the same plans on any machine
+      // under any load, so both strategies must succeed here and the comparison always runs.
+      auto request = [&](v1::ActionStrategy strategy) {
+        v1::PlanActionRequest r = Request("blue", slot, strategy, seed);
+        r.set_time_budget_s(60.0);
+        r.set_max_iterations(3000);
+        return r;
+      };
       v1::PlanActionResponse multi;
       v1::PlanActionResponse single;
-      const grpc::Status multi_status = Plan("blue", slot, v1::ACTION_STRATEGY_MULTI_GOAL, seed, &multi);
+      const grpc::Status multi_status = planner_->PlanAction(CallContext(kCallS).get(), request(v1::ACTION_STRATEGY_MULTI_GOAL), &multi);
       ASSERT_TRUE(multi_status.ok()) << multi_status.error_message();
-      const grpc::Status single_status = Plan("blue", slot, v1::ACTION_STRATEGY_SINGLE_GOAL, seed, &single);
-      if (!single_status.ok()) {
-        // The nearest goal can be one the planner cannot reach within the budget: single-goal then fails,
-        // naming the movement, where multi-goal succeeded.
-        EXPECT_EQ(single_status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << single_status.error_message();
-        EXPECT_THAT(single_status.error_message(), HasSubstr("movement "));
-        continue;
-      }
+      const grpc::Status single_status =
+          planner_->PlanAction(CallContext(kCallS).get(), request(v1::ACTION_STRATEGY_SINGLE_GOAL), &single);
+      ASSERT_TRUE(single_status.ok()) << single_status.error_message();
       // The multi-goal set holds the single goal; RRT*'s sampling noise is the only way to lose, bounded here.
       EXPECT_LE(multi.cost_rad(), single.cost_rad() * 1.10) << multi.cost_rad() << " vs " << single.cost_rad();
     }
   }
+}
+
+TEST_F(PlanActionTest, AnIterationCapMakesASeededCallRepeatExactly) {
+  v1::PlanActionRequest request = Request("blue", "E3", v1::ACTION_STRATEGY_MULTI_GOAL, 3);
+  request.set_time_budget_s(60.0);
+  request.set_max_iterations(3000);
+  v1::PlanActionResponse first;
+  v1::PlanActionResponse second;
+  ASSERT_TRUE(planner_->PlanAction(CallContext(kCallS).get(), request, &first).ok());
+  ASSERT_TRUE(planner_->PlanAction(CallContext(kCallS).get(), request, &second).ok());
+  EXPECT_EQ(first.object_id(), second.object_id());
+  EXPECT_DOUBLE_EQ(first.cost_rad(), second.cost_rad());
+  ASSERT_EQ(first.movements_size(), second.movements_size());
+  for (int i = 0; i < first.movements_size(); ++i) {
+    EXPECT_EQ(first.movements(i).goal().positions_size(), second.movements(i).goal().positions_size());
+    for (int j = 0; j < first.movements(i).goal().positions_size(); ++j) {
+      EXPECT_DOUBLE_EQ(first.movements(i).goal().positions(j), second.movements(i).goal().positions(j));
+    }
+  }
+  request.set_max_iterations(1000001);
+  v1::PlanActionResponse refused;
+  const grpc::Status status = planner_->PlanAction(CallContext(kCallS).get(), request, &refused);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(status.error_message(), HasSubstr("max_iterations: 1000001"));
 }
 
 TEST_F(PlanActionTest, PrecomputedPlansOnceThenReplaysFromItsCache) {
@@ -197,7 +216,7 @@ TEST_F(PlanActionTest, LookaheadWithTheHumanReaching) {
   v1::PlanActionRequest request = Request("blue", "B2", v1::ACTION_STRATEGY_LOOKAHEAD, 1);
   request.mutable_human()->set_reach_slot_label("E3");
   v1::PlanActionResponse plan;
-  const grpc::Status status = planner_->PlanAction(Context().get(), request, &plan);
+  const grpc::Status status = planner_->PlanAction(CallContext(kCallS).get(), request, &plan);
   ASSERT_TRUE(status.ok()) << status.error_message();
   ASSERT_EQ(plan.movements_size(), 9);
   EXPECT_GT(plan.cost_rad(), 0.0);
@@ -214,7 +233,7 @@ TEST_F(PlanActionTest, AReachingArmStopsShortOfTheRobotAtItsStart) {
   v1::ComputeIkRequest ik;
   ik.set_slot_label("E5");
   v1::ComputeIkResponse solutions;
-  ASSERT_TRUE(robot_->ComputeIk(Context().get(), ik, &solutions).ok());
+  ASSERT_TRUE(robot_->ComputeIk(CallContext(kCallS).get(), ik, &solutions).ok());
   const auto free = std::find_if(solutions.solutions().begin(), solutions.solutions().end(),
                                  [](const auto& s) { return !s.in_collision(); });
   ASSERT_NE(free, solutions.solutions().end());
@@ -222,7 +241,7 @@ TEST_F(PlanActionTest, AReachingArmStopsShortOfTheRobotAtItsStart) {
   *request.mutable_start() = free->configuration();
   request.mutable_human()->set_reach_slot_label("E5");
   v1::PlanActionResponse plan;
-  const grpc::Status status = planner_->PlanAction(Context().get(), request, &plan);
+  const grpc::Status status = planner_->PlanAction(CallContext(kCallS).get(), request, &plan);
   EXPECT_TRUE(status.ok()) << status.error_message();
 }
 
@@ -231,19 +250,19 @@ TEST_F(PlanActionTest, AHumanStandingInTheRobotIsNamedAndChangesNothing) {
   set.mutable_human()->mutable_pose()->mutable_position()->set_x(0.0);  // on the track, where the robot stands
   set.mutable_human()->mutable_pose()->mutable_orientation()->set_w(1.0);
   v1::SetHumanStateResponse set_response;
-  ASSERT_TRUE(scenes_->SetHumanState(Context().get(), set, &set_response).ok());
+  ASSERT_TRUE(scenes_->SetHumanState(CallContext(kCallS).get(), set, &set_response).ok());
   v1::GetSceneResponse before;
-  ASSERT_TRUE(scenes_->GetScene(Context().get(), {}, &before).ok());
+  ASSERT_TRUE(scenes_->GetScene(CallContext(kCallS).get(), {}, &before).ok());
   v1::PlanActionResponse plan;
   grpc::Status status = Plan("blue", "B2", v1::ACTION_STRATEGY_MULTI_GOAL, 1, &plan);
   EXPECT_EQ(status.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
   EXPECT_THAT(status.error_message(), HasSubstr("human: the mannequin"));
   v1::GetSceneResponse after;
-  ASSERT_TRUE(scenes_->GetScene(Context().get(), {}, &after).ok());
+  ASSERT_TRUE(scenes_->GetScene(CallContext(kCallS).get(), {}, &after).ok());
   EXPECT_EQ(after.scene().SerializeAsString(), before.scene().SerializeAsString());
   v1::PlanActionRequest without = Request("blue", "B2", v1::ACTION_STRATEGY_MULTI_GOAL, 1);
   without.mutable_human()->set_absent(true);
-  status = planner_->PlanAction(Context().get(), without, &plan);
+  status = planner_->PlanAction(CallContext(kCallS).get(), without, &plan);
   EXPECT_TRUE(status.ok()) << status.error_message();
 }
 
@@ -258,7 +277,7 @@ TEST_F(PlanActionTest, DeadlineAndCancellationStopThePlannerWithin100MsOfTheirTi
   request.set_time_budget_s(60);
   v1::PlanActionResponse plan;
   size_t call = LoggedPlanActions().size();
-  grpc::Status status = planner_->PlanAction(Context(0.05).get(), request, &plan);
+  grpc::Status status = planner_->PlanAction(CallContext(0.05).get(), request, &plan);
   EXPECT_EQ(status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << status.error_message();
   {
     // The server's own account of the call, once it stopped planning. It may see the expired deadline as a
@@ -298,21 +317,21 @@ TEST_F(PlanActionTest, BadRequestsAreNamed) {
   EXPECT_THAT(status.error_message(), HasSubstr("Z9"));
   v1::PlanActionRequest request = Request("blue", "B2", v1::ACTION_STRATEGY_MULTI_GOAL, 1);
   request.mutable_human()->set_reach_slot_label("Q9");
-  status = planner_->PlanAction(Context().get(), request, &response);
+  status = planner_->PlanAction(CallContext(kCallS).get(), request, &response);
   EXPECT_EQ(status.error_code(), grpc::StatusCode::NOT_FOUND);
   EXPECT_THAT(status.error_message(), HasSubstr("human.reach_slot_label: slot \"Q9\" unknown"));
   request.mutable_human()->set_reach_slot_label("E3");
   request.mutable_human()->set_absent(true);
-  status = planner_->PlanAction(Context().get(), request, &response);
+  status = planner_->PlanAction(CallContext(kCallS).get(), request, &response);
   EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_THAT(status.error_message(), HasSubstr("human.reach_slot_label"));
   request.set_strategy(static_cast<v1::ActionStrategy>(42));
-  status = planner_->PlanAction(Context().get(), request, &response);
+  status = planner_->PlanAction(CallContext(kCallS).get(), request, &response);
   EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_THAT(status.error_message(), HasSubstr("strategy: unknown enum value 42"));
   v1::PlanActionRequest empty;
   empty.set_slot_label("B2");
-  status = planner_->PlanAction(Context().get(), empty, &response);
+  status = planner_->PlanAction(CallContext(kCallS).get(), empty, &response);
   EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_THAT(status.error_message(), HasSubstr("object"));
 }

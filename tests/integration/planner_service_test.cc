@@ -17,34 +17,23 @@ namespace {
 
 using ::testing::HasSubstr;
 
-std::unique_ptr<grpc::ClientContext> Context(double seconds = 20) {
-  auto context = std::make_unique<grpc::ClientContext>();
-  context->set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(int64_t(seconds * 1000)));
-  return context;
-}
+// Calls of this suite get 20 s unless they say otherwise.
+constexpr double kCallS = 20;
 
-class PlannerServiceTest : public ::testing::Test {
+class PlannerServiceTest : public ServerTest {
  protected:
   void SetUp() override {
-    server_ = ServerProcess::Start(directory_.path() / "tandem.db", directory_.path() / "server.log");
-    ASSERT_NE(server_, nullptr);
+    ServerTest::SetUp();
+    if (HasFatalFailure()) return;
     planner_ = v1::PlannerService::NewStub(server_->channel());
   }
 
-  void Import(const std::string& file) {
-    auto scenes = v1::SceneService::NewStub(server_->channel());
-    v1::ImportSceneRequest request;
-    request.set_scene_json(ReadDataFile(file));
-    v1::ImportSceneResponse response;
-    ASSERT_TRUE(scenes->ImportScene(Context().get(), request, &response).ok());
-  }
+  void Import(const std::string& file) { ASSERT_TRUE(ImportDataScene(server_->channel(), file).ok()); }
 
   grpc::Status Plan(const v1::PlanProcessRequest& request, v1::PlanProcessResponse* response, double seconds = 20) {
-    return planner_->PlanProcess(Context(seconds).get(), request, response);
+    return planner_->PlanProcess(CallContext(seconds).get(), request, response);
   }
 
-  TemporaryDirectory directory_;
-  std::unique_ptr<ServerProcess> server_;
   std::unique_ptr<v1::PlannerService::Stub> planner_;
 };
 
@@ -82,11 +71,18 @@ v1::ProcessModel SmallModel() {
 
 TEST_F(PlannerServiceTest, PlansTheStoredMosaicAndThePlanPassesTheChecker) {
   Import("scenes/mosaic-16.json");
-  for (auto strategy : {v1::PROCESS_STRATEGY_OPTIMIZED, v1::PROCESS_STRATEGY_HR_BALANCING, v1::PROCESS_STRATEGY_FEASIBLE,
-                        v1::PROCESS_STRATEGY_FIXED_DURATION, v1::PROCESS_STRATEGY_MOVEMENT_LEVEL}) {
-    SCOPED_TRACE(v1::ProcessStrategy_Name(strategy));
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wdeprecated-declarations"  // the deprecated strategy is still served
+  const v1::ProcessStrategy deprecated_movement_level = v1::PROCESS_STRATEGY_MOVEMENT_LEVEL;
+#pragma GCC diagnostic pop
+  const std::pair<v1::ProcessStrategy, v1::MosaicLevel> cases[] = {
+      {v1::PROCESS_STRATEGY_OPTIMIZED, v1::MOSAIC_LEVEL_TASK},      {v1::PROCESS_STRATEGY_HR_BALANCING, v1::MOSAIC_LEVEL_UNSPECIFIED},
+      {v1::PROCESS_STRATEGY_FEASIBLE, v1::MOSAIC_LEVEL_TASK},       {v1::PROCESS_STRATEGY_FIXED_DURATION, v1::MOSAIC_LEVEL_TASK},
+      {v1::PROCESS_STRATEGY_OPTIMIZED, v1::MOSAIC_LEVEL_MOVEMENT}, {deprecated_movement_level, v1::MOSAIC_LEVEL_UNSPECIFIED}};
+  for (const auto& [strategy, level] : cases) {
+    SCOPED_TRACE(v1::ProcessStrategy_Name(strategy) + " " + v1::MosaicLevel_Name(level));
     v1::PlanProcessRequest request;
-    request.mutable_mosaic();
+    request.mutable_mosaic()->set_level(level);
     request.set_strategy(strategy);
     request.set_time_budget_s(0.5);
     request.set_seed(3);
@@ -186,10 +182,19 @@ TEST_F(PlannerServiceTest, BadRequestsAreNamed) {
   request.set_time_budget_s(-1);
   EXPECT_THAT(Plan(request, &response).error_message(), HasSubstr("time_budget_s: -1"));
   request.set_time_budget_s(0);
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wdeprecated-declarations"  // the deprecated strategy asks for the mosaic
   request.set_strategy(v1::PROCESS_STRATEGY_MOVEMENT_LEVEL);
+#pragma GCC diagnostic pop
   status = Plan(request, &response);
   EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
-  EXPECT_THAT(status.error_message(), HasSubstr("use the mosaic goal"));
+  EXPECT_THAT(status.error_message(), HasSubstr("use the mosaic goal with level MOSAIC_LEVEL_MOVEMENT"));
+  request.set_strategy(v1::PROCESS_STRATEGY_OPTIMIZED);
+  request.mutable_mosaic()->set_level(static_cast<v1::MosaicLevel>(9));
+  status = Plan(request, &response);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(status.error_message(), HasSubstr("mosaic.level: unknown enum value 9"));
+  *request.mutable_model() = SmallModel();
   v1::PlanProcessRequest mosaic;
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wdeprecated-declarations"  // the deprecated field is refused, by name

@@ -14,18 +14,12 @@
 namespace tandem::testing {
 namespace {
 
-std::unique_ptr<grpc::ClientContext> Context() {
-  auto context = std::make_unique<grpc::ClientContext>();
-  context->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
-  return context;
-}
+// Calls of this suite get 10 s unless they say otherwise.
+constexpr double kCallS = 10;
 
 int ImportFile(ServerProcess& server, const std::string& file) {
-  auto stub = v1::SceneService::NewStub(server.channel());
-  v1::ImportSceneRequest request;
-  request.set_scene_json(ReadDataFile(file));
   v1::ImportSceneResponse response;
-  const grpc::Status status = stub->ImportScene(Context().get(), request, &response);
+  const grpc::Status status = ImportDataScene(server.channel(), file, &response);
   EXPECT_TRUE(status.ok()) << status.error_message();
   return response.object_count();
 }
@@ -33,7 +27,7 @@ int ImportFile(ServerProcess& server, const std::string& file) {
 v1::Scene StoredScene(ServerProcess& server) {
   auto stub = v1::SceneService::NewStub(server.channel());
   v1::GetSceneResponse response;
-  const grpc::Status status = stub->GetScene(Context().get(), {}, &response);
+  const grpc::Status status = stub->GetScene(CallContext(kCallS).get(), {}, &response);
   EXPECT_TRUE(status.ok()) << status.error_message();
   return response.scene();
 }

@@ -15,22 +15,15 @@ namespace {
 
 using ::testing::HasSubstr;
 
-std::unique_ptr<grpc::ClientContext> Context() {
-  auto context = std::make_unique<grpc::ClientContext>();
-  context->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
-  return context;
-}
+// Calls of this suite get 30 s unless they say otherwise.
+constexpr double kCallS = 30;
 
-class RobotServiceTest : public ::testing::Test {
+class RobotServiceTest : public ServerTest {
  protected:
   void SetUp() override {
-    server_ = ServerProcess::Start(directory_.path() / "tandem.db", directory_.path() / "server.log");
-    ASSERT_NE(server_, nullptr);
-    auto scenes = v1::SceneService::NewStub(server_->channel());
-    v1::ImportSceneRequest request;
-    request.set_scene_json(ReadDataFile("scenes/mosaic-50.json"));
-    v1::ImportSceneResponse response;
-    ASSERT_TRUE(scenes->ImportScene(Context().get(), request, &response).ok());
+    ServerTest::SetUp();
+    if (HasFatalFailure()) return;
+    ASSERT_TRUE(ImportDataScene(server_->channel(), "scenes/mosaic-50.json").ok());
     robot_ = v1::RobotService::NewStub(server_->channel());
   }
 
@@ -40,14 +33,12 @@ class RobotServiceTest : public ::testing::Test {
     return home;
   }
 
-  TemporaryDirectory directory_;
-  std::unique_ptr<ServerProcess> server_;
   std::unique_ptr<v1::RobotService::Stub> robot_;
 };
 
 TEST_F(RobotServiceTest, ModelListsTheSevenJoints) {
   v1::GetRobotModelResponse model;
-  ASSERT_TRUE(robot_->GetRobotModel(Context().get(), {}, &model).ok());
+  ASSERT_TRUE(robot_->GetRobotModel(CallContext(kCallS).get(), {}, &model).ok());
   ASSERT_EQ(model.joints_size(), 7);
   EXPECT_EQ(model.joints(0).name(), "track_joint");
   EXPECT_EQ(model.joints(0).type(), v1::JOINT_TYPE_PRISMATIC);
@@ -59,7 +50,7 @@ TEST_F(RobotServiceTest, IkOfASlotListsSolutionsWhoseFkReachesIt) {
   request.set_slot_label("B2");
   request.set_max_solutions(50);
   v1::ComputeIkResponse response;
-  const grpc::Status status = robot_->ComputeIk(Context().get(), request, &response);
+  const grpc::Status status = robot_->ComputeIk(CallContext(kCallS).get(), request, &response);
   ASSERT_TRUE(status.ok()) << status.error_message();
   EXPECT_GT(response.total_solutions(), 8);
   EXPECT_GT(response.collision_free_solutions(), 0);
@@ -69,7 +60,7 @@ TEST_F(RobotServiceTest, IkOfASlotListsSolutionsWhoseFkReachesIt) {
     v1::ComputeFkRequest fk;
     *fk.mutable_configuration() = solution.configuration();
     v1::ComputeFkResponse pose;
-    ASSERT_TRUE(robot_->ComputeFk(Context().get(), fk, &pose).ok());
+    ASSERT_TRUE(robot_->ComputeFk(CallContext(kCallS).get(), fk, &pose).ok());
     const auto& p = pose.tool().pose().position();
     const auto& target = response.tool_pose().position();
     EXPECT_NEAR(std::hypot(p.x() - target.x(), p.y() - target.y(), p.z() - target.z()), 0.0, 1e-6);
@@ -81,13 +72,13 @@ TEST_F(RobotServiceTest, CollisionCheckNamesContacts) {
   v1::CheckCollisionRequest free;
   *free.mutable_configuration() = Home();
   v1::CheckCollisionResponse response;
-  ASSERT_TRUE(robot_->CheckCollision(Context().get(), free, &response).ok());
+  ASSERT_TRUE(robot_->CheckCollision(CallContext(kCallS).get(), free, &response).ok());
   EXPECT_FALSE(response.in_collision());
   EXPECT_GT(response.min_distance_m(), 0.0);
 
   v1::CheckCollisionRequest folded;  // the elbow folded back drives the wrist into the shoulder
   for (double q : {0.0, 0.0, 0.0, 3.1, 0.0, 0.0, 0.0}) folded.mutable_configuration()->add_positions(q);
-  ASSERT_TRUE(robot_->CheckCollision(Context().get(), folded, &response).ok());
+  ASSERT_TRUE(robot_->CheckCollision(CallContext(kCallS).get(), folded, &response).ok());
   EXPECT_TRUE(response.in_collision());
   ASSERT_GT(response.contacts_size(), 0);
   EXPECT_FALSE(response.contacts(0).link().empty());
@@ -98,27 +89,27 @@ TEST_F(RobotServiceTest, BadConfigurationsAndTargetsAreNamed) {
   v1::ComputeFkRequest short_vector;
   short_vector.mutable_configuration()->add_positions(0.0);
   v1::ComputeFkResponse pose;
-  grpc::Status status = robot_->ComputeFk(Context().get(), short_vector, &pose);
+  grpc::Status status = robot_->ComputeFk(CallContext(kCallS).get(), short_vector, &pose);
   EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_THAT(status.error_message(), HasSubstr("configuration.positions: 1 values for 7 joints"));
 
   v1::ComputeFkRequest beyond;
   *beyond.mutable_configuration() = Home();
   beyond.mutable_configuration()->set_positions(0, 2.0);  // the track ends at 0.75 m
-  status = robot_->ComputeFk(Context().get(), beyond, &pose);
+  status = robot_->ComputeFk(CallContext(kCallS).get(), beyond, &pose);
   EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_THAT(status.error_message(), HasSubstr("track_joint"));
 
   v1::ComputeIkRequest unknown_slot;
   unknown_slot.set_slot_label("Z9");
   v1::ComputeIkResponse ik;
-  status = robot_->ComputeIk(Context().get(), unknown_slot, &ik);
+  status = robot_->ComputeIk(CallContext(kCallS).get(), unknown_slot, &ik);
   EXPECT_EQ(status.error_code(), grpc::StatusCode::NOT_FOUND);
   EXPECT_THAT(status.error_message(), HasSubstr("\"Z9\""));
 
   v1::ComputeIkRequest out_of_reach;
   out_of_reach.mutable_pose()->mutable_position()->set_z(5.0);
-  ASSERT_TRUE(robot_->ComputeIk(Context().get(), out_of_reach, &ik).ok());
+  ASSERT_TRUE(robot_->ComputeIk(CallContext(kCallS).get(), out_of_reach, &ik).ok());
   EXPECT_EQ(ik.total_solutions(), 0);
 }
 

@@ -21,32 +21,27 @@ namespace {
 using ::testing::HasSubstr;
 using google::protobuf::util::MessageDifferencer;
 
-std::unique_ptr<grpc::ClientContext> Context(double seconds = 10) {
-  auto context = std::make_unique<grpc::ClientContext>();
-  context->set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(int64_t(seconds * 1000)));
-  return context;
-}
+// Calls of this suite get 10 s unless they say otherwise.
+constexpr double kCallS = 10;
 
-class SceneServiceTest : public ::testing::Test {
+class SceneServiceTest : public ServerTest {
  protected:
   void SetUp() override {
-    server_ = ServerProcess::Start(directory_.path() / "tandem.db", directory_.path() / "server.log");
-    ASSERT_NE(server_, nullptr);
+    ServerTest::SetUp();
+    if (HasFatalFailure()) return;
     stub_ = v1::SceneService::NewStub(server_->channel());
   }
 
   v1::ImportSceneResponse ImportFile(const std::string& file) {
-    v1::ImportSceneRequest request;
-    request.set_scene_json(ReadDataFile(file));
     v1::ImportSceneResponse response;
-    const grpc::Status status = stub_->ImportScene(Context().get(), request, &response);
+    const grpc::Status status = ImportDataScene(server_->channel(), file, &response);
     EXPECT_TRUE(status.ok()) << status.error_message();
     return response;
   }
 
   v1::Scene StoredScene() {
     v1::GetSceneResponse response;
-    EXPECT_TRUE(stub_->GetScene(Context().get(), {}, &response).ok());
+    EXPECT_TRUE(stub_->GetScene(CallContext(kCallS).get(), {}, &response).ok());
     return response.scene();
   }
 
@@ -58,7 +53,7 @@ class SceneServiceTest : public ::testing::Test {
     *pages = 0;
     do {
       v1::ListObjectsResponse page;
-      const grpc::Status status = stub_->ListObjects(Context().get(), request, &page);
+      const grpc::Status status = stub_->ListObjects(CallContext(kCallS).get(), request, &page);
       EXPECT_TRUE(status.ok()) << status.error_message();
       if (!status.ok()) break;
       ++*pages;
@@ -72,12 +67,10 @@ class SceneServiceTest : public ::testing::Test {
   bool Serving() {
     auto health = grpc::health::v1::Health::NewStub(server_->channel());
     grpc::health::v1::HealthCheckResponse response;
-    return health->Check(Context().get(), {}, &response).ok() &&
+    return health->Check(CallContext(kCallS).get(), {}, &response).ok() &&
            response.status() == grpc::health::v1::HealthCheckResponse::SERVING;
   }
 
-  TemporaryDirectory directory_;
-  std::unique_ptr<ServerProcess> server_;
   std::unique_ptr<v1::SceneService::Stub> stub_;
 };
 
@@ -121,7 +114,7 @@ TEST_F(SceneServiceTest, ExportedSceneReimportsUnchanged) {
   v1::ImportSceneRequest request;
   *request.mutable_scene() = exported;
   v1::ImportSceneResponse response;
-  ASSERT_TRUE(stub_->ImportScene(Context().get(), request, &response).ok());
+  ASSERT_TRUE(stub_->ImportScene(CallContext(kCallS).get(), request, &response).ok());
   v1::Scene again = StoredScene();
   exported.clear_version();
   again.clear_version();
@@ -187,13 +180,13 @@ TEST_F(SceneServiceTest, BadImportsAreRejectedAndLeaveTheSceneAsItWas) {
     v1::ImportSceneRequest request;
     request.set_scene_json(bad.scene_json);
     v1::ImportSceneResponse response;
-    const grpc::Status status = stub_->ImportScene(Context().get(), request, &response);
+    const grpc::Status status = stub_->ImportScene(CallContext(kCallS).get(), request, &response);
     EXPECT_EQ(status.error_code(), bad.code) << status.error_message();
     EXPECT_THAT(status.error_message(), HasSubstr(bad.message_part));
     EXPECT_TRUE(MessageDifferencer::Equals(StoredScene(), before));
   }
   v1::ImportSceneResponse response;
-  EXPECT_EQ(stub_->ImportScene(Context().get(), {}, &response).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(stub_->ImportScene(CallContext(kCallS).get(), {}, &response).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_TRUE(Serving());
 }
 
@@ -202,7 +195,7 @@ TEST_F(SceneServiceTest, OversizeMessageIsRejectedAndTheServerKeepsServing) {
   v1::ImportSceneRequest request;
   request.set_scene_json(std::string(17 * 1024 * 1024, ' ') + "{}");  // over the 16 MiB default
   v1::ImportSceneResponse response;
-  const grpc::Status status = stub_->ImportScene(Context(30).get(), request, &response);
+  const grpc::Status status = stub_->ImportScene(CallContext(30).get(), request, &response);
   EXPECT_EQ(status.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << status.error_message();
   EXPECT_THAT(status.error_message(), HasSubstr("larger than max"));
   EXPECT_TRUE(Serving());
@@ -221,9 +214,9 @@ TEST_F(SceneServiceTest, ObjectsCanBeCreatedUpdatedByMaskAndDeleted) {
   cube->mutable_size()->set_z(0.05);
   cube->mutable_pose()->mutable_position()->set_y(0.5);
   v1::CreateObjectResponse created;
-  ASSERT_TRUE(stub_->CreateObject(Context().get(), create, &created).ok());
+  ASSERT_TRUE(stub_->CreateObject(CallContext(kCallS).get(), create, &created).ok());
   EXPECT_EQ(created.object().state(), v1::OBJECT_STATE_FREE);
-  EXPECT_EQ(stub_->CreateObject(Context().get(), create, &created).error_code(), grpc::StatusCode::ALREADY_EXISTS);
+  EXPECT_EQ(stub_->CreateObject(CallContext(kCallS).get(), create, &created).error_code(), grpc::StatusCode::ALREADY_EXISTS);
 
   // Place it in A1 by mask: only state and slot_label change, the pose stays.
   v1::UpdateObjectRequest update;
@@ -233,7 +226,7 @@ TEST_F(SceneServiceTest, ObjectsCanBeCreatedUpdatedByMaskAndDeleted) {
   update.mutable_update_mask()->add_paths("state");
   update.mutable_update_mask()->add_paths("slot_label");
   v1::UpdateObjectResponse updated;
-  const grpc::Status placed = stub_->UpdateObject(Context().get(), update, &updated);
+  const grpc::Status placed = stub_->UpdateObject(CallContext(kCallS).get(), update, &updated);
   ASSERT_TRUE(placed.ok()) << placed.error_message();
   EXPECT_EQ(updated.object().slot_label(), "A1");
   EXPECT_DOUBLE_EQ(updated.object().pose().position().y(), 0.5);
@@ -242,29 +235,29 @@ TEST_F(SceneServiceTest, ObjectsCanBeCreatedUpdatedByMaskAndDeleted) {
   v1::GetSlotRequest get_slot;
   get_slot.set_label("A1");
   v1::GetSlotResponse slot;
-  ASSERT_TRUE(stub_->GetSlot(Context().get(), get_slot, &slot).ok());
+  ASSERT_TRUE(stub_->GetSlot(CallContext(kCallS).get(), get_slot, &slot).ok());
   EXPECT_EQ(slot.slot().filled_by(), "cube-extra");
 
   update.mutable_update_mask()->add_paths("colour");
-  const grpc::Status bad_mask = stub_->UpdateObject(Context().get(), update, &updated);
+  const grpc::Status bad_mask = stub_->UpdateObject(CallContext(kCallS).get(), update, &updated);
   EXPECT_EQ(bad_mask.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_THAT(bad_mask.error_message(), HasSubstr("update_mask.paths[2]: \"colour\""));
 
   v1::DeleteSlotRequest delete_slot;
   delete_slot.set_label("A1");
   v1::DeleteSlotResponse deleted_slot;
-  const grpc::Status filled = stub_->DeleteSlot(Context().get(), delete_slot, &deleted_slot);
+  const grpc::Status filled = stub_->DeleteSlot(CallContext(kCallS).get(), delete_slot, &deleted_slot);
   EXPECT_EQ(filled.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
   EXPECT_THAT(filled.error_message(), HasSubstr("filled by \"cube-extra\""));
 
   v1::DeleteObjectRequest remove;
   remove.set_id("cube-extra");
   v1::DeleteObjectResponse removed;
-  EXPECT_TRUE(stub_->DeleteObject(Context().get(), remove, &removed).ok());
+  EXPECT_TRUE(stub_->DeleteObject(CallContext(kCallS).get(), remove, &removed).ok());
   v1::GetObjectRequest get;
   get.set_id("cube-extra");
   v1::GetObjectResponse got;
-  const grpc::Status gone = stub_->GetObject(Context().get(), get, &got);
+  const grpc::Status gone = stub_->GetObject(CallContext(kCallS).get(), get, &got);
   EXPECT_EQ(gone.error_code(), grpc::StatusCode::NOT_FOUND);
   EXPECT_THAT(gone.error_message(), HasSubstr("\"cube-extra\""));
 }
@@ -274,32 +267,32 @@ TEST_F(SceneServiceTest, RequestFieldsAreValidatedWithTheirNames) {
   v1::ListObjectsRequest list;
   list.set_page_token("not-a-token");
   v1::ListObjectsResponse listed;
-  grpc::Status status = stub_->ListObjects(Context().get(), list, &listed);
+  grpc::Status status = stub_->ListObjects(CallContext(kCallS).get(), list, &listed);
   EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_THAT(status.error_message(), HasSubstr("page_token: \"not-a-token\""));
 
   list.Clear();
   list.set_page_size(-5);
-  status = stub_->ListObjects(Context().get(), list, &listed);
+  status = stub_->ListObjects(CallContext(kCallS).get(), list, &listed);
   EXPECT_THAT(status.error_message(), HasSubstr("page_size: -5"));
 
   list.Clear();
   (*list.mutable_tags())["Color"] = "blue";
-  status = stub_->ListObjects(Context().get(), list, &listed);
+  status = stub_->ListObjects(CallContext(kCallS).get(), list, &listed);
   EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_THAT(status.error_message(), HasSubstr("tags: key \"Color\""));
 
   v1::GetSlotRequest get_slot;
   get_slot.set_label("Q9");
   v1::GetSlotResponse slot;
-  status = stub_->GetSlot(Context().get(), get_slot, &slot);
+  status = stub_->GetSlot(CallContext(kCallS).get(), get_slot, &slot);
   EXPECT_EQ(status.error_code(), grpc::StatusCode::NOT_FOUND);
   EXPECT_THAT(status.error_message(), HasSubstr("slot \"Q9\" not found"));
 
   v1::SetRobotConfigurationRequest robot;
   robot.mutable_configuration()->add_joint_names("track_joint");
   v1::SetRobotConfigurationResponse robot_response;
-  status = stub_->SetRobotConfiguration(Context().get(), robot, &robot_response);
+  status = stub_->SetRobotConfiguration(CallContext(kCallS).get(), robot, &robot_response);
   EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_THAT(status.error_message(), HasSubstr("configuration: 1 joint_names but 0 positions"));
   // Within the robot's limits, or not stored.
@@ -309,7 +302,7 @@ TEST_F(SceneServiceTest, RequestFieldsAreValidatedWithTheirNames) {
     beyond.mutable_configuration()->add_joint_names(joint);
     beyond.mutable_configuration()->add_positions(std::string(joint) == "track_joint" ? 5.0 : 0.0);
   }
-  status = stub_->SetRobotConfiguration(Context().get(), beyond, &robot_response);
+  status = stub_->SetRobotConfiguration(CallContext(kCallS).get(), beyond, &robot_response);
   EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_THAT(status.error_message(), HasSubstr("track_joint"));
   EXPECT_TRUE(Serving());
@@ -319,13 +312,13 @@ TEST_F(SceneServiceTest, WhatACallerSentCannotForgeALogLineOrOutgrowItsMessage) 
   v1::ListObjectsRequest request;
   request.set_page_token("abc\nFORGED log line\n" + std::string(5000, 'x'));
   v1::ListObjectsResponse response;
-  const grpc::Status status = stub_->ListObjects(Context().get(), request, &response);
+  const grpc::Status status = stub_->ListObjects(CallContext(kCallS).get(), request, &response);
   EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_THAT(status.error_message(), HasSubstr("page_token: \"abc\\x0aFORGED log line"));
   EXPECT_LT(status.error_message().size(), 400u);
   v1::ListObjectsRequest many_tags;
   for (int i = 0; i < 1000; ++i) (*many_tags.mutable_tags())["k" + std::to_string(i)] = "v";
-  const grpc::Status filtered = stub_->ListObjects(Context().get(), many_tags, &response);
+  const grpc::Status filtered = stub_->ListObjects(CallContext(kCallS).get(), many_tags, &response);
   EXPECT_EQ(filtered.error_code(), grpc::StatusCode::INVALID_ARGUMENT);  // once INTERNAL, from SQLite
   EXPECT_THAT(filtered.error_message(), HasSubstr("tags: 1000 tags; a filter takes at most 16"));
   std::istringstream log(server_->Log());
@@ -342,13 +335,13 @@ TEST_F(SceneServiceTest, WatchStreamsCommittedChangesInVersionOrder) {
   v1::SetHumanStateRequest human;
   human.mutable_human()->mutable_pose()->mutable_position()->set_x(0.3);
   v1::SetHumanStateResponse human_response;
-  ASSERT_TRUE(stub_->SetHumanState(Context().get(), human, &human_response).ok());
+  ASSERT_TRUE(stub_->SetHumanState(CallContext(kCallS).get(), human, &human_response).ok());
   v1::DeleteObjectRequest remove;
   remove.set_id("cube-blue-01");
   v1::DeleteObjectResponse removed;
-  ASSERT_TRUE(stub_->DeleteObject(Context().get(), remove, &removed).ok());
+  ASSERT_TRUE(stub_->DeleteObject(CallContext(kCallS).get(), remove, &removed).ok());
   v1::DeleteObjectResponse failed;
-  ASSERT_FALSE(stub_->DeleteObject(Context().get(), remove, &failed).ok());  // not published: nothing changed
+  ASSERT_FALSE(stub_->DeleteObject(CallContext(kCallS).get(), remove, &failed).ok());  // not published: nothing changed
   ImportFile("scenes/mosaic-9.json");
 
   v1::WatchSceneResponse change;
@@ -376,7 +369,7 @@ TEST_F(SceneServiceTest, ConcurrentReadersAndWritersSeeConsistentScenes) {
   std::thread reader([&] {
     for (int i = 0; i < 30; ++i) {
       v1::GetSceneResponse response;
-      if (!stub_->GetScene(Context().get(), {}, &response).ok()) failed = true;
+      if (!stub_->GetScene(CallContext(kCallS).get(), {}, &response).ok()) failed = true;
       const int objects = response.scene().objects_size();
       if (objects != 50 && objects != 16) failed = true;  // always one whole scene, never a mixture
     }

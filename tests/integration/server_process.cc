@@ -159,4 +159,27 @@ std::string ReadDataFile(const std::string& relative_path) {
   return ReadFile(std::filesystem::path(TANDEM_DATA_DIR) / relative_path);
 }
 
+std::unique_ptr<grpc::ClientContext> CallContext(double seconds) {
+  auto context = std::make_unique<grpc::ClientContext>();
+  context->set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(static_cast<int64_t>(seconds * 1000)));
+  return context;
+}
+
+grpc::Status ImportDataScene(const std::shared_ptr<grpc::Channel>& channel, const std::string& relative_path,
+                             v1::ImportSceneResponse* response) {
+  v1::ImportSceneRequest request;
+  request.set_scene_json(ReadDataFile(relative_path));
+  v1::ImportSceneResponse ignored;
+  return v1::SceneService::NewStub(channel)->ImportScene(CallContext(30).get(), request, response ? response : &ignored);
+}
+
+grpc::Status StartMosaicExecution(const std::shared_ptr<grpc::Channel>& channel, std::uint64_t seed, v1::ClockMode clock,
+                                  v1::StartExecutionResponse* response) {
+  v1::StartExecutionRequest request;
+  request.mutable_mosaic();
+  request.set_clock(clock);
+  request.set_seed(seed);
+  return v1::ExecutionService::NewStub(channel)->StartExecution(CallContext(60).get(), request, response);
+}
+
 }  // namespace tandem::testing

@@ -10,6 +10,10 @@
 #include <vector>
 
 #include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
+
+#include "tandem/v1/execution.grpc.pb.h"
+#include "tandem/v1/scene.grpc.pb.h"
 
 namespace tandem::testing {
 
@@ -70,5 +74,28 @@ inline CommandResult RunCli(const std::vector<std::string>& arguments,
 
 // The content of a file under data/, e.g. "scenes/mosaic-50.json".
 std::string ReadDataFile(const std::string& relative_path);
+
+// A client call's context whose deadline is `seconds` from now.
+std::unique_ptr<grpc::ClientContext> CallContext(double seconds);
+
+// Imports the scene file data/<relative_path> (e.g. "scenes/mosaic-9.json") over `channel`; the call's status.
+grpc::Status ImportDataScene(const std::shared_ptr<grpc::Channel>& channel, const std::string& relative_path,
+                             v1::ImportSceneResponse* response = nullptr);
+
+// Starts an execution of the stored mosaic's optimized plan with `seed` on `clock` over `channel`.
+grpc::Status StartMosaicExecution(const std::shared_ptr<grpc::Channel>& channel, std::uint64_t seed, v1::ClockMode clock,
+                                  v1::StartExecutionResponse* response);
+
+// The integration tests' fixture: the real server on a fresh database file in a fresh directory, per test.
+class ServerTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    server_ = ServerProcess::Start(directory_.path() / "tandem.db", directory_.path() / "server.log");
+    ASSERT_NE(server_, nullptr);
+  }
+
+  TemporaryDirectory directory_;
+  std::unique_ptr<ServerProcess> server_;
+};
 
 }  // namespace tandem::testing

@@ -22,22 +22,19 @@ namespace {
 
 using ::testing::HasSubstr;
 
-std::unique_ptr<grpc::ClientContext> Context(double seconds = 60) {
-  auto context = std::make_unique<grpc::ClientContext>();
-  context->set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(int64_t(seconds * 1000)));
-  return context;
-}
+// Calls of this suite get 60 s unless they say otherwise.
+constexpr double kCallS = 60;
 
 int Count(const v1::Execution& execution, v1::ExecutionEventKind kind) {
   return static_cast<int>(std::count_if(execution.history().begin(), execution.history().end(),
                                         [&](const v1::ExecutionEvent& e) { return e.kind() == kind; }));
 }
 
-class SimulatedCellTest : public ::testing::Test {
+class SimulatedCellTest : public ServerTest {
  protected:
   void SetUp() override {
-    server_ = ServerProcess::Start(directory_.path() / "tandem.db", directory_.path() / "server.log");
-    ASSERT_NE(server_, nullptr);
+    ServerTest::SetUp();
+    if (HasFatalFailure()) return;
     executions_ = v1::ExecutionService::NewStub(server_->channel());
     scenes_ = v1::SceneService::NewStub(server_->channel());
     auto robot = robot::RobotModel::FromUrdfFile(std::string(TANDEM_DATA_DIR) + "/robot/ur5_track.urdf");
@@ -48,16 +45,10 @@ class SimulatedCellTest : public ::testing::Test {
   // A fresh mosaic scene and an execution of its optimized plan (virtual clock unless `clock` says).
   v1::Execution Start(std::uint64_t seed = 1, const std::string& scene = "mosaic-9",
                       v1::ClockMode clock = v1::CLOCK_MODE_VIRTUAL) {
-    v1::ImportSceneRequest import;
-    import.set_scene_json(ReadDataFile("scenes/" + scene + ".json"));
-    v1::ImportSceneResponse imported;
-    EXPECT_TRUE(scenes_->ImportScene(Context().get(), import, &imported).ok());
-    v1::StartExecutionRequest request;
-    request.mutable_mosaic();
-    request.set_clock(clock);
-    request.set_seed(seed);
+    const grpc::Status imported = ImportDataScene(server_->channel(), "scenes/" + scene + ".json");
+    EXPECT_TRUE(imported.ok()) << imported.error_message();
     v1::StartExecutionResponse response;
-    const grpc::Status status = executions_->StartExecution(Context().get(), request, &response);
+    const grpc::Status status = StartMosaicExecution(server_->channel(), seed, clock, &response);
     EXPECT_TRUE(status.ok()) << status.error_message();
     return response.execution();
   }
@@ -71,7 +62,7 @@ class SimulatedCellTest : public ::testing::Test {
   v1::Scene Scene() {
     v1::GetSceneRequest request;
     v1::GetSceneResponse response;
-    EXPECT_TRUE(scenes_->GetScene(Context().get(), request, &response).ok());
+    EXPECT_TRUE(scenes_->GetScene(CallContext(kCallS).get(), request, &response).ok());
     return response.scene();
   }
 
@@ -90,8 +81,6 @@ class SimulatedCellTest : public ::testing::Test {
     for (const v1::Slot& slot : scene.slots()) EXPECT_EQ(cubes_in_slot[slot.label()], 1) << slot.label();
   }
 
-  TemporaryDirectory directory_;
-  std::unique_ptr<ServerProcess> server_;
   std::unique_ptr<v1::ExecutionService::Stub> executions_;
   std::unique_ptr<v1::SceneService::Stub> scenes_;
   std::unique_ptr<robot::RobotModel> robot_;

@@ -48,11 +48,19 @@ ObjectSelector Blue() {
   return selector;
 }
 
+// A budget no movement reaches on any machine and a cap on RRT* iterations per movement: convergence or
+// the cap ends each movement, never a clock, so a seeded plan repeats exactly.
+Termination Capped() {
+  Termination termination;
+  termination.max_iterations = 3000;
+  return termination;
+}
+
 ActionPlanningOptions Options(ActionStrategy strategy, std::uint64_t seed = 1) {
   ActionPlanningOptions options;
   options.strategy = strategy;
   options.movement.seed = seed;
-  options.movement.time_budget_s = 2.0;
+  options.movement_budget_s = 60.0;
   options.goals.turn_copies = robot::TurnCopies::kNearest;
   return options;
 }
@@ -152,7 +160,7 @@ TEST_P(EveryStrategy, PlansAValidPickAndPlaceAroundTheReachingHuman) {
   options.human = HumanReachingFor(cell.scene, "E3");
   PathCache cache(cell.world);
   options.path_cache = &cache;
-  auto plan = PlanAction(cell.scene, cell.world, cell.ik, PickAndPlace(), Blue(), "B2", Home(), options);
+  auto plan = PlanAction(cell.scene, cell.world, cell.ik, PickAndPlace(), Blue(), "B2", Home(), options, Capped());
   ASSERT_TRUE(plan.ok()) << plan.status();
   ExpectValidPlan(cell, *plan, Home(), "B2", options.human);
   EXPECT_GT(plan->cost_rad, 0.0);
@@ -175,9 +183,9 @@ TEST(ActionPlannerTest, MultiGoalIsNeverWorseThanSingleGoalOnSeededProblems) {
   const Cell& cell = Mosaic50();
   for (const Problem& p : kProblems) {
     auto multi = PlanAction(cell.scene, cell.world, cell.ik, PickAndPlace(), Blue(), p.slot, Home(),
-                            Options(ActionStrategy::kMultiGoal, p.seed));
+                            Options(ActionStrategy::kMultiGoal, p.seed), Capped());
     auto single = PlanAction(cell.scene, cell.world, cell.ik, PickAndPlace(), Blue(), p.slot, Home(),
-                             Options(ActionStrategy::kSingleGoal, p.seed));
+                             Options(ActionStrategy::kSingleGoal, p.seed), Capped());
     ASSERT_TRUE(multi.ok()) << multi.status();
     ASSERT_TRUE(single.ok()) << single.status();
     // Noise: both are anytime RRT* solutions stopped by convergence, not optima.
@@ -189,9 +197,9 @@ TEST(ActionPlannerTest, LookaheadIsNeverWorseThanGreedyMultiGoalOnSeededProblems
   const Cell& cell = Mosaic50();
   for (const Problem& p : kProblems) {
     auto greedy = PlanAction(cell.scene, cell.world, cell.ik, PickAndPlace(), Blue(), p.slot, Home(),
-                             Options(ActionStrategy::kMultiGoal, p.seed));
+                             Options(ActionStrategy::kMultiGoal, p.seed), Capped());
     auto lookahead = PlanAction(cell.scene, cell.world, cell.ik, PickAndPlace(), Blue(), p.slot, Home(),
-                                Options(ActionStrategy::kLookahead, p.seed));
+                                Options(ActionStrategy::kLookahead, p.seed), Capped());
     ASSERT_TRUE(greedy.ok()) << greedy.status();
     ASSERT_TRUE(lookahead.ok()) << lookahead.status();
     EXPECT_LE(lookahead->cost_rad, greedy->cost_rad * 1.05) << p.slot << ": " << lookahead->cost_rad << " vs "
@@ -204,7 +212,7 @@ TEST(ActionPlannerTest, PrecomputedReplaysItsCacheAndPlansOnlineWhatChangedSince
   PathCache cache(cell.world);
   ActionPlanningOptions options = Options(ActionStrategy::kPrecomputed);
   options.path_cache = &cache;
-  auto first = PlanAction(cell.scene, cell.world, cell.ik, PickAndPlace(), Blue(), "B2", Home(), options);
+  auto first = PlanAction(cell.scene, cell.world, cell.ik, PickAndPlace(), Blue(), "B2", Home(), options, Capped());
   ASSERT_TRUE(first.ok()) << first.status();
   for (const auto& m : first->movements) {
     if (!m.trajectory.samples.empty()) {
@@ -214,7 +222,7 @@ TEST(ActionPlannerTest, PrecomputedReplaysItsCacheAndPlansOnlineWhatChangedSince
   const int64_t paths = cache.statistics().paths;
   EXPECT_EQ(paths, 6);
 
-  auto replayed = PlanAction(cell.scene, cell.world, cell.ik, PickAndPlace(), Blue(), "B2", Home(), options);
+  auto replayed = PlanAction(cell.scene, cell.world, cell.ik, PickAndPlace(), Blue(), "B2", Home(), options, Capped());
   ASSERT_TRUE(replayed.ok()) << replayed.status();
   EXPECT_EQ(replayed->object_id, first->object_id);
   EXPECT_DOUBLE_EQ(replayed->cost_rad, first->cost_rad);
@@ -237,7 +245,7 @@ TEST(ActionPlannerTest, PrecomputedReplaysItsCacheAndPlansOnlineWhatChangedSince
   now.world = WorldOf(changed);
   ObjectSelector same_cube;
   same_cube.object_id = first->object_id;
-  auto around = PlanAction(now.scene, now.world, now.ik, PickAndPlace(), same_cube, "B2", Home(), options);
+  auto around = PlanAction(now.scene, now.world, now.ik, PickAndPlace(), same_cube, "B2", Home(), options, Capped());
   ASSERT_TRUE(around.ok()) << around.status();
   ExpectValidPlan(now, *around, Home(), "B2", {});
   // Same goal, same cached path: it now hits the post, so that movement was planned online; the rest replay.
@@ -253,10 +261,11 @@ TEST(ActionPlannerTest, CancellationStopsWithin100MsInGoalGenerationAndPlanning)
     const auto start = Clock::now();
     const auto cancel_at = start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(cancel_after_s));
     ActionPlanningOptions options = Options(ActionStrategy::kMultiGoal);
-    options.movement.time_budget_s = 30.0;
+    options.movement_budget_s = 30.0;
     options.movement.convergence_fraction = 0.0;  // keep improving until stopped
-    options.movement.cancelled = [&] { return Clock::now() >= cancel_at; };
-    auto plan = PlanAction(cell.scene, cell.world, cell.ik, PickAndPlace(), Blue(), "J5", Home(), options);
+    Termination termination;
+    termination.cancelled = [&] { return Clock::now() >= cancel_at; };
+    auto plan = PlanAction(cell.scene, cell.world, cell.ik, PickAndPlace(), Blue(), "J5", Home(), options, termination);
     const auto returned = Clock::now();
     if (plan.ok()) {
       EXPECT_LT(returned, cancel_at) << "returned a plan after it was cancelled";
@@ -275,11 +284,11 @@ TEST(ActionPlannerTest, ConcurrentCallsOnDifferentScenesDoNotInterfere) {
   absl::StatusOr<ActionPlan> in_large, in_small;
   std::thread first([&] {
     in_large = PlanAction(large.scene, large.world, large.ik, PickAndPlace(), Blue(), "B2", Home(),
-                          Options(ActionStrategy::kMultiGoal, 5));
+                          Options(ActionStrategy::kMultiGoal, 5), Capped());
   });
   std::thread second([&] {
     in_small = PlanAction(small.scene, small.world, small.ik, PickAndPlace(), Blue(), "D3", Home(),
-                          Options(ActionStrategy::kMultiGoal, 6));
+                          Options(ActionStrategy::kMultiGoal, 6), Capped());
   });
   first.join();
   second.join();
@@ -293,11 +302,11 @@ TEST(ActionPlannerTest, ConcurrentCallsOnDifferentScenesDoNotInterfere) {
 TEST(ActionPlannerTest, PrecomputedNeedsACacheAndLookaheadACandidate) {
   const Cell& cell = Mosaic50();
   ActionPlanningOptions options = Options(ActionStrategy::kPrecomputed);
-  auto no_cache = PlanAction(cell.scene, cell.world, cell.ik, PickAndPlace(), Blue(), "B2", Home(), options);
+  auto no_cache = PlanAction(cell.scene, cell.world, cell.ik, PickAndPlace(), Blue(), "B2", Home(), options, Capped());
   EXPECT_EQ(no_cache.status().code(), absl::StatusCode::kInvalidArgument);
   options = Options(ActionStrategy::kLookahead);
   options.lookahead_goals = 0;
-  auto no_candidate = PlanAction(cell.scene, cell.world, cell.ik, PickAndPlace(), Blue(), "B2", Home(), options);
+  auto no_candidate = PlanAction(cell.scene, cell.world, cell.ik, PickAndPlace(), Blue(), "B2", Home(), options, Capped());
   EXPECT_EQ(no_candidate.status().code(), absl::StatusCode::kInvalidArgument);
   EXPECT_EQ(no_candidate.status().message(), "lookahead_goals: 0 must be >= 1");
 }

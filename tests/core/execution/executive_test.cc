@@ -43,12 +43,13 @@ model::ProcessModel CellModel() {
   return m;
 }
 
-model::ProcessPlan PlanOf(const model::ProcessModel& m,
-                          process::ProcessStrategy strategy = process::ProcessStrategy::kOptimized) {
-  timeline::Termination termination;
-  termination.max_nodes = 20000;
+// The plan the executive starts from: proven optimal (within the node cap) by `replanning`'s search.
+model::ProcessPlan PlanOf(const model::ProcessModel& m, const process::ProcessPlanningOptions& replanning = {}) {
+  Termination termination;
+  termination.max_iterations = 20000;
   process::ProcessPlanningOptions options;
-  options.strategy = strategy;
+  options.strategy = replanning.strategy;
+  options.fixed_durations = replanning.fixed_durations;
   auto result = process::PlanProcess(m, options, termination);
   EXPECT_TRUE(result.ok()) << result.status();
   return result->plan;
@@ -97,7 +98,7 @@ ExecutionRun Execute(const model::ProcessModel& m, ScriptedWorkers workers, Scri
     done_by[p.task_id] = p.worker_id;
     return p.object_id;
   };
-  auto executive = Executive::Start(m, PlanOf(m, options.replanning.strategy), clock, planner, options);
+  auto executive = Executive::Start(m, PlanOf(m, options.replanning), clock, planner, options);
   EXPECT_TRUE(executive.ok()) << executive.status();
   std::multimap<double, WorkerEvent> pending;  // worker reports by time
   for (int step = 0; step < 10000 && (*executive)->state() == ExecutionState::kRunning; ++step) {
@@ -166,7 +167,7 @@ TEST(Executive, DurationsInsideTheirBoundsAreAbsorbedWithoutReplanning) {
 TEST(Executive, AFixedDurationPlanIsHeldToItsNominalDurationsAndReplansAtEveryDeviation) {
   const model::ProcessModel m = CellModel();
   ExecutiveOptions options;
-  options.replanning.strategy = process::ProcessStrategy::kFixedDuration;
+  options.replanning.fixed_durations = true;
   // As planned: nothing to replan.
   ScriptedActionPlanner planner;
   const ExecutionRun nominal = Execute(m, {}, planner, options);

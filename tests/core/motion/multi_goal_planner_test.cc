@@ -56,6 +56,14 @@ MovementPlanningOptions Seeded(std::uint64_t seed) {
   return options;
 }
 
+// The tests' termination: an iteration cap and a deadline that, on any machine, only a runaway search
+// reaches, so that convergence or the cap (not a clock) ends each call and a seeded call repeats exactly.
+Termination Capped(std::int64_t iterations = 20000) {
+  Termination termination = Termination::After(60.0);
+  termination.max_iterations = iterations;
+  return termination;
+}
+
 // Weighted (1 rad per metre of track) straight-line distance, the planner's lower bound.
 double Distance(const std::vector<double>& a, const std::vector<double>& b) {
   double sum = 0;
@@ -96,7 +104,7 @@ TEST(MultiGoalPlannerTest, SingleGoalPathIsValidAndAvoidsThePost) {
   collision::MotionValidator straight(checker);
   ASSERT_FALSE(straight.Check(Start(), goals[0]).valid);
 
-  const auto result = PlanToGoalSet(checker, Start(), goals, Seeded(1));
+  const auto result = PlanToGoalSet(checker, Start(), goals, Seeded(1), Capped());
   ASSERT_TRUE(result.ok()) << result.status();
   ExpectValidPath(*result, Start(), goals);
   EXPECT_GT(result->waypoints.size(), 2u);
@@ -106,7 +114,7 @@ TEST(MultiGoalPlannerTest, SingleGoalPathIsValidAndAvoidsThePost) {
 TEST(MultiGoalPlannerTest, MultiGoalPathReachesOneGoalExactly) {
   collision::CollisionChecker checker(PostWorld());
   const std::vector<std::vector<double>> goals = Goals(10);
-  const auto result = PlanToGoalSet(checker, Start(), goals, Seeded(2));
+  const auto result = PlanToGoalSet(checker, Start(), goals, Seeded(2), Capped());
   ASSERT_TRUE(result.ok()) << result.status();
   ExpectValidPath(*result, Start(), goals);
   EXPECT_EQ(result->goals_considered, 10);
@@ -120,8 +128,8 @@ TEST(MultiGoalPlannerTest, GoalSetIsNeverWorseThanTheNearestGoalAlone) {
     if (Distance(Start(), goals[g]) < Distance(Start(), goals[nearest])) nearest = g;
   }
   for (std::uint64_t seed : {3u, 4u, 5u}) {
-    const auto single = PlanToGoalSet(checker, Start(), {goals[nearest]}, Seeded(seed));
-    const auto multi = PlanToGoalSet(checker, Start(), goals, Seeded(seed));
+    const auto single = PlanToGoalSet(checker, Start(), {goals[nearest]}, Seeded(seed), Capped());
+    const auto multi = PlanToGoalSet(checker, Start(), goals, Seeded(seed), Capped());
     ASSERT_TRUE(single.ok() && multi.ok());
     ASSERT_EQ(single->status, MovementStatus::kExactSolution) << "seed " << seed;
     ASSERT_EQ(multi->status, MovementStatus::kExactSolution) << "seed " << seed;
@@ -132,13 +140,12 @@ TEST(MultiGoalPlannerTest, GoalSetIsNeverWorseThanTheNearestGoalAlone) {
 TEST(MultiGoalPlannerTest, SameSeedGivesTheSamePath) {
   collision::CollisionChecker checker(PostWorld());
   const std::vector<std::vector<double>> goals = Goals(5);
-  // A budget the cost convergence always beats, so that no clock decides when the search stops; a plan
-  // with another seed in between must not disturb the sequence.
+  // Convergence or the cap ends the search, never a clock; a plan with another seed in between must not
+  // disturb the sequence.
   MovementPlanningOptions options = Seeded(7);
-  options.time_budget_s = 30;
-  const auto first = PlanToGoalSet(checker, Start(), goals, options);
-  ASSERT_TRUE(PlanToGoalSet(checker, Start(), goals, Seeded(8)).ok());
-  const auto second = PlanToGoalSet(checker, Start(), goals, options);
+  const auto first = PlanToGoalSet(checker, Start(), goals, options, Capped());
+  ASSERT_TRUE(PlanToGoalSet(checker, Start(), goals, Seeded(8), Capped()).ok());
+  const auto second = PlanToGoalSet(checker, Start(), goals, options, Capped());
   ASSERT_TRUE(first.ok() && second.ok());
   ASSERT_EQ(first->status, MovementStatus::kExactSolution);
   EXPECT_EQ(first->iterations, second->iterations);
@@ -150,14 +157,14 @@ TEST(MultiGoalPlannerTest, StartInCollisionOrOutsideTheLimitsIsInvalid) {
   collision::CollisionChecker checker(PostWorld());
   const std::vector<double> in_table = TcpDownAt({0.3, 0.5, 0.70});
   ASSERT_FALSE(checker.IsValid(in_table));
-  auto result = PlanToGoalSet(checker, in_table, Goals(1), Seeded(1));
+  auto result = PlanToGoalSet(checker, in_table, Goals(1), Seeded(1), Capped());
   ASSERT_TRUE(result.ok());
   EXPECT_EQ(result->status, MovementStatus::kInvalidStart);
   EXPECT_TRUE(result->waypoints.empty());
 
   std::vector<double> beyond = Start();
   beyond[0] = 0.8;  // the track ends at 0.75 m
-  result = PlanToGoalSet(checker, beyond, Goals(1), Seeded(1));
+  result = PlanToGoalSet(checker, beyond, Goals(1), Seeded(1), Capped());
   ASSERT_TRUE(result.ok());
   EXPECT_EQ(result->status, MovementStatus::kInvalidStart);
 }
@@ -167,7 +174,7 @@ TEST(MultiGoalPlannerTest, AllGoalsInCollisionIsNoValidGoal) {
   const std::vector<std::vector<double>> goals = {TcpDownAt({0.3, 0.5, 0.70}), TcpDownAt({0.0, 0.45, 0.95}),
                                                   TcpDownAt({-0.2, 0.5, 0.70})};
   for (const std::vector<double>& goal : goals) ASSERT_FALSE(checker.IsValid(goal));
-  const auto result = PlanToGoalSet(checker, Start(), goals, Seeded(1));
+  const auto result = PlanToGoalSet(checker, Start(), goals, Seeded(1), Capped());
   ASSERT_TRUE(result.ok());
   EXPECT_EQ(result->status, MovementStatus::kNoValidGoal);
   EXPECT_EQ(result->goals_considered, 0);
@@ -178,12 +185,12 @@ TEST(MultiGoalPlannerTest, GoalsThatCannotBeatTheCostBoundArePruned) {
   const std::vector<std::vector<double>> goals = Goals(10);
   MovementPlanningOptions options = Seeded(1);
   options.cost_bound = 1e-3;  // below every straight-line distance
-  auto result = PlanToGoalSet(checker, Start(), goals, options);
+  auto result = PlanToGoalSet(checker, Start(), goals, options, Capped());
   ASSERT_TRUE(result.ok());
   EXPECT_EQ(result->status, MovementStatus::kNoValidGoal);
   options.cost_bound.reset();
   options.max_goals = 3;
-  result = PlanToGoalSet(checker, Start(), goals, options);
+  result = PlanToGoalSet(checker, Start(), goals, options, Capped());
   ASSERT_TRUE(result.ok());
   EXPECT_EQ(result->goals_considered, 3);
 }
@@ -191,19 +198,19 @@ TEST(MultiGoalPlannerTest, GoalsThatCannotBeatTheCostBoundArePruned) {
 TEST(MultiGoalPlannerTest, CancellationStopsWithin100Ms) {
   collision::CollisionChecker checker(PostWorld());
   MovementPlanningOptions options = Seeded(1);
-  options.time_budget_s = 10.0;
   options.convergence_fraction = 0.0;            // never converged
   options.convergence_iterations = 1 << 30;
   const auto cancel_at = std::chrono::steady_clock::now() + std::chrono::milliseconds(200);
-  options.cancelled = [cancel_at] { return std::chrono::steady_clock::now() >= cancel_at; };
-  const auto result = PlanToGoalSet(checker, Start(), Goals(100), options);
+  Termination termination = Termination::After(10.0);
+  termination.cancelled = [cancel_at] { return std::chrono::steady_clock::now() >= cancel_at; };
+  const auto result = PlanToGoalSet(checker, Start(), Goals(100), options, termination);
   ASSERT_TRUE(result.ok());
   EXPECT_EQ(result->status, MovementStatus::kCancelled);
   EXPECT_TRUE(result->waypoints.empty());
   EXPECT_LT(result->planning_time_s, 0.2 + 0.1);
 
-  options.cancelled = [] { return true; };
-  const auto at_once = PlanToGoalSet(checker, Start(), Goals(1), options);
+  termination.cancelled = [] { return true; };
+  const auto at_once = PlanToGoalSet(checker, Start(), Goals(1), options, termination);
   ASSERT_TRUE(at_once.ok());
   EXPECT_EQ(at_once->status, MovementStatus::kCancelled);
   EXPECT_LT(at_once->planning_time_s, 0.1);
@@ -211,10 +218,8 @@ TEST(MultiGoalPlannerTest, CancellationStopsWithin100Ms) {
 
 TEST(MultiGoalPlannerTest, TinyBudgetTimesOutOrReturnsAValidPath) {
   collision::CollisionChecker checker(PostWorld());
-  MovementPlanningOptions options = Seeded(1);
-  options.time_budget_s = 1e-4;
   const std::vector<std::vector<double>> goals = Goals(10);
-  const auto result = PlanToGoalSet(checker, Start(), goals, options);
+  const auto result = PlanToGoalSet(checker, Start(), goals, Seeded(1), Termination::After(1e-4));
   ASSERT_TRUE(result.ok());
   if (result->status == MovementStatus::kExactSolution) {
     ExpectValidPath(*result, Start(), goals);
@@ -227,7 +232,7 @@ TEST(MultiGoalPlannerTest, TinyBudgetTimesOutOrReturnsAValidPath) {
 
 TEST(MultiGoalPlannerTest, GoalAtTheStartIsAZeroCostPath) {
   collision::CollisionChecker checker(PostWorld());
-  const auto result = PlanToGoalSet(checker, Start(), {Goals(1)[0], Start()}, Seeded(1));
+  const auto result = PlanToGoalSet(checker, Start(), {Goals(1)[0], Start()}, Seeded(1), Capped());
   ASSERT_TRUE(result.ok());
   ExpectValidPath(*result, Start(), {Goals(1)[0], Start()});
   EXPECT_EQ(result->goal_index, 1);
@@ -237,14 +242,15 @@ TEST(MultiGoalPlannerTest, GoalAtTheStartIsAZeroCostPath) {
 TEST(MultiGoalPlannerTest, MalformedInputsAreErrors) {
   collision::CollisionChecker checker(PostWorld());
   const std::vector<double> short_start = {0, 0, 0};
-  EXPECT_EQ(PlanToGoalSet(checker, short_start, Goals(1)).status().code(), absl::StatusCode::kInvalidArgument);
-  EXPECT_EQ(PlanToGoalSet(checker, Start(), {}).status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(PlanToGoalSet(checker, short_start, Goals(1), {}, Capped()).status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(PlanToGoalSet(checker, Start(), {}, {}, Capped()).status().code(), absl::StatusCode::kInvalidArgument);
   std::vector<double> nan_goal = Start();
   nan_goal[3] = std::nan("");
-  EXPECT_THAT(PlanToGoalSet(checker, Start(), {nan_goal}).status().message(), ::testing::HasSubstr("goals[0][3]"));
+  EXPECT_THAT(PlanToGoalSet(checker, Start(), {nan_goal}, {}, Capped()).status().message(), ::testing::HasSubstr("goals[0][3]"));
   MovementPlanningOptions options;
-  options.time_budget_s = 0;
-  EXPECT_EQ(PlanToGoalSet(checker, Start(), Goals(1), options).status().code(), absl::StatusCode::kInvalidArgument);
+  options.convergence_fraction = 1.0;
+  EXPECT_THAT(PlanToGoalSet(checker, Start(), Goals(1), options, Capped()).status().message(),
+              ::testing::HasSubstr("convergence_fraction"));
 }
 
 // Not a pass/fail property: prints typical planning time and cost for 1, 10 and 100 goals.
@@ -253,7 +259,7 @@ TEST(MultiGoalPlannerTest, ReportsTimeAndCostByGoalCount) {
   for (int n : {1, 10, 100}) {
     const std::vector<std::vector<double>> goals = Goals(n);
     for (std::uint64_t seed : {1u, 2u}) {
-      const auto result = PlanToGoalSet(checker, Start(), goals, Seeded(seed));
+      const auto result = PlanToGoalSet(checker, Start(), goals, Seeded(seed), Capped());
       ASSERT_TRUE(result.ok());
       std::printf("goals %3d seed %d: %s time %.3f s cost %.3f rad iterations %d goal %d waypoints %zu\n", n,
                   static_cast<int>(seed), std::string(ToString(result->status)).c_str(), result->planning_time_s,

@@ -97,11 +97,20 @@ struct Tally {
   int proven_infeasible = 0;
 };
 
-class EveryStrategyOnRandomModels : public ::testing::TestWithParam<ProcessStrategy> {};
+// A strategy as the API names it: a search, or the fixed-duration baseline (a depth-first first plan on
+// nominal durations).
+ProcessPlanningOptions Searching(timeline::Strategy strategy, bool fixed_durations = false) {
+  ProcessPlanningOptions options;
+  options.strategy = strategy;
+  options.fixed_durations = fixed_durations;
+  return options;
+}
+
+class EveryStrategyOnRandomModels : public ::testing::TestWithParam<ProcessPlanningOptions> {};
 
 TEST_P(EveryStrategyOnRandomModels, BoundsAreHonestAndCompleteSearchesOptimal) {
-  const ProcessStrategy strategy = GetParam();
-  const bool fixed = strategy == ProcessStrategy::kFixedDuration;
+  const ProcessPlanningOptions strategy = GetParam();
+  const bool fixed = strategy.fixed_durations;
   Tally tally;
   for (std::uint64_t seed = 1; seed <= kModels; ++seed) {
     model::ProcessModel m = RandomModel(seed);
@@ -110,11 +119,10 @@ TEST_P(EveryStrategyOnRandomModels, BoundsAreHonestAndCompleteSearchesOptimal) {
     const absl::StatusOr<double> optimum = model::ExhaustiveMakespanOptimum(m, fixed);
     ASSERT_TRUE(optimum.ok() || optimum.status().code() == absl::StatusCode::kFailedPrecondition) << optimum.status();
 
-    ProcessPlanningOptions options;
-    options.strategy = strategy;
+    ProcessPlanningOptions options = strategy;
     options.seed = seed;
-    timeline::Termination termination;
-    termination.max_nodes = kNodeCap;
+    Termination termination;
+    termination.max_iterations = kNodeCap;
     const absl::StatusOr<ProcessPlanningResult> result = PlanProcess(m, options, termination);
 
     if (!optimum.ok()) {
@@ -140,7 +148,7 @@ TEST_P(EveryStrategyOnRandomModels, BoundsAreHonestAndCompleteSearchesOptimal) {
       EXPECT_NEAR(result->plan.makespan_s, *optimum, kTolerance);
     }
   }
-  const int optimizing = strategy == ProcessStrategy::kFeasible || fixed ? 0 : 1;
+  const int optimizing = strategy.strategy == timeline::Strategy::kFeasible || fixed ? 0 : 1;
   std::printf("%d feasible models: %d plans, %d proven optimal; %d infeasible, %d proven so\n", tally.feasible,
               tally.plans, tally.complete, tally.infeasible, tally.proven_infeasible);
   // The family exercises both sides, and the cap is no excuse on models this small.
@@ -151,9 +159,11 @@ TEST_P(EveryStrategyOnRandomModels, BoundsAreHonestAndCompleteSearchesOptimal) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Strategies, EveryStrategyOnRandomModels,
-                         ::testing::Values(ProcessStrategy::kOptimized, ProcessStrategy::kDepthFirst,
-                                           ProcessStrategy::kHrBalancing, ProcessStrategy::kWeightedAStar,
-                                           ProcessStrategy::kFeasible, ProcessStrategy::kFixedDuration));
+                         ::testing::Values(Searching(timeline::Strategy::kOptimized), Searching(timeline::Strategy::kDepthFirst),
+                                           Searching(timeline::Strategy::kHrBalancing),
+                                           Searching(timeline::Strategy::kWeightedAStar),
+                                           Searching(timeline::Strategy::kFeasible),
+                                           Searching(timeline::Strategy::kDepthFirst, /*fixed_durations=*/true)));
 
 // One human task of 10 +/- 2.5 s and one robot task: a plan within 10.5 s would promise the human's task
 // 10.5 s where it may take 12.5 s.
@@ -166,9 +176,9 @@ model::ProcessModel HumanTaskAndRobotTask(double horizon) {
   return m;
 }
 
-timeline::Termination NodeCap() {
-  timeline::Termination termination;
-  termination.max_nodes = kNodeCap;
+Termination NodeCap() {
+  Termination termination;
+  termination.max_iterations = kNodeCap;
   return termination;
 }
 
@@ -180,8 +190,8 @@ TEST(Controllability, AHorizonThatWouldSqueezeAHumanBoundIsRefusedNamingTheTask)
 }
 
 TEST(Controllability, AHorizonThatFitsTheLongestDurationsIsPlannedUnsqueezed) {
-  for (ProcessStrategy strategy : {ProcessStrategy::kOptimized, ProcessStrategy::kDepthFirst,
-                                   ProcessStrategy::kHrBalancing, ProcessStrategy::kFeasible}) {
+  for (timeline::Strategy strategy : {timeline::Strategy::kOptimized, timeline::Strategy::kDepthFirst,
+                                      timeline::Strategy::kHrBalancing, timeline::Strategy::kFeasible}) {
     ProcessPlanningOptions options;
     options.strategy = strategy;
     const model::ProcessModel m = HumanTaskAndRobotTask(12.5);
@@ -209,9 +219,9 @@ model::ProcessModel TwoHumanTasks(double horizon) {
 }
 
 TEST(Controllability, APlanThatNoDispatcherCanKeepIsNeverReturned) {
-  for (ProcessStrategy strategy : {ProcessStrategy::kOptimized, ProcessStrategy::kDepthFirst,
-                                   ProcessStrategy::kHrBalancing, ProcessStrategy::kWeightedAStar,
-                                   ProcessStrategy::kFeasible}) {
+  for (timeline::Strategy strategy : {timeline::Strategy::kOptimized, timeline::Strategy::kDepthFirst,
+                                      timeline::Strategy::kHrBalancing, timeline::Strategy::kWeightedAStar,
+                                      timeline::Strategy::kFeasible}) {
     ProcessPlanningOptions options;
     options.strategy = strategy;
     const auto result = PlanProcess(TwoHumanTasks(13.0), options, NodeCap());
@@ -247,7 +257,7 @@ TEST(WarmStart, TheSearchStartsFromTheHintAndNeverEndsWorse) {
     model::ProcessModel m = RandomModel(seed);
     SCOPED_TRACE(m.name);
     ProcessPlanningOptions random;
-    random.strategy = ProcessStrategy::kFeasible;
+    random.strategy = timeline::Strategy::kFeasible;
     random.seed = seed;
     auto hint = PlanProcess(m, random, NodeCap());
     ASSERT_TRUE(hint.ok()) << hint.status();

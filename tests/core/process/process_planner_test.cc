@@ -43,8 +43,8 @@ model::ProcessModel MosaicModel(const std::string& scene_name) {
   return *built;
 }
 
-timeline::Termination Budget(double seconds) {
-  timeline::Termination termination;
+Termination Budget(double seconds) {
+  Termination termination;
   termination.deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(int64_t(seconds * 1000));
   return termination;
 }
@@ -56,19 +56,26 @@ int CountTasks(const model::ProcessPlan& plan, const std::string& worker) {
   return 0;
 }
 
-class EveryStrategy : public ::testing::TestWithParam<ProcessStrategy> {};
+// A strategy as the API names it: a search, or the fixed-duration baseline.
+ProcessPlanningOptions Searching(timeline::Strategy strategy, bool fixed_durations = false) {
+  ProcessPlanningOptions options;
+  options.strategy = strategy;
+  options.fixed_durations = fixed_durations;
+  return options;
+}
+
+class EveryStrategy : public ::testing::TestWithParam<ProcessPlanningOptions> {};
 
 TEST_P(EveryStrategy, PlansOfEveryMosaicPassThePlanChecker) {
   for (const char* scene : {"mosaic-4", "mosaic-9", "mosaic-16"}) {
     SCOPED_TRACE(scene);
     const model::ProcessModel process = MosaicModel(scene);
-    ProcessPlanningOptions options;
-    options.strategy = GetParam();
+    ProcessPlanningOptions options = GetParam();
     options.seed = 7;
     auto result = PlanProcess(process, options, Budget(0.5));
     ASSERT_TRUE(result.ok()) << result.status();
-    EXPECT_TRUE(CheckPlan(process, result->plan, GetParam() == ProcessStrategy::kFixedDuration).ok())
-        << CheckPlan(process, result->plan, GetParam() == ProcessStrategy::kFixedDuration);
+    EXPECT_TRUE(CheckPlan(process, result->plan, GetParam().fixed_durations).ok())
+        << CheckPlan(process, result->plan, GetParam().fixed_durations);
     EXPECT_GE(result->plan.makespan_s, result->lower_bound_s - 1e-9);
     EXPECT_EQ(CountTasks(result->plan, "robot") + CountTasks(result->plan, "human"),
               static_cast<int>(process.tasks.size()));
@@ -76,16 +83,18 @@ TEST_P(EveryStrategy, PlansOfEveryMosaicPassThePlanChecker) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Strategies, EveryStrategy,
-                         ::testing::Values(ProcessStrategy::kOptimized, ProcessStrategy::kDepthFirst,
-                                           ProcessStrategy::kHrBalancing, ProcessStrategy::kWeightedAStar,
-                                           ProcessStrategy::kFeasible, ProcessStrategy::kFixedDuration));
+                         ::testing::Values(Searching(timeline::Strategy::kOptimized), Searching(timeline::Strategy::kDepthFirst),
+                                           Searching(timeline::Strategy::kHrBalancing),
+                                           Searching(timeline::Strategy::kWeightedAStar),
+                                           Searching(timeline::Strategy::kFeasible),
+                                           Searching(timeline::Strategy::kDepthFirst, /*fixed_durations=*/true)));
 
 TEST(ProcessPlanner, OptimizedMatchesTheExhaustiveOptimumOnSmallMosaics) {
   for (const char* scene : {"mosaic-4", "mosaic-9"}) {
     SCOPED_TRACE(scene);
     const model::ProcessModel process = MosaicModel(scene);
-    timeline::Termination node_cap;
-    node_cap.max_nodes = 200000;
+    Termination node_cap;
+    node_cap.max_iterations = 200000;
     auto result = PlanProcess(process, {}, node_cap);
     ASSERT_TRUE(result.ok()) << result.status();
     EXPECT_TRUE(result->search_complete) << result->nodes_expanded << " nodes";
@@ -121,7 +130,7 @@ TEST(ProcessPlanner, TheCheckerCatchesABrokenPlan) {
 
 TEST(ProcessPlanner, APastDeadlineReturnsAtOnce) {
   const model::ProcessModel process = MosaicModel("mosaic-16");
-  timeline::Termination past;
+  Termination past;
   past.deadline = std::chrono::steady_clock::now() - std::chrono::seconds(1);
   const auto start = std::chrono::steady_clock::now();
   auto result = PlanProcess(process, {}, past);

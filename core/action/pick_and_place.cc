@@ -1,0 +1,61 @@
+#include "core/action/pick_and_place.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/common/str_cat.h"
+#include "core/model/scene_validation.h"
+#include "core/robot/joint_vector.h"
+
+namespace tandem::action {
+
+absl::StatusOr<ActionPlan> PlanPickAndPlace(const model::Scene& scene, std::shared_ptr<const collision::CollisionWorld> world,
+                                            const robot::InverseKinematics& ik, const PickAndPlaceRequest& request,
+                                            PathCache* path_cache, const Termination& termination) {
+  if (request.slot_label.empty()) return absl::InvalidArgumentError("slot_label: must name the target slot");
+  if (auto s = model::ValidateTags(request.object.tags, "object.tags"); !s.ok()) return s;
+  if (request.object.tags.empty() && request.object.object_id.empty()) {
+    return absl::InvalidArgumentError("object: give tags (e.g. color=blue) or an object_id");
+  }
+  if (!std::isfinite(request.movement_budget_s) || request.movement_budget_s <= 0.0 ||
+      request.movement_budget_s > kMaxMovementBudgetS) {
+    return absl::InvalidArgumentError(
+        StrCat("time_budget_s: ", request.movement_budget_s, " must be in (0, ", kMaxMovementBudgetS, "] s"));
+  }
+  if (request.max_iterations < 0 || request.max_iterations > kMaxIterations) {
+    return absl::InvalidArgumentError(StrCat("max_iterations: ", request.max_iterations, " must be in [0, ", kMaxIterations, "]"));
+  }
+  if (request.strategy == ActionStrategy::kPrecomputed && path_cache == nullptr) {
+    return absl::InvalidArgumentError("strategy precomputed needs the cell's path cache");
+  }
+  absl::StatusOr<std::vector<double>> start =
+      robot::JointVector(world->robot(), request.start.value_or(scene.robot), request.start ? "start" : "stored robot configuration");
+  if (!start.ok()) return start.status();
+  auto human = HumanForPlanning(request.human, scene, world, *start);
+  if (!human.ok()) return human.status();
+
+  ActionPlanningOptions options;
+  options.strategy = request.strategy;
+  options.human = *std::move(human);
+  options.path_cache = path_cache;
+  options.goals.turn_copies = robot::TurnCopies::kNearest;
+  options.movement_budget_s = request.movement_budget_s;
+  options.movement.seed = request.seed == 0 ? 1 : request.seed;
+  Termination capped = termination;
+  if (request.max_iterations > 0) capped.max_iterations = std::min(capped.max_iterations, request.max_iterations);
+  return PlanAction(scene, std::move(world), ik, PickAndPlace(), request.object, request.slot_label, *start, options,
+                    capped);
+}
+
+std::shared_ptr<PathCache> PathCacheForFixtures::For(const model::Scene& scene,
+                                                     std::shared_ptr<const collision::CollisionWorld> world) {
+  Fixtures fixtures{scene.obstacles, scene.robot_base};
+  std::lock_guard lock(mutex_);
+  if (!cache_ || !(fixtures_ == fixtures)) {
+    cache_ = std::make_shared<PathCache>(std::move(world));
+    fixtures_ = std::move(fixtures);
+  }
+  return cache_;
+}
+
+}  // namespace tandem::action
