@@ -5,6 +5,8 @@
 #include <chrono>
 #include <iostream>
 
+#include "absl/status/status.h"
+
 namespace tandem::client {
 
 std::shared_ptr<grpc::Channel> Channel(const GlobalOptions& options) {
@@ -25,13 +27,8 @@ std::unique_ptr<grpc::ClientContext> CallContext(const GlobalOptions& options) {
 }
 
 int ReportFailure(std::string_view what, const grpc::Status& status, const GlobalOptions& options) {
-  static constexpr const char* kCodes[] = {
-      "OK",        "CANCELLED",      "UNKNOWN",           "INVALID_ARGUMENT",   "DEADLINE_EXCEEDED",
-      "NOT_FOUND", "ALREADY_EXISTS", "PERMISSION_DENIED", "RESOURCE_EXHAUSTED", "FAILED_PRECONDITION",
-      "ABORTED",   "OUT_OF_RANGE",   "UNIMPLEMENTED",     "INTERNAL",           "UNAVAILABLE",
-      "DATA_LOSS", "UNAUTHENTICATED"};
-  const int code = static_cast<int>(status.error_code());
-  const char* name = code >= 0 && code < static_cast<int>(std::size(kCodes)) ? kCodes[code] : "UNKNOWN";
+  // gRPC's and Abseil's canonical codes share their numbers and names.
+  const std::string name = absl::StatusCodeToString(static_cast<absl::StatusCode>(status.error_code()));
   if (status.error_code() == grpc::StatusCode::UNAVAILABLE) {
     std::cerr << "tandem: cannot reach tandem-server at " << options.server << " (" << status.error_message()
               << "); is it running? (--server ADDR or TANDEM_SERVER)\n";

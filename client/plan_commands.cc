@@ -142,6 +142,7 @@ struct ActionArguments {
   std::string strategy = "multi-goal";
   std::string budget = "1s";
   std::uint64_t seed = 1;
+  std::uint32_t max_iterations = 0;  // per movement; 0: no cap
   std::string human_reach;  // the slot the human reaches toward
   bool no_human = false;
 };
@@ -181,6 +182,7 @@ int PlanAction(const GlobalOptions& options, const ActionArguments& arguments) {
   }
   request.set_time_budget_s(budget);
   request.set_seed(arguments.seed);
+  request.set_max_iterations(arguments.max_iterations);
   request.mutable_human()->set_absent(arguments.no_human);
   request.mutable_human()->set_reach_slot_label(arguments.human_reach);
   GlobalOptions call = options;
@@ -245,6 +247,8 @@ void AddPlanCommands(CLI::App& app, const GlobalOptions& options, int& exit_code
       ->capture_default_str();
   action_command->add_option("--budget", action->budget, "planning budget per movement, e.g. 1s")->capture_default_str();
   action_command->add_option("--seed", action->seed, "seed of the random planner")->capture_default_str();
+  action_command->add_option("--max-iterations", action->max_iterations,
+                             "planner iterations per movement at most (0: none); with it, a seeded plan repeats exactly");
   action_command->add_option("--human-reach", action->human_reach, "the slot the human reaches toward meanwhile");
   action_command->add_flag("--no-human", action->no_human, "plan as if nobody were in the cell");
   action_command->callback([&options, &exit_code, action] { exit_code = PlanAction(options, *action); });

@@ -268,8 +268,28 @@ void RollbackIfOpen(SQLite::Database& db) {
   if (sqlite3_get_autocommit(db.getHandle()) == 0) db.exec("ROLLBACK");
 }
 
+// The rows of `select` (bound with `limit` + 1 as its LIMIT: one extra row tells whether another page
+// follows) as a page of at most `limit` items.
+template <typename T, typename ReadRow>
+Page<T> ReadPage(SQLite::Statement& select, int limit, ReadRow&& read_row) {
+  Page<T> page;
+  while (select.executeStep()) page.items.push_back(read_row(select));
+  if (page.items.size() > static_cast<size_t>(limit)) {
+    page.items.pop_back();
+    page.more = true;
+  }
+  return page;
+}
+
 absl::Status NotFound(std::string_view what, const std::string& key) {
   return absl::NotFoundError(StrCat(what, " \"", key, "\" not found"));
+}
+
+// The item `find` returns for `key`, or NOT_FOUND naming `what`.
+template <typename T, typename Find>
+absl::StatusOr<T> FoundOrNotFound(Find&& find, std::string_view what, const std::string& key) {
+  if (std::optional<T> item = find(key)) return *std::move(item);
+  return NotFound(what, key);
 }
 
 }  // namespace
@@ -397,14 +417,8 @@ absl::StatusOr<Page<Object>> SceneStore::ListObjects(const ObjectQuery& query) {
     select.bind(next++, query.after_id);
     if (query.state != model::ObjectState::kUnspecified) select.bind(next++, std::string(model::ToString(query.state)));
     next = BindTags(select, next, query.tags);
-    select.bind(next, query.limit + 1);  // one extra row tells whether another page follows
-    Page<Object> page;
-    while (select.executeStep()) page.items.push_back(ReadObjectRow(db, select));
-    if (page.items.size() > static_cast<size_t>(query.limit)) {
-      page.items.pop_back();
-      page.more = true;
-    }
-    return page;
+    select.bind(next, query.limit + 1);
+    return ReadPage<Object>(select, query.limit, [&](SQLite::Statement& row) { return ReadObjectRow(db, row); });
   } catch (const SQLite::Exception& e) {
     return FromSqliteError(e);
   }
@@ -413,8 +427,7 @@ absl::StatusOr<Page<Object>> SceneStore::ListObjects(const ObjectQuery& query) {
 absl::StatusOr<Object> SceneStore::GetObject(const std::string& id) {
   std::lock_guard lock(mutex_);
   try {
-    if (auto object = FindObject(*database_, id)) return *std::move(object);
-    return NotFound("object", id);
+    return FoundOrNotFound<Object>([&](const std::string& key) { return FindObject(*database_, key); }, "object", id);
   } catch (const SQLite::Exception& e) {
     return FromSqliteError(e);
   }
@@ -473,13 +486,7 @@ absl::StatusOr<Page<Slot>> SceneStore::ListSlots(const SlotQuery& query) {
     select.bind(1, query.after_label);
     const int next = BindTags(select, 2, query.required_tags);
     select.bind(next, query.limit + 1);
-    Page<Slot> page;
-    while (select.executeStep()) page.items.push_back(ReadSlotRow(db, select));
-    if (page.items.size() > static_cast<size_t>(query.limit)) {
-      page.items.pop_back();
-      page.more = true;
-    }
-    return page;
+    return ReadPage<Slot>(select, query.limit, [&](SQLite::Statement& row) { return ReadSlotRow(db, row); });
   } catch (const SQLite::Exception& e) {
     return FromSqliteError(e);
   }
@@ -488,8 +495,7 @@ absl::StatusOr<Page<Slot>> SceneStore::ListSlots(const SlotQuery& query) {
 absl::StatusOr<Slot> SceneStore::GetSlot(const std::string& label) {
   std::lock_guard lock(mutex_);
   try {
-    if (auto slot = FindSlot(*database_, label)) return *std::move(slot);
-    return NotFound("slot", label);
+    return FoundOrNotFound<Slot>([&](const std::string& key) { return FindSlot(*database_, key); }, "slot", label);
   } catch (const SQLite::Exception& e) {
     return FromSqliteError(e);
   }

@@ -1,5 +1,7 @@
 #include "server/request_logging.h"
 
+#include "absl/status/status.h"
+
 #include "core/common/quote.h"
 
 #include <spdlog/spdlog.h>
@@ -13,15 +15,8 @@ namespace {
 
 constexpr std::size_t kMaxLoggedMessage = 1000;
 
-const char* CodeName(grpc::StatusCode code) {
-  static constexpr const char* kNames[] = {
-      "OK",           "CANCELLED",        "UNKNOWN",        "INVALID_ARGUMENT",   "DEADLINE_EXCEEDED",
-      "NOT_FOUND",    "ALREADY_EXISTS",   "PERMISSION_DENIED", "RESOURCE_EXHAUSTED", "FAILED_PRECONDITION",
-      "ABORTED",      "OUT_OF_RANGE",     "UNIMPLEMENTED",  "INTERNAL",           "UNAVAILABLE",
-      "DATA_LOSS",    "UNAUTHENTICATED"};
-  const int index = static_cast<int>(code);
-  return index >= 0 && index < static_cast<int>(std::size(kNames)) ? kNames[index] : "UNKNOWN";
-}
+// gRPC's and Abseil's canonical codes share their numbers and names.
+std::string CodeName(grpc::StatusCode code) { return absl::StatusCodeToString(static_cast<absl::StatusCode>(code)); }
 
 class RequestLogging final : public grpc::experimental::Interceptor {
  public:

@@ -54,6 +54,19 @@ absl::StatusOr<std::string> DecodePageToken(std::string_view listing, const std:
   return decoded.substr(prefix.size());
 }
 
+// A listing's page_size and page_token: the page's size and the key it starts after.
+struct PageRequest {
+  int limit = 0;
+  std::string after;
+};
+absl::StatusOr<PageRequest> PageRequestOf(int page_size, const std::string& page_token, std::string_view listing) {
+  auto limit = PageSize(page_size);
+  if (!limit.ok()) return limit.status();
+  auto after = DecodePageToken(listing, page_token);
+  if (!after.ok()) return after.status();
+  return PageRequest{*limit, *std::move(after)};
+}
+
 std::string JoinNames(const std::set<std::string>& names) {
   std::string joined;
   for (const auto& name : names) joined += (joined.empty() ? "" : ", ") + name;
@@ -93,6 +106,19 @@ grpc::Status SceneService::WriteAndPublish(WriteFn&& write, DescribeFn&& describ
   change.set_version(*version);
   changes_.Publish(change);
   return grpc::Status::OK;
+}
+
+template <typename T, typename UpdateFn, typename DescribeFn>
+grpc::Status SceneService::UpdateAndPublish(UpdateFn&& update, DescribeFn&& describe) {
+  T updated;
+  return WriteAndPublish(
+      [&]() -> absl::StatusOr<std::int64_t> {
+        absl::StatusOr<std::pair<T, std::int64_t>> result = update();
+        if (!result.ok()) return result.status();
+        updated = std::move(result->first);
+        return result->second;
+      },
+      [&](std::int64_t version) { return describe(updated, version); });
 }
 
 grpc::Status SceneService::ImportScene(grpc::ServerContext*, const v1::ImportSceneRequest* request,
@@ -140,12 +166,10 @@ grpc::Status SceneService::ListObjects(grpc::ServerContext*, const v1::ListObjec
   auto state = StateFilterFromProto(request->state(), "state");
   if (!state.ok()) return ToGrpcStatus(state.status());
   query.state = *state;
-  auto limit = PageSize(request->page_size());
-  if (!limit.ok()) return ToGrpcStatus(limit.status());
-  query.limit = *limit;
-  auto after = DecodePageToken("objects", request->page_token());
-  if (!after.ok()) return ToGrpcStatus(after.status());
-  query.after_id = *after;
+  auto page_request = PageRequestOf(request->page_size(), request->page_token(), "objects");
+  if (!page_request.ok()) return ToGrpcStatus(page_request.status());
+  query.limit = page_request->limit;
+  query.after_id = page_request->after;
 
   auto page = store_.ListObjects(query);
   if (!page.ok()) return ToGrpcStatus(page.status());
@@ -194,15 +218,9 @@ grpc::Status SceneService::UpdateObject(grpc::ServerContext*, const v1::UpdateOb
     if (paths->count("slot_label")) object.slot_label = given->slot_label;
     return absl::OkStatus();
   };
-  model::Object updated;
-  return WriteAndPublish(
-      [&]() -> absl::StatusOr<std::int64_t> {
-        auto result = store_.UpdateObject(id, apply_mask);
-        if (!result.ok()) return result.status();
-        updated = result->first;
-        return result->second;
-      },
-      [&](std::int64_t version) {
+  return UpdateAndPublish<model::Object>(
+      [&] { return store_.UpdateObject(id, apply_mask); },
+      [&](const model::Object& updated, std::int64_t version) {
         *response->mutable_object() = ToProto(updated);
         response->set_version(version);
         auto change = Change(v1::SCENE_CHANGE_KIND_OBJECT_UPDATED, id);
@@ -226,12 +244,10 @@ grpc::Status SceneService::ListSlots(grpc::ServerContext*, const v1::ListSlotsRe
   db::SlotQuery query;
   query.required_tags = FromProto(request->required_tags());
   if (auto s = model::ValidateTagFilter(query.required_tags, "required_tags"); !s.ok()) return ToGrpcStatus(s);
-  auto limit = PageSize(request->page_size());
-  if (!limit.ok()) return ToGrpcStatus(limit.status());
-  query.limit = *limit;
-  auto after = DecodePageToken("slots", request->page_token());
-  if (!after.ok()) return ToGrpcStatus(after.status());
-  query.after_label = *after;
+  auto page_request = PageRequestOf(request->page_size(), request->page_token(), "slots");
+  if (!page_request.ok()) return ToGrpcStatus(page_request.status());
+  query.limit = page_request->limit;
+  query.after_label = page_request->after;
 
   auto page = store_.ListSlots(query);
   if (!page.ok()) return ToGrpcStatus(page.status());
@@ -274,15 +290,9 @@ grpc::Status SceneService::UpdateSlot(grpc::ServerContext*, const v1::UpdateSlot
     if (paths->count("required_tags")) slot.required_tags = given.required_tags;
     return absl::OkStatus();
   };
-  model::Slot updated;
-  return WriteAndPublish(
-      [&]() -> absl::StatusOr<std::int64_t> {
-        auto result = store_.UpdateSlot(label, apply_mask);
-        if (!result.ok()) return result.status();
-        updated = result->first;
-        return result->second;
-      },
-      [&](std::int64_t version) {
+  return UpdateAndPublish<model::Slot>(
+      [&] { return store_.UpdateSlot(label, apply_mask); },
+      [&](const model::Slot& updated, std::int64_t version) {
         *response->mutable_slot() = ToProto(updated);
         response->set_version(version);
         auto change = Change(v1::SCENE_CHANGE_KIND_SLOT_UPDATED, label);

@@ -59,6 +59,9 @@ class SceneService final : public v1::SceneService::Service {
   // in version order. `write` returns the new version or an error; `describe` fills in the change.
   template <typename WriteFn, typename DescribeFn>
   grpc::Status WriteAndPublish(WriteFn&& write, DescribeFn&& describe);
+  // WriteAndPublish of a store update that returns (the updated item, the new version); `describe` gets both.
+  template <typename T, typename UpdateFn, typename DescribeFn>
+  grpc::Status UpdateAndPublish(UpdateFn&& update, DescribeFn&& describe);
 
   db::SceneStore& store_;
   SceneChangeHub& changes_;

@@ -1,5 +1,7 @@
 #include "core/action/action_model.h"
 
+#include "core/common/enum_names.h"
+
 namespace tandem::action {
 namespace {
 
@@ -24,18 +26,15 @@ Movement Gripper(GripperCommand command, double duration_s, bool attached) {
 }  // namespace
 
 std::string_view ToString(TargetKind target) {
-  switch (target) {
-    case TargetKind::kPrePick: return "pre_pick";
-    case TargetKind::kPick: return "pick";
-    case TargetKind::kPostGrasp: return "post_grasp";
-    case TargetKind::kPrePlace: return "pre_place";
-    case TargetKind::kPlace: return "place";
-    case TargetKind::kPostPlace: return "post_place";
-  }
-  return "unknown";
+  static constexpr std::array<std::string_view, 6> kNames = {"pre_pick", "pick", "post_grasp", "pre_place", "place",
+                                                             "post_place"};
+  return EnumName(target, kNames);
 }
 
-std::string_view ToString(GripperCommand command) { return command == GripperCommand::kOpen ? "open" : "close"; }
+std::string_view ToString(GripperCommand command) {
+  static constexpr std::array<std::string_view, 2> kNames = {"open", "close"};
+  return EnumName(command, kNames);
+}
 
 ActionModel PickAndPlace(const PickAndPlaceOptions& options) {
   ActionModel model;

@@ -1,5 +1,7 @@
 #include "core/action/action_planner.h"
 
+#include "core/common/enum_names.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -235,23 +237,13 @@ absl::StatusOr<std::shared_ptr<const collision::CollisionWorld>> PlacedWorld(con
 }  // namespace
 
 std::string_view ToString(ActionStrategy strategy) {
-  switch (strategy) {
-    case ActionStrategy::kMultiGoal: return "multi_goal";
-    case ActionStrategy::kSingleGoal: return "single_goal";
-    case ActionStrategy::kPrecomputed: return "precomputed";
-    case ActionStrategy::kLookahead: return "lookahead";
-  }
-  return "unknown";
+  static constexpr std::array<std::string_view, 4> kNames = {"multi_goal", "single_goal", "precomputed", "lookahead"};
+  return EnumName(strategy, kNames);
 }
 
 std::string_view ToString(PathSource source) {
-  switch (source) {
-    case PathSource::kPlanned: return "planned";
-    case PathSource::kCacheHit: return "cache_hit";
-    case PathSource::kCacheMiss: return "cache_miss";
-    case PathSource::kCacheFallback: return "cache_fallback";
-  }
-  return "unknown";
+  static constexpr std::array<std::string_view, 4> kNames = {"planned", "cache_hit", "cache_miss", "cache_fallback"};
+  return EnumName(source, kNames);
 }
 
 absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr<const collision::CollisionWorld> world,

@@ -7,7 +7,7 @@
 //
 // Dynamic programming backwards over the movements, within each (object, grasp) group: the goals of a
 // movement are sorted by group (goal_generation), so a group is one contiguous range per movement and the
-// cost is sum over movements of (group size)^2 distance evaluations, ~2 ms on the 50-cube scene.
+// cost is sum over movements of (group size)^2 distance evaluations.
 
 #include <vector>
 

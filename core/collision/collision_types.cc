@@ -1,21 +1,11 @@
 #include "core/collision/collision_types.h"
 
+#include "core/common/enum_names.h"
+
 namespace tandem::collision {
 
-std::string_view ToString(EntityKind kind) {
-  switch (kind) {
-    case EntityKind::kRobotLink:
-      return "robot_link";
-    case EntityKind::kAttachedObject:
-      return "attached_object";
-    case EntityKind::kObstacle:
-      return "obstacle";
-    case EntityKind::kObject:
-      return "object";
-    case EntityKind::kHuman:
-      return "human";
-  }
-  return "unknown";
-}
+constexpr std::array<std::string_view, 5> kEntityKindNames = {"robot_link", "attached_object", "obstacle", "object", "human"};
+
+std::string_view ToString(EntityKind kind) { return EnumName(kind, kEntityKindNames); }
 
 }  // namespace tandem::collision

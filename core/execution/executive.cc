@@ -1,5 +1,7 @@
 #include "core/execution/executive.h"
 
+#include "core/common/enum_names.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -36,26 +38,26 @@ model::TaskDuration Remaining(const model::TaskDuration& duration, double elapse
 }  // namespace
 
 std::string_view ToString(WorkerEventKind kind) {
-  static constexpr std::string_view kNames[] = {"STARTED", "FINISHED", "FAILED", "REFUSED"};
-  return kNames[static_cast<int>(kind)];
+  static constexpr std::array<std::string_view, 4> kNames = {"STARTED", "FINISHED", "FAILED", "REFUSED"};
+  return EnumName(kind, kNames);
 }
 
 std::string_view ToString(ExecutionState state) {
-  static constexpr std::string_view kNames[] = {"RUNNING", "SUCCEEDED", "FAILED", "CANCELLED"};
-  return kNames[static_cast<int>(state)];
+  static constexpr std::array<std::string_view, 4> kNames = {"RUNNING", "SUCCEEDED", "FAILED", "CANCELLED"};
+  return EnumName(state, kNames);
 }
 
 std::string_view ToString(ExecutionEventKind kind) {
-  static constexpr std::string_view kNames[] = {"dispatched", "started",   "finished",     "failed",
-                                                "refused",    "overrun",   "action retry", "reallocated",
-                                                "replanned",  "succeeded", "aborted",      "cancelled",
-                                                "reopened"};
-  return kNames[static_cast<int>(kind)];
+  static constexpr std::array<std::string_view, 13> kNames = {"dispatched", "started",   "finished",     "failed",
+                                                              "refused",    "overrun",   "action retry", "reallocated",
+                                                              "replanned",  "succeeded", "aborted",      "cancelled",
+                                                              "reopened"};
+  return EnumName(kind, kNames);
 }
 
 std::string_view ToString(TaskStatus status) {
-  static constexpr std::string_view kNames[] = {"pending", "dispatched", "running", "done"};
-  return kNames[static_cast<int>(status)];
+  static constexpr std::array<std::string_view, 4> kNames = {"pending", "dispatched", "running", "done"};
+  return EnumName(status, kNames);
 }
 
 Executive::Executive(model::ProcessModel model, const Clock& clock, RobotActionPlanner& robot_planner,

@@ -1,34 +1,18 @@
 #include "core/model/process_model.h"
 
+#include "core/common/enum_names.h"
+
 #include <map>
 
 namespace tandem::model {
 
-std::string_view ToString(WorkerKind kind) {
-  switch (kind) {
-    case WorkerKind::kHuman:
-      return "human";
-    case WorkerKind::kRobot:
-      return "robot";
-    case WorkerKind::kUnspecified:
-      break;
-  }
-  return "unspecified";
-}
+constexpr std::array<std::string_view, 3> kWorkerKindNames = {"unspecified", "human", "robot"};
+constexpr std::array<std::string_view, 4> kControllabilityNames = {"unspecified", "controllable", "partially controllable",
+                                                                   "uncontrollable"};
 
-std::string_view ToString(Controllability controllability) {
-  switch (controllability) {
-    case Controllability::kControllable:
-      return "controllable";
-    case Controllability::kPartiallyControllable:
-      return "partially controllable";
-    case Controllability::kUncontrollable:
-      return "uncontrollable";
-    case Controllability::kUnspecified:
-      break;
-  }
-  return "unspecified";
-}
+std::string_view ToString(WorkerKind kind) { return EnumName(kind, kWorkerKindNames); }
+
+std::string_view ToString(Controllability controllability) { return EnumName(controllability, kControllabilityNames); }
 
 Controllability EffectiveControllability(const Worker& worker) {
   if (worker.controllability != Controllability::kUnspecified) return worker.controllability;

@@ -1,44 +1,20 @@
 #include "core/model/scene.h"
 
+#include "core/common/enum_names.h"
+
 namespace tandem::model {
 
-std::string_view ToString(ObjectKind kind) {
-  switch (kind) {
-    case ObjectKind::kCube:
-      return "cube";
-    case ObjectKind::kUnspecified:
-      break;
-  }
-  return "unspecified";
-}
+constexpr std::array<std::string_view, 2> kObjectKindNames = {"unspecified", "cube"};
+constexpr std::array<std::string_view, 4> kObjectStateNames = {"unspecified", "free", "grasped", "placed"};
 
-std::string_view ToString(ObjectState state) {
-  switch (state) {
-    case ObjectState::kFree:
-      return "free";
-    case ObjectState::kGrasped:
-      return "grasped";
-    case ObjectState::kPlaced:
-      return "placed";
-    case ObjectState::kUnspecified:
-      break;
-  }
-  return "unspecified";
-}
+std::string_view ToString(ObjectKind kind) { return EnumName(kind, kObjectKindNames); }
 
-std::optional<ObjectKind> ParseObjectKind(std::string_view name) {
-  for (ObjectKind kind : {ObjectKind::kUnspecified, ObjectKind::kCube}) {
-    if (ToString(kind) == name) return kind;
-  }
-  return std::nullopt;
-}
+std::string_view ToString(ObjectState state) { return EnumName(state, kObjectStateNames); }
+
+std::optional<ObjectKind> ParseObjectKind(std::string_view name) { return EnumFromName<ObjectKind>(name, kObjectKindNames); }
 
 std::optional<ObjectState> ParseObjectState(std::string_view name) {
-  for (ObjectState state : {ObjectState::kUnspecified, ObjectState::kFree, ObjectState::kGrasped,
-                            ObjectState::kPlaced}) {
-    if (ToString(state) == name) return state;
-  }
-  return std::nullopt;
+  return EnumFromName<ObjectState>(name, kObjectStateNames);
 }
 
 bool HasAllTags(const Tags& tags, const Tags& required) {

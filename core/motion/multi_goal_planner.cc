@@ -1,5 +1,7 @@
 #include "core/motion/multi_goal_planner.h"
 
+#include "core/common/enum_names.h"
+
 #include "core/motion/joint_metric.h"
 
 #include <algorithm>
@@ -9,6 +11,8 @@
 #include <memory>
 #include <mutex>
 #include <numbers>
+#include <string>
+#include <string_view>
 #include <utility>
 
 #include <ompl/base/Goal.h>
@@ -144,16 +148,34 @@ std::mutex& SeedMutex() {
   return mutex;
 }
 
-// Restarts the seed sequence (OMPL ignores seed 0). Once any seed was drawn OMPL logs an error on every
-// restart, since RNGs created concurrently elsewhere would draw from the restarted sequence; the caller
-// holds SeedMutex against that, so the expected message is silenced (OMPL's log level is global too).
+// Once any seed was drawn, OMPL logs an error on every restart of its seed sequence, since RNGs created
+// concurrently elsewhere would draw from the restarted sequence. Here that is expected: every restart
+// happens under SeedMutex. This handler drops that one message and passes every other one on to the
+// handler OMPL had; it is installed once, before the first restart, so that no process-wide setting of
+// OMPL (its handler, its log level) changes while another thread is inside solve().
+class SeedRestartFilter final : public ompl::msg::OutputHandler {
+ public:
+  explicit SeedRestartFilter(ompl::msg::OutputHandler* next) : next_(next) {}
+  void log(const std::string& text, ompl::msg::LogLevel level, const char* filename, int line) override {
+    if (level == ompl::msg::LOG_ERROR && text.rfind(kSeedRestartMessage, 0) == 0) return;
+    if (next_ != nullptr) next_->log(text, level, filename, line);
+  }
+
+ private:
+  static constexpr std::string_view kSeedRestartMessage = "Random number generation already started";
+  ompl::msg::OutputHandler* next_;
+};
+
+// Restarts the seed sequence (OMPL ignores seed 0). The caller holds SeedMutex.
 void RestartOmplSeeds(std::uint64_t seed) {
+  static std::once_flag filter_installed;
+  std::call_once(filter_installed, [] {
+    static SeedRestartFilter filter(ompl::msg::getOutputHandler());
+    ompl::msg::useOutputHandler(&filter);
+  });
   auto seed32 = static_cast<std::uint_fast32_t>((seed ^ (seed >> 32)) & 0xffffffffu);
   if (seed32 == 0) seed32 = 1;
-  const ompl::msg::LogLevel level = ompl::msg::getLogLevel();
-  ompl::msg::setLogLevel(ompl::msg::LOG_NONE);
   ompl::RNG::setSeed(seed32);
-  ompl::msg::setLogLevel(level);
 }
 
 absl::Status CheckInputs(int num_joints, std::span<const double> start,
@@ -398,15 +420,9 @@ Search SearchGoals(const JointSpace& space, collision::CollisionChecker& checker
 }  // namespace
 
 std::string_view ToString(MovementStatus status) {
-  switch (status) {
-    case MovementStatus::kExactSolution: return "ExactSolution";
-    case MovementStatus::kNoSolution: return "NoSolution";
-    case MovementStatus::kTimeout: return "Timeout";
-    case MovementStatus::kCancelled: return "Cancelled";
-    case MovementStatus::kInvalidStart: return "InvalidStart";
-    case MovementStatus::kNoValidGoal: return "NoValidGoal";
-  }
-  return "Unknown";
+  static constexpr std::array<std::string_view, 6> kNames = {"ExactSolution", "NoSolution", "Timeout",
+                                                             "Cancelled",     "InvalidStart", "NoValidGoal"};
+  return EnumName(status, kNames);
 }
 
 absl::StatusOr<MovementResult> PlanToGoalSet(collision::CollisionChecker& checker, std::span<const double> start,

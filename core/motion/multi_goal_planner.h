@@ -51,7 +51,8 @@ struct MovementPlanningOptions {
   // `convergence_iterations` iterations, or is within this fraction of the straight-line lower bound of
   // the nearest kept goal (no path can then improve it by more). In [0, 1).
   double convergence_fraction = 0.01;
-  // > 0. RRT*'s k-nearest rewiring makes late iterations cost ~1 ms here, so 200 stops within ~0.2 s.
+  // > 0. Late RRT* iterations are the expensive ones (k-nearest rewiring): a short window ends a
+  // converged search soon.
   int convergence_iterations = 200;
   // Kept goals, the nearest by straight-line lower bound; > 0. InformedRRT*'s rejection sampling slows
   // down past about 100 goals (DESIGN.md, Install notes).
@@ -61,15 +62,14 @@ struct MovementPlanningOptions {
   std::optional<double> cost_bound;
   // Seed of every OMPL random number generator of the call; > 0 (OMPL ignores 0).
   std::uint64_t seed = 1;
-  // RRT*'s extension range in weighted rad; 0 lets OMPL pick 20 % of the space's extent, which is 5.8 rad
-  // for the cell's +-2 pi joints: edges of ~580 collision checks, hundreds of them per RRT* rewiring, left
-  // the planner at ~200 states per second. 1 rad keeps an edge at ~100 checks.
+  // RRT*'s extension range in weighted rad; 0 lets OMPL pick 20 % of the space's extent, which for the
+  // cell's +-2 pi joints makes every edge hundreds of collision checks, paid again at every rewiring.
   double range = 1.0;
   // The sampled box: per joint, the span of the start and the kept goals widened by this margin (weighted
   // rad) on each side, within the joint limits; infinity samples the whole limits. Why: the cell's +-2 pi
   // joints make the full box so large that, before its first solution (when informed sampling starts),
-  // RRT* spends its samples far away: a 25 cm post across the straight line was not solved in 5 s with the
-  // full limits, in 0.15 s with 0.5 rad, in 1-2 s with 1 rad. Paths that must leave the box are not found.
+  // RRT* spends its samples far away and misses a short detour around a post. Paths that must leave the
+  // box are not found.
   double search_margin = 0.5;
   // Collision checking resolution of planner and path re-check, rad (collision::MotionValidatorOptions).
   double resolution = 0.01;

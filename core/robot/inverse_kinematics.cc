@@ -1,5 +1,7 @@
 #include "core/robot/inverse_kinematics.h"
 
+#include "core/common/enum_names.h"
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -66,13 +68,8 @@ absl::Status FindAnalytic(const RobotModel& model, std::optional<UrIk>& ur) {
 }  // namespace
 
 std::string_view ToString(IkMethod method) {
-  switch (method) {
-    case IkMethod::kAnalytic:
-      return "analytic";
-    case IkMethod::kNumeric:
-      break;
-  }
-  return "numeric";
+  static constexpr std::array<std::string_view, 2> kNames = {"analytic", "numeric"};
+  return EnumName(method, kNames);
 }
 
 InverseKinematics::InverseKinematics(const RobotModel& model)

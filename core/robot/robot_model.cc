@@ -1,5 +1,7 @@
 #include "core/robot/robot_model.h"
 
+#include "core/common/enum_names.h"
+
 #include <console_bridge/console.h>
 #include <urdf_model/model.h>
 #include <urdf_parser/urdf_parser.h>
@@ -242,15 +244,8 @@ class RobotModelBuilder {
 };
 
 std::string_view ToString(JointType type) {
-  switch (type) {
-    case JointType::kRevolute:
-      return "revolute";
-    case JointType::kContinuous:
-      return "continuous";
-    case JointType::kPrismatic:
-      return "prismatic";
-  }
-  return "unknown";
+  static constexpr std::array<std::string_view, 3> kNames = {"revolute", "continuous", "prismatic"};
+  return EnumName(type, kNames);
 }
 
 absl::StatusOr<RobotModel> RobotModel::FromUrdfFile(std::string_view path, const ChainSpec& chain) {

@@ -1,4 +1,4 @@
-# STN/STNU: incremental all-pairs propagation, consistency with explained conflicts, cheap backtracking,
+# STN/STNU: incremental all-pairs propagation, consistency with explained conflicts, checkpoint and rollback,
 # pseudo- and dynamic controllability. Plain C++ on Abseil's Status.
 add_library(tandem_temporal
   controllability.cc

@@ -58,7 +58,7 @@ struct ControllabilityConflict {
 // nullopt if `network` is dynamically controllable, else a semi-reducible negative cycle proving that it
 // is not. Contingent links of width at most kTimeTolerance count as fixed durations (requirements).
 // O(N^3 log N) for N = points + contingent links as implemented (binary heap; the paper's O(N^3) needs
-// O(1) decrease-key); a process of 50 tasks on 101 points takes ~60 us.
+// O(1) decrease-key).
 std::optional<ControllabilityConflict> FindDynamicControllabilityConflict(const TemporalNetwork& network);
 
 // OK, or FAILED_PRECONDITION naming the contingent links and constraints of the conflict.

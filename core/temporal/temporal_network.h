@@ -7,17 +7,13 @@
 // Costs, n = num_points(): AddPoint O(n) amortized; AddConstraint O(n) to find the rows the new edge
 // improves plus O(n) per such row (only those rows are touched; never a full recomputation); a copy is a
 // memcpy of the matrix; Checkpoint() O(1), Rollback() a memcpy per row changed since. A refused addition
-// also builds its explanation (tens of us): ask Admits() first in a search's inner loop.
+// also builds its explanation: Admits() answers without one.
 //
-// Backtracking in the planner's best-first search (measured on a process network of two workers' tasks,
-// where one precedence resolver changes ~30% of the entries of ~40% of the rows):
-// - Evaluate the resolvers of the node being expanded with Checkpoint() / add / evaluate / Rollback() on
-//   that node's network: about as fast as copying (101 points: 3.7 us vs 3.0 us; 221 points: 16 us vs
-//   14 us), allocates nothing, keeps one matrix hot in cache, and costs only what the resolver changed.
-// - Do not keep a network per fringe node: the matrix is 8 n^2 bytes (221 points: 382 KB; thousands of
-//   nodes: gigabytes). Keep the resolver's constraints in the node and materialize its network when it
-//   is popped: copy-assign its parent's network into a recycled one (no allocation) and re-add them.
-// The trail alone cannot serve a best-first fringe, since it undoes only in LIFO order.
+// The timeline planner today copies a node's network per child it evaluates and keeps in each fringe
+// node only its parent and resolver, re-applying the resolver to a copy when the node is popped (so the
+// fringe holds no matrices of its own). Checkpoint() / Rollback() and Admits() are the incremental
+// alternative to those copies; their trail undoes in LIFO order only, which suits evaluating a node's
+// children in turn, not a best-first fringe.
 //
 // Times are in seconds. Point 0 is the origin (time 0 of the plan); points are created unconstrained, so
 // bound them from the origin (e.g. [0, horizon]) when they must lie within the plan.
