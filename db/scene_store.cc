@@ -24,11 +24,24 @@ using model::Tags;
 
 constexpr int kBusyTimeoutMs = 5000;
 
+// SQLite's failures as the caller can act on them: a storage fault (busy, read-only, full, I/O) is
+// UNAVAILABLE, to retry once the operator fixed the storage; a damaged file is FAILED_PRECONDITION.
 absl::Status FromSqliteError(const SQLite::Exception& e) {
-  if (e.getErrorCode() == SQLITE_BUSY || e.getErrorCode() == SQLITE_LOCKED) {
-    return absl::UnavailableError(StrCat("scene database is busy, try again: ", e.what()));
+  switch (e.getErrorCode() & 0xff) {
+    case SQLITE_BUSY:
+    case SQLITE_LOCKED:
+      return absl::UnavailableError(StrCat("scene database is busy, try again: ", e.what()));
+    case SQLITE_READONLY:
+    case SQLITE_FULL:
+    case SQLITE_IOERR:
+    case SQLITE_CANTOPEN:
+      return absl::UnavailableError(StrCat("scene database cannot be written (storage fault): ", e.what()));
+    case SQLITE_CORRUPT:
+    case SQLITE_NOTADB:
+      return absl::FailedPreconditionError(StrCat("scene database file is damaged: ", e.what()));
+    default:
+      return absl::InternalError(StrCat("scene database error: ", e.what()));
   }
-  return absl::InternalError(StrCat("scene database error: ", e.what()));
 }
 
 // Binds a pose to 7 consecutive parameters starting at `first`; returns the next free index.
@@ -329,6 +342,24 @@ absl::StatusOr<std::int64_t> SceneStore::Write(const std::function<absl::Status(
       const std::int64_t version = db.execAndGet("SELECT version FROM cell WHERE id = 1").getInt64();
       db.exec("COMMIT");
       return version;
+    } catch (...) {
+      RollbackIfOpen(db);
+      throw;
+    }
+  } catch (const SQLite::Exception& e) {
+    return FromSqliteError(e);
+  }
+}
+
+absl::Status SceneStore::CheckWritable() {
+  std::lock_guard lock(mutex_);
+  SQLite::Database& db = *database_;
+  try {
+    db.exec("BEGIN IMMEDIATE");
+    try {
+      db.exec("UPDATE cell SET version = version WHERE id = 1");
+      db.exec("ROLLBACK");
+      return absl::OkStatus();
     } catch (...) {
       RollbackIfOpen(db);
       throw;

@@ -48,6 +48,10 @@ class SceneStore {
   SceneStore(const SceneStore&) = delete;
   SceneStore& operator=(const SceneStore&) = delete;
 
+  // OK when a write could be committed now: a write transaction is opened, written to and rolled back.
+  // UNAVAILABLE naming the cause (busy beyond the busy timeout, read-only, I/O error) otherwise.
+  absl::Status CheckWritable();
+
   // The current scene version: 0 for a new database, +1 per committed change.
   absl::StatusOr<std::int64_t> Version();
 

@@ -6,7 +6,7 @@ services:
     build:
       context: ..
       dockerfile: docker/Dockerfile
-    image: tandem:latest
+    image: tandem:0.1.0
     # Loopback only: the server has no TLS or authentication yet, so it is no service for a plant network.
     ports:
       - "127.0.0.1:50051:50051"

@@ -33,6 +33,17 @@ RUN cmake -S . -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_INSTALL_PRE
 # ---- runtime ----------------------------------------------------------------------------------------
 FROM debian:bookworm-slim
 
+# OCI labels: what the image is and which commit it was built from (scripts/image passes them).
+ARG VERSION=0.1.0
+ARG REVISION=unknown
+ARG CREATED=unknown
+LABEL org.opencontainers.image.title="tandem" \
+      org.opencontainers.image.description="gRPC planning service for human-robot collaborative work cells" \
+      org.opencontainers.image.version="$VERSION" \
+      org.opencontainers.image.revision="$REVISION" \
+      org.opencontainers.image.created="$CREATED" \
+      org.opencontainers.image.base.name="debian:bookworm-slim"
+
 # The runtime packages behind the -dev packages above (libompl-dev 1.5.2 -> libompl16, liburdfdom-dev ->
 # liburdfdom-model3.0, ...); each pulls in its own dependencies (libgrpc29, abseil, c-ares, re2, libccd2,
 # liboctomap, console-bridge, tinyxml). libsqlitecpp-dev is a static library: nothing to install for it.

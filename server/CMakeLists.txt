@@ -5,6 +5,8 @@ add_library(tandem_server_lib
   execution_service.cc
   joint_vector.cc
   planner_service.cc
+  planning_limits.cc
+  readiness.cc
   request_logging.cc
   robot_service.cc
   scene_change_hub.cc

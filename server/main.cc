@@ -6,12 +6,14 @@
 #include <grpcpp/health_check_service_interface.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <csignal>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "core/common/shipped_data.h"
@@ -24,6 +26,8 @@
 #include "core/process/robot_durations.h"
 #include "core/robot/inverse_kinematics.h"
 #include "server/planner_service.h"
+#include "server/planning_limits.h"
+#include "server/readiness.h"
 #include "server/robot_service.h"
 
 namespace {
@@ -37,6 +41,12 @@ struct ServerOptions {
   int max_message_bytes = 16 * 1024 * 1024;
   double shutdown_grace_s = 5.0;
   double worker_timeout_s = 10.0;
+  double readiness_interval_s = 2.0;
+  tandem::server::PlanningLimitsOptions planning = [] {
+    tandem::server::PlanningLimitsOptions limits;
+    limits.max_concurrent = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    return limits;
+  }();
 };
 
 // The embedded default: a file under the user's data directory, so a plain `tandem-server` keeps its scene.
@@ -91,6 +101,26 @@ int main(int argc, char** argv) {
   app.add_option("--shutdown-grace", options.shutdown_grace_s, "seconds in-flight calls get at shutdown")
       ->check(CLI::Range(0.0, 300.0))
       ->capture_default_str();
+  app.add_option("--max-concurrent-plans", options.planning.max_concurrent,
+                 "PlanProcess and PlanAction calls planning at once; more wait in a short queue, then get "
+                 "RESOURCE_EXHAUSTED")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
+  app.add_option("--max-queued-plans", options.planning.max_waiting,
+                 "planning calls that wait for a turn (at most --plan-queue-wait s) before RESOURCE_EXHAUSTED")
+      ->check(CLI::Range(0, 1024))
+      ->capture_default_str();
+  app.add_option("--plan-queue-wait", options.planning.max_wait_s, "seconds a queued planning call waits for a turn")
+      ->check(CLI::Range(0.0, 600.0))
+      ->capture_default_str();
+  app.add_option("--max-plan-seconds", options.planning.max_plan_seconds,
+                 "the longest any planning call plans, whatever its budget or deadline")
+      ->check(CLI::Range(0.1, 3600.0))
+      ->capture_default_str();
+  app.add_option("--readiness-interval", options.readiness_interval_s,
+                 "seconds between probes of the database; health is NOT_SERVING while it cannot be written")
+      ->check(CLI::Range(0.05, 60.0))
+      ->capture_default_str();
   app.add_option("--worker-timeout", options.worker_timeout_s,
                  "seconds a worker whose stream dropped mid-task has to reconnect before its task fails")
       ->check(CLI::Range(0.0, 3600.0))
@@ -130,8 +160,9 @@ int main(int argc, char** argv) {
   const tandem::server::RobotDurationFactory robot_durations = [inverse_kinematics](const tandem::model::Scene& scene) {
     return tandem::process::RobotJointMotionDuration(inverse_kinematics, scene);
   };
+  tandem::server::PlanningLimits planning_limits(options.planning);
   tandem::server::PlannerService planner_service(**store, **execution_store, robot_durations, *robot, inverse_kinematics,
-                                                 worlds);
+                                                 worlds, planning_limits);
   tandem::server::RobotService robot_service(*robot, inverse_kinematics, **store, worlds);
   tandem::server::ExecutionServiceOptions execution_options;
   execution_options.worker_timeout_s = options.worker_timeout_s;
@@ -157,7 +188,9 @@ int main(int argc, char** argv) {
     spdlog::critical("cannot listen on {} (address in use or invalid?)", options.listen);
     return 1;
   }
-  for (const auto& name : kServiceNames) server->GetHealthCheckService()->SetServingStatus(name, true);
+  auto readiness = std::make_unique<tandem::server::ReadinessMonitor>(
+      **store, *server->GetHealthCheckService(), kServiceNames,
+      std::chrono::milliseconds(static_cast<int64_t>(options.readiness_interval_s * 1000)));
   spdlog::info("tandem-server listening on port {} ({}), scene database {}", bound_port, options.listen,
                options.db_path);
   if (!options.port_file.empty() && !WritePortFile(options.port_file, bound_port)) {
@@ -170,6 +203,7 @@ int main(int argc, char** argv) {
   sigwait(&stop_signals, &received);
   spdlog::info("received {}, shutting down (grace {} s)", received == SIGTERM ? "SIGTERM" : "SIGINT",
                options.shutdown_grace_s);
+  readiness.reset();
   server->GetHealthCheckService()->Shutdown();
   changes.Close();  // ends WatchScene streams, which would otherwise hold the shutdown to its deadline
   execution_service.Close();  // likewise worker and WatchExecution streams

@@ -95,16 +95,13 @@ absl::StatusOr<model::ProcessModel> MosaicModelFor(const v1::MosaicGoal& goal, d
   }
   auto scene = store.GetScene();
   if (!scene.ok()) return scene.status();
-  auto model = process::BuildMosaicModel(*scene, MosaicOptionsFor(*scene, robot_durations));
-  if (model.ok() && model->tasks.empty()) {
-    return absl::FailedPreconditionError(StrCat("every slot of the stored mosaic (", scene->slots.size(),
-                                                ") is filled: nothing to do; import the scene again to start over"));
+  std::optional<process::DurationHistory> history;
+  if (goal.durations_from_history()) {
+    auto observed = executions.TaskDurations();
+    if (!observed.ok()) return observed.status();
+    history = *std::move(observed);
   }
-  if (!model.ok() || !goal.durations_from_history()) return model;
-  auto history = executions.TaskDurations();
-  if (!history.ok()) return history.status();
-  process::ApplyDurationHistory(*history, *model);
-  return model;
+  return process::MosaicProcessModel(*scene, MosaicOptionsFor(*scene, robot_durations), history ? &*history : nullptr);
 }
 
 absl::StatusOr<model::ProcessModel> PlannerService::ModelOf(const v1::PlanProcessRequest& request) {
@@ -130,6 +127,9 @@ grpc::Status PlannerService::PlanProcess(grpc::ServerContext* context, const v1:
     return {grpc::StatusCode::INVALID_ARGUMENT,
             StrCat("time_budget_s: ", request->time_budget_s(), " must be in [0, 3600] seconds")};
   }
+  // The budget runs from here: reading, validating and compiling the model count against it, as does the
+  // wait for a planning turn. It ends at the call's deadline or --max-plan-seconds if either comes first.
+  const Termination termination = limits_.Bounded(TerminationOf(*context)).Within(budget);
   if (!std::isfinite(request->stop_gap()) || request->stop_gap() < 0.0) {
     return {grpc::StatusCode::INVALID_ARGUMENT, StrCat("stop_gap: ", request->stop_gap(), " must be >= 0")};
   }
@@ -158,8 +158,8 @@ grpc::Status PlannerService::PlanProcess(grpc::ServerContext* context, const v1:
             "strategy: PROCESS_STRATEGY_FIXED_DURATION is a task-level baseline; the movement level is searched as planned"};
   }
 
-  // The search ends at the budget or the call's deadline, whichever comes first, or when cancelled.
-  const Termination termination = TerminationOf(*context).Within(budget);
+  auto turn = limits_.Acquire(termination);
+  if (!turn.ok()) return ToGrpcStatus(turn.status());
   options->seed = request->seed() == 0 ? 1 : request->seed();
   options->stop_gap = request->stop_gap();
 
@@ -209,6 +209,9 @@ grpc::Status PlannerService::PlanAction(grpc::ServerContext* context, const v1::
   task.movement_budget_s = request->time_budget_s() == 0.0 ? kDefaultBudgetS : request->time_budget_s();
   task.seed = request->seed() == 0 ? 1 : request->seed();
   task.max_iterations = request->max_iterations();
+  const Termination termination = limits_.Bounded(TerminationOf(*context));
+  auto turn = limits_.Acquire(termination);
+  if (!turn.ok()) return ToGrpcStatus(turn.status());
   auto scene = store_.GetScene();
   if (!scene.ok()) return ToGrpcStatus(scene.status());
   auto world = worlds_.World(*scene);
@@ -216,7 +219,7 @@ grpc::Status PlannerService::PlanAction(grpc::ServerContext* context, const v1::
   // Kept alive for the call, even if the fixtures change meanwhile.
   std::shared_ptr<action::PathCache> path_cache;
   if (task.strategy == action::ActionStrategy::kPrecomputed) path_cache = path_caches_.For(*scene, *world);
-  auto plan = action::PlanPickAndPlace(*scene, *world, *ik_, task, path_cache.get(), TerminationOf(*context));
+  auto plan = action::PlanPickAndPlace(*scene, *world, *ik_, task, path_cache.get(), termination);
   if (!plan.ok()) return ToGrpcStatus(plan.status());
   const std::vector<std::string> names = robot_.joint_names();
   response->set_object_id(plan->object_id);

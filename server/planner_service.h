@@ -19,6 +19,7 @@
 #include "core/robot/inverse_kinematics.h"
 #include "db/execution_store.h"
 #include "db/scene_store.h"
+#include "server/planning_limits.h"
 #include "server/world_cache.h"
 #include "tandem/v1/planner.grpc.pb.h"
 
@@ -46,8 +47,10 @@ absl::StatusOr<model::ProcessModel> MosaicModelFor(const v1::MosaicGoal& goal, d
 class PlannerService final : public v1::PlannerService::Service {
  public:
   PlannerService(db::SceneStore& store, db::ExecutionStore& executions, RobotDurationFactory robot_durations,
-                 const robot::RobotModel& robot, std::shared_ptr<const robot::InverseKinematics> ik, WorldCache& worlds)
-      : store_(store),
+                 const robot::RobotModel& robot, std::shared_ptr<const robot::InverseKinematics> ik, WorldCache& worlds,
+                 PlanningLimits& limits)
+      : limits_(limits),
+        store_(store),
         executions_(executions),
         robot_durations_(std::move(robot_durations)),
         robot_(robot),
@@ -62,6 +65,7 @@ class PlannerService final : public v1::PlannerService::Service {
  private:
   absl::StatusOr<model::ProcessModel> ModelOf(const v1::PlanProcessRequest& request);
 
+  PlanningLimits& limits_;
   db::SceneStore& store_;
   db::ExecutionStore& executions_;
   RobotDurationFactory robot_durations_;

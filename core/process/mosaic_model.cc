@@ -133,4 +133,16 @@ absl::StatusOr<model::ProcessModel> BuildMosaicModel(const model::Scene& scene, 
   return process;
 }
 
+absl::StatusOr<model::ProcessModel> MosaicProcessModel(const model::Scene& scene, const MosaicModelOptions& options,
+                                                       const DurationHistory* history) {
+  auto model = BuildMosaicModel(scene, options);
+  if (!model.ok()) return model;
+  if (model->tasks.empty()) {
+    return absl::FailedPreconditionError(StrCat("every slot of the stored mosaic (", scene.slots.size(),
+                                                ") is filled: nothing to do; import the scene again to start over"));
+  }
+  if (history != nullptr) ApplyDurationHistory(*history, *model);
+  return model;
+}
+
 }  // namespace tandem::process

@@ -13,6 +13,7 @@
 #include "absl/status/statusor.h"
 #include "core/model/process_model.h"
 #include "core/model/scene.h"
+#include "core/process/duration_history.h"
 
 namespace tandem::process {
 
@@ -50,5 +51,11 @@ std::optional<std::string> SlotOfMosaicTask(std::string_view task_id);
 // FAILED_PRECONDITION when the scene has no slots, a slot's colour has no allocation, or no free cube of
 // a slot's colour exists (naming the slot).
 absl::StatusOr<model::ProcessModel> BuildMosaicModel(const model::Scene& scene, const MosaicModelOptions& options);
+
+// The process model of the mosaic as PlanProcess and an execution plan it: BuildMosaicModel, with the
+// durations executions observed where `history` is given (ApplyDurationHistory). FAILED_PRECONDITION when
+// every slot is filled already: nothing to plan.
+absl::StatusOr<model::ProcessModel> MosaicProcessModel(const model::Scene& scene, const MosaicModelOptions& options,
+                                                       const DurationHistory* history);
 
 }  // namespace tandem::process

@@ -65,7 +65,7 @@ spec:
           type: RuntimeDefault
       containers:
         - name: tandem
-          image: tandem:latest
+          image: tandem:0.1.0
           imagePullPolicy: IfNotPresent
           # In-flight calls get 25 s of terminationGracePeriodSeconds (30) to finish before SIGKILL.
           args: ["--shutdown-grace", "25"]
@@ -80,7 +80,10 @@ spec:
             - name: grpc
               containerPort: 50051
               protocol: TCP
-          # Native gRPC probes (Kubernetes >= 1.27) call grpc.health.v1.Health/Check with service "".
+          # Native gRPC probes (Kubernetes >= 1.27) call grpc.health.v1.Health/Check. Readiness asks the
+          # overall status "": NOT_SERVING while the scene database cannot be written (the pod leaves the
+          # Service until its storage is fixed). Liveness asks "liveness": SERVING while the server runs;
+          # a restart would not fix a storage fault, so liveness does not look at it.
           readinessProbe:
             grpc:
               port: 50051
@@ -89,6 +92,7 @@ spec:
           livenessProbe:
             grpc:
               port: 50051
+              service: liveness
             # Startup opens the database and runs its migrations before serving.
             initialDelaySeconds: 15
             periodSeconds: 10
@@ -124,3 +128,19 @@ spec:
         resources:
           requests:
             storage: 1Gi
+---
+# The one pod runs the cell's executions: a voluntary disruption (a node drain, a cluster upgrade) must not
+# stop it in the middle of one. With one replica, minAvailable 1 refuses every eviction: drain the node
+# after the cell is idle, by deleting the pod yourself (kubectl delete pod tandem-0); the StatefulSet
+# brings it back with its volume, and executions in progress are reported INTERRUPTED.
+apiVersion: policy/v1
+kind: PodDisruptionBudget
+metadata:
+  name: tandem
+  labels:
+    app.kubernetes.io/name: tandem
+spec:
+  minAvailable: 1
+  selector:
+    matchLabels:
+      app.kubernetes.io/name: tandem

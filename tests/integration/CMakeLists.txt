@@ -20,3 +20,4 @@ tandem_test(plan_action_test SOURCES plan_action_test.cc LIBS tandem_test_harnes
 tandem_test(execution_service_test SOURCES execution_service_test.cc LIBS tandem_test_harness)
 tandem_test(simulated_cell_test SOURCES simulated_cell_test.cc LIBS tandem_test_harness tandem_cell_lib)
 tandem_test(concurrency_test SOURCES concurrency_test.cc LIBS tandem_test_harness)
+tandem_test(readiness_test SOURCES readiness_test.cc LIBS tandem_test_harness SQLiteCpp)

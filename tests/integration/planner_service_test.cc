@@ -5,6 +5,9 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <string>
+#include <thread>
+#include <vector>
 
 #include "core/process/plan_checker.h"
 #include "proto/convert/process_convert.h"
@@ -223,6 +226,60 @@ TEST_F(PlannerServiceTest, TheCallDeadlineBoundsThePlanning) {
   if (!status.ok()) {
     EXPECT_EQ(status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
   }
+}
+
+// A server of its own with the given planning limits and mosaic-50 stored.
+std::unique_ptr<ServerProcess> LimitedServer(const TemporaryDirectory& directory, const std::vector<std::string>& flags) {
+  auto server = ServerProcess::Start(directory.path() / "limited.db", directory.path() / "limited.log", flags);
+  if (server) {
+    EXPECT_TRUE(ImportDataScene(server->channel(), "scenes/mosaic-50.json").ok());
+  }
+  return server;
+}
+
+v1::PlanProcessRequest FullBudgetMosaic(double budget_s) {
+  v1::PlanProcessRequest request;
+  request.mutable_mosaic();
+  request.set_time_budget_s(budget_s);
+  request.set_stop_gap(0.0);  // mosaic-50 is not proven optimal within a few seconds: the budget decides
+  return request;
+}
+
+TEST(PlanningLimits, ACallPastTheConcurrencyCapAndItsQueueIsRefusedNamingTheCap) {
+  TemporaryDirectory directory;
+  auto server = LimitedServer(directory, {"--max-concurrent-plans", "1", "--max-queued-plans", "0"});
+  ASSERT_NE(server, nullptr);
+  auto planner = v1::PlannerService::NewStub(server->channel());
+  grpc::Status first_status;
+  std::thread first([&] {
+    v1::PlanProcessResponse response;
+    first_status = planner->PlanProcess(CallContext(60).get(), FullBudgetMosaic(6.0), &response);
+  });
+  std::this_thread::sleep_for(std::chrono::seconds(2));  // the first call is planning by now
+  v1::PlanProcessResponse refused;
+  const grpc::Status second = planner->PlanProcess(CallContext(60).get(), FullBudgetMosaic(1.0), &refused);
+  first.join();
+  EXPECT_TRUE(first_status.ok()) << first_status.error_message();
+  EXPECT_EQ(second.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << second.error_message();
+  EXPECT_THAT(second.error_message(), HasSubstr("--max-concurrent-plans 1"));
+  // Its turn released, the next call plans.
+  v1::PlanProcessResponse after;
+  const grpc::Status third = planner->PlanProcess(CallContext(60).get(), FullBudgetMosaic(0.2), &after);
+  EXPECT_TRUE(third.ok()) << third.error_message();
+}
+
+TEST(PlanningLimits, NoCallPlansLongerThanTheServersCeiling) {
+  TemporaryDirectory directory;
+  auto server = LimitedServer(directory, {"--max-plan-seconds", "0.5"});
+  ASSERT_NE(server, nullptr);
+  auto planner = v1::PlannerService::NewStub(server->channel());
+  // A 30 s budget and no deadline of its own: the ceiling ends the search, which returns its best plan.
+  grpc::ClientContext no_deadline;
+  v1::PlanProcessResponse response;
+  const grpc::Status status = planner->PlanProcess(&no_deadline, FullBudgetMosaic(30.0), &response);
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  EXPECT_LT(response.statistics().planning_time_s(), 0.5 + 1e-3);
+  EXPECT_FALSE(response.statistics().search_complete());
 }
 
 }  // namespace

@@ -138,6 +138,39 @@ TEST(ProcessPlanner, APastDeadlineReturnsAtOnce) {
   EXPECT_EQ(result.status().code(), absl::StatusCode::kDeadlineExceeded);
 }
 
+TEST(MosaicProcessModel, AFilledMosaicIsNothingToPlanAndHistoryReplacesTheEstimates) {
+  model::Scene scene = ShippedScene("mosaic-4");
+  MosaicModelOptions options;
+  options.robot_duration = CartesianRobotDuration;
+  options.human_duration = HumanReachDuration(scene.human);
+  const auto estimated = MosaicProcessModel(scene, options, nullptr);
+  ASSERT_TRUE(estimated.ok()) << estimated.status();
+  ASSERT_EQ(estimated->tasks.size(), 4u);
+  // One observation of a task the human may do: its nominal becomes what was observed.
+  size_t observed = estimated->tasks.size();
+  for (size_t t = 0; t < estimated->tasks.size() && observed == estimated->tasks.size(); ++t) {
+    for (const model::TaskDuration& duration : estimated->tasks[t].durations) {
+      if (duration.worker_id == "human") observed = t;
+    }
+  }
+  ASSERT_LT(observed, estimated->tasks.size());
+  DurationHistory history;
+  history[{"human", estimated->tasks[observed].id}] = {42.0};
+  const auto learned = MosaicProcessModel(scene, options, &history);
+  ASSERT_TRUE(learned.ok()) << learned.status();
+  int checked = 0;
+  for (const model::TaskDuration& duration : learned->tasks[observed].durations) {
+    if (duration.worker_id != "human") continue;
+    EXPECT_DOUBLE_EQ(duration.nominal_s, 42.0);
+    ++checked;
+  }
+  EXPECT_EQ(checked, 1);
+  for (model::Slot& slot : scene.slots) slot.filled_by = "some-cube";
+  const auto filled = MosaicProcessModel(scene, options, nullptr);
+  EXPECT_EQ(filled.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(std::string(filled.status().message()), HasSubstr("every slot of the stored mosaic (4) is filled"));
+}
+
 TEST(ProcessPlanner, AllocationFollowsTheColours) {
   const model::ProcessModel process = MosaicModel("mosaic-16");
   auto result = PlanProcess(process, {}, Budget(1.0));
