@@ -6,6 +6,7 @@
 #include "SQLiteCpp/Exception.h"
 #include "SQLiteCpp/Statement.h"
 #include "SQLiteCpp/Transaction.h"
+#include "core/common/quote.h"
 #include "core/common/str_cat.h"
 
 namespace tandem::db {
@@ -115,7 +116,7 @@ absl::StatusOr<StoredExecution> ExecutionStore::Get(const std::string& id) {
   try {
     SQLite::Statement query(*database_, "SELECT id, state, snapshot FROM executions WHERE id = ?");
     query.bind(1, id);
-    if (!query.executeStep()) return absl::NotFoundError(StrCat("execution \"", id, "\" not found"));
+    if (!query.executeStep()) return absl::NotFoundError(StrCat("execution ", Quoted(id), " not found"));
     return Row(query);
   } catch (const SQLite::Exception& e) {
     return Unavailable("cannot read an execution", e);

@@ -7,6 +7,7 @@
 
 #include "SQLiteCpp/Exception.h"
 #include "SQLiteCpp/Statement.h"
+#include "core/common/quote.h"
 #include "core/common/str_cat.h"
 #include "core/model/scene_validation.h"
 #include "db/migrations.h"
@@ -141,7 +142,7 @@ absl::Status CheckSlotAvailable(SQLite::Database& db, const Object& object, std:
   slot.bind(1, object.slot_label);
   if (!slot.executeStep()) {
     return absl::InvalidArgumentError(
-        StrCat(field, ".slot_label: \"", object.slot_label, "\" names no slot of the scene"));
+        StrCat(field, ".slot_label: ", Quoted(object.slot_label), " names no slot of the scene"));
   }
   if (!slot.getColumn(0).isNull() && slot.getColumn(0).getString() != object.id) {
     return absl::FailedPreconditionError(StrCat(field, ".slot_label: slot \"", object.slot_label,
@@ -295,7 +296,7 @@ Page<T> ReadPage(SQLite::Statement& select, int limit, ReadRow&& read_row) {
 }
 
 absl::Status NotFound(std::string_view what, const std::string& key) {
-  return absl::NotFoundError(StrCat(what, " \"", key, "\" not found"));
+  return absl::NotFoundError(StrCat(what, " ", Quoted(key), " not found"));
 }
 
 // The item `find` returns for `key`, or NOT_FOUND naming `what`.
@@ -324,7 +325,7 @@ absl::StatusOr<std::unique_ptr<SceneStore>> SceneStore::Open(const std::string& 
     if (auto status = Migrate(*database); !status.ok()) return status;
     return std::unique_ptr<SceneStore>(new SceneStore(std::move(database)));
   } catch (const SQLite::Exception& e) {
-    return absl::UnavailableError(StrCat("cannot open scene database \"", path, "\": ", e.what()));
+    return absl::UnavailableError(StrCat("cannot open scene database ", Quoted(path), ": ", e.what()));
   }
 }
 
@@ -468,7 +469,7 @@ absl::StatusOr<std::int64_t> SceneStore::CreateObject(const Object& object) {
   if (auto status = model::ValidateObject(object, "object"); !status.ok()) return status;
   return Write([&]() -> absl::Status {
     if (FindObject(*database_, object.id)) {
-      return absl::AlreadyExistsError(StrCat("object.id: an object \"", object.id, "\" already exists"));
+      return absl::AlreadyExistsError(StrCat("object.id: an object ", Quoted(object.id), " already exists"));
     }
     if (auto status = CheckSlotAvailable(*database_, object, "object"); !status.ok()) return status;
     InsertObject(*database_, object);
@@ -485,7 +486,7 @@ absl::StatusOr<std::pair<Object, std::int64_t>> SceneStore::UpdateObject(
     updated = *std::move(current);
     if (auto status = mutate(updated); !status.ok()) return status;
     if (updated.id != id) {
-      return absl::InvalidArgumentError(StrCat("object.id: cannot change \"", id, "\" to \"", updated.id, "\""));
+      return absl::InvalidArgumentError(StrCat("object.id: cannot change ", Quoted(id), " to ", Quoted(updated.id)));
     }
     if (auto status = model::ValidateObject(updated, "object"); !status.ok()) return status;
     if (auto status = CheckSlotAvailable(*database_, updated, "object"); !status.ok()) return status;
@@ -541,7 +542,7 @@ absl::StatusOr<std::int64_t> SceneStore::CreateSlot(const Slot& slot) {
   }
   return Write([&]() -> absl::Status {
     if (FindSlot(*database_, slot.label)) {
-      return absl::AlreadyExistsError(StrCat("slot.label: a slot \"", slot.label, "\" already exists"));
+      return absl::AlreadyExistsError(StrCat("slot.label: a slot ", Quoted(slot.label), " already exists"));
     }
     InsertSlot(*database_, slot);
     return absl::OkStatus();
@@ -558,7 +559,7 @@ absl::StatusOr<std::pair<Slot, std::int64_t>> SceneStore::UpdateSlot(
     updated = *current;
     if (auto status = mutate(updated); !status.ok()) return status;
     if (updated.label != label) {
-      return absl::InvalidArgumentError(StrCat("slot.label: cannot change \"", label, "\" to \"", updated.label, "\""));
+      return absl::InvalidArgumentError(StrCat("slot.label: cannot change ", Quoted(label), " to ", Quoted(updated.label)));
     }
     if (updated.filled_by != current->filled_by) {
       return absl::InvalidArgumentError(StrCat("slot.filled_by: \"", updated.filled_by,
@@ -585,7 +586,7 @@ absl::StatusOr<std::int64_t> SceneStore::DeleteSlot(const std::string& label) {
     auto slot = FindSlot(db, label);
     if (!slot) return NotFound("slot", label);
     if (!slot->filled_by.empty()) {
-      return absl::FailedPreconditionError(StrCat("slot \"", label, "\" is filled by \"", slot->filled_by,
+      return absl::FailedPreconditionError(StrCat("slot ", Quoted(label), " is filled by \"", slot->filled_by,
                                                         "\"; move or delete that object first"));
     }
     SQLite::Statement remove(db, "DELETE FROM slots WHERE label = ?");  // required tags cascade

@@ -8,6 +8,7 @@
 #include <cctype>
 #include <cmath>
 
+#include "core/common/quote.h"
 #include "core/common/str_cat.h"
 #include "core/process/mosaic_model.h"
 #include "server/execution_convert.h"
@@ -436,11 +437,11 @@ grpc::Status ExecutionService::HandleReport(Session& session, const std::string&
                                             const v1::ConnectWorkerRequest& request) {
   if (!request.execution_id().empty() && request.execution_id() != session.id) {
     return {grpc::StatusCode::INVALID_ARGUMENT,
-            StrCat("execution_id: \"", request.execution_id(), "\", but this stream is for ", session.id)};
+            StrCat("execution_id: ", Quoted(request.execution_id()), ", but this stream is for ", session.id)};
   }
   if (!request.worker_id().empty() && request.worker_id() != worker_id) {
     return {grpc::StatusCode::INVALID_ARGUMENT,
-            StrCat("worker_id: \"", request.worker_id(), "\", but this stream is worker ", worker_id, "'s")};
+            StrCat("worker_id: ", Quoted(request.worker_id()), ", but this stream is worker ", worker_id, "'s")};
   }
   if (!std::isfinite(request.time_s())) {
     return {grpc::StatusCode::INVALID_ARGUMENT, StrCat("time_s: ", request.time_s(), " is not a time")};
@@ -468,7 +469,7 @@ grpc::Status ExecutionService::ConnectWorker(
     return {grpc::StatusCode::INVALID_ARGUMENT, "worker_id: the first message must name the worker"};
   }
   const std::shared_ptr<Session> session = Find(first.execution_id());
-  if (!session) return {grpc::StatusCode::NOT_FOUND, StrCat("execution \"", first.execution_id(), "\" not found")};
+  if (!session) return {grpc::StatusCode::NOT_FOUND, StrCat("execution ", Quoted(first.execution_id()), " not found")};
   const std::string worker_id = first.worker_id();
   Session::Worker* worker = nullptr;
   {
@@ -477,7 +478,7 @@ grpc::Status ExecutionService::ConnectWorker(
                                       [&](const model::Worker& w) { return w.id == worker_id; });
     if (!in_model) {
       return {grpc::StatusCode::INVALID_ARGUMENT,
-              StrCat("worker_id: \"", worker_id, "\" is not a worker of execution ", session->id, "'s model")};
+              StrCat("worker_id: ", Quoted(worker_id), " is not a worker of execution ", session->id, "'s model")};
     }
     worker = &session->workers[worker_id];
     if (worker->connected) {

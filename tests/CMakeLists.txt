@@ -19,6 +19,7 @@ function(tandem_test name)
 endfunction()
 
 add_subdirectory(core)
+add_subdirectory(fuzz)
 if(NOT TANDEM_BUILD_SERVICE)
   return()
 endif()

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "absl/status/status.h"
+#include "core/common/quote.h"
 #include "core/common/str_cat.h"
 #include "core/model/eigen_pose.h"
 
@@ -146,7 +147,7 @@ absl::StatusOr<std::vector<collision::HumanCapsule>> HumanReachingForSlot(const 
                                                                          std::span<const double> q,
                                                                          const HumanBody& body) {
   const model::Slot* slot = model::FindSlot(scene, slot_label);
-  if (slot == nullptr) return absl::NotFoundError(StrCat("slot \"", slot_label, "\" unknown"));
+  if (slot == nullptr) return absl::NotFoundError(StrCat("slot ", Quoted(slot_label), " unknown"));
   const Eigen::Vector3d point = model::ToIsometry(slot->pose).translation();
   return HumanPostureClearOf(scene.human, ReachFor(scene.human, point), checker, q, body);
 }
@@ -157,8 +158,8 @@ absl::StatusOr<std::vector<collision::HumanCapsule>> HumanForPlanning(const Huma
                                                                      std::span<const double> start) {
   if (presence.absent) {
     if (!presence.reach_slot_label.empty()) {
-      return absl::InvalidArgumentError(StrCat("human.reach_slot_label: \"", presence.reach_slot_label,
-                                               "\" given with human.absent; give one or the other"));
+      return absl::InvalidArgumentError(StrCat("human.reach_slot_label: ", Quoted(presence.reach_slot_label),
+                                               " given with human.absent; give one or the other"));
     }
     return std::vector<collision::HumanCapsule>{};
   }

@@ -8,6 +8,7 @@
 #include "absl/status/status.h"
 #include "core/collision/internal/fcl_geometry.h"
 #include "core/collision/internal/world_data.h"
+#include "core/common/quote.h"
 #include "core/common/str_cat.h"
 
 namespace tandem::collision {
@@ -273,7 +274,7 @@ absl::Status CollisionChecker::SetAllowedObjects(std::span<const std::string> id
     const auto it = std::find_if(statics.begin(), statics.end(), [&](const StaticEntity& s) {
       return s.entity.kind == EntityKind::kObject && s.entity.name == id;
     });
-    if (it == statics.end()) return absl::NotFoundError(StrCat("allowed object \"", id, "\" is not in the scene"));
+    if (it == statics.end()) return absl::NotFoundError(StrCat("allowed object ", Quoted(id), " is not in the scene"));
     allowed[it->index] = 1;
   }
   state_->allowed_objects = std::move(allowed);
@@ -288,7 +289,7 @@ absl::Status CollisionChecker::SetHumanCapsules(std::span<const HumanCapsule> ca
     const HumanCapsule& c = capsules[i];
     if (!IsFinite(c.pose) || !(c.radius > 0.0 && std::isfinite(c.radius)) ||
         !(c.length >= 0.0 && std::isfinite(c.length))) {
-      return absl::InvalidArgumentError(StrCat("human capsule ", i, " \"", c.name, "\": radius ", c.radius,
+      return absl::InvalidArgumentError(StrCat("human capsule ", i, " ", Quoted(c.name), ": radius ", c.radius,
                                                " (must be > 0), length ", c.length,
                                                " (must be >= 0) and pose must be finite"));
     }
@@ -301,14 +302,14 @@ absl::Status CollisionChecker::SetHumanCapsules(std::span<const HumanCapsule> ca
 absl::Status CollisionChecker::Attach(const AttachedObject& object) {
   auto geometry = internal::MakeGeometry(object.shape);
   if (geometry == nullptr) {
-    return absl::InvalidArgumentError(StrCat("attached object \"", object.id, "\": no geometry given"));
+    return absl::InvalidArgumentError(StrCat("attached object ", Quoted(object.id), ": no geometry given"));
   }
   const robot::RobotModel& model = state_->world.robot;
   const std::string& link_name = object.link.empty() ? model.tip_link() : object.link;
   const std::optional<int> link = model.FindLink(link_name);
   if (!link) {
     return absl::NotFoundError(
-        StrCat("attached object \"", object.id, "\": link \"", link_name, "\" is not a link of the robot"));
+        StrCat("attached object ", Quoted(object.id), ": link ", Quoted(link_name), " is not a link of the robot"));
   }
   const robot::Link& l = model.links()[*link];
   int scene_index = -1;

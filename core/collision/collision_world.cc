@@ -7,6 +7,7 @@
 
 #include "absl/status/status.h"
 #include "core/collision/internal/world_data.h"
+#include "core/common/quote.h"
 #include "core/common/str_cat.h"
 #include "core/model/eigen_pose.h"
 #include "core/model/scene_validation.h"
@@ -22,7 +23,7 @@ using internal::WorldData;
 absl::Status ClaimId(const std::string& id, const std::string& field, std::map<std::string, std::string>& users) {
   const auto [it, inserted] = users.emplace(id, field);
   if (inserted) return absl::OkStatus();
-  return absl::InvalidArgumentError(StrCat(field, ".id: \"", id, "\" is already the id of ", it->second));
+  return absl::InvalidArgumentError(StrCat(field, ".id: ", Quoted(id), " is already the id of ", it->second));
 }
 
 absl::Status AddStatics(const model::Scene& scene, WorldData& data) {

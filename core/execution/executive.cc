@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 
+#include "core/common/quote.h"
 #include "core/common/str_cat.h"
 #include "core/model/process_validation.h"
 #include "core/temporal/controllability.h"
@@ -262,11 +263,11 @@ absl::Status Executive::Report(const WorkerEvent& reported) {
     return absl::FailedPreconditionError(StrCat("the execution is ", ToString(state_), ": no more events"));
   }
   if (!workers_.count(event.worker_id)) {
-    return absl::InvalidArgumentError(StrCat("worker_id: \"", event.worker_id, "\" is not a worker of the model"));
+    return absl::InvalidArgumentError(StrCat("worker_id: ", Quoted(event.worker_id), " is not a worker of the model"));
   }
   auto found = records_.find(event.task_id);
   if (found == records_.end()) {
-    return absl::InvalidArgumentError(StrCat("task_id: \"", event.task_id, "\" is not a task of the model"));
+    return absl::InvalidArgumentError(StrCat("task_id: ", Quoted(event.task_id), " is not a task of the model"));
   }
   TaskRecord& record = found->second;
   const std::string what = StrCat(ToString(event.kind), " of task ", event.task_id, " from worker ", event.worker_id);
@@ -349,7 +350,7 @@ absl::Status Executive::Reopen(const std::string& task_id, const std::string& wh
     return absl::FailedPreconditionError(StrCat("the execution is ", ToString(state_), ": nothing to reopen"));
   }
   auto found = records_.find(task_id);
-  if (found == records_.end()) return absl::InvalidArgumentError(StrCat("task_id: \"", task_id, "\" is not a task of the model"));
+  if (found == records_.end()) return absl::InvalidArgumentError(StrCat("task_id: ", Quoted(task_id), " is not a task of the model"));
   TaskRecord& record = found->second;
   if (record.status != TaskStatus::kDone) {
     return absl::FailedPreconditionError(StrCat("task ", task_id, " is ", ToString(record.status), ", not done"));

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "core/common/quote.h"
 #include "core/common/str_cat.h"
 #include "core/model/process_bounds.h"
 #include "core/model/scene_validation.h"
@@ -77,7 +78,7 @@ absl::Status ValidateWorkers(const ProcessModel& model, std::map<std::string, Wo
     if (auto s = ValidateId(worker.id, field + ".id"); !s.ok()) return s;
     if (worker.kind == WorkerKind::kUnspecified) return Invalid(field + ".kind", "must be set (HUMAN or ROBOT)");
     if (!kinds.emplace(worker.id, worker.kind).second) {
-      return Invalid(field + ".id", StrCat("\"", worker.id, "\" appears twice"));
+      return Invalid(field + ".id", StrCat(Quoted(worker.id), " appears twice"));
     }
   }
   return absl::OkStatus();
@@ -100,16 +101,16 @@ absl::Status ValidateProcessModel(const ProcessModel& model) {
     const Task& task = model.tasks[t];
     const std::string field = StrCat("tasks[", t, "]");
     if (auto s = ValidateId(task.id, field + ".id"); !s.ok()) return s;
-    if (allowed_workers.count(task.id)) return Invalid(field + ".id", StrCat("\"", task.id, "\" appears twice"));
+    if (allowed_workers.count(task.id)) return Invalid(field + ".id", StrCat(Quoted(task.id), " appears twice"));
     auto& allowed = allowed_workers[task.id];
     for (size_t d = 0; d < task.durations.size(); ++d) {
       const TaskDuration& duration = task.durations[d];
       const std::string duration_field = StrCat(field, ".durations[", d, "]");
       if (!worker_kinds.count(duration.worker_id)) {
-        return Invalid(duration_field + ".worker_id", StrCat("\"", duration.worker_id, "\" names no worker"));
+        return Invalid(duration_field + ".worker_id", StrCat(Quoted(duration.worker_id), " names no worker"));
       }
       if (!allowed.insert(duration.worker_id).second) {
-        return Invalid(duration_field + ".worker_id", StrCat("\"", duration.worker_id, "\" appears twice"));
+        return Invalid(duration_field + ".worker_id", StrCat(Quoted(duration.worker_id), " appears twice"));
       }
       if (auto s = CheckSeconds(duration.nominal_s, duration_field + ".nominal_s", false); !s.ok()) return s;
       if (auto s = CheckSeconds(duration.delta_s, duration_field + ".delta_s", true); !s.ok()) return s;
@@ -126,21 +127,21 @@ absl::Status ValidateProcessModel(const ProcessModel& model) {
     const std::string field = StrCat("targets[", g, "]");
     if (auto s = ValidateId(target.id, field + ".id"); !s.ok()) return s;
     if (allowed_workers.count(target.id) || !target_ids.insert(target.id).second) {
-      return Invalid(field + ".id", StrCat("\"", target.id, "\" is already the id of a task or target"));
+      return Invalid(field + ".id", StrCat(Quoted(target.id), " is already the id of a task or target"));
     }
     if (target.task_ids.empty()) return Invalid(field + ".task_ids", "a target needs at least one task");
     for (size_t i = 0; i < target.task_ids.size(); ++i) {
       const std::string& task = target.task_ids[i];
       const std::string task_field = StrCat(field, ".task_ids[", i, "]");
-      if (!allowed_workers.count(task)) return Invalid(task_field, StrCat("\"", task, "\" names no task"));
+      if (!allowed_workers.count(task)) return Invalid(task_field, StrCat(Quoted(task), " names no task"));
       if (auto [it, inserted] = target_of_task.emplace(task, target.id); !inserted) {
-        return Invalid(task_field, StrCat("\"", task, "\" already belongs to target \"", it->second, "\""));
+        return Invalid(task_field, StrCat(Quoted(task), " already belongs to target ", Quoted(it->second)));
       }
     }
   }
   for (const Task& task : model.tasks) {
     if (!target_of_task.count(task.id)) {
-      return Invalid("tasks", StrCat("task \"", task.id, "\" belongs to no target"));
+      return Invalid("tasks", StrCat("task ", Quoted(task.id), " belongs to no target"));
     }
   }
   for (size_t p = 0; p < model.precedences.size(); ++p) {
@@ -148,7 +149,7 @@ absl::Status ValidateProcessModel(const ProcessModel& model) {
     const std::string field = StrCat("precedences[", p, "]");
     for (const auto& [end, id] : {std::pair{".before", &precedence.before}, {".after", &precedence.after}}) {
       if (!allowed_workers.count(*id) && !target_ids.count(*id)) {
-        return Invalid(field + end, StrCat("\"", *id, "\" names no task or target"));
+        return Invalid(field + end, StrCat(Quoted(*id), " names no task or target"));
       }
     }
     if (auto s = CheckSeconds(precedence.min_gap_s, field + ".min_gap_s", true); !s.ok()) return s;
@@ -158,7 +159,7 @@ absl::Status ValidateProcessModel(const ProcessModel& model) {
     const std::string field = StrCat("synergy[", e, "]");
     for (const auto& [end, id] :
          {std::pair{".robot_task_id", &entry.robot_task_id}, {".human_task_id", &entry.human_task_id}}) {
-      if (!allowed_workers.count(*id)) return Invalid(field + end, StrCat("\"", *id, "\" names no task"));
+      if (!allowed_workers.count(*id)) return Invalid(field + end, StrCat(Quoted(*id), " names no task"));
     }
     if (!std::isfinite(entry.extra_s)) return Invalid(field + ".extra_s", StrCat(entry.extra_s, " is not finite"));
   }
@@ -170,24 +171,24 @@ absl::Status ValidateProcessModel(const ProcessModel& model) {
     const std::string field = StrCat("running[", r, "]");
     auto allowed = allowed_workers.find(running.task_id);
     if (allowed == allowed_workers.end()) {
-      return Invalid(field + ".task_id", StrCat("\"", running.task_id, "\" names no task"));
+      return Invalid(field + ".task_id", StrCat(Quoted(running.task_id), " names no task"));
     }
     if (allowed->second.size() != 1 || !allowed->second.count(running.worker_id)) {
-      return Invalid(field + ".worker_id", StrCat("\"", running.worker_id, "\" must be the only worker in task \"",
-                                                  running.task_id, "\"'s durations"));
+      return Invalid(field + ".worker_id", StrCat(Quoted(running.worker_id), " must be the only worker in task ",
+                                                  Quoted(running.task_id), "'s durations"));
     }
     if (!running_tasks.insert(running.task_id).second) {
-      return Invalid(field + ".task_id", StrCat("\"", running.task_id, "\" appears twice"));
+      return Invalid(field + ".task_id", StrCat(Quoted(running.task_id), " appears twice"));
     }
     if (!running_workers.insert(running.worker_id).second) {
-      return Invalid(field + ".worker_id", StrCat("\"", running.worker_id, "\" runs two tasks at once"));
+      return Invalid(field + ".worker_id", StrCat(Quoted(running.worker_id), " runs two tasks at once"));
     }
   }
 
   // Well formed; now what makes it unplannable.
   for (const Task& task : model.tasks) {
     if (task.durations.empty()) {
-      return absl::FailedPreconditionError(StrCat("task \"", task.id, "\" has no worker that may do it"));
+      return absl::FailedPreconditionError(StrCat("task ", Quoted(task.id), " has no worker that may do it"));
     }
   }
   if (auto cycle = FindPrecedenceCycle(model); !cycle.empty()) {

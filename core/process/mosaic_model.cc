@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "core/common/quote.h"
 #include "core/common/str_cat.h"
 
 namespace tandem::process {
@@ -74,7 +75,7 @@ absl::StatusOr<model::ProcessModel> BuildMosaicModel(const model::Scene& scene, 
     const std::string colour = ColourOf(slot.required_tags);
     auto allowed = options.allocation.find(colour);
     if (allowed == options.allocation.end()) {
-      return absl::FailedPreconditionError(StrCat("slot \"", slot.label, "\" requires color \"", colour,
+      return absl::FailedPreconditionError(StrCat("slot ", Quoted(slot.label), " requires color \"", colour,
                                                   "\", which the allocation gives to no worker"));
     }
     // The nearest free cube of the slot's colour stands for the task's geometry; the action planner picks
@@ -90,7 +91,7 @@ absl::StatusOr<model::ProcessModel> BuildMosaicModel(const model::Scene& scene, 
       }
     }
     if (!nearest) {
-      return absl::FailedPreconditionError(StrCat("no free cube with color \"", colour, "\" for slot \"", slot.label, "\""));
+      return absl::FailedPreconditionError(StrCat("no free cube with color ", Quoted(colour), " for slot ", Quoted(slot.label)));
     }
     model::Task task;
     task.id = MosaicTaskId(slot.label);
@@ -110,7 +111,7 @@ absl::StatusOr<model::ProcessModel> BuildMosaicModel(const model::Scene& scene, 
       record.human = true;
     }
     if (task.durations.empty()) {
-      return absl::FailedPreconditionError(StrCat("slot \"", slot.label, "\" (color \"", colour,
+      return absl::FailedPreconditionError(StrCat("slot ", Quoted(slot.label), " (color \"", colour,
                                                   "\"): no allowed worker can reach it or a cube for it"));
     }
     const std::string row = StrCat("DoRow_", RowOf(slot.label));

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "core/common/quote.h"
 #include "core/common/str_cat.h"
 #include "core/temporal/controllability.h"
 #include "core/process/plan_network.h"
@@ -34,7 +35,7 @@ absl::Status CheckPlan(const model::ProcessModel& model, const model::ProcessPla
   for (const model::RunningTask& running : model.running) {
     const std::vector<std::string>& sequence = built->sequences[running.worker_id];
     if (sequence.empty() || sequence.front() != running.task_id) {
-      return Violation(StrCat("running task \"", running.task_id, "\" is not the first of \"", running.worker_id, "\""));
+      return Violation(StrCat("running task ", Quoted(running.task_id), " is not the first of ", Quoted(running.worker_id)));
     }
   }
   if (auto s = temporal::CheckPseudoControllability(network); !s.ok()) return Violation(std::string(s.message()));

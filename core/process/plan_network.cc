@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "core/common/quote.h"
 #include "core/common/str_cat.h"
 
 namespace tandem::process {
@@ -26,20 +27,20 @@ absl::StatusOr<PlanNetwork> BuildPlanNetwork(const model::ProcessModel& model, c
   for (const auto& timeline : plan.timelines) {
     if (timeline.worker_id.empty()) continue;
     auto worker = workers.find(timeline.worker_id);
-    if (worker == workers.end()) return Violation(StrCat("timeline of unknown worker \"", timeline.worker_id, "\""));
+    if (worker == workers.end()) return Violation(StrCat("timeline of unknown worker ", Quoted(timeline.worker_id)));
     const bool contingent = !options.fixed_durations && model::EffectiveControllability(*worker->second) !=
                                                             model::Controllability::kControllable;
     std::vector<std::string>& sequence = out.sequences[timeline.worker_id];
     for (const auto& token : timeline.tokens) {
       auto task = tasks.find(token.value);
-      if (task == tasks.end()) return Violation(StrCat("worker \"", timeline.worker_id, "\" does unknown task \"", token.value, "\""));
+      if (task == tasks.end()) return Violation(StrCat("worker ", Quoted(timeline.worker_id), " does unknown task ", Quoted(token.value)));
       const auto duration = std::find_if(task->second->durations.begin(), task->second->durations.end(),
                                          [&](const auto& d) { return d.worker_id == timeline.worker_id; });
       if (duration == task->second->durations.end()) {
-        return Violation(StrCat("task \"", token.value, "\" is done by \"", timeline.worker_id, "\", who may not do it"));
+        return Violation(StrCat("task ", Quoted(token.value), " is done by ", Quoted(timeline.worker_id), ", who may not do it"));
       }
       if (auto done = out.tasks.find(token.value); done != out.tasks.end()) {
-        return Violation(StrCat("task \"", token.value, "\" is done twice (by \"", done->second.worker_id, "\" and \"",
+        return Violation(StrCat("task ", Quoted(token.value), " is done twice (by ", Quoted(done->second.worker_id), " and \"",
                                 timeline.worker_id, "\")"));
       }
       const auto start = network.AddPoint(StrCat("start(", token.value, ")"));
@@ -54,26 +55,26 @@ absl::StatusOr<PlanNetwork> BuildPlanNetwork(const model::ProcessModel& model, c
       }
       // A timeline's tokens never overlap: each starts after the previous one ends.
       if (status.ok() && !sequence.empty()) status = network.AddConstraint(out.tasks[sequence.back()].end, start, 0.0, kInfinity);
-      if (!status.ok()) return Violation(StrCat("timeline of \"", timeline.worker_id, "\" at task \"", token.value, "\": ", status.message()));
+      if (!status.ok()) return Violation(StrCat("timeline of ", Quoted(timeline.worker_id), " at task ", Quoted(token.value), ": ", status.message()));
       out.tasks[token.value] = {start, end, timeline.worker_id, *duration, contingent};
       sequence.push_back(token.value);
     }
   }
   for (const auto& task : model.tasks) {
-    if (!out.tasks.count(task.id)) return Violation(StrCat("task \"", task.id, "\" is done by nobody"));
+    if (!out.tasks.count(task.id)) return Violation(StrCat("task ", Quoted(task.id), " is done by nobody"));
   }
   for (const model::Precedence& precedence : model::TaskPrecedences(model)) {
     const absl::Status status = network.AddConstraint(out.tasks[precedence.before].end, out.tasks[precedence.after].start,
                                                       precedence.min_gap_s, kInfinity);
     if (!status.ok()) {
-      return Violation(StrCat("precedence \"", precedence.before, "\" before \"", precedence.after, "\": ", status.message()));
+      return Violation(StrCat("precedence ", Quoted(precedence.before), " before ", Quoted(precedence.after), ": ", status.message()));
     }
     out.predecessors[precedence.after].emplace_back(precedence.before, precedence.min_gap_s);
   }
   if (model.max_process_time_s > 0.0) {
     for (const auto& [task, token] : out.tasks) {
       if (auto s = network.AddConstraint(kOrigin, token.end, 0.0, model.max_process_time_s + options.tolerance); !s.ok()) {
-        return Violation(StrCat("task \"", task, "\" cannot end within max_process_time_s ", model.max_process_time_s,
+        return Violation(StrCat("task ", Quoted(task), " cannot end within max_process_time_s ", model.max_process_time_s,
                                 ": ", s.message()));
       }
     }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "core/common/quote.h"
 #include "core/common/str_cat.h"
 #include "core/model/scene_validation.h"
 #include "core/robot/kinematics.h"
@@ -24,14 +25,14 @@ absl::StatusOr<std::vector<double>> JointVector(const RobotModel& robot, const m
     for (size_t i = 0; i < configuration.joint_names.size(); ++i) {
       auto index = robot.FindJoint(configuration.joint_names[i]);
       if (!index) {
-        return absl::InvalidArgumentError(StrCat(field, ".joint_names[", i, "]: \"", configuration.joint_names[i],
-                                                 "\" is not a joint of robot \"", robot.name(), "\""));
+        return absl::InvalidArgumentError(StrCat(field, ".joint_names[", i, "]: ", Quoted(configuration.joint_names[i]),
+                                                 " is not a joint of robot ", Quoted(robot.name())));
       }
       q[*index] = configuration.positions[i];
       given[*index] = true;
     }
     for (size_t j = 0; j < joints.size(); ++j) {
-      if (!given[j]) return absl::InvalidArgumentError(StrCat(field, ": no position for joint \"", joints[j].name, "\""));
+      if (!given[j]) return absl::InvalidArgumentError(StrCat(field, ": no position for joint ", Quoted(joints[j].name)));
     }
   }
   if (auto s = CheckJointPositions(joints, q); !s.ok()) return absl::InvalidArgumentError(StrCat(field, ": ", s.message()));
