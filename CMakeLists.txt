@@ -46,6 +46,7 @@ find_package(fcl 0.7 CONFIG REQUIRED)
 find_package(ompl REQUIRED)  # OMPL_INCLUDE_DIRS / OMPL_LIBRARIES (no imported target)
 if(TANDEM_BUILD_SERVICE)
   find_package(gRPC CONFIG REQUIRED)
+  find_package(OpenSSL REQUIRED)  # SHA-256 of callers' tokens
   find_package(SQLiteCpp CONFIG REQUIRED)
   find_package(spdlog CONFIG REQUIRED)
   find_package(CLI11 CONFIG REQUIRED)

@@ -2,19 +2,75 @@
 
 #include <google/protobuf/util/json_util.h>
 
+#include <grpcpp/support/client_interceptor.h>
+
 #include <chrono>
+#include <fstream>
 #include <iostream>
+#include <sstream>
+#include <vector>
 
 #include "absl/status/status.h"
 
 namespace tandem::client {
+
+namespace {
+
+// Puts the caller's bearer token on every call of the channel, so that no call site can forget it (and
+// over plaintext loopback too, where gRPC sends no call credentials).
+class BearerToken final : public grpc::experimental::Interceptor {
+ public:
+  explicit BearerToken(std::string header) : header_(std::move(header)) {}
+  void Intercept(grpc::experimental::InterceptorBatchMethods* methods) override {
+    if (methods->QueryInterceptionHookPoint(grpc::experimental::InterceptionHookPoints::PRE_SEND_INITIAL_METADATA)) {
+      methods->GetSendInitialMetadata()->insert({"authorization", header_});
+    }
+    methods->Proceed();
+  }
+
+ private:
+  std::string header_;
+};
+
+class BearerTokenFactory final : public grpc::experimental::ClientInterceptorFactoryInterface {
+ public:
+  explicit BearerTokenFactory(std::string token) : header_("Bearer " + std::move(token)) {}
+  grpc::experimental::Interceptor* CreateClientInterceptor(grpc::experimental::ClientRpcInfo*) override {
+    return new BearerToken(header_);
+  }
+
+ private:
+  std::string header_;
+};
+
+}  // namespace
+
+void AddConnectionOptions(CLI::App& app, GlobalOptions& options) {
+  app.add_option("--token", options.token, "bearer token of the caller's role (viewer, operator, admin)")
+      ->envname("TANDEM_TOKEN");
+  app.add_option("--tls-ca", options.tls_ca, "connect with TLS, verifying the server against this CA (PEM file)")
+      ->envname("TANDEM_TLS_CA")
+      ->check(CLI::ExistingFile);
+}
 
 std::shared_ptr<grpc::Channel> Channel(const GlobalOptions& options) {
   static std::shared_ptr<grpc::Channel> channel;
   if (!channel) {
     grpc::ChannelArguments arguments;
     arguments.SetMaxReceiveMessageSize(64 * 1024 * 1024);
-    channel = grpc::CreateCustomChannel(options.server, grpc::InsecureChannelCredentials(), arguments);
+    std::shared_ptr<grpc::ChannelCredentials> credentials = grpc::InsecureChannelCredentials();
+    if (!options.tls_ca.empty()) {
+      std::ifstream in(options.tls_ca);
+      std::stringstream pem;
+      pem << in.rdbuf();
+      grpc::SslCredentialsOptions ssl;
+      ssl.pem_root_certs = pem.str();
+      credentials = grpc::SslCredentials(ssl);
+    }
+    std::vector<std::unique_ptr<grpc::experimental::ClientInterceptorFactoryInterface>> interceptors;
+    if (!options.token.empty()) interceptors.push_back(std::make_unique<BearerTokenFactory>(options.token));
+    channel = grpc::experimental::CreateCustomChannelWithInterceptors(options.server, credentials, arguments,
+                                                                      std::move(interceptors));
   }
   return channel;
 }

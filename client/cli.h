@@ -4,6 +4,8 @@
 #include <google/protobuf/message.h>
 #include <grpcpp/grpcpp.h>
 
+#include "CLI/CLI.hpp"
+
 #include <memory>
 #include <string>
 #include <string_view>
@@ -23,7 +25,12 @@ struct GlobalOptions {
   std::string server = "127.0.0.1:50051";
   bool json = false;
   double timeout_s = 10.0;
+  std::string token;   // sent as `authorization: Bearer <token>` on every call (--token, TANDEM_TOKEN)
+  std::string tls_ca;  // TLS to the server, verified against this CA's PEM (--tls-ca, TANDEM_TLS_CA)
 };
+
+// Adds --token and --tls-ca (and their environment variables) to `app`.
+void AddConnectionOptions(CLI::App& app, GlobalOptions& options);
 
 // The channel to the server, created on first use.
 std::shared_ptr<grpc::Channel> Channel(const GlobalOptions& options);

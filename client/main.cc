@@ -14,8 +14,10 @@
 
 namespace {
 
-int CheckHealth(const tandem::client::GlobalOptions& options) {
+// The health status of `service` ("": the server's overall readiness; "liveness": it runs).
+int CheckHealth(const tandem::client::GlobalOptions& options, const std::string& service) {
   grpc::health::v1::HealthCheckRequest request;
+  request.set_service(service);
   grpc::health::v1::HealthCheckResponse response;
   auto stub = grpc::health::v1::Health::NewStub(tandem::client::Channel(options));
   const grpc::Status status = stub->Check(tandem::client::CallContext(options).get(), request, &response);
@@ -40,6 +42,7 @@ int main(int argc, char** argv) {
       ->envname("TANDEM_SERVER")
       ->capture_default_str();
   app.add_flag("--json", options.json, "print results as JSON (protobuf JSON mapping)");
+  tandem::client::AddConnectionOptions(app, options);
   app.add_option("--timeout", options.timeout_s, "seconds to wait for each call")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
@@ -47,9 +50,10 @@ int main(int argc, char** argv) {
   // Global options may come after the subcommand too (`tandem scene list --json`).
   app.fallthrough();
 
-  app.add_subcommand("health", "check that the server is serving")->callback([&] {
-    exit_code = CheckHealth(options);
-  });
+  std::string health_service;
+  CLI::App* health = app.add_subcommand("health", "check that the server is serving (ready)");
+  health->add_option("--service", health_service, "a service's status instead of the overall one (e.g. liveness)");
+  health->callback([&] { exit_code = CheckHealth(options, health_service); });
   tandem::client::AddSceneCommands(app, options, exit_code);
   tandem::client::AddRobotCommands(app, options, exit_code);
   tandem::client::AddPlanCommands(app, options, exit_code);

@@ -7,11 +7,13 @@ services:
       context: ..
       dockerfile: docker/Dockerfile
     image: tandem:0.1.0
-    # Loopback only: the server has no TLS or authentication yet, so it is no service for a plant network.
+    # Published on the host's loopback only. Inside the container the server listens on 0.0.0.0, which it
+    # refuses in plaintext without --insecure: fine here, where only this host can reach the port. For a
+    # plant network use TLS and tokens instead (deploy/README.md, "TLS and roles").
     ports:
       - "127.0.0.1:50051:50051"
     # In-flight calls (a plan, a worker's report) get 25 s of the 30 s stop grace below to finish.
-    command: ["--shutdown-grace", "25"]
+    command: ["--shutdown-grace", "25", "--insecure"]
     environment:
       TANDEM_LOG_LEVEL: info
     volumes:

@@ -13,7 +13,7 @@ FROM debian:bookworm-slim AS build
 # protobuf-compiler-grpc's plugins.
 RUN apt-get update -q \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends \
-      build-essential cmake ninja-build pkg-config \
+      build-essential cmake ninja-build pkg-config libssl-dev \
       libgrpc++-dev libgrpc-dev protobuf-compiler-grpc protobuf-compiler libprotobuf-dev \
       libompl-dev libboost-serialization-dev libboost-filesystem-dev libboost-system-dev libode-dev \
       libfcl-dev liburdfdom-dev libeigen3-dev libsqlite3-dev \

@@ -1,5 +1,6 @@
 # gRPC services (proto <-> core), request logging, and the tandem-server executable.
 add_library(tandem_server_lib
+  access_control.cc
   action_convert.cc
   execution_convert.cc
   execution_service.cc
@@ -11,10 +12,11 @@ add_library(tandem_server_lib
   robot_service.cc
   scene_change_hub.cc
   scene_service.cc
+  transport_security.cc
   world_cache.cc)
 target_include_directories(tandem_server_lib PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(tandem_server_lib PUBLIC tandem_proto tandem_convert tandem_db tandem_execution tandem_process tandem_action tandem_collision tandem_robot tandem_model spdlog::spdlog
-                      gRPC::grpc++)
+                      gRPC::grpc++ OpenSSL::Crypto)
 tandem_warnings(tandem_server_lib)
 
 add_executable(tandem-server main.cc)

@@ -88,8 +88,9 @@ ExecutionService::ExecutionService(db::SceneStore& store, db::ExecutionStore& ex
                                    SceneChangeHub& changes, RobotDurationFactory robot_durations,
                                    const robot::RobotModel& robot,
                                    std::shared_ptr<const robot::InverseKinematics> ik, WorldCache& worlds,
-                                   ExecutionServiceOptions options)
-    : store_(store),
+                                   const AccessControl& access, ExecutionServiceOptions options)
+    : access_(access),
+      store_(store),
       executions_(executions),
       scene_(scene),
       changes_(changes),
@@ -327,8 +328,9 @@ std::string ExecutionService::RecordInScene(Session& session, const execution::T
   return object;
 }
 
-grpc::Status ExecutionService::StartExecution(grpc::ServerContext*, const v1::StartExecutionRequest* request,
+grpc::Status ExecutionService::StartExecution(grpc::ServerContext* context, const v1::StartExecutionRequest* request,
                                               v1::StartExecutionResponse* response) {
+  if (grpc::Status denied = access_.Require(*context, Role::kOperator); !denied.ok()) return denied;
   auto process_strategy = PlanningOptionsFromProto(request->process_strategy());
   if (!process_strategy.ok()) {
     return {grpc::StatusCode::INVALID_ARGUMENT, StrCat("process_", process_strategy.status().message())};
@@ -463,6 +465,7 @@ grpc::Status ExecutionService::HandleReport(Session& session, const std::string&
 
 grpc::Status ExecutionService::ConnectWorker(
     grpc::ServerContext* context, grpc::ServerReaderWriter<v1::ConnectWorkerResponse, v1::ConnectWorkerRequest>* stream) {
+  if (grpc::Status denied = access_.Require(*context, Role::kOperator); !denied.ok()) return denied;
   v1::ConnectWorkerRequest first;
   if (!stream->Read(&first)) return {grpc::StatusCode::INVALID_ARGUMENT, "the stream closed before its first message"};
   if (first.worker_id().empty()) {
@@ -535,6 +538,7 @@ grpc::Status ExecutionService::ConnectWorker(
 
 grpc::Status ExecutionService::WatchExecution(grpc::ServerContext* context, const v1::WatchExecutionRequest* request,
                                               grpc::ServerWriter<v1::WatchExecutionResponse>* writer) {
+  if (grpc::Status denied = access_.Require(*context, Role::kViewer); !denied.ok()) return denied;
   const std::shared_ptr<Session> session = Find(request->execution_id());
   if (!session) {
     // An execution of an earlier run has ended: its state is all there is to watch.
@@ -570,8 +574,9 @@ grpc::Status ExecutionService::WatchExecution(grpc::ServerContext* context, cons
   return grpc::Status::OK;
 }
 
-grpc::Status ExecutionService::GetExecution(grpc::ServerContext*, const v1::GetExecutionRequest* request,
+grpc::Status ExecutionService::GetExecution(grpc::ServerContext* context, const v1::GetExecutionRequest* request,
                                             v1::GetExecutionResponse* response) {
+  if (grpc::Status denied = access_.Require(*context, Role::kViewer); !denied.ok()) return denied;
   const std::shared_ptr<Session> session = Find(request->execution_id());
   if (!session) {
     auto stored = Stored(request->execution_id(), /*details=*/true);
@@ -584,8 +589,9 @@ grpc::Status ExecutionService::GetExecution(grpc::ServerContext*, const v1::GetE
   return grpc::Status::OK;
 }
 
-grpc::Status ExecutionService::ListExecutions(grpc::ServerContext*, const v1::ListExecutionsRequest* request,
+grpc::Status ExecutionService::ListExecutions(grpc::ServerContext* context, const v1::ListExecutionsRequest* request,
                                               v1::ListExecutionsResponse* response) {
+  if (grpc::Status denied = access_.Require(*context, Role::kViewer); !denied.ok()) return denied;
   if (request->page_size() < 0 || request->page_size() > kMaxPageSize) {
     return {grpc::StatusCode::INVALID_ARGUMENT, StrCat("page_size: ", request->page_size(), " must be in [0, ", kMaxPageSize, "]")};
   }
@@ -611,8 +617,9 @@ grpc::Status ExecutionService::ListExecutions(grpc::ServerContext*, const v1::Li
   return grpc::Status::OK;
 }
 
-grpc::Status ExecutionService::CancelExecution(grpc::ServerContext*, const v1::CancelExecutionRequest* request,
+grpc::Status ExecutionService::CancelExecution(grpc::ServerContext* context, const v1::CancelExecutionRequest* request,
                                                v1::CancelExecutionResponse* response) {
+  if (grpc::Status denied = access_.Require(*context, Role::kOperator); !denied.ok()) return denied;
   const std::shared_ptr<Session> session = Find(request->execution_id());
   if (!session) {
     auto stored = Stored(request->execution_id(), /*details=*/false);

@@ -28,6 +28,7 @@
 #include "core/robot/inverse_kinematics.h"
 #include "db/execution_store.h"
 #include "db/scene_store.h"
+#include "server/access_control.h"
 #include "server/planner_service.h"
 #include "server/scene_change_hub.h"
 #include "server/scene_service.h"
@@ -53,7 +54,7 @@ class ExecutionService final : public v1::ExecutionService::Service {
   ExecutionService(db::SceneStore& store, db::ExecutionStore& executions, SceneService& scene,
                    SceneChangeHub& changes, RobotDurationFactory robot_durations,
                    const robot::RobotModel& robot, std::shared_ptr<const robot::InverseKinematics> ik,
-                   WorldCache& worlds, ExecutionServiceOptions options = {});
+                   WorldCache& worlds, const AccessControl& access, ExecutionServiceOptions options = {});
   ~ExecutionService() override;
 
   grpc::Status StartExecution(grpc::ServerContext* context, const v1::StartExecutionRequest* request,
@@ -100,6 +101,7 @@ class ExecutionService final : public v1::ExecutionService::Service {
   void FollowScene();
   void ReopenEmptiedSlots(Session& session);
 
+  const AccessControl& access_;
   db::SceneStore& store_;
   db::ExecutionStore& executions_;
   SceneService& scene_;

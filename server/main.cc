@@ -27,6 +27,7 @@
 #include "core/robot/inverse_kinematics.h"
 #include "server/planner_service.h"
 #include "server/planning_limits.h"
+#include "server/transport_security.h"
 #include "server/readiness.h"
 #include "server/robot_service.h"
 
@@ -42,6 +43,11 @@ struct ServerOptions {
   double shutdown_grace_s = 5.0;
   double worker_timeout_s = 10.0;
   double readiness_interval_s = 2.0;
+  std::string tokens_file;
+  std::string tls_cert;
+  std::string tls_key;
+  std::string tls_client_ca;
+  bool insecure = false;
   tandem::server::PlanningLimitsOptions planning = [] {
     tandem::server::PlanningLimitsOptions limits;
     limits.max_concurrent = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
@@ -117,6 +123,22 @@ int main(int argc, char** argv) {
                  "the longest any planning call plans, whatever its budget or deadline")
       ->check(CLI::Range(0.1, 3600.0))
       ->capture_default_str();
+  app.add_option("--tokens", options.tokens_file,
+                 "file of callers' token hashes (and client certificate names) and their roles; see README")
+      ->envname("TANDEM_TOKENS")
+      ->check(CLI::ExistingFile);
+  app.add_option("--tls-cert", options.tls_cert, "the server's certificate chain (PEM); TLS with --tls-key")
+      ->envname("TANDEM_TLS_CERT")
+      ->check(CLI::ExistingFile);
+  app.add_option("--tls-key", options.tls_key, "the server's private key (PEM)")
+      ->envname("TANDEM_TLS_KEY")
+      ->check(CLI::ExistingFile);
+  app.add_option("--tls-client-ca", options.tls_client_ca,
+                 "CA of the client certificates the server requires and verifies (mTLS)")
+      ->envname("TANDEM_TLS_CLIENT_CA")
+      ->check(CLI::ExistingFile);
+  app.add_flag("--insecure", options.insecure,
+               "allow a non-loopback address without TLS and tokens (a trusted, isolated network only)");
   app.add_option("--readiness-interval", options.readiness_interval_s,
                  "seconds between probes of the database; health is NOT_SERVING while it cannot be written")
       ->check(CLI::Range(0.05, 60.0))
@@ -127,6 +149,35 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   spdlog::set_level(spdlog::level::from_str(options.log_level));
+
+  auto access = options.tokens_file.empty() ? absl::StatusOr<tandem::server::AccessControl>(tandem::server::AccessControl())
+                                            : tandem::server::AccessControl::FromTokensFile(options.tokens_file);
+  if (!access.ok()) {
+    spdlog::critical("{}", std::string(access.status().message()));
+    return 2;
+  }
+  if (options.tls_cert.empty() != options.tls_key.empty()) {
+    spdlog::critical("--tls-cert and --tls-key go together");
+    return 2;
+  }
+  if (!options.tls_client_ca.empty() && options.tls_cert.empty()) {
+    spdlog::critical("--tls-client-ca needs --tls-cert and --tls-key");
+    return 2;
+  }
+  const bool tls = !options.tls_cert.empty();
+  if (!tandem::server::IsLoopbackAddress(options.listen) && !(tls && access->enabled()) && !options.insecure) {
+    spdlog::critical(
+        "refusing to listen on {} without TLS and callers' tokens: anyone on that network could edit the cell. "
+        "Give --tls-cert, --tls-key and --tokens, listen on 127.0.0.1, or pass --insecure for a trusted, "
+        "isolated network",
+        options.listen);
+    return 2;
+  }
+  auto credentials = tandem::server::ServerCredentialsFor(options.tls_cert, options.tls_key, options.tls_client_ca);
+  if (!credentials.ok()) {
+    spdlog::critical("{}", std::string(credentials.status().message()));
+    return 2;
+  }
 
   // Block the stop signals before gRPC starts its threads, so that only sigwait below receives them.
   sigset_t stop_signals;
@@ -155,25 +206,25 @@ int main(int argc, char** argv) {
                tandem::robot::ToString(inverse_kinematics->method()));
 
   tandem::server::SceneChangeHub changes;
-  tandem::server::SceneService scene_service(**store, changes, *robot);
+  tandem::server::SceneService scene_service(**store, changes, *robot, *access);
   tandem::server::WorldCache worlds(*robot);
   const tandem::server::RobotDurationFactory robot_durations = [inverse_kinematics](const tandem::model::Scene& scene) {
     return tandem::process::RobotJointMotionDuration(inverse_kinematics, scene);
   };
   tandem::server::PlanningLimits planning_limits(options.planning);
   tandem::server::PlannerService planner_service(**store, **execution_store, robot_durations, *robot, inverse_kinematics,
-                                                 worlds, planning_limits);
-  tandem::server::RobotService robot_service(*robot, inverse_kinematics, **store, worlds);
+                                                 worlds, planning_limits, *access);
+  tandem::server::RobotService robot_service(*robot, inverse_kinematics, **store, worlds, *access);
   tandem::server::ExecutionServiceOptions execution_options;
   execution_options.worker_timeout_s = options.worker_timeout_s;
   tandem::server::ExecutionService execution_service(**store, **execution_store, scene_service, changes, robot_durations,
-                                                     *robot, inverse_kinematics, worlds, execution_options);
+                                                     *robot, inverse_kinematics, worlds, *access, execution_options);
 
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
   int bound_port = 0;
-  builder.AddListeningPort(options.listen, grpc::InsecureServerCredentials(), &bound_port);
+  builder.AddListeningPort(options.listen, *credentials, &bound_port);
   builder.SetMaxReceiveMessageSize(options.max_message_bytes);
   builder.SetMaxSendMessageSize(options.max_message_bytes);
   builder.RegisterService(&scene_service);
@@ -191,8 +242,9 @@ int main(int argc, char** argv) {
   auto readiness = std::make_unique<tandem::server::ReadinessMonitor>(
       **store, *server->GetHealthCheckService(), kServiceNames,
       std::chrono::milliseconds(static_cast<int64_t>(options.readiness_interval_s * 1000)));
-  spdlog::info("tandem-server listening on port {} ({}), scene database {}", bound_port, options.listen,
-               options.db_path);
+  spdlog::info("tandem-server listening on port {} ({}, {}, {}), scene database {}", bound_port, options.listen,
+               tls ? (options.tls_client_ca.empty() ? "TLS" : "mutual TLS") : "plaintext",
+               access->enabled() ? "callers need a role" : "every caller is admin", options.db_path);
   if (!options.port_file.empty() && !WritePortFile(options.port_file, bound_port)) {
     spdlog::critical("cannot write port file {}", options.port_file);
     server->Shutdown();

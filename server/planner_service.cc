@@ -120,6 +120,7 @@ absl::StatusOr<model::ProcessModel> PlannerService::ModelOf(const v1::PlanProces
 
 grpc::Status PlannerService::PlanProcess(grpc::ServerContext* context, const v1::PlanProcessRequest* request,
                                          v1::PlanProcessResponse* response) {
+  if (grpc::Status denied = access_.Require(*context, Role::kOperator); !denied.ok()) return denied;
   auto options = PlanningOptionsFromProto(request->strategy());
   if (!options.ok()) return ToGrpcStatus(options.status());
   const double budget = request->time_budget_s() == 0.0 ? kDefaultBudgetS : request->time_budget_s();
@@ -198,6 +199,7 @@ grpc::Status PlannerService::PlanProcess(grpc::ServerContext* context, const v1:
 
 grpc::Status PlannerService::PlanAction(grpc::ServerContext* context, const v1::PlanActionRequest* request,
                                         v1::PlanActionResponse* response) {
+  if (grpc::Status denied = access_.Require(*context, Role::kOperator); !denied.ok()) return denied;
   auto strategy = ActionStrategyFromProto(request->strategy());
   if (!strategy.ok()) return ToGrpcStatus(strategy.status());
   action::PickAndPlaceRequest task;

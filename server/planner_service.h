@@ -19,6 +19,7 @@
 #include "core/robot/inverse_kinematics.h"
 #include "db/execution_store.h"
 #include "db/scene_store.h"
+#include "server/access_control.h"
 #include "server/planning_limits.h"
 #include "server/world_cache.h"
 #include "tandem/v1/planner.grpc.pb.h"
@@ -48,8 +49,9 @@ class PlannerService final : public v1::PlannerService::Service {
  public:
   PlannerService(db::SceneStore& store, db::ExecutionStore& executions, RobotDurationFactory robot_durations,
                  const robot::RobotModel& robot, std::shared_ptr<const robot::InverseKinematics> ik, WorldCache& worlds,
-                 PlanningLimits& limits)
-      : limits_(limits),
+                 PlanningLimits& limits, const AccessControl& access)
+      : access_(access),
+        limits_(limits),
         store_(store),
         executions_(executions),
         robot_durations_(std::move(robot_durations)),
@@ -65,6 +67,7 @@ class PlannerService final : public v1::PlannerService::Service {
  private:
   absl::StatusOr<model::ProcessModel> ModelOf(const v1::PlanProcessRequest& request);
 
+  const AccessControl& access_;
   PlanningLimits& limits_;
   db::SceneStore& store_;
   db::ExecutionStore& executions_;

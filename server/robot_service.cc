@@ -51,8 +51,9 @@ void AddContacts(const std::vector<collision::Contact>& contacts, google::protob
 
 }  // namespace
 
-grpc::Status RobotService::GetRobotModel(grpc::ServerContext*, const v1::GetRobotModelRequest*,
+grpc::Status RobotService::GetRobotModel(grpc::ServerContext* context, const v1::GetRobotModelRequest*,
                                          v1::GetRobotModelResponse* response) {
+  if (grpc::Status denied = access_.Require(*context, Role::kViewer); !denied.ok()) return denied;
   response->set_name(robot_.name());
   for (const auto& joint : robot_.joints()) {
     auto* j = response->add_joints();
@@ -67,8 +68,9 @@ grpc::Status RobotService::GetRobotModel(grpc::ServerContext*, const v1::GetRobo
   return grpc::Status::OK;
 }
 
-grpc::Status RobotService::ComputeFk(grpc::ServerContext*, const v1::ComputeFkRequest* request,
+grpc::Status RobotService::ComputeFk(grpc::ServerContext* context, const v1::ComputeFkRequest* request,
                                      v1::ComputeFkResponse* response) {
+  if (grpc::Status denied = access_.Require(*context, Role::kViewer); !denied.ok()) return denied;
   auto q = JointVectorFromProto(robot_, request->configuration(), "configuration");
   if (!q.ok()) return ToGrpcStatus(q.status());
   auto scene = store_.GetScene();
@@ -91,6 +93,7 @@ grpc::Status RobotService::ComputeFk(grpc::ServerContext*, const v1::ComputeFkRe
 
 grpc::Status RobotService::ComputeIk(grpc::ServerContext* context, const v1::ComputeIkRequest* request,
                                      v1::ComputeIkResponse* response) {
+  if (grpc::Status denied = access_.Require(*context, Role::kViewer); !denied.ok()) return denied;
   auto scene = store_.GetScene();
   if (!scene.ok()) return ToGrpcStatus(scene.status());
   if (!std::isfinite(request->yaw_rad())) {
@@ -164,8 +167,9 @@ grpc::Status RobotService::ComputeIk(grpc::ServerContext* context, const v1::Com
   return grpc::Status::OK;
 }
 
-grpc::Status RobotService::CheckCollision(grpc::ServerContext*, const v1::CheckCollisionRequest* request,
+grpc::Status RobotService::CheckCollision(grpc::ServerContext* context, const v1::CheckCollisionRequest* request,
                                           v1::CheckCollisionResponse* response) {
+  if (grpc::Status denied = access_.Require(*context, Role::kViewer); !denied.ok()) return denied;
   auto scene = store_.GetScene();
   if (!scene.ok()) return ToGrpcStatus(scene.status());
   v1::RobotConfiguration configuration = request->configuration();

@@ -10,6 +10,7 @@
 #include "core/robot/inverse_kinematics.h"
 #include "core/robot/robot_model.h"
 #include "db/scene_store.h"
+#include "server/access_control.h"
 #include "server/world_cache.h"
 #include "tandem/v1/robot.grpc.pb.h"
 
@@ -18,8 +19,8 @@ namespace tandem::server {
 class RobotService final : public v1::RobotService::Service {
  public:
   RobotService(const robot::RobotModel& robot, std::shared_ptr<const robot::InverseKinematics> ik,
-               db::SceneStore& store, WorldCache& worlds)
-      : robot_(robot), ik_(std::move(ik)), store_(store), worlds_(worlds) {}
+               db::SceneStore& store, WorldCache& worlds, const AccessControl& access)
+      : robot_(robot), ik_(std::move(ik)), store_(store), worlds_(worlds), access_(access) {}
 
   grpc::Status GetRobotModel(grpc::ServerContext* context, const v1::GetRobotModelRequest* request,
                              v1::GetRobotModelResponse* response) override;
@@ -36,6 +37,7 @@ class RobotService final : public v1::RobotService::Service {
   std::shared_ptr<const robot::InverseKinematics> ik_;
   db::SceneStore& store_;
   WorldCache& worlds_;
+  const AccessControl& access_;
 };
 
 }  // namespace tandem::server

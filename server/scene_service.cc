@@ -121,8 +121,9 @@ grpc::Status SceneService::UpdateAndPublish(UpdateFn&& update, DescribeFn&& desc
       [&](std::int64_t version) { return describe(updated, version); });
 }
 
-grpc::Status SceneService::ImportScene(grpc::ServerContext*, const v1::ImportSceneRequest* request,
+grpc::Status SceneService::ImportScene(grpc::ServerContext* context, const v1::ImportSceneRequest* request,
                                        v1::ImportSceneResponse* response) {
+  if (grpc::Status denied = access_.Require(*context, Role::kAdmin); !denied.ok()) return denied;
   absl::StatusOr<model::Scene> converted;
   switch (request->source_case()) {
     case v1::ImportSceneRequest::kScene:
@@ -150,16 +151,18 @@ grpc::Status SceneService::ImportScene(grpc::ServerContext*, const v1::ImportSce
                          });
 }
 
-grpc::Status SceneService::GetScene(grpc::ServerContext*, const v1::GetSceneRequest*,
+grpc::Status SceneService::GetScene(grpc::ServerContext* context, const v1::GetSceneRequest*,
                                     v1::GetSceneResponse* response) {
+  if (grpc::Status denied = access_.Require(*context, Role::kViewer); !denied.ok()) return denied;
   auto scene = store_.GetScene();
   if (!scene.ok()) return ToGrpcStatus(scene.status());
   *response->mutable_scene() = ToProto(*scene);
   return grpc::Status::OK;
 }
 
-grpc::Status SceneService::ListObjects(grpc::ServerContext*, const v1::ListObjectsRequest* request,
+grpc::Status SceneService::ListObjects(grpc::ServerContext* context, const v1::ListObjectsRequest* request,
                                        v1::ListObjectsResponse* response) {
+  if (grpc::Status denied = access_.Require(*context, Role::kViewer); !denied.ok()) return denied;
   db::ObjectQuery query;
   query.tags = FromProto(request->tags());
   if (auto s = model::ValidateTagFilter(query.tags, "tags"); !s.ok()) return ToGrpcStatus(s);
@@ -178,8 +181,9 @@ grpc::Status SceneService::ListObjects(grpc::ServerContext*, const v1::ListObjec
   return grpc::Status::OK;
 }
 
-grpc::Status SceneService::GetObject(grpc::ServerContext*, const v1::GetObjectRequest* request,
+grpc::Status SceneService::GetObject(grpc::ServerContext* context, const v1::GetObjectRequest* request,
                                      v1::GetObjectResponse* response) {
+  if (grpc::Status denied = access_.Require(*context, Role::kViewer); !denied.ok()) return denied;
   if (auto s = model::ValidateId(request->id(), "id"); !s.ok()) return ToGrpcStatus(s);
   auto object = store_.GetObject(request->id());
   if (!object.ok()) return ToGrpcStatus(object.status());
@@ -187,8 +191,9 @@ grpc::Status SceneService::GetObject(grpc::ServerContext*, const v1::GetObjectRe
   return grpc::Status::OK;
 }
 
-grpc::Status SceneService::CreateObject(grpc::ServerContext*, const v1::CreateObjectRequest* request,
+grpc::Status SceneService::CreateObject(grpc::ServerContext* context, const v1::CreateObjectRequest* request,
                                         v1::CreateObjectResponse* response) {
+  if (grpc::Status denied = access_.Require(*context, Role::kAdmin); !denied.ok()) return denied;
   auto object = FromProto(request->object(), "object");
   if (!object.ok()) return ToGrpcStatus(object.status());
   return WriteAndPublish([&] { return store_.CreateObject(*object); },
@@ -201,8 +206,9 @@ grpc::Status SceneService::CreateObject(grpc::ServerContext*, const v1::CreateOb
                          });
 }
 
-grpc::Status SceneService::UpdateObject(grpc::ServerContext*, const v1::UpdateObjectRequest* request,
+grpc::Status SceneService::UpdateObject(grpc::ServerContext* context, const v1::UpdateObjectRequest* request,
                                         v1::UpdateObjectResponse* response) {
+  if (grpc::Status denied = access_.Require(*context, Role::kOperator); !denied.ok()) return denied;
   const std::string& id = request->object().id();
   if (auto s = model::ValidateId(id, "object.id"); !s.ok()) return ToGrpcStatus(s);
   auto paths = MaskPaths(request->update_mask(), {"kind", "tags", "pose", "size", "state", "slot_label"}, "Object");
@@ -229,8 +235,9 @@ grpc::Status SceneService::UpdateObject(grpc::ServerContext*, const v1::UpdateOb
       });
 }
 
-grpc::Status SceneService::DeleteObject(grpc::ServerContext*, const v1::DeleteObjectRequest* request,
+grpc::Status SceneService::DeleteObject(grpc::ServerContext* context, const v1::DeleteObjectRequest* request,
                                         v1::DeleteObjectResponse* response) {
+  if (grpc::Status denied = access_.Require(*context, Role::kAdmin); !denied.ok()) return denied;
   if (auto s = model::ValidateId(request->id(), "id"); !s.ok()) return ToGrpcStatus(s);
   return WriteAndPublish([&] { return store_.DeleteObject(request->id()); },
                          [&](std::int64_t version) {
@@ -239,8 +246,9 @@ grpc::Status SceneService::DeleteObject(grpc::ServerContext*, const v1::DeleteOb
                          });
 }
 
-grpc::Status SceneService::ListSlots(grpc::ServerContext*, const v1::ListSlotsRequest* request,
+grpc::Status SceneService::ListSlots(grpc::ServerContext* context, const v1::ListSlotsRequest* request,
                                      v1::ListSlotsResponse* response) {
+  if (grpc::Status denied = access_.Require(*context, Role::kViewer); !denied.ok()) return denied;
   db::SlotQuery query;
   query.required_tags = FromProto(request->required_tags());
   if (auto s = model::ValidateTagFilter(query.required_tags, "required_tags"); !s.ok()) return ToGrpcStatus(s);
@@ -256,8 +264,9 @@ grpc::Status SceneService::ListSlots(grpc::ServerContext*, const v1::ListSlotsRe
   return grpc::Status::OK;
 }
 
-grpc::Status SceneService::GetSlot(grpc::ServerContext*, const v1::GetSlotRequest* request,
+grpc::Status SceneService::GetSlot(grpc::ServerContext* context, const v1::GetSlotRequest* request,
                                    v1::GetSlotResponse* response) {
+  if (grpc::Status denied = access_.Require(*context, Role::kViewer); !denied.ok()) return denied;
   if (auto s = model::ValidateSlotLabel(request->label(), "label"); !s.ok()) return ToGrpcStatus(s);
   auto slot = store_.GetSlot(request->label());
   if (!slot.ok()) return ToGrpcStatus(slot.status());
@@ -265,8 +274,9 @@ grpc::Status SceneService::GetSlot(grpc::ServerContext*, const v1::GetSlotReques
   return grpc::Status::OK;
 }
 
-grpc::Status SceneService::CreateSlot(grpc::ServerContext*, const v1::CreateSlotRequest* request,
+grpc::Status SceneService::CreateSlot(grpc::ServerContext* context, const v1::CreateSlotRequest* request,
                                       v1::CreateSlotResponse* response) {
+  if (grpc::Status denied = access_.Require(*context, Role::kAdmin); !denied.ok()) return denied;
   const model::Slot slot = FromProto(request->slot());
   return WriteAndPublish([&] { return store_.CreateSlot(slot); },
                          [&](std::int64_t version) {
@@ -278,8 +288,9 @@ grpc::Status SceneService::CreateSlot(grpc::ServerContext*, const v1::CreateSlot
                          });
 }
 
-grpc::Status SceneService::UpdateSlot(grpc::ServerContext*, const v1::UpdateSlotRequest* request,
+grpc::Status SceneService::UpdateSlot(grpc::ServerContext* context, const v1::UpdateSlotRequest* request,
                                       v1::UpdateSlotResponse* response) {
+  if (grpc::Status denied = access_.Require(*context, Role::kAdmin); !denied.ok()) return denied;
   const std::string& label = request->slot().label();
   if (auto s = model::ValidateSlotLabel(label, "slot.label"); !s.ok()) return ToGrpcStatus(s);
   auto paths = MaskPaths(request->update_mask(), {"pose", "required_tags"}, "Slot");
@@ -301,8 +312,9 @@ grpc::Status SceneService::UpdateSlot(grpc::ServerContext*, const v1::UpdateSlot
       });
 }
 
-grpc::Status SceneService::DeleteSlot(grpc::ServerContext*, const v1::DeleteSlotRequest* request,
+grpc::Status SceneService::DeleteSlot(grpc::ServerContext* context, const v1::DeleteSlotRequest* request,
                                       v1::DeleteSlotResponse* response) {
+  if (grpc::Status denied = access_.Require(*context, Role::kAdmin); !denied.ok()) return denied;
   if (auto s = model::ValidateSlotLabel(request->label(), "label"); !s.ok()) return ToGrpcStatus(s);
   return WriteAndPublish([&] { return store_.DeleteSlot(request->label()); },
                          [&](std::int64_t version) {
@@ -311,9 +323,10 @@ grpc::Status SceneService::DeleteSlot(grpc::ServerContext*, const v1::DeleteSlot
                          });
 }
 
-grpc::Status SceneService::SetRobotConfiguration(grpc::ServerContext*,
+grpc::Status SceneService::SetRobotConfiguration(grpc::ServerContext* context,
                                                  const v1::SetRobotConfigurationRequest* request,
                                                  v1::SetRobotConfigurationResponse* response) {
+  if (grpc::Status denied = access_.Require(*context, Role::kOperator); !denied.ok()) return denied;
   const model::RobotConfiguration robot = FromProto(request->configuration());
   if (auto valid = model::ValidateRobotConfiguration(robot, "configuration"); !valid.ok()) return ToGrpcStatus(valid);
   if (auto q = robot::JointVector(robot_, robot, "configuration"); !q.ok()) return ToGrpcStatus(q.status());
@@ -326,8 +339,9 @@ grpc::Status SceneService::SetRobotConfiguration(grpc::ServerContext*,
                          });
 }
 
-grpc::Status SceneService::SetHumanState(grpc::ServerContext*, const v1::SetHumanStateRequest* request,
+grpc::Status SceneService::SetHumanState(grpc::ServerContext* context, const v1::SetHumanStateRequest* request,
                                          v1::SetHumanStateResponse* response) {
+  if (grpc::Status denied = access_.Require(*context, Role::kOperator); !denied.ok()) return denied;
   const model::HumanState human = FromProto(request->human());
   return WriteAndPublish([&] { return store_.SetHumanState(human); },
                          [&](std::int64_t version) {
@@ -340,6 +354,7 @@ grpc::Status SceneService::SetHumanState(grpc::ServerContext*, const v1::SetHuma
 
 grpc::Status SceneService::WatchScene(grpc::ServerContext* context, const v1::WatchSceneRequest*,
                                       grpc::ServerWriter<v1::WatchSceneResponse>* writer) {
+  if (grpc::Status denied = access_.Require(*context, Role::kViewer); !denied.ok()) return denied;
   auto subscription = changes_.Subscribe();
   struct Unsubscribe {
     SceneChangeHub& hub;

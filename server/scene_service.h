@@ -7,6 +7,7 @@
 
 #include "core/robot/robot_model.h"
 #include "db/scene_store.h"
+#include "server/access_control.h"
 #include "server/scene_change_hub.h"
 #include "tandem/v1/scene.grpc.pb.h"
 
@@ -15,8 +16,9 @@ namespace tandem::server {
 class SceneService final : public v1::SceneService::Service {
  public:
   // A stored robot configuration must fit `robot` (its joint names, within its limits).
-  SceneService(db::SceneStore& store, SceneChangeHub& changes, const robot::RobotModel& robot)
-      : store_(store), changes_(changes), robot_(robot) {}
+  SceneService(db::SceneStore& store, SceneChangeHub& changes, const robot::RobotModel& robot,
+               const AccessControl& access)
+      : access_(access), store_(store), changes_(changes), robot_(robot) {}
 
   grpc::Status ImportScene(grpc::ServerContext* context, const v1::ImportSceneRequest* request,
                            v1::ImportSceneResponse* response) override;
@@ -63,6 +65,7 @@ class SceneService final : public v1::SceneService::Service {
   template <typename T, typename UpdateFn, typename DescribeFn>
   grpc::Status UpdateAndPublish(UpdateFn&& update, DescribeFn&& describe);
 
+  const AccessControl& access_;
   db::SceneStore& store_;
   SceneChangeHub& changes_;
   const robot::RobotModel& robot_;

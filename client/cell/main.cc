@@ -198,6 +198,7 @@ int main(int argc, char** argv) {
 
   CLI::App app{"tandem-cell: the simulated cell (robot driver + human) executing a plan over tandem-server's API"};
   app.add_option("--server", global.server, "tandem-server address, host:port")->envname("TANDEM_SERVER")->capture_default_str();
+  tandem::client::AddConnectionOptions(app, global);
   app.add_option("--execution", cell.execution_id, "join this execution (default: start one on the stored mosaic)");
   app.add_option("--strategy", start.strategy, "process strategy of a started execution")->capture_default_str();
   app.add_option("--action-strategy", start.action_strategy, "action strategy of a started execution")->capture_default_str();

@@ -3,6 +3,13 @@
 #   kubectl apply -f deploy/kubernetes/tandem.yaml
 # The image is the one docker/Dockerfile builds; push it to a registry the cluster can pull from and set
 # `image:` below accordingly.
+#
+# Callers reach it over TLS with a bearer token of their role (viewer, operator, admin). Make the two
+# secrets first (deploy/README.md, "TLS and roles"):
+#   kubectl create secret generic tandem-tls --from-file=tls.crt --from-file=tls.key --from-file=ca.crt
+#   kubectl create secret generic tandem-tokens --from-file=tokens
+# The server certificate must name 127.0.0.1 (IP SAN) for the in-pod health probes, and the Service's DNS
+# names for callers.
 apiVersion: v1
 kind: Service
 metadata:
@@ -68,7 +75,8 @@ spec:
           image: tandem:0.1.0
           imagePullPolicy: IfNotPresent
           # In-flight calls get 25 s of terminationGracePeriodSeconds (30) to finish before SIGKILL.
-          args: ["--shutdown-grace", "25"]
+          args: ["--shutdown-grace", "25", "--tls-cert", "/etc/tandem/tls/tls.crt", "--tls-key", "/etc/tandem/tls/tls.key",
+                 "--tokens", "/etc/tandem/tokens/tokens"]
           env:
             - name: TANDEM_LISTEN
               value: "0.0.0.0:50051"
@@ -76,23 +84,28 @@ spec:
               value: /var/lib/tandem/tandem.db
             - name: TANDEM_LOG_LEVEL
               value: info
+            # The in-pod health checks (probes below, the image's HEALTHCHECK) verify the server with it.
+            - name: TANDEM_TLS_CA
+              value: /etc/tandem/tls/ca.crt
           ports:
             - name: grpc
               containerPort: 50051
               protocol: TCP
-          # Native gRPC probes (Kubernetes >= 1.27) call grpc.health.v1.Health/Check. Readiness asks the
-          # overall status "": NOT_SERVING while the scene database cannot be written (the pod leaves the
-          # Service until its storage is fixed). Liveness asks "liveness": SERVING while the server runs;
-          # a restart would not fix a storage fault, so liveness does not look at it.
+          # The probes call grpc.health.v1.Health/Check through the image's CLI, over TLS (the kubelet's
+          # native gRPC probe speaks plaintext only). Readiness asks the overall status "": NOT_SERVING
+          # while the scene database cannot be written (the pod leaves the Service until its storage is
+          # fixed). Liveness asks "liveness": SERVING while the server runs; a restart would not fix a
+          # storage fault, so liveness does not look at it. Health needs no role.
           readinessProbe:
-            grpc:
-              port: 50051
+            exec:
+              command: ["/opt/tandem/bin/tandem", "--server", "127.0.0.1:50051", "--timeout", "4", "health"]
             periodSeconds: 5
+            timeoutSeconds: 5
             failureThreshold: 3
           livenessProbe:
-            grpc:
-              port: 50051
-              service: liveness
+            exec:
+              command: ["/opt/tandem/bin/tandem", "--server", "127.0.0.1:50051", "--timeout", "4", "health",
+                        "--service", "liveness"]
             # Startup opens the database and runs its migrations before serving.
             initialDelaySeconds: 15
             periodSeconds: 10
@@ -117,9 +130,23 @@ spec:
             # SQLite may put temporary files in /tmp; the root filesystem is read-only.
             - name: tmp
               mountPath: /tmp
+            - name: tls
+              mountPath: /etc/tandem/tls
+              readOnly: true
+            - name: tokens
+              mountPath: /etc/tandem/tokens
+              readOnly: true
       volumes:
         - name: tmp
           emptyDir: {}
+        - name: tls
+          secret:
+            secretName: tandem-tls
+            defaultMode: 0440
+        - name: tokens
+          secret:
+            secretName: tandem-tokens
+            defaultMode: 0440
   volumeClaimTemplates:
     - metadata:
         name: data

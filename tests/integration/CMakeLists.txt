@@ -21,3 +21,4 @@ tandem_test(execution_service_test SOURCES execution_service_test.cc LIBS tandem
 tandem_test(simulated_cell_test SOURCES simulated_cell_test.cc LIBS tandem_test_harness tandem_cell_lib)
 tandem_test(concurrency_test SOURCES concurrency_test.cc LIBS tandem_test_harness)
 tandem_test(readiness_test SOURCES readiness_test.cc LIBS tandem_test_harness SQLiteCpp)
+tandem_test(access_test SOURCES access_test.cc LIBS tandem_test_harness tandem_server_lib)

@@ -1,0 +1,285 @@
+// Roles and transport security over real gRPC: every RPC of the API called with no token, an unknown
+// token, and each role's token (UNAUTHENTICATED / PERMISSION_DENIED below the method's role, anything else
+// at or above it); TLS with a certificate made here; a client certificate's common name as a role (mTLS);
+// and a server that refuses to listen beyond loopback without TLS and tokens.
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <grpcpp/grpcpp.h>
+#include <grpcpp/security/credentials.h>
+
+#include <fstream>
+#include <functional>
+#include <map>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "server/access_control.h"
+#include "tandem/v1/execution.grpc.pb.h"
+#include "tandem/v1/planner.grpc.pb.h"
+#include "tandem/v1/robot.grpc.pb.h"
+#include "tandem/v1/scene.grpc.pb.h"
+#include "tests/integration/server_process.h"
+
+namespace tandem::testing {
+namespace {
+
+using server::Role;
+
+constexpr const char* kViewerToken = "viewer-token-3f9a";
+constexpr const char* kOperatorToken = "operator-token-77c1";
+constexpr const char* kAdminToken = "admin-token-e05d";
+
+std::string WriteTokensFile(const std::filesystem::path& directory, const std::string& extra = {}) {
+  const std::string path = (directory / "tokens").string();
+  std::ofstream out(path);
+  out << "# role of each caller's token, by its SHA-256\n"
+      << "sha256:" << server::Sha256Hex(kViewerToken) << " viewer hmi-display\n"
+      << "sha256:" << server::Sha256Hex(kOperatorToken) << " operator cell-driver\n"
+      << "sha256:" << server::Sha256Hex(kAdminToken) << " admin engineer\n"
+      << extra;
+  return path;
+}
+
+// One call of an RPC with the given context; the call's status. Streams end at once or at the deadline.
+using Call = std::function<grpc::Status(const std::shared_ptr<grpc::Channel>&, grpc::ClientContext&)>;
+
+template <typename Stub>
+std::unique_ptr<typename Stub::Stub> StubOf(const std::shared_ptr<grpc::Channel>& channel) {
+  return Stub::NewStub(channel);
+}
+
+struct Rpc {
+  std::string name;  // Service/Method
+  Role needed;
+  Call call;
+};
+
+#define UNARY(service, method, role)                                                                       \
+  Rpc {                                                                                                    \
+    #service "/" #method, role, [](const std::shared_ptr<grpc::Channel>& channel, grpc::ClientContext& context) { \
+      v1::method##Request request;                                                                         \
+      v1::method##Response response;                                                                       \
+      return v1::service::NewStub(channel)->method(&context, request, &response);                          \
+    }                                                                                                      \
+  }
+
+std::vector<Rpc> EveryRpc() {
+  return {
+      UNARY(SceneService, ImportScene, Role::kAdmin),
+      UNARY(SceneService, GetScene, Role::kViewer),
+      UNARY(SceneService, ListObjects, Role::kViewer),
+      UNARY(SceneService, GetObject, Role::kViewer),
+      UNARY(SceneService, CreateObject, Role::kAdmin),
+      UNARY(SceneService, UpdateObject, Role::kOperator),
+      UNARY(SceneService, DeleteObject, Role::kAdmin),
+      UNARY(SceneService, ListSlots, Role::kViewer),
+      UNARY(SceneService, GetSlot, Role::kViewer),
+      UNARY(SceneService, CreateSlot, Role::kAdmin),
+      UNARY(SceneService, UpdateSlot, Role::kAdmin),
+      UNARY(SceneService, DeleteSlot, Role::kAdmin),
+      UNARY(SceneService, SetRobotConfiguration, Role::kOperator),
+      UNARY(SceneService, SetHumanState, Role::kOperator),
+      Rpc{"SceneService/WatchScene", Role::kViewer,
+          [](const std::shared_ptr<grpc::Channel>& channel, grpc::ClientContext& context) {
+            auto reader = v1::SceneService::NewStub(channel)->WatchScene(&context, v1::WatchSceneRequest());
+            v1::WatchSceneResponse change;
+            while (reader->Read(&change)) {
+            }
+            return reader->Finish();
+          }},
+      UNARY(PlannerService, PlanProcess, Role::kOperator),
+      UNARY(PlannerService, PlanAction, Role::kOperator),
+      UNARY(RobotService, GetRobotModel, Role::kViewer),
+      UNARY(RobotService, ComputeFk, Role::kViewer),
+      UNARY(RobotService, ComputeIk, Role::kViewer),
+      UNARY(RobotService, CheckCollision, Role::kViewer),
+      UNARY(ExecutionService, StartExecution, Role::kOperator),
+      Rpc{"ExecutionService/ConnectWorker", Role::kOperator,
+          [](const std::shared_ptr<grpc::Channel>& channel, grpc::ClientContext& context) {
+            auto stream = v1::ExecutionService::NewStub(channel)->ConnectWorker(&context);
+            stream->WritesDone();
+            v1::ConnectWorkerResponse response;
+            while (stream->Read(&response)) {
+            }
+            return stream->Finish();
+          }},
+      Rpc{"ExecutionService/WatchExecution", Role::kViewer,
+          [](const std::shared_ptr<grpc::Channel>& channel, grpc::ClientContext& context) {
+            auto reader = v1::ExecutionService::NewStub(channel)->WatchExecution(&context, v1::WatchExecutionRequest());
+            v1::WatchExecutionResponse update;
+            while (reader->Read(&update)) {
+            }
+            return reader->Finish();
+          }},
+      UNARY(ExecutionService, GetExecution, Role::kViewer),
+      UNARY(ExecutionService, ListExecutions, Role::kViewer),
+      UNARY(ExecutionService, CancelExecution, Role::kOperator),
+  };
+}
+
+class AccessTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    server_ = ServerProcess::Start(directory_.path() / "tandem.db", directory_.path() / "server.log",
+                                   {"--tokens", WriteTokensFile(directory_.path())});
+    ASSERT_NE(server_, nullptr);
+  }
+  TemporaryDirectory directory_;
+  std::unique_ptr<ServerProcess> server_;
+};
+
+TEST_F(AccessTest, EveryRpcAnswersEachRoleAsItsTableSays) {
+  // The table names every method of the API: a new RPC without a role fails here.
+  std::set<std::string> api;
+  for (const char* service : {"tandem.v1.SceneService", "tandem.v1.PlannerService", "tandem.v1.RobotService",
+                              "tandem.v1.ExecutionService"}) {
+    const auto* descriptor = google::protobuf::DescriptorPool::generated_pool()->FindServiceByName(service);
+    ASSERT_NE(descriptor, nullptr) << service;
+    for (int m = 0; m < descriptor->method_count(); ++m) {
+      api.insert(descriptor->name() + "/" + descriptor->method(m)->name());
+    }
+  }
+  std::set<std::string> tabled;
+  for (const Rpc& rpc : EveryRpc()) tabled.insert(rpc.name);
+  EXPECT_EQ(tabled, api);
+
+  const std::vector<std::pair<std::string, Role>> callers = {
+      {"", Role::kNone}, {"not-a-token", Role::kNone}, {kViewerToken, Role::kViewer},
+      {kOperatorToken, Role::kOperator}, {kAdminToken, Role::kAdmin}};
+  for (const Rpc& rpc : EveryRpc()) {
+    for (const auto& [token, role] : callers) {
+      SCOPED_TRACE(rpc.name + " as " + std::string(server::ToString(role)) + (token.empty() ? " (no token)" : ""));
+      grpc::ClientContext context;
+      context.set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(1500));
+      if (!token.empty()) context.AddMetadata("authorization", "Bearer " + token);
+      const grpc::Status status = rpc.call(server_->channel(), context);
+      if (role >= rpc.needed) {
+        EXPECT_NE(status.error_code(), grpc::StatusCode::UNAUTHENTICATED) << status.error_message();
+        EXPECT_NE(status.error_code(), grpc::StatusCode::PERMISSION_DENIED) << status.error_message();
+      } else if (role == Role::kNone) {
+        EXPECT_EQ(status.error_code(), grpc::StatusCode::UNAUTHENTICATED) << status.error_message();
+        EXPECT_THAT(status.error_message(), ::testing::HasSubstr("authorization: Bearer"));
+      } else {
+        EXPECT_EQ(status.error_code(), grpc::StatusCode::PERMISSION_DENIED) << status.error_message();
+        EXPECT_THAT(status.error_message(),
+                    ::testing::HasSubstr(std::string("needs the role ") + std::string(server::ToString(rpc.needed))));
+      }
+    }
+  }
+}
+
+TEST_F(AccessTest, TheCliSendsItsTokenAndAViewerCannotImport) {
+  const std::vector<std::string> base = {"--server", server_->address()};
+  auto with = [&](std::vector<std::string> arguments, const std::string& token) {
+    arguments.insert(arguments.begin(), base.begin(), base.end());
+    return RunCli(arguments, {"TANDEM_TOKEN=" + token});
+  };
+  const std::string scene = std::string(TANDEM_DATA_DIR) + "/scenes/mosaic-4.json";
+  const CommandResult refused = with({"scene", "import", scene}, kViewerToken);
+  EXPECT_NE(refused.exit_code, 0);
+  EXPECT_THAT(refused.err, ::testing::HasSubstr("PERMISSION_DENIED"));
+  EXPECT_EQ(with({"scene", "import", scene}, kAdminToken).exit_code, 0);
+  const CommandResult listed = with({"scene", "list"}, kViewerToken);
+  EXPECT_EQ(listed.exit_code, 0) << listed.err;
+  EXPECT_THAT(listed.out, ::testing::HasSubstr("4 objects"));
+}
+
+// openssl: a CA, a server certificate for 127.0.0.1 and a client certificate, all signed by the CA.
+bool MakeCertificates(const std::filesystem::path& dir) {
+  const std::string d = dir.string();
+  const std::vector<std::vector<std::string>> steps = {
+      {"req", "-x509", "-newkey", "rsa:2048", "-nodes", "-keyout", d + "/ca.key", "-out", d + "/ca.pem", "-days", "2",
+       "-subj", "/CN=tandem-test-ca"},
+      {"req", "-newkey", "rsa:2048", "-nodes", "-keyout", d + "/server.key", "-out", d + "/server.csr", "-subj",
+       "/CN=localhost"},
+      {"x509", "-req", "-in", d + "/server.csr", "-CA", d + "/ca.pem", "-CAkey", d + "/ca.key", "-CAcreateserial",
+       "-out", d + "/server.pem", "-days", "2", "-extfile", d + "/san.cnf"},
+      {"req", "-newkey", "rsa:2048", "-nodes", "-keyout", d + "/client.key", "-out", d + "/client.csr", "-subj",
+       "/CN=cell-driver"},
+      {"x509", "-req", "-in", d + "/client.csr", "-CA", d + "/ca.pem", "-CAkey", d + "/ca.key", "-CAcreateserial",
+       "-out", d + "/client.pem", "-days", "2"},
+  };
+  std::ofstream(dir / "san.cnf") << "subjectAltName=DNS:localhost,IP:127.0.0.1\n";
+  for (const auto& step : steps) {
+    const CommandResult result = testing::Run("/usr/bin/openssl", step);
+    if (result.exit_code != 0) {
+      ADD_FAILURE() << "openssl " << step[0] << ": " << result.err;
+      return false;
+    }
+  }
+  return true;
+}
+
+std::string Read(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+grpc::Status GetScene(const std::shared_ptr<grpc::Channel>& channel, const std::string& token) {
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+  if (!token.empty()) context.AddMetadata("authorization", "Bearer " + token);
+  v1::GetSceneResponse response;
+  return v1::SceneService::NewStub(channel)->GetScene(&context, {}, &response);
+}
+
+TEST(TransportSecurity, TlsWithTokensAndAClientCertificateAsARole) {
+  TemporaryDirectory directory;
+  const auto& d = directory.path();
+  ASSERT_TRUE(MakeCertificates(d));
+  auto server = ServerProcess::Start(
+      d / "tandem.db", d / "server.log",
+      {"--tls-cert", (d / "server.pem").string(), "--tls-key", (d / "server.key").string(), "--tls-client-ca",
+       (d / "ca.pem").string(), "--tokens", WriteTokensFile(d, "subject:cell-driver operator\n")});
+  ASSERT_NE(server, nullptr);
+  // With the client's certificate: TLS verified both ways; its common name is an operator.
+  grpc::SslCredentialsOptions mutual;
+  mutual.pem_root_certs = Read(d / "ca.pem");
+  mutual.pem_private_key = Read(d / "client.key");
+  mutual.pem_cert_chain = Read(d / "client.pem");
+  const auto secure = grpc::CreateChannel(server->address(), grpc::SslCredentials(mutual));
+  EXPECT_TRUE(GetScene(secure, "").ok()) << "the certificate's role (operator) may read";
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+  v1::ImportSceneResponse imported;
+  v1::ImportSceneRequest import;
+  import.set_scene_json(ReadDataFile("scenes/mosaic-4.json"));
+  const grpc::Status as_operator = v1::SceneService::NewStub(secure)->ImportScene(&context, import, &imported);
+  EXPECT_EQ(as_operator.error_code(), grpc::StatusCode::PERMISSION_DENIED) << as_operator.error_message();
+  // The admin token over the same TLS channel raises the caller to admin.
+  grpc::ClientContext admin_context;
+  admin_context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+  admin_context.AddMetadata("authorization", std::string("Bearer ") + kAdminToken);
+  EXPECT_TRUE(v1::SceneService::NewStub(secure)->ImportScene(&admin_context, import, &imported).ok());
+  // Without a client certificate the handshake fails; plaintext gets nowhere.
+  grpc::SslCredentialsOptions server_only;
+  server_only.pem_root_certs = Read(d / "ca.pem");
+  EXPECT_EQ(GetScene(grpc::CreateChannel(server->address(), grpc::SslCredentials(server_only)), kAdminToken).error_code(),
+            grpc::StatusCode::UNAVAILABLE);
+  EXPECT_EQ(GetScene(grpc::CreateChannel(server->address(), grpc::InsecureChannelCredentials()), kAdminToken).error_code(),
+            grpc::StatusCode::UNAVAILABLE);
+}
+
+TEST(TransportSecurity, NoPlaintextOrAnonymousServerBeyondLoopback) {
+  TemporaryDirectory directory;
+  const std::string db = (directory.path() / "tandem.db").string();
+  const CommandResult refused = testing::Run(TANDEM_SERVER_BIN, {"--listen", "0.0.0.0:0", "--db", db});
+  EXPECT_EQ(refused.exit_code, 2);
+  EXPECT_THAT(refused.out + refused.err, ::testing::HasSubstr("refusing to listen on 0.0.0.0:0 without TLS"));
+  const CommandResult tokens_only =
+      testing::Run(TANDEM_SERVER_BIN, {"--listen", "0.0.0.0:0", "--db", db, "--tokens", WriteTokensFile(directory.path())});
+  EXPECT_EQ(tokens_only.exit_code, 2) << "tokens in plaintext can be read off the network";
+  std::ofstream(directory.path() / "bad-tokens") << "sha256:abc admin\n";
+  const CommandResult malformed =
+      testing::Run(TANDEM_SERVER_BIN, {"--db", db, "--tokens", (directory.path() / "bad-tokens").string()});
+  EXPECT_EQ(malformed.exit_code, 2);
+  EXPECT_THAT(malformed.out + malformed.err, ::testing::HasSubstr("line 1: sha256: needs 64 lower-case hex digits"));
+}
+
+}  // namespace
+}  // namespace tandem::testing
