@@ -271,9 +271,10 @@ absl::Status Executive::Report(const WorkerEvent& reported) {
   }
   TaskRecord& record = found->second;
   const std::string what = StrCat(ToString(event.kind), " of task ", event.task_id, " from worker ", event.worker_id);
-  if (!std::isfinite(event.time_s) || event.time_s > now + options_.tolerance_s) {
+  if (!std::isfinite(event.time_s) || event.time_s > now + options_.tolerance_s + options_.worker_clock_skew_s) {
     return absl::InvalidArgumentError(StrCat("time_s: ", event.time_s, " for ", what, " is not a time up to now (", now, " s)"));
   }
+  event.time_s = std::min(event.time_s, now);  // a worker's clock a little ahead of ours
   const bool dispatched_here = record.worker_id == event.worker_id && record.status != TaskStatus::kPending &&
                                record.status != TaskStatus::kDone;
   if (!dispatched_here) {

@@ -169,8 +169,9 @@ struct ExecutiveOptions {
   double retry_wait_s = 2.0;
   // Observed times may differ from the network's bounds by this much (clock skew, rounding), seconds.
   double tolerance_s = 1e-3;
-  // A worker's clock may run this far behind the executive's (a real cell's clocks are not one): a report
-  // that early before its task's dispatch or start is taken at that dispatch or start.
+  // A worker's clock may run this far behind or ahead of the executive's (a real cell's clocks are not
+  // one): a report that early before its task's dispatch or start is taken at that dispatch or start, one
+  // that far ahead of now is taken now.
   double worker_clock_skew_s = 0.0;
   // Called when a task is done (e.g. to record the cube in its slot in the scene); returns the object the
   // task used as recorded (the worker's, the robot action's, or one the callee chose), empty if none.

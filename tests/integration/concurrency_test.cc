@@ -23,8 +23,10 @@ constexpr double kCallS = 300;
 class ConcurrencyTest : public ServerTest {
  protected:
   void SetUp() override {
-    ServerTest::SetUp();
-    if (HasFatalFailure()) return;
+    // All four PlanActions plan at once, however slow the build (the default cap is the core count).
+    server_ = ServerProcess::Start(directory_.path() / "tandem.db", directory_.path() / "server.log",
+                                   {"--max-concurrent-plans", "4"});
+    ASSERT_NE(server_, nullptr);
     ASSERT_TRUE(ImportDataScene(server_->channel(), "scenes/mosaic-50.json").ok());
   }
 };

@@ -659,7 +659,9 @@ TEST_F(ExecutionServiceTest, ACubeTakenOutOfItsSlotReopensItsTask) {
     }
     // The executive notices: the task is to be done again.
     for (int i = 0; i < 400; ++i) {
-      const v1::TaskProgress* progress = Task(Get(started.id()), task);
+      const v1::Execution current = Get(started.id());  // Task() points into it
+      const v1::TaskProgress* progress = Task(current, task);
+      ASSERT_NE(progress, nullptr) << task;
       if (progress->status() != v1::TASK_STATUS_DONE) return;
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }

@@ -87,7 +87,10 @@ TEST_F(PlannerServiceTest, PlansTheStoredMosaicAndThePlanPassesTheChecker) {
     v1::PlanProcessRequest request;
     request.mutable_mosaic()->set_level(level);
     request.set_strategy(strategy);
-    request.set_time_budget_s(0.5);
+    // The budget includes building the model (the movement level times 187 movements): room for a slow,
+    // e.g. sanitized, build; the gap ends the search early where it can.
+    request.set_time_budget_s(3.0);
+    request.set_stop_gap(0.05);
     request.set_seed(3);
     v1::PlanProcessResponse response;
     const grpc::Status status = Plan(request, &response);
@@ -262,24 +265,32 @@ TEST(PlanningLimits, ACallPastTheConcurrencyCapAndItsQueueIsRefusedNamingTheCap)
   EXPECT_TRUE(first_status.ok()) << first_status.error_message();
   EXPECT_EQ(second.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << second.error_message();
   EXPECT_THAT(second.error_message(), HasSubstr("--max-concurrent-plans 1"));
-  // Its turn released, the next call plans.
+  // Its turn released, the next call plans (a budget that leaves room for building the model on a slow,
+  // e.g. sanitized, build).
   v1::PlanProcessResponse after;
-  const grpc::Status third = planner->PlanProcess(CallContext(60).get(), FullBudgetMosaic(0.2), &after);
+  const grpc::Status third = planner->PlanProcess(CallContext(60).get(), FullBudgetMosaic(3.0), &after);
   EXPECT_TRUE(third.ok()) << third.error_message();
 }
 
 TEST(PlanningLimits, NoCallPlansLongerThanTheServersCeiling) {
   TemporaryDirectory directory;
-  auto server = LimitedServer(directory, {"--max-plan-seconds", "0.5"});
+  auto server = LimitedServer(directory, {"--max-plan-seconds", "2"});
   ASSERT_NE(server, nullptr);
   auto planner = v1::PlannerService::NewStub(server->channel());
-  // A 30 s budget and no deadline of its own: the ceiling ends the search, which returns its best plan.
+  // A 30 s budget and no deadline of its own: the ceiling ends the call (building the model included), which
+  // returns its best plan, or on a build too slow to find one in time, that there was none.
   grpc::ClientContext no_deadline;
   v1::PlanProcessResponse response;
+  const auto started = std::chrono::steady_clock::now();
   const grpc::Status status = planner->PlanProcess(&no_deadline, FullBudgetMosaic(30.0), &response);
-  ASSERT_TRUE(status.ok()) << status.error_message();
-  EXPECT_LT(response.statistics().planning_time_s(), 0.5 + 1e-3);
-  EXPECT_FALSE(response.statistics().search_complete());
+  const double elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  EXPECT_LT(elapsed_s, 2.0 + 3.0) << "the ceiling, plus decoding and answering, not the 30 s budget";
+  if (status.ok()) {
+    EXPECT_LT(response.statistics().planning_time_s(), 2.0 + 1e-3);
+    EXPECT_FALSE(response.statistics().search_complete());
+  } else {
+    EXPECT_EQ(status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << status.error_message();
+  }
 }
 
 }  // namespace

@@ -399,7 +399,7 @@ WorkerEvent Event(WorkerEventKind kind, const std::string& worker, const std::st
   return event;
 }
 
-TEST(Executive, AWorkerClockALittleBehindIsTakenAtTheDispatchAndOneFarBehindIsRefused) {
+TEST(Executive, AWorkerClockALittleOffIsTakenAtTheDispatchOrNowAndOneFarOffIsRefused) {
   const model::ProcessModel m = CellModel();
   VirtualClock clock;
   ASSERT_TRUE(clock.AdvanceTo(10.0).ok());
@@ -416,6 +416,16 @@ TEST(Executive, AWorkerClockALittleBehindIsTakenAtTheDispatchAndOneFarBehindIsRe
   ASSERT_TRUE((*executive)->Report(Event(WorkerEventKind::kStarted, dispatches[0].worker_id, dispatches[0].task_id, 9.7)).ok());
   for (const TaskProgress& progress : (*executive)->Progress()) {
     if (progress.task_id == dispatches[0].task_id) {
+      EXPECT_EQ(progress.actual_start_s, 10.0);
+    }
+  }
+  // Ahead: a little is taken now, far is refused.
+  const absl::Status early = (*executive)->Report(Event(WorkerEventKind::kStarted, dispatches[1].worker_id, dispatches[1].task_id, 11.0));
+  EXPECT_EQ(early.code(), absl::StatusCode::kInvalidArgument) << early;
+  EXPECT_THAT(std::string(early.message()), HasSubstr("is not a time up to now (10 s)"));
+  ASSERT_TRUE((*executive)->Report(Event(WorkerEventKind::kStarted, dispatches[1].worker_id, dispatches[1].task_id, 10.3)).ok());
+  for (const TaskProgress& progress : (*executive)->Progress()) {
+    if (progress.task_id == dispatches[1].task_id) {
       EXPECT_EQ(progress.actual_start_s, 10.0);
     }
   }

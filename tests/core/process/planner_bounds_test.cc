@@ -16,6 +16,7 @@
 #include "core/model/process_bounds.h"
 #include "core/process/plan_checker.h"
 #include "core/process/process_planner.h"
+#include "tests/common/strategies.h"
 
 namespace tandem::process {
 namespace {
@@ -97,14 +98,7 @@ struct Tally {
   int proven_infeasible = 0;
 };
 
-// A strategy as the API names it: a search, or the fixed-duration baseline (a depth-first first plan on
-// nominal durations).
-ProcessPlanningOptions Searching(timeline::Strategy strategy, bool fixed_durations = false) {
-  ProcessPlanningOptions options;
-  options.strategy = strategy;
-  options.fixed_durations = fixed_durations;
-  return options;
-}
+using tandem::testing::Searching;
 
 class EveryStrategyOnRandomModels : public ::testing::TestWithParam<ProcessPlanningOptions> {};
 

@@ -16,6 +16,7 @@
 #include "core/process/movement_level.h"
 #include "core/process/plan_checker.h"
 #include "tests/common/shipped_scenes.h"
+#include "tests/common/strategies.h"
 
 namespace tandem::process {
 namespace {
@@ -56,13 +57,7 @@ int CountTasks(const model::ProcessPlan& plan, const std::string& worker) {
   return 0;
 }
 
-// A strategy as the API names it: a search, or the fixed-duration baseline.
-ProcessPlanningOptions Searching(timeline::Strategy strategy, bool fixed_durations = false) {
-  ProcessPlanningOptions options;
-  options.strategy = strategy;
-  options.fixed_durations = fixed_durations;
-  return options;
-}
+using tandem::testing::Searching;
 
 class EveryStrategy : public ::testing::TestWithParam<ProcessPlanningOptions> {};
 
