@@ -250,7 +250,8 @@ void AddPlanCommands(CLI::App& app, const GlobalOptions& options, int& exit_code
   action_command->add_option("--max-iterations", action->max_iterations,
                              "planner iterations per movement at most (0: none); with it, a seeded plan repeats exactly");
   action_command->add_option("--human-reach", action->human_reach, "the slot the human reaches toward meanwhile");
-  action_command->add_flag("--no-human", action->no_human, "plan as if nobody were in the cell");
+  action_command->add_flag("--no-human", action->no_human,
+                           "plan as if nobody were in the cell (a guarded cell only: scene guarded true)");
   action_command->callback([&options, &exit_code, action] { exit_code = PlanAction(options, *action); });
 }
 

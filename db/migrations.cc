@@ -109,6 +109,10 @@ CREATE TABLE task_durations (
 );
 CREATE INDEX task_durations_by_task ON task_durations(worker_id, task_id);
 )sql",
+      // 4: whether the cell is guarded (nobody inside while the robot moves).
+      R"sql(
+ALTER TABLE cell ADD COLUMN guarded INTEGER NOT NULL DEFAULT 0 CHECK (guarded IN (0, 1));
+)sql",
   };
   return migrations;
 }

@@ -388,9 +388,9 @@ absl::StatusOr<std::int64_t> SceneStore::ImportScene(const Scene& scene) {
             "DELETE FROM obstacles;");
     SQLite::Statement cell(db,
                            "UPDATE cell SET scene_name = ?, base_px = ?, base_py = ?, base_pz = ?, base_qx = ?, "
-                           "base_qy = ?, base_qz = ?, base_qw = ? WHERE id = 1");
+                           "base_qy = ?, base_qz = ?, base_qw = ?, guarded = ? WHERE id = 1");
     cell.bind(1, scene.name);
-    BindPose(cell, 2, scene.robot_base);
+    cell.bind(BindPose(cell, 2, scene.robot_base), scene.guarded ? 1 : 0);
     cell.exec();
     WriteHuman(db, scene.human);
     WriteRobot(db, scene.robot);
@@ -411,13 +411,14 @@ absl::StatusOr<Scene> SceneStore::GetScene() {
     {
       SQLite::Statement cell(db,
                              "SELECT scene_name, version, base_px, base_py, base_pz, base_qx, base_qy, base_qz, "
-                             "base_qw, human_px, human_py, human_pz, human_qx, human_qy, human_qz, human_qw "
+                             "base_qw, human_px, human_py, human_pz, human_qx, human_qy, human_qz, human_qw, guarded "
                              "FROM cell WHERE id = 1");
       cell.executeStep();
       scene.name = cell.getColumn(0).getString();
       scene.version = cell.getColumn(1).getInt64();
       scene.robot_base = ReadPose(cell, 2);
       scene.human.pose = ReadPose(cell, 9);
+      scene.guarded = cell.getColumn(16).getInt() != 0;
     }
     scene.robot = ReadRobot(db);
     scene.obstacles = ReadObstacles(db);

@@ -33,6 +33,11 @@ absl::StatusOr<ActionPlan> PlanPickAndPlace(const model::Scene& scene, std::shar
   if (!start.ok()) return start.status();
   auto human = HumanForPlanning(request.human, scene, world, *start);
   if (!human.ok()) return human.status();
+  if (request.human.absent && !scene.guarded) {
+    return absl::FailedPreconditionError(
+        "human.absent: the cell is not guarded (scene.guarded is false), so someone may be inside: the robot "
+        "keeps clear of the human; import the scene with guarded true where a fence and interlock keep people out");
+  }
 
   ActionPlanningOptions options;
   options.strategy = request.strategy;

@@ -40,7 +40,9 @@ inline constexpr std::int64_t kMaxIterations = 1000000;
 
 // Plans `request` in `scene` on `world` (built on that scene) within `termination`. INVALID_ARGUMENT naming
 // the field for an empty slot label or selector, tags out of their rules, a budget out of range, a start
-// the robot cannot take; kPrecomputed needs `path_cache`. Otherwise PlanAction's errors.
+// the robot cannot take; kPrecomputed needs `path_cache`. FAILED_PRECONDITION for human.absent in a scene
+// that is not guarded: unless a fence keeps people out, the robot keeps clear of the mannequin. Otherwise
+// PlanAction's errors.
 absl::StatusOr<ActionPlan> PlanPickAndPlace(const model::Scene& scene, std::shared_ptr<const collision::CollisionWorld> world,
                                             const robot::InverseKinematics& ik, const PickAndPlaceRequest& request,
                                             PathCache* path_cache, const Termination& termination);

@@ -116,6 +116,8 @@ struct Scene {
   RobotConfiguration robot;
   HumanState human;
   std::int64_t version = 0;  // set by the store; increases with every committed change
+  // Nobody can be inside while the robot moves (fence and interlock): only then may a plan leave the human out.
+  bool guarded = false;
   bool operator==(const Scene&) const = default;
 };
 

@@ -141,6 +141,7 @@ model::HumanState FromProto(const v1::HumanState& human) { return {FromProto(hum
 absl::StatusOr<model::Scene> FromProto(const v1::Scene& scene) {
   model::Scene out;
   out.name = scene.name();
+  out.guarded = scene.guarded();
   out.robot_base = FromProto(scene.robot_base());
   for (const auto& obstacle : scene.obstacles()) {
     out.obstacles.push_back({obstacle.id(), FromProto(obstacle.shape()), FromProto(obstacle.pose())});
@@ -204,6 +205,7 @@ v1::HumanState ToProto(const model::HumanState& human) {
 v1::Scene ToProto(const model::Scene& scene) {
   v1::Scene out;
   out.set_name(scene.name);
+  out.set_guarded(scene.guarded);
   *out.mutable_robot_base() = ToProto(scene.robot_base);
   for (const auto& obstacle : scene.obstacles) {
     auto* o = out.add_obstacles();

@@ -260,8 +260,17 @@ TEST_F(PlanActionTest, AHumanStandingInTheRobotIsNamedAndChangesNothing) {
   v1::GetSceneResponse after;
   ASSERT_TRUE(scenes_->GetScene(CallContext(kCallS).get(), {}, &after).ok());
   EXPECT_EQ(after.scene().SerializeAsString(), before.scene().SerializeAsString());
+  // Leaving the human out is for a guarded cell only.
   v1::PlanActionRequest without = Request("blue", "B2", v1::ACTION_STRATEGY_MULTI_GOAL, 1);
   without.mutable_human()->set_absent(true);
+  status = planner_->PlanAction(CallContext(kCallS).get(), without, &plan);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_THAT(status.error_message(), HasSubstr("human.absent: the cell is not guarded"));
+  v1::ImportSceneRequest guarded;
+  *guarded.mutable_scene() = after.scene();
+  guarded.mutable_scene()->set_guarded(true);
+  v1::ImportSceneResponse imported;
+  ASSERT_TRUE(scenes_->ImportScene(CallContext(kCallS).get(), guarded, &imported).ok());
   status = planner_->PlanAction(CallContext(kCallS).get(), without, &plan);
   EXPECT_TRUE(status.ok()) << status.error_message();
 }
