@@ -194,13 +194,18 @@ TEST_F(SimulatedCellTest, TheVirtualClockGivesTheSameRunForTheSameSeed) {
 }
 
 TEST_F(SimulatedCellTest, OnTheRealClockAMosaicTakesItsOwnTime) {
+  // The server's clock of the execution starts inside StartExecution; the cell joins after it, later still
+  // on a slow (e.g. sanitized) build. The wall time to compare is therefore the test's, from before the start.
+  const auto before_start = std::chrono::steady_clock::now();
   cell::CellOptions options;
   options.execution_id = Start(1, "mosaic-4", v1::CLOCK_MODE_REAL).id();
   options.real_time = true;
   const cell::CellReport report = Run(options);
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - before_start).count();
   ASSERT_EQ(report.execution.state(), v1::EXECUTION_STATE_SUCCEEDED) << report.execution.failure();
   ExpectEverySlotFilledOnceWithTheRightColour();
-  EXPECT_GE(report.wall_time_s, 0.95 * report.execution.metrics().process_time_s());
+  EXPECT_GE(wall_s, 0.95 * report.execution.metrics().process_time_s());
+  EXPECT_LE(report.wall_time_s, wall_s);
 }
 
 TEST_F(SimulatedCellTest, BadOptionsAndAWrongClockAreRefusedNamingWhy) {
