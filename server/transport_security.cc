@@ -2,21 +2,17 @@
 
 #include <grpcpp/security/server_credentials.h>
 
-#include <fstream>
-#include <sstream>
-
-#include "core/common/quote.h"
 #include "core/common/str_cat.h"
+#include "proto/convert/json_files.h"
 
 namespace tandem::server {
 namespace {
 
+// The file's text, or NOT_FOUND naming the flag that gave it.
 absl::StatusOr<std::string> ReadPem(const std::string& path, std::string_view flag) {
-  std::ifstream in(path);
-  if (!in) return absl::NotFoundError(StrCat(flag, ": cannot read ", Quoted(path)));
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
+  auto text = convert::ReadTextFile(path);
+  if (!text.ok()) return absl::NotFoundError(StrCat(flag, ": ", text.status().message()));
+  return text;
 }
 
 }  // namespace

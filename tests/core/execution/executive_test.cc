@@ -399,6 +399,15 @@ WorkerEvent Event(WorkerEventKind kind, const std::string& worker, const std::st
   return event;
 }
 
+// The start the executive recorded for `task` (nullopt before it started).
+std::optional<double> ActualStart(const Executive& executive, const std::string& task) {
+  for (const TaskProgress& progress : executive.Progress()) {
+    if (progress.task_id == task) return progress.actual_start_s;
+  }
+  ADD_FAILURE() << task << " is not a task of the execution";
+  return std::nullopt;
+}
+
 TEST(Executive, AWorkerClockALittleOffIsTakenAtTheDispatchOrNowAndOneFarOffIsRefused) {
   const model::ProcessModel m = CellModel();
   VirtualClock clock;
@@ -414,21 +423,13 @@ TEST(Executive, AWorkerClockALittleOffIsTakenAtTheDispatchOrNowAndOneFarOffIsRef
   EXPECT_EQ(far.code(), absl::StatusCode::kInvalidArgument) << far;
   EXPECT_THAT(std::string(far.message()), HasSubstr("before the task was dispatched (10 s)"));
   ASSERT_TRUE((*executive)->Report(Event(WorkerEventKind::kStarted, dispatches[0].worker_id, dispatches[0].task_id, 9.7)).ok());
-  for (const TaskProgress& progress : (*executive)->Progress()) {
-    if (progress.task_id == dispatches[0].task_id) {
-      EXPECT_EQ(progress.actual_start_s, 10.0);
-    }
-  }
+  EXPECT_EQ(ActualStart(**executive, dispatches[0].task_id), 10.0);
   // Ahead: a little is taken now, far is refused.
   const absl::Status early = (*executive)->Report(Event(WorkerEventKind::kStarted, dispatches[1].worker_id, dispatches[1].task_id, 11.0));
   EXPECT_EQ(early.code(), absl::StatusCode::kInvalidArgument) << early;
   EXPECT_THAT(std::string(early.message()), HasSubstr("is not a time up to now (10 s)"));
   ASSERT_TRUE((*executive)->Report(Event(WorkerEventKind::kStarted, dispatches[1].worker_id, dispatches[1].task_id, 10.3)).ok());
-  for (const TaskProgress& progress : (*executive)->Progress()) {
-    if (progress.task_id == dispatches[1].task_id) {
-      EXPECT_EQ(progress.actual_start_s, 10.0);
-    }
-  }
+  EXPECT_EQ(ActualStart(**executive, dispatches[1].task_id), 10.0);
 }
 
 class BadReports : public ::testing::Test {
