@@ -1,9 +1,13 @@
 #include "db/migrations.h"
 
+#include <algorithm>
+#include <string>
 #include <string_view>
 #include <vector>
 
 #include "SQLiteCpp/Exception.h"
+#include "SQLiteCpp/Statement.h"
+#include "core/common/quote.h"
 #include "core/common/str_cat.h"
 
 namespace tandem::db {
@@ -121,6 +125,37 @@ ALTER TABLE cell ADD COLUMN guarded INTEGER NOT NULL DEFAULT 0 CHECK (guarded IN
 
 int LatestSchemaVersion() { return static_cast<int>(Migrations().size()); }
 
+absl::Status CheckIsTandemDatabase(SQLite::Database& database) {
+  try {
+    const int application_id = database.execAndGet("PRAGMA application_id").getInt();
+    const int version = database.execAndGet("PRAGMA user_version").getInt();
+    SQLite::Statement tables(database, "SELECT name FROM sqlite_master WHERE type = 'table' ORDER BY name");
+    std::vector<std::string> names;
+    while (tables.executeStep()) names.push_back(tables.getColumn(0).getString());
+    const bool empty = names.empty() && version == 0 && application_id == 0;
+    const bool has_cell = std::find(names.begin(), names.end(), "cell") != names.end();
+    const bool ours = application_id == kApplicationId || (application_id == 0 && version > 0 && has_cell);
+    if (!empty && !ours) {
+      std::string listed;
+      for (std::size_t i = 0; i < names.size() && i < 5; ++i) listed += StrCat(i == 0 ? "" : ", ", Quoted(names[i]));
+      if (names.size() > 5) listed += StrCat(", ... (", names.size(), " tables)");
+      return absl::FailedPreconditionError(
+          StrCat("not a Tandem scene database (application_id ", application_id, ", user_version ", version,
+                 names.empty() ? std::string(", no tables") : StrCat(", tables ", listed),
+                 "); it was left unchanged: give --db a Tandem database or a new file"));
+    }
+    if (version > LatestSchemaVersion()) {
+      return absl::FailedPreconditionError(
+          StrCat("database schema version ", version, " is newer than this build's ", LatestSchemaVersion(),
+                 "; it was left unchanged: upgrade tandem-server or use another --db file"));
+    }
+  } catch (const SQLite::Exception& e) {
+    return absl::FailedPreconditionError(
+        StrCat("not a readable SQLite database (", e.what(), "); it was left unchanged"));
+  }
+  return absl::OkStatus();
+}
+
 absl::Status Migrate(SQLite::Database& database) {
   try {
     const int current = database.execAndGet("PRAGMA user_version").getInt();
@@ -140,6 +175,9 @@ absl::Status Migrate(SQLite::Database& database) {
         database.exec("ROLLBACK");
         throw;
       }
+    }
+    if (database.execAndGet("PRAGMA application_id").getInt() != kApplicationId) {
+      database.exec(StrCat("PRAGMA application_id = ", kApplicationId));  // our own integer, as above
     }
   } catch (const SQLite::Exception& e) {
     return absl::InternalError(StrCat("schema migration failed: ", e.what()));

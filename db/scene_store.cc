@@ -318,6 +318,10 @@ absl::StatusOr<std::unique_ptr<SceneStore>> SceneStore::Open(const std::string& 
     auto database =
         std::make_unique<SQLite::Database>(path, SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE | SQLite::OPEN_FULLMUTEX);
     database->setBusyTimeout(kBusyTimeoutMs);
+    // Before anything is written: another program's file or a newer schema stays exactly as it was.
+    if (auto status = CheckIsTandemDatabase(*database); !status.ok()) {
+      return absl::Status(status.code(), StrCat("--db ", path, ": ", status.message()));
+    }
     database->exec("PRAGMA journal_mode = WAL");
     database->exec("PRAGMA foreign_keys = ON");
     // FULL: a committed import survives power loss too, not only a crashed process; writes are rare.

@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <thread>
 
 #include "SQLiteCpp/Database.h"
@@ -66,6 +68,68 @@ TEST_F(SceneStoreTest, RefusesADatabaseFromANewerBuild) {
   ASSERT_FALSE(store.ok());
   EXPECT_EQ(store.status().code(), absl::StatusCode::kFailedPrecondition);
   EXPECT_THAT(std::string(store.status().message()), HasSubstr("schema version 99"));
+}
+
+std::string FileBytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+TEST_F(SceneStoreTest, RefusesANewerDatabaseBeforeChangingAnyByteOfIt) {
+  OpenStore();
+  {
+    SQLite::Database raw(path_, SQLite::OPEN_READWRITE);
+    raw.exec("PRAGMA user_version = 99");
+    raw.exec("PRAGMA journal_mode = DELETE");  // a newer build's file as it sits on disk
+  }
+  const std::string before = FileBytes(path_);
+  auto store = SceneStore::Open(path_);
+  ASSERT_FALSE(store.ok());
+  EXPECT_EQ(store.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_EQ(FileBytes(path_), before);
+  EXPECT_FALSE(std::filesystem::exists(path_ + "-wal"));
+}
+
+TEST_F(SceneStoreTest, RefusesAnotherApplicationsDatabaseAndLeavesItAsItWas) {
+  std::filesystem::create_directories(directory_);
+  {
+    SQLite::Database raw(path_, SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
+    raw.exec("CREATE TABLE customers (id INTEGER PRIMARY KEY, name TEXT)");
+    raw.exec("INSERT INTO customers (name) VALUES ('acme')");
+  }
+  const std::string before = FileBytes(path_);
+  auto store = SceneStore::Open(path_);
+  ASSERT_FALSE(store.ok());
+  EXPECT_EQ(store.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(std::string(store.status().message()), HasSubstr("not a Tandem scene database"));
+  EXPECT_THAT(std::string(store.status().message()), HasSubstr("\"customers\""));
+  EXPECT_EQ(FileBytes(path_), before);
+  EXPECT_FALSE(std::filesystem::exists(path_ + "-wal"));
+  SQLite::Database raw(path_);
+  EXPECT_EQ(raw.execAndGet("PRAGMA journal_mode").getString(), "delete");
+  EXPECT_EQ(raw.execAndGet("PRAGMA user_version").getInt(), 0);
+}
+
+TEST_F(SceneStoreTest, RefusesAFileThatIsNotSqliteAndLeavesIt) {
+  std::filesystem::create_directories(directory_);
+  std::ofstream(path_, std::ios::binary) << std::string(8192, 'x');
+  const std::string before = FileBytes(path_);
+  auto store = SceneStore::Open(path_);
+  ASSERT_FALSE(store.ok());
+  EXPECT_EQ(FileBytes(path_), before);
+}
+
+TEST_F(SceneStoreTest, MarksItsDatabaseAndAdoptsOneWrittenBeforeTheMark) {
+  OpenStore();
+  {
+    SQLite::Database raw(path_, SQLite::OPEN_READWRITE);
+    EXPECT_EQ(raw.execAndGet("PRAGMA application_id").getInt(), kApplicationId);
+    raw.exec("PRAGMA application_id = 0");  // as builds before the mark left it
+  }
+  auto store = SceneStore::Open(path_);
+  ASSERT_TRUE(store.ok()) << store.status();
+  SQLite::Database raw(path_);
+  EXPECT_EQ(raw.execAndGet("PRAGMA application_id").getInt(), kApplicationId);
 }
 
 TEST_F(SceneStoreTest, ImportRoundTripsTheWholeScene) {
