@@ -1,10 +1,13 @@
-# gRPC services (proto <-> core), request logging, and the tandem-server executable.
+# gRPC services (proto <-> core), call logs and metrics, and the tandem-server executable.
 add_library(tandem_server_lib
   access_control.cc
   action_convert.cc
+  call_log.cc
   execution_convert.cc
   execution_service.cc
   joint_vector.cc
+  metrics.cc
+  metrics_endpoint.cc
   planner_service.cc
   planning_limits.cc
   readiness.cc
@@ -12,6 +15,7 @@ add_library(tandem_server_lib
   robot_service.cc
   scene_change_hub.cc
   scene_service.cc
+  scene_watch.cc
   transport_security.cc
   world_cache.cc)
 target_include_directories(tandem_server_lib PUBLIC ${PROJECT_SOURCE_DIR})

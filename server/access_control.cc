@@ -83,7 +83,7 @@ absl::StatusOr<AccessControl> AccessControl::FromTokensFile(const std::string& p
   return access;
 }
 
-Role AccessControl::RoleOf(const grpc::ServerContext& context) const {
+Role AccessControl::RoleOf(const grpc::ServerContextBase& context) const {
   if (!enabled_) return Role::kAdmin;
   Role role = Role::kNone;
   const auto& metadata = context.client_metadata();
@@ -107,7 +107,7 @@ Role AccessControl::RoleOf(const grpc::ServerContext& context) const {
   return role;
 }
 
-grpc::Status AccessControl::Require(const grpc::ServerContext& context, Role needed) const {
+grpc::Status AccessControl::Require(const grpc::ServerContextBase& context, Role needed) const {
   const Role role = RoleOf(context);
   if (role >= needed) return grpc::Status::OK;
   if (role == Role::kNone) {

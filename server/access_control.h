@@ -36,10 +36,10 @@ class AccessControl {
 
   bool enabled() const { return enabled_; }
   // The caller's role: from its token or certificate; kNone when it presents neither or an unknown one.
-  Role RoleOf(const grpc::ServerContext& context) const;
+  Role RoleOf(const grpc::ServerContextBase& context) const;
   // OK when the caller's role is at least `needed`; UNAUTHENTICATED without a known token or certificate,
   // PERMISSION_DENIED naming the method's role and the caller's otherwise.
-  grpc::Status Require(const grpc::ServerContext& context, Role needed) const;
+  grpc::Status Require(const grpc::ServerContextBase& context, Role needed) const;
 
  private:
   bool enabled_ = false;

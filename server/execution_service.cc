@@ -652,6 +652,20 @@ void ExecutionService::ReopenEmptiedSlots(Session& session) {
   StepAndPublish(session, {});
 }
 
+int ExecutionService::running_executions() {
+  std::vector<std::shared_ptr<Session>> sessions;
+  {
+    std::lock_guard lock(mutex_);
+    sessions = sessions_;
+  }
+  int running = 0;
+  for (const auto& session : sessions) {
+    std::lock_guard lock(session->mutex);
+    running += session->Running() ? 1 : 0;
+  }
+  return running;
+}
+
 void ExecutionService::FollowScene() {
   auto subscription = changes_.Subscribe();
   v1::WatchSceneResponse change;

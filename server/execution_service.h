@@ -74,6 +74,9 @@ class ExecutionService final : public v1::ExecutionService::Service {
   // Ends every stream (server shutdown): workers and watchers are told to stop.
   void Close();
 
+  // Executions running now (for the metrics).
+  int running_executions();
+
  private:
   struct Session;
 

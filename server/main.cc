@@ -19,6 +19,9 @@
 #include "core/common/shipped_data.h"
 #include "CLI/CLI.hpp"
 #include "db/scene_store.h"
+#include "server/call_log.h"
+#include "server/metrics.h"
+#include "server/metrics_endpoint.h"
 #include "server/request_logging.h"
 #include "server/scene_change_hub.h"
 #include "server/execution_service.h"
@@ -37,6 +40,10 @@ struct ServerOptions {
   std::string listen = "127.0.0.1:50051";
   std::string db_path;
   std::string log_level = "info";
+  std::string log_format = "text";
+  std::string metrics_listen;
+  std::string metrics_port_file;
+  int max_watchers = tandem::server::SceneService::kDefaultMaxWatchers;
   std::string port_file;
   std::string robot_urdf;
   int max_message_bytes = 16 * 1024 * 1024;
@@ -97,6 +104,19 @@ int main(int argc, char** argv) {
       ->envname("TANDEM_LOG_LEVEL")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
       ->capture_default_str();
+  app.add_option("--log-format", options.log_format,
+                 "text, or json: one JSON object per line (a call's record: request_id, method, peer, role, code, "
+                 "latency_ms, message)")
+      ->envname("TANDEM_LOG_FORMAT")
+      ->check(CLI::IsMember({"text", "json"}))
+      ->capture_default_str();
+  app.add_option("--metrics-listen", options.metrics_listen,
+                 "serve Prometheus metrics on http://ADDRESS/metrics (host:port; off when empty)")
+      ->envname("TANDEM_METRICS_LISTEN");
+  app.add_option("--metrics-port-file", options.metrics_port_file, "write the metrics port to this file once serving");
+  app.add_option("--max-watchers", options.max_watchers, "WatchScene streams open at once; more get RESOURCE_EXHAUSTED")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
   app.add_option("--robot-urdf", options.robot_urdf, "URDF of the cell's robot")
       ->envname("TANDEM_ROBOT_URDF")
       ->capture_default_str();
@@ -148,7 +168,9 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 3600.0))
       ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
-  spdlog::set_level(spdlog::level::from_str(options.log_level));
+  tandem::server::LogFormat log_format = tandem::server::LogFormat::kText;
+  tandem::server::ParseLogFormat(options.log_format, &log_format);
+  tandem::server::ConfigureLogging(log_format, options.log_level);
 
   auto access = options.tokens_file.empty() ? absl::StatusOr<tandem::server::AccessControl>(tandem::server::AccessControl())
                                             : tandem::server::AccessControl::FromTokensFile(options.tokens_file);
@@ -206,7 +228,7 @@ int main(int argc, char** argv) {
                tandem::robot::ToString(inverse_kinematics->method()));
 
   tandem::server::SceneChangeHub changes;
-  tandem::server::SceneService scene_service(**store, changes, *robot, *access);
+  tandem::server::SceneService scene_service(**store, changes, *robot, *access, options.max_watchers);
   tandem::server::WorldCache worlds(*robot);
   const tandem::server::RobotDurationFactory robot_durations = [inverse_kinematics](const tandem::model::Scene& scene) {
     return tandem::process::RobotJointMotionDuration(inverse_kinematics, scene);
@@ -232,7 +254,8 @@ int main(int argc, char** argv) {
   builder.RegisterService(&robot_service);
   builder.RegisterService(&execution_service);
   std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> interceptors;
-  interceptors.push_back(std::make_unique<tandem::server::RequestLoggingFactory>());
+  tandem::server::Metrics metrics;
+  interceptors.push_back(std::make_unique<tandem::server::RequestLoggingFactory>(*access, &metrics));
   builder.experimental().SetInterceptorCreators(std::move(interceptors));
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
   if (!server || bound_port == 0) {
@@ -242,6 +265,44 @@ int main(int argc, char** argv) {
   auto readiness = std::make_unique<tandem::server::ReadinessMonitor>(
       **store, *server->GetHealthCheckService(), kServiceNames,
       std::chrono::milliseconds(static_cast<int64_t>(options.readiness_interval_s * 1000)));
+  metrics.AddHistogram("tandem_planning_seconds", "The planners' own time of each plan they returned.",
+                       "planner=\"process\"", &planner_service.process_planning_seconds());
+  metrics.AddHistogram("tandem_planning_seconds", "The planners' own time of each plan they returned.",
+                       "planner=\"action\"", &planner_service.action_planning_seconds());
+  metrics.AddCounter("tandem_world_cache_hits_total", "Collision-world lookups answered from the cache.",
+                     [&] { return static_cast<double>(worlds.hits()); });
+  metrics.AddCounter("tandem_world_cache_misses_total", "Collision-world lookups that built the world.",
+                     [&] { return static_cast<double>(worlds.misses()); });
+  metrics.AddGauge("tandem_scene_watchers", "WatchScene streams open now.",
+                   [&] { return static_cast<double>(scene_service.open_watchers()); });
+  metrics.AddGauge("tandem_scene_watchers_max", "The cap on open WatchScene streams (--max-watchers).",
+                   [&] { return static_cast<double>(options.max_watchers); });
+  metrics.AddGauge("tandem_executions_running", "Executions running now.",
+                   [&] { return static_cast<double>(execution_service.running_executions()); });
+  metrics.AddGauge("tandem_plans_running", "Planning calls planning now.",
+                   [&] { return static_cast<double>(planning_limits.running()); });
+  metrics.AddGauge("tandem_plans_waiting", "Planning calls waiting for a turn.",
+                   [&] { return static_cast<double>(planning_limits.waiting()); });
+  metrics.AddCounter("tandem_plans_refused_total", "Planning calls refused for want of a turn (RESOURCE_EXHAUSTED).",
+                     [&] { return static_cast<double>(planning_limits.refused()); });
+  metrics.AddGauge("tandem_database_writable", "1 while the scene database can be written, else 0.",
+                   [&] { return readiness->writable() ? 1.0 : 0.0; });
+  std::unique_ptr<tandem::server::MetricsEndpoint> metrics_endpoint;
+  if (!options.metrics_listen.empty()) {
+    auto endpoint = tandem::server::MetricsEndpoint::Start(options.metrics_listen, metrics);
+    if (!endpoint.ok()) {
+      spdlog::critical("{}", std::string(endpoint.status().message()));
+      server->Shutdown();
+      return 1;
+    }
+    metrics_endpoint = *std::move(endpoint);
+    spdlog::info("metrics on http://{}/metrics (port {})", options.metrics_listen, metrics_endpoint->port());
+    if (!options.metrics_port_file.empty() && !WritePortFile(options.metrics_port_file, metrics_endpoint->port())) {
+      spdlog::critical("cannot write port file {}", options.metrics_port_file);
+      server->Shutdown();
+      return 1;
+    }
+  }
   spdlog::info("tandem-server listening on port {} ({}, {}, {}), scene database {}", bound_port, options.listen,
                tls ? (options.tls_client_ca.empty() ? "TLS" : "mutual TLS") : "plaintext",
                access->enabled() ? "callers need a role" : "every caller is admin", options.db_path);
@@ -255,6 +316,7 @@ int main(int argc, char** argv) {
   sigwait(&stop_signals, &received);
   spdlog::info("received {}, shutting down (grace {} s)", received == SIGTERM ? "SIGTERM" : "SIGINT",
                options.shutdown_grace_s);
+  metrics_endpoint.reset();
   readiness.reset();
   server->GetHealthCheckService()->Shutdown();
   changes.Close();  // ends WatchScene streams, which would otherwise hold the shutdown to its deadline

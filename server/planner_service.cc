@@ -194,6 +194,7 @@ grpc::Status PlannerService::PlanProcess(grpc::ServerContext* context, const v1:
   statistics->set_nodes_generated(result->nodes_generated);
   statistics->set_planning_time_s(result->planning_time_s);
   statistics->set_search_complete(result->search_complete);
+  process_planning_seconds_.Observe(result->planning_time_s);
   return grpc::Status::OK;
 }
 
@@ -229,6 +230,7 @@ grpc::Status PlannerService::PlanAction(grpc::ServerContext* context, const v1::
   response->set_cost_rad(plan->cost_rad);
   response->set_duration_s(plan->duration_s);
   response->set_planning_time_s(plan->planning_time_s);
+  action_planning_seconds_.Observe(plan->planning_time_s);
   return grpc::Status::OK;
 }
 

@@ -20,6 +20,7 @@
 #include "db/execution_store.h"
 #include "db/scene_store.h"
 #include "server/access_control.h"
+#include "server/metrics.h"
 #include "server/planning_limits.h"
 #include "server/world_cache.h"
 #include "tandem/v1/planner.grpc.pb.h"
@@ -64,6 +65,10 @@ class PlannerService final : public v1::PlannerService::Service {
   grpc::Status PlanAction(grpc::ServerContext* context, const v1::PlanActionRequest* request,
                           v1::PlanActionResponse* response) override;
 
+  // The planners' own times of the plans they returned (for the metrics).
+  const Histogram& process_planning_seconds() const { return process_planning_seconds_; }
+  const Histogram& action_planning_seconds() const { return action_planning_seconds_; }
+
  private:
   absl::StatusOr<model::ProcessModel> ModelOf(const v1::PlanProcessRequest& request);
 
@@ -76,6 +81,8 @@ class PlannerService final : public v1::PlannerService::Service {
   std::shared_ptr<const robot::InverseKinematics> ik_;
   WorldCache& worlds_;
   action::PathCacheForFixtures path_caches_;  // PRECOMPUTED's
+  Histogram process_planning_seconds_;
+  Histogram action_planning_seconds_;
 };
 
 }  // namespace tandem::server

@@ -17,6 +17,7 @@ absl::StatusOr<PlanningLimits::Turn> PlanningLimits::Acquire(const Termination& 
     return Turn(this);
   }
   if (waiting_ >= options_.max_waiting) {
+    ++refused_;
     return absl::ResourceExhaustedError(StrCat("too many planning calls: ", running_, " running (--max-concurrent-plans ",
                                                options_.max_concurrent, ") and ", waiting_,
                                                " waiting; retry later"));
@@ -32,6 +33,7 @@ absl::StatusOr<PlanningLimits::Turn> PlanningLimits::Acquire(const Termination& 
     if (waited.Expired()) {
       --waiting_;
       if (termination.Expired()) return absl::DeadlineExceededError("the call's deadline passed while waiting for a planning turn");
+      ++refused_;
       return absl::ResourceExhaustedError(StrCat("no planning turn within ", options_.max_wait_s, " s: ", running_,
                                                  " calls running (--max-concurrent-plans ", options_.max_concurrent,
                                                  "); retry later"));
@@ -41,6 +43,21 @@ absl::StatusOr<PlanningLimits::Turn> PlanningLimits::Acquire(const Termination& 
   --waiting_;
   ++running_;
   return Turn(this);
+}
+
+int PlanningLimits::running() {
+  std::lock_guard lock(mutex_);
+  return running_;
+}
+
+int PlanningLimits::waiting() {
+  std::lock_guard lock(mutex_);
+  return waiting_;
+}
+
+std::uint64_t PlanningLimits::refused() {
+  std::lock_guard lock(mutex_);
+  return refused_;
 }
 
 void PlanningLimits::Release() {

@@ -5,6 +5,7 @@
 // `max_plan_seconds`, whatever its budget and even without a deadline of its own.
 
 #include <condition_variable>
+#include <cstdint>
 #include <mutex>
 
 #include "absl/status/statusor.h"
@@ -46,6 +47,11 @@ class PlanningLimits {
 
   const PlanningLimitsOptions& options() const { return options_; }
 
+  // Calls planning now, calls waiting for a turn, and calls refused a turn so far (for the metrics).
+  int running();
+  int waiting();
+  std::uint64_t refused();
+
  private:
   void Release();
 
@@ -54,6 +60,7 @@ class PlanningLimits {
   std::condition_variable freed_;
   int running_ = 0;
   int waiting_ = 0;
+  std::uint64_t refused_ = 0;
 };
 
 }  // namespace tandem::server

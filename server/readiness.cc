@@ -12,6 +12,11 @@ ReadinessMonitor::ReadinessMonitor(db::SceneStore& store, grpc::HealthCheckServi
   thread_ = std::thread([this] { Run(); });
 }
 
+bool ReadinessMonitor::writable() {
+  std::lock_guard lock(mutex_);
+  return ready_;
+}
+
 ReadinessMonitor::~ReadinessMonitor() {
   {
     std::lock_guard lock(mutex_);
@@ -32,6 +37,7 @@ void ReadinessMonitor::Probe() {
   }
   health_.SetServingStatus("", ready);  // the overall status
   for (const std::string& service : services_) health_.SetServingStatus(service, ready);
+  std::lock_guard lock(mutex_);  // writable() reads it from other threads; only Probe writes it
   ready_ = ready;
   probed_ = true;
 }

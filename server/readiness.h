@@ -29,6 +29,9 @@ class ReadinessMonitor {
   ReadinessMonitor(db::SceneStore& store, grpc::HealthCheckServiceInterface& health, std::vector<std::string> services,
                    std::chrono::milliseconds interval);
   ~ReadinessMonitor();  // stops the thread
+
+  // What the last probe found.
+  bool writable();
   ReadinessMonitor(const ReadinessMonitor&) = delete;
   ReadinessMonitor& operator=(const ReadinessMonitor&) = delete;
 

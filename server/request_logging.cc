@@ -1,45 +1,93 @@
 #include "server/request_logging.h"
 
-#include "absl/status/status.h"
+#include <grpcpp/server_context.h>
 
-#include "core/common/quote.h"
-
-#include <spdlog/spdlog.h>
-
+#include <atomic>
 #include <chrono>
-#include <cstddef>
+#include <cstdint>
+#include <cstdio>
+#include <random>
 #include <string>
+#include <string_view>
+
+#include "absl/status/status.h"
+#include "server/call_log.h"
 
 namespace tandem::server {
 namespace {
 
-constexpr std::size_t kMaxLoggedMessage = 1000;
+constexpr char kRequestIdKey[] = "x-request-id";
+constexpr std::size_t kMaxRequestIdLength = 64;
 
 // gRPC's and Abseil's canonical codes share their numbers and names.
 std::string CodeName(grpc::StatusCode code) { return absl::StatusCodeToString(static_cast<absl::StatusCode>(code)); }
 
+bool UsableRequestId(std::string_view id) {
+  if (id.empty() || id.size() > kMaxRequestIdLength) return false;
+  for (const char c : id) {
+    const bool allowed = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '.' ||
+                         c == '_' || c == ':' || c == '-';
+    if (!allowed) return false;
+  }
+  return true;
+}
+
+// This process's random prefix and a counter: unique across restarts and replicas without coordination.
+std::string NewRequestId() {
+  static const std::uint32_t prefix = std::random_device{}();
+  static std::atomic<std::uint64_t> counter{0};
+  char id[32];
+  std::snprintf(id, sizeof id, "%08x-%06llx", prefix, static_cast<unsigned long long>(++counter));
+  return id;
+}
+
 class RequestLogging final : public grpc::experimental::Interceptor {
  public:
-  explicit RequestLogging(grpc::experimental::ServerRpcInfo* info)
-      : method_(info->method()), start_(std::chrono::steady_clock::now()) {}
+  RequestLogging(grpc::experimental::ServerRpcInfo* info, const AccessControl& access, Metrics* metrics)
+      : info_(info), access_(access), metrics_(metrics), start_(std::chrono::steady_clock::now()) {}
 
   void Intercept(grpc::experimental::InterceptorBatchMethods* methods) override {
-    if (methods->QueryInterceptionHookPoint(grpc::experimental::InterceptionHookPoints::PRE_SEND_STATUS)) {
-      const grpc::Status status = methods->GetSendStatus();
-      const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start_).count();
-      if (status.ok()) {
-        spdlog::info("{} {} {:.2f} ms", method_, CodeName(status.error_code()), ms);
-      } else {
-        // Messages quote what callers sent: escaped and cut short, a log line stays one line of ours.
-        spdlog::warn("{} {} {:.2f} ms: {}", method_, CodeName(status.error_code()), ms,
-                     Escaped(status.error_message(), kMaxLoggedMessage, /*quotes=*/false));
+    using grpc::experimental::InterceptionHookPoints;
+    if (methods->QueryInterceptionHookPoint(InterceptionHookPoints::POST_RECV_INITIAL_METADATA)) {
+      const auto* metadata = methods->GetRecvInitialMetadata();
+      if (const auto it = metadata->find(kRequestIdKey); it != metadata->end()) {
+        const std::string_view sent(it->second.data(), it->second.size());
+        if (UsableRequestId(sent)) request_id_ = std::string(sent);
       }
+      if (request_id_.empty()) request_id_ = NewRequestId();
+    }
+    if (methods->QueryInterceptionHookPoint(InterceptionHookPoints::PRE_SEND_INITIAL_METADATA)) {
+      methods->GetSendInitialMetadata()->emplace(kRequestIdKey, RequestId());
+    }
+    if (methods->QueryInterceptionHookPoint(InterceptionHookPoints::PRE_SEND_STATUS)) {
+      const grpc::Status status = methods->GetSendStatus();
+      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+      CallRecord record;
+      record.request_id = RequestId();
+      record.method = info_->method();
+      record.code = CodeName(status.error_code());
+      record.latency_ms = seconds * 1000;
+      if (const grpc::ServerContextBase* context = info_->server_context(); context != nullptr) {
+        record.peer = context->peer();
+        record.role = std::string(ToString(access_.RoleOf(*context)));
+      }
+      if (!status.ok()) record.message = status.error_message();
+      LogCall(record);
+      if (metrics_ != nullptr) metrics_->RecordCall(record.method, record.code, seconds);
     }
     methods->Proceed();
   }
 
  private:
-  std::string method_;
+  const std::string& RequestId() {
+    if (request_id_.empty()) request_id_ = NewRequestId();
+    return request_id_;
+  }
+
+  grpc::experimental::ServerRpcInfo* info_;
+  const AccessControl& access_;
+  Metrics* metrics_;
+  std::string request_id_;
   std::chrono::steady_clock::time_point start_;
 };
 
@@ -47,7 +95,7 @@ class RequestLogging final : public grpc::experimental::Interceptor {
 
 grpc::experimental::Interceptor* RequestLoggingFactory::CreateServerInterceptor(
     grpc::experimental::ServerRpcInfo* info) {
-  return new RequestLogging(info);
+  return new RequestLogging(info, access_, metrics_);
 }
 
 }  // namespace tandem::server

@@ -15,8 +15,9 @@ SceneChangeHub::Subscription::Wait SceneChangeHub::Subscription::Next(std::chron
   return closed_ ? Wait::kClosed : Wait::kTimeout;
 }
 
-std::shared_ptr<SceneChangeHub::Subscription> SceneChangeHub::Subscribe() {
+std::shared_ptr<SceneChangeHub::Subscription> SceneChangeHub::Subscribe(std::function<void()> on_ready) {
   auto subscription = std::make_shared<Subscription>();
+  subscription->on_ready_ = std::move(on_ready);
   std::lock_guard lock(mutex_);
   subscription->closed_ = closed_;
   subscriptions_.push_back(subscription);
@@ -40,6 +41,7 @@ void SceneChangeHub::Publish(const v1::WatchSceneResponse& change) {
       }
     }
     subscription->ready_.notify_one();
+    if (subscription->on_ready_) subscription->on_ready_();
   }
 }
 
@@ -52,6 +54,7 @@ void SceneChangeHub::Close() {
       subscription->closed_ = true;
     }
     subscription->ready_.notify_one();
+    if (subscription->on_ready_) subscription->on_ready_();
   }
 }
 

@@ -27,9 +27,6 @@ namespace {
 
 constexpr int kDefaultPageSize = 100;
 constexpr int kMaxPageSize = 1000;
-// How often a WatchScene stream wakes to notice a cancelled call when no change arrives.
-constexpr std::chrono::milliseconds kWatchPollInterval{200};
-
 grpc::Status InvalidArgument(const std::string& message) { return {grpc::StatusCode::INVALID_ARGUMENT, message}; }
 
 absl::StatusOr<int> PageSize(int requested) {
@@ -352,34 +349,21 @@ grpc::Status SceneService::SetHumanState(grpc::ServerContext* context, const v1:
                          });
 }
 
-grpc::Status SceneService::WatchScene(grpc::ServerContext* context, const v1::WatchSceneRequest*,
-                                      grpc::ServerWriter<v1::WatchSceneResponse>* writer) {
-  if (grpc::Status denied = access_.Require(*context, Role::kViewer); !denied.ok()) return denied;
-  auto subscription = changes_.Subscribe();
-  struct Unsubscribe {
-    SceneChangeHub& hub;
-    std::shared_ptr<SceneChangeHub::Subscription>& subscription;
-    ~Unsubscribe() { hub.Unsubscribe(subscription); }
-  } unsubscribe{changes_, subscription};
-  // Headers go out at once, so the caller knows it is subscribed before any change happens.
-  writer->SendInitialMetadata();
-  v1::WatchSceneResponse change;
-  while (!context->IsCancelled()) {
-    switch (subscription->Next(kWatchPollInterval, change)) {
-      case SceneChangeHub::Subscription::Wait::kChange:
-        if (!writer->Write(change)) return grpc::Status::CANCELLED;
-        break;
-      case SceneChangeHub::Subscription::Wait::kTimeout:
-        break;
-      case SceneChangeHub::Subscription::Wait::kClosed:
-        return {grpc::StatusCode::UNAVAILABLE, "server is shutting down; watch again after it restarts"};
-      case SceneChangeHub::Subscription::Wait::kOverflowed:
-        return {grpc::StatusCode::ABORTED,
-                StrCat("watcher fell more than ", changes_.max_queued(),
-                             " changes behind; read the scene again and restart the watch")};
-    }
+grpc::ServerWriteReactor<v1::WatchSceneResponse>* SceneService::WatchScene(grpc::CallbackServerContext* context,
+                                                                          const v1::WatchSceneRequest*) {
+  // A refused stream is a reactor that finishes at once.
+  class Refused final : public grpc::ServerWriteReactor<v1::WatchSceneResponse> {
+   public:
+    explicit Refused(grpc::Status status) { Finish(std::move(status)); }
+    void OnDone() override { delete this; }
+  };
+  if (grpc::Status denied = access_.Require(*context, Role::kViewer); !denied.ok()) return new Refused(denied);
+  if (!watchers_.TryAdd()) {
+    return new Refused({grpc::StatusCode::RESOURCE_EXHAUSTED,
+                        StrCat("at most ", watchers_.max(),
+                               " WatchScene streams may be open at once (--max-watchers); close one and retry")});
   }
-  return grpc::Status::CANCELLED;
+  return new SceneWatchReactor(changes_, watchers_);
 }
 
 absl::Status SceneService::PlaceObject(const std::string& object_id, const std::string& slot_label) {

@@ -9,16 +9,21 @@
 #include "db/scene_store.h"
 #include "server/access_control.h"
 #include "server/scene_change_hub.h"
+#include "server/scene_watch.h"
 #include "tandem/v1/scene.grpc.pb.h"
 
 namespace tandem::server {
 
-class SceneService final : public v1::SceneService::Service {
+// WatchScene runs on the callback API (no thread per stream); the rest are synchronous handlers.
+class SceneService final : public v1::SceneService::WithCallbackMethod_WatchScene<v1::SceneService::Service> {
  public:
+  // The default cap on open WatchScene streams (--max-watchers).
+  static constexpr int kDefaultMaxWatchers = 256;
+
   // A stored robot configuration must fit `robot` (its joint names, within its limits).
   SceneService(db::SceneStore& store, SceneChangeHub& changes, const robot::RobotModel& robot,
-               const AccessControl& access)
-      : access_(access), store_(store), changes_(changes), robot_(robot) {}
+               const AccessControl& access, int max_watchers = kDefaultMaxWatchers)
+      : access_(access), store_(store), changes_(changes), robot_(robot), watchers_(max_watchers) {}
 
   grpc::Status ImportScene(grpc::ServerContext* context, const v1::ImportSceneRequest* request,
                            v1::ImportSceneResponse* response) override;
@@ -48,8 +53,11 @@ class SceneService final : public v1::SceneService::Service {
                                      v1::SetRobotConfigurationResponse* response) override;
   grpc::Status SetHumanState(grpc::ServerContext* context, const v1::SetHumanStateRequest* request,
                              v1::SetHumanStateResponse* response) override;
-  grpc::Status WatchScene(grpc::ServerContext* context, const v1::WatchSceneRequest* request,
-                          grpc::ServerWriter<v1::WatchSceneResponse>* writer) override;
+  grpc::ServerWriteReactor<v1::WatchSceneResponse>* WatchScene(grpc::CallbackServerContext* context,
+                                                              const v1::WatchSceneRequest* request) override;
+
+  // Open WatchScene streams (for the metrics).
+  int open_watchers() const { return watchers_.open(); }
 
  // Writes of the executive, published to WatchScene like the RPCs' own: `object_id` placed in the slot
   // `slot_label` (the slot's pose, state placed); the robot's configuration. The store's errors as they come.
@@ -70,6 +78,7 @@ class SceneService final : public v1::SceneService::Service {
   SceneChangeHub& changes_;
   const robot::RobotModel& robot_;
   std::mutex write_mutex_;
+  WatcherCount watchers_;
 };
 
 }  // namespace tandem::server

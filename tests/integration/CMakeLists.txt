@@ -22,3 +22,4 @@ tandem_test(simulated_cell_test SOURCES simulated_cell_test.cc LIBS tandem_test_
 tandem_test(concurrency_test SOURCES concurrency_test.cc LIBS tandem_test_harness)
 tandem_test(readiness_test SOURCES readiness_test.cc LIBS tandem_test_harness SQLiteCpp)
 tandem_test(access_test SOURCES access_test.cc LIBS tandem_test_harness tandem_server_lib)
+tandem_test(observability_test SOURCES observability_test.cc LIBS tandem_test_harness)

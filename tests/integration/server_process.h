@@ -47,6 +47,7 @@ class ServerProcess {
   // SIGKILL, as a crash or an operator's kill -9 would.
   void Kill();
   std::string Log() const;
+  pid_t pid() const { return pid_; }
 
  private:
   ServerProcess(pid_t pid, int port, std::filesystem::path log_file);
