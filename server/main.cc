@@ -90,6 +90,15 @@ const std::vector<std::string> kServiceNames = {"tandem.v1.SceneService", "tande
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Block the stop signals before anything can start a thread (gRPC starts its own as soon as credentials
+  // are made), so that only sigwait below receives them: a thread with them unblocked would take SIGTERM
+  // and end the process without its graceful shutdown.
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGINT);
+  sigaddset(&stop_signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+
   ServerOptions options;
   options.db_path = DefaultDatabasePath();
   options.robot_urdf = DefaultRobotUrdf();
@@ -200,13 +209,6 @@ int main(int argc, char** argv) {
     spdlog::critical("{}", std::string(credentials.status().message()));
     return 2;
   }
-
-  // Block the stop signals before gRPC starts its threads, so that only sigwait below receives them.
-  sigset_t stop_signals;
-  sigemptyset(&stop_signals);
-  sigaddset(&stop_signals, SIGINT);
-  sigaddset(&stop_signals, SIGTERM);
-  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
 
   auto store = tandem::db::SceneStore::Open(options.db_path);
   if (!store.ok()) {
