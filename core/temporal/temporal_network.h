@@ -122,6 +122,8 @@ class TemporalNetwork {
 
   // The number of points, the origin included.
   int num_points() const { return num_points_; }
+  // What the distance matrix holds in memory (it dominates a network's size).
+  std::size_t MatrixBytes() const { return distance_.capacity() * sizeof(double); }
   // The label given at creation; empty if none was given.
   std::string_view name(TimePoint point) const;
   // The name, or "t<index>" for an unnamed point: what messages show.

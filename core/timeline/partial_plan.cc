@@ -134,7 +134,11 @@ absl::Status PartialPlan::Expand(int token_index, int alternative) {
   const Token trigger = tokens_[token_index];  // a copy: tokens_ grows below
   const int rule = index_->rule_of[trigger.value.state_variable][trigger.value.value];
   if (rule < 0 || trigger.expanded) return absl::InternalError("expanding a token without an open rule");
-  for (const Requirement& requirement : index_->domain.rules[rule].alternatives[alternative].requirements) {
+  const std::vector<Requirement>& requirements = index_->domain.rules[rule].alternatives[alternative].requirements;
+  // Room for the new tokens' points at once: a target of a thousand tasks would otherwise grow the
+  // network's matrix several times over.
+  network_.Reserve(network_.num_points() + 2 * static_cast<int>(requirements.size()));
+  for (const Requirement& requirement : requirements) {
     const bool equals = requirement.relation == Relation::kEquals;
     auto body_index = AddToken(requirement.value, equals ? &trigger : nullptr);
     if (!body_index.ok()) return body_index.status();

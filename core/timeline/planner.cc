@@ -6,6 +6,7 @@
 #include <numeric>
 #include <random>
 #include <string>
+#include <unordered_map>
 
 #include "core/common/str_cat.h"
 #include "core/temporal/controllability.h"
@@ -20,6 +21,9 @@ constexpr double kEpsilon = 1e-6;
 // Most open nodes a best-first fringe holds; past it the worst quarter is dropped (their bounds still
 // count for the reported lower bound). Each parent plan is shared by its children in the fringe.
 constexpr size_t kMaxFringe = 4000;
+// The networks that open nodes keep alive (their parents'), at most: a node's network is n^2 distances, so
+// a model of a thousand tasks keeps 32 MB per parent, and a long search would otherwise grow without end.
+constexpr size_t kMaxRetainedBytes = size_t{512} << 20;
 
 enum class FlawKind { kPlanning, kScheduling };
 struct Flaw {
@@ -217,7 +221,7 @@ class Search {
 
  private:
   bool ShouldStop() {
-    if (termination_.Expired()) return true;
+    if (cancelled_ || termination_.Expired()) return true;
     if ((result_.nodes_expanded & 63) == 0 && termination_.Cancelled()) return (cancelled_ = true);
     return termination_.ReachedCap(result_.nodes_expanded);
   }
@@ -254,6 +258,13 @@ class Search {
   std::optional<Node> Expand(const std::shared_ptr<const PartialPlan>& plan, const Flaw& flaw, int depth) {
     std::vector<Node> children;
     for (const Resolver& resolver : Resolvers(*plan, flaw)) {
+      // A child of a large model costs a copy of its network (tens of ms at 1000 tasks): the budget is
+      // looked at before each, and the parent's bound stays open for the children not made.
+      if (termination_.Expired() || termination_.Cancelled()) {
+        cancelled_ = cancelled_ || termination_.Cancelled();
+        least_dropped_ = std::min(least_dropped_, held_bound_);
+        break;
+      }
       PartialPlan child = *plan;
       if (!Apply(child, resolver).ok()) continue;
       ++result_.nodes_generated;
@@ -266,10 +277,8 @@ class Search {
     OrderChildren(children);
     if (Stack()) {
       // A stack: the preferred child on top, expanded next.
-      for (auto it = children.rbegin(); it != children.rend(); ++it) fringe_.push_back(std::move(*it));
-      Node top = std::move(fringe_.back());
-      fringe_.pop_back();
-      return top;
+      for (auto it = children.rbegin(); it != children.rend(); ++it) PushToFringe(std::move(*it));
+      return TakeFromFringe(fringe_.size() - 1);
     }
     std::optional<Node> dive;
     size_t first = 0;
@@ -277,7 +286,7 @@ class Search {
       dive = std::move(children.front());
       first = 1;
     }
-    for (size_t i = first; i < children.size(); ++i) fringe_.push_back(std::move(children[i]));
+    for (size_t i = first; i < children.size(); ++i) PushToFringe(std::move(children[i]));
     TrimFringe();
     return dive;
   }
@@ -366,11 +375,7 @@ class Search {
 
   std::optional<Node> Pop() {
     if (fringe_.empty()) return std::nullopt;
-    if (Stack()) {
-      Node node = std::move(fringe_.back());
-      fringe_.pop_back();
-      return node;
-    }
+    if (Stack()) return TakeFromFringe(fringe_.size() - 1);
     size_t chosen = 0;
     if (options_.strategy == Strategy::kWeightedAStar) {
       for (size_t i = 1; i < fringe_.size(); ++i) {
@@ -398,19 +403,39 @@ class Search {
         }
       }
     }
-    Node node = std::move(fringe_[chosen]);
-    fringe_[chosen] = std::move(fringe_.back());
-    fringe_.pop_back();
+    Node node = TakeFromFringe(chosen);
     return node;
   }
 
+  void PushToFringe(Node node) {
+    const PartialPlan* parent = node.parent.get();
+    if (++open_children_of_[parent] == 1) retained_bytes_ += parent->network().MatrixBytes();
+    fringe_.push_back(std::move(node));
+  }
+
+  // The node at `index`, off the fringe (the last node takes its place).
+  Node TakeFromFringe(size_t index) {
+    Node node = std::move(fringe_[index]);
+    if (index + 1 != fringe_.size()) fringe_[index] = std::move(fringe_.back());
+    fringe_.pop_back();
+    const PartialPlan* parent = node.parent.get();
+    if (auto it = open_children_of_.find(parent); --it->second == 0) {
+      open_children_of_.erase(it);
+      retained_bytes_ -= parent->network().MatrixBytes();
+    }
+    return node;
+  }
+
+  // Drops the worst open nodes (their bounds kept in least_dropped_) when the fringe holds too many or
+  // keeps too much memory alive, down to three quarters of either cap.
   void TrimFringe() {
-    if (fringe_.size() <= kMaxFringe) return;
+    if (fringe_.size() <= kMaxFringe && retained_bytes_ <= kMaxRetainedBytes) return;
     std::sort(fringe_.begin(), fringe_.end(),
               [](const Node& a, const Node& b) { return a.estimate.makespan < b.estimate.makespan; });
-    const size_t keep = kMaxFringe * 3 / 4;
-    for (size_t i = keep; i < fringe_.size(); ++i) least_dropped_ = std::min(least_dropped_, fringe_[i].estimate.makespan);
-    fringe_.resize(keep);
+    while (!fringe_.empty() && (fringe_.size() > kMaxFringe * 3 / 4 || retained_bytes_ > kMaxRetainedBytes * 3 / 4)) {
+      least_dropped_ = std::min(least_dropped_, fringe_.back().estimate.makespan);
+      TakeFromFringe(fringe_.size() - 1);
+    }
   }
 
   // Prunes a plan whose network squeezes a contingent link: refinements only add constraints, so no
@@ -483,6 +508,10 @@ class Search {
   Clock::time_point start_;
   PlanResult result_;
   std::vector<Node> fringe_;
+  // Per parent network, how many of its children are open, and the bytes those parents hold.
+  std::unordered_map<const PartialPlan*, int> open_children_of_;
+  size_t retained_bytes_ = 0;
+
   std::uint64_t order_ = 0;
   double least_dropped_ = kNoBound;
   // The bound of the node taken off the fringe and not yet expanded (kNoBound if none).
