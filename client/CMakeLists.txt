@@ -11,6 +11,7 @@ target_link_libraries(tandem_client_common PUBLIC tandem_proto gRPC::grpc++)
 tandem_warnings(tandem_client_common)
 
 add_executable(tandem
+  admin_commands.cc
   exec_commands.cc
   hmi_command.cc
   main.cc

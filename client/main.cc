@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "CLI/CLI.hpp"
+#include "client/admin_commands.h"
 #include "client/cli.h"
 #include "client/exec_commands.h"
 #include "client/hmi_command.h"
@@ -59,6 +60,7 @@ int main(int argc, char** argv) {
   tandem::client::AddPlanCommands(app, options, exit_code);
   tandem::client::AddExecCommands(app, options, exit_code);
   tandem::client::AddHmiCommand(app, options, exit_code);
+  tandem::client::AddAdminCommands(app, options, exit_code);
 
   try {
     app.parse(argc, argv);

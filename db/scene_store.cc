@@ -5,6 +5,7 @@
 
 #include <sqlite3.h>
 
+#include "SQLiteCpp/Backup.h"
 #include "SQLiteCpp/Exception.h"
 #include "SQLiteCpp/Statement.h"
 #include "core/common/quote.h"
@@ -380,6 +381,19 @@ absl::StatusOr<std::int64_t> SceneStore::Version() {
     return database_->execAndGet("SELECT version FROM cell WHERE id = 1").getInt64();
   } catch (const SQLite::Exception& e) {
     return FromSqliteError(e);
+  }
+}
+
+absl::StatusOr<std::int64_t> SceneStore::Backup(const std::string& destination) {
+  std::lock_guard lock(mutex_);
+  try {
+    SQLite::Database copy(destination, SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
+    SQLite::Backup backup(copy, *database_);
+    backup.executeStep();  // every page at once: one read transaction, so one consistent state
+    copy.exec("PRAGMA journal_mode = DELETE");
+    return copy.execAndGet("SELECT version FROM cell WHERE id = 1").getInt64();
+  } catch (const SQLite::Exception& e) {
+    return absl::UnavailableError(StrCat("cannot back up the database to ", destination, ": ", e.what()));
   }
 }
 

@@ -55,6 +55,14 @@ class SceneStore {
   // The current scene version: 0 for a new database, +1 per committed change.
   absl::StatusOr<std::int64_t> Version();
 
+  // Writes a consistent copy of the whole database (every table) to a new file `destination` with
+  // SQLite's online backup, in one step; returns the scene version it holds. The copy is a plain
+  // rollback-journal database that opens as it is. UNAVAILABLE naming the cause when it cannot be written.
+  absl::StatusOr<std::int64_t> Backup(const std::string& destination);
+
+  // The database file's path.
+  const std::string& path() const { return database_->getFilename(); }
+
   // Replaces the whole scene after validating it; returns the new version. On any failure the stored
   // scene is exactly as it was.
   absl::StatusOr<std::int64_t> ImportScene(const model::Scene& scene);

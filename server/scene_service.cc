@@ -5,8 +5,14 @@
 #include "core/robot/joint_vector.h"
 
 
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <atomic>
 #include <chrono>
+#include <filesystem>
+#include <fstream>
 #include <set>
 #include <string>
 
@@ -364,6 +370,55 @@ grpc::ServerWriteReactor<v1::WatchSceneResponse>* SceneService::WatchScene(grpc:
                                " WatchScene streams may be open at once (--max-watchers); close one and retry")});
   }
   return new SceneWatchReactor(changes_, watchers_);
+}
+
+grpc::Status SceneService::BackupDatabase(grpc::ServerContext* context, const v1::BackupDatabaseRequest*,
+                                          grpc::ServerWriter<v1::BackupDatabaseResponse>* writer) {
+  if (grpc::Status denied = access_.Require(*context, Role::kAdmin); !denied.ok()) return denied;
+  std::unique_lock one_at_a_time(backup_mutex_, std::try_to_lock);
+  if (!one_at_a_time.owns_lock()) {
+    return {grpc::StatusCode::RESOURCE_EXHAUSTED, "a backup is already being taken; retry when it is done"};
+  }
+  // The copy is made beside the database, on its volume (the one place the server is sure to write), and
+  // removed when the call ends, whatever way it ends.
+  static std::atomic<int> counter{0};
+  const std::string copy_path = StrCat(store_.path(), ".backup-", ::getpid(), "-", ++counter);
+  struct RemoveCopy {
+    const std::string& path;
+    ~RemoveCopy() {
+      std::error_code ignored;
+      std::filesystem::remove(path, ignored);
+      std::filesystem::remove(path + "-journal", ignored);
+    }
+  } remove_copy{copy_path};
+  std::filesystem::remove(copy_path);
+  auto version = store_.Backup(copy_path);
+  if (!version.ok()) return ToGrpcStatus(version.status());
+  std::ifstream in(copy_path, std::ios::binary);
+  std::error_code size_error;
+  const auto size = std::filesystem::file_size(copy_path, size_error);
+  if (!in || size_error) return {grpc::StatusCode::UNAVAILABLE, StrCat("cannot read the backup copy ", copy_path)};
+  constexpr std::size_t kChunkBytes = 1 << 20;
+  std::string chunk(kChunkBytes, '\0');
+  bool first = true;
+  std::uintmax_t sent = 0;
+  while (sent < size || first) {
+    if (context->IsCancelled()) return {grpc::StatusCode::CANCELLED, "backup cancelled by the caller"};
+    in.read(chunk.data(), static_cast<std::streamsize>(std::min<std::uintmax_t>(kChunkBytes, size - sent)));
+    const auto got = static_cast<std::size_t>(in.gcount());
+    if (got == 0 && sent < size) return {grpc::StatusCode::UNAVAILABLE, "the backup copy ended early"};
+    v1::BackupDatabaseResponse response;
+    response.set_data(chunk.data(), got);
+    if (first) {
+      response.set_scene_version(*version);
+      response.set_total_bytes(static_cast<std::int64_t>(size));
+    }
+    if (!writer->Write(response)) return {grpc::StatusCode::CANCELLED, "the caller went away during the backup"};
+    sent += got;
+    first = false;
+  }
+  spdlog::info("backup of scene version {} ({} bytes) sent", *version, size);
+  return grpc::Status::OK;
 }
 
 absl::Status SceneService::PlaceObject(const std::string& object_id, const std::string& slot_label) {

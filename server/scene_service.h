@@ -56,6 +56,9 @@ class SceneService final : public v1::SceneService::WithCallbackMethod_WatchScen
   grpc::ServerWriteReactor<v1::WatchSceneResponse>* WatchScene(grpc::CallbackServerContext* context,
                                                               const v1::WatchSceneRequest* request) override;
 
+  grpc::Status BackupDatabase(grpc::ServerContext* context, const v1::BackupDatabaseRequest* request,
+                              grpc::ServerWriter<v1::BackupDatabaseResponse>* writer) override;
+
   // Open WatchScene streams (for the metrics).
   int open_watchers() const { return watchers_.open(); }
 
@@ -78,6 +81,7 @@ class SceneService final : public v1::SceneService::WithCallbackMethod_WatchScen
   SceneChangeHub& changes_;
   const robot::RobotModel& robot_;
   std::mutex write_mutex_;
+  std::mutex backup_mutex_;  // one backup at a time
   WatcherCount watchers_;
 };
 

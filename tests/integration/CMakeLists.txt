@@ -12,7 +12,7 @@ add_dependencies(tandem_test_harness tandem-server tandem tandem-cell)
 tandem_warnings(tandem_test_harness)
 
 tandem_test(scene_service_test SOURCES scene_service_test.cc LIBS tandem_test_harness)
-tandem_test(restart_test SOURCES restart_test.cc LIBS tandem_test_harness)
+tandem_test(restart_test SOURCES restart_test.cc LIBS tandem_test_harness tandem_server_lib)
 tandem_test(cli_test SOURCES cli_test.cc LIBS tandem_test_harness)
 tandem_test(planner_service_test SOURCES planner_service_test.cc LIBS tandem_test_harness tandem_server_lib)
 tandem_test(robot_service_test SOURCES robot_service_test.cc LIBS tandem_test_harness)

@@ -90,6 +90,14 @@ std::vector<Rpc> EveryRpc() {
             }
             return reader->Finish();
           }},
+      Rpc{"SceneService/BackupDatabase", Role::kAdmin,
+          [](const std::shared_ptr<grpc::Channel>& channel, grpc::ClientContext& context) {
+            auto reader = v1::SceneService::NewStub(channel)->BackupDatabase(&context, v1::BackupDatabaseRequest());
+            v1::BackupDatabaseResponse chunk;
+            while (reader->Read(&chunk)) {
+            }
+            return reader->Finish();
+          }},
       UNARY(PlannerService, PlanProcess, Role::kOperator),
       UNARY(PlannerService, PlanAction, Role::kOperator),
       UNARY(RobotService, GetRobotModel, Role::kViewer),

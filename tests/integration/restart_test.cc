@@ -1,5 +1,6 @@
 // Durability and shutdown of the real server process: data survives a graceful restart and a kill -9
-// right after a committed import; SIGTERM ends open watch streams and exits cleanly.
+// right after a committed import, and an online backup restores as another server's database; SIGTERM
+// ends open watch streams and exits cleanly.
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -8,6 +9,7 @@
 #include <fstream>
 #include <thread>
 
+#include "server/access_control.h"
 #include "tandem/v1/scene.grpc.pb.h"
 #include "tests/integration/server_process.h"
 
@@ -53,6 +55,61 @@ TEST_F(RestartTest, DataSurvivesAGracefulRestart) {
   EXPECT_EQ(scene.objects_size(), 50);
   EXPECT_EQ(scene.slots_size(), 50);
   EXPECT_EQ(scene.version(), 1);
+}
+
+TEST_F(RestartTest, AnOnlineBackupRestoresTheSceneAndTheExecutions) {
+  auto server = Start();
+  ASSERT_NE(server, nullptr);
+  ASSERT_EQ(ImportFile(*server, "scenes/mosaic-9.json"), 9);
+  v1::StartExecutionResponse started;
+  ASSERT_TRUE(StartMosaicExecution(server->channel(), 1, v1::CLOCK_MODE_VIRTUAL, &started).ok());
+  const std::filesystem::path backup = directory_.path() / "backup.db";
+  const CommandResult result = RunCli({"--server", server->address(), "admin", "backup", backup.string()});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_THAT(result.out, ::testing::HasSubstr("backed up scene version 1"));
+  EXPECT_FALSE(std::filesystem::exists(backup.string() + ".partial"));
+  // The copy is a plain database file beside nothing: no -wal needed, none of the server's temporaries left.
+  for (const auto& entry : std::filesystem::directory_iterator(directory_.path())) {
+    EXPECT_EQ(entry.path().string().find(".backup-"), std::string::npos) << entry.path();
+  }
+  EXPECT_EQ(server->Stop(), 0);
+
+  // Restore: the copy as another server's --db.
+  auto restored = ServerProcess::Start(backup, directory_.path() / "restored.log");
+  ASSERT_NE(restored, nullptr);
+  const v1::Scene scene = StoredScene(*restored);
+  EXPECT_EQ(scene.objects_size(), 9);
+  EXPECT_EQ(scene.version(), 1);
+  v1::GetExecutionRequest request;
+  request.set_execution_id(started.execution().id());
+  v1::GetExecutionResponse execution;
+  const grpc::Status status =
+      v1::ExecutionService::NewStub(restored->channel())->GetExecution(CallContext(kCallS).get(), request, &execution);
+  EXPECT_TRUE(status.ok()) << status.error_message();
+  EXPECT_EQ(execution.execution().id(), started.execution().id());
+  EXPECT_EQ(restored->Stop(), 0);
+}
+
+TEST_F(RestartTest, ABackupIsRefusedToAViewerAndLeavesNoFile) {
+  const std::filesystem::path tokens = directory_.path() / "tokens";
+  // "viewer-token" and "admin-token" by their SHA-256.
+  std::ofstream(tokens) << "sha256:" << server::Sha256Hex("viewer-token") << " viewer\n"
+                        << "sha256:" << server::Sha256Hex("admin-token") << " admin\n";
+  auto server = ServerProcess::Start(directory_.path() / "tandem.db", directory_.path() / "server.log",
+                                     {"--tokens", tokens.string()});
+  ASSERT_NE(server, nullptr);
+  const std::filesystem::path backup = directory_.path() / "backup.db";
+  const CommandResult refused =
+      RunCli({"--server", server->address(), "--token", "viewer-token", "admin", "backup", backup.string()});
+  EXPECT_EQ(refused.exit_code, 1);
+  EXPECT_THAT(refused.err, ::testing::HasSubstr("PERMISSION_DENIED"));
+  EXPECT_FALSE(std::filesystem::exists(backup));
+  EXPECT_FALSE(std::filesystem::exists(backup.string() + ".partial"));
+  const CommandResult taken =
+      RunCli({"--server", server->address(), "--token", "admin-token", "admin", "backup", backup.string()});
+  EXPECT_EQ(taken.exit_code, 0) << taken.err;
+  EXPECT_TRUE(std::filesystem::exists(backup));
+  EXPECT_EQ(server->Stop(), 0);
 }
 
 TEST_F(RestartTest, CommittedImportSurvivesKillDashNine) {
