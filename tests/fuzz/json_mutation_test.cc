@@ -19,6 +19,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -111,9 +112,12 @@ class Mutator {
       if (choice == 0) {
         reflection->ClearField(&message, field);
       } else if (choice == 1 && size > 0 && size < 2000 && field->cpp_type() == pb::FieldDescriptor::CPPTYPE_MESSAGE) {
-        // A duplicate of an element: ids and labels repeat.
-        pb::Message* copy = reflection->AddMessage(&message, field);
-        copy->CopyFrom(reflection->GetRepeatedMessage(message, field, Uniform(0, size - 1)));
+        // A duplicate of an element: ids and labels repeat. Copied out first: adding to a map field
+        // rebuilds its repeated view, so a reference into it would dangle.
+        const pb::Message& original = reflection->GetRepeatedMessage(message, field, Uniform(0, size - 1));
+        std::unique_ptr<pb::Message> duplicate(original.New());
+        duplicate->CopyFrom(original);
+        reflection->AddMessage(&message, field)->CopyFrom(*duplicate);
       } else if (size > 0 && field->cpp_type() == pb::FieldDescriptor::CPPTYPE_MESSAGE && depth < 4) {
         MutateSomewhere(*reflection->MutableRepeatedMessage(&message, field, Uniform(0, size - 1)), depth + 1);
       } else if (size > 0 && field->cpp_type() == pb::FieldDescriptor::CPPTYPE_DOUBLE) {
