@@ -59,6 +59,10 @@ spec:
     metadata:
       labels:
         app.kubernetes.io/name: tandem
+      annotations:
+        prometheus.io/scrape: "true"
+        prometheus.io/port: "9464"
+        prometheus.io/path: /metrics
     spec:
       # The server drains in-flight calls on SIGTERM; give planning calls time to finish.
       terminationGracePeriodSeconds: 30
@@ -84,12 +88,21 @@ spec:
               value: /var/lib/tandem/tandem.db
             - name: TANDEM_LOG_LEVEL
               value: info
+            # One JSON object per line for the cluster's log collector.
+            - name: TANDEM_LOG_FORMAT
+              value: json
+            # Prometheus metrics (counts and times only, no credentials) on the pod's network.
+            - name: TANDEM_METRICS_LISTEN
+              value: "0.0.0.0:9464"
             # The in-pod health checks (probes below, the image's HEALTHCHECK) verify the server with it.
             - name: TANDEM_TLS_CA
               value: /etc/tandem/tls/ca.crt
           ports:
             - name: grpc
               containerPort: 50051
+              protocol: TCP
+            - name: metrics
+              containerPort: 9464
               protocol: TCP
           # The probes call grpc.health.v1.Health/Check through the image's CLI, over TLS (the kubelet's
           # native gRPC probe speaks plaintext only). Readiness asks the overall status "": NOT_SERVING
