@@ -26,6 +26,7 @@ endif()
 add_subdirectory(db)
 add_subdirectory(server)
 add_subdirectory(integration)
+add_subdirectory(reliability)
 add_subdirectory(clients)
 add_subdirectory(client)
 

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "core/common/quote.h"
 #include "core/common/str_cat.h"
 #include "proto/convert/process_convert.h"
 #include "proto/convert/scene_convert.h"
@@ -18,7 +19,8 @@ absl::StatusOr<Message> ParseJson(std::string_view json, std::string_view field)
   google::protobuf::util::JsonParseOptions options;
   options.ignore_unknown_fields = false;
   const auto status = google::protobuf::util::JsonStringToMessage(std::string(json), &message, options);
-  if (!status.ok()) return absl::InvalidArgumentError(StrCat(field, ": ", std::string(status.message())));
+  // The parser's message quotes the input around the error on lines of its own: kept on one line, short.
+  if (!status.ok()) return absl::InvalidArgumentError(StrCat(field, ": ", Escaped(std::string(status.message()), 300, /*quotes=*/false)));
   return message;
 }
 
