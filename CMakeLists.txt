@@ -34,6 +34,17 @@ elseif(TANDEM_SANITIZE STREQUAL "thread")
 elseif(NOT TANDEM_SANITIZE STREQUAL "")
   message(FATAL_ERROR "TANDEM_SANITIZE=${TANDEM_SANITIZE}: use address, thread or leave it empty")
 endif()
+# libFuzzer (clang only): every target instrumented for coverage, with ASan and UBSan; tests/fuzz adds
+# json_fuzzer and a run of TANDEM_FUZZ_RUNS inputs.
+option(TANDEM_FUZZ "Build the libFuzzer target (clang; instruments everything with ASan and UBSan)" OFF)
+set(TANDEM_FUZZ_RUNS 20000 CACHE STRING "Inputs the json_fuzzer test runs")
+if(TANDEM_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "TANDEM_FUZZ needs clang (-DCMAKE_CXX_COMPILER=clang++)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 # Every package, here only. Core: Eigen, urdfdom, FCL, OMPL, Abseil, and Protobuf for the API's messages
 # (the conversions and the scene files); the service adds gRPC, SQLiteCpp, spdlog and CLI11.

@@ -23,20 +23,13 @@
 #include <string>
 #include <vector>
 
-#include "core/action/human_posture.h"
 #include "core/collision/allowed_collision_sampling.h"
-#include "core/collision/collision_checker.h"
-#include "core/collision/collision_world.h"
-#include "core/common/termination.h"
-#include "core/model/process_validation.h"
-#include "core/model/scene_validation.h"
-#include "core/process/process_planner.h"
-#include "core/robot/joint_vector.h"
 #include "core/robot/robot_model.h"
 #include "proto/convert/json_files.h"
 #include "tandem/v1/process.pb.h"
 #include "tandem/v1/scene.pb.h"
 #include "tests/common/shipped_scenes.h"
+#include "tests/fuzz/json_consumers.h"
 
 namespace tandem::testing {
 namespace {
@@ -166,15 +159,6 @@ class Mutator {
   std::mt19937_64 random_;
 };
 
-// A refusal the caller can act on: the input's fault, with a message.
-void ExpectClearRefusal(const absl::Status& status) {
-  EXPECT_THAT(status.code(), ::testing::AnyOf(absl::StatusCode::kInvalidArgument, absl::StatusCode::kFailedPrecondition))
-      << status;
-  EXPECT_FALSE(status.message().empty());
-  EXPECT_LE(status.message().size(), 2000u) << "a refusal quotes at most a short prefix of a value: "
-                                            << status.message().substr(0, 300);
-}
-
 const robot::RobotModel& Robot() {
   static const robot::RobotModel* robot = [] {
     auto model = robot::RobotModel::FromUrdfFile(SourcePath("data/robot/ur5_track.urdf"));
@@ -201,31 +185,9 @@ TEST(JsonMutationFuzz, SceneMutantsAreRefusedClearlyOrUsableByTheCollisionWorld)
   int accepted = 0;
   for (int i = 0; i < kMutantsPerFile; ++i) {
     SCOPED_TRACE(i);
-    const std::string json = mutator.Mutant(original);
-    const absl::StatusOr<model::Scene> scene = convert::SceneFromJson(json, "scene_json");
-    if (!scene.ok()) {
-      ExpectClearRefusal(scene.status());
-      continue;
-    }
-    if (const absl::Status valid = model::ValidateScene(*scene); !valid.ok()) {
-      ExpectClearRefusal(valid);
-      continue;
-    }
-    absl::StatusOr<std::vector<double>> q = robot::JointVector(Robot(), scene->robot, "scene.robot");
-    if (!q.ok()) {
-      ExpectClearRefusal(q.status());
-      continue;
-    }
-    ++accepted;
-    // What the service then does with a stored scene: its world, a check and a distance with the human.
-    auto world = collision::CollisionWorld::Create(Robot(), *scene, *acm);
-    ASSERT_TRUE(world.ok()) << "a validated scene must make a world: " << world.status();
-    collision::CollisionChecker checker(*world);
-    ASSERT_TRUE(checker.SetHumanCapsules(action::HumanPosture(scene->human, std::nullopt)).ok());
-    (void)checker.IsValid(*q);
-    const collision::DistanceResult distance = checker.Distance(*q, 1.0);
-    EXPECT_FALSE(std::isnan(distance.environment.distance));
-    EXPECT_FALSE(std::isnan(distance.human.distance));
+    const JsonOutcome outcome = ConsumeSceneJson(mutator.Mutant(original), Robot(), *acm);
+    EXPECT_EQ(outcome.violation, "") << outcome.refusal;
+    accepted += outcome.accepted ? 1 : 0;
   }
   std::printf("%d of %d scene mutants accepted\n", accepted, kMutantsPerFile);
   EXPECT_GT(accepted, kMutantsPerFile / 20) << "the mutations are too destructive to test the accepted path";
@@ -237,28 +199,9 @@ TEST(JsonMutationFuzz, ProcessModelMutantsAreRefusedClearlyOrPlanned) {
   int accepted = 0;
   for (int i = 0; i < kMutantsPerFile; ++i) {
     SCOPED_TRACE(i);
-    const std::string json = mutator.Mutant(original);
-    const absl::StatusOr<model::ProcessModel> model = convert::ProcessModelFromJson(json, "model_json");
-    if (!model.ok()) {
-      ExpectClearRefusal(model.status());
-      continue;
-    }
-    if (const absl::Status valid = model::ValidateProcessModel(*model); !valid.ok()) {
-      ExpectClearRefusal(valid);
-      continue;
-    }
-    ++accepted;
-    Termination capped = Termination::After(10.0);
-    capped.max_iterations = 2000;
-    const auto planned = process::PlanProcess(*model, {}, capped);
-    if (planned.ok()) {
-      EXPECT_TRUE(std::isfinite(planned->plan.makespan_s));
-      EXPECT_LE(planned->lower_bound_s, planned->plan.makespan_s + 1e-9);
-    } else {
-      EXPECT_THAT(planned.status().code(),
-                  ::testing::AnyOf(absl::StatusCode::kFailedPrecondition, absl::StatusCode::kDeadlineExceeded))
-          << planned.status();
-    }
+    const JsonOutcome outcome = ConsumeProcessModelJson(mutator.Mutant(original));
+    EXPECT_EQ(outcome.violation, "") << outcome.refusal;
+    accepted += outcome.accepted ? 1 : 0;
   }
   std::printf("%d of %d model mutants accepted\n", accepted, kMutantsPerFile);
   EXPECT_GT(accepted, kMutantsPerFile / 20) << "the mutations are too destructive to test the accepted path";
