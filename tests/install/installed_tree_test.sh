@@ -29,10 +29,11 @@ done
 [ -s "$work/port" ] || { cat "$work/server.log"; echo "FAIL: no port file"; exit 1; }
 cli=("$prefix/bin/tandem" --server "127.0.0.1:$(cat "$work/port")" --timeout 60)
 
-"${cli[@]}" health
+"${cli[@]}" health || { cat "$work/server.log"; echo "FAIL: the installed server is not healthy"; exit 1; }
 grep -q "from $prefix/share/tandem/robot/ur5_track.urdf" "$work/server.log" ||
   { cat "$work/server.log"; echo "FAIL: the robot was not loaded from the installed tree"; exit 1; }
-"${cli[@]}" scene import "$prefix/share/tandem/scenes/mosaic-9.json"
+"${cli[@]}" scene import "$prefix/share/tandem/scenes/mosaic-9.json" ||
+  { cat "$work/server.log"; echo "FAIL: import"; exit 1; }
 "${cli[@]}" plan process --mosaic mosaic-9 --budget 1s >"$work/process.txt"
 grep -q "makespan" "$work/process.txt" || { cat "$work/process.txt"; echo "FAIL: no process plan"; exit 1; }
 "${cli[@]}" plan action --object color=blue --slot B2 --budget 1s --seed 1 >"$work/action.txt"

@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdio>
 #include <fstream>
 #include <random>
 #include <sstream>
@@ -109,6 +110,10 @@ std::unique_ptr<ServerProcess> ServerProcess::Start(const std::filesystem::path&
 }
 
 ServerProcess::~ServerProcess() {
+  if (const auto ended = pid_ > 0 ? WaitFor(pid_, 0.0) : std::nullopt; ended) {
+    if (*ended != 0) std::fprintf(stderr, "tandem-server ended on its own (%d); its log:\n%s\n", *ended, ReadFile(log_file_).c_str());
+    pid_ = -1;
+  }
   if (pid_ > 0) {
     kill(pid_, SIGKILL);
     WaitFor(pid_, 5.0);
@@ -126,6 +131,8 @@ int ServerProcess::Stop(double timeout_s) {
     WaitFor(pid_, 5.0);
   }
   pid_ = -1;
+  // A server that did not stop cleanly (a sanitizer's report, a crash) says why in its log.
+  if (status.value_or(-1) != 0) std::fprintf(stderr, "tandem-server exited %d; its log:\n%s\n", status.value_or(-1), ReadFile(log_file_).c_str());
   return status.value_or(-1);
 }
 
