@@ -7,7 +7,8 @@ if(TANDEM_SANITIZE)
   set(TANDEM_TEST_TIMEOUT 900)
 endif()
 
-# tandem_test(NAME SOURCES... LIBS ...): one GoogleTest executable, its tests registered with CTest.
+# tandem_test(NAME SOURCES... LIBS ...): one GoogleTest executable, its tests registered with CTest, with the
+# labels of TANDEM_TEST_LABELS (a directory sets it: grpc_transport for tests that call a server over gRPC).
 function(tandem_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
@@ -15,7 +16,7 @@ function(tandem_test name)
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest_main GTest::gmock)
   tandem_warnings(${name})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT ${TANDEM_TEST_TIMEOUT}
-                       ENVIRONMENT "TANDEM_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+                       ENVIRONMENT "TANDEM_SOURCE_DIR=${PROJECT_SOURCE_DIR}" LABELS "${TANDEM_TEST_LABELS}")
 endfunction()
 
 add_subdirectory(core)
@@ -32,4 +33,4 @@ add_subdirectory(client)
 
 # The installed tree (cmake --install into a temporary prefix), run from outside the source and build trees.
 add_test(NAME installed_tree COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/installed_tree_test.sh ${CMAKE_BINARY_DIR})
-set_tests_properties(installed_tree PROPERTIES TIMEOUT 180)
+set_tests_properties(installed_tree PROPERTIES TIMEOUT 180 LABELS grpc_transport)

@@ -2,7 +2,7 @@
 add_test(NAME client_checks
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_client_checks.sh $<TARGET_FILE:tandem-server> $<TARGET_FILE:tandem>
                  ${PROJECT_SOURCE_DIR})
-set_tests_properties(client_checks PROPERTIES TIMEOUT 180)
+set_tests_properties(client_checks PROPERTIES TIMEOUT 180 LABELS grpc_transport)
 add_test(NAME buf_lint COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/node/node_modules/.bin/buf lint
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/proto)
 add_test(NAME buf_breaking COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/buf_breaking.sh

@@ -11,6 +11,7 @@ target_compile_definitions(tandem_test_harness PUBLIC
 add_dependencies(tandem_test_harness tandem-server tandem tandem-cell)
 tandem_warnings(tandem_test_harness)
 
+set(TANDEM_TEST_LABELS grpc_transport)  # they call the real server over gRPC
 tandem_test(scene_service_test SOURCES scene_service_test.cc LIBS tandem_test_harness)
 tandem_test(restart_test SOURCES restart_test.cc LIBS tandem_test_harness tandem_server_lib)
 tandem_test(cli_test SOURCES cli_test.cc LIBS tandem_test_harness)

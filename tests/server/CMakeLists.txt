@@ -1,3 +1,4 @@
 # Unit tests of the service's own modules (no server process): metrics, call records.
 tandem_test(metrics_test SOURCES metrics_test.cc LIBS tandem_server_lib)
 tandem_test(call_log_test SOURCES call_log_test.cc LIBS tandem_server_lib)
+tandem_test(services_concurrency_test SOURCES services_concurrency_test.cc LIBS tandem_server_lib)
