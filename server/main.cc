@@ -230,7 +230,8 @@ int main(int argc, char** argv) {
                tandem::robot::ToString(inverse_kinematics->method()));
 
   tandem::server::SceneChangeHub changes;
-  tandem::server::SceneService scene_service(**store, changes, *robot, *access, options.max_watchers);
+  tandem::server::SceneService scene_service(**store, changes, *robot, *access, options.max_watchers,
+                                             static_cast<std::size_t>(options.max_message_bytes) / 2);
   tandem::server::WorldCache worlds(*robot);
   const tandem::server::RobotDurationFactory robot_durations = [inverse_kinematics](const tandem::model::Scene& scene) {
     return tandem::process::RobotJointMotionDuration(inverse_kinematics, scene);

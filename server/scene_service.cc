@@ -141,6 +141,10 @@ grpc::Status SceneService::ImportScene(grpc::ServerContext* context, const v1::I
   if (!converted.ok()) return ToGrpcStatus(converted.status());
   // The scene's own checks first (their messages name the file's fields), then the robot's.
   if (auto valid = model::ValidateScene(*converted); !valid.ok()) return ToGrpcStatus(valid);
+  if (const std::size_t bytes = ToProto(*converted).ByteSizeLong(); bytes > max_scene_bytes_) {
+    return {grpc::StatusCode::RESOURCE_EXHAUSTED, StrCat("scene: ", bytes, " bytes; a stored scene holds at most ",
+                                                         max_scene_bytes_, " (half of --max-message-bytes)")};
+  }
   if (!converted->robot.positions.empty()) {
     if (auto q = robot::JointVector(robot_, converted->robot, "scene.robot"); !q.ok()) return ToGrpcStatus(q.status());
   }
@@ -199,6 +203,7 @@ grpc::Status SceneService::CreateObject(grpc::ServerContext* context, const v1::
   if (grpc::Status denied = access_.Require(*context, Role::kAdmin); !denied.ok()) return denied;
   auto object = FromProto(request->object(), "object");
   if (!object.ok()) return ToGrpcStatus(object.status());
+  if (grpc::Status fits = CheckSceneGrowth(request->object().ByteSizeLong()); !fits.ok()) return fits;
   return WriteAndPublish([&] { return store_.CreateObject(*object); },
                          [&](std::int64_t version) {
                            *response->mutable_object() = ToProto(*object);
@@ -218,6 +223,7 @@ grpc::Status SceneService::UpdateObject(grpc::ServerContext* context, const v1::
   if (!paths.ok()) return ToGrpcStatus(paths.status());
   auto given = FromProto(request->object(), "object");
   if (!given.ok()) return ToGrpcStatus(given.status());
+  if (grpc::Status fits = CheckSceneGrowth(request->object().ByteSizeLong()); !fits.ok()) return fits;
   auto apply_mask = [&](model::Object& object) {
     if (paths->count("kind")) object.kind = given->kind;
     if (paths->count("tags")) object.tags = given->tags;
@@ -281,6 +287,7 @@ grpc::Status SceneService::CreateSlot(grpc::ServerContext* context, const v1::Cr
                                       v1::CreateSlotResponse* response) {
   if (grpc::Status denied = access_.Require(*context, Role::kAdmin); !denied.ok()) return denied;
   const model::Slot slot = FromProto(request->slot());
+  if (grpc::Status fits = CheckSceneGrowth(request->slot().ByteSizeLong()); !fits.ok()) return fits;
   return WriteAndPublish([&] { return store_.CreateSlot(slot); },
                          [&](std::int64_t version) {
                            *response->mutable_slot() = ToProto(slot);
@@ -299,6 +306,7 @@ grpc::Status SceneService::UpdateSlot(grpc::ServerContext* context, const v1::Up
   auto paths = MaskPaths(request->update_mask(), {"pose", "required_tags"}, "Slot");
   if (!paths.ok()) return ToGrpcStatus(paths.status());
   const model::Slot given = FromProto(request->slot());
+  if (grpc::Status fits = CheckSceneGrowth(request->slot().ByteSizeLong()); !fits.ok()) return fits;
   auto apply_mask = [&](model::Slot& slot) {
     if (paths->count("pose")) slot.pose = given.pose;
     if (paths->count("required_tags")) slot.required_tags = given.required_tags;
@@ -370,6 +378,17 @@ grpc::ServerWriteReactor<v1::WatchSceneResponse>* SceneService::WatchScene(grpc:
                                " WatchScene streams may be open at once (--max-watchers); close one and retry")});
   }
   return new SceneWatchReactor(changes_, watchers_);
+}
+
+grpc::Status SceneService::CheckSceneGrowth(std::size_t added_bytes) {
+  // An update counts its new item whole, as if nothing were replaced: conservative, and writes are rare.
+  auto scene = store_.GetScene();
+  if (!scene.ok()) return ToGrpcStatus(scene.status());
+  const std::size_t stored = ToProto(*scene).ByteSizeLong();
+  if (stored + added_bytes <= max_scene_bytes_) return grpc::Status::OK;
+  return {grpc::StatusCode::RESOURCE_EXHAUSTED,
+          StrCat("the stored scene (", stored, " bytes) would outgrow ", max_scene_bytes_,
+                 " bytes (half of --max-message-bytes) with ", added_bytes, " more; delete objects or slots first")};
 }
 
 grpc::Status SceneService::BackupDatabase(grpc::ServerContext* context, const v1::BackupDatabaseRequest*,

@@ -19,11 +19,20 @@ class SceneService final : public v1::SceneService::WithCallbackMethod_WatchScen
  public:
   // The default cap on open WatchScene streams (--max-watchers).
   static constexpr int kDefaultMaxWatchers = 256;
+  // The largest stored scene, in its message's bytes: GetScene and WatchScene must be able to send it (the
+  // server passes half of --max-message-bytes).
+  static constexpr std::size_t kDefaultMaxSceneBytes = 8 << 20;
 
   // A stored robot configuration must fit `robot` (its joint names, within its limits).
   SceneService(db::SceneStore& store, SceneChangeHub& changes, const robot::RobotModel& robot,
-               const AccessControl& access, int max_watchers = kDefaultMaxWatchers)
-      : access_(access), store_(store), changes_(changes), robot_(robot), watchers_(max_watchers) {}
+               const AccessControl& access, int max_watchers = kDefaultMaxWatchers,
+               std::size_t max_scene_bytes = kDefaultMaxSceneBytes)
+      : access_(access),
+        store_(store),
+        changes_(changes),
+        robot_(robot),
+        max_scene_bytes_(max_scene_bytes),
+        watchers_(max_watchers) {}
 
   grpc::Status ImportScene(grpc::ServerContext* context, const v1::ImportSceneRequest* request,
                            v1::ImportSceneResponse* response) override;
@@ -76,10 +85,14 @@ class SceneService final : public v1::SceneService::WithCallbackMethod_WatchScen
   template <typename T, typename UpdateFn, typename DescribeFn>
   grpc::Status UpdateAndPublish(UpdateFn&& update, DescribeFn&& describe);
 
+  // RESOURCE_EXHAUSTED naming the cap when the stored scene plus `added_bytes` would outgrow it.
+  grpc::Status CheckSceneGrowth(std::size_t added_bytes);
+
   const AccessControl& access_;
   db::SceneStore& store_;
   SceneChangeHub& changes_;
   const robot::RobotModel& robot_;
+  const std::size_t max_scene_bytes_;
   std::mutex write_mutex_;
   std::mutex backup_mutex_;  // one backup at a time
   WatcherCount watchers_;

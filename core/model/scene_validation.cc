@@ -81,6 +81,9 @@ absl::Status ValidateSlotLabel(std::string_view label, std::string_view field) {
 }
 
 absl::Status ValidateTags(const Tags& tags, std::string_view field) {
+  if (tags.size() > kMaxTagsPerItem) {
+    return Invalid(field, StrCat(tags.size(), " tags; an object or slot carries at most ", kMaxTagsPerItem));
+  }
   for (const auto& [key, value] : tags) {
     bool key_ok = !key.empty() && key.size() <= 32 && std::islower(static_cast<unsigned char>(key[0]));
     for (char c : key) {

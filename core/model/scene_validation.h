@@ -24,12 +24,13 @@ inline constexpr std::size_t kMaxObstacles = 1000;
 inline constexpr std::size_t kMaxObjects = 10000;
 inline constexpr std::size_t kMaxSlots = 10000;
 inline constexpr std::size_t kMaxTagFilters = 16;  // tags of one listing's filter
+inline constexpr std::size_t kMaxTagsPerItem = 32;  // tags of one object, or required tags of one slot
 
 // An id: 1 to 64 characters of [A-Za-z0-9_.-].
 absl::Status ValidateId(std::string_view id, std::string_view field);
 // A slot label: column letters then row number, e.g. "A1", "J5", "AB12".
 absl::Status ValidateSlotLabel(std::string_view label, std::string_view field);
-// Tag keys [a-z][a-z0-9_]{0,31}; values 1 to 64 printable characters without spaces.
+// At most kMaxTagsPerItem tags; keys [a-z][a-z0-9_]{0,31}; values 1 to 64 printable characters without spaces.
 absl::Status ValidateTags(const Tags& tags, std::string_view field);
 // A listing's tag filter: ValidateTags, and at most kMaxTagFilters of them.
 absl::Status ValidateTagFilter(const Tags& tags, std::string_view field);

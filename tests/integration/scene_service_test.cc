@@ -202,6 +202,50 @@ TEST_F(SceneServiceTest, OversizeMessageIsRejectedAndTheServerKeepsServing) {
   EXPECT_EQ(StoredScene().objects_size(), 4);
 }
 
+TEST(SceneSizeCap, TheStoredSceneNeverOutgrowsWhatGetSceneCanSend) {
+  // --max-message-bytes 65536: the stored scene holds at most 32768 bytes.
+  TemporaryDirectory directory;
+  auto server = ServerProcess::Start(directory.path() / "tandem.db", directory.path() / "server.log",
+                                     {"--max-message-bytes", "65536"});
+  ASSERT_NE(server, nullptr);
+  auto stub = v1::SceneService::NewStub(server->channel());
+  ASSERT_TRUE(ImportDataScene(server->channel(), "scenes/mosaic-4.json").ok());
+  grpc::Status refused;
+  int created = 0;
+  for (int i = 0; i < 1000 && refused.ok(); ++i) {
+    v1::CreateObjectRequest create;
+    auto* cube = create.mutable_object();
+    cube->set_id("cube-heavy-" + std::to_string(i));
+    cube->set_kind(v1::OBJECT_KIND_CUBE);
+    for (int t = 0; t < 32; ++t) (*cube->mutable_tags())["tag_" + std::to_string(t)] = std::string(64, 'v');
+    cube->mutable_size()->set_x(0.05);
+    cube->mutable_size()->set_y(0.05);
+    cube->mutable_size()->set_z(0.05);
+    cube->mutable_pose()->mutable_position()->set_y(0.5);
+    cube->mutable_pose()->mutable_orientation()->set_w(1);
+    v1::CreateObjectResponse response;
+    refused = stub->CreateObject(CallContext(kCallS).get(), create, &response);
+    if (refused.ok()) ++created;
+  }
+  EXPECT_EQ(refused.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << refused.error_message();
+  EXPECT_THAT(refused.error_message(), HasSubstr("32768 bytes"));
+  EXPECT_GT(created, 3);
+  // Everyone can still read the whole scene.
+  v1::GetSceneResponse scene;
+  const grpc::Status read = stub->GetScene(CallContext(kCallS).get(), {}, &scene);
+  ASSERT_TRUE(read.ok()) << read.error_message();
+  EXPECT_EQ(scene.scene().objects_size(), 4 + created);
+  EXPECT_LE(scene.scene().ByteSizeLong(), 32768u);
+  // And an import larger than the cap is refused whole.
+  v1::ImportSceneRequest import;
+  *import.mutable_scene() = scene.scene();
+  for (int i = 0; i < 20; ++i) *import.mutable_scene()->add_objects() = scene.scene().objects(4);
+  for (int i = 0; i < 20; ++i) import.mutable_scene()->mutable_objects(scene.scene().objects_size() + i)->set_id("copy-" + std::to_string(i));
+  v1::ImportSceneResponse imported;
+  EXPECT_EQ(stub->ImportScene(CallContext(kCallS).get(), import, &imported).error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_EQ(server->Stop(), 0);
+}
+
 TEST_F(SceneServiceTest, ObjectsCanBeCreatedUpdatedByMaskAndDeleted) {
   ImportFile("scenes/mosaic-4.json");
   v1::CreateObjectRequest create;

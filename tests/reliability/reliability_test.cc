@@ -141,6 +141,8 @@ std::vector<Hostile> HostileRequests() {
       {"SceneService/GetSlot", R"({"label":"Z99"})", StatusCode::NOT_FOUND},
       // SceneService: writes.
       {"SceneService/CreateObject", "{}", StatusCode::INVALID_ARGUMENT},
+      {"SceneService/CreateObject", R"({"object":)" + Cube("\"kind\"", "\"tags\":" + many_tags + ",\"kind\"") + "}",
+       StatusCode::INVALID_ARGUMENT},
       {"SceneService/CreateObject", R"({"object":)" + Cube("cube-x", "cube-blue-01") + "}", StatusCode::ALREADY_EXISTS},
       {"SceneService/CreateObject", R"({"object":)" + Cube("\"x\":0.05", "\"x\":1e200") + "}", StatusCode::INVALID_ARGUMENT},
       {"SceneService/CreateObject", R"({"object":)" + Cube("\"x\":0.05", "\"x\":-0.05") + "}", StatusCode::INVALID_ARGUMENT},
