@@ -163,6 +163,26 @@ absl::Status ValidateProcessModel(const ProcessModel& model) {
     }
     if (!std::isfinite(entry.extra_s)) return Invalid(field + ".extra_s", StrCat(entry.extra_s, " is not finite"));
   }
+  // Each entry becomes one overlap cost per (robot, human) pair of workers who may do its two tasks: the
+  // planner's domain grows with their number, which is the cap, not the entries'.
+  std::size_t synergy_pairs = 0;
+  {
+    std::map<std::string, std::pair<std::size_t, std::size_t>> robots_and_humans;  // task id -> who may do it
+    for (const auto& [task, workers] : allowed_workers) {
+      auto& counts = robots_and_humans[task];
+      for (const std::string& worker : workers) {
+        (worker_kinds.at(worker) == WorkerKind::kRobot ? counts.first : counts.second) += 1;
+      }
+    }
+    for (const SynergyEntry& entry : model.synergy) {
+      synergy_pairs += robots_and_humans.at(entry.robot_task_id).first * robots_and_humans.at(entry.human_task_id).second;
+    }
+  }
+  if (synergy_pairs > kMaxSynergyPairs) {
+    return Invalid("synergy", StrCat(model.synergy.size(), " entries make ", synergy_pairs,
+                                     " (robot, human) pairs of workers who may do their tasks; a model makes at most ",
+                                     kMaxSynergyPairs));
+  }
   if (auto s = CheckSeconds(model.max_process_time_s, "max_process_time_s", true); !s.ok()) return s;
   std::set<std::string> running_workers;
   std::set<std::string> running_tasks;

@@ -18,6 +18,9 @@ inline constexpr std::size_t kMaxTasks = 1000;
 inline constexpr std::size_t kMaxWorkers = 32;
 inline constexpr std::size_t kMaxPrecedences = 10000;
 inline constexpr std::size_t kMaxSynergyEntries = 100000;
+// ... and the (robot, human) worker pairs the synergy entries expand to (100000 entries over 16 robots and
+// 16 humans made 25.6 million overlap costs, 9 s and 1.2 GB before the search began).
+inline constexpr std::size_t kMaxSynergyPairs = 250000;
 
 absl::Status ValidateProcessModel(const ProcessModel& model);
 

@@ -15,6 +15,7 @@
 #include <atomic>
 #include <fstream>
 #include <memory>
+#include <random>
 #include <string>
 #include <thread>
 #include <vector>
@@ -288,6 +289,72 @@ TEST_F(ReliabilityTest, HostileStreamsAreRefusedAndChangeNothing) {
               StatusCode::RESOURCE_EXHAUSTED);
   }
   EXPECT_EQ(Stored(server_->channel()), before);
+}
+
+// A process model at every cap: 1000 tasks each for any of 32 workers, 10000 precedences, and `synergy`
+// entries (each of 16 robots x 16 humans: 256 worker pairs).
+v1::ProcessModel ModelAtTheCaps(int synergy) {
+  v1::ProcessModel model;
+  model.set_name("at-the-caps");
+  for (int w = 0; w < 32; ++w) {
+    auto* worker = model.add_workers();
+    worker->set_id("w" + std::to_string(w));
+    worker->set_kind(w % 2 == 0 ? v1::WORKER_KIND_ROBOT : v1::WORKER_KIND_HUMAN);
+  }
+  auto* target = model.add_targets();
+  target->set_id("all");
+  for (int t = 0; t < 1000; ++t) {
+    auto* task = model.add_tasks();
+    task->set_id("t" + std::to_string(t));
+    target->add_task_ids(task->id());
+    for (int w = 0; w < 32; ++w) {
+      auto* duration = task->add_durations();
+      duration->set_worker_id("w" + std::to_string(w));
+      duration->set_nominal_s(2 + w % 3);
+      duration->set_delta_s(w % 2 == 0 ? 0 : 0.5);
+    }
+  }
+  std::mt19937 random(7);
+  for (int p = 0; p < 10000; ++p) {
+    const int before = std::uniform_int_distribution<int>(0, 998)(random);
+    auto* precedence = model.add_precedences();
+    precedence->set_before("t" + std::to_string(before));
+    precedence->set_after("t" + std::to_string(std::uniform_int_distribution<int>(before + 1, 999)(random)));
+  }
+  for (int e = 0; e < synergy; ++e) {
+    auto* entry = model.add_synergy();
+    entry->set_robot_task_id("t" + std::to_string(e % 1000));
+    entry->set_human_task_id("t" + std::to_string((e * 7 + 3) % 1000));
+    entry->set_extra_s(1);
+  }
+  return model;
+}
+
+TEST_F(ReliabilityTest, AModelAtEveryCapIsAnsweredNearItsBudgetAndOnePastThemAtOnce) {
+  auto planner = v1::PlannerService::NewStub(server_->channel());
+  {
+    // Under the caps (976 entries x 256 pairs = 249856 overlap costs): reading, validating and compiling
+    // count against the 0.2 s budget; what is left of it goes to the search.
+    v1::PlanProcessRequest request;
+    *request.mutable_model() = ModelAtTheCaps(976);
+    request.set_time_budget_s(0.2);
+    v1::PlanProcessResponse response;
+    const auto start = std::chrono::steady_clock::now();
+    const grpc::Status status = planner->PlanProcess(CallContext(kCallS).get(), request, &response);
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    EXPECT_TRUE(status.ok() || status.error_code() == StatusCode::DEADLINE_EXCEEDED) << status.error_message();
+    EXPECT_LT(seconds, 5.0) << "a 0.2 s budget";
+  }
+  {
+    // 100000 entries would make 25.6 million: refused before any of the work.
+    v1::PlanProcessRequest request;
+    *request.mutable_model() = ModelAtTheCaps(100000);
+    request.set_time_budget_s(0.2);
+    v1::PlanProcessResponse response;
+    const grpc::Status status = planner->PlanProcess(CallContext(kCallS).get(), request, &response);
+    EXPECT_EQ(status.error_code(), StatusCode::INVALID_ARGUMENT);
+    EXPECT_THAT(status.error_message(), ::testing::HasSubstr("at most 250000"));
+  }
 }
 
 // What the human's pose x is in the stored scene, and its version.
