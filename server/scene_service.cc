@@ -1,5 +1,6 @@
 #include "server/scene_service.h"
 
+#include "core/collision/collision_world.h"
 #include "core/common/quote.h"
 #include "core/model/scene_validation.h"
 #include "core/robot/joint_vector.h"
@@ -141,6 +142,8 @@ grpc::Status SceneService::ImportScene(grpc::ServerContext* context, const v1::I
   if (!converted.ok()) return ToGrpcStatus(converted.status());
   // The scene's own checks first (their messages name the file's fields), then the robot's.
   if (auto valid = model::ValidateScene(*converted); !valid.ok()) return ToGrpcStatus(valid);
+  // Every stored scene must make a collision world: no obstacle or object takes a robot link's name.
+  if (auto ids = collision::CheckEntityIds(robot_, *converted); !ids.ok()) return ToGrpcStatus(ids);
   if (const std::size_t bytes = ToProto(*converted).ByteSizeLong(); bytes > max_scene_bytes_) {
     return {grpc::StatusCode::RESOURCE_EXHAUSTED, StrCat("scene: ", bytes, " bytes; a stored scene holds at most ",
                                                          max_scene_bytes_, " (half of --max-message-bytes)")};
@@ -203,7 +206,16 @@ grpc::Status SceneService::CreateObject(grpc::ServerContext* context, const v1::
   if (grpc::Status denied = access_.Require(*context, Role::kAdmin); !denied.ok()) return denied;
   auto object = FromProto(request->object(), "object");
   if (!object.ok()) return ToGrpcStatus(object.status());
-  if (grpc::Status fits = CheckSceneGrowth(request->object().ByteSizeLong()); !fits.ok()) return fits;
+  {
+    auto stored = store_.GetScene();
+    if (!stored.ok()) return ToGrpcStatus(stored.status());
+    if (grpc::Status fits = CheckSceneGrowth(*stored, request->object().ByteSizeLong()); !fits.ok()) return fits;
+    // Against the robot's links and the obstacles; another object of that id is the store's ALREADY_EXISTS.
+    model::Scene with_it;
+    with_it.obstacles = std::move(stored->obstacles);
+    with_it.objects = {*object};
+    if (auto ids = collision::CheckEntityIds(robot_, with_it); !ids.ok()) return ToGrpcStatus(ids);
+  }
   return WriteAndPublish([&] { return store_.CreateObject(*object); },
                          [&](std::int64_t version) {
                            *response->mutable_object() = ToProto(*object);
@@ -381,10 +393,14 @@ grpc::ServerWriteReactor<v1::WatchSceneResponse>* SceneService::WatchScene(grpc:
 }
 
 grpc::Status SceneService::CheckSceneGrowth(std::size_t added_bytes) {
-  // An update counts its new item whole, as if nothing were replaced: conservative, and writes are rare.
   auto scene = store_.GetScene();
   if (!scene.ok()) return ToGrpcStatus(scene.status());
-  const std::size_t stored = ToProto(*scene).ByteSizeLong();
+  return CheckSceneGrowth(*scene, added_bytes);
+}
+
+grpc::Status SceneService::CheckSceneGrowth(const model::Scene& scene, std::size_t added_bytes) const {
+  // An update counts its new item whole, as if nothing were replaced: conservative, and writes are rare.
+  const std::size_t stored = ToProto(scene).ByteSizeLong();
   if (stored + added_bytes <= max_scene_bytes_) return grpc::Status::OK;
   return {grpc::StatusCode::RESOURCE_EXHAUSTED,
           StrCat("the stored scene (", stored, " bytes) would outgrow ", max_scene_bytes_,

@@ -85,8 +85,10 @@ class SceneService final : public v1::SceneService::WithCallbackMethod_WatchScen
   template <typename T, typename UpdateFn, typename DescribeFn>
   grpc::Status UpdateAndPublish(UpdateFn&& update, DescribeFn&& describe);
 
-  // RESOURCE_EXHAUSTED naming the cap when the stored scene plus `added_bytes` would outgrow it.
+  // RESOURCE_EXHAUSTED naming the cap when the stored scene plus `added_bytes` would outgrow it; the first
+  // reads the stored scene, the second is given it.
   grpc::Status CheckSceneGrowth(std::size_t added_bytes);
+  grpc::Status CheckSceneGrowth(const model::Scene& stored, std::size_t added_bytes) const;
 
   const AccessControl& access_;
   db::SceneStore& store_;

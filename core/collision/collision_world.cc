@@ -18,17 +18,8 @@ namespace {
 using internal::StaticEntity;
 using internal::WorldData;
 
-// Records `id` as used by `field`; INVALID_ARGUMENT when something else already uses it, since contacts,
-// distances, the ACM and allow-lists name entities by id alone.
-absl::Status ClaimId(const std::string& id, const std::string& field, std::map<std::string, std::string>& users) {
-  const auto [it, inserted] = users.emplace(id, field);
-  if (inserted) return absl::OkStatus();
-  return absl::InvalidArgumentError(StrCat(field, ".id: ", Quoted(id), " is already the id of ", it->second));
-}
-
 absl::Status AddStatics(const model::Scene& scene, WorldData& data) {
-  std::map<std::string, std::string> users;
-  for (const robot::Link& link : data.robot.links()) users.emplace(link.name, "robot link " + link.name);
+  if (auto s = CheckEntityIds(data.robot, scene); !s.ok()) return s;
   data.statics.reserve(scene.obstacles.size() + scene.objects.size());
   auto add = [&](EntityKind kind, const std::string& id, const model::Shape& shape, const model::Pose& pose) {
     const int index = static_cast<int>(data.statics.size());
@@ -37,16 +28,12 @@ absl::Status AddStatics(const model::Scene& scene, WorldData& data) {
   };
   for (size_t i = 0; i < scene.obstacles.size(); ++i) {
     const model::Obstacle& obstacle = scene.obstacles[i];
-    const std::string field = StrCat("obstacles[", i, "]");
-    if (auto s = model::ValidateObstacle(obstacle, field); !s.ok()) return s;
-    if (auto s = ClaimId(obstacle.id, field, users); !s.ok()) return s;
+    if (auto s = model::ValidateObstacle(obstacle, StrCat("obstacles[", i, "]")); !s.ok()) return s;
     add(EntityKind::kObstacle, obstacle.id, obstacle.shape, obstacle.pose);
   }
   for (size_t i = 0; i < scene.objects.size(); ++i) {
     const model::Object& object = scene.objects[i];
-    const std::string field = StrCat("objects[", i, "]");
-    if (auto s = model::ValidateObject(object, field); !s.ok()) return s;
-    if (auto s = ClaimId(object.id, field, users); !s.ok()) return s;
+    if (auto s = model::ValidateObject(object, StrCat("objects[", i, "]")); !s.ok()) return s;
     add(EntityKind::kObject, object.id, model::Box{object.size}, object.pose);
   }
   return absl::OkStatus();
@@ -76,6 +63,23 @@ void ResolveAllowedPairs(WorldData& data) {
 }
 
 }  // namespace
+
+absl::Status CheckEntityIds(const robot::RobotModel& robot, const model::Scene& scene) {
+  std::map<std::string, std::string> users;  // id -> what uses it
+  for (const robot::Link& link : robot.links()) users.emplace(link.name, "robot link " + link.name);
+  const auto claim = [&](const std::string& id, const std::string& field) -> absl::Status {
+    const auto [it, inserted] = users.emplace(id, field);
+    if (inserted) return absl::OkStatus();
+    return absl::InvalidArgumentError(StrCat(field, ".id: ", Quoted(id), " is already the id of ", it->second));
+  };
+  for (size_t i = 0; i < scene.obstacles.size(); ++i) {
+    if (auto s = claim(scene.obstacles[i].id, StrCat("obstacles[", i, "]")); !s.ok()) return s;
+  }
+  for (size_t i = 0; i < scene.objects.size(); ++i) {
+    if (auto s = claim(scene.objects[i].id, StrCat("objects[", i, "]")); !s.ok()) return s;
+  }
+  return absl::OkStatus();
+}
 
 absl::StatusOr<std::shared_ptr<const CollisionWorld>> CollisionWorld::Create(const robot::RobotModel& robot,
                                                                              const model::Scene& scene,

@@ -25,6 +25,11 @@ namespace internal {
 struct WorldData;
 }  // namespace internal
 
+// OK when every obstacle and object id differs from the others and from the robot's link names: contacts,
+// distances, the ACM and allow-lists name entities by id alone. INVALID_ARGUMENT naming the field otherwise.
+// The server checks it before a scene or an object is stored, so that every stored scene makes a world.
+absl::Status CheckEntityIds(const robot::RobotModel& robot, const model::Scene& scene);
+
 class CollisionWorld {
  public:
   // Builds the world of `robot` placed at scene.robot_base, with the scene's obstacles and objects (objects

@@ -43,6 +43,7 @@ JsonOutcome ConsumeSceneJson(const std::string& json, const robot::RobotModel& r
   if (absl::Status valid = model::ValidateScene(*scene); !valid.ok()) return Refused(std::move(valid));
   absl::StatusOr<std::vector<double>> q = robot::JointVector(robot, scene->robot, "scene.robot");
   if (!q.ok()) return Refused(q.status());
+  if (absl::Status ids = collision::CheckEntityIds(robot, *scene); !ids.ok()) return Refused(std::move(ids));
   JsonOutcome outcome;
   outcome.accepted = true;
   // What the service then does with a stored scene: its world, a check and a distance with the human.

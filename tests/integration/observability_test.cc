@@ -209,6 +209,8 @@ struct Watch {
 };
 std::unique_ptr<Watch> OpenWatch(v1::SceneService::Stub& stub) {
   auto watch = std::make_unique<Watch>();
+  // A deadline, so that a change that never comes fails the test instead of hanging it.
+  watch->context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(60));
   watch->reader = stub.WatchScene(&watch->context, {});
   watch->reader->WaitForInitialMetadata();
   return watch;

@@ -142,6 +142,10 @@ std::vector<Hostile> HostileRequests() {
       {"SceneService/GetSlot", R"({"label":"Z99"})", StatusCode::NOT_FOUND},
       // SceneService: writes.
       {"SceneService/CreateObject", "{}", StatusCode::INVALID_ARGUMENT},
+      // An id a robot link has: the scene would make no collision world (the libFuzzer target found it).
+      {"SceneService/CreateObject", R"({"object":)" + Cube("cube-x", "shoulder_link") + "}", StatusCode::INVALID_ARGUMENT},
+      {"SceneService/ImportScene", R"({"scene":{"objects":[)" + Cube("cube-x", "wrist_1_link") + "]}}",
+       StatusCode::INVALID_ARGUMENT},
       {"SceneService/CreateObject", R"({"object":)" + Cube("\"kind\"", "\"tags\":" + many_tags + ",\"kind\"") + "}",
        StatusCode::INVALID_ARGUMENT},
       {"SceneService/CreateObject", R"({"object":)" + Cube("cube-x", "cube-blue-01") + "}", StatusCode::ALREADY_EXISTS},

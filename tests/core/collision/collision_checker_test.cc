@@ -155,6 +155,10 @@ TEST(CollisionWorld, RejectsAmbiguousIdsAndInvalidGeometry) {
   scene.objects[0].id = "gripper";
   EXPECT_THAT(std::string(CollisionWorld::Create(testing::Robot(), scene, {}).status().message()),
               HasSubstr("robot link gripper"));
+  // The same check alone, which the server runs before it stores a scene or an object.
+  EXPECT_THAT(std::string(CheckEntityIds(testing::Robot(), scene).message()), HasSubstr("robot link gripper"));
+  scene.objects[0].id = "cube-a";
+  EXPECT_TRUE(CheckEntityIds(testing::Robot(), scene).ok());
 
   scene = testing::Cell();
   scene.obstacles[0].shape = model::Box{{1.8, 0.0, 0.75}};
