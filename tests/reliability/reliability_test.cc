@@ -467,7 +467,9 @@ int MixedCalls(const std::shared_ptr<grpc::Channel>& channel, int client, int ro
   {
     v1::PlanProcessRequest request;
     request.mutable_mosaic();
-    request.set_time_budget_s(0.2);
+    // The wait for a planning turn counts against the budget (four clients share two turns), and the
+    // search of mosaic-9 ends as soon as it has proven its plan: a budget with room, not a short one.
+    request.set_time_budget_s(10);
     request.set_seed(static_cast<std::uint64_t>(1 + client));
     v1::PlanProcessResponse response;
     check(planner->PlanProcess(CallContext(kCallS).get(), request, &response), "PlanProcess");
