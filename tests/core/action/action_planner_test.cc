@@ -263,12 +263,19 @@ TEST(ActionPlannerTest, CancellationStopsWithin100MsInGoalGenerationAndPlanning)
     ActionPlanningOptions options = Options(ActionStrategy::kMultiGoal);
     options.movement_budget_s = 30.0;
     options.movement.convergence_fraction = 0.0;  // keep improving until stopped
+    // Whether the planner ever saw the cancellation: a plan finished between its last look and the cancel
+    // time may still return after that time, but a planner that saw it must not return a plan.
+    std::atomic<bool> saw_cancellation{false};
     Termination termination;
-    termination.cancelled = [&] { return Clock::now() >= cancel_at; };
+    termination.cancelled = [&] {
+      const bool cancelled = Clock::now() >= cancel_at;
+      if (cancelled) saw_cancellation = true;
+      return cancelled;
+    };
     auto plan = PlanAction(cell.scene, cell.world, cell.ik, PickAndPlace(), Blue(), "J5", Home(), options, termination);
     const auto returned = Clock::now();
     if (plan.ok()) {
-      EXPECT_LT(returned, cancel_at) << "returned a plan after it was cancelled";
+      EXPECT_FALSE(saw_cancellation) << "returned a plan after it saw the cancellation";
       continue;
     }
     ++cancelled_calls;
