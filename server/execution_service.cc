@@ -10,6 +10,7 @@
 
 #include "core/common/quote.h"
 #include "core/common/str_cat.h"
+#include "core/execution/object_offers.h"
 #include "core/process/mosaic_model.h"
 #include "server/execution_convert.h"
 #include "server/grpc_status.h"
@@ -25,8 +26,6 @@ using SteadyTime = std::chrono::steady_clock::time_point;
 
 constexpr std::string_view kIdPrefix = "exec-";
 constexpr int kDefaultPageSize = 50;
-// Most cubes a human's dispatch lists.
-constexpr int kMaxObjectChoices = 100;
 constexpr double kRealClockSkew_s = 0.5;
 constexpr int kMaxPageSize = 500;
 // How often a stream's writer looks at its call's cancellation while nothing is queued.
@@ -75,6 +74,7 @@ struct ExecutionService::Session {
   std::map<std::string, Worker> workers;
   std::vector<std::shared_ptr<Watcher>> watchers;
   std::map<std::string, action::ActionPlan> actions;  // robot tasks' dispatched actions
+  std::map<std::string, std::vector<std::string>> offers;  // human tasks' offered cubes, as last dispatched
   size_t published_history = 0;
   size_t stored_history = 0;
   bool snapshot_stored = false;
@@ -166,7 +166,6 @@ v1::Execution ExecutionService::Snapshot(const Session& session, bool details) c
 }
 
 std::vector<std::string> ExecutionService::ObjectChoices(const Session& session, const std::string& task_id) {
-  std::vector<std::string> choices;
   std::set<std::string> taken;
   for (const execution::TaskProgress& task : session.executive->Progress()) {
     const auto action = session.actions.find(task.task_id);
@@ -174,19 +173,12 @@ std::vector<std::string> ExecutionService::ObjectChoices(const Session& session,
     if (in_flight && action != session.actions.end()) taken.insert(action->second.object_id);
   }
   const std::optional<std::string> slot_label = process::SlotOfMosaicTask(task_id);
-  if (!slot_label) return choices;
-  auto slot = store_.GetSlot(*slot_label);
-  if (!slot.ok()) return choices;
-  db::ObjectQuery query;
-  query.tags = slot->required_tags;
-  query.state = model::ObjectState::kFree;
-  query.limit = kMaxObjectChoices;
-  if (auto free = store_.ListObjects(query); free.ok()) {
-    for (const model::Object& object : free->items) {
-      if (!taken.count(object.id)) choices.push_back(object.id);
-    }
-  }
-  return choices;
+  if (!slot_label) return {};
+  auto scene = store_.GetScene();
+  if (!scene.ok()) return {};
+  const model::Slot* slot = model::FindSlot(*scene, *slot_label);
+  if (slot == nullptr) return {};
+  return execution::OfferedObjects(*scene, *slot, taken);
 }
 
 void ExecutionService::StepAndPublish(Session& session, const std::string& cause) {
@@ -198,7 +190,9 @@ void ExecutionService::StepAndPublish(Session& session, const std::string& cause
   for (const execution::Dispatch& dispatch : dispatches) {
     v1::ConnectWorkerResponse message = ToProto(dispatch, robot_.joint_names());
     if (!dispatch.action) {
-      for (const std::string& choice : ObjectChoices(session, dispatch.task_id)) message.add_object_choices(choice);
+      std::vector<std::string> offered = ObjectChoices(session, dispatch.task_id);
+      for (const std::string& choice : offered) message.add_object_choices(choice);
+      session.offers[dispatch.task_id] = std::move(offered);
     }
     session.workers[dispatch.worker_id].outbox.push_back(std::move(message));
   }
@@ -308,7 +302,18 @@ std::string ExecutionService::RecordInScene(Session& session, const execution::T
     }
   }
   if (object.empty()) {
-    // The worker did not say which cube it used: a free one the slot accepts.
+    // The worker did not say which cube it used: the first offered one still free, or any the slot accepts.
+    if (auto offered = session.offers.find(done.task_id); offered != session.offers.end()) {
+      for (const std::string& id : offered->second) {
+        auto candidate = store_.GetObject(id);
+        if (candidate.ok() && candidate->state == model::ObjectState::kFree) {
+          object = id;
+          break;
+        }
+      }
+    }
+  }
+  if (object.empty()) {
     auto required = store_.GetSlot(*slot);
     if (required.ok()) {
       db::ObjectQuery query;
@@ -404,9 +409,14 @@ grpc::Status ExecutionService::StartExecution(grpc::ServerContext* context, cons
     if (!world.ok()) return ToGrpcStatus(world.status());
     session->path_cache = std::make_unique<action::PathCache>(*world);
   }
+  // Read while the executive steps, under the session's mutex like every change to the offers.
+  auto offers = [session = session.get()](const std::string& human_task) {
+    const auto offered = session->offers.find(human_task);
+    return offered != session->offers.end() ? offered->second : std::vector<std::string>{};
+  };
   session->action_planner = std::make_unique<execution::SceneActionPlanner>(
       [this] { return store_.GetScene(); }, [this](const model::Scene& scene) { return worlds_.World(scene); }, *ik_,
-      action_policy, session->path_cache.get());
+      action_policy, session->path_cache.get(), std::move(offers));
 
   execution::ExecutiveOptions executive_options;
   // Real workers' clocks are their own: a report stamped a little before its dispatch is no error.

@@ -90,9 +90,8 @@ class ExecutionService final : public v1::ExecutionService::Service {
   // Handles one message of a worker's stream (a report or a heartbeat).
   grpc::Status HandleReport(Session& session, const std::string& worker_id, const v1::ConnectWorkerRequest& request);
   v1::Execution Snapshot(const Session& session, bool details) const;
-  // A human's mosaic task: the free objects with its slot's required tags (at most 100).
-  // The free cubes a human's mosaic task may use: the slot's required tags, less the cubes the robot's
-  // dispatched or running actions are about to take.
+  // The cubes a human's mosaic task is offered (execution::OfferedObjects): free, accepted by its slot,
+  // none that the robot's dispatched or running actions are about to take.
   std::vector<std::string> ObjectChoices(const Session& session, const std::string& task_id);
   // Stores the session's state and the history entries not stored yet. Holds session.mutex.
   void Persist(Session& session);

@@ -205,7 +205,7 @@ grpc::Status PlannerService::PlanAction(grpc::ServerContext* context, const v1::
   if (!strategy.ok()) return ToGrpcStatus(strategy.status());
   action::PickAndPlaceRequest task;
   task.strategy = *strategy;
-  task.object = {FromProto(request->object().tags()), request->object().object_id()};
+  task.object = {FromProto(request->object().tags()), request->object().object_id(), {}};
   task.slot_label = request->slot_label();
   if (request->has_start()) task.start = FromProto(request->start());
   task.human = {request->human().absent(), request->human().reach_slot_label()};

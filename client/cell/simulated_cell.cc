@@ -96,6 +96,7 @@ class Cell {
   std::unique_ptr<v1::ExecutionService::Stub> executions_;
   std::unique_ptr<v1::SceneService::Stub> scene_;
   std::mt19937_64 random_;
+  std::map<std::string, int> refusals_of_task_;
   std::unique_ptr<WorkerLink> robot_link_;
   std::unique_ptr<WorkerLink> human_link_;
   std::map<std::string, std::deque<v1::ConnectWorkerRequest>> reports_;  // per worker, to send
@@ -242,7 +243,10 @@ absl::Status Cell::TakeHumanTask(const v1::ConnectWorkerResponse& dispatch) {
     queue.push_back(Report(v1::TASK_EVENT_KIND_REFUSED, dispatch.task_id(), StrCat("busy with ", human_task_->task_id)));
     return absl::OkStatus();
   }
-  if (std::uniform_real_distribution<double>(0.0, 1.0)(random_) < options_.refusal_probability) {
+  int& refused_before = refusals_of_task_[dispatch.task_id()];
+  const bool may_refuse = options_.max_refusals_per_task < 0 || refused_before < options_.max_refusals_per_task;
+  if (std::uniform_real_distribution<double>(0.0, 1.0)(random_) < options_.refusal_probability && may_refuse) {
+    ++refused_before;
     ++report_.refusals;
     queue.push_back(Report(v1::TASK_EVENT_KIND_REFUSED, dispatch.task_id(), "the simulated human refused the task"));
     return absl::OkStatus();

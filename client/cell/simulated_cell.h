@@ -55,6 +55,10 @@ struct CellOptions {
   // Half-width of the human's drawn durations; unset: the plan's own bound (half its duration interval).
   std::optional<double> human_delta_s;
   double refusal_probability = 0.0;
+  // The most times the simulated human refuses one task (then they take it); negative: no limit. The
+  // executive gives a task no other worker may do back a few times only, so a run meant to succeed keeps
+  // this below that.
+  int max_refusals_per_task = -1;
   SeparationMonitorOptions monitor;
   HumanMotionOptions human;
   double human_publish_period_s = 0.1;

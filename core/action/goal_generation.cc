@@ -32,6 +32,9 @@ absl::StatusOr<std::vector<const model::Object*>> SelectObjects(const model::Sce
     const auto it = std::find_if(scene.objects.begin(), scene.objects.end(),
                                  [&](const model::Object& o) { return o.id == selector.object_id; });
     if (it == scene.objects.end()) return absl::NotFoundError(StrCat("object ", selector.object_id, " unknown"));
+    if (selector.excluded_ids.count(it->id)) {
+      return absl::FailedPreconditionError(StrCat("object ", it->id, " is excluded (a human may be reaching for it)"));
+    }
     if (it->state != model::ObjectState::kFree) {
       return absl::FailedPreconditionError(
           StrCat("object ", it->id, " is not free (", model::ToString(it->state), ")"));
@@ -39,13 +42,20 @@ absl::StatusOr<std::vector<const model::Object*>> SelectObjects(const model::Sce
     selected.push_back(&*it);
     return selected;
   }
+  int excluded = 0;
   for (const model::Object& object : scene.objects) {
     if (object.state == model::ObjectState::kFree && model::HasAllTags(object.tags, selector.tags)) {
-      selected.push_back(&object);
+      if (selector.excluded_ids.count(object.id)) {
+        ++excluded;
+      } else {
+        selected.push_back(&object);
+      }
     }
   }
   if (selected.empty()) {
-    return absl::FailedPreconditionError(StrCat("no free object with tags ", TagsText(selector.tags)));
+    return absl::FailedPreconditionError(
+        StrCat("no free object with tags ", TagsText(selector.tags),
+               excluded > 0 ? StrCat(" but the ", excluded, " a human may be reaching for") : std::string()));
   }
   std::sort(selected.begin(), selected.end(), [](auto* a, auto* b) { return a->id < b->id; });
   return selected;

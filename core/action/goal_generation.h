@@ -5,6 +5,7 @@
 // goal set of a movement at once (DESIGN.md, "Action level").
 
 #include <functional>
+#include <set>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -25,6 +26,8 @@ namespace tandem::action {
 struct ObjectSelector {
   model::Tags tags;
   std::string object_id;
+  // Objects the selection must not take even when they match, e.g. those a human at work may reach for.
+  std::set<std::string> excluded_ids;
 };
 
 struct GoalGenerationOptions {

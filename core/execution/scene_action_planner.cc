@@ -6,8 +6,14 @@
 namespace tandem::execution {
 
 SceneActionPlanner::SceneActionPlanner(SceneSource scene, WorldSource world, const robot::InverseKinematics& ik,
-                                       action::PickAndPlaceRequest policy, action::PathCache* path_cache)
-    : scene_(std::move(scene)), world_(std::move(world)), ik_(ik), policy_(std::move(policy)), path_cache_(path_cache) {}
+                                       action::PickAndPlaceRequest policy, action::PathCache* path_cache,
+                                       OfferSource offers)
+    : scene_(std::move(scene)),
+      world_(std::move(world)),
+      ik_(ik),
+      policy_(std::move(policy)),
+      path_cache_(path_cache),
+      offers_(std::move(offers)) {}
 
 absl::StatusOr<action::ActionPlan> SceneActionPlanner::Plan(const RobotActionRequest& request) {
   const std::optional<std::string> slot_label = process::SlotOfMosaicTask(request.task_id);
@@ -28,8 +34,14 @@ absl::StatusOr<action::ActionPlan> SceneActionPlanner::Plan(const RobotActionReq
       break;
     }
   }
-  // A free object the slot accepts (goal generation takes only free objects), from where the robot stands.
-  task.object = {slot->required_tags, {}};
+  // A free object the slot accepts (goal generation takes only free objects), from where the robot stands,
+  // and none offered to a human at work: the human may be reaching for it.
+  task.object = {slot->required_tags, {}, {}};
+  if (offers_) {
+    for (const std::string& human_task : request.concurrent_human_tasks) {
+      for (std::string& offered : offers_(human_task)) task.object.excluded_ids.insert(std::move(offered));
+    }
+  }
   task.slot_label = *slot_label;
   task.start.reset();
   return action::PlanPickAndPlace(*scene, *world, ik_, task, path_cache_, {});

@@ -6,6 +6,8 @@
 
 #include <functional>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include "absl/status/statusor.h"
 #include "core/action/action_planner.h"
@@ -21,11 +23,15 @@ class SceneActionPlanner final : public RobotActionPlanner {
  public:
   using SceneSource = std::function<absl::StatusOr<model::Scene>()>;
   using WorldSource = std::function<absl::StatusOr<std::shared_ptr<const collision::CollisionWorld>>(const model::Scene&)>;
+  // The cubes offered to a human task (object_offers.h); empty if none were.
+  using OfferSource = std::function<std::vector<std::string>(const std::string& human_task_id)>;
 
   // `policy` gives the strategy, the per-movement budget and the seed (its object, slot, start and human
   // are set per task); `path_cache` is PRECOMPUTED's. `ik` and the cache must outlive the planner.
+  // An action never takes a cube that `offers` says a human task in flight was offered.
   SceneActionPlanner(SceneSource scene, WorldSource world, const robot::InverseKinematics& ik,
-                     action::PickAndPlaceRequest policy, action::PathCache* path_cache = nullptr);
+                     action::PickAndPlaceRequest policy, action::PathCache* path_cache = nullptr,
+                     OfferSource offers = {});
 
   // INVALID_ARGUMENT for a task that is not a mosaic pick-and-place; the scene's, the human's and the
   // action planner's errors as they come (each means: no action now).
@@ -37,6 +43,7 @@ class SceneActionPlanner final : public RobotActionPlanner {
   const robot::InverseKinematics& ik_;
   action::PickAndPlaceRequest policy_;
   action::PathCache* path_cache_;
+  OfferSource offers_;
 };
 
 }  // namespace tandem::execution

@@ -150,6 +150,7 @@ TEST_F(SimulatedCellTest, ARefusalAndAMovedCubeAreHandledEndToEnd) {
   cell::CellOptions options;
   options.execution_id = started.id();
   options.refusal_probability = 0.3;
+  options.max_refusals_per_task = 2;  // below the executive's give-backs of a human-only task
   options.seed = 2;
   options.perturbations.push_back({cell::ScenePerturbation::Kind::kMoveCube, picked, 0.5, {0.6, 0.75, 0.775}});
   const cell::CellReport report = Run(options);

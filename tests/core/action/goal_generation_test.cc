@@ -194,6 +194,29 @@ TEST(GoalGenerationTest, NamedErrors) {
   EXPECT_EQ(unknown_object.status().code(), absl::StatusCode::kNotFound);
 }
 
+TEST(GoalGenerationTest, ExcludedObjectsAreNeverGoals) {
+  Fixture f(SmallScene());
+  const ActionModel action = PickAndPlace();
+  ObjectSelector blue = ByTags({{"color", "blue"}});
+  blue.excluded_ids = {"cube-blue-01"};
+  auto goals = GenerateGoals(f.scene, action, blue, "A1", f.ik, f.checker, Coarse());
+  ASSERT_TRUE(goals.ok()) << goals.status();
+  ASSERT_EQ(goals->objects.size(), 1u);
+  EXPECT_EQ(goals->objects[0].object_id, "cube-blue-02");
+  for (const MovementGoals& movement : goals->movements) {
+    for (const Goal& goal : movement.goals) EXPECT_EQ(goal.object_id, "cube-blue-02") << movement.movement;
+  }
+  // With every match excluded the message says why none is left; an excluded id is refused by name.
+  blue.excluded_ids.insert("cube-blue-02");
+  auto none = GenerateGoals(f.scene, action, blue, "A1", f.ik, f.checker, Coarse());
+  EXPECT_EQ(none.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_EQ(none.status().message(), "no free object with tags {color: blue} but the 2 a human may be reaching for");
+  ObjectSelector named = ById("cube-blue-02");
+  named.excluded_ids = {"cube-blue-02"};
+  auto refused = GenerateGoals(f.scene, action, named, "A1", f.ik, f.checker, Coarse());
+  EXPECT_EQ(refused.status().code(), absl::StatusCode::kFailedPrecondition);
+}
+
 TEST(GoalGenerationTest, Mosaic50BlueSlot) {
   Fixture f(tandem::testing::ShippedScene("mosaic-50"));
   const auto slot = std::find_if(f.scene.slots.begin(), f.scene.slots.end(), [](const model::Slot& s) {

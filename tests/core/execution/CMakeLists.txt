@@ -1,1 +1,2 @@
 tandem_test(executive_test SOURCES executive_test.cc LIBS tandem_execution)
+tandem_test(object_offers_test SOURCES object_offers_test.cc LIBS tandem_execution)
