@@ -7,7 +7,14 @@
 // Protocol: the models are built from data/scenes/mosaic-N.json exactly as the server builds them (robot
 // durations from IK and joint speed, human durations from reach). "optimized" is the default strategy
 // with stop_gap 0.01 (stop once proven within 1 % of the lower bound) and a 1 s budget;
-// "optimized_full_budget" runs the same search with stop_gap 0 (stop only when proven optimal or at 1 s).
+// "optimized_full_budget" runs the same search with stop_gap 0 (stop only when proven optimal or at 1 s);
+// "optimized_proven" reports that run as the proof it is meant to be (proven: the search completed).
+//
+// Beyond the shipped mosaics: "scale", multi-agent cells of 2 x 2 and 3 x 3 workers with 100, 200 and 500
+// tasks in rows (each task after the one below it) with synergy (process::GenerateCellModel), OPTIMIZED
+// with stop_gap 0.05 and a 5 s budget; "generated", 20 seeded mosaics of 16-64 slots with their own
+// colour patterns, allocations, table poses and posts (process::GenerateMosaic), OPTIMIZED with stop_gap
+// 0.01 and a 1 s budget, summarized by the worst and the median.
 //
 // Usage: task_planning_bench --data DIR --out FILE.json --markdown FILE.md [--quick]
 
@@ -24,6 +31,7 @@
 
 #include "bench/driver_util.h"
 #include "core/model/process_bounds.h"
+#include "core/process/model_families.h"
 #include "core/process/mosaic_model.h"
 #include "core/process/movement_level.h"
 #include "core/process/plan_checker.h"
@@ -61,11 +69,10 @@ struct Measured {
 };
 
 template <typename Plan>
-absl::StatusOr<Measured> Measure(int repetitions, Plan plan) {
+absl::StatusOr<Measured> Measure(int repetitions, Plan plan, double budget_s = 1.0) {
   Measured measured;
   for (int r = 0; r < repetitions; ++r) {
-    Termination termination;
-    termination.deadline = std::chrono::steady_clock::now() + std::chrono::seconds(1);
+    const Termination termination = Termination::After(budget_s);
     const auto start = std::chrono::steady_clock::now();
     absl::StatusOr<Run> run = plan(static_cast<std::uint64_t>(r + 1), termination);
     measured.times_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
@@ -82,6 +89,116 @@ int Tasks(const model::ProcessPlan& plan, const std::string& worker) {
     if (timeline.worker_id == worker) return static_cast<int>(timeline.tokens.size());
   }
   return 0;
+}
+
+// The "scale" and "generated" families (see the top of this file), as JSON members and markdown tables.
+bool MeasureFamilies(bool quick, const std::string& data_dir, const std::shared_ptr<const robot::InverseKinematics>& ik,
+                     std::ostringstream& json, std::ostringstream& scale_md, std::ostringstream& generated_md) {
+  const int repetitions = quick ? 1 : 3;
+  auto plan = [](const model::ProcessModel& m, double stop_gap, double budget_s, int reps) -> absl::StatusOr<Measured> {
+    return Measure(reps, [&](std::uint64_t seed, const Termination& termination) -> absl::StatusOr<Run> {
+      process::ProcessPlanningOptions planning;
+      planning.stop_gap = stop_gap;
+      planning.seed = seed;
+      auto result = process::PlanProcess(m, planning, termination);
+      if (!result.ok()) return result.status();
+      return Run{*std::move(result), m, false, 0};
+    }, budget_s);
+  };
+  auto gap_pct = [](const process::ProcessPlanningResult& r) {
+    return 100.0 * (r.plan.makespan_s - r.lower_bound_s) / r.lower_bound_s;
+  };
+  json << ",\n  \"scale\": {";
+  scale_md << "| cell (robots x humans - tasks) | planning time median (ms) | makespan (s) | lower bound (s) | gap (%) | checker |\n"
+           << "|---|---:|---:|---:|---:|---|\n";
+  bool first = true;
+  for (const int workers : {2, 3}) {
+    for (const int tasks : {100, 200, 500}) {
+      process::CellFamilyOptions cell;
+      cell.robots = workers;
+      cell.humans = workers;
+      cell.tasks = tasks;
+      const model::ProcessModel m = process::GenerateCellModel(cell);
+      const std::string key = std::to_string(workers) + "x" + std::to_string(workers) + "-" + std::to_string(tasks);
+      auto measured = plan(m, 0.05, 5.0, repetitions);
+      if (!measured.ok()) {
+        std::cerr << "scale " << key << ": " << measured.status() << "\n";
+        return false;
+      }
+      const auto& r = measured->last.planning;
+      const double median = Median(measured->times_ms);
+      json << (first ? "" : ",") << "\n    \"" << key << "\": {\"planning_time_ms\": {\"median\": " << Number(median)
+           << "}, \"makespan\": " << Number(r.plan.makespan_s, 4) << ", \"lower_bound\": " << Number(r.lower_bound_s, 4)
+           << ", \"gap_pct\": " << Number(gap_pct(r), 2) << ", \"nodes_expanded\": " << r.nodes_expanded
+           << ", \"plan_checker_passed\": " << (measured->checked ? "true" : "false") << "}";
+      first = false;
+      scale_md << "| " << key << " | " << Number(median, 1) << " | " << Number(r.plan.makespan_s, 2) << " | "
+               << Number(r.lower_bound_s, 2) << " | " << Number(gap_pct(r), 2) << " | " << (measured->checked ? "ok" : "FAILED")
+               << " |\n";
+      std::cerr << "scale " << key << ": " << Number(median, 1) << " ms, gap " << Number(gap_pct(r), 2) << " %\n";
+    }
+  }
+  json << "\n  }";
+  scale_md << "\nOPTIMIZED, stop_gap 0.05, budget 5 s, " << repetitions << " run(s) per row; rows of 10 tasks, each task after\n"
+           << "the one below it; about 30 % robot only, 20 % human only, the rest either kind.\n";
+
+  auto base = bench::LoadScene(data_dir, "mosaic-50");
+  if (!base.ok()) {
+    std::cerr << base.status() << "\n";
+    return false;
+  }
+  constexpr int kGenerated = 20;
+  std::vector<double> medians;
+  double worst_time = 0.0;
+  double worst_gap = 0.0;
+  std::string worst_time_name;
+  std::string worst_gap_name;
+  bool all_checked = true;
+  std::ostringstream list;
+  for (int k = 0; k < kGenerated; ++k) {
+    const int slots = 16 + k * 48 / (kGenerated - 1);
+    const process::GeneratedMosaic generated = process::GenerateMosaic(*base, slots, static_cast<std::uint64_t>(k + 1));
+    process::MosaicModelOptions options;
+    options.allocation = generated.allocation;
+    options.robot_duration = process::RobotJointMotionDuration(ik, generated.scene);
+    options.human_duration = process::HumanReachDuration(generated.scene.human);
+    auto m = process::BuildMosaicModel(generated.scene, options);
+    if (!m.ok()) {
+      std::cerr << generated.scene.name << ": " << m.status() << "\n";
+      return false;
+    }
+    auto measured = plan(*m, 0.01, 1.0, quick ? 3 : 5);
+    if (!measured.ok()) {
+      std::cerr << generated.scene.name << ": " << measured.status() << "\n";
+      return false;
+    }
+    const double median = Median(measured->times_ms);
+    const double gap = gap_pct(measured->last.planning);
+    medians.push_back(median);
+    all_checked = all_checked && measured->checked;
+    if (median > worst_time) {
+      worst_time = median;
+      worst_time_name = generated.scene.name;
+    }
+    if (gap > worst_gap) {
+      worst_gap = gap;
+      worst_gap_name = generated.scene.name;
+    }
+    list << (k == 0 ? "" : ", ") << "{\"name\": \"" << generated.scene.name << "\", \"slots\": " << slots
+         << ", \"planning_time_ms\": " << Number(median) << ", \"gap_pct\": " << Number(gap, 3) << "}";
+  }
+  json << ",\n  \"generated\": {\"count\": " << kGenerated << ", \"worst_time_ms\": " << Number(worst_time)
+       << ", \"worst_time_mosaic\": \"" << worst_time_name << "\", \"worst_gap_pct\": " << Number(worst_gap, 3)
+       << ", \"worst_gap_mosaic\": \"" << worst_gap_name << "\", \"median_time_ms\": " << Number(Median(medians))
+       << ", \"plan_checker_passed\": " << (all_checked ? "true" : "false") << ",\n    \"mosaics\": [" << list.str() << "]}";
+  generated_md << "| generated mosaics | count | median time (ms) | worst time (ms) | worst gap (%) | checker |\n"
+               << "|---|---:|---:|---:|---:|---|\n"
+               << "| 16-64 slots | " << kGenerated << " | " << Number(Median(medians), 1) << " | " << Number(worst_time, 1) << " ("
+               << worst_time_name << ") | " << Number(worst_gap, 3) << " (" << worst_gap_name << ") | "
+               << (all_checked ? "ok" : "FAILED") << " |\n\nOPTIMIZED, stop_gap 0.01, budget 1 s; time per mosaic is the median of "
+               << (quick ? 3 : 5) << " runs.\n";
+  std::cerr << "generated: worst " << Number(worst_time, 1) << " ms, worst gap " << Number(worst_gap, 3) << " %\n";
+  return true;
 }
 
 }  // namespace
@@ -163,6 +280,7 @@ int main(int argc, char** argv) {
          << Tasks(planning.plan, "human") << " | " << (m.checked ? "ok" : "FAILED") << " |\n";
       std::cerr << name << " " << row_name << ": " << Number(median, 1) << " ms, makespan " << Number(makespan, 2) << "\n";
     };
+    std::optional<Measured> full_budget;
     for (const Row& row : rows) {
       auto measured = Measure(repetitions, [&](std::uint64_t seed, const Termination& termination) -> absl::StatusOr<Run> {
         process::ProcessPlanningOptions planning;
@@ -179,7 +297,16 @@ int main(int argc, char** argv) {
         return 1;
       }
       emit(row.name, *measured, true);
+      if (row.name == "optimized_full_budget") full_budget = *measured;
     }
+    // The stop_gap 0 run, as the proof of optimality it is meant to be.
+    const auto& proof = full_budget->last.planning;
+    json << ",\n      \"optimized_proven\": {\"planning_time_ms\": {\"median\": " << Number(Median(full_budget->times_ms))
+         << "}, \"makespan\": " << Number(proof.plan.makespan_s, 4) << ", \"lower_bound\": " << Number(proof.lower_bound_s, 4)
+         << ", \"proven\": " << (proof.search_complete ? "true" : "false") << ", \"nodes_expanded\": " << proof.nodes_expanded << "}";
+    md << "| " << name << " | optimized_proven (" << (proof.search_complete ? "proven" : "NOT proven") << ") | "
+       << Number(Median(full_budget->times_ms), 1) << " | | " << Number(proof.plan.makespan_s, 2) << " | | "
+       << Number(proof.lower_bound_s, 2) << " | | | |\n";
     // MOVEMENT_LEVEL: the same search on the movement-level model of the same scene (no synergy in it).
     auto movement = Measure(repetitions, [&](std::uint64_t seed, const Termination& termination) -> absl::StatusOr<Run> {
       process::ProcessPlanningOptions planning;
@@ -199,10 +326,15 @@ int main(int argc, char** argv) {
     }
     json << "\n    }";
   }
-  json << "\n  }\n}\n";
+  json << "\n  }";
+  std::ostringstream scale_md;
+  std::ostringstream generated_md;
+  if (!MeasureFamilies(quick, data_dir, ik, json, scale_md, generated_md)) return 1;
+  json << "\n}\n";
   md << "\n" << repetitions << " runs per row" << (quick ? " (quick)" : "")
      << "; budget 1 s; times are wall-clock medians on this machine. movement_level leaves synergy out and its\n"
      << "lower bound is its own model's (cube choice included).\n";
+  md << "\n" << scale_md.str() << "\n" << generated_md.str();
   std::ofstream(out_file) << json.str();
   std::ofstream(markdown_file) << md.str();
   return 0;

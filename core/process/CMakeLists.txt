@@ -2,6 +2,7 @@
 # plans into per-worker flexible timelines, an independent plan checker, and the mosaic model builder.
 add_library(tandem_process
   duration_history.cc
+  model_families.cc
   mosaic_model.cc
   movement_level.cc
   plan_checker.cc

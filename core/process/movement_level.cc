@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "core/common/str_cat.h"
 #include "core/model/process_bounds.h"
@@ -54,6 +55,9 @@ absl::StatusOr<MovementLevelResult> PlanMovementLevel(const model::Scene& scene,
     const model::Task& task = *std::find_if(task_model.tasks.begin(), task_model.tasks.end(),
                                             [&](const model::Task& t) { return t.id == trigger.name; });
     rule.alternatives.clear();
+    // What the task's token counts before its movement is chosen: the least of its movements (as the
+    // compiler does over workers), so the expected schedule stays a bound.
+    double least_movement = std::numeric_limits<double>::infinity();
     for (const auto& duration : task.durations) {
       const int sv = worker_variable.at(duration.worker_id);
       const bool robot = duration.worker_id == "robot";
@@ -77,8 +81,11 @@ absl::StatusOr<MovementLevelResult> PlanMovementLevel(const model::Scene& scene,
         rule.alternatives.push_back({{{{sv, index}, timeline::Relation::kEquals},
                                       {{cube_variable.at(object.id), 0}, timeline::Relation::kEquals}}});
         ++result.alternatives;
+        least_movement = std::min(least_movement, nominal);
       }
     }
+    domain.state_variables[rule.trigger.state_variable].values[rule.trigger.value].expected_duration =
+        std::isfinite(least_movement) ? least_movement : 0.0;
   }
 
   timeline::PlannerOptions search;

@@ -25,6 +25,16 @@ CompiledProcess CompileProcess(const model::ProcessModel& model, const CompileOp
   std::map<std::string, ValueRef> task_value;    // task id -> its value on its target's variable
   std::map<std::string, size_t> worker_index;
   for (size_t w = 0; w < model.workers.size(); ++w) worker_index[model.workers[w].id] = w;
+  // A task's token on its target takes at least the least nominal duration of any worker that may do it:
+  // what the expected schedule counts for it before its worker is chosen (a bound along precedences).
+  std::map<std::string, double> least_nominal;
+  for (const model::Task& task : model.tasks) {
+    double least = 0.0;
+    for (size_t d = 0; d < task.durations.size(); ++d) {
+      least = d == 0 ? task.durations[d].nominal_s : std::min(least, task.durations[d].nominal_s);
+    }
+    least_nominal[task.id] = least;
+  }
 
   out.production_variable = 0;
   domain.state_variables.push_back({"production", {}, false});
@@ -40,6 +50,9 @@ CompiledProcess CompileProcess(const model::ProcessModel& model, const CompileOp
     for (const std::string& task : target.task_ids) {
       task_value[task] = {variable, static_cast<int>(target_variable.values.size())};
       target_variable.values.push_back(GroupValue(task));
+      if (auto least = least_nominal.find(task); least != least_nominal.end()) {
+        target_variable.values.back().expected_duration = least->second;
+      }
       all_tasks.requirements.push_back({task_value[task], timeline::Relation::kDuring});
     }
     domain.state_variables.push_back(std::move(target_variable));

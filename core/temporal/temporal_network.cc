@@ -32,6 +32,30 @@ TemporalNetwork::TemporalNetwork(std::string_view origin_name) {
   AddPoint(origin_name);
 }
 
+TemporalNetwork::TemporalNetwork(const TemporalNetwork& other) { *this = other; }
+
+TemporalNetwork& TemporalNetwork::operator=(const TemporalNetwork& other) {
+  if (this == &other) return *this;
+  num_points_ = other.num_points_;
+  stride_ = (static_cast<std::size_t>(std::max(other.num_points_, 1)) + 3) / 4 * 4;
+  distance_.assign(stride_ * stride_, kInfinity);
+  for (std::size_t row = 0; row < static_cast<std::size_t>(num_points_); ++row) {
+    std::copy_n(other.distance_.begin() + static_cast<std::ptrdiff_t>(row * other.stride_), num_points_,
+                distance_.begin() + static_cast<std::ptrdiff_t>(row * stride_));
+  }
+  names_ = other.names_;
+  name_ends_ = other.name_ends_;
+  constraints_ = other.constraints_;
+  contingent_links_ = other.contingent_links_;
+  contingent_link_ending_at_ = other.contingent_link_ending_at_;
+  trail_rows_ = other.trail_rows_;
+  trail_values_ = other.trail_values_;
+  open_checkpoints_ = other.open_checkpoints_;
+  explains_conflicts_ = other.explains_conflicts_;
+  rows_.clear();
+  return *this;
+}
+
 TimePoint TemporalNetwork::AddPoint(std::string_view name) {
   if (static_cast<std::size_t>(num_points_) == stride_) SetCapacity(2 * num_points_);
   const TimePoint point = num_points_++;
@@ -268,6 +292,9 @@ NegativeCycle TemporalNetwork::ExplainConflict(TimePoint from, TimePoint to, dou
 
 absl::Status TemporalNetwork::Inconsistent(TimePoint from, TimePoint to, double lb, double ub,
                                            bool contingent) const {
+  if (!explains_conflicts_) {
+    return absl::FailedPreconditionError("the network refuses the constraint (explanations are off)");
+  }
   const NegativeCycle cycle = ExplainConflict(from, to, lb, ub);
   const Constraint proposed{from, to, {lb, ub}, contingent};
   std::string points;

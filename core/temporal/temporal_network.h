@@ -7,13 +7,12 @@
 // Costs, n = num_points(): AddPoint O(n) amortized; AddConstraint O(n) to find the rows the new edge
 // improves plus O(n) per such row (only those rows are touched; never a full recomputation); a copy is a
 // memcpy of the matrix; Checkpoint() O(1), Rollback() a memcpy per row changed since. A refused addition
-// also builds its explanation: Admits() answers without one.
+// also builds its explanation unless set_explains_conflicts(false): Admits() answers without one.
 //
-// The timeline planner today copies a node's network per child it evaluates and keeps in each fringe
-// node only its parent and resolver, re-applying the resolver to a copy when the node is popped (so the
-// fringe holds no matrices of its own). Checkpoint() / Rollback() and Admits() are the incremental
-// alternative to those copies; their trail undoes in LIFO order only, which suits evaluating a node's
-// children in turn, not a best-first fringe.
+// The timeline planner evaluates a node's children in place (Checkpoint, refine, evaluate, Rollback) and
+// keeps in each fringe node only its parent and resolver, re-applying the resolver when the node is
+// popped, to a copy of the parent only while a sibling still needs it. The trail undoes in LIFO order only,
+// which suits evaluating children in turn, not a best-first fringe.
 //
 // Times are in seconds. Point 0 is the origin (time 0 of the plan); points are created unconstrained, so
 // bound them from the origin (e.g. [0, horizon]) when they must lie within the plan.
@@ -96,11 +95,16 @@ class TemporalNetwork {
  public:
   // A network holding only the origin, whose label is `origin_name`.
   explicit TemporalNetwork(std::string_view origin_name = "origin");
+  // A copy holds the points there are, not the capacity reserved (a search copies networks often and
+  // rarely adds points to the copy); moves keep everything.
+  TemporalNetwork(const TemporalNetwork& other);
+  TemporalNetwork& operator=(const TemporalNetwork& other);
+  TemporalNetwork(TemporalNetwork&&) noexcept = default;
+  TemporalNetwork& operator=(TemporalNetwork&&) noexcept = default;
 
   // Adds an unconstrained time point; `name` labels it in messages (e.g. "end(PickPlace_A1)").
   TimePoint AddPoint(std::string_view name = {});
-  // Sizes the matrix for `points` points so that no AddPoint() reallocates it. Copies copy the whole
-  // capacity (rounded up to a multiple of 4), so reserve what the plan needs rather than more.
+  // Sizes the matrix for `points` points so that no AddPoint() reallocates it (a copy drops the room).
   void Reserve(int points);
 
   // Adds t_to - t_from in [lb, ub]. FAILED_PRECONDITION if the network would become inconsistent; the
@@ -150,6 +154,12 @@ class TemporalNetwork {
   // The ids of the contingent links among constraints(), in the order added.
   std::span<const ConstraintId> contingent_links() const { return contingent_links_; }
 
+  // Whether a refused addition's status explains the negative cycle (the default) or only says that the
+  // network refused it: a search that tries many refinements and drops the refused ones needs no
+  // explanation and should not pay for one (a shortest-path search and the labels of every point on it).
+  void set_explains_conflicts(bool explains) { explains_conflicts_ = explains; }
+  bool explains_conflicts() const { return explains_conflicts_; }
+
   // Starts recording changes so that Rollback() can undo everything added from now on. Checkpoints nest.
   NetworkCheckpoint Checkpoint();
   // Restores the network to `checkpoint` exactly (points, constraints and matrix) and closes it and every
@@ -197,6 +207,7 @@ class TemporalNetwork {
   std::vector<TrailRow> trail_rows_;
   std::vector<double> trail_values_;
   int open_checkpoints_ = 0;
+  bool explains_conflicts_ = true;
   // Scratch for Tighten(), empty between calls (so copies stay cheap).
   std::vector<Improved> rows_;
 };

@@ -15,6 +15,74 @@ using temporal::kOrigin;
 // Two intervals of the expected schedule overlap by more than this (s) before they count as concurrent.
 constexpr double kOverlapTolerance = 1e-6;
 
+// The weights w (w >= 0, sum 1) that make sum_i w_i * fixed_i + sum_choices min_option w_sv * duration
+// largest: a lower bound on the makespan for every w, since each completion's makespan is at least the
+// w-weighted mean of its loads. Mirror ascent on the simplex from equal weights, keeping the best seen.
+std::vector<double> LoadWeights(const Domain& d, const std::vector<int>& exclusive) {
+  std::vector<double> weights(d.state_variables.size(), 0.0);
+  if (exclusive.empty()) return weights;
+  for (int sv : exclusive) weights[sv] = 1.0 / static_cast<double>(exclusive.size());
+  if (exclusive.size() <= 2) return weights;  // two timelines have an exact bound of their own
+  std::vector<double> fixed(d.state_variables.size(), 0.0);
+  std::vector<std::vector<std::pair<int, double>>> choices;
+  for (const SynchronizationRule& rule : d.rules) {
+    std::vector<std::pair<int, double>> options;
+    for (const RuleAlternative& alternative : rule.alternatives) {
+      for (const Requirement& requirement : alternative.requirements) {
+        if (d.state_variables[requirement.value.state_variable].exclusive) {
+          options.emplace_back(requirement.value.state_variable, d.value(requirement.value).expected_duration);
+        }
+      }
+    }
+    if (rule.alternatives.size() == 1) {
+      for (const auto& [sv, duration] : options) fixed[sv] += duration;
+    } else if (!options.empty()) {
+      choices.push_back(std::move(options));
+    }
+  }
+  std::vector<double> best = weights;
+  double best_value = -1.0;
+  std::vector<double> gradient(d.state_variables.size());
+  for (int iteration = 0; iteration < 300; ++iteration) {
+    double value = 0.0;
+    for (int sv : exclusive) {
+      gradient[sv] = fixed[sv];
+      value += weights[sv] * fixed[sv];
+    }
+    for (const auto& options : choices) {
+      int chosen = options.front().first;
+      double least = kInfinity;
+      for (const auto& [sv, duration] : options) {
+        if (weights[sv] * duration < least) {
+          least = weights[sv] * duration;
+          chosen = sv;
+        }
+      }
+      for (const auto& [sv, duration] : options) {
+        if (sv == chosen) {
+          gradient[sv] += duration;
+          break;
+        }
+      }
+      value += least;
+    }
+    if (value > best_value) {
+      best_value = value;
+      best = weights;
+    }
+    if (!(value > 0.0)) break;
+    // Timelines loaded above the weighted mean gain weight, the others lose it.
+    const double step = 0.2 / std::sqrt(static_cast<double>(iteration) + 1.0);
+    double total = 0.0;
+    for (int sv : exclusive) {
+      weights[sv] *= std::exp(step * (gradient[sv] - value) / value);
+      total += weights[sv];
+    }
+    for (int sv : exclusive) weights[sv] /= total;
+  }
+  return best;
+}
+
 }  // namespace
 
 DomainIndex::DomainIndex(const Domain& d) : domain(d) {
@@ -66,6 +134,7 @@ DomainIndex::DomainIndex(const Domain& d) : domain(d) {
     }
   }
   for (int& l : level) l = std::max(l, 0);
+  load_weights = LoadWeights(d, exclusive_variables);
 }
 
 PartialPlan::PartialPlan(std::shared_ptr<const DomainIndex> index) : index_(std::move(index)) {
@@ -85,6 +154,7 @@ absl::StatusOr<PartialPlan> PartialPlan::Initial(std::shared_ptr<const DomainInd
   for (const ValueRef& goal : plan.index_->domain.goals) {
     if (auto token = plan.AddToken(goal, nullptr); !token.ok()) return token.status();
   }
+  plan.UpdateExpectedTimes();
   return plan;
 }
 
@@ -165,6 +235,8 @@ absl::Status PartialPlan::Expand(int token_index, int alternative) {
     if (!status.ok()) return status;
   }
   tokens_[token_index].expanded = true;
+  Note({token_index, -1});
+  UpdateExpectedTimes();
   return absl::OkStatus();
 }
 
@@ -186,37 +258,99 @@ absl::Status PartialPlan::Sequence(int token_index, int position) {
   }
   sequence.insert(sequence.begin() + position, token_index);
   tokens_[token_index].sequenced = true;
+  Note({token_index, position});
+  UpdateExpectedTimes();
   return absl::OkStatus();
 }
 
-std::vector<double> PartialPlan::ExpectedTimes() const {
-  struct Edge {
-    int from;
-    int to;
-    double weight;
+PlanCheckpoint PartialPlan::Checkpoint() {
+  ++open_checkpoints_;
+  return {network_.Checkpoint(), tokens_.size(), changes_.size(), expected_edges_.size(), expected_trail_.size()};
+}
+
+void PartialPlan::Rollback(const PlanCheckpoint& checkpoint) {
+  for (std::size_t k = changes_.size(); k-- > checkpoint.changes;) {
+    const Change& change = changes_[k];
+    Token& token = tokens_[change.token];
+    if (change.position < 0) {
+      token.expanded = false;
+    } else {
+      std::vector<int>& sequence = sequences_[token.value.state_variable];
+      sequence.erase(sequence.begin() + change.position);
+      token.sequenced = false;
+    }
+  }
+  changes_.resize(checkpoint.changes);
+  while (tokens_.size() > checkpoint.tokens) {
+    const Token& token = tokens_.back();
+    // A token added since the checkpoint is never sequenced or expanded by a change from before it, so
+    // only its own bookkeeping goes (sequence entries of new tokens were undone above).
+    tokens_of_value_[value_offset_[token.value.state_variable] + token.value.value].pop_back();
+    --tokens_per_variable_[token.value.state_variable];
+    tokens_.pop_back();
+  }
+  for (std::size_t k = expected_trail_.size(); k-- > checkpoint.expected_trail;) {
+    expected_time_[expected_trail_[k].first] = expected_trail_[k].second;
+  }
+  expected_trail_.resize(checkpoint.expected_trail);
+  while (expected_edges_.size() > checkpoint.expected_edges) {
+    first_expected_edge_[expected_edges_.back().from] = expected_edges_.back().next;
+    expected_edges_.pop_back();
+  }
+  network_.Rollback(checkpoint.network);
+  expected_time_.resize(static_cast<std::size_t>(network_.num_points()));
+  first_expected_edge_.resize(static_cast<std::size_t>(network_.num_points()));
+  expected_constraints_ = std::min(expected_constraints_, network_.constraints().size());
+  expected_tokens_ = std::min(expected_tokens_, tokens_.size());
+  open_checkpoints_ = checkpoint.network.depth;
+  if (open_checkpoints_ == 0) {
+    changes_.clear();
+    expected_trail_.clear();
+  }
+}
+
+void PartialPlan::AddExpectedEdge(temporal::TimePoint from, temporal::TimePoint to, double weight) {
+  expected_edges_.push_back({from, to, weight, first_expected_edge_[from]});
+  first_expected_edge_[from] = static_cast<int>(expected_edges_.size()) - 1;
+  // Raise what the edge pushes later, breadth first. A consistent network has no positive cycle of lower
+  // bounds; one made by expected durations above a cycle's slack would never settle, so the work is
+  // capped at what Bellman-Ford would do (a pass over every edge per point).
+  const bool record = open_checkpoints_ > 0;
+  auto raise = [&](temporal::TimePoint point, double time) {
+    if (record) expected_trail_.push_back({point, expected_time_[point]});
+    expected_time_[point] = time;
+    expected_queue_.push_back(point);
   };
-  std::vector<Edge> edges;
-  edges.reserve(network_.constraints().size() + tokens_.size());
-  for (const auto& c : network_.constraints()) {
-    if (std::isfinite(c.bounds.lb)) edges.push_back({c.from, c.to, c.bounds.lb});
-  }
-  for (const Token& token : tokens_) {
-    edges.push_back({token.start, token.end, index_->domain.value(token.value).expected_duration});
-  }
-  std::vector<double> time(static_cast<size_t>(network_.num_points()), 0.0);
-  // Longest path by relaxation; a consistent network has no positive cycle of lower bounds, and the
-  // pass limit guards against one made by expected durations above a cycle's slack.
-  for (int pass = 0; pass < network_.num_points(); ++pass) {
-    bool changed = false;
-    for (const Edge& e : edges) {
-      if (time[e.from] + e.weight > time[e.to] + 1e-12) {
-        time[e.to] = time[e.from] + e.weight;
-        changed = true;
+  if (!(expected_time_[from] + weight > expected_time_[to] + 1e-12)) return;
+  raise(to, expected_time_[from] + weight);
+  const std::size_t cap = expected_time_.size() * (expected_edges_.size() + 1);
+  for (std::size_t head = 0, steps = 0; head < expected_queue_.size() && steps < cap; ++head) {
+    const temporal::TimePoint point = expected_queue_[head];
+    for (int e = first_expected_edge_[point]; e >= 0; e = expected_edges_[e].next, ++steps) {
+      const ExpectedEdge& edge = expected_edges_[e];
+      if (expected_time_[point] + edge.weight > expected_time_[edge.to] + 1e-12) {
+        raise(edge.to, expected_time_[point] + edge.weight);
       }
     }
-    if (!changed) break;
   }
-  return time;
+  expected_queue_.clear();
+}
+
+void PartialPlan::UpdateExpectedTimes() {
+  const auto points = static_cast<std::size_t>(network_.num_points());
+  if (expected_time_.size() < points) {
+    expected_time_.resize(points, 0.0);
+    first_expected_edge_.resize(points, -1);
+  }
+  const auto& constraints = network_.constraints();
+  for (; expected_constraints_ < constraints.size(); ++expected_constraints_) {
+    const temporal::Constraint& c = constraints[expected_constraints_];
+    if (std::isfinite(c.bounds.lb)) AddExpectedEdge(c.from, c.to, c.bounds.lb);
+  }
+  for (; expected_tokens_ < tokens_.size(); ++expected_tokens_) {
+    const Token& token = tokens_[expected_tokens_];
+    AddExpectedEdge(token.start, token.end, index_->domain.value(token.value).expected_duration);
+  }
 }
 
 double PartialPlan::MakespanBound(const std::vector<double>& load) const {
@@ -292,17 +426,39 @@ double PartialPlan::MakespanBound(const std::vector<double>& load) const {
       const double middle = 0.5 * (low + high);
       (feasible(middle) ? high : low) = middle;
     }
-    return std::max(bound, high);
+    // The fractional bound splits one choice between the timelines, which is far from the truth when the
+    // choices are alike (then the split is worth most of a task). Counting fixes that: if timeline b takes
+    // k of the n choices, its load is at least its k shortest ones and a's at least a's n - k shortest.
+    std::vector<double> on_a;
+    std::vector<double> on_b;
+    for (const auto& [da, db] : shared) {
+      on_a.push_back(da);
+      on_b.push_back(db);
+    }
+    std::sort(on_a.begin(), on_a.end());
+    std::sort(on_b.begin(), on_b.end());
+    const size_t n = shared.size();
+    std::vector<double> shortest_a(n + 1, 0.0);  // shortest_a[m]: the m shortest on a, summed
+    for (size_t m = 0; m < n; ++m) shortest_a[m + 1] = shortest_a[m] + on_a[m];
+    double by_count = kInfinity;
+    double load_b = base[1];
+    for (size_t k = 0; k <= n; ++k) {
+      by_count = std::min(by_count, std::max(load_b, base[0] + shortest_a[n - k]));
+      if (k < n) load_b += on_b[k];
+    }
+    return std::max({bound, high, by_count});
   }
-  // More timelines: the average load, each open choice at its cheapest option.
-  double total = 0.0;
-  for (int sv : exclusive) total += fixed[sv];
+  // More timelines: the weighted mean load (DomainIndex::load_weights), each open choice at its cheapest
+  // weighted option.
+  const std::vector<double>& weights = index_->load_weights;
+  double mean = 0.0;
+  for (int sv : exclusive) mean += weights[sv] * fixed[sv];
   for (const auto& options : choices) {
     double cheapest = kInfinity;
-    for (const auto& [sv, duration] : options) cheapest = std::min(cheapest, duration);
-    total += cheapest;
+    for (const auto& [sv, duration] : options) cheapest = std::min(cheapest, weights[sv] * duration);
+    mean += cheapest;
   }
-  return exclusive.empty() ? bound : std::max(bound, total / static_cast<double>(exclusive.size()));
+  return exclusive.empty() ? bound : std::max(bound, mean);
 }
 
 Estimate PartialPlan::Evaluate() const {
@@ -321,7 +477,7 @@ Estimate PartialPlan::Evaluate() const {
   }
   estimate.imbalance = index_->exclusive_variables.empty() ? 0.0 : estimate.load_so_far - lowest;
 
-  const std::vector<double> time = ExpectedTimes();
+  const std::vector<double>& time = expected_time_;
   double latest_end = 0.0;
   for (const Token& token : tokens_) latest_end = std::max(latest_end, time[token.end]);
   estimate.makespan = std::max(latest_end, MakespanBound(load));

@@ -4,7 +4,9 @@
 // alternative, placing a token in its timeline's sequence) adds tokens and constraints; a refinement the
 // network rejects leaves the plan unusable, so callers refine a copy.
 
+#include <cstddef>
 #include <memory>
+#include <utility>
 #include <vector>
 
 #include "absl/status/status.h"
@@ -40,6 +42,10 @@ struct DomainIndex {
   };
   std::vector<std::vector<std::vector<OrderingEdge>>> orderings_of;
   std::vector<int> exclusive_variables;
+  // Weights of the exclusive timelines (summing to 1) for the makespan bound of three or more: the
+  // makespan is at least any weighted mean of the loads, and these weights make that mean largest on the
+  // whole domain (the LP relaxation's dual, found by subgradient ascent); kept for every partial plan.
+  std::vector<double> load_weights;  // per state variable; 0 for non-exclusive ones
 };
 
 // Objective values of a plan, each a cost so far plus a projection of what is still open.
@@ -48,6 +54,15 @@ struct Estimate {
   double synergy = 0.0;   // f_s: overlap costs of sequenced tokens in the expected schedule
   double imbalance = 0.0; // spread of the exclusive timelines' loads (HR balancing)
   double load_so_far = 0.0;  // the largest load already placed on one exclusive timeline
+};
+
+// The state to return to with PartialPlan::Rollback(); only valid for the plan that made it.
+struct PlanCheckpoint {
+  temporal::NetworkCheckpoint network;
+  std::size_t tokens = 0;
+  std::size_t changes = 0;
+  std::size_t expected_edges = 0;
+  std::size_t expected_trail = 0;
 };
 
 class PartialPlan {
@@ -67,9 +82,18 @@ class PartialPlan {
   // Places unsequenced token `token` of an exclusive variable at `position` of its sequence (0 = first).
   absl::Status Sequence(int token, int position);
 
+  // Whether a refused refinement's status explains the conflict (TemporalNetwork::set_explains_conflicts).
+  void set_explains_conflicts(bool explains) { network_.set_explains_conflicts(explains); }
+
+  // Records every refinement from now on so that Rollback() undoes it exactly; checkpoints nest (LIFO).
+  PlanCheckpoint Checkpoint();
+  // Restores the plan to `checkpoint` (tokens, sequences, network) and closes it and every later one.
+  void Rollback(const PlanCheckpoint& checkpoint);
+
   // Expected earliest start of every time point: the longest path from the origin where each token takes
-  // its expected duration (and every other constraint its lower bound).
-  std::vector<double> ExpectedTimes() const;
+  // its expected duration (and every other constraint its lower bound). Kept up to date by every
+  // refinement (only the times a new edge raises are touched), so reading it costs nothing.
+  const std::vector<double>& ExpectedTimes() const { return expected_time_; }
   Estimate Evaluate() const;
 
  private:
@@ -77,14 +101,47 @@ class PartialPlan {
   // Adds a token of `value`; with `shared`, it takes that token's time points (an equals relation).
   absl::StatusOr<int> AddToken(ValueRef value, const Token* shared);
   double MakespanBound(const std::vector<double>& load) const;
+  // Brings ExpectedTimes() up to the network's points, constraints and the plan's tokens.
+  void UpdateExpectedTimes();
+  void AddExpectedEdge(temporal::TimePoint from, temporal::TimePoint to, double weight);
+
+  // A flag set on an existing token since the oldest open checkpoint: its rule applied (position < 0) or
+  // its place in its sequence (position >= 0). Tokens added since are undone by truncation instead.
+  struct Change {
+    int token;
+    int position;
+  };
+  void Note(Change change) {
+    if (open_checkpoints_ > 0) changes_.push_back(change);
+  }
 
   std::shared_ptr<const DomainIndex> index_;
   std::vector<Token> tokens_;
+  std::vector<Change> changes_;
+  int open_checkpoints_ = 0;
   std::vector<std::vector<int>> sequences_;
   std::vector<std::vector<int>> tokens_of_value_;  // flattened: per (sv, value) index
   std::vector<int> value_offset_;                  // start of each sv's values in tokens_of_value_
   std::vector<int> tokens_per_variable_;
   temporal::TemporalNetwork network_;
+
+  // The graph of ExpectedTimes(): an edge t_to >= t_from + weight per finite lower bound of a stored
+  // constraint and per token (its expected duration), as singly linked lists per point in one array so
+  // that a copy is a memcpy and a rollback pops edges off the end.
+  struct ExpectedEdge {
+    temporal::TimePoint from;
+    temporal::TimePoint to;
+    double weight;
+    int next;  // the next edge out of `from`, -1 at the end
+  };
+  std::vector<ExpectedEdge> expected_edges_;
+  std::vector<int> first_expected_edge_;  // per point, -1 if none
+  std::vector<double> expected_time_;
+  std::size_t expected_constraints_ = 0;  // constraints() already in the graph
+  std::size_t expected_tokens_ = 0;       // tokens already in the graph
+  // Times raised since the oldest open checkpoint: (point, time before).
+  std::vector<std::pair<temporal::TimePoint, double>> expected_trail_;
+  std::vector<temporal::TimePoint> expected_queue_;  // scratch, empty between calls
 };
 
 }  // namespace tandem::timeline

@@ -19,11 +19,15 @@ using Clock = std::chrono::steady_clock;
 // Estimates closer than this (s) count as equal when comparing plans.
 constexpr double kEpsilon = 1e-6;
 // Most open nodes a best-first fringe holds; past it the worst quarter is dropped (their bounds still
-// count for the reported lower bound). Each parent plan is shared by its children in the fringe.
+// count for the reported lower bound). A stored ancestor is shared by every open node below it.
 constexpr size_t kMaxFringe = 4000;
-// The networks that open nodes keep alive (their parents'), at most: a node's network is n^2 distances, so
-// a model of a thousand tasks keeps 32 MB per parent, and a long search would otherwise grow without end.
+// The networks that open nodes keep alive (their stored ancestors'), at most: a network is n^2 distances,
+// so a model of a thousand tasks keeps 32 MB per ancestor, and a long search would otherwise grow without
+// end.
 constexpr size_t kMaxRetainedBytes = size_t{512} << 20;
+// The most resolvers a node's rebuild replays: a stored ancestor is taken every this many levels. A replay
+// costs about what evaluating a child does, a copy about n^2 distances.
+constexpr size_t kMaxReplay = 8;
 
 enum class FlawKind { kPlanning, kScheduling };
 struct Flaw {
@@ -35,20 +39,47 @@ struct Resolver {
   int choice;  // alternative of the rule, or position in the sequence
 };
 
-// The largest expected duration an open token's alternatives put on an exclusive timeline.
-double LargestChoice(const PartialPlan& plan, const Token& token) {
-  const DomainIndex& index = plan.index();
-  const int rule = index.rule_of[token.value.state_variable][token.value.value];
+// Which open token's rule to apply first, by rule: forced rules (one alternative) before choices, and
+// among choices the strongest preference first, the ratio of the second cheapest alternative's duration
+// on the exclusive timelines to the cheapest's (a fail-first order: the choice whose other option costs
+// the most, where the bound rises fastest when the preferred option turns out wrong; on two workers it is
+// the ratio order of knapsack branch and bound). Ties: the largest duration first (most constraining).
+struct RulePriority {
+  double preference = 0.0;
   double largest = 0.0;
-  for (const auto& alternative : index.domain.rules[rule].alternatives) {
-    for (const auto& requirement : alternative.requirements) {
-      largest = std::max(largest, index.domain.value(requirement.value).expected_duration);
+};
+
+std::vector<RulePriority> RulePriorities(const Domain& domain) {
+  std::vector<RulePriority> priorities(domain.rules.size());
+  for (size_t r = 0; r < domain.rules.size(); ++r) {
+    const auto& alternatives = domain.rules[r].alternatives;
+    std::vector<double> costs;
+    for (const auto& alternative : alternatives) {
+      double cost = 0.0;
+      for (const auto& requirement : alternative.requirements) {
+        const double duration = domain.value(requirement.value).expected_duration;
+        priorities[r].largest = std::max(priorities[r].largest, duration);
+        if (domain.state_variables[requirement.value.state_variable].exclusive) cost += duration;
+      }
+      costs.push_back(cost);
     }
+    if (alternatives.size() <= 1) {
+      priorities[r].preference = std::numeric_limits<double>::infinity();
+      continue;
+    }
+    std::partial_sort(costs.begin(), costs.begin() + 2, costs.end());
+    constexpr double kTiny = 1e-9;
+    priorities[r].preference = (costs[1] + kTiny) / (costs[0] + kTiny);
   }
-  return largest;
+  return priorities;
 }
 
-std::optional<Flaw> SelectFlaw(const PartialPlan& plan) {
+// Where tokens of different timelines are ordered (precedences), when a token may start depends on whom
+// its predecessors went to and where they were placed: such a domain is planned as list scheduling does,
+// each token placed in its sequence as soon as its rule has chosen its timeline, and the rules taken in
+// the order in which their tokens can start. Without orderings the choices of timeline come first (the
+// bound then rises with every choice, and placing tokens adds no branching until all are chosen).
+std::optional<Flaw> SelectFlaw(const PartialPlan& plan, const std::vector<RulePriority>& priorities, bool coupled) {
   const DomainIndex& index = plan.index();
   const auto& tokens = plan.tokens();
   int planning_level = std::numeric_limits<int>::max();
@@ -62,14 +93,23 @@ std::optional<Flaw> SelectFlaw(const PartialPlan& plan) {
     return std::nullopt;
   }
   std::optional<Flaw> best;
-  double best_key = -1.0;
-  if (planning_level <= scheduling_level) {
+  const bool schedules_first = coupled && scheduling_level != std::numeric_limits<int>::max();
+  if (planning_level <= scheduling_level && !schedules_first) {
+    const RulePriority* chosen = nullptr;
+    double chosen_start = 0.0;
     for (int t = 0; t < static_cast<int>(tokens.size()); ++t) {
       if (tokens[t].expanded || index.level[tokens[t].value.state_variable] != planning_level) continue;
-      const double key = LargestChoice(plan, tokens[t]);
-      if (!best || key > best_key + kEpsilon) {
+      const RulePriority& priority = priorities[index.rule_of[tokens[t].value.state_variable][tokens[t].value.value]];
+      const double start = coupled ? plan.ExpectedTimes()[tokens[t].start] : 0.0;
+      const bool better = !chosen || start < chosen_start - kEpsilon ||
+                          (start < chosen_start + kEpsilon &&
+                           (priority.preference > chosen->preference * (1.0 + kEpsilon) ||
+                            (priority.preference >= chosen->preference * (1.0 - kEpsilon) &&
+                             priority.largest > chosen->largest + kEpsilon)));
+      if (better) {
         best = Flaw{FlawKind::kPlanning, t};
-        best_key = key;
+        chosen = &priority;
+        chosen_start = start;
       }
     }
     return best;
@@ -77,14 +117,15 @@ std::optional<Flaw> SelectFlaw(const PartialPlan& plan) {
   // Scheduling: the unplaced token that can start earliest, longer ones first among equals (list
   // scheduling order, so that appending is the natural first resolver).
   double best_start = std::numeric_limits<double>::infinity();
+  double best_duration = -1.0;
   for (int t = 0; t < static_cast<int>(tokens.size()); ++t) {
     if (tokens[t].sequenced || index.level[tokens[t].value.state_variable] != scheduling_level) continue;
     const double start = plan.network().Earliest(tokens[t].start);
     const double duration = index.domain.value(tokens[t].value).expected_duration;
-    if (!best || start < best_start - kEpsilon || (start < best_start + kEpsilon && duration > best_key + kEpsilon)) {
+    if (!best || start < best_start - kEpsilon || (start < best_start + kEpsilon && duration > best_duration + kEpsilon)) {
       best = Flaw{FlawKind::kScheduling, t};
       best_start = start;
-      best_key = duration;
+      best_duration = duration;
     }
   }
   return best;
@@ -129,13 +170,26 @@ bool HasDeadlines(const Domain& domain) {
   return false;
 }
 
-// An open node: its parent plan (shared by its siblings) and the resolver that makes it.
+// The resolvers that lead from a stored plan to another, shared by the nodes below that plan.
+using Path = std::vector<Resolver>;
+
+// An open node: its parent plan, as a stored ancestor (`base`) and the resolvers from it to the parent
+// (`path`), both shared by its siblings, and the resolver that makes it. Storing every parent would copy
+// a network per expansion, megabytes at hundreds of tasks; replaying a short path costs far less.
 struct Node {
-  std::shared_ptr<const PartialPlan> parent;
+  std::shared_ptr<const PartialPlan> base;
+  std::shared_ptr<const Path> path;
   Resolver resolver;
   Estimate estimate;
   int depth = 0;
   std::uint64_t order = 0;  // generation order, for stable ties
+  // In a coupled domain (see SelectFlaw), what orders the choices as list scheduling would: the end of the
+  // last token placed so far on any timeline, then the sum of the ends of all placed tokens, which grows
+  // by the new token's end and by every delay its place causes to others (for a choice of timeline, with
+  // its new tokens appended to their sequences). Not a bound: a token may also go before others.
+  // Otherwise the estimate's makespan, and 0.
+  double lookahead = 0.0;
+  double finish = 0.0;
 };
 
 class Search {
@@ -144,6 +198,10 @@ class Search {
       : options_(options),
         termination_(termination),
         checks_dynamic_controllability_(HasDeadlines(domain)),
+        priorities_(RulePriorities(domain)),
+        coupled_(!domain.orderings.empty()),
+        at_most_two_timelines_(std::count_if(domain.state_variables.begin(), domain.state_variables.end(),
+                                             [](const StateVariable& sv) { return sv.exclusive; }) <= 2),
         random_(options.seed),
         start_(Clock::now()) {}
 
@@ -151,9 +209,11 @@ class Search {
   const absl::Status& internal_error() const { return internal_error_; }
 
   PlanResult Run(PartialPlan root) {
+    // Refinements the network refuses are dropped by the search: their explanations would cost a
+    // shortest-path search each and nobody reads them.
+    root.set_explains_conflicts(false);
     const Estimate root_estimate = root.Evaluate();
     result_.lower_bound = root_estimate.makespan;
-    std::shared_ptr<PartialPlan> current;
     if (options_.hint && PseudoControllable(root)) {
       // The root is still open: its bound is all that is known below the warm start.
       held_bound_ = root_estimate.makespan;
@@ -164,8 +224,15 @@ class Search {
         return std::move(result_);
       }
     }
+    // `current` is the plan being expanded, owned by the loop alone; it is `current_base` refined along
+    // `current_path`, which is what its children keep.
+    std::unique_ptr<PartialPlan> current;
+    std::shared_ptr<const PartialPlan> current_base;
+    std::shared_ptr<const Path> current_path;
     if (PseudoControllable(root)) {
-      current = std::make_shared<PartialPlan>(std::move(root));
+      current_base = std::make_shared<const PartialPlan>(root);
+      current_path = std::make_shared<const Path>();
+      current = std::make_unique<PartialPlan>(std::move(root));
       held_bound_ = root_estimate.makespan;
     }
     int depth = 0;
@@ -177,8 +244,9 @@ class Search {
       }
       // Expand `current`: a complete plan is recorded, otherwise its children go to the fringe.
       std::optional<Node> next;
+      bool expanded = false;
       if (current) {
-        const std::optional<Flaw> flaw = SelectFlaw(*current);
+        const std::optional<Flaw> flaw = SelectFlaw(*current, priorities_, coupled_);
         if (!flaw) {
           Record(*current);
           dive_done_ = true;
@@ -186,10 +254,10 @@ class Search {
           if (options_.first_solution_only || WithinStopGap()) break;
         } else {
           ++result_.nodes_expanded;
-          next = Expand(current, *flaw, depth);
+          next = Expand(*current, current_base, current_path, *flaw, depth);
+          expanded = true;
         }
       }
-      current.reset();
       // The child chosen to expand next is off the fringe: its bound still counts until it is expanded.
       held_bound_ = next ? next->estimate.makespan : kNoBound;
       if (result_.best && (result_.nodes_expanded & 31) == 0 && WithinStopGap()) break;
@@ -199,20 +267,33 @@ class Search {
       held_bound_ = next->estimate.makespan;
       if (Pruned(next->estimate)) {
         held_bound_ = kNoBound;
+        current.reset();
         continue;
       }
-      auto plan = std::make_shared<PartialPlan>(*next->parent);
-      if (absl::Status applied = Apply(*plan, next->resolver); !applied.ok()) {
-        // It was applied to the same parent when it was generated: the refinement is not deterministic.
-        internal_error_ = absl::InternalError(
-            StrCat("a resolver that applied when generated failed when replayed: ", applied.message()));
-        break;
+      // A child of the plan just expanded is refined in place; any other node is rebuilt from its base.
+      const bool child_of_current = expanded && current && next->base == current_base && next->path == current_path;
+      if (!child_of_current) {
+        current = std::make_unique<PartialPlan>(*next->base);
+        for (const Resolver& step : *next->path) {
+          if (!Replay(*current, step)) break;
+        }
+        if (!internal_error_.ok()) break;
       }
-      if (checks_dynamic_controllability_ && !DynamicallyControllable(*plan)) {
+      if (!Replay(*current, next->resolver)) break;
+      auto path = std::make_shared<Path>(*next->path);
+      path->push_back(next->resolver);
+      current_base = std::move(next->base);
+      current_path = std::move(path);
+      // A stored ancestor every few levels bounds what a rebuild replays.
+      if (current_path->size() >= kMaxReplay) {
+        current_base = std::make_shared<const PartialPlan>(*current);
+        current_path = std::make_shared<const Path>();
+      }
+      if (checks_dynamic_controllability_ && !DynamicallyControllable(*current)) {
         held_bound_ = kNoBound;
+        current.reset();
         continue;
       }
-      current = std::move(plan);
       depth = next->depth;
     }
     Finish(stopped);
@@ -240,38 +321,68 @@ class Search {
     return best <= bound * (1.0 + std::max(0.0, options_.stop_gap)) + kEpsilon;
   }
 
+  // A node that cannot lead to a smaller makespan than the best plan's: the search stops once no other
+  // node is left (the best is then proven within the stop gap), so expanding it could only find plans of
+  // equal or larger makespan, which never replace the best. It also covers every node that a plan found
+  // dominates, since each of them has at least the best plan's makespan.
   bool Pruned(const Estimate& estimate) const {
-    for (const Estimate& found : result_.pareto_front) {
-      if (WeaklyDominates(found, estimate)) return true;
-    }
-    return false;
+    return result_.best && estimate.makespan >= result_.best_estimate.makespan - kEpsilon;
   }
 
-  // The greedy dive lasts until the search's own first plan (a warm start's incumbent does not end it).
-  bool Diving() const { return !dive_done_ || Stack(); }
+  // Whether an expansion continues into its best child at once (a plunge, as branch and bound does in
+  // MIP solvers) rather than returning to the fringe: always for OPTIMIZED, whose focal choice by synergy
+  // would otherwise prefer shallow nodes (they have counted less synergy) and never complete a plan; for
+  // the other best-first strategy only until the search's own first plan (a warm start's does not count).
+  bool Plunges() const { return options_.strategy == Strategy::kOptimized || !dive_done_; }
   bool Stack() const {
     return options_.strategy == Strategy::kDepthFirst || options_.strategy == Strategy::kHrBalancing ||
            options_.strategy == Strategy::kFeasible;
   }
 
   // Generates the children; returns the one to expand next when diving, the rest go to the fringe.
-  std::optional<Node> Expand(const std::shared_ptr<const PartialPlan>& plan, const Flaw& flaw, int depth) {
+  // Applies a resolver that applied when its node was generated; a failure is a bug (the refinement is not
+  // deterministic) and ends the search with an internal error.
+  bool Replay(PartialPlan& plan, const Resolver& resolver) {
+    if (absl::Status applied = Apply(plan, resolver); !applied.ok()) {
+      internal_error_ = absl::InternalError(
+          StrCat("a resolver that applied when generated failed when replayed: ", applied.message()));
+      return false;
+    }
+    return true;
+  }
+
+  // Each child is evaluated in place: the resolver is applied to `plan` and rolled back after. The
+  // children keep `plan` as `base` refined along `path`.
+  std::optional<Node> Expand(PartialPlan& plan_ref, const std::shared_ptr<const PartialPlan>& base,
+                             const std::shared_ptr<const Path>& path, const Flaw& flaw, int depth) {
+    PartialPlan* const plan = &plan_ref;
     std::vector<Node> children;
     for (const Resolver& resolver : Resolvers(*plan, flaw)) {
-      // A child of a large model costs a copy of its network (tens of ms at 1000 tasks): the budget is
+      // A child of a large model costs milliseconds (a thousand-task network's rows): the budget is
       // looked at before each, and the parent's bound stays open for the children not made.
       if (termination_.Expired() || termination_.Cancelled()) {
         cancelled_ = cancelled_ || termination_.Cancelled();
         least_dropped_ = std::min(least_dropped_, held_bound_);
         break;
       }
-      PartialPlan child = *plan;
-      if (!Apply(child, resolver).ok()) continue;
-      ++result_.nodes_generated;
-      if (!PseudoControllable(child)) continue;
-      const Estimate estimate = child.Evaluate();
-      if (Pruned(estimate)) continue;
-      children.push_back({plan, resolver, estimate, depth + 1, order_++});
+      const PlanCheckpoint checkpoint = plan->Checkpoint();
+      if (Apply(*plan, resolver).ok()) {
+        ++result_.nodes_generated;
+        if (PseudoControllable(*plan)) {
+          const Estimate estimate = plan->Evaluate();
+          if (!Pruned(estimate)) {
+            Node child{base, path, resolver, estimate, depth + 1, order_++, estimate.makespan, 0.0};
+            if (coupled_) {
+              const auto [placed_end, finish] = flaw.kind == FlawKind::kPlanning ? AppendedSchedule(*plan, checkpoint)
+                                                                                 : PlacedSchedule(*plan);
+              child.lookahead = placed_end;
+              child.finish = finish;
+            }
+            children.push_back(std::move(child));
+          }
+        }
+      }
+      plan->Rollback(checkpoint);
     }
     if (children.empty()) return std::nullopt;
     OrderChildren(children);
@@ -282,7 +393,7 @@ class Search {
     }
     std::optional<Node> dive;
     size_t first = 0;
-    if (Diving()) {
+    if (Plunges()) {
       dive = std::move(children.front());
       first = 1;
     }
@@ -291,11 +402,48 @@ class Search {
     return dive;
   }
 
+  // The expected end of the last placed token of an exclusive timeline, and the sum of all their ends.
+  static std::pair<double, double> PlacedSchedule(const PartialPlan& plan) {
+    const auto& times = plan.ExpectedTimes();
+    const Domain& domain = plan.index().domain;
+    double last = 0.0;
+    double sum = 0.0;
+    for (const Token& placed : plan.tokens()) {
+      if (placed.sequenced && domain.state_variables[placed.value.state_variable].exclusive) {
+        last = std::max(last, times[placed.end]);
+        sum += times[placed.end];
+      }
+    }
+    return {last, sum};
+  }
+
+  // PlacedSchedule with every unsequenced token added since `checkpoint` appended to its sequence (both
+  // infinite if one cannot be), for the last of them; the plan is returned to the state it had before.
+  static std::pair<double, double> AppendedSchedule(PartialPlan& plan, const PlanCheckpoint& checkpoint) {
+    const PlanCheckpoint before = plan.Checkpoint();
+    std::pair<double, double> schedule{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
+    int last = -1;
+    bool appended = true;
+    for (size_t t = checkpoint.tokens; t < plan.tokens().size() && appended; ++t) {
+      const Token& token = plan.tokens()[t];
+      if (token.sequenced) continue;
+      const int length = static_cast<int>(plan.sequence(token.value.state_variable).size());
+      appended = plan.Sequence(static_cast<int>(t), length).ok();
+      last = static_cast<int>(t);
+    }
+    if (appended && last >= 0) schedule = PlacedSchedule(plan);
+    plan.Rollback(before);
+    return schedule;
+  }
+
   // Preferred children first.
   void OrderChildren(std::vector<Node>& children) {
     auto by_estimate = [](const Node& a, const Node& b) {
       if (std::abs(a.estimate.makespan - b.estimate.makespan) > kEpsilon) return a.estimate.makespan < b.estimate.makespan;
       if (std::abs(a.estimate.synergy - b.estimate.synergy) > kEpsilon) return a.estimate.synergy < b.estimate.synergy;
+      // Equal bounds (e.g. a task given to any worker below the busiest): the most even loads first, so
+      // that ties do not pile work on the worker listed first.
+      if (std::abs(a.estimate.imbalance - b.estimate.imbalance) > kEpsilon) return a.estimate.imbalance < b.estimate.imbalance;
       return a.order < b.order;
     };
     switch (options_.strategy) {
@@ -312,7 +460,33 @@ class Search {
           return by_estimate(a, b);
         });
         break;
-      case Strategy::kOptimized:
+      case Strategy::kOptimized: {
+        // Two timelines have a bound that tells their choices apart (the fractional and the counting
+        // bound of PartialPlan), so the least bound goes first there.
+        if (!coupled_ && at_most_two_timelines_) {
+          std::stable_sort(children.begin(), children.end(), by_estimate);
+          break;
+        }
+        // As the focal list does: children within focal_factor of the least bound count as equally
+        // promising, and among them the least synergy, then the most even loads, go first (a bound that
+        // differs by a fraction of a task between workers would otherwise give every task to one worker).
+        // In a coupled domain the choices of timeline are compared by when their task would end there.
+        double least = std::numeric_limits<double>::infinity();
+        for (const Node& child : children) least = std::min(least, child.lookahead);
+        const double focal = least * options_.focal_factor + kEpsilon;
+        std::stable_sort(children.begin(), children.end(), [&](const Node& a, const Node& b) {
+          if (coupled_ && std::abs(a.lookahead - b.lookahead) > kEpsilon) return a.lookahead < b.lookahead;
+          if (coupled_ && std::abs(a.finish - b.finish) > kEpsilon) return a.finish < b.finish;
+          const bool a_focal = a.lookahead <= focal;
+          const bool b_focal = b.lookahead <= focal;
+          if (a_focal != b_focal) return a_focal;
+          if (!a_focal) return by_estimate(a, b);
+          if (std::abs(a.estimate.synergy - b.estimate.synergy) > kEpsilon) return a.estimate.synergy < b.estimate.synergy;
+          if (std::abs(a.estimate.imbalance - b.estimate.imbalance) > kEpsilon) return a.estimate.imbalance < b.estimate.imbalance;
+          return by_estimate(a, b);
+        });
+        break;
+      }
       case Strategy::kWeightedAStar:
         std::stable_sort(children.begin(), children.end(), by_estimate);
         break;
@@ -356,7 +530,7 @@ class Search {
   void FollowHint(const PartialPlan& root) {
     PartialPlan plan = root;
     while (!ShouldStop()) {
-      const std::optional<Flaw> flaw = SelectFlaw(plan);
+      const std::optional<Flaw> flaw = SelectFlaw(plan, priorities_, coupled_);
       if (!flaw) {
         Record(plan);
         return;
@@ -408,7 +582,7 @@ class Search {
   }
 
   void PushToFringe(Node node) {
-    const PartialPlan* parent = node.parent.get();
+    const PartialPlan* parent = node.base.get();
     if (++open_children_of_[parent] == 1) retained_bytes_ += parent->network().MatrixBytes();
     fringe_.push_back(std::move(node));
   }
@@ -418,7 +592,7 @@ class Search {
     Node node = std::move(fringe_[index]);
     if (index + 1 != fringe_.size()) fringe_[index] = std::move(fringe_.back());
     fringe_.pop_back();
-    const PartialPlan* parent = node.parent.get();
+    const PartialPlan* parent = node.base.get();
     if (auto it = open_children_of_.find(parent); --it->second == 0) {
       open_children_of_.erase(it);
       retained_bytes_ -= parent->network().MatrixBytes();
@@ -474,6 +648,10 @@ class Search {
     if (better) {
       result_.best = plan;
       result_.best_estimate = estimate;
+      // Open nodes that can no longer beat the best are dropped now rather than scanned at every pop.
+      for (size_t i = fringe_.size(); i-- > 0;) {
+        if (Pruned(fringe_[i].estimate)) TakeFromFringe(i);
+      }
     }
   }
 
@@ -504,11 +682,14 @@ class Search {
   // Partial plans are checked for dynamic controllability too (not only complete ones) where the domain
   // has deadlines, the constraints that make a consistent, unsqueezed network uncontrollable in practice.
   const bool checks_dynamic_controllability_;
+  const std::vector<RulePriority> priorities_;
+  const bool coupled_;
+  const bool at_most_two_timelines_;
   std::mt19937_64 random_;
   Clock::time_point start_;
   PlanResult result_;
   std::vector<Node> fringe_;
-  // Per parent network, how many of its children are open, and the bytes those parents hold.
+  // Per stored ancestor, how many open nodes keep it, and the bytes those ancestors hold.
   std::unordered_map<const PartialPlan*, int> open_children_of_;
   size_t retained_bytes_ = 0;
 

@@ -3,17 +3,22 @@
 // flaws: apply one alternative of the token's rule) and unplaced tokens of exclusive timelines
 // (scheduling flaws: choose the token's place in its timeline's sequence, which orders it against every
 // token it could overlap). The flaw to resolve next comes from the hierarchy of the rules: variables in
-// rule triggers before variables in rule bodies, planning before scheduling on the same level, and among
-// planning flaws the one with the largest expected duration first (the most constraining choice).
+// rule triggers before variables in rule bodies, planning before scheduling on the same level; among
+// planning flaws, forced rules (one alternative) first, then the strongest preference between timelines
+// (fail first). Where tokens of different timelines are ordered, the domain is planned as list scheduling
+// does instead: the rules in the order their tokens can start, each new token placed at once.
 //
 // Only controllable plans are kept: a child whose temporal network squeezes a contingent link (a duration
 // the environment chooses) is pruned, and a plan is recorded only when it is dynamically controllable, so
 // every duration bound a plan shows is one a dispatcher can keep. Where the domain has deadlines, partial
 // plans are checked for dynamic controllability too, when they are taken up for expansion.
 //
-// The search is anytime: a greedy dive gives a first plan, then the strategy's search continues under the
-// time budget, pruning every partial plan that a plan found already dominates, and returns the best plan
-// (the Pareto front of all plans found) with a lower bound on the makespan.
+// The search is branch and bound, anytime: a greedy dive gives a first plan, then the strategy's search
+// continues under the budget (OPTIMIZED plunges into the best child of every node it takes up), pruning
+// every partial plan whose makespan bound is not below the best plan's, until the best is proven within
+// the stop gap. It returns the best plan (and the Pareto front of the plans found) with a lower bound on
+// the makespan. Children are evaluated in place (checkpoint, refine, rollback of the plan) and an open
+// node keeps a stored ancestor and the few resolvers from it, not a copy of its parent.
 
 #include <cstdint>
 #include <map>

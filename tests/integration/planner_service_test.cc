@@ -9,6 +9,7 @@
 #include <thread>
 #include <vector>
 
+#include "core/process/model_families.h"
 #include "core/process/plan_checker.h"
 #include "proto/convert/process_convert.h"
 #include "tandem/v1/planner.grpc.pb.h"
@@ -240,11 +241,15 @@ std::unique_ptr<ServerProcess> LimitedServer(const TemporaryDirectory& directory
   return server;
 }
 
-v1::PlanProcessRequest FullBudgetMosaic(double budget_s) {
+// A model no search proves optimal within seconds (100 tasks in rows on two robots and two humans), so
+// that the budget decides when the call ends; mosaic-50 is proven optimal in milliseconds.
+v1::PlanProcessRequest FullBudgetHardModel(double budget_s) {
+  process::CellFamilyOptions cell;
+  cell.tasks = 100;
   v1::PlanProcessRequest request;
-  request.mutable_mosaic();
+  *request.mutable_model() = convert::ToProto(process::GenerateCellModel(cell));
   request.set_time_budget_s(budget_s);
-  request.set_stop_gap(0.0);  // mosaic-50 is not proven optimal within a few seconds: the budget decides
+  request.set_stop_gap(0.0);
   return request;
 }
 
@@ -256,11 +261,11 @@ TEST(PlanningLimits, ACallPastTheConcurrencyCapAndItsQueueIsRefusedNamingTheCap)
   grpc::Status first_status;
   std::thread first([&] {
     v1::PlanProcessResponse response;
-    first_status = planner->PlanProcess(CallContext(60).get(), FullBudgetMosaic(6.0), &response);
+    first_status = planner->PlanProcess(CallContext(60).get(), FullBudgetHardModel(6.0), &response);
   });
   std::this_thread::sleep_for(std::chrono::seconds(2));  // the first call is planning by now
   v1::PlanProcessResponse refused;
-  const grpc::Status second = planner->PlanProcess(CallContext(60).get(), FullBudgetMosaic(1.0), &refused);
+  const grpc::Status second = planner->PlanProcess(CallContext(60).get(), FullBudgetHardModel(1.0), &refused);
   first.join();
   EXPECT_TRUE(first_status.ok()) << first_status.error_message();
   EXPECT_EQ(second.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << second.error_message();
@@ -268,7 +273,7 @@ TEST(PlanningLimits, ACallPastTheConcurrencyCapAndItsQueueIsRefusedNamingTheCap)
   // Its turn released, the next call plans (a budget that leaves room for building the model on a slow,
   // e.g. sanitized, build).
   v1::PlanProcessResponse after;
-  const grpc::Status third = planner->PlanProcess(CallContext(60).get(), FullBudgetMosaic(3.0), &after);
+  const grpc::Status third = planner->PlanProcess(CallContext(60).get(), FullBudgetHardModel(3.0), &after);
   EXPECT_TRUE(third.ok()) << third.error_message();
 }
 
@@ -282,7 +287,7 @@ TEST(PlanningLimits, NoCallPlansLongerThanTheServersCeiling) {
   grpc::ClientContext no_deadline;
   v1::PlanProcessResponse response;
   const auto started = std::chrono::steady_clock::now();
-  const grpc::Status status = planner->PlanProcess(&no_deadline, FullBudgetMosaic(30.0), &response);
+  const grpc::Status status = planner->PlanProcess(&no_deadline, FullBudgetHardModel(30.0), &response);
   const double elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   EXPECT_LT(elapsed_s, 2.0 + 3.0) << "the ceiling, plus decoding and answering, not the 30 s budget";
   if (status.ok()) {

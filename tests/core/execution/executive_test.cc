@@ -320,6 +320,9 @@ TEST(Executive, AnActionBlockedBesideAHumanWaitsForTheHumanInsteadOfGivingUp) {
   ExecutiveOptions options;
   options.robot_action_attempts = 1;
   options.retry_wait_s = 0.5;
+  // Waiting beside the human may last longer than the human's whole share of the plan (at most 9 tasks
+  // of at most 9 s): the human's work ends, and the robot's action with it, before the budget does.
+  options.robot_action_attempts_beside_human = 200;
   const ExecutionRun run = Execute(m, {}, planner, options);
   ASSERT_EQ(run.state, ExecutionState::kSucceeded) << run.failure;
   ExpectEveryTaskDoneOnceByAnAllowedWorker(m, run);

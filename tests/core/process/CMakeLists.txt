@@ -1,3 +1,4 @@
 tandem_test(process_planner_test SOURCES process_planner_test.cc LIBS tandem_process tandem_convert)
 tandem_test(planner_bounds_test SOURCES planner_bounds_test.cc LIBS tandem_process)
 tandem_test(duration_history_test SOURCES duration_history_test.cc LIBS tandem_process)
+tandem_test(search_scale_test SOURCES search_scale_test.cc LIBS tandem_process tandem_robot tandem_convert)

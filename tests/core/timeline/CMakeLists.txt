@@ -1,0 +1,1 @@
+tandem_test(partial_plan_test SOURCES partial_plan_test.cc LIBS tandem_timeline)
