@@ -425,6 +425,11 @@ absl::StatusOr<Scene> SceneStore::GetScene() {
   try {
     // One read transaction: a consistent snapshot even while another process writes.
     db.exec("BEGIN");
+    const std::int64_t version = db.execAndGet("SELECT version FROM cell WHERE id = 1").getInt64();
+    if (snapshot_ && snapshot_->version == version) {
+      db.exec("COMMIT");
+      return *snapshot_;
+    }
     Scene scene;
     {
       SQLite::Statement cell(db,
@@ -449,6 +454,7 @@ absl::StatusOr<Scene> SceneStore::GetScene() {
       while (objects.executeStep()) scene.objects.push_back(ReadObjectRow(db, objects));
     }
     db.exec("COMMIT");
+    snapshot_ = scene;
     return scene;
   } catch (const SQLite::Exception& e) {
     RollbackIfOpen(db);

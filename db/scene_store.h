@@ -8,6 +8,7 @@
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -99,6 +100,9 @@ class SceneStore {
 
   std::mutex mutex_;
   std::unique_ptr<SQLite::Database> database_;
+  // The scene as GetScene() last read it: the version (bumped by every committed change, whoever made
+  // it) says whether it is still the stored one, which saves reading every row and tag again.
+  std::optional<model::Scene> snapshot_;
 };
 
 }  // namespace tandem::db

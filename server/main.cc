@@ -44,6 +44,7 @@ struct ServerOptions {
   std::string metrics_listen;
   std::string metrics_port_file;
   int max_watchers = tandem::server::SceneService::kDefaultMaxWatchers;
+  int path_cache_paths = static_cast<int>(tandem::action::kDefaultMaxCachedPaths);
   std::string port_file;
   std::string robot_urdf;
   int max_message_bytes = 16 * 1024 * 1024;
@@ -125,6 +126,10 @@ int main(int argc, char** argv) {
   app.add_option("--metrics-port-file", options.metrics_port_file, "write the metrics port to this file once serving");
   app.add_option("--max-watchers", options.max_watchers, "WatchScene streams open at once; more get RESOURCE_EXHAUSTED")
       ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  app.add_option("--path-cache-paths", options.path_cache_paths,
+                 "paths PRECOMPUTED's cache keeps; past that the least recently used go")
+      ->check(CLI::Range(1, 10000000))
       ->capture_default_str();
   app.add_option("--robot-urdf", options.robot_urdf, "URDF of the cell's robot")
       ->envname("TANDEM_ROBOT_URDF")
@@ -238,7 +243,8 @@ int main(int argc, char** argv) {
   };
   tandem::server::PlanningLimits planning_limits(options.planning);
   tandem::server::PlannerService planner_service(**store, **execution_store, robot_durations, *robot, inverse_kinematics,
-                                                 worlds, planning_limits, *access);
+                                                 worlds, planning_limits, *access,
+                                                 static_cast<std::size_t>(options.path_cache_paths));
   tandem::server::RobotService robot_service(*robot, inverse_kinematics, **store, worlds, *access);
   tandem::server::ExecutionServiceOptions execution_options;
   execution_options.worker_timeout_s = options.worker_timeout_s;
@@ -276,6 +282,16 @@ int main(int argc, char** argv) {
                      [&] { return static_cast<double>(worlds.hits()); });
   metrics.AddCounter("tandem_world_cache_misses_total", "Collision-world lookups that built the world.",
                      [&] { return static_cast<double>(worlds.misses()); });
+  metrics.AddCounter("tandem_acm_samplings_total", "Allowed-collision matrices sampled (once per fixture change).",
+                     [&] { return static_cast<double>(worlds.acm_samplings()); });
+  metrics.AddCounter("tandem_path_cache_hits_total", "PRECOMPUTED movements replayed from the path cache.",
+                     [&] { return static_cast<double>(planner_service.path_cache_statistics().hits); });
+  metrics.AddCounter("tandem_path_cache_misses_total", "PRECOMPUTED movements planned for the path cache.",
+                     [&] { return static_cast<double>(planner_service.path_cache_statistics().misses); });
+  metrics.AddCounter("tandem_path_cache_evictions_total", "Paths dropped from the path cache for its bound.",
+                     [&] { return static_cast<double>(planner_service.path_cache_statistics().evictions); });
+  metrics.AddGauge("tandem_path_cache_paths", "Paths the path cache stores now.",
+                   [&] { return static_cast<double>(planner_service.path_cache_statistics().paths); });
   metrics.AddGauge("tandem_scene_watchers", "WatchScene streams open now.",
                    [&] { return static_cast<double>(scene_service.open_watchers()); });
   metrics.AddGauge("tandem_scene_watchers_max", "The cap on open WatchScene streams (--max-watchers).",

@@ -217,7 +217,7 @@ grpc::Status PlannerService::PlanAction(grpc::ServerContext* context, const v1::
   if (!turn.ok()) return ToGrpcStatus(turn.status());
   auto scene = store_.GetScene();
   if (!scene.ok()) return ToGrpcStatus(scene.status());
-  auto world = worlds_.World(*scene);
+  auto world = worlds_.World(*scene, termination);
   if (!world.ok()) return ToGrpcStatus(world.status());
   // Kept alive for the call, even if the fixtures change meanwhile.
   std::shared_ptr<action::PathCache> path_cache;

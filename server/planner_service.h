@@ -50,7 +50,8 @@ class PlannerService final : public v1::PlannerService::Service {
  public:
   PlannerService(db::SceneStore& store, db::ExecutionStore& executions, RobotDurationFactory robot_durations,
                  const robot::RobotModel& robot, std::shared_ptr<const robot::InverseKinematics> ik, WorldCache& worlds,
-                 PlanningLimits& limits, const AccessControl& access)
+                 PlanningLimits& limits, const AccessControl& access,
+                 std::size_t max_cached_paths = action::kDefaultMaxCachedPaths)
       : access_(access),
         limits_(limits),
         store_(store),
@@ -58,7 +59,8 @@ class PlannerService final : public v1::PlannerService::Service {
         robot_durations_(std::move(robot_durations)),
         robot_(robot),
         ik_(std::move(ik)),
-        worlds_(worlds) {}
+        worlds_(worlds),
+        path_caches_(max_cached_paths) {}
 
   grpc::Status PlanProcess(grpc::ServerContext* context, const v1::PlanProcessRequest* request,
                            v1::PlanProcessResponse* response) override;
@@ -68,6 +70,8 @@ class PlannerService final : public v1::PlannerService::Service {
   // The planners' own times of the plans they returned (for the metrics).
   const Histogram& process_planning_seconds() const { return process_planning_seconds_; }
   const Histogram& action_planning_seconds() const { return action_planning_seconds_; }
+  // PRECOMPUTED's path cache: replayed and planned movements, stored paths, evictions.
+  action::PathCacheStatistics path_cache_statistics() const { return path_caches_.statistics(); }
 
  private:
   absl::StatusOr<model::ProcessModel> ModelOf(const v1::PlanProcessRequest& request);

@@ -1,37 +1,79 @@
 #pragma once
-// The collision world of the stored scene, rebuilt (with its allowed-collision matrix) when the scene's
-// version changes and shared read-only by every call that checks against it.
+// The collision worlds of the stored scene, shared read-only by every call that checks against them. Each
+// state has its own grain:
+// - the allowed-collision matrix depends on the robot and the fixtures alone (robot base and obstacles),
+//   so it is sampled again only when a fixture changes, not when a cube, the robot's joints or the human
+//   move (a new scene version each);
+// - a world depends on the fixtures and the objects (cubes), not on the robot's joints or the human: it
+//   is keyed by those, so that a version that moved only the robot or the human reuses it; the last few
+//   are kept, so that calls on two versions (a plan on the version it read while the scene moves on) do
+//   not rebuild each other's.
+// Building happens outside the cache's lock and honours the caller's termination; two callers missing
+// the same world both build it and the first to finish is kept.
 
 #include <atomic>
 #include <cstdint>
+#include <list>
 #include <memory>
 #include <mutex>
+#include <optional>
+#include <utility>
+#include <vector>
 
 #include "absl/status/statusor.h"
+#include "core/collision/allowed_collision_matrix.h"
 #include "core/collision/collision_world.h"
+#include "core/common/termination.h"
 #include "core/model/scene.h"
 #include "core/robot/robot_model.h"
 
 namespace tandem::server {
 
+struct WorldCacheOptions {
+  int worlds = 4;           // worlds kept, the most recently used
+  int acm_samples = 2000;   // random configurations the allowed-collision matrix is sampled from
+};
+
 class WorldCache {
  public:
-  explicit WorldCache(const robot::RobotModel& robot) : robot_(robot) {}
+  explicit WorldCache(const robot::RobotModel& robot, WorldCacheOptions options = {});
 
-  // The world of `scene` (the store's current one, whose version keys the cache).
-  absl::StatusOr<std::shared_ptr<const collision::CollisionWorld>> World(const model::Scene& scene);
+  // The world of `scene`. CANCELLED or DEADLINE_EXCEEDED when `termination` stops a build; nothing is
+  // cached then.
+  absl::StatusOr<std::shared_ptr<const collision::CollisionWorld>> World(const model::Scene& scene,
+                                                                         const Termination& termination = {});
 
-  // Calls answered from the cache, and calls that built a world (for the metrics).
+  // Calls answered from the cache, calls that built a world, and the matrices sampled (for the metrics).
   std::uint64_t hits() const { return hits_.load(std::memory_order_relaxed); }
   std::uint64_t misses() const { return misses_.load(std::memory_order_relaxed); }
+  std::uint64_t acm_samplings() const { return acm_samplings_.load(std::memory_order_relaxed); }
 
  private:
+  // What the allowed-collision matrix depends on besides the robot.
+  struct Fixtures {
+    model::Pose robot_base;
+    std::vector<model::Obstacle> obstacles;
+    bool operator==(const Fixtures&) const = default;
+  };
+  // What a world depends on.
+  struct Contents {
+    Fixtures fixtures;
+    std::vector<model::Object> objects;
+    bool operator==(const Contents&) const = default;
+  };
+
+  absl::StatusOr<std::shared_ptr<const collision::AllowedCollisionMatrix>> Acm(const model::Scene& scene,
+                                                                               const Termination& termination);
+
   const robot::RobotModel& robot_;
+  const WorldCacheOptions options_;
   std::mutex mutex_;
-  std::shared_ptr<const collision::CollisionWorld> world_;
-  std::int64_t version_ = -1;
+  std::list<std::pair<Contents, std::shared_ptr<const collision::CollisionWorld>>> worlds_;  // most recent first
+  std::optional<Fixtures> acm_fixtures_;
+  std::shared_ptr<const collision::AllowedCollisionMatrix> acm_;
   std::atomic<std::uint64_t> hits_{0};
   std::atomic<std::uint64_t> misses_{0};
+  std::atomic<std::uint64_t> acm_samplings_{0};
 };
 
 }  // namespace tandem::server

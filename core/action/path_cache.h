@@ -9,10 +9,15 @@
 // run into the hundreds of thousands of pairs, of which a process uses a few hundred. A path computed on
 // first use is the one an all-pairs precomputation would have stored, since both plan on the same world.
 //
+// Bounded: past `max_paths` stored paths the least recently used one goes (a long-running server would
+// otherwise keep every path of every mosaic it ever ran).
+//
 // Thread safety: all members may be called concurrently; two callers missing the same key both plan it
 // and the first to finish is kept.
 
+#include <cstddef>
 #include <cstdint>
+#include <list>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -44,16 +49,21 @@ struct CachedPath {
   bool hit = false;               // true: replayed from the cache; false: planned by this call
 };
 
+// The stored paths a cache keeps at most unless told otherwise (a few thousand pick-and-places' worth).
+inline constexpr std::size_t kDefaultMaxCachedPaths = 20000;
+
 struct PathCacheStatistics {
   int64_t hits = 0;
   int64_t misses = 0;
-  int64_t paths = 0;                     // stored
+  int64_t paths = 0;                     // stored now
+  int64_t evictions = 0;                 // dropped for the bound
   double offline_planning_time_s = 0.0;  // spent planning the misses, stored or not
 };
 
 class PathCache {
  public:
-  explicit PathCache(std::shared_ptr<const collision::CollisionWorld> world);
+  explicit PathCache(std::shared_ptr<const collision::CollisionWorld> world,
+                     std::size_t max_paths = kDefaultMaxCachedPaths);
 
   // The world every stored path was planned on.
   const std::shared_ptr<const collision::CollisionWorld>& world() const { return world_; }
@@ -70,8 +80,10 @@ class PathCache {
   static Key KeyOf(const PathQuery& query);
 
   std::shared_ptr<const collision::CollisionWorld> world_;
+  const std::size_t max_paths_;
   mutable std::mutex mutex_;
-  std::map<Key, motion::MovementResult> paths_;
+  std::list<Key> recency_;  // most recently used first
+  std::map<Key, std::pair<motion::MovementResult, std::list<Key>::iterator>> paths_;
   PathCacheStatistics statistics_;
 };
 

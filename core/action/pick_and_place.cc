@@ -57,10 +57,31 @@ std::shared_ptr<PathCache> PathCacheForFixtures::For(const model::Scene& scene,
   Fixtures fixtures{scene.obstacles, scene.robot_base};
   std::lock_guard lock(mutex_);
   if (!cache_ || !(fixtures_ == fixtures)) {
-    cache_ = std::make_shared<PathCache>(std::move(world));
+    if (cache_) {
+      const PathCacheStatistics old = cache_->statistics();
+      retired_.hits += old.hits;
+      retired_.misses += old.misses;
+      retired_.evictions += old.evictions;
+      retired_.offline_planning_time_s += old.offline_planning_time_s;
+    }
+    cache_ = std::make_shared<PathCache>(std::move(world), max_paths_);
     fixtures_ = std::move(fixtures);
   }
   return cache_;
+}
+
+PathCacheStatistics PathCacheForFixtures::statistics() const {
+  std::lock_guard lock(mutex_);
+  PathCacheStatistics total = retired_;
+  if (cache_) {
+    const PathCacheStatistics current = cache_->statistics();
+    total.hits += current.hits;
+    total.misses += current.misses;
+    total.evictions += current.evictions;
+    total.offline_planning_time_s += current.offline_planning_time_s;
+    total.paths = current.paths;
+  }
+  return total;
 }
 
 }  // namespace tandem::action

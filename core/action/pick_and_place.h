@@ -52,9 +52,14 @@ absl::StatusOr<ActionPlan> PlanPickAndPlace(const model::Scene& scene, std::shar
 // Objects moving and the human are what the baseline is blind to; the fixtures are what it was computed for.
 class PathCacheForFixtures {
  public:
+  explicit PathCacheForFixtures(std::size_t max_paths = kDefaultMaxCachedPaths) : max_paths_(max_paths) {}
+
   // The cache for `scene`'s fixtures; `world` is the scene's, used when a new cache is made. Callers keep
   // the returned cache for their call, even if it is replaced meanwhile.
   std::shared_ptr<PathCache> For(const model::Scene& scene, std::shared_ptr<const collision::CollisionWorld> world);
+  // Hits, misses and evictions of every cache this made (the current one and those it replaced), and the
+  // paths the current one stores.
+  PathCacheStatistics statistics() const;
 
  private:
   struct Fixtures {
@@ -62,9 +67,11 @@ class PathCacheForFixtures {
     model::Pose robot_base;
     bool operator==(const Fixtures&) const = default;
   };
-  std::mutex mutex_;
+  const std::size_t max_paths_;
+  mutable std::mutex mutex_;
   std::shared_ptr<PathCache> cache_;
   Fixtures fixtures_;
+  PathCacheStatistics retired_;  // of the caches replaced
 };
 
 }  // namespace tandem::action

@@ -60,7 +60,8 @@ bool BodyCollidesWith(const std::vector<int>& body, const PosedObject& fixture, 
 
 absl::StatusOr<AllowedCollisionMatrix> ComputeAllowedCollisionMatrix(const robot::RobotModel& robot,
                                                                      const model::Scene& cell,
-                                                                     const AcmSamplingOptions& options) {
+                                                                     const AcmSamplingOptions& options,
+                                                                     const Termination& termination) {
   if (options.num_samples < 1) {
     return absl::InvalidArgumentError(StrCat("num_samples: ", options.num_samples, " must be >= 1"));
   }
@@ -87,6 +88,13 @@ absl::StatusOr<AllowedCollisionMatrix> ComputeAllowedCollisionMatrix(const robot
   ConfigurationSampler sampler(robot.joints(), options.seed);
   std::vector<double> q(robot.num_joints());
   for (int sample = 0; sample < options.num_samples; ++sample) {
+    if (sample % 64 == 0) {
+      if (termination.Cancelled()) return absl::CancelledError("cancelled while sampling the allowed-collision matrix");
+      if (termination.Expired()) {
+        return absl::DeadlineExceededError(StrCat("the deadline came while sampling the allowed-collision matrix (",
+                                                  sample, " of ", options.num_samples, " samples)"));
+      }
+    }
     sampler.Sample(q);
     objects.Update(kinematics, base, q);
     for (int a = 0; a < bodies; ++a) {

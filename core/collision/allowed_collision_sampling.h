@@ -18,6 +18,7 @@
 #include <cstdint>
 
 #include "absl/status/statusor.h"
+#include "core/common/termination.h"
 #include "core/collision/allowed_collision_matrix.h"
 #include "core/model/scene.h"
 #include "core/robot/robot_model.h"
@@ -31,9 +32,11 @@ struct AcmSamplingOptions {
 
 // The ACM of `robot` placed in `cell` (its robot_base and obstacles), by sampling. Continuous joints are
 // sampled in [-pi, pi]. Errors: INVALID_ARGUMENT for num_samples < 1, an invalid robot_base pose or
-// obstacle (naming the field).
+// obstacle (naming the field); CANCELLED or DEADLINE_EXCEEDED when `termination` stops it (looked at every
+// 64 samples: a few milliseconds).
 absl::StatusOr<AllowedCollisionMatrix> ComputeAllowedCollisionMatrix(const robot::RobotModel& robot,
                                                                      const model::Scene& cell,
-                                                                     const AcmSamplingOptions& options = {});
+                                                                     const AcmSamplingOptions& options = {},
+                                                                     const Termination& termination = {});
 
 }  // namespace tandem::collision

@@ -155,6 +155,26 @@ TEST_F(SceneStoreTest, ImportRoundTripsTheWholeScene) {
   EXPECT_EQ(Unversioned(stored), expected);
 }
 
+TEST_F(SceneStoreTest, ASnapshotIsReadAgainOnlyWhenTheVersionMovesWhoeverMovedIt) {
+  auto store = OpenStore();
+  ASSERT_TRUE(store->ImportScene(testing::SmallScene()).ok());
+  const Scene first = *store->GetScene();
+  EXPECT_EQ(*store->GetScene(), first);
+  // A change through this store, then one through another connection to the file (another process).
+  ASSERT_TRUE(store->SetHumanState({{{0.2, 1.3, 0}, {}}}).ok());
+  const Scene second = *store->GetScene();
+  EXPECT_EQ(second.version, first.version + 1);
+  EXPECT_EQ(second.human.pose.position, (model::Vector3{0.2, 1.3, 0}));
+  {
+    auto other = SceneStore::Open(path_);
+    ASSERT_TRUE(other.ok()) << other.status();
+    ASSERT_TRUE((*other)->SetHumanState({{{-0.4, 1.1, 0}, {}}}).ok());
+  }
+  const Scene third = *store->GetScene();
+  EXPECT_EQ(third.version, second.version + 1);
+  EXPECT_EQ(third.human.pose.position, (model::Vector3{-0.4, 1.1, 0}));
+}
+
 TEST_F(SceneStoreTest, ReopeningKeepsTheData) {
   const Scene scene = testing::SmallScene();
   {

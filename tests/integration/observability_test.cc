@@ -198,6 +198,8 @@ TEST_F(ObservabilityTest, MetricsCountCallsAndShowTheServersState) {
   EXPECT_THAT(metrics, HasSubstr("tandem_executions_running 0\n"));
   EXPECT_THAT(metrics, HasSubstr("# TYPE tandem_planning_seconds histogram\n"));
   EXPECT_THAT(metrics, HasSubstr("tandem_world_cache_hits_total "));
+  EXPECT_THAT(metrics, HasSubstr("tandem_acm_samplings_total "));
+  EXPECT_THAT(metrics, HasSubstr("tandem_path_cache_paths "));
   EXPECT_THAT(HttpGet(metrics_port_, "/"), StartsWith("HTTP/1.1 404 Not Found\r\n"));
   EXPECT_EQ(server_->Stop(), 0);
 }

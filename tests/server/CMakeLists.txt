@@ -2,3 +2,4 @@
 tandem_test(metrics_test SOURCES metrics_test.cc LIBS tandem_server_lib)
 tandem_test(call_log_test SOURCES call_log_test.cc LIBS tandem_server_lib)
 tandem_test(services_concurrency_test SOURCES services_concurrency_test.cc LIBS tandem_server_lib)
+tandem_test(world_cache_test SOURCES world_cache_test.cc LIBS tandem_server_lib)

@@ -207,6 +207,25 @@ TEST(ActionPlannerTest, LookaheadIsNeverWorseThanGreedyMultiGoalOnSeededProblems
   }
 }
 
+TEST(ActionPlannerTest, ThePathCacheKeepsItsBoundDroppingTheLeastRecentlyUsed) {
+  const Cell& cell = Mosaic50();
+  PathCache cache(cell.world, 4);
+  ActionPlanningOptions options = Options(ActionStrategy::kPrecomputed);
+  options.path_cache = &cache;
+  auto first = PlanAction(cell.scene, cell.world, cell.ik, PickAndPlace(), Blue(), "B2", Home(), options, Capped());
+  ASSERT_TRUE(first.ok()) << first.status();
+  // Six movements planned, four kept: the last four, so replaying the action hits those and plans the
+  // first two again (which then push out two others).
+  EXPECT_EQ(cache.statistics().misses, 6);
+  EXPECT_EQ(cache.statistics().paths, 4);
+  EXPECT_EQ(cache.statistics().evictions, 2);
+  auto again = PlanAction(cell.scene, cell.world, cell.ik, PickAndPlace(), Blue(), "B2", Home(), options, Capped());
+  ASSERT_TRUE(again.ok()) << again.status();
+  EXPECT_EQ(cache.statistics().paths, 4);
+  EXPECT_LT(cache.statistics().hits, 6);
+  EXPECT_GT(cache.statistics().misses, 6);
+}
+
 TEST(ActionPlannerTest, PrecomputedReplaysItsCacheAndPlansOnlineWhatChangedSince) {
   const Cell& cell = Mosaic50();
   PathCache cache(cell.world);
