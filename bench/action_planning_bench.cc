@@ -152,6 +152,7 @@ struct TaskResult {
   std::map<std::string, int> sources;
   int moves = 0;
   int straight_moves = 0;  // paths that are one straight joint-space segment
+  action::ActionProfile profile;
 };
 
 TaskResult ResultOf(const absl::StatusOr<action::ActionPlan>& plan) {
@@ -164,6 +165,7 @@ TaskResult ResultOf(const absl::StatusOr<action::ActionPlan>& plan) {
   result.cost_rad = plan->cost_rad;
   result.duration_s = plan->duration_s;
   result.planning_s = plan->planning_time_s;
+  result.profile = plan->profile;
   for (const auto& m : plan->movements) {
     if (m.trajectory.samples.empty()) continue;
     ++result.sources[std::string(action::ToString(m.source))];
@@ -286,6 +288,8 @@ RunResult Execute(const Cell& cell, const std::vector<TaskRef>& robot_tasks, con
 
 struct StrategySummary {
   std::vector<double> distance, exec_time, planning_per_action;
+  // Per action, s: goal generation, its IK and collision checks, movement planning, parametrization.
+  std::vector<double> goal_generation, ik, collision, planner, parametrization;
   int failures = 0;
   int waits = 0;
   int runs = 0;
@@ -305,6 +309,11 @@ StrategySummary Summarize(const std::vector<RunResult>& runs) {
     for (const TaskResult& task : run.tasks) {
       if (!task.ok) continue;
       summary.planning_per_action.push_back(task.planning_s);
+      summary.goal_generation.push_back(task.profile.goal_generation_s);
+      summary.ik.push_back(task.profile.ik_s);
+      summary.collision.push_back(task.profile.collision_s);
+      summary.planner.push_back(task.profile.planner_s);
+      summary.parametrization.push_back(task.profile.parametrization_s);
       summary.moves += task.moves;
       summary.straight_moves += task.straight_moves;
       for (const auto& [source, count] : task.sources) summary.sources[source] += count;
@@ -492,7 +501,20 @@ int main(int argc, char** argv) {
     json << (i ? ", " : "") << "{\"goals\": " << sizes[i] << ", \"planning_time_s_per_action_median\": "
          << Number(sweep[i].first, 4) << ", \"cost_rad_per_action_mean\": " << Number(sweep[i].second, 4) << "}";
   }
-  json << "],\n  \"paper\": {";
+  std::string profile_md;
+  json << "],\n  \"profile\": {";
+  {
+    // Multi-goal's actions, medians in milliseconds.
+    const StrategySummary& m = summaries["multi_goal"];
+    auto ms = [](const std::vector<double>& v) { return Number(1000.0 * Median(v), 2); };
+    json << "\"strategy\": \"multi_goal\", \"goal_generation_ms\": " << ms(m.goal_generation) << ", \"ik_ms\": " << ms(m.ik)
+         << ", \"collision_ms\": " << ms(m.collision) << ", \"planner_ms\": " << ms(m.planner)
+         << ", \"parametrization_ms\": " << ms(m.parametrization) << "}";
+    profile_md = "\nWhere multi-goal's planning time per action goes (medians): goal generation " + ms(m.goal_generation) +
+                 " ms (inverse kinematics " + ms(m.ik) + " ms, collision checks of its solutions " + ms(m.collision) +
+                 " ms), movement planning " + ms(m.planner) + " ms, time parametrization " + ms(m.parametrization) + " ms.\n";
+  }
+  json << ",\n  \"paper\": {";
   first = true;
   for (const auto& [name, row] : kPaper) {
     json << (first ? "" : ", ") << "\"" << name << "\": {\"distance_rad\": " << row.distance_rad
@@ -546,6 +568,7 @@ int main(int argc, char** argv) {
   }
 
   std::ofstream(arguments->out_file) << json.str();
+  md << profile_md;
   std::ofstream(arguments->markdown_file) << md.str();
   return 0;
 }

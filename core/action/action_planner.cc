@@ -270,8 +270,15 @@ absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr
   if (auto s = checker->SetHumanCapsules(options.human); !s.ok()) return s;
   GoalGenerationOptions goal_options = options.goals;
   if (goal_options.seed.empty()) goal_options.seed = start;
+  using Clock = std::chrono::steady_clock;
+  const auto seconds_since = [](Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); };
+  ActionProfile profile;
+  const Clock::time_point goals_started = Clock::now();
   auto goals = GenerateGoals(scene, action, selector, slot_label, ik, *checker, goal_options, termination);
+  profile.goal_generation_s = seconds_since(goals_started);
   if (!goals.ok()) return ByDeadline(goals.status(), termination);
+  profile.ik_s = goals->ik_s;
+  profile.collision_s = goals->collision_s;
   const CostToGo cost_to_go = options.strategy == ActionStrategy::kLookahead ? ComputeCostToGo(*goals, metric) : CostToGo{};
 
   motion::TimeParametrizationOptions timing;
@@ -334,6 +341,7 @@ absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr
                                                                             : std::vector<std::string>{};
     if (auto s = checker->SetAllowedObjects(carried.allowed_objects); !s.ok()) return s;
     const MovementContext context{*checker, metric, options, current, movement_goals, candidates, termination};
+    const Clock::time_point planning_started = Clock::now();
     absl::StatusOr<MovementChoice> choice;
     switch (options.strategy) {
       case ActionStrategy::kMultiGoal:
@@ -349,6 +357,7 @@ absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr
         choice = PlanLookahead(context, cost_to_go.cost[movement_index]);
         break;
     }
+    profile.planner_s += seconds_since(planning_started);
     if (!choice.ok()) return choice.status();
     if (choice->result.status != motion::MovementStatus::kExactSolution) {
       return ByDeadline(MovementFailed(movement.name, choice->result), termination);
@@ -362,11 +371,15 @@ absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr
     // Every trajectory is checked at half the planner's resolution; a path that fails it is planned again
     // to the same goal at that resolution.
     const double fine = options.movement.resolution / 2;
+    Clock::time_point parametrization_started = Clock::now();
     auto trajectory = ParametrizeCollisionFree(choice->result.waypoints, timing, *checker, fine, options.movement.prismatic_weight);
+    profile.parametrization_s += seconds_since(parametrization_started);
     if (trajectory.ok() && !trajectory->has_value()) {
       motion::MovementPlanningOptions finer = options.movement;
       finer.resolution = fine;
+      const Clock::time_point replanning_started = Clock::now();
       auto again = PlanTo(context, {choice->goal}, finer, options.movement_budget_s);
+      profile.planner_s += seconds_since(replanning_started);
       if (!again.ok()) return again.status();
       if (again->result.status != motion::MovementStatus::kExactSolution) {
         return ByDeadline(MovementFailed(movement.name, again->result), termination);
@@ -375,7 +388,9 @@ absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr
       again->source = choice->source == PathSource::kPlanned ? PathSource::kPlanned : PathSource::kCacheFallback;
       again->goal_count = choice->goal_count;
       choice = std::move(again);
+      parametrization_started = Clock::now();
       trajectory = ParametrizeCollisionFree(choice->result.waypoints, timing, *checker, fine, options.movement.prismatic_weight);
+      profile.parametrization_s += seconds_since(parametrization_started);
     }
     if (!trajectory.ok()) return trajectory.status();
     if (!trajectory->has_value()) {
@@ -400,6 +415,7 @@ absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr
     }
   }
   plan.planning_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  plan.profile = profile;
   return plan;
 }
 

@@ -79,6 +79,16 @@ struct PlannedMovement {
   int waypoints = 0;  // of the path before time parametrization; 2: one straight joint-space segment
 };
 
+// Where an action's planning time went (s): goal generation (of which inverse kinematics and the
+// collision checks of its solutions), movement planning, and time parametrization with its checks.
+struct ActionProfile {
+  double goal_generation_s = 0.0;
+  double ik_s = 0.0;
+  double collision_s = 0.0;
+  double planner_s = 0.0;
+  double parametrization_s = 0.0;
+};
+
 struct ActionPlan {
   std::string object_id;
   int grasp_index = 0;
@@ -86,6 +96,7 @@ struct ActionPlan {
   double cost_rad = 0.0;
   double duration_s = 0.0;
   double planning_time_s = 0.0;
+  ActionProfile profile;
 };
 
 // Plans `action` for the selected objects into `slot_label` from `start` against `world` (the current

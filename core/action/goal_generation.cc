@@ -3,9 +3,11 @@
 #include "core/robot/tool_pose.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <map>
 #include <numbers>
+#include <optional>
 #include <set>
 #include <tuple>
 #include <utility>
@@ -104,6 +106,10 @@ Eigen::Isometry3d TargetPose(TargetKind target, const Grasp& grasp, double appro
 
 }  // namespace
 
+// The id a carried object takes in the shared check of GoalsOfMovement: no scene object's (ids are
+// [A-Za-z0-9_.:-]), so that no scene copy is left out of the check.
+constexpr const char* kSharedCarriedId = "(carried)";
+
 collision::AttachedObject CarriedObject(const model::Object& object, const Grasp& grasp) {
   collision::AttachedObject attached;
   attached.id = object.id;
@@ -152,11 +158,17 @@ std::vector<Goal> RoundRobin(std::vector<Goal> goals, int limit) {
   return kept;
 }
 
+// `alive`: the (object, grasp) pairs with goals in every earlier movement (nullptr: all, the first); no
+// other pair survives KeepCompletePairs, so none is solved or checked.
 absl::StatusOr<MovementGoals> GoalsOfMovement(const Movement& movement, const ActionModel& action,
                                               const std::vector<const model::Object*>& objects,
                                               const std::vector<ObjectGrasps>& grasps,
+                                              const std::set<std::pair<std::string, int>>* alive,
                                               const robot::InverseKinematics& ik, collision::CollisionChecker& checker,
-                                              const GoalGenerationOptions& options, const Termination& termination) {
+                                              const GoalGenerationOptions& options, const Termination& termination,
+                                              double& ik_s, double& collision_s) {
+  using Clock = std::chrono::steady_clock;
+  const auto seconds_since = [](Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); };
   const Eigen::Isometry3d base_inverse = checker.world().robot_base().inverse();
   robot::IkOptions ik_options;
   ik_options.track_resolution = options.track_resolution;
@@ -169,25 +181,86 @@ absl::StatusOr<MovementGoals> GoalsOfMovement(const Movement& movement, const Ac
   const bool at_slot = movement.target == TargetKind::kPrePlace || movement.target == TargetKind::kPlace ||
                        movement.target == TargetKind::kPostPlace;
   std::map<std::size_t, std::vector<std::vector<double>>> slot_solutions;
+  // With the object carried to the slot, a configuration's validity hardly depends on which object it is:
+  // objects of one size held by the same grasp index look alike. Each (size, grasp) is checked once with
+  // every object's scene copy in place (stricter than any one object's check, which leaves that object's
+  // copy out); a configuration that passes is valid for all of them, and one blocked by something other
+  // than those copies (the table, the human, the robot itself) is invalid for all of them. Only the rest,
+  // blocked by a candidate's copy, is checked object by object.
+  enum class Shared : std::uint8_t { kValid, kInvalid, kPerObject };
+  struct SharedCheck {
+    Eigen::Isometry3d object_in_tcp;  // the hold it assumed
+    std::vector<Shared> validity;     // per IK solution of the grasp's slot pose
+  };
+  std::map<std::tuple<double, double, double, std::size_t>, SharedCheck> shared_validity;
+  std::set<std::string> candidate_ids;
+  for (const model::Object* object : objects) candidate_ids.insert(object->id);
+  auto shared_for = [&](const model::Object& object, std::size_t g, const Grasp& grasp,
+                        const std::vector<std::vector<double>>& solutions) -> absl::StatusOr<const std::vector<Shared>*> {
+    const auto key = std::make_tuple(object.size.x, object.size.y, object.size.z, g);
+    if (const auto it = shared_validity.find(key); it != shared_validity.end()) {
+      // Held otherwise than the check assumed: this object is checked on its own.
+      return it->second.object_in_tcp.isApprox(grasp.object_in_tcp, 1e-12) ? &it->second.validity : nullptr;
+    }
+    checker.Detach();
+    if (absl::Status s = checker.SetAllowedObjects({}); !s.ok()) return s;
+    collision::AttachedObject carried = CarriedObject(object, grasp);
+    carried.id = kSharedCarriedId;  // no scene object's: every candidate's copy stays in the check
+    if (absl::Status s = checker.Attach(carried); !s.ok()) return s;
+    std::vector<Shared> validity;
+    validity.reserve(solutions.size());
+    for (const std::vector<double>& q : solutions) {
+      const std::optional<collision::Contact> contact = checker.FirstContact(q);
+      if (!contact) {
+        validity.push_back(Shared::kValid);
+      } else {
+        const bool candidate_copy = contact->other.kind == collision::EntityKind::kObject && candidate_ids.count(contact->other.name);
+        validity.push_back(candidate_copy ? Shared::kPerObject : Shared::kInvalid);
+      }
+    }
+    return &(shared_validity[key] = SharedCheck{grasp.object_in_tcp, std::move(validity)}).validity;
+  };
   for (std::size_t i = 0; i < objects.size(); ++i) {
     for (std::size_t g = 0; g < grasps[i].grasps.size(); ++g) {
       if (termination.Cancelled()) return absl::CancelledError("goal generation cancelled");
       if (termination.Expired()) return absl::DeadlineExceededError("goal generation ran out of time");
+      if (alive != nullptr && !alive->count({objects[i]->id, static_cast<int>(g)})) continue;
       const Grasp& grasp = grasps[i].grasps[g];
       std::vector<std::vector<double>> own;
       const std::vector<std::vector<double>>* solutions = nullptr;
       if (const auto it = slot_solutions.find(g); at_slot && it != slot_solutions.end()) solutions = &it->second;
       if (solutions == nullptr) {
+        const Clock::time_point ik_started = Clock::now();
         absl::StatusOr<robot::IkResult> solved =
             ik.Solve(base_inverse * TargetPose(movement.target, grasp, action.approach_offset_m), ik_options);
+        ik_s += seconds_since(ik_started);
         if (!solved.ok()) return solved.status();
         solutions = at_slot ? &(slot_solutions[g] = std::move(solved->solutions)) : &(own = std::move(solved->solutions));
       }
-      if (absl::Status s = PrepareChecker(movement, *objects[i], grasp, checker); !s.ok()) return s;
-      // IK solutions come sorted and distinct per pose, and objects and grasps in order: goals stay sorted.
-      for (const std::vector<double>& q : *solutions) {
-        if (checker.IsValid(q)) result.goals.push_back({objects[i]->id, static_cast<int>(g), q});
+      const Clock::time_point checks_started = Clock::now();
+      const std::vector<Shared>* shared = nullptr;
+      if (at_slot && movement.object_attached) {
+        absl::StatusOr<const std::vector<Shared>*> found = shared_for(*objects[i], g, grasp, *solutions);
+        if (!found.ok()) return found.status();
+        shared = *found;
       }
+      bool prepared = false;
+      // IK solutions come sorted and distinct per pose, and objects and grasps in order: goals stay sorted.
+      for (std::size_t k = 0; k < solutions->size(); ++k) {
+        const std::vector<double>& q = (*solutions)[k];
+        bool valid = false;
+        if (shared != nullptr && (*shared)[k] != Shared::kPerObject) {
+          valid = (*shared)[k] == Shared::kValid;
+        } else {
+          if (!prepared) {
+            if (absl::Status s = PrepareChecker(movement, *objects[i], grasp, checker); !s.ok()) return s;
+            prepared = true;
+          }
+          valid = checker.IsValid(q);
+        }
+        if (valid) result.goals.push_back({objects[i]->id, static_cast<int>(g), q});
+      }
+      collision_s += seconds_since(checks_started);
     }
   }
   return result;
@@ -235,9 +308,12 @@ absl::StatusOr<ActionGoals> GenerateGoals(const model::Scene& scene, const Actio
     result.objects.push_back({object->id, TopGrasps(*object, slot_pose, options.cube_yaw_symmetry)});
   }
   absl::Status status;
+  std::optional<std::set<std::pair<std::string, int>>> alive;
   for (const Movement& movement : action.movements) {
     if (movement.kind != MovementKind::kMove) continue;
-    absl::StatusOr<MovementGoals> goals = GoalsOfMovement(movement, action, *objects, result.objects, ik, checker, options, termination);
+    absl::StatusOr<MovementGoals> goals = GoalsOfMovement(movement, action, *objects, result.objects,
+                                                          alive ? &*alive : nullptr, ik, checker, options, termination,
+                                                          result.ik_s, result.collision_s);
     if (!goals.ok()) {
       status = goals.status();
       break;
@@ -247,6 +323,9 @@ absl::StatusOr<ActionGoals> GenerateGoals(const model::Scene& scene, const Actio
           StrCat("no collision-free configuration for movement ", movement.name, " of any object"));
       break;
     }
+    std::set<std::pair<std::string, int>> reached;
+    for (const Goal& goal : goals->goals) reached.insert({goal.object_id, goal.grasp_index});
+    alive = std::move(reached);
     result.movements.push_back(*std::move(goals));
   }
   checker.Detach();

@@ -81,6 +81,9 @@ struct MovementGoals {
 struct ActionGoals {
   std::vector<ObjectGrasps> objects;     // sorted by object id
   std::vector<MovementGoals> movements;  // one per kMove movement, in the action's order
+  // Where the time went (s): inverse kinematics, and the collision checks of its solutions.
+  double ik_s = 0.0;
+  double collision_s = 0.0;
 };
 
 // The goals of `action` for the selected objects and the slot `slot_label`. `checker` must be built on
