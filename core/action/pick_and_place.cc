@@ -52,18 +52,25 @@ absl::StatusOr<ActionPlan> PlanPickAndPlace(const model::Scene& scene, std::shar
                     capped);
 }
 
+namespace {
+
+// Adds what `more` counted (hits, misses, evictions, planning time) to `total`; stored paths are a level,
+// not a count, and stay as they are.
+void AddCounts(PathCacheStatistics& total, const PathCacheStatistics& more) {
+  total.hits += more.hits;
+  total.misses += more.misses;
+  total.evictions += more.evictions;
+  total.offline_planning_time_s += more.offline_planning_time_s;
+}
+
+}  // namespace
+
 std::shared_ptr<PathCache> PathCacheForFixtures::For(const model::Scene& scene,
                                                      std::shared_ptr<const collision::CollisionWorld> world) {
   Fixtures fixtures{scene.obstacles, scene.robot_base};
   std::lock_guard lock(mutex_);
   if (!cache_ || !(fixtures_ == fixtures)) {
-    if (cache_) {
-      const PathCacheStatistics old = cache_->statistics();
-      retired_.hits += old.hits;
-      retired_.misses += old.misses;
-      retired_.evictions += old.evictions;
-      retired_.offline_planning_time_s += old.offline_planning_time_s;
-    }
+    if (cache_) AddCounts(retired_, cache_->statistics());
     cache_ = std::make_shared<PathCache>(std::move(world), max_paths_);
     fixtures_ = std::move(fixtures);
   }
@@ -75,10 +82,7 @@ PathCacheStatistics PathCacheForFixtures::statistics() const {
   PathCacheStatistics total = retired_;
   if (cache_) {
     const PathCacheStatistics current = cache_->statistics();
-    total.hits += current.hits;
-    total.misses += current.misses;
-    total.evictions += current.evictions;
-    total.offline_planning_time_s += current.offline_planning_time_s;
+    AddCounts(total, current);
     total.paths = current.paths;
   }
   return total;
