@@ -158,12 +158,24 @@ std::vector<Goal> RoundRobin(std::vector<Goal> goals, int limit) {
   return kept;
 }
 
+// What the approach above an (object, grasp) found, for the retreat from it: both are the same pose, so
+// the same IK solutions, and a configuration that touched anything but the object's own scene copy on the
+// way in touches it again on the way out (the robot stands the same, and only that copy leaves the check
+// when the object is held).
+struct Approach {
+  std::vector<std::vector<double>> solutions;
+  std::vector<bool> blocked_for_good;
+};
+using Approaches = std::map<std::pair<std::size_t, std::size_t>, Approach>;  // by (object, grasp) index
+
 // `alive`: the (object, grasp) pairs with goals in every earlier movement (nullptr: all, the first); no
-// other pair survives KeepCompletePairs, so none is solved or checked.
+// other pair survives KeepCompletePairs, so none is solved or checked. `approaches` is filled by the
+// pre-pick movement and read by the post-grasp one.
 absl::StatusOr<MovementGoals> GoalsOfMovement(const Movement& movement, const ActionModel& action,
                                               const std::vector<const model::Object*>& objects,
                                               const std::vector<ObjectGrasps>& grasps,
                                               const std::set<std::pair<std::string, int>>* alive,
+                                              Approaches& approaches,
                                               const robot::InverseKinematics& ik, collision::CollisionChecker& checker,
                                               const GoalGenerationOptions& options, const Termination& termination,
                                               double& ik_s, double& collision_s) {
@@ -229,6 +241,13 @@ absl::StatusOr<MovementGoals> GoalsOfMovement(const Movement& movement, const Ac
       std::vector<std::vector<double>> own;
       const std::vector<std::vector<double>>* solutions = nullptr;
       if (const auto it = slot_solutions.find(g); at_slot && it != slot_solutions.end()) solutions = &it->second;
+      const Approach* approach = nullptr;
+      if (movement.target == TargetKind::kPostGrasp) {
+        if (const auto it = approaches.find({i, g}); it != approaches.end()) {
+          approach = &it->second;
+          solutions = &approach->solutions;
+        }
+      }
       if (solutions == nullptr) {
         const Clock::time_point ik_started = Clock::now();
         absl::StatusOr<robot::IkResult> solved =
@@ -245,12 +264,27 @@ absl::StatusOr<MovementGoals> GoalsOfMovement(const Movement& movement, const Ac
         shared = *found;
       }
       bool prepared = false;
+      Approach* recorded = nullptr;
+      if (movement.target == TargetKind::kPrePick) {
+        recorded = &(approaches[{i, g}] = Approach{*solutions, std::vector<bool>(solutions->size(), false)});
+      }
       // IK solutions come sorted and distinct per pose, and objects and grasps in order: goals stay sorted.
       for (std::size_t k = 0; k < solutions->size(); ++k) {
         const std::vector<double>& q = (*solutions)[k];
         bool valid = false;
         if (shared != nullptr && (*shared)[k] != Shared::kPerObject) {
           valid = (*shared)[k] == Shared::kValid;
+        } else if (approach != nullptr && approach->blocked_for_good[k]) {
+          valid = false;
+        } else if (recorded != nullptr) {
+          if (!prepared) {
+            if (absl::Status s = PrepareChecker(movement, *objects[i], grasp, checker); !s.ok()) return s;
+            prepared = true;
+          }
+          const std::optional<collision::Contact> contact = checker.FirstContact(q);
+          valid = !contact.has_value();
+          recorded->blocked_for_good[k] =
+              contact && !(contact->other.kind == collision::EntityKind::kObject && contact->other.name == objects[i]->id);
         } else {
           if (!prepared) {
             if (absl::Status s = PrepareChecker(movement, *objects[i], grasp, checker); !s.ok()) return s;
@@ -309,10 +343,12 @@ absl::StatusOr<ActionGoals> GenerateGoals(const model::Scene& scene, const Actio
   }
   absl::Status status;
   std::optional<std::set<std::pair<std::string, int>>> alive;
+  Approaches approaches;
   for (const Movement& movement : action.movements) {
     if (movement.kind != MovementKind::kMove) continue;
     absl::StatusOr<MovementGoals> goals = GoalsOfMovement(movement, action, *objects, result.objects,
-                                                          alive ? &*alive : nullptr, ik, checker, options, termination,
+                                                          alive ? &*alive : nullptr, approaches, ik, checker, options,
+                                                          termination,
                                                           result.ik_s, result.collision_s);
     if (!goals.ok()) {
       status = goals.status();
