@@ -11,7 +11,7 @@ WorldCache::WorldCache(const robot::RobotModel& robot, WorldCacheOptions options
 
 absl::StatusOr<std::shared_ptr<const collision::AllowedCollisionMatrix>> WorldCache::Acm(const model::Scene& scene,
                                                                                         const Termination& termination) {
-  Fixtures fixtures{scene.robot_base, scene.obstacles};
+  model::Fixtures fixtures = model::FixturesOf(scene);
   {
     std::lock_guard lock(mutex_);
     if (acm_ && acm_fixtures_ == fixtures) return acm_;
@@ -26,16 +26,21 @@ absl::StatusOr<std::shared_ptr<const collision::AllowedCollisionMatrix>> WorldCa
   return shared;
 }
 
+std::shared_ptr<const collision::CollisionWorld> WorldCache::TakeUpLocked(const Contents& contents) {
+  const auto it = std::find_if(worlds_.begin(), worlds_.end(), [&](const auto& w) { return w.first == contents; });
+  if (it == worlds_.end()) return nullptr;
+  worlds_.splice(worlds_.begin(), worlds_, it);
+  return worlds_.front().second;
+}
+
 absl::StatusOr<std::shared_ptr<const collision::CollisionWorld>> WorldCache::World(const model::Scene& scene,
                                                                                    const Termination& termination) {
-  Contents contents{{scene.robot_base, scene.obstacles}, scene.objects};
+  Contents contents{model::FixturesOf(scene), scene.objects};
   {
     std::lock_guard lock(mutex_);
-    const auto it = std::find_if(worlds_.begin(), worlds_.end(), [&](const auto& w) { return w.first == contents; });
-    if (it != worlds_.end()) {
-      worlds_.splice(worlds_.begin(), worlds_, it);
+    if (auto kept = TakeUpLocked(contents)) {
       hits_.fetch_add(1, std::memory_order_relaxed);
-      return worlds_.front().second;
+      return kept;
     }
   }
   misses_.fetch_add(1, std::memory_order_relaxed);
@@ -44,11 +49,7 @@ absl::StatusOr<std::shared_ptr<const collision::CollisionWorld>> WorldCache::Wor
   auto world = collision::CollisionWorld::Create(robot_, scene, **acm);
   if (!world.ok()) return world.status();
   std::lock_guard lock(mutex_);
-  const auto it = std::find_if(worlds_.begin(), worlds_.end(), [&](const auto& w) { return w.first == contents; });
-  if (it != worlds_.end()) {
-    worlds_.splice(worlds_.begin(), worlds_, it);  // another caller built it first: theirs is kept
-    return worlds_.front().second;
-  }
+  if (auto kept = TakeUpLocked(contents)) return kept;  // another caller built it first: theirs is kept
   worlds_.emplace_front(std::move(contents), *world);
   while (static_cast<int>(worlds_.size()) > std::max(1, options_.worlds)) worlds_.pop_back();
   return *world;

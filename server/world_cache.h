@@ -49,19 +49,16 @@ class WorldCache {
   std::uint64_t acm_samplings() const { return acm_samplings_.load(std::memory_order_relaxed); }
 
  private:
-  // What the allowed-collision matrix depends on besides the robot.
-  struct Fixtures {
-    model::Pose robot_base;
-    std::vector<model::Obstacle> obstacles;
-    bool operator==(const Fixtures&) const = default;
-  };
-  // What a world depends on.
+  // What a world depends on (the fixtures alone are what the allowed-collision matrix depends on).
   struct Contents {
-    Fixtures fixtures;
+    model::Fixtures fixtures;
     std::vector<model::Object> objects;
     bool operator==(const Contents&) const = default;
   };
 
+  // The kept world of `contents`, moved to the front as the most recently used; nullptr if none. Called
+  // with mutex_ held.
+  std::shared_ptr<const collision::CollisionWorld> TakeUpLocked(const Contents& contents);
   absl::StatusOr<std::shared_ptr<const collision::AllowedCollisionMatrix>> Acm(const model::Scene& scene,
                                                                                const Termination& termination);
 
@@ -69,7 +66,7 @@ class WorldCache {
   const WorldCacheOptions options_;
   std::mutex mutex_;
   std::list<std::pair<Contents, std::shared_ptr<const collision::CollisionWorld>>> worlds_;  // most recent first
-  std::optional<Fixtures> acm_fixtures_;
+  std::optional<model::Fixtures> acm_fixtures_;
   std::shared_ptr<const collision::AllowedCollisionMatrix> acm_;
   std::atomic<std::uint64_t> hits_{0};
   std::atomic<std::uint64_t> misses_{0};

@@ -29,8 +29,6 @@ constexpr double kShortestHumanTask_s = 1.0;
 
 Eigen::Vector3d ToEigen(const model::Vector3& v) { return {v.x, v.y, v.z}; }
 
-double Distance(const model::Vector3& a, const model::Vector3& b) { return (ToEigen(a) - ToEigen(b)).norm(); }
-
 v1::ConnectWorkerRequest Report(v1::TaskEventKind kind, const std::string& task_id, const std::string& message = {}) {
   v1::ConnectWorkerRequest request;
   request.set_event(kind);
@@ -394,7 +392,7 @@ absl::Status Cell::StepRobot() {
     if (found.error_code() != grpc::StatusCode::OK && found.error_code() != grpc::StatusCode::NOT_FOUND) {
       return FromGrpc(found, "GetObject");
     }
-    if (!found.ok() || Distance(convert::FromProto(response.object().pose()).position, *task.object_position) > kGraspTolerance_m) {
+    if (!found.ok() || model::Distance(convert::FromProto(response.object().pose()).position, *task.object_position) > kGraspTolerance_m) {
       ++report_.grasp_failures;
       reports_[options_.robot_worker].push_back(
           Report(v1::TASK_EVENT_KIND_FAILED, task.task_id,

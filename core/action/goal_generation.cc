@@ -158,6 +158,11 @@ std::vector<Goal> RoundRobin(std::vector<Goal> goals, int limit) {
   return kept;
 }
 
+// The id of the scene object `contact` touches; empty when it touches something else.
+std::string ObjectTouched(const collision::Contact& contact) {
+  return contact.other.kind == collision::EntityKind::kObject ? contact.other.name : std::string();
+}
+
 // What the approach above an (object, grasp) found, for the retreat from it: both are the same pose, so
 // the same IK solutions, and a configuration that touched anything but the object's own scene copy on the
 // way in touches it again on the way out (the robot stands the same, and only that copy leaves the check
@@ -226,7 +231,7 @@ absl::StatusOr<MovementGoals> GoalsOfMovement(const Movement& movement, const Ac
       if (!contact) {
         validity.push_back(Shared::kValid);
       } else {
-        const bool candidate_copy = contact->other.kind == collision::EntityKind::kObject && candidate_ids.count(contact->other.name);
+        const bool candidate_copy = candidate_ids.count(ObjectTouched(*contact)) > 0;
         validity.push_back(candidate_copy ? Shared::kPerObject : Shared::kInvalid);
       }
     }
@@ -276,21 +281,18 @@ absl::StatusOr<MovementGoals> GoalsOfMovement(const Movement& movement, const Ac
           valid = (*shared)[k] == Shared::kValid;
         } else if (approach != nullptr && approach->blocked_for_good[k]) {
           valid = false;
-        } else if (recorded != nullptr) {
-          if (!prepared) {
-            if (absl::Status s = PrepareChecker(movement, *objects[i], grasp, checker); !s.ok()) return s;
-            prepared = true;
-          }
-          const std::optional<collision::Contact> contact = checker.FirstContact(q);
-          valid = !contact.has_value();
-          recorded->blocked_for_good[k] =
-              contact && !(contact->other.kind == collision::EntityKind::kObject && contact->other.name == objects[i]->id);
         } else {
           if (!prepared) {
             if (absl::Status s = PrepareChecker(movement, *objects[i], grasp, checker); !s.ok()) return s;
             prepared = true;
           }
-          valid = checker.IsValid(q);
+          if (recorded != nullptr) {
+            const std::optional<collision::Contact> contact = checker.FirstContact(q);
+            valid = !contact.has_value();
+            recorded->blocked_for_good[k] = contact && ObjectTouched(*contact) != objects[i]->id;
+          } else {
+            valid = checker.IsValid(q);
+          }
         }
         if (valid) result.goals.push_back({objects[i]->id, static_cast<int>(g), q});
       }

@@ -67,7 +67,7 @@ void AddCounts(PathCacheStatistics& total, const PathCacheStatistics& more) {
 
 std::shared_ptr<PathCache> PathCacheForFixtures::For(const model::Scene& scene,
                                                      std::shared_ptr<const collision::CollisionWorld> world) {
-  Fixtures fixtures{scene.obstacles, scene.robot_base};
+  model::Fixtures fixtures = model::FixturesOf(scene);
   std::lock_guard lock(mutex_);
   if (!cache_ || !(fixtures_ == fixtures)) {
     if (cache_) AddCounts(retired_, cache_->statistics());

@@ -62,15 +62,10 @@ class PathCacheForFixtures {
   PathCacheStatistics statistics() const;
 
  private:
-  struct Fixtures {
-    std::vector<model::Obstacle> obstacles;
-    model::Pose robot_base;
-    bool operator==(const Fixtures&) const = default;
-  };
   const std::size_t max_paths_;
   mutable std::mutex mutex_;
   std::shared_ptr<PathCache> cache_;
-  Fixtures fixtures_;
+  model::Fixtures fixtures_;
   PathCacheStatistics retired_;  // of the caches replaced
 };
 

@@ -1,7 +1,6 @@
 #include "core/execution/object_offers.h"
 
 #include <algorithm>
-#include <cmath>
 #include <tuple>
 
 namespace tandem::execution {
@@ -14,10 +13,7 @@ std::vector<std::string> OfferedObjects(const model::Scene& scene, const model::
         !model::HasAllTags(object.tags, slot.required_tags)) {
       continue;
     }
-    const double dx = object.pose.position.x - slot.pose.position.x;
-    const double dy = object.pose.position.y - slot.pose.position.y;
-    const double dz = object.pose.position.z - slot.pose.position.z;
-    candidates.emplace_back(std::sqrt(dx * dx + dy * dy + dz * dz), &object.id);
+    candidates.emplace_back(model::Distance(object.pose.position, slot.pose.position), &object.id);
   }
   std::sort(candidates.begin(), candidates.end(),
             [](const auto& a, const auto& b) { return std::tie(a.first, *a.second) < std::tie(b.first, *b.second); });

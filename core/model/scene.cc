@@ -1,5 +1,7 @@
 #include "core/model/scene.h"
 
+#include <cmath>
+
 #include "core/common/enum_names.h"
 
 namespace tandem::model {
@@ -15,6 +17,12 @@ std::optional<ObjectKind> ParseObjectKind(std::string_view name) { return EnumFr
 
 std::optional<ObjectState> ParseObjectState(std::string_view name) {
   return EnumFromName<ObjectState>(name, kObjectStateNames);
+}
+
+Fixtures FixturesOf(const Scene& scene) { return {scene.robot_base, scene.obstacles}; }
+
+double Distance(const Vector3& a, const Vector3& b) {
+  return std::sqrt((a.x - b.x) * (a.x - b.x) + (a.y - b.y) * (a.y - b.y) + (a.z - b.z) * (a.z - b.z));
 }
 
 bool HasAllTags(const Tags& tags, const Tags& required) {

@@ -121,6 +121,18 @@ struct Scene {
   bool operator==(const Scene&) const = default;
 };
 
+// What the robot's cell is built of, as opposed to what moves in it (cubes, the robot's joints, the
+// human): what an allowed-collision matrix or a pre-computed path depends on.
+struct Fixtures {
+  Pose robot_base;
+  std::vector<Obstacle> obstacles;
+  bool operator==(const Fixtures&) const = default;
+};
+Fixtures FixturesOf(const Scene& scene);
+
+// The straight-line distance between two points, m.
+double Distance(const Vector3& a, const Vector3& b);
+
 // True when `tags` carries every key of `required` with the same value.
 bool HasAllTags(const Tags& tags, const Tags& required);
 

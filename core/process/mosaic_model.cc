@@ -8,11 +8,10 @@
 #include "core/common/str_cat.h"
 
 namespace tandem::process {
-namespace {
 
-double Distance(const model::Vector3& a, const model::Vector3& b) {
-  return std::sqrt((a.x - b.x) * (a.x - b.x) + (a.y - b.y) * (a.y - b.y) + (a.z - b.z) * (a.z - b.z));
-}
+using model::Distance;
+
+namespace {
 
 // The row of a slot label: its digits ("J5" -> "5").
 std::string RowOf(const std::string& label) {

@@ -29,11 +29,9 @@ CompiledProcess CompileProcess(const model::ProcessModel& model, const CompileOp
   // what the expected schedule counts for it before its worker is chosen (a bound along precedences).
   std::map<std::string, double> least_nominal;
   for (const model::Task& task : model.tasks) {
-    double least = 0.0;
-    for (size_t d = 0; d < task.durations.size(); ++d) {
-      least = d == 0 ? task.durations[d].nominal_s : std::min(least, task.durations[d].nominal_s);
-    }
-    least_nominal[task.id] = least;
+    const auto least = std::min_element(task.durations.begin(), task.durations.end(),
+                                        [](const auto& a, const auto& b) { return a.nominal_s < b.nominal_s; });
+    least_nominal[task.id] = least != task.durations.end() ? least->nominal_s : 0.0;
   }
 
   out.production_variable = 0;

@@ -28,7 +28,7 @@ std::string DescribeEdge(const TemporalNetwork& network, const DistanceEdge& edg
 }  // namespace
 
 TemporalNetwork::TemporalNetwork(std::string_view origin_name) {
-  SetCapacity(kInitialCapacity);
+  Repack(*this, kInitialCapacity);
   AddPoint(origin_name);
 }
 
@@ -36,13 +36,8 @@ TemporalNetwork::TemporalNetwork(const TemporalNetwork& other) { *this = other; 
 
 TemporalNetwork& TemporalNetwork::operator=(const TemporalNetwork& other) {
   if (this == &other) return *this;
+  Repack(other, std::max(other.num_points_, 1));
   num_points_ = other.num_points_;
-  stride_ = (static_cast<std::size_t>(std::max(other.num_points_, 1)) + 3) / 4 * 4;
-  distance_.assign(stride_ * stride_, kInfinity);
-  for (std::size_t row = 0; row < static_cast<std::size_t>(num_points_); ++row) {
-    std::copy_n(other.distance_.begin() + static_cast<std::ptrdiff_t>(row * other.stride_), num_points_,
-                distance_.begin() + static_cast<std::ptrdiff_t>(row * stride_));
-  }
   names_ = other.names_;
   name_ends_ = other.name_ends_;
   constraints_ = other.constraints_;
@@ -57,7 +52,7 @@ TemporalNetwork& TemporalNetwork::operator=(const TemporalNetwork& other) {
 }
 
 TimePoint TemporalNetwork::AddPoint(std::string_view name) {
-  if (static_cast<std::size_t>(num_points_) == stride_) SetCapacity(2 * num_points_);
+  if (static_cast<std::size_t>(num_points_) == stride_) Repack(*this, 2 * num_points_);
   const TimePoint point = num_points_++;
   for (TimePoint other = 0; other < point; ++other) {
     distance_[Index(point, other)] = kInfinity;
@@ -71,15 +66,15 @@ TimePoint TemporalNetwork::AddPoint(std::string_view name) {
 }
 
 void TemporalNetwork::Reserve(int points) {
-  if (static_cast<std::size_t>(points) > stride_) SetCapacity(points);
+  if (static_cast<std::size_t>(points) > stride_) Repack(*this, points);
 }
 
-void TemporalNetwork::SetCapacity(int capacity) {
+void TemporalNetwork::Repack(const TemporalNetwork& source, int capacity) {
   // Rows padded to a multiple of 4 entries for RelaxRows().
   const std::size_t new_stride = (static_cast<std::size_t>(capacity) + 3) / 4 * 4;
   std::vector<double> resized(new_stride * new_stride, kInfinity);
-  for (std::size_t row = 0; row < static_cast<std::size_t>(num_points_); ++row) {
-    std::copy_n(distance_.begin() + static_cast<std::ptrdiff_t>(row * stride_), num_points_,
+  for (std::size_t row = 0; row < static_cast<std::size_t>(source.num_points_); ++row) {
+    std::copy_n(source.distance_.begin() + static_cast<std::ptrdiff_t>(row * source.stride_), source.num_points_,
                 resized.begin() + static_cast<std::ptrdiff_t>(row * new_stride));
   }
   distance_ = std::move(resized);

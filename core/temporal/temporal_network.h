@@ -10,9 +10,9 @@
 // also builds its explanation unless set_explains_conflicts(false): Admits() answers without one.
 //
 // The timeline planner evaluates a node's children in place (Checkpoint, refine, evaluate, Rollback) and
-// keeps in each fringe node only its parent and resolver, re-applying the resolver when the node is
-// popped, to a copy of the parent only while a sibling still needs it. The trail undoes in LIFO order only,
-// which suits evaluating children in turn, not a best-first fringe.
+// keeps in each fringe node a stored ancestor and the few resolvers from it, replaying them on a copy when
+// the node is popped. The trail undoes in LIFO order only, which suits evaluating children in turn, not a
+// best-first fringe.
 //
 // Times are in seconds. Point 0 is the origin (time 0 of the plan); points are created unconstrained, so
 // bound them from the origin (e.g. [0, horizon]) when they must lie within the plan.
@@ -158,7 +158,8 @@ class TemporalNetwork {
   // network refused it: a search that tries many refinements and drops the refused ones needs no
   // explanation and should not pay for one (a shortest-path search and the labels of every point on it).
   void set_explains_conflicts(bool explains) { explains_conflicts_ = explains; }
-  bool explains_conflicts() const { return explains_conflicts_; }
+  // Whether a checkpoint is open, i.e. changes are being recorded for Rollback().
+  bool recording() const { return open_checkpoints_ > 0; }
 
   // Starts recording changes so that Rollback() can undo everything added from now on. Checkpoints nest.
   NetworkCheckpoint Checkpoint();
@@ -193,7 +194,9 @@ class TemporalNetwork {
   absl::Status Inconsistent(TimePoint from, TimePoint to, double lb, double ub, bool contingent) const;
   // A shortest path from `from` to `to` over the stored constraints, whose length is UpperBound(from, to).
   std::vector<DistanceEdge> ShortestPath(TimePoint from, TimePoint to) const;
-  void SetCapacity(int capacity);
+  // Makes this network's matrix the first source.num_points() rows and columns of `source`'s, in rows of
+  // room for `capacity` points (>= source.num_points()); `source` may be this network (growing it).
+  void Repack(const TemporalNetwork& source, int capacity);
 
   int num_points_ = 0;
   std::size_t stride_ = 0;  // row length of distance_: the capacity in points

@@ -50,21 +50,11 @@ std::vector<double> LoadWeights(const Domain& d, const std::vector<int>& exclusi
       value += weights[sv] * fixed[sv];
     }
     for (const auto& options : choices) {
-      int chosen = options.front().first;
-      double least = kInfinity;
-      for (const auto& [sv, duration] : options) {
-        if (weights[sv] * duration < least) {
-          least = weights[sv] * duration;
-          chosen = sv;
-        }
-      }
-      for (const auto& [sv, duration] : options) {
-        if (sv == chosen) {
-          gradient[sv] += duration;
-          break;
-        }
-      }
-      value += least;
+      const auto chosen = std::min_element(options.begin(), options.end(), [&](const auto& a, const auto& b) {
+        return weights[a.first] * a.second < weights[b.first] * b.second;
+      });
+      gradient[chosen->first] += chosen->second;
+      value += weights[chosen->first] * chosen->second;
     }
     if (value > best_value) {
       best_value = value;
@@ -264,7 +254,6 @@ absl::Status PartialPlan::Sequence(int token_index, int position) {
 }
 
 PlanCheckpoint PartialPlan::Checkpoint() {
-  ++open_checkpoints_;
   return {network_.Checkpoint(), tokens_.size(), changes_.size(), expected_edges_.size(), expected_trail_.size()};
 }
 
@@ -302,8 +291,7 @@ void PartialPlan::Rollback(const PlanCheckpoint& checkpoint) {
   first_expected_edge_.resize(static_cast<std::size_t>(network_.num_points()));
   expected_constraints_ = std::min(expected_constraints_, network_.constraints().size());
   expected_tokens_ = std::min(expected_tokens_, tokens_.size());
-  open_checkpoints_ = checkpoint.network.depth;
-  if (open_checkpoints_ == 0) {
+  if (!network_.recording()) {
     changes_.clear();
     expected_trail_.clear();
   }
@@ -315,7 +303,7 @@ void PartialPlan::AddExpectedEdge(temporal::TimePoint from, temporal::TimePoint 
   // Raise what the edge pushes later, breadth first. A consistent network has no positive cycle of lower
   // bounds; one made by expected durations above a cycle's slack would never settle, so the work is
   // capped at what Bellman-Ford would do (a pass over every edge per point).
-  const bool record = open_checkpoints_ > 0;
+  const bool record = network_.recording();
   auto raise = [&](temporal::TimePoint point, double time) {
     if (record) expected_trail_.push_back({point, expected_time_[point]});
     expected_time_[point] = time;

@@ -112,13 +112,12 @@ class PartialPlan {
     int position;
   };
   void Note(Change change) {
-    if (open_checkpoints_ > 0) changes_.push_back(change);
+    if (network_.recording()) changes_.push_back(change);
   }
 
   std::shared_ptr<const DomainIndex> index_;
   std::vector<Token> tokens_;
   std::vector<Change> changes_;
-  int open_checkpoints_ = 0;
   std::vector<std::vector<int>> sequences_;
   std::vector<std::vector<int>> tokens_of_value_;  // flattened: per (sv, value) index
   std::vector<int> value_offset_;                  // start of each sv's values in tokens_of_value_

@@ -194,14 +194,13 @@ struct Node {
 
 class Search {
  public:
-  Search(const Domain& domain, const PlannerOptions& options, const Termination& termination)
+  Search(const DomainIndex& index, const PlannerOptions& options, const Termination& termination)
       : options_(options),
         termination_(termination),
-        checks_dynamic_controllability_(HasDeadlines(domain)),
-        priorities_(RulePriorities(domain)),
-        coupled_(!domain.orderings.empty()),
-        at_most_two_timelines_(std::count_if(domain.state_variables.begin(), domain.state_variables.end(),
-                                             [](const StateVariable& sv) { return sv.exclusive; }) <= 2),
+        checks_dynamic_controllability_(HasDeadlines(index.domain)),
+        priorities_(RulePriorities(index.domain)),
+        coupled_(!index.domain.orderings.empty()),
+        at_most_two_timelines_(index.exclusive_variables.size() <= 2),
         random_(options.seed),
         start_(Clock::now()) {}
 
@@ -339,7 +338,6 @@ class Search {
            options_.strategy == Strategy::kFeasible;
   }
 
-  // Generates the children; returns the one to expand next when diving, the rest go to the fringe.
   // Applies a resolver that applied when its node was generated; a failure is a bug (the refinement is not
   // deterministic) and ends the search with an internal error.
   bool Replay(PartialPlan& plan, const Resolver& resolver) {
@@ -351,13 +349,13 @@ class Search {
     return true;
   }
 
-  // Each child is evaluated in place: the resolver is applied to `plan` and rolled back after. The
-  // children keep `plan` as `base` refined along `path`.
-  std::optional<Node> Expand(PartialPlan& plan_ref, const std::shared_ptr<const PartialPlan>& base,
+  // Generates the children; returns the one to expand next when diving, the rest go to the fringe. Each
+  // child is evaluated in place: the resolver is applied to `plan` and rolled back after. The children
+  // keep `plan` as `base` refined along `path`.
+  std::optional<Node> Expand(PartialPlan& plan, const std::shared_ptr<const PartialPlan>& base,
                              const std::shared_ptr<const Path>& path, const Flaw& flaw, int depth) {
-    PartialPlan* const plan = &plan_ref;
     std::vector<Node> children;
-    for (const Resolver& resolver : Resolvers(*plan, flaw)) {
+    for (const Resolver& resolver : Resolvers(plan, flaw)) {
       // A child of a large model costs milliseconds (a thousand-task network's rows): the budget is
       // looked at before each, and the parent's bound stays open for the children not made.
       if (termination_.Expired() || termination_.Cancelled()) {
@@ -365,16 +363,16 @@ class Search {
         least_dropped_ = std::min(least_dropped_, held_bound_);
         break;
       }
-      const PlanCheckpoint checkpoint = plan->Checkpoint();
-      if (Apply(*plan, resolver).ok()) {
+      const PlanCheckpoint checkpoint = plan.Checkpoint();
+      if (Apply(plan, resolver).ok()) {
         ++result_.nodes_generated;
-        if (PseudoControllable(*plan)) {
-          const Estimate estimate = plan->Evaluate();
+        if (PseudoControllable(plan)) {
+          const Estimate estimate = plan.Evaluate();
           if (!Pruned(estimate)) {
             Node child{base, path, resolver, estimate, depth + 1, order_++, estimate.makespan, 0.0};
             if (coupled_) {
-              const auto [placed_end, finish] = flaw.kind == FlawKind::kPlanning ? AppendedSchedule(*plan, checkpoint)
-                                                                                 : PlacedSchedule(*plan);
+              const auto [placed_end, finish] = flaw.kind == FlawKind::kPlanning ? AppendedSchedule(plan, checkpoint)
+                                                                                 : PlacedSchedule(plan);
               child.lookahead = placed_end;
               child.finish = finish;
             }
@@ -382,7 +380,7 @@ class Search {
           }
         }
       }
-      plan->Rollback(checkpoint);
+      plan.Rollback(checkpoint);
     }
     if (children.empty()) return std::nullopt;
     OrderChildren(children);
@@ -418,20 +416,20 @@ class Search {
   }
 
   // PlacedSchedule with every unsequenced token added since `checkpoint` appended to its sequence (both
-  // infinite if one cannot be), for the last of them; the plan is returned to the state it had before.
+  // infinite if none was or one cannot be); the plan is returned to the state it had before.
   static std::pair<double, double> AppendedSchedule(PartialPlan& plan, const PlanCheckpoint& checkpoint) {
     const PlanCheckpoint before = plan.Checkpoint();
     std::pair<double, double> schedule{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
-    int last = -1;
+    bool any = false;
     bool appended = true;
     for (size_t t = checkpoint.tokens; t < plan.tokens().size() && appended; ++t) {
       const Token& token = plan.tokens()[t];
       if (token.sequenced) continue;
       const int length = static_cast<int>(plan.sequence(token.value.state_variable).size());
       appended = plan.Sequence(static_cast<int>(t), length).ok();
-      last = static_cast<int>(t);
+      any = true;
     }
-    if (appended && last >= 0) schedule = PlacedSchedule(plan);
+    if (appended && any) schedule = PlacedSchedule(plan);
     plan.Rollback(before);
     return schedule;
   }
@@ -708,7 +706,7 @@ absl::StatusOr<PlanResult> Solve(const Domain& domain, const PlannerOptions& opt
   auto index = std::make_shared<const DomainIndex>(domain);
   auto root = PartialPlan::Initial(index);
   if (!root.ok()) return root.status();
-  Search search(domain, options, termination);
+  Search search(*index, options, termination);
   PlanResult result = search.Run(*std::move(root));
   if (!search.internal_error().ok()) return search.internal_error();
   return result;
