@@ -20,7 +20,7 @@ class Draw {
   double Uniform(double low, double high) {
     return low + (high - low) * static_cast<double>(engine_() >> 11) * (1.0 / 9007199254740992.0);
   }
-  int Below(int n) { return static_cast<int>(Uniform(0.0, static_cast<double>(n)) ); }
+  int Below(int n) { return static_cast<int>(Uniform(0.0, static_cast<double>(n))); }
 
  private:
   std::mt19937_64 engine_;
@@ -48,7 +48,6 @@ model::ProcessModel GenerateCellModel(const CellFamilyOptions& options) {
     speed.push_back(draw.Uniform(1.2, 1.5));
   }
   const int columns = std::max(1, options.columns);
-  const int rows = (options.tasks + columns - 1) / columns;
   struct Cell {
     bool robot = false;
     bool human = false;
@@ -87,7 +86,6 @@ model::ProcessModel GenerateCellModel(const CellFamilyOptions& options) {
       m.synergy.push_back({m.tasks[t].id, m.tasks[u].id, 0.3 * cells[t].base});
     }
   }
-  (void)rows;
   return m;
 }
 
