@@ -28,10 +28,14 @@ struct Part {
 
 // State of one broad-phase query of a robot part against the static scene. `visit(robot, other)` decides
 // on a pair whose AABBs overlap and returns true to stop the whole search.
+// The padded part drives the broad phase (its AABB holds the exact one's); a margin-exempt entity is then
+// tested against the exact part.
 template <typename Visit>
 struct StaticCollisionQuery {
-  Part robot;
-  const std::uint8_t* skip = nullptr;  // per static entity, 1 to leave it out
+  Part padded;
+  Part exact;
+  const std::uint8_t* skip = nullptr;    // per static entity, 1 to leave it out
+  const std::uint8_t* exempt = nullptr;  // per static entity, 1 to test it against `exact`
   Visit* visit = nullptr;
   bool stopped = false;
 };
@@ -39,10 +43,15 @@ struct StaticCollisionQuery {
 template <typename Visit>
 bool OnStaticCandidate(fcl::CollisionObjectd* o1, fcl::CollisionObjectd* o2, void* data) {
   auto& query = *static_cast<StaticCollisionQuery<Visit>*>(data);
-  const fcl::CollisionObjectd* other = o1 == query.robot.object ? o2 : o1;
+  const fcl::CollisionObjectd* other = o1 == query.padded.object ? o2 : o1;
   const auto& entity = *static_cast<const StaticEntity*>(other->getUserData());
   if (query.skip[entity.index] != 0) return false;
-  query.stopped = (*query.visit)(query.robot, Part{entity.entity.kind, entity.index, other});
+  const Part part{entity.entity.kind, entity.index, other};
+  if (query.exempt[entity.index] == 0) {
+    query.stopped = (*query.visit)(query.padded, part);
+  } else if (query.exact.object->getAABB().overlap(other->getAABB())) {
+    query.stopped = (*query.visit)(query.exact, part);
+  }
   return query.stopped;
 }
 
@@ -95,6 +104,13 @@ bool OnStaticDistanceCandidate(fcl::CollisionObjectd* o1, fcl::CollisionObjectd*
 
 bool IsFinite(const Eigen::Isometry3d& pose) { return pose.matrix().allFinite(); }
 
+double ClampedLength(double value) { return std::isfinite(value) ? std::clamp(value, 0.0, kMaxSafetyMargin) : 0.0; }
+
+std::vector<internal::RobotPrimitive> PaddedPrimitives(std::vector<internal::RobotPrimitive> primitives, double padding) {
+  for (internal::RobotPrimitive& primitive : primitives) primitive.shape = internal::Inflated(primitive.shape, padding);
+  return primitives;
+}
+
 }  // namespace
 
 struct CollisionChecker::State {
@@ -112,15 +128,57 @@ struct CollisionChecker::State {
     int body = 0;
     Eigen::Isometry3d pose_in_body = Eigen::Isometry3d::Identity();
     int scene_index = -1;  // the scene's copy among the statics, -1 if none
-    PosedObject object;
+    double reach = 0.0;    // from its body's origin to its farthest point, m
+    PosedObject object;    // at its size: for distances
+    PosedObject contact;   // kCarriedContactTolerance smaller: against the robot and margin-exempt entities
+    std::optional<PosedObject> padded;  // grown by the padding, when there is one
   };
 
-  explicit State(const WorldData& w)
+  State(const WorldData& w, const SafetyMargin& m)
       : world(w),
+        margin{ClampedLength(m.margin_m), ClampedLength(m.sweep_allowance_m)},
         robot(w.primitives, w.robot.num_bodies()),
+        padded_primitives(PaddedPrimitives(w.primitives, margin.padding_m())),
         num_statics(w.statics.size()),
-        allowed_objects(w.statics.size(), 0) {
+        allowed_objects(w.statics.size(), 0),
+        exempt(w.statics.size(), 0) {
+    if (margin.padding_m() > 0.0) padded_robot.emplace(padded_primitives, w.robot.num_bodies());
     RebuildSkip();
+    ComputeSweepRadii();
+  }
+
+  // Per joint, the farthest any geometry it moves can be from its axis (1 per metre for a prismatic joint).
+  // A revolute joint's axis passes through the next body's origin; from there the chain's fixed offsets (and
+  // a prismatic joint's travel) lead to each later body's origin, and each body's geometry lies within its
+  // reach of that origin.
+  void ComputeSweepRadii() {
+    const auto& joints = world.robot.joints();
+    const int bodies = world.robot.num_bodies();
+    std::vector<double> reach(bodies, 0.0);
+    for (const internal::RobotPrimitive& p : world.primitives) {
+      reach[p.body] = std::max(reach[p.body], p.pose_in_body.translation().norm() + internal::BoundingRadius(p.shape));
+    }
+    if (carried) reach[carried->body] = std::max(reach[carried->body], carried->reach);
+    // offset[k]: the farthest body k+1's origin can be from body k's.
+    std::vector<double> offset(joints.size(), 0.0);
+    for (size_t k = 0; k < joints.size(); ++k) {
+      offset[k] = joints[k].origin.translation().norm();
+      if (joints[k].type == robot::JointType::kPrismatic) {
+        offset[k] += std::max(std::abs(joints[k].limits.lower), std::abs(joints[k].limits.upper));
+      }
+    }
+    sweep_radii.assign(joints.size(), 0.0);
+    for (size_t j = 0; j < joints.size(); ++j) {
+      if (joints[j].type == robot::JointType::kPrismatic) {
+        sweep_radii[j] = 1.0;
+        continue;
+      }
+      double to_origin = 0.0;  // from the axis point (body j+1's origin) to body b's origin
+      for (int b = static_cast<int>(j) + 1; b < bodies; ++b) {
+        if (b > static_cast<int>(j) + 1) to_origin += offset[b - 1];
+        sweep_radii[j] = std::max(sweep_radii[j], to_origin + reach[b]);
+      }
+    }
   }
 
   // skip rows 0 .. num_bodies-1 are the robot's bodies, row num_bodies the carried object.
@@ -141,11 +199,22 @@ struct CollisionChecker::State {
 
   void Pose(std::span<const double> q) {
     robot.Update(world.kinematics, world.base, q);
-    if (carried) carried->object.SetPose(robot.body_pose(carried->body) * carried->pose_in_body);
+    if (padded_robot) padded_robot->UpdateLike(robot);
+    if (carried) {
+      const Eigen::Isometry3d pose = robot.body_pose(carried->body) * carried->pose_in_body;
+      carried->object.SetPose(pose);
+      carried->contact.SetPose(pose);
+      if (carried->padded) carried->padded->SetPose(pose);
+    }
   }
 
   Part RobotPart(int i) const { return {EntityKind::kRobotLink, i, &robot[i]}; }
+  Part PaddedRobotPart(int i) const { return {EntityKind::kRobotLink, i, padded_robot ? &(*padded_robot)[i] : &robot[i]}; }
   Part CarriedPart() const { return {EntityKind::kAttachedObject, 0, &carried->object}; }
+  Part ContactCarriedPart() const { return {EntityKind::kAttachedObject, 0, &carried->contact}; }
+  Part PaddedCarriedPart() const {
+    return {EntityKind::kAttachedObject, 0, carried->padded ? &*carried->padded : &carried->object};
+  }
   Part HumanPartAt(int i) const { return {EntityKind::kHuman, i, &human[i].object}; }
 
   Entity Name(const Part& part) const {
@@ -171,28 +240,28 @@ struct CollisionChecker::State {
       if (robot[i].getAABB().overlap(robot[j].getAABB()) && visit(RobotPart(i), RobotPart(j))) return true;
     }
     for (int i = 0; i < robot.size(); ++i) {
-      if (VisitStatics(RobotPart(i), SkipRow(world.primitives[i].body), visit)) return true;
+      if (VisitStatics(PaddedRobotPart(i), RobotPart(i), SkipRow(world.primitives[i].body), visit)) return true;
     }
     for (int i = 0; i < robot.size(); ++i) {
-      if (VisitHuman(RobotPart(i), visit)) return true;
+      if (VisitHuman(PaddedRobotPart(i), visit)) return true;
     }
     if (!carried) return false;
-    const Part part = CarriedPart();
-    if (VisitStatics(part, SkipRow(carried_row()), visit)) return true;
+    const Part contact = ContactCarriedPart();
+    if (VisitStatics(PaddedCarriedPart(), contact, SkipRow(carried_row()), visit)) return true;
     for (int i = 0; i < robot.size(); ++i) {
-      if (world.primitives[i].body != carried->body && part.object->getAABB().overlap(robot[i].getAABB()) &&
-          visit(part, RobotPart(i))) {
+      if (world.primitives[i].body != carried->body && contact.object->getAABB().overlap(robot[i].getAABB()) &&
+          visit(contact, RobotPart(i))) {
         return true;
       }
     }
-    return VisitHuman(part, visit);
+    return VisitHuman(PaddedCarriedPart(), visit);
   }
 
   template <typename Visit>
-  bool VisitStatics(const Part& part, const std::uint8_t* skip_row, Visit& visit) const {
-    StaticCollisionQuery<Visit> query{part, skip_row, &visit};
+  bool VisitStatics(const Part& padded, const Part& exact, const std::uint8_t* skip_row, Visit& visit) const {
+    StaticCollisionQuery<Visit> query{padded, exact, skip_row, exempt.data(), &visit};
     // FCL takes the query object by non-const pointer but only reads it.
-    world.manager.collide(const_cast<fcl::CollisionObjectd*>(part.object), &query, &OnStaticCandidate<Visit>);
+    world.manager.collide(const_cast<fcl::CollisionObjectd*>(padded.object), &query, &OnStaticCandidate<Visit>);
     return query.stopped;
   }
 
@@ -252,17 +321,22 @@ struct CollisionChecker::State {
   }
 
   const WorldData& world;
+  SafetyMargin margin;
   internal::RobotObjects robot;
+  std::vector<internal::RobotPrimitive> padded_primitives;  // padded_robot's, which points into them
+  std::optional<internal::RobotObjects> padded_robot;       // when the padding is > 0
   size_t num_statics = 0;
   std::vector<std::uint8_t> allowed_objects;  // per static entity, 1 when SetAllowedObjects named it
+  std::vector<std::uint8_t> exempt;           // per static entity, 1 when SetMarginExempt named it
+  std::vector<double> sweep_radii;            // per joint, see ComputeSweepRadii
   std::vector<std::uint8_t> skip;             // see SkipRow
   std::vector<HumanPart> human;
   std::vector<HumanCandidate> human_candidates;  // ClosestToHuman's buffer, kept to save allocations
   std::optional<Carried> carried;
 };
 
-CollisionChecker::CollisionChecker(std::shared_ptr<const CollisionWorld> world)
-    : world_(std::move(world)), state_(std::make_unique<State>(*world_->data_)) {}
+CollisionChecker::CollisionChecker(std::shared_ptr<const CollisionWorld> world, const SafetyMargin& margin)
+    : world_(std::move(world)), state_(std::make_unique<State>(*world_->data_, margin)) {}
 CollisionChecker::~CollisionChecker() = default;
 CollisionChecker::CollisionChecker(CollisionChecker&&) noexcept = default;
 CollisionChecker& CollisionChecker::operator=(CollisionChecker&&) noexcept = default;
@@ -280,6 +354,28 @@ absl::Status CollisionChecker::SetAllowedObjects(std::span<const std::string> id
   state_->allowed_objects = std::move(allowed);
   state_->RebuildSkip();
   return absl::OkStatus();
+}
+
+const SafetyMargin& CollisionChecker::safety_margin() const { return state_->margin; }
+
+absl::Status CollisionChecker::SetMarginExempt(std::span<const std::string> ids) {
+  std::vector<std::uint8_t> exempt(state_->num_statics, 0);
+  for (const std::string& id : ids) {
+    const auto& statics = state_->world.statics;
+    const auto it = std::find_if(statics.begin(), statics.end(), [&](const StaticEntity& s) { return s.entity.name == id; });
+    if (it == statics.end()) {
+      return absl::NotFoundError(StrCat("margin-exempt entity ", Quoted(id), " is no obstacle or object of the scene"));
+    }
+    exempt[it->index] = 1;
+  }
+  state_->exempt = std::move(exempt);
+  return absl::OkStatus();
+}
+
+double CollisionChecker::SweepBound(std::span<const double> q0, std::span<const double> q1) const {
+  double bound = 0.0;
+  for (size_t j = 0; j < state_->sweep_radii.size(); ++j) bound += state_->sweep_radii[j] * std::abs(q1[j] - q0[j]);
+  return bound;
 }
 
 absl::Status CollisionChecker::SetHumanCapsules(std::span<const HumanCapsule> capsules) {
@@ -316,15 +412,28 @@ absl::Status CollisionChecker::Attach(const AttachedObject& object) {
   for (const StaticEntity& s : state_->world.statics) {
     if (s.entity.kind == EntityKind::kObject && s.entity.name == object.id) scene_index = s.index;
   }
-  state_->carried = State::Carried{object.id, l.body, l.pose_in_body * object.pose_in_link, scene_index,
-                                   PosedObject(std::move(geometry))};
+  const Eigen::Isometry3d pose_in_body = l.pose_in_body * object.pose_in_link;
+  const double reach = pose_in_body.translation().norm() + internal::BoundingRadius(object.shape);
+  state_->carried = State::Carried{object.id,
+                                   l.body,
+                                   pose_in_body,
+                                   scene_index,
+                                   reach,
+                                   PosedObject(std::move(geometry)),
+                                   PosedObject(internal::MakeGeometry(internal::Inflated(object.shape, -kCarriedContactTolerance))),
+                                   std::nullopt};
+  if (const double padding = state_->margin.padding_m(); padding > 0.0) {
+    state_->carried->padded.emplace(internal::MakeGeometry(internal::Inflated(object.shape, padding)));
+  }
   state_->RebuildSkip();
+  state_->ComputeSweepRadii();
   return absl::OkStatus();
 }
 
 void CollisionChecker::Detach() {
   state_->carried.reset();
   state_->RebuildSkip();
+  state_->ComputeSweepRadii();
 }
 
 bool CollisionChecker::has_attached_object() const { return state_->carried.has_value(); }

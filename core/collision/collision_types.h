@@ -8,6 +8,8 @@
 
 #include <Eigen/Geometry>
 
+#include "absl/status/status.h"
+
 #include "core/model/scene.h"
 
 namespace tandem::collision {
@@ -66,6 +68,31 @@ struct HumanCapsule {
   double radius = 0.0;
   double length = 0.0;
 };
+
+// The clearance a CollisionChecker keeps, and the motion bound that makes it hold along a whole segment.
+// A state is valid when the robot, its links and the carried object grown by padding_m() on every side,
+// touch nothing but the margin-exempt entities (CollisionChecker::SetMarginExempt). A MotionValidator then
+// checks a segment at states close enough that no point of the robot or its load moves more than
+// sweep_allowance_m from the nearest checked state (CollisionChecker::SweepBound): every configuration of
+// the segment then keeps margin_m. Self-collisions are checked at the exact size.
+struct SafetyMargin {
+  double margin_m = 0.0;           // least distance kept, m; >= 0
+  double sweep_allowance_m = 0.0;  // m; >= 0; 0: segments are checked at their fixed resolution only
+  double padding_m() const { return margin_m + sweep_allowance_m; }
+};
+
+// The largest margin and allowance a checker takes, m: beyond a few centimetres the gripper no longer fits
+// between the cubes of a mosaic, and padding that grows the arm by a decimetre is a different robot.
+inline constexpr double kMaxSafetyMargin = 0.1;
+
+// OK when both lengths are finite and within [0, kMaxSafetyMargin]; INVALID_ARGUMENT naming the field and
+// the value otherwise.
+absl::Status ValidateSafetyMargin(const SafetyMargin& margin);
+
+// How much smaller a carried object counts against what it may touch (the margin-exempt entities and the
+// robot's own bodies), m: the cube resting on the table at the pick and the place is then in contact, not
+// in collision (FCL counts touching, and IK's rounding puts it a hair below the surface).
+inline constexpr double kCarriedContactTolerance = 0.001;
 
 // An object the robot carries, rigidly attached to one of its links (the tcp for a grasped cube). It moves
 // with that link, is checked against the scene, the human and every robot body except the one it hangs

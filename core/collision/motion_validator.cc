@@ -20,7 +20,15 @@ int MotionValidator::NumSteps(std::span<const double> q0, std::span<const double
   double longest = 0.0;
   for (size_t i = 0; i < weights_.size(); ++i) longest = std::max(longest, weights_[i] * std::abs(q1[i] - q0[i]));
   // A rounding error beyond a whole number of steps does not cost one more.
-  return std::max(1, static_cast<int>(std::ceil(longest / options_.resolution - 1e-9)));
+  double steps = std::ceil(longest / options_.resolution - 1e-9);
+  // Every configuration of the segment lies within half a step of a checked state; at a step of twice the
+  // allowance no point of the robot or its load has moved farther than the allowance from where it was
+  // checked with the padding, so the margin holds in between.
+  if (const double allowance = checker_.safety_margin().sweep_allowance_m; allowance > 0.0) {
+    steps = std::max(steps, std::ceil(checker_.SweepBound(q0, q1) / (2 * allowance) - 1e-9));
+  }
+  // A segment a caller could send across the whole joint range stays countable.
+  return static_cast<int>(std::clamp(steps, 1.0, 1e7));
 }
 
 MotionCheck MotionValidator::Check(std::span<const double> q0, std::span<const double> q1) {

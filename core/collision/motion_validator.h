@@ -2,12 +2,15 @@
 // Checks a straight joint-space segment q0 -> q1 for collisions at a fixed resolution: the states
 // q0 + t (q1 - q0) at t = k/n, k = 0..n, where n is the smallest count that keeps every joint's step at or
 // below the resolution. A revolute step counts in radians; a prismatic step (the track) counts in metres
-// times prismatic_weight, so that both bound how far the arm sweeps per step.
+// times prismatic_weight, so that both bound how far the arm sweeps per step. When the checker has a sweep
+// allowance (SafetyMargin), n is also large enough that no point of the robot or its load moves more than
+// the allowance between a configuration of the segment and the nearest checked state (by the checker's
+// SweepBound): a valid segment then keeps the checker's margin everywhere, not only at the checked states.
 //
 // States are checked endpoints first, then by bisection (midpoint, quarter points, ...), which finds a
 // collision in a long segment after few checks; once one is found, the states before it are checked in
-// order, so that the reported fraction is the first invalid one. Resolution checking can miss a
-// collision thinner than one step's sweep.
+// order, so that the reported fraction is the first invalid one. Without a sweep allowance, resolution
+// checking can miss a collision thinner than one step's sweep; so can it against margin-exempt entities.
 //
 // Thread safety: as its CollisionChecker; one validator per thread.
 

@@ -36,6 +36,41 @@ std::shared_ptr<fcl::CollisionGeometryd> MakeCapsule(double radius, double lengt
   return std::make_shared<fcl::Capsuled>(radius, length);
 }
 
+model::Shape Inflated(const model::Shape& shape, double by) {
+  return std::visit(
+      [by](const auto& s) -> model::Shape {
+        using T = std::decay_t<decltype(s)>;
+        const auto grown = [](double length, double d) { return std::max(0.0, length + d); };
+        if constexpr (std::is_same_v<T, model::Box>) {
+          return model::Box{{grown(s.size.x, 2 * by), grown(s.size.y, 2 * by), grown(s.size.z, 2 * by)}};
+        } else if constexpr (std::is_same_v<T, model::Cylinder>) {
+          return model::Cylinder{grown(s.radius, by), grown(s.length, 2 * by)};
+        } else if constexpr (std::is_same_v<T, model::Sphere>) {
+          return model::Sphere{grown(s.radius, by)};
+        } else {
+          return s;
+        }
+      },
+      shape);
+}
+
+double BoundingRadius(const model::Shape& shape) {
+  return std::visit(
+      [](const auto& s) -> double {
+        using T = std::decay_t<decltype(s)>;
+        if constexpr (std::is_same_v<T, model::Box>) {
+          return 0.5 * std::sqrt(s.size.x * s.size.x + s.size.y * s.size.y + s.size.z * s.size.z);
+        } else if constexpr (std::is_same_v<T, model::Cylinder>) {
+          return std::hypot(s.radius, s.length / 2);
+        } else if constexpr (std::is_same_v<T, model::Sphere>) {
+          return s.radius;
+        } else {
+          return 0.0;
+        }
+      },
+      shape);
+}
+
 PosedObject::PosedObject(std::shared_ptr<fcl::CollisionGeometryd> geometry, const Eigen::Isometry3d& pose)
     : fcl::CollisionObjectd(std::move(geometry)) {
   const fcl::CollisionGeometryd& g = *collisionGeometry();
@@ -111,6 +146,13 @@ void RobotObjects::Update(const robot::Kinematics& kinematics, const Eigen::Isom
                           std::span<const double> q) {
   kinematics.BodyPoses(q, body_poses_);
   for (Eigen::Isometry3d& pose : body_poses_) pose = base * pose;
+  for (size_t i = 0; i < objects_.size(); ++i) {
+    objects_[i].SetPose(body_poses_[primitives_[i].body] * primitives_[i].pose_in_body);
+  }
+}
+
+void RobotObjects::UpdateLike(const RobotObjects& posed) {
+  body_poses_ = posed.body_poses_;
   for (size_t i = 0; i < objects_.size(); ++i) {
     objects_[i].SetPose(body_poses_[primitives_[i].body] * primitives_[i].pose_in_body);
   }

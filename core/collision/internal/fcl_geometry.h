@@ -24,6 +24,13 @@ std::shared_ptr<fcl::CollisionGeometryd> MakeGeometry(const model::Shape& shape)
 // FCL geometry of a capsule along z: `length` between the centres of its end spheres.
 std::shared_ptr<fcl::CollisionGeometryd> MakeCapsule(double radius, double length);
 
+// `shape` grown by `by` (>= 0, or < 0 to shrink) on every side: a box by 2 by along each axis, a cylinder by
+// `by` in radius and 2 by in length, a sphere by `by` in radius. Grown, it holds every point within `by` of
+// the shape (for a box or cylinder a little more, at the edges); a size shrunk below zero stays zero.
+model::Shape Inflated(const model::Shape& shape, double by);
+// Radius of the smallest sphere about the shape's centre that holds it; 0 for monostate.
+double BoundingRadius(const model::Shape& shape);
+
 // A collision object that keeps a tight world AABB for its pose. FCL's own computeAABB bounds the shape's
 // bounding sphere, two to three times too wide for the arm's long cylinders, and every false overlap costs
 // a narrow-phase test. Only the shapes MakeGeometry and MakeCapsule build are supported.
@@ -74,6 +81,9 @@ class RobotObjects {
   int size() const { return static_cast<int>(objects_.size()); }
   PosedObject& operator[](int i) { return objects_[i]; }
   const PosedObject& operator[](int i) const { return objects_[i]; }
+  // Poses every primitive as `posed` poses its bodies, e.g. a padded copy of the same robot.
+  void UpdateLike(const RobotObjects& posed);
+
   // Pose of `body` in the cell frame after the last Update.
   const Eigen::Isometry3d& body_pose(int body) const { return body_poses_[body]; }
 
