@@ -199,7 +199,8 @@ struct CollisionChecker::State {
 
   void Pose(std::span<const double> q) {
     robot.Update(world.kinematics, world.base, q);
-    if (padded_robot) padded_robot->UpdateLike(robot);
+    // Padded primitives are posed when a query first needs one (PaddedRobotPart): most never come near.
+    if (padded_robot) padded_posed.assign(robot.size(), 0);
     if (carried) {
       const Eigen::Isometry3d pose = robot.body_pose(carried->body) * carried->pose_in_body;
       carried->object.SetPose(pose);
@@ -209,7 +210,14 @@ struct CollisionChecker::State {
   }
 
   Part RobotPart(int i) const { return {EntityKind::kRobotLink, i, &robot[i]}; }
-  Part PaddedRobotPart(int i) const { return {EntityKind::kRobotLink, i, padded_robot ? &(*padded_robot)[i] : &robot[i]}; }
+  Part PaddedRobotPart(int i) {
+    if (!padded_robot) return RobotPart(i);
+    if (padded_posed[i] == 0) {
+      padded_robot->PoseLike(robot, i);
+      padded_posed[i] = 1;
+    }
+    return {EntityKind::kRobotLink, i, &(*padded_robot)[i]};
+  }
   Part CarriedPart() const { return {EntityKind::kAttachedObject, 0, &carried->object}; }
   Part ContactCarriedPart() const { return {EntityKind::kAttachedObject, 0, &carried->contact}; }
   Part PaddedCarriedPart() const {
@@ -235,15 +243,22 @@ struct CollisionChecker::State {
   // Hands every checked pair whose AABBs overlap to visit(robot side, other side) until it returns true;
   // true when it did.
   template <typename Visit>
-  bool VisitOverlappingPairs(Visit& visit) const {
+  bool VisitOverlappingPairs(Visit& visit) {
     for (const auto& [i, j] : world.self_pairs) {
       if (robot[i].getAABB().overlap(robot[j].getAABB()) && visit(RobotPart(i), RobotPart(j))) return true;
     }
+    // The statics near the robot at all, by one pass over their AABBs; each part then meets only those.
+    FindNearbyStatics();
     for (int i = 0; i < robot.size(); ++i) {
-      if (VisitStatics(PaddedRobotPart(i), RobotPart(i), SkipRow(world.primitives[i].body), visit)) return true;
+      if (VisitNearbyStatics(i, SkipRow(world.primitives[i].body), visit)) return true;
     }
-    for (int i = 0; i < robot.size(); ++i) {
-      if (VisitHuman(PaddedRobotPart(i), visit)) return true;
+    for (int i = 0; i < robot.size() && !human.empty(); ++i) {
+      const fcl::AABBd reach = Grown(robot[i].getAABB(), PaddedReach());
+      for (int h = 0; h < static_cast<int>(human.size()); ++h) {
+        if (!reach.overlap(human[h].object.getAABB())) continue;
+        const Part padded = PaddedRobotPart(i);
+        if (padded.object->getAABB().overlap(human[h].object.getAABB()) && visit(padded, HumanPartAt(h))) return true;
+      }
     }
     if (!carried) return false;
     const Part contact = ContactCarriedPart();
@@ -255,6 +270,47 @@ struct CollisionChecker::State {
       }
     }
     return VisitHuman(PaddedCarriedPart(), visit);
+  }
+
+  // A padded part's AABB lies within its exact part's grown by this much on every side: a grown box's
+  // AABB extent along an axis is the exact one plus the padding times a row sum of |R|, at most sqrt(3).
+  double PaddedReach() const { return std::sqrt(3.0) * margin.padding_m(); }
+
+  static fcl::AABBd Grown(const fcl::AABBd& box, double by) {
+    return fcl::AABBd(box.min_ - Eigen::Vector3d::Constant(by), box.max_ + Eigen::Vector3d::Constant(by));
+  }
+
+  // The statics whose AABBs meet the robot's links, grown by the padding's reach, into `nearby`.
+  void FindNearbyStatics() {
+    nearby.clear();
+    fcl::AABBd all = robot[0].getAABB();
+    for (int i = 1; i < robot.size(); ++i) all += robot[i].getAABB();
+    all = Grown(all, PaddedReach());
+    for (const StaticEntity& entity : world.statics) {
+      if (all.overlap(entity.object.getAABB())) nearby.push_back(entity.index);
+    }
+  }
+
+  // Robot primitive i against the nearby statics, as VisitStatics does for a part (padded, or exact against
+  // a margin-exempt entity).
+  template <typename Visit>
+  bool VisitNearbyStatics(int i, const std::uint8_t* skip_row, Visit& visit) {
+    const Part exact = RobotPart(i);
+    const fcl::AABBd reach = Grown(exact.object->getAABB(), PaddedReach());
+    for (const int s : nearby) {
+      if (skip_row[s] != 0) continue;
+      const StaticEntity& entity = world.statics[s];
+      const fcl::AABBd& other = entity.object.getAABB();
+      if (!reach.overlap(other)) continue;
+      const Part part{entity.entity.kind, s, &entity.object};
+      if (exempt[s] != 0) {
+        if (exact.object->getAABB().overlap(other) && visit(exact, part)) return true;
+        continue;
+      }
+      const Part padded = PaddedRobotPart(i);
+      if (padded.object->getAABB().overlap(other) && visit(padded, part)) return true;
+    }
+    return false;
   }
 
   template <typename Visit>
@@ -329,6 +385,8 @@ struct CollisionChecker::State {
   std::vector<std::uint8_t> allowed_objects;  // per static entity, 1 when SetAllowedObjects named it
   std::vector<std::uint8_t> exempt;           // per static entity, 1 when SetMarginExempt named it
   std::vector<double> sweep_radii;            // per joint, see ComputeSweepRadii
+  std::vector<std::uint8_t> padded_posed;     // per primitive, 1 once posed for the current configuration
+  std::vector<int> nearby;                    // FindNearbyStatics's result, kept to save allocations
   std::vector<std::uint8_t> skip;             // see SkipRow
   std::vector<HumanPart> human;
   std::vector<HumanCandidate> human_candidates;  // ClosestToHuman's buffer, kept to save allocations

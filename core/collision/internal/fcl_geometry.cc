@@ -151,11 +151,8 @@ void RobotObjects::Update(const robot::Kinematics& kinematics, const Eigen::Isom
   }
 }
 
-void RobotObjects::UpdateLike(const RobotObjects& posed) {
-  body_poses_ = posed.body_poses_;
-  for (size_t i = 0; i < objects_.size(); ++i) {
-    objects_[i].SetPose(body_poses_[primitives_[i].body] * primitives_[i].pose_in_body);
-  }
+void RobotObjects::PoseLike(const RobotObjects& posed, int i) {
+  objects_[i].SetPose(posed.body_poses_[primitives_[i].body] * primitives_[i].pose_in_body);
 }
 
 }  // namespace tandem::collision::internal

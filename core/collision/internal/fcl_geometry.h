@@ -81,8 +81,8 @@ class RobotObjects {
   int size() const { return static_cast<int>(objects_.size()); }
   PosedObject& operator[](int i) { return objects_[i]; }
   const PosedObject& operator[](int i) const { return objects_[i]; }
-  // Poses every primitive as `posed` poses its bodies, e.g. a padded copy of the same robot.
-  void UpdateLike(const RobotObjects& posed);
+  // Poses primitive i as `posed` (a copy of the same robot, e.g. its exact one) poses its body.
+  void PoseLike(const RobotObjects& posed, int i);
 
   // Pose of `body` in the cell frame after the last Update.
   const Eigen::Isometry3d& body_pose(int body) const { return body_poses_[body]; }
