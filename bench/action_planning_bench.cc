@@ -1,4 +1,5 @@
-// action_planning: the paper's Experiment 2 on our cell. The robot's 25 pick-and-place tasks of one fixed
+// action_planning: the paper's Experiment 2 on our cell, in two cells: the open one (mosaic-50) and the
+// cluttered one (mosaic-50-cluttered: posts and low bars between the supply and the mosaic). The robot's 25 pick-and-place tasks of one fixed
 // feasible task plan of the 50-cube mosaic, executed in the plan's order, each planned online against the
 // scene as it is by then, with the human present.
 //
@@ -13,9 +14,9 @@
 //   next one to start).
 // - Each robot task starts where the previous one ended (home for the first).
 // - Strategies: multi_goal, single_goal, precomputed and lookahead, each `runs` runs with seeds 1..runs and
-//   the server's settings (1 s budget per movement, goals at the nearest turn copy). precomputed replays a
-//   path cache filled by one run before the measured ones (its offline phase, timed apart), on the scene
-//   as it was before the first task.
+//   the server's settings (1 s budget per movement, goals at the nearest turn copy, the 1 cm safety
+//   margin). precomputed first runs its offline phase (core/action/offline_paths.h) on the scene as set up,
+//   for the colours the plan gives the robot, timed and reported, then replays it blind in every run.
 // - reference: one run, multi-goal with 10 s per movement and no convergence stop (2 s with --quick), as the
 //   best cost reachable.
 // - paired: in the first multi-goal runs, each task is also planned single-goal and look-ahead from the
@@ -26,7 +27,8 @@
 // the time-parametrized trajectories plus gripper times; planning time per action includes goal generation.
 //
 // Usage: action_planning_bench --data DIR --out FILE.json --markdown FILE.md [--quick]
-// TANDEM_BENCH_DEBUG=1 also prints every plan's movements and the contacts behind a failed start.
+// TANDEM_BENCH_DEBUG=1 also prints every plan's movements and the contacts behind a failed start;
+// TANDEM_BENCH_CELL=open|cluttered runs one cell alone.
 
 #include <algorithm>
 #include <chrono>
@@ -37,6 +39,7 @@
 #include <memory>
 #include <numeric>
 #include <optional>
+#include <set>
 #include <sstream>
 #include <string>
 #include <utility>
@@ -44,6 +47,8 @@
 
 #include "bench/driver_util.h"
 #include "core/action/action_planner.h"
+#include "core/action/offline_paths.h"
+#include "core/common/str_cat.h"
 #include "core/action/human_posture.h"
 #include "core/collision/allowed_collision_sampling.h"
 #include "core/collision/collision_checker.h"
@@ -214,9 +219,9 @@ RunResult Execute(const Cell& cell, const std::vector<TaskRef>& robot_tasks, con
     auto world = collision::CollisionWorld::Create(cell.robot, scene, cell.acm);
     if (!world.ok()) throw std::runtime_error(std::string(world.status().message()));
     if (concurrent) {
-      // The human's arm stops short of the robot where it stands (e.g. still over the slot it just filled).
-      collision::CollisionChecker checker(*world);
-      auto reaching = action::HumanReachingForSlot(scene, concurrent->slot, checker, q);
+      // The human's arm stops short of the robot where it stands (e.g. still over the slot it just filled),
+      // by the safety margin, as the server poses it.
+      auto reaching = action::HumanForPlanning({false, concurrent->slot}, scene, *world, q, options.safety);
       if (!reaching.ok()) throw std::runtime_error(std::string(reaching.status().message()));
       options.human = *std::move(reaching);
     } else {
@@ -291,6 +296,7 @@ struct StrategySummary {
   // Per action, s: goal generation, its IK and collision checks, movement planning, parametrization.
   std::vector<double> goal_generation, ik, collision, planner, parametrization;
   int failures = 0;
+  int attempts = 0;  // tasks planned
   int waits = 0;
   int runs = 0;
   int moves = 0;
@@ -305,6 +311,7 @@ StrategySummary Summarize(const std::vector<RunResult>& runs) {
     summary.distance.push_back(run.distance_rad);
     summary.exec_time.push_back(run.exec_time_s);
     summary.failures += run.failures;
+    summary.attempts += static_cast<int>(run.tasks.size());
     summary.waits += run.waits;
     for (const TaskResult& task : run.tasks) {
       if (!task.ok) continue;
@@ -326,46 +333,31 @@ std::string StatJson(const std::vector<double>& values) {
   return "{\"mean\": " + Number(Mean(values), 4) + ", \"std\": " + Number(Stdev(values), 4) + "}";
 }
 
-}  // namespace
 
-int main(int argc, char** argv) {
-  const auto arguments = bench::ParseDriverArguments(argc, argv, "action_planning");
-  if (!arguments) return 2;
-  const std::string& data_dir = arguments->data_dir;
-  const bool quick = arguments->quick;
+// One cell's whole protocol; its JSON object's members (no braces) and its markdown section.
+struct CellResult {
+  std::string json;
+  std::string md;
+  StrategySummary multi;
+};
+
+absl::StatusOr<CellResult> RunCell(const robot::RobotModel& robot_model, const model::Scene& scene,
+                                   const std::string& cell_name, bool quick) {
   const int runs = quick ? 3 : 20;
   const int paired_runs = quick ? 1 : 5;
   const double reference_budget_s = quick ? 2.0 : 10.0;
   const int sweep_tasks = quick ? 5 : kRobotTasks;
   const int sweep_seeds = quick ? 1 : 2;
-
-  auto robot = robot::RobotModel::FromUrdfFile(data_dir + "/robot/ur5_track.urdf");
-  if (!robot.ok()) {
-    std::cerr << robot.status() << "\n";
-    return 1;
-  }
-  const auto parsed = bench::LoadScene(data_dir, "mosaic-50");
-  if (!parsed.ok()) {
-    std::cerr << parsed.status() << "\n";
-    return 1;
-  }
-  const model::Scene& scene = *parsed;
-  auto acm = collision::ComputeAllowedCollisionMatrix(*robot, scene, {2000, 1});
-  if (!acm.ok()) {
-    std::cerr << acm.status() << "\n";
-    return 1;
-  }
-  Cell cell{*robot, std::make_shared<const robot::InverseKinematics>(*robot), *acm, scene};
+  auto acm = collision::ComputeAllowedCollisionMatrix(robot_model, scene, {2000, 1});
+  if (!acm.ok()) return acm.status();
+  Cell cell{robot_model, std::make_shared<const robot::InverseKinematics>(robot_model), *acm, scene};
 
   // The fixed feasible task plan.
   process::MosaicModelOptions model_options;
   model_options.robot_duration = process::RobotJointMotionDuration(cell.ik, scene);
   model_options.human_duration = process::HumanReachDuration(scene.human);
   auto model = process::BuildMosaicModel(scene, model_options);
-  if (!model.ok()) {
-    std::cerr << model.status() << "\n";
-    return 1;
-  }
+  if (!model.ok()) return model.status();
   std::vector<TaskRef> robot_tasks, human_tasks;
   std::uint64_t plan_seed = 0;
   double plan_makespan = 0.0;
@@ -391,14 +383,11 @@ int main(int argc, char** argv) {
     robot_tasks = robot_side;
     human_tasks = human_side;
   }
-  if (plan_seed == 0) {
-    std::cerr << "no feasible plan with " << kRobotTasks << " robot tasks in seeds 1..200\n";
-    return 1;
-  }
+  if (plan_seed == 0) return absl::NotFoundError(StrCat("no feasible plan with ", kRobotTasks, " robot tasks in seeds 1..200"));
   const auto by_start = [](const TaskRef& a, const TaskRef& b) { return a.start_s < b.start_s; };
   std::sort(robot_tasks.begin(), robot_tasks.end(), by_start);
   std::sort(human_tasks.begin(), human_tasks.end(), by_start);
-  std::cerr << "task plan: FEASIBLE seed " << plan_seed << ", " << robot_tasks.size() << " robot / " << human_tasks.size()
+  std::cerr << cell_name << ": task plan FEASIBLE seed " << plan_seed << ", " << robot_tasks.size() << " robot / " << human_tasks.size()
             << " human tasks, expected makespan " << plan_makespan << " s\n";
 
   const std::vector<Setting> settings = {{"multi_goal", action::ActionStrategy::kMultiGoal},
@@ -407,17 +396,30 @@ int main(int argc, char** argv) {
                                          {"lookahead", action::ActionStrategy::kLookahead}};
   std::map<std::string, StrategySummary> summaries;
   Paired paired;
-  double offline_s = 0.0;
+  action::OfflinePhaseReport offline;
   action::PathCacheStatistics cache_statistics;
   for (const Setting& setting : settings) {
     std::vector<RunResult> results;
     std::unique_ptr<action::PathCache> cache;
     if (setting.strategy == action::ActionStrategy::kPrecomputed) {
-      // The offline phase: one run on the scene before the first task fills the cache.
+      // The offline phase, on the scene as set up, for the colours the plan gives the robot.
       auto world = collision::CollisionWorld::Create(cell.robot, cell.initial, cell.acm);
+      if (!world.ok()) return world.status();
       cache = std::make_unique<action::PathCache>(*world);
-      Execute(cell, robot_tasks, human_tasks, setting, 1, cache.get(), nullptr);
-      offline_s = cache->statistics().offline_planning_time_s;
+      action::OfflinePhaseOptions offline_options;
+      const action::ActionPlanningOptions online = OptionsOf(setting, 1);
+      offline_options.movement = online.movement;
+      offline_options.movement_budget_s = online.movement_budget_s;
+      offline_options.safety = online.safety;
+      std::set<std::string> colours;
+      for (const TaskRef& task : robot_tasks) colours.insert(task.colour);
+      for (const std::string& colour : colours) offline_options.tags.push_back({{"color", colour}});
+      auto phase = action::PrecomputePaths(*cache, cell.initial, *cell.ik, Action(), cell.initial.robot.positions,
+                                           offline_options, Termination{});
+      if (!phase.ok()) return phase.status();
+      offline = *phase;
+      std::cerr << cell_name << ": offline phase " << offline.time_s << " s, " << offline.paths << " paths ("
+                << offline.failures << " without a solution, " << offline.straight << " straight)\n";
     }
     for (int r = 1; r <= runs; ++r) {
       Paired* pairing = setting.strategy == action::ActionStrategy::kMultiGoal && r <= paired_runs ? &paired : nullptr;
@@ -465,7 +467,7 @@ int main(int argc, char** argv) {
 
   // JSON.
   std::ostringstream json;
-  json << "{\n  \"benchmark\": \"action_planning\",\n  \"quick\": " << (quick ? "true" : "false") << ",\n  \"runs\": " << runs
+  json << "\"scene\": \"" << scene.name << "\", \"runs\": " << runs
        << ",\n  \"task_plan\": {\"strategy\": \"feasible\", \"seed\": " << plan_seed << ", \"robot_tasks\": " << robot_tasks.size()
        << ", \"human_tasks\": " << human_tasks.size() << ", \"expected_makespan_s\": " << Number(plan_makespan, 2)
        << "},\n  \"budget_per_movement_s\": 1.0,\n  \"strategies\": {";
@@ -484,8 +486,13 @@ int main(int argc, char** argv) {
       first_source = false;
     }
     json << "}";
+    json << ", \"success_rate\": " << Number(s.attempts ? 1.0 - double(s.failures) / s.attempts : 0.0, 4);
     if (setting.strategy == action::ActionStrategy::kPrecomputed) {
-      json << ", \"offline_planning_time_s\": " << Number(offline_s, 2) << ", \"cached_paths\": " << cache_statistics.paths;
+      json << ", \"offline_phase\": {\"time_s\": " << Number(offline.time_s, 2) << ", \"planning_time_s\": "
+           << Number(offline.planning_time_s, 2) << ", \"paths\": " << offline.paths << ", \"without_solution\": "
+           << offline.failures << ", \"straight\": " << offline.straight << ", \"cubes\": " << offline.cubes
+           << ", \"slot_points\": " << offline.slot_points << "}, \"online_fallbacks\": " << cache_statistics.fallbacks
+           << ", \"online_misses\": " << cache_statistics.misses << ", \"replayed\": " << cache_statistics.hits;
     }
     json << "}";
     first = false;
@@ -501,35 +508,12 @@ int main(int argc, char** argv) {
     json << (i ? ", " : "") << "{\"goals\": " << sizes[i] << ", \"planning_time_s_per_action_median\": "
          << Number(sweep[i].first, 4) << ", \"cost_rad_per_action_mean\": " << Number(sweep[i].second, 4) << "}";
   }
-  std::string profile_md;
-  json << "],\n  \"profile\": {";
-  {
-    // Multi-goal's actions, medians in milliseconds.
-    const StrategySummary& m = summaries["multi_goal"];
-    auto ms = [](const std::vector<double>& v) { return Number(1000.0 * Median(v), 2); };
-    json << "\"strategy\": \"multi_goal\", \"goal_generation_ms\": " << ms(m.goal_generation) << ", \"ik_ms\": " << ms(m.ik)
-         << ", \"collision_ms\": " << ms(m.collision) << ", \"planner_ms\": " << ms(m.planner)
-         << ", \"parametrization_ms\": " << ms(m.parametrization) << "}";
-    profile_md = "\nWhere multi-goal's planning time per action goes (medians): goal generation " + ms(m.goal_generation) +
-                 " ms (inverse kinematics " + ms(m.ik) + " ms, collision checks of its solutions " + ms(m.collision) +
-                 " ms), movement planning " + ms(m.planner) + " ms, time parametrization " + ms(m.parametrization) + " ms.\n";
-  }
-  json << ",\n  \"paper\": {";
-  first = true;
-  for (const auto& [name, row] : kPaper) {
-    json << (first ? "" : ", ") << "\"" << name << "\": {\"distance_rad\": " << row.distance_rad
-         << ", \"exec_time_s\": " << row.exec_time_s;
-    if (row.planning_s_per_action >= 0) json << ", \"planning_time_s_per_action\": " << row.planning_s_per_action;
-    json << "}";
-    first = false;
-  }
-  json << "}\n}\n";
-
+  json << "]";
   // Markdown.
   std::ostringstream md;
-  md << "Experiment 2 on mosaic-50: " << robot_tasks.size() << " robot tasks of the FEASIBLE plan (seed " << plan_seed
+  md << "### " << cell_name << " (" << scene.name << ")\n\nExperiment 2: " << robot_tasks.size() << " robot tasks of the FEASIBLE plan (seed " << plan_seed
      << "), " << runs << " runs per strategy, 1 s budget per movement, human reaching for its concurrent task.\n\n";
-  md << "| strategy | distance (rad) | exec time (s) | planning / action, median (s) | mean (s) | failed tasks | waits for the human | straight-segment movements | paper distance | paper exec | paper planning |\n";
+  md << "| strategy | distance (rad) | exec time (s) | planning / action, median (s) | mean (s) | tasks planned | waits for the human | straight-segment movements | paper distance | paper exec | paper planning |\n";
   md << "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   for (const Setting& setting : settings) {
     const StrategySummary& s = summaries[setting.name];
@@ -537,7 +521,7 @@ int main(int argc, char** argv) {
     md << "| " << setting.name << " | " << Number(Mean(s.distance), 1) << " ± " << Number(Stdev(s.distance), 1) << " | "
        << Number(Mean(s.exec_time), 1) << " ± " << Number(Stdev(s.exec_time), 1) << " | "
        << Number(Median(s.planning_per_action), 3) << " | " << Number(Mean(s.planning_per_action), 3) << " | "
-       << s.failures << " | " << s.waits << " | "
+       << s.attempts - s.failures << " / " << s.attempts << " | " << s.waits << " | "
        << Number(s.moves ? 100.0 * s.straight_moves / s.moves : 0.0, 1) << " % | ";
     if (paper != kPaper.end()) {
       md << paper->second.distance_rad << " | " << paper->second.exec_time_s << " | "
@@ -547,7 +531,8 @@ int main(int argc, char** argv) {
     }
   }
   md << "| reference (" << reference_budget_s << " s / movement, 1 run) | " << Number(reference.distance_rad, 1) << " | "
-     << Number(reference.exec_time_s, 1) << " | - | - | " << reference.failures << " | " << reference.waits
+     << Number(reference.exec_time_s, 1) << " | - | - | " << reference.tasks.size() - reference.failures << " / "
+     << reference.tasks.size() << " | " << reference.waits
      << " | - | - | - | - |\n\n";
   const double multi = Mean(summaries["multi_goal"].distance);
   const auto change = [&](const std::string& name) {
@@ -560,15 +545,78 @@ int main(int argc, char** argv) {
   md << "Paired, on " << compared << " identical problems: multi/single cost ratio " << Number(Mean(single_ratio), 3)
      << " (multi worse by > 5 % on " << single_better << "), look-ahead/multi " << Number(Mean(lookahead_ratio), 3)
      << " (look-ahead worse by > 5 % on " << lookahead_worse << ").\n\n";
-  md << "Pre-computed: offline phase " << Number(offline_s, 2) << " s for " << cache_statistics.paths << " paths; path sources";
+  md << "Pre-computed: offline phase " << Number(offline.time_s, 1) << " s (" << Number(offline.planning_time_s, 1)
+     << " s planning) for " << offline.paths << " paths between the key points of " << offline.cubes << " cubes and "
+     << offline.slot_points << " (slot, grasp) points, " << offline.failures << " without a solution, "
+     << offline.straight << " straight; online path sources";
   for (const auto& [source, count] : summaries["precomputed"].sources) md << " " << source << " " << count;
   md << ".\n\n| goals per movement | planning / action, median (s) | cost / action, mean (rad) |\n|---:|---:|---:|\n";
   for (size_t i = 0; i < sizes.size(); ++i) {
     md << "| " << sizes[i] << " | " << Number(sweep[i].first, 3) << " | " << Number(sweep[i].second, 2) << " |\n";
   }
 
+  return CellResult{json.str(), md.str(), summaries["multi_goal"]};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const auto arguments = bench::ParseDriverArguments(argc, argv, "action_planning");
+  if (!arguments) return 2;
+  auto robot = robot::RobotModel::FromUrdfFile(arguments->data_dir + "/robot/ur5_track.urdf");
+  if (!robot.ok()) {
+    std::cerr << robot.status() << "\n";
+    return 1;
+  }
+  // The open cell of the earlier runs, and the cluttered one where the choice of goal matters.
+  const std::vector<std::pair<std::string, std::string>> cells = {{"open", "mosaic-50"}, {"cluttered", "mosaic-50-cluttered"}};
+  std::map<std::string, CellResult> results;
+  for (const auto& [cell_name, scene_name] : cells) {
+    // TANDEM_BENCH_CELL=NAME runs that cell alone, for debugging; the results then lack the other.
+    if (const char* only = std::getenv("TANDEM_BENCH_CELL"); only != nullptr && cell_name != only) continue;
+    const auto scene = bench::LoadScene(arguments->data_dir, scene_name);
+    if (!scene.ok()) {
+      std::cerr << scene.status() << "\n";
+      return 1;
+    }
+    auto result = RunCell(*robot, *scene, cell_name, arguments->quick);
+    if (!result.ok()) {
+      std::cerr << cell_name << ": " << result.status() << "\n";
+      return 1;
+    }
+    results[cell_name] = *std::move(result);
+  }
+
+  // The open cell's keys at the top, as before; both cells under "cells"; multi-goal's profile on the open
+  // cell, medians per action in milliseconds.
+  const StrategySummary& m = results["open"].multi;
+  auto ms = [](const std::vector<double>& v) { return Number(1000.0 * Median(v), 2); };
+  std::ostringstream json;
+  json << "{\n  \"benchmark\": \"action_planning\",\n  \"quick\": " << (arguments->quick ? "true" : "false") << ",\n  "
+       << results["open"].json << ",\n  \"cells\": {";
+  for (size_t i = 0; i < cells.size(); ++i) {
+    json << (i ? "," : "") << "\n    \"" << cells[i].first << "\": {" << results[cells[i].first].json << "}";
+  }
+  json << "\n  },\n  \"profile\": {\"cell\": \"open\", \"strategy\": \"multi_goal\", \"goal_generation_ms\": "
+       << ms(m.goal_generation) << ", \"ik_ms\": " << ms(m.ik) << ", \"collision_ms\": " << ms(m.collision)
+       << ", \"planner_ms\": " << ms(m.planner) << ", \"parametrization_ms\": " << ms(m.parametrization) << "},\n  \"paper\": {";
+  bool first = true;
+  for (const auto& [name, row] : kPaper) {
+    json << (first ? "" : ", ") << "\"" << name << "\": {\"distance_rad\": " << row.distance_rad
+         << ", \"exec_time_s\": " << row.exec_time_s;
+    if (row.planning_s_per_action >= 0) json << ", \"planning_time_s_per_action\": " << row.planning_s_per_action;
+    json << "}";
+    first = false;
+  }
+  json << "}\n}\n";
   std::ofstream(arguments->out_file) << json.str();
-  md << profile_md;
+
+  std::ostringstream md;
+  for (const auto& [cell_name, scene_name] : cells) md << results[cell_name].md << "\n";
+  md << "Where multi-goal's planning time per action goes on the open cell (medians): goal generation "
+     << ms(m.goal_generation) << " ms (inverse kinematics " << ms(m.ik) << " ms, collision checks of its solutions "
+     << ms(m.collision) << " ms), movement planning " << ms(m.planner) << " ms, time parametrization "
+     << ms(m.parametrization) << " ms.\n";
   std::ofstream(arguments->markdown_file) << md.str();
   return 0;
 }

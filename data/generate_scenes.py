@@ -57,6 +57,20 @@ SHARED_BLOCK_INNER_X = 0.40
 SHARED_BLOCK_PITCH_X = 0.07
 SHARED_BLOCK_Y = tuple(0.43 + 0.06 * i for i in range(5))
 
+# The cluttered cell beside the open one (mosaic-50-cluttered): what stands between the supply and the
+# mosaic, so that the joint-space nearest goal is often blocked or far from the cheapest one. Boxes as
+# (id, x range, y range, z range above the table top).
+CLUTTER_POST_SIDE = 0.03
+CLUTTER_POST_HEIGHT = 0.15  # the wrist of a top grasp passes above them, a carried cube must rise over
+CLUTTER_POSTS_Y = 0.345  # midway between the robot's supply row and the mosaic's first row
+CLUTTER_POSTS_X = (-0.24, -0.12, 0.0, 0.12, 0.24)
+CLUTTER_BARS = (
+    # Low bars between the outer posts: a fence a carried cube must rise over or pass between posts.
+    ("bar-left", (-0.225, -0.135), (0.335, 0.355), (0.04, 0.06)),
+    ("bar-right", (0.135, 0.225), (0.335, 0.355), (0.04, 0.06)),
+)
+CLUTTER_MIN_GAP = 0.02  # horizontal gap from clutter to any cube or slot footprint
+
 SQRT_HALF = math.sqrt(0.5)  # written at full precision so the quaternion's norm is 1 within 1e-9
 
 
@@ -110,6 +124,38 @@ def cell_layout():
         "robot": {"jointNames": list(ROBOT_JOINTS), "positions": [num(p) for p in ROBOT_HOME]},
         "human": {"pose": pose(HUMAN_POSITION, human_facing_minus_y)},
     }
+
+
+def cluttered_layout():
+    """cell_layout() with the clutter of CLUTTER_* added after the table and the track."""
+    layout = cell_layout()
+    half = CLUTTER_POST_SIDE / 2
+    posts = [(f"post-{i + 1}", (x - half, x + half), (CLUTTER_POSTS_Y - half, CLUTTER_POSTS_Y + half),
+              (0.0, CLUTTER_POST_HEIGHT)) for i, x in enumerate(CLUTTER_POSTS_X)]
+    for obstacle_id, x_range, y_range, z_range in posts + list(CLUTTER_BARS):
+        z = (TABLE_TOP_Z + z_range[0], TABLE_TOP_Z + z_range[1])
+        layout["obstacles"].append(box_obstacle(obstacle_id, x_range, y_range, z))
+    return layout
+
+
+def check_clutter(name, layout, objects, slots):
+    """Clutter stands on or over the table, CLUTTER_MIN_GAP clear of every cube and slot footprint."""
+    half = CUBE_SIDE / 2
+    for obstacle in layout["obstacles"][2:]:
+        size = obstacle["shape"]["box"]["size"]
+        centre = obstacle["pose"]["position"]
+        lo = (centre["x"] - size["x"] / 2, centre["y"] - size["y"] / 2)
+        hi = (centre["x"] + size["x"] / 2, centre["y"] + size["y"] / 2)
+        require(TABLE_X[0] - EPS <= lo[0] and hi[0] <= TABLE_X[1] + EPS and
+                TABLE_Y[0] - EPS <= lo[1] and hi[1] <= TABLE_Y[1] + EPS,
+                f"{name}: {obstacle['id']} is not over the table")
+        for entity in list(objects) + list(slots):
+            x, y = footprint_xy(entity)
+            dx = max(lo[0] - (x + half), (x - half) - hi[0])
+            dy = max(lo[1] - (y + half), (y - half) - hi[1])
+            require(max(dx, dy) >= CLUTTER_MIN_GAP - EPS,
+                    f"{name}: {obstacle['id']} is {max(dx, dy):.4f} m from "
+                    f"{entity.get('id', entity.get('label'))}, less than {CLUTTER_MIN_GAP}")
 
 
 def scene(name, layout, objects=(), slots=()):
@@ -309,6 +355,12 @@ def build_scenes(reference):
         mosaic = mosaics[mosaic_name]
         files[pathlib.PurePosixPath(f"scenes/{mosaic_name}.json")] = mosaic_scene(
             mosaic_name, layout, mosaic_name, mosaic, mosaic["counts"], allocation)
+    cluttered = cluttered_layout()
+    name = f"{FULL_MOSAIC}-cluttered"
+    files[pathlib.PurePosixPath(f"scenes/{name}.json")] = mosaic_scene(
+        name, cluttered, FULL_MOSAIC, mosaics[FULL_MOSAIC], all_counts, allocation)
+    check_clutter(name, cluttered, files[pathlib.PurePosixPath(f"scenes/{name}.json")]["objects"],
+                  files[pathlib.PurePosixPath(f"scenes/{name}.json")]["slots"])
     for mosaic_name in ALL_CUBES_VARIANTS:
         require(mosaic_name in mosaics, f"{mosaic_name} missing from mosaics.json")
         name = f"{mosaic_name}-all-cubes"

@@ -8,10 +8,13 @@
 #include <cctype>
 #include <cmath>
 
+#include "core/action/offline_paths.h"
 #include "core/common/quote.h"
 #include "core/common/str_cat.h"
 #include "core/execution/object_offers.h"
 #include "core/process/mosaic_model.h"
+#include "core/robot/joint_vector.h"
+#include "server/call_termination.h"
 #include "server/execution_convert.h"
 #include "server/grpc_status.h"
 #include "proto/convert/process_convert.h"
@@ -400,6 +403,7 @@ grpc::Status ExecutionService::StartExecution(grpc::ServerContext* context, cons
   action::PickAndPlaceRequest action_policy;
   action_policy.strategy = *action_strategy;
   action_policy.movement_budget_s = options_.action_budget_s;
+  action_policy.safety = options_.safety;
   action_policy.seed = seed;
   if (*action_strategy == action::ActionStrategy::kPrecomputed) {
     // The baseline's paths are computed for the cell as it stands at the start, then replayed blind.
@@ -408,6 +412,17 @@ grpc::Status ExecutionService::StartExecution(grpc::ServerContext* context, cons
     auto world = worlds_.World(*scene);
     if (!world.ok()) return ToGrpcStatus(world.status());
     session->path_cache = std::make_unique<action::PathCache>(*world);
+    // Offline, before the execution starts: the paths between the key points, from the stored
+    // configuration (within this call's deadline; the execution is not started when it runs out).
+    auto home = robot::JointVector(robot_, scene->robot, "stored robot configuration");
+    if (!home.ok()) return ToGrpcStatus(home.status());
+    action::OfflinePhaseOptions offline;
+    offline.movement.seed = seed;
+    offline.movement_budget_s = options_.action_budget_s;
+    offline.safety = options_.safety;
+    auto phase = action::PrecomputePaths(*session->path_cache, *scene, *ik_, action::PickAndPlace(), *home, offline,
+                                         TerminationOf(*context));
+    if (!phase.ok()) return ToGrpcStatus(phase.status());
   }
   // Read while the executive steps, under the session's mutex like every change to the offers.
   auto offers = [session = session.get()](const std::string& human_task) {

@@ -46,6 +46,8 @@ struct ExecutionServiceOptions {
   double action_budget_s = 1.0;
   // The mosaic's plan at the start of an execution.
   double planning_budget_s = 1.0;
+  // The clearance every robot action keeps (--safety-margin).
+  collision::SafetyMargin safety = action::ActionPlanningOptions{}.safety;
 };
 
 class ExecutionService final : public v1::ExecutionService::Service {

@@ -45,6 +45,7 @@ struct ServerOptions {
   std::string metrics_port_file;
   int max_watchers = tandem::server::SceneService::kDefaultMaxWatchers;
   int path_cache_paths = static_cast<int>(tandem::action::kDefaultMaxCachedPaths);
+  double safety_margin_m = tandem::action::kDefaultSafetyMargin;
   std::string port_file;
   std::string robot_urdf;
   int max_message_bytes = 16 * 1024 * 1024;
@@ -130,6 +131,12 @@ int main(int argc, char** argv) {
   app.add_option("--path-cache-paths", options.path_cache_paths,
                  "paths PRECOMPUTED's cache keeps; past that the least recently used go")
       ->check(CLI::Range(1, 10000000))
+      ->capture_default_str();
+  app.add_option("--safety-margin", options.safety_margin_m,
+                 "metres every planned robot trajectory keeps from obstacles, cubes and the human (not from the table "
+                 "and the neighbouring cubes where it reaches down to a grasp or a place)")
+      ->envname("TANDEM_SAFETY_MARGIN")
+      ->check(CLI::Range(0.0, tandem::collision::kMaxSafetyMargin))
       ->capture_default_str();
   app.add_option("--robot-urdf", options.robot_urdf, "URDF of the cell's robot")
       ->envname("TANDEM_ROBOT_URDF")
@@ -242,12 +249,15 @@ int main(int argc, char** argv) {
     return tandem::process::RobotJointMotionDuration(inverse_kinematics, scene);
   };
   tandem::server::PlanningLimits planning_limits(options.planning);
+  const tandem::collision::SafetyMargin safety{.margin_m = options.safety_margin_m,
+                                               .sweep_allowance_m = tandem::action::kDefaultSweepAllowance};
   tandem::server::PlannerService planner_service(**store, **execution_store, robot_durations, *robot, inverse_kinematics,
                                                  worlds, planning_limits, *access,
-                                                 static_cast<std::size_t>(options.path_cache_paths));
+                                                 static_cast<std::size_t>(options.path_cache_paths), safety);
   tandem::server::RobotService robot_service(*robot, inverse_kinematics, **store, worlds, *access);
   tandem::server::ExecutionServiceOptions execution_options;
   execution_options.worker_timeout_s = options.worker_timeout_s;
+  execution_options.safety = safety;
   tandem::server::ExecutionService execution_service(**store, **execution_store, scene_service, changes, robot_durations,
                                                      *robot, inverse_kinematics, worlds, *access, execution_options);
 
@@ -286,8 +296,13 @@ int main(int argc, char** argv) {
                      [&] { return static_cast<double>(worlds.acm_samplings()); });
   metrics.AddCounter("tandem_path_cache_hits_total", "PRECOMPUTED movements replayed from the path cache.",
                      [&] { return static_cast<double>(planner_service.path_cache_statistics().hits); });
-  metrics.AddCounter("tandem_path_cache_misses_total", "PRECOMPUTED movements planned for the path cache.",
+  metrics.AddCounter("tandem_path_cache_misses_total", "PRECOMPUTED movements with no stored path: planned online.",
                      [&] { return static_cast<double>(planner_service.path_cache_statistics().misses); });
+  metrics.AddCounter("tandem_path_cache_fallbacks_total",
+                     "PRECOMPUTED movements whose stored path collided in the current scene: planned online.",
+                     [&] { return static_cast<double>(planner_service.path_cache_statistics().fallbacks); });
+  metrics.AddCounter("tandem_path_cache_offline_paths_total", "Paths PRECOMPUTED's offline phases planned.",
+                     [&] { return static_cast<double>(planner_service.path_cache_statistics().offline_paths); });
   metrics.AddCounter("tandem_path_cache_evictions_total", "Paths dropped from the path cache for its bound.",
                      [&] { return static_cast<double>(planner_service.path_cache_statistics().evictions); });
   metrics.AddGauge("tandem_path_cache_paths", "Paths the path cache stores now.",

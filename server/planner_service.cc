@@ -212,6 +212,7 @@ grpc::Status PlannerService::PlanAction(grpc::ServerContext* context, const v1::
   task.movement_budget_s = request->time_budget_s() == 0.0 ? kDefaultBudgetS : request->time_budget_s();
   task.seed = request->seed() == 0 ? 1 : request->seed();
   task.max_iterations = request->max_iterations();
+  task.safety = safety_;
   const Termination termination = limits_.Bounded(TerminationOf(*context));
   auto turn = limits_.Acquire(termination);
   if (!turn.ok()) return ToGrpcStatus(turn.status());

@@ -51,7 +51,8 @@ class PlannerService final : public v1::PlannerService::Service {
   PlannerService(db::SceneStore& store, db::ExecutionStore& executions, RobotDurationFactory robot_durations,
                  const robot::RobotModel& robot, std::shared_ptr<const robot::InverseKinematics> ik, WorldCache& worlds,
                  PlanningLimits& limits, const AccessControl& access,
-                 std::size_t max_cached_paths = action::kDefaultMaxCachedPaths)
+                 std::size_t max_cached_paths = action::kDefaultMaxCachedPaths,
+                 const collision::SafetyMargin& safety = action::ActionPlanningOptions{}.safety)
       : access_(access),
         limits_(limits),
         store_(store),
@@ -60,7 +61,8 @@ class PlannerService final : public v1::PlannerService::Service {
         robot_(robot),
         ik_(std::move(ik)),
         worlds_(worlds),
-        path_caches_(max_cached_paths) {}
+        path_caches_(max_cached_paths),
+        safety_(safety) {}
 
   grpc::Status PlanProcess(grpc::ServerContext* context, const v1::PlanProcessRequest* request,
                            v1::PlanProcessResponse* response) override;
@@ -85,6 +87,7 @@ class PlannerService final : public v1::PlannerService::Service {
   std::shared_ptr<const robot::InverseKinematics> ik_;
   WorldCache& worlds_;
   action::PathCacheForFixtures path_caches_;  // PRECOMPUTED's
+  const collision::SafetyMargin safety_;       // every PlanAction keeps it (--safety-margin)
   Histogram process_planning_seconds_;
   Histogram action_planning_seconds_;
 };

@@ -7,6 +7,7 @@ add_library(tandem_action
   cost_to_go.cc
   goal_generation.cc
   human_posture.cc
+  offline_paths.cc
   path_cache.cc
   pick_and_place.cc)
 target_include_directories(tandem_action PUBLIC ${PROJECT_SOURCE_DIR})

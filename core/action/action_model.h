@@ -42,15 +42,17 @@ struct Movement {
 struct ActionModel {
   std::string name;
   std::vector<Movement> movements;
-  double approach_offset_m = 0.06;  // height of the approach and retreat poses above their grasp pose
+  double approach_offset_m = 0.07;  // height of the approach and retreat poses above their grasp pose
 };
 
 struct PickAndPlaceOptions {
-  // Along the vertical, above the grasp and the place pose. 6 cm keeps the fingertips 1 cm above the
-  // neighbouring cubes at the approach pose. The approach is a straight line in joint space, so the tool
-  // bows off the vertical. With 10 cm the bow exceeded the fingers' 2.5 mm clearance to the neighbours of a
-  // filled slot: in Experiment 2, 3 of ~75 place movements then took 5-8 rad detours, and none with 6 cm.
-  double approach_offset_m = 0.06;
+  // Along the vertical, above the grasp and the place pose. 7 cm keeps the fingertips (and a carried
+  // cube) 2 cm above the neighbouring cubes at the approach pose, where the transfer movements end and
+  // the default safety margin of 1 cm (checked 1.5 cm, see ActionPlanningOptions::safety) holds. The approach
+  // is a straight line in joint space, so the tool bows off the vertical. With 10 cm the bow exceeded the
+  // fingers' 2.5 mm clearance to the neighbours of a filled slot: in Experiment 2, 3 of ~75 place movements
+  // then took 5-8 rad detours.
+  double approach_offset_m = 0.07;
   double gripper_open_s = 0.5;
   double gripper_close_s = 0.5;
   // Lift the open gripper back to the approach height after the place (post_place). Without it the

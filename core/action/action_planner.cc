@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <optional>
+#include <set>
 #include <utility>
 
 #include "core/action/cost_to_go.h"
@@ -54,6 +55,7 @@ struct MovementChoice {
   size_t goal = 0;  // index into the movement's goals
   int goal_count = 0;
   PathSource source = PathSource::kPlanned;
+  std::optional<Goal> key_goal;  // kPrecomputed: the key point reached, instead of goals[goal]
 };
 
 // Everything a movement's strategy needs besides the goals.
@@ -67,17 +69,25 @@ struct MovementContext {
   const Termination& termination;         // the call's
 };
 
-// Plans to `targets` within `budget_s` (and the call's termination) and `iteration_share` of its cap.
+// Plans to `configurations` within `budget_s` (and the call's termination) and `iteration_share` of its cap.
+absl::StatusOr<motion::MovementResult> PlanToConfigurations(const MovementContext& c,
+                                                            const std::vector<std::vector<double>>& configurations,
+                                                            const motion::MovementPlanningOptions& options,
+                                                            double budget_s, int iteration_share = 1) {
+  Termination movement = c.termination.Within(budget_s);
+  if (movement.max_iterations != std::numeric_limits<std::int64_t>::max()) {
+    movement.max_iterations = std::max<std::int64_t>(1, movement.max_iterations / iteration_share);
+  }
+  return motion::PlanToGoalSet(c.checker, c.current, configurations, options, movement);
+}
+
+// Plans to the goals `targets` (indices into c.goals), as PlanToConfigurations.
 absl::StatusOr<MovementChoice> PlanTo(const MovementContext& c, const std::vector<size_t>& targets,
                                       const motion::MovementPlanningOptions& options, double budget_s,
                                       int iteration_share = 1) {
   std::vector<std::vector<double>> configurations;
   for (size_t i : targets) configurations.push_back(c.goals[i].q);
-  Termination movement = c.termination.Within(budget_s);
-  if (movement.max_iterations != std::numeric_limits<std::int64_t>::max()) {
-    movement.max_iterations = std::max<std::int64_t>(1, movement.max_iterations / iteration_share);
-  }
-  auto result = motion::PlanToGoalSet(c.checker, c.current, configurations, options, movement);
+  auto result = PlanToConfigurations(c, configurations, options, budget_s, iteration_share);
   if (!result.ok()) return result.status();
   MovementChoice choice;
   choice.goal_count = static_cast<int>(targets.size());
@@ -119,32 +129,76 @@ absl::StatusOr<MovementChoice> PlanSingleGoal(const MovementContext& c, const st
   return choice;
 }
 
-// kPrecomputed: the nearest goal's path from the cache, re-checked in the current world.
-absl::StatusOr<MovementChoice> PlanPrecomputed(const MovementContext& c, const PathQuery& query_base) {
-  const std::vector<size_t> order = NearestFirst(c);
-  const size_t goal = order.front();
-  PathQuery query = query_base;
-  query.from = c.current;
-  query.to = c.goals[goal].q;
-  auto cached = c.options.path_cache->Path(query, c.options.movement, c.termination.Within(c.options.movement_budget_s));
-  if (!cached.ok()) return cached.status();
-  if (cached->result.status == motion::MovementStatus::kCancelled) return MovementChoice{cached->result, goal, 1};
-  if (cached->result.status == motion::MovementStatus::kExactSolution) {
-    collision::MotionValidator validator(c.checker, {.resolution = c.options.movement.resolution,
-                                                     .prismatic_weight = c.options.movement.prismatic_weight});
-    const auto& waypoints = cached->result.waypoints;
-    bool valid = true;
-    for (size_t i = 1; i < waypoints.size() && valid; ++i) valid = validator.Check(waypoints[i - 1], waypoints[i]).valid;
-    if (valid) {
-      MovementChoice choice{cached->result, goal, 1, cached->hit ? PathSource::kCacheHit : PathSource::kCacheMiss};
-      choice.result.goal_index = 0;
-      return choice;
+// kPrecomputed's key points for a movement to `target`: at a cube, one per candidate object, in the grasp
+// its key configuration holds it by (a candidate too); at the slot, the one of the grasp chosen.
+std::vector<Goal> KeyGoals(const MovementContext& c, const PathCache& cache, TargetKind target,
+                           const std::string& slot_label, int chosen_grasp) {
+  std::vector<Goal> keys;
+  const bool at_slot = target == TargetKind::kPrePlace || target == TargetKind::kPlace || target == TargetKind::kPostPlace;
+  if (at_slot) {
+    if (auto key = cache.Key({target, "", slot_label, chosen_grasp})) {
+      const std::string& object = c.goals[c.candidates.front()].object_id;
+      keys.push_back({object, chosen_grasp, key->q});
+    }
+    return keys;
+  }
+  std::set<std::pair<std::string, int>> candidates;
+  for (size_t i : c.candidates) candidates.insert({c.goals[i].object_id, c.goals[i].grasp_index});
+  std::set<std::string> objects;
+  for (const auto& [object, grasp] : candidates) objects.insert(object);
+  for (const std::string& object : objects) {
+    auto key = cache.Key({target, object, "", -1});
+    if (key && candidates.count({object, key->grasp})) keys.push_back({object, key->grasp, key->q});
+  }
+  return keys;
+}
+
+// kPrecomputed: the nearest key point, and the path stored to it from here, re-checked in the current world.
+// Planned online instead when none was stored (a miss: this is no key point, or the offline phase found no
+// path), when the stored one now collides (a fallback), and as single-goal over the current goals when the
+// key point itself is now blocked.
+absl::StatusOr<MovementChoice> PlanPrecomputed(const MovementContext& c, const PathQuery& query_base, TargetKind target,
+                                               const std::string& slot_label, int chosen_grasp) {
+  PathCache& cache = *c.options.path_cache;
+  const std::vector<Goal> keys = KeyGoals(c, cache, target, slot_label, chosen_grasp);
+  std::optional<Goal> key;
+  double nearest = kInfinity;
+  for (const Goal& candidate : keys) {
+    if (const double d = c.metric.Distance(c.current, candidate.q); d < nearest) {
+      nearest = d;
+      key = candidate;
     }
   }
-  // Blind to what moved since, or unplannable on the cache's world: plan this one online, as single-goal.
-  auto online = PlanSingleGoal(c, order);
-  if (online.ok()) online->source = PathSource::kCacheFallback;
-  return online;
+  PathSource source = PathSource::kCacheMiss;
+  if (key) {
+    PathQuery query = query_base;
+    query.from = c.current;
+    query.to = key->q;
+    if (std::optional<motion::MovementResult> stored = cache.Find(query)) {
+      collision::MotionValidator validator(c.checker, {.resolution = c.options.movement.resolution,
+                                                       .prismatic_weight = c.options.movement.prismatic_weight});
+      bool valid = true;
+      for (size_t i = 1; i < stored->waypoints.size() && valid; ++i) {
+        valid = validator.Check(stored->waypoints[i - 1], stored->waypoints[i]).valid;
+      }
+      if (valid) {
+        MovementChoice choice{*std::move(stored), 0, 1, PathSource::kCacheHit, key};
+        choice.result.goal_index = 0;
+        choice.result.planning_time_s = 0.0;  // planned offline
+        return choice;
+      }
+      cache.CountFallback();
+      source = PathSource::kCacheFallback;
+    }
+    auto online = PlanToConfigurations(c, {key->q}, c.options.movement, c.options.movement_budget_s);
+    if (!online.ok()) return online.status();
+    if (online->status == motion::MovementStatus::kExactSolution || online->status == motion::MovementStatus::kCancelled) {
+      return MovementChoice{*std::move(online), 0, 1, source, key};
+    }
+  }
+  auto single = PlanSingleGoal(c, NearestFirst(c));
+  if (single.ok()) single->source = source;
+  return single;
 }
 
 // kLookahead: the multi-goal choice and up to lookahead_goals candidates by bound, the least planned cost
@@ -206,10 +260,22 @@ bool SamplesCollisionFree(const motion::Trajectory& trajectory, collision::Colli
   return true;
 }
 
-// The time-optimal trajectory along `waypoints`, its samples checked at `check_resolution` in the current
-// world. The corner blends leave the validated polyline by up to max_deviation; where that touches
-// something the robot stops at the corners instead and follows the polyline. nullopt when that too
-// touches: the planner's coarser resolution missed a grazing contact.
+// Whether the straight segments between `waypoints` are collision-free at `resolution`.
+bool PolylineCollisionFree(const std::vector<std::vector<double>>& waypoints, collision::CollisionChecker& checker,
+                           double resolution, double prismatic_weight) {
+  collision::MotionValidator validator(checker, {.resolution = resolution, .prismatic_weight = prismatic_weight});
+  for (size_t i = 1; i < waypoints.size(); ++i) {
+    if (!validator.Check(waypoints[i - 1], waypoints[i]).valid) return false;
+  }
+  return true;
+}
+
+// The time-optimal trajectory along `waypoints`, checked at `check_resolution` in the current world. The
+// corner blends leave the validated polyline by up to max_deviation; where that touches something the
+// robot stops at the corners instead and follows the polyline. nullopt when that too touches: the
+// planner's coarser resolution missed a grazing contact. Without corners to blend (a single segment, or
+// no deviation) every chord between samples lies on the polyline, so the polyline is checked instead:
+// the same states at the same resolution, without checking each sample twice.
 absl::StatusOr<std::optional<motion::Trajectory>> ParametrizeCollisionFree(
     const std::vector<std::vector<double>>& waypoints, motion::TimeParametrizationOptions timing,
     collision::CollisionChecker& checker, double check_resolution, double prismatic_weight) {
@@ -217,7 +283,11 @@ absl::StatusOr<std::optional<motion::Trajectory>> ParametrizeCollisionFree(
     timing.max_deviation = deviation;
     auto trajectory = motion::ParametrizeTimeOptimal(waypoints, timing);
     if (!trajectory.ok()) return trajectory.status();
-    if (SamplesCollisionFree(*trajectory, checker, check_resolution, prismatic_weight)) return *std::move(trajectory);
+    const bool on_polyline = waypoints.size() <= 2 || deviation == 0.0;
+    const bool free = on_polyline ? PolylineCollisionFree(waypoints, checker, check_resolution, prismatic_weight)
+                                  : SamplesCollisionFree(*trajectory, checker, check_resolution, prismatic_weight);
+    if (free) return *std::move(trajectory);
+    if (on_polyline) break;  // following the polyline is the fallback: nothing else to try
   }
   return std::nullopt;
 }
@@ -232,6 +302,48 @@ absl::StatusOr<std::shared_ptr<const collision::CollisionWorld>> PlacedWorld(con
     return absl::NotFoundError(StrCat("object ", object_id, " or slot ", slot_label, " unknown"));
   }
   return collision::CollisionWorld::Create(world.robot(), placed, world.acm());
+}
+
+// Approach poses an online strategy tries before it takes one whose way down is blocked.
+constexpr int kApproachAttempts = 4;
+
+// Whether from the approach pose `from` a straight segment leads down to one of the 8 goals of `down`
+// nearest to it with the same object and grasp, checked under `down`'s conditions (the object allowed at a
+// grasp, `exempt` exempt from the margin). Leaves the checker's allowed and exempt lists to the caller.
+absl::StatusOr<bool> ApproachClear(collision::CollisionChecker& checker, const ActionPlanningOptions& options,
+                                   const Goal& from, const std::vector<Goal>& down_goals, const Movement& down,
+                                   const std::vector<std::string>& exempt, const motion::JointMetric& metric) {
+  std::vector<std::pair<double, const Goal*>> nearest;
+  for (const Goal& goal : down_goals) {
+    if (goal.object_id == from.object_id && goal.grasp_index == from.grasp_index) {
+      nearest.push_back({metric.Distance(from.q, goal.q), &goal});
+    }
+  }
+  std::sort(nearest.begin(), nearest.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  if (nearest.size() > 8) nearest.resize(8);
+  const std::vector<std::string> allowed =
+      down.target == TargetKind::kPick ? std::vector<std::string>{from.object_id} : std::vector<std::string>{};
+  if (auto s = checker.SetAllowedObjects(allowed); !s.ok()) return s;
+  if (auto s = checker.SetMarginExempt(exempt); !s.ok()) return s;
+  collision::MotionValidator validator(checker, {.resolution = options.movement.resolution,
+                                                 .prismatic_weight = options.movement.prismatic_weight});
+  for (const auto& [distance, goal] : nearest) {
+    if (validator.Check(from.q, goal->q).valid) return true;
+  }
+  return nearest.empty();  // nothing to reach: the next movement fails as it would have
+}
+
+// The entities the margin does not hold against along `movement`: where it reaches down to the pick, the
+// table and the cubes around the object; to the place, those around the slot and the object, placed there
+// from the opening of the gripper.
+std::vector<std::string> MarginExemptAlong(const Movement& movement, const model::Scene& scene, const model::Slot& slot,
+                                           const model::Object& object) {
+  if (movement.kind != MovementKind::kMove || !ReachesDown(movement.target, /*at_goal=*/false)) return {};
+  const bool at_pick = movement.target == TargetKind::kPick || movement.target == TargetKind::kPostGrasp;
+  const model::Pose& where = at_pick ? object.pose : slot.pose;
+  std::vector<std::string> ids = ContactEntities(scene, {where.position.x, where.position.y, where.position.z}, object.size);
+  if (std::find(ids.begin(), ids.end(), object.id) == ids.end()) ids.push_back(object.id);
+  return ids;
 }
 
 }  // namespace
@@ -266,8 +378,21 @@ absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr
   }
   const auto& joints = ik.kinematics().joints();
   const motion::JointMetric metric(joints, options.movement.prismatic_weight);
-  auto checker = std::make_unique<collision::CollisionChecker>(world);
+  if (auto s = collision::ValidateSafetyMargin(options.safety); !s.ok()) return s;
+  const model::Slot* slot = model::FindSlot(scene, slot_label);
+  if (slot == nullptr) return absl::NotFoundError(StrCat("slot ", slot_label, " unknown"));
+  auto checker = std::make_unique<collision::CollisionChecker>(world, options.safety);
   if (auto s = checker->SetHumanCapsules(options.human); !s.ok()) return s;
+  // A start already within the margin of an obstacle or a cube (the robot stopped there, or was moved
+  // there by hand) must be able to leave: its first movement keeps only clear of those, not the margin.
+  std::vector<std::string> start_exempt;
+  if (!checker->IsValid(start)) {
+    for (const collision::Contact& contact : checker->Contacts(start)) {
+      if (contact.other.kind == collision::EntityKind::kObstacle || contact.other.kind == collision::EntityKind::kObject) {
+        start_exempt.push_back(contact.other.name);
+      }
+    }
+  }
   GoalGenerationOptions goal_options = options.goals;
   if (goal_options.seed.empty()) goal_options.seed = start;
   using Clock = std::chrono::steady_clock;
@@ -288,6 +413,7 @@ absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr
   ActionPlan plan;
   bool chosen = false;
   PathQuery carried;  // what the gripper holds, for the path cache
+  carried.safety = options.safety;
   std::vector<double> current = start;
   size_t next_goals = 0;  // goals->movements follow the action's kMove movements in order
   for (const Movement& movement : action.movements) {
@@ -314,7 +440,7 @@ absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr
         carried.carried_grasp = -1;
         auto placed = PlacedWorld(scene, *world, plan.object_id, slot_label);
         if (!placed.ok()) return placed.status();
-        checker = std::make_unique<collision::CollisionChecker>(*placed);
+        checker = std::make_unique<collision::CollisionChecker>(*placed, options.safety);
         if (auto s = checker->SetHumanCapsules(options.human); !s.ok()) return s;
       }
       planned.goal = current;
@@ -340,29 +466,68 @@ absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr
     carried.allowed_objects = chosen && movement.target == TargetKind::kPick ? std::vector<std::string>{plan.object_id}
                                                                             : std::vector<std::string>{};
     if (auto s = checker->SetAllowedObjects(carried.allowed_objects); !s.ok()) return s;
-    const MovementContext context{*checker, metric, options, current, movement_goals, candidates, termination};
+    carried.margin_exempt.clear();
+    if (chosen) {
+      const auto object = std::find_if(scene.objects.begin(), scene.objects.end(),
+                                       [&](const model::Object& o) { return o.id == plan.object_id; });
+      if (object != scene.objects.end()) carried.margin_exempt = MarginExemptAlong(movement, scene, *slot, *object);
+    }
+    if (movement_index == 0) carried.margin_exempt.insert(carried.margin_exempt.end(), start_exempt.begin(), start_exempt.end());
+    if (auto s = checker->SetMarginExempt(carried.margin_exempt); !s.ok()) return s;
+    std::vector<size_t> remaining = candidates;  // the context's candidates, less the dead-end approach poses
+    const MovementContext context{*checker, metric, options, current, movement_goals, remaining, termination};
+    // The way down from an approach pose to its grasp or place is a straight segment when it is clear; a
+    // pose whose way down is blocked (the bow of a joint-space line into a post or a neighbour) would
+    // leave the next movement a blind search of a narrow passage. Online strategies drop such a goal and
+    // plan again; the pre-computed baseline keeps its key points, blind as it is.
+    const bool approach_follows = options.strategy != ActionStrategy::kPrecomputed &&
+                                  movement_index + 1 < goals->movements.size() &&
+                                  (goals->movements[movement_index + 1].target == TargetKind::kPick ||
+                                   goals->movements[movement_index + 1].target == TargetKind::kPlace);
     const Clock::time_point planning_started = Clock::now();
     absl::StatusOr<MovementChoice> choice;
-    switch (options.strategy) {
-      case ActionStrategy::kMultiGoal:
-        choice = PlanTo(context, candidates, options.movement, options.movement_budget_s);
+    for (int attempt = 1;; ++attempt) {
+      switch (options.strategy) {
+        case ActionStrategy::kMultiGoal:
+          choice = PlanTo(context, remaining, options.movement, options.movement_budget_s);
+          break;
+        case ActionStrategy::kSingleGoal:
+          choice = PlanSingleGoal(context, NearestFirst(context));
+          break;
+        case ActionStrategy::kPrecomputed:
+          choice = PlanPrecomputed(context, carried, movement.target, slot_label, plan.grasp_index);
+          break;
+        case ActionStrategy::kLookahead:
+          choice = PlanLookahead(context, cost_to_go.cost[movement_index]);
+          break;
+      }
+      if (!choice.ok()) return choice.status();
+      if (!approach_follows || choice->result.status != motion::MovementStatus::kExactSolution ||
+          attempt == kApproachAttempts) {
         break;
-      case ActionStrategy::kSingleGoal:
-        choice = PlanSingleGoal(context, NearestFirst(context));
-        break;
-      case ActionStrategy::kPrecomputed:
-        choice = PlanPrecomputed(context, carried);
-        break;
-      case ActionStrategy::kLookahead:
-        choice = PlanLookahead(context, cost_to_go.cost[movement_index]);
-        break;
+      }
+      const Goal& end = movement_goals[choice->goal];
+      const auto object = std::find_if(scene.objects.begin(), scene.objects.end(),
+                                       [&](const model::Object& o) { return o.id == end.object_id; });
+      if (object == scene.objects.end()) break;
+      const Movement& down = *std::find_if(action.movements.begin(), action.movements.end(), [&](const Movement& m) {
+        return m.kind == MovementKind::kMove && m.target == goals->movements[movement_index + 1].target;
+      });
+      auto clear = ApproachClear(*checker, options, end, goals->movements[movement_index + 1].goals, down,
+                                 MarginExemptAlong(down, scene, *slot, *object), metric);
+      // Back to this movement's conditions, for its parametrization.
+      if (auto s = checker->SetAllowedObjects(carried.allowed_objects); !s.ok()) return s;
+      if (auto s = checker->SetMarginExempt(carried.margin_exempt); !s.ok()) return s;
+      if (!clear.ok()) return clear.status();
+      if (*clear) break;
+      std::erase(remaining, choice->goal);
+      if (remaining.empty()) break;
     }
     profile.planner_s += seconds_since(planning_started);
-    if (!choice.ok()) return choice.status();
     if (choice->result.status != motion::MovementStatus::kExactSolution) {
       return ByDeadline(MovementFailed(movement.name, choice->result), termination);
     }
-    const Goal& reached = movement_goals[choice->goal];
+    const Goal reached = choice->key_goal ? *choice->key_goal : movement_goals[choice->goal];
     if (!chosen) {
       plan.object_id = reached.object_id;
       plan.grasp_index = reached.grasp_index;
@@ -378,7 +543,14 @@ absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr
       motion::MovementPlanningOptions finer = options.movement;
       finer.resolution = fine;
       const Clock::time_point replanning_started = Clock::now();
-      auto again = PlanTo(context, {choice->goal}, finer, options.movement_budget_s);
+      absl::StatusOr<MovementChoice> again;
+      if (choice->key_goal) {
+        auto result = PlanToConfigurations(context, {reached.q}, finer, options.movement_budget_s);
+        if (result.ok()) again = MovementChoice{*std::move(result), 0, 1, PathSource::kPlanned, reached};
+        else again = result.status();
+      } else {
+        again = PlanTo(context, {choice->goal}, finer, options.movement_budget_s);
+      }
       profile.planner_s += seconds_since(replanning_started);
       if (!again.ok()) return again.status();
       if (again->result.status != motion::MovementStatus::kExactSolution) {

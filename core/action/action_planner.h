@@ -27,8 +27,9 @@ enum class ActionStrategy {
   // The paper's baseline: the one goal closest in joint space, same planner and budget; the next closest
   // when no path to it is found (single_goal_attempts).
   kSingleGoal,
-  // The paper's offline baseline: the single-goal choice, its path replayed from a PathCache planned on the
-  // world the cache was made for; a replayed path that collides in the current world is planned online.
+  // The paper's offline baseline: the nearest key point of the cell as set up, its path replayed from the
+  // PathCache its offline phase filled (offline_paths.h); a replayed path that collides in the current
+  // world, or one never stored, is planned online.
   kPrecomputed,
   // Beyond the paper: per movement, the goal with the least planned cost plus the lower bound of the cost
   // still ahead (cost_to_go.h), among the multi-goal choice and the lookahead_goals best by that bound.
@@ -36,6 +37,12 @@ enum class ActionStrategy {
 };
 
 std::string_view ToString(ActionStrategy strategy);
+
+// The clearance the robot keeps by default, m: 1 cm from everything it need not touch...
+inline constexpr double kDefaultSafetyMargin = 0.01;
+// ... guaranteed between checked states that lie at most 2 x 5 mm of motion apart (collision::SafetyMargin).
+// States are then checked 1.5 cm clear; a smaller allowance checks more states per segment.
+inline constexpr double kDefaultSweepAllowance = 0.005;
 
 struct ActionPlanningOptions {
   ActionStrategy strategy = ActionStrategy::kMultiGoal;
@@ -48,13 +55,18 @@ struct ActionPlanningOptions {
   std::vector<double> max_acceleration;
   // The human as the robot must keep clear of it (human_posture.h), in goals and paths; empty: nobody.
   std::vector<collision::HumanCapsule> human;
+  // The clearance every goal and every trajectory keeps from the obstacles, the objects and the human,
+  // along the whole trajectory (collision::SafetyMargin), except from the table and the neighbouring cubes
+  // where the robot reaches down to a grasp or a place (ContactEntities), which it only does not touch.
+  collision::SafetyMargin safety{.margin_m = kDefaultSafetyMargin, .sweep_allowance_m = kDefaultSweepAllowance};
   // kLookahead: candidate goals planned per movement besides the multi-goal choice, each with
   // movement_budget_s / lookahead_goals (and the termination's iteration cap likewise shared); > 0.
   int lookahead_goals = 8;
   // kSingleGoal (and kPrecomputed's online fallback): goals tried, nearest first, when the planner finds no
   // path to one within the budget; > 0.
   int single_goal_attempts = 3;
-  // kPrecomputed: the cache to replay from and fill; required for it, unused by the others.
+  // kPrecomputed: the cache to replay from, filled by its offline phase; required for it, unused by the
+  // others.
   PathCache* path_cache = nullptr;
 };
 
@@ -62,8 +74,8 @@ struct ActionPlanningOptions {
 enum class PathSource {
   kPlanned,        // planned online, on the current world
   kCacheHit,       // kPrecomputed: replayed from the cache, valid in the current world
-  kCacheMiss,      // kPrecomputed: not cached yet; planned now on the cache's world and stored
-  kCacheFallback,  // kPrecomputed: the cached path collides in the current world; planned online instead
+  kCacheMiss,      // kPrecomputed: no stored path from here to the key point; planned online
+  kCacheFallback,  // kPrecomputed: the stored path collides in the current world; planned online instead
 };
 
 std::string_view ToString(PathSource source);

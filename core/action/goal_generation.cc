@@ -113,18 +113,50 @@ constexpr const char* kSharedCarriedId = "(carried)";
 collision::AttachedObject CarriedObject(const model::Object& object, const Grasp& grasp) {
   collision::AttachedObject attached;
   attached.id = object.id;
-  attached.shape = model::Box{{object.size.x - 2 * kCarriedObjectMargin, object.size.y - 2 * kCarriedObjectMargin,
-                               object.size.z - 2 * kCarriedObjectMargin}};
+  attached.shape = model::Box{object.size};
   attached.pose_in_link = grasp.object_in_tcp;
   return attached;
 }
 
+bool ReachesDown(TargetKind target, bool at_goal) {
+  switch (target) {
+    case TargetKind::kPick:
+    case TargetKind::kPlace: return true;
+    case TargetKind::kPostGrasp:
+    case TargetKind::kPostPlace: return !at_goal;
+    case TargetKind::kPrePick:
+    case TargetKind::kPrePlace: return false;
+  }
+  return false;
+}
+
+std::vector<std::string> ContactEntities(const model::Scene& scene, const Eigen::Vector3d& position,
+                                         const model::Vector3& object_size) {
+  std::vector<std::string> ids;
+  // A point 5 mm under the object's bottom face lies inside what it rests on.
+  const Eigen::Vector3d below = position - Eigen::Vector3d(0, 0, object_size.z / 2 + 0.005);
+  for (const model::Obstacle& obstacle : scene.obstacles) {
+    const auto* box = std::get_if<model::Box>(&obstacle.shape);
+    if (box == nullptr) continue;
+    const Eigen::Vector3d local = model::ToIsometry(obstacle.pose).inverse() * below;
+    const Eigen::Vector3d half(box->size.x / 2, box->size.y / 2, box->size.z / 2);
+    if ((local.cwiseAbs().array() <= half.array()).all()) ids.push_back(obstacle.id);
+  }
+  for (const model::Object& object : scene.objects) {
+    const Eigen::Vector2d offset(object.pose.position.x - position.x(), object.pose.position.y - position.y());
+    if (offset.norm() <= kContactNeighbourhood) ids.push_back(object.id);
+  }
+  return ids;
+}
+
 namespace {
 
-// Sets the checker up for the end of `movement` with `object` held by `grasp` or about to be grasped.
+// Sets the checker up for the end of `movement` with `object` held by `grasp` or about to be grasped;
+// `exempt` are the entities the margin does not apply to there.
 absl::Status PrepareChecker(const Movement& movement, const model::Object& object, const Grasp& grasp,
-                            collision::CollisionChecker& checker) {
+                            std::span<const std::string> exempt, collision::CollisionChecker& checker) {
   checker.Detach();
+  if (absl::Status s = checker.SetMarginExempt(exempt); !s.ok()) return s;
   if (movement.object_attached) {
     if (absl::Status s = checker.SetAllowedObjects({}); !s.ok()) return s;
     return checker.Attach(CarriedObject(object, grasp));
@@ -176,7 +208,8 @@ using Approaches = std::map<std::pair<std::size_t, std::size_t>, Approach>;  // 
 // `alive`: the (object, grasp) pairs with goals in every earlier movement (nullptr: all, the first); no
 // other pair survives KeepCompletePairs, so none is solved or checked. `approaches` is filled by the
 // pre-pick movement and read by the post-grasp one.
-absl::StatusOr<MovementGoals> GoalsOfMovement(const Movement& movement, const ActionModel& action,
+absl::StatusOr<MovementGoals> GoalsOfMovement(const model::Scene& scene, const model::Slot& slot,
+                                              const Movement& movement, const ActionModel& action,
                                               const std::vector<const model::Object*>& objects,
                                               const std::vector<ObjectGrasps>& grasps,
                                               const std::set<std::pair<std::string, int>>* alive,
@@ -210,6 +243,18 @@ absl::StatusOr<MovementGoals> GoalsOfMovement(const Movement& movement, const Ac
     std::vector<Shared> validity;     // per IK solution of the grasp's slot pose
   };
   std::map<std::tuple<double, double, double, std::size_t>, SharedCheck> shared_validity;
+  // The margin does not hold against the table and the neighbours at the grasp and the place goals.
+  const bool reaches_down = ReachesDown(movement.target, /*at_goal=*/true);
+  std::vector<std::string> slot_contacts;
+  if (reaches_down && at_slot) {
+    const model::Object& any = *objects.front();
+    slot_contacts = ContactEntities(scene, model::ToIsometry(slot.pose).translation(), any.size);
+  }
+  auto exempt_for = [&](const model::Object& object) {
+    if (!reaches_down) return std::vector<std::string>{};
+    if (at_slot) return slot_contacts;
+    return ContactEntities(scene, model::ToIsometry(object.pose).translation(), object.size);
+  };
   std::set<std::string> candidate_ids;
   for (const model::Object* object : objects) candidate_ids.insert(object->id);
   auto shared_for = [&](const model::Object& object, std::size_t g, const Grasp& grasp,
@@ -221,6 +266,7 @@ absl::StatusOr<MovementGoals> GoalsOfMovement(const Movement& movement, const Ac
     }
     checker.Detach();
     if (absl::Status s = checker.SetAllowedObjects({}); !s.ok()) return s;
+    if (absl::Status s = checker.SetMarginExempt(slot_contacts); !s.ok()) return s;
     collision::AttachedObject carried = CarriedObject(object, grasp);
     carried.id = kSharedCarriedId;  // no scene object's: every candidate's copy stays in the check
     if (absl::Status s = checker.Attach(carried); !s.ok()) return s;
@@ -283,7 +329,9 @@ absl::StatusOr<MovementGoals> GoalsOfMovement(const Movement& movement, const Ac
           valid = false;
         } else {
           if (!prepared) {
-            if (absl::Status s = PrepareChecker(movement, *objects[i], grasp, checker); !s.ok()) return s;
+            if (absl::Status s = PrepareChecker(movement, *objects[i], grasp, exempt_for(*objects[i]), checker); !s.ok()) {
+              return s;
+            }
             prepared = true;
           }
           if (recorded != nullptr) {
@@ -348,7 +396,7 @@ absl::StatusOr<ActionGoals> GenerateGoals(const model::Scene& scene, const Actio
   Approaches approaches;
   for (const Movement& movement : action.movements) {
     if (movement.kind != MovementKind::kMove) continue;
-    absl::StatusOr<MovementGoals> goals = GoalsOfMovement(movement, action, *objects, result.objects,
+    absl::StatusOr<MovementGoals> goals = GoalsOfMovement(scene, *slot, movement, action, *objects, result.objects,
                                                           alive ? &*alive : nullptr, approaches, ik, checker, options,
                                                           termination,
                                                           result.ik_s, result.collision_s);
@@ -367,7 +415,8 @@ absl::StatusOr<ActionGoals> GenerateGoals(const model::Scene& scene, const Actio
     result.movements.push_back(*std::move(goals));
   }
   checker.Detach();
-  (void)checker.SetAllowedObjects({});  // empty list: cannot fail
+  (void)checker.SetAllowedObjects({});  // empty lists: cannot fail
+  (void)checker.SetMarginExempt({});
   if (!status.ok()) return status;
   if (absl::Status s = KeepCompletePairs(result.movements); !s.ok()) return s;
   for (MovementGoals& movement : result.movements) {

@@ -56,13 +56,24 @@ struct ObjectGrasps {
   std::vector<Grasp> grasps;
 };
 
-// A carried object's margin: its collision box is this much smaller on every side, so that the cube resting
-// on the table at the pick and the place is in contact there, not in collision (FCL counts touching, and
-// IK's rounding puts it a hair below the surface).
-inline constexpr double kCarriedObjectMargin = 0.001;
-
-// `object` held in `grasp`, as the collision checker attaches it to the tool.
+// `object` held in `grasp`, at its size, as the collision checker attaches it to the tool.
 collision::AttachedObject CarriedObject(const model::Object& object, const Grasp& grasp);
+
+// Horizontal distance from a grasp or a place within which the cubes count as its neighbours, m: the eight
+// around a cube of a 6 cm grid lie within 8.5 cm, the fingers' reach around a 5 cm cube.
+inline constexpr double kContactNeighbourhood = 0.12;
+
+// Whether the robot reaches down to a grasp or a place at `target`: the goal itself (at_goal), or anywhere
+// along the movement that ends there (the way down to the pick and the place, and back up after them).
+// There the safety margin does not hold against the contact entities.
+bool ReachesDown(TargetKind target, bool at_goal);
+
+// What the gripper and the carried object must come close to at a grasp or place with the object's centre
+// at `position`: the obstacles under it (the table) and the objects whose centres lie within
+// kContactNeighbourhood of it horizontally (the neighbouring cubes, and the object itself), by id. The
+// clearance margin does not apply to them where the robot ReachesDown (CollisionChecker::SetMarginExempt).
+std::vector<std::string> ContactEntities(const model::Scene& scene, const Eigen::Vector3d& position,
+                                         const model::Vector3& object_size);
 
 // One joint configuration that ends a movement.
 struct Goal {

@@ -155,7 +155,8 @@ absl::StatusOr<std::vector<collision::HumanCapsule>> HumanReachingForSlot(const 
 absl::StatusOr<std::vector<collision::HumanCapsule>> HumanForPlanning(const HumanPresence& presence,
                                                                      const model::Scene& scene,
                                                                      std::shared_ptr<const collision::CollisionWorld> world,
-                                                                     std::span<const double> start) {
+                                                                     std::span<const double> start,
+                                                                     const collision::SafetyMargin& safety) {
   if (presence.absent) {
     if (!presence.reach_slot_label.empty()) {
       return absl::InvalidArgumentError(StrCat("human.reach_slot_label: ", Quoted(presence.reach_slot_label),
@@ -163,7 +164,13 @@ absl::StatusOr<std::vector<collision::HumanCapsule>> HumanForPlanning(const Huma
     }
     return std::vector<collision::HumanCapsule>{};
   }
-  collision::CollisionChecker checker(std::move(world));
+  // The margin towards the human only: how close the robot stands to the table or a cube is not the
+  // human's to yield to.
+  collision::CollisionChecker checker(std::move(world), safety);
+  std::vector<std::string> statics;
+  for (const model::Obstacle& o : scene.obstacles) statics.push_back(o.id);
+  for (const model::Object& o : scene.objects) statics.push_back(o.id);
+  if (auto s = checker.SetMarginExempt(statics); !s.ok()) return s;
   const bool free_alone = checker.IsValid(start);
   std::vector<collision::HumanCapsule> human;
   if (presence.reach_slot_label.empty()) {
@@ -181,7 +188,8 @@ absl::StatusOr<std::vector<collision::HumanCapsule>> HumanForPlanning(const Huma
   if (free_alone && !checker.IsValid(start)) {
     const auto& p = scene.human.pose.position;
     return absl::FailedPreconditionError(StrCat("human: the mannequin at the scene's human pose (", p.x, ", ", p.y, ", ",
-                                                p.z, ") touches the robot at its start; set it with SetHumanState, "
+                                                p.z, ") comes within the safety margin of the robot at its start; set it "
+                                                "with SetHumanState, "
                                                 "or plan with human.absent"));
   }
   return human;

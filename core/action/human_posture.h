@@ -84,12 +84,14 @@ struct HumanPresence {
 };
 
 // The mannequin the robot must keep clear of when it starts at `start` in `world` (the scene's): nothing
-// when absent, hanging arms, or the reach for a slot held back clear of the robot. INVALID_ARGUMENT for
-// absent with a slot; NOT_FOUND naming an unknown slot; FAILED_PRECONDITION when the mannequin at the
-// scene's human pose touches the robot at its start (every movement would start in collision).
+// when absent, hanging arms, or the reach for a slot held back clear of the robot by the safety margin
+// (`safety`, as the planner keeps it). INVALID_ARGUMENT for absent with a slot; NOT_FOUND naming an
+// unknown slot; FAILED_PRECONDITION when the mannequin at the scene's human pose comes within the margin of
+// the robot at its start (every movement would start in collision).
 absl::StatusOr<std::vector<collision::HumanCapsule>> HumanForPlanning(const HumanPresence& presence,
                                                                      const model::Scene& scene,
                                                                      std::shared_ptr<const collision::CollisionWorld> world,
-                                                                     std::span<const double> start);
+                                                                     std::span<const double> start,
+                                                                     const collision::SafetyMargin& safety = {});
 
 }  // namespace tandem::action

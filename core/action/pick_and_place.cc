@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/action/offline_paths.h"
 #include "core/common/str_cat.h"
 #include "core/model/scene_validation.h"
 #include "core/robot/joint_vector.h"
@@ -31,7 +32,7 @@ absl::StatusOr<ActionPlan> PlanPickAndPlace(const model::Scene& scene, std::shar
   absl::StatusOr<std::vector<double>> start =
       robot::JointVector(world->robot(), request.start.value_or(scene.robot), request.start ? "start" : "stored robot configuration");
   if (!start.ok()) return start.status();
-  auto human = HumanForPlanning(request.human, scene, world, *start);
+  auto human = HumanForPlanning(request.human, scene, world, *start, request.safety);
   if (!human.ok()) return human.status();
   if (request.human.absent && !scene.guarded) {
     return absl::FailedPreconditionError(
@@ -46,8 +47,20 @@ absl::StatusOr<ActionPlan> PlanPickAndPlace(const model::Scene& scene, std::shar
   options.goals.turn_copies = robot::TurnCopies::kNearest;
   options.movement_budget_s = request.movement_budget_s;
   options.movement.seed = request.seed == 0 ? 1 : request.seed;
+  options.safety = request.safety;
   Termination capped = termination;
   if (request.max_iterations > 0) capped.max_iterations = std::min(capped.max_iterations, request.max_iterations);
+  if (request.strategy == ActionStrategy::kPrecomputed && !path_cache->complete()) {
+    // The offline phase, for the cell as first seen, from its stored configuration.
+    absl::StatusOr<std::vector<double>> home = robot::JointVector(world->robot(), scene.robot, "stored robot configuration");
+    if (!home.ok()) return home.status();
+    OfflinePhaseOptions offline;
+    offline.movement = options.movement;
+    offline.movement_budget_s = options.movement_budget_s;
+    offline.safety = options.safety;
+    auto phase = PrecomputePaths(*path_cache, scene, ik, PickAndPlace(), *home, offline, capped);
+    if (!phase.ok()) return phase.status();
+  }
   return PlanAction(scene, std::move(world), ik, PickAndPlace(), request.object, request.slot_label, *start, options,
                     capped);
 }
@@ -59,7 +72,10 @@ namespace {
 void AddCounts(PathCacheStatistics& total, const PathCacheStatistics& more) {
   total.hits += more.hits;
   total.misses += more.misses;
+  total.fallbacks += more.fallbacks;
   total.evictions += more.evictions;
+  total.offline_paths += more.offline_paths;
+  total.offline_failures += more.offline_failures;
   total.offline_planning_time_s += more.offline_planning_time_s;
 }
 

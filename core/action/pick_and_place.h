@@ -33,6 +33,8 @@ struct PickAndPlaceRequest {
   std::uint64_t seed = 1;          // > 0
   // Planner iterations per movement at most (Termination::max_iterations); 0: no cap. <= kMaxIterations.
   std::int64_t max_iterations = 0;
+  // The clearance kept (ActionPlanningOptions::safety).
+  collision::SafetyMargin safety = ActionPlanningOptions{}.safety;
 };
 
 inline constexpr double kMaxMovementBudgetS = 600.0;
@@ -40,7 +42,9 @@ inline constexpr std::int64_t kMaxIterations = 1000000;
 
 // Plans `request` in `scene` on `world` (built on that scene) within `termination`. INVALID_ARGUMENT naming
 // the field for an empty slot label or selector, tags out of their rules, a budget out of range, a start
-// the robot cannot take; kPrecomputed needs `path_cache`. FAILED_PRECONDITION for human.absent in a scene
+// the robot cannot take; kPrecomputed needs `path_cache`, and first runs its offline phase from the scene's
+// stored configuration unless one ran to its end on it (PrecomputePaths, within `termination`: its
+// DEADLINE_EXCEEDED tells the progress, and the next call goes on from there). FAILED_PRECONDITION for human.absent in a scene
 // that is not guarded: unless a fence keeps people out, the robot keeps clear of the mannequin. Otherwise
 // PlanAction's errors.
 absl::StatusOr<ActionPlan> PlanPickAndPlace(const model::Scene& scene, std::shared_ptr<const collision::CollisionWorld> world,

@@ -195,21 +195,38 @@ TEST_F(PlanActionTest, AnIterationCapMakesASeededCallRepeatExactly) {
   EXPECT_THAT(status.error_message(), HasSubstr("max_iterations: 1000001"));
 }
 
-TEST_F(PlanActionTest, PrecomputedPlansOnceThenReplaysFromItsCache) {
+TEST_F(PlanActionTest, PrecomputedRunsItsOfflinePhaseOnceThenReplaysFromIt) {
+  // The small mosaic keeps the offline phase short: 4 cubes, 4 slots.
+  ASSERT_TRUE(ImportDataScene(server_->channel(), "scenes/mosaic-4.json").ok());
   v1::PlanActionResponse first;
-  grpc::Status status = Plan("blue", "B2", v1::ACTION_STRATEGY_PRECOMPUTED, 1, &first);
+  grpc::Status status = Plan("blue", "A1", v1::ACTION_STRATEGY_PRECOMPUTED, 1, &first);
   ASSERT_TRUE(status.ok()) << status.error_message();
   v1::PlanActionResponse second;
-  status = Plan("blue", "B2", v1::ACTION_STRATEGY_PRECOMPUTED, 1, &second);
+  status = Plan("blue", "A1", v1::ACTION_STRATEGY_PRECOMPUTED, 1, &second);
   ASSERT_TRUE(status.ok()) << status.error_message();
   EXPECT_EQ(second.object_id(), first.object_id());
   EXPECT_DOUBLE_EQ(second.cost_rad(), first.cost_rad());
+  int moves = 0;
   for (int i = 0; i < second.movements_size(); ++i) {
     if (second.movements(i).trajectory().points_size() == 0) continue;
     SCOPED_TRACE(second.movements(i).name());
-    EXPECT_EQ(first.movements(i).path_source(), v1::PATH_SOURCE_CACHE_MISS);
+    ++moves;
+    // The first call ran the offline phase from the stored configuration, where it starts: every movement
+    // replays a stored path, in both calls.
+    EXPECT_EQ(first.movements(i).path_source(), v1::PATH_SOURCE_CACHE_HIT);
     EXPECT_EQ(second.movements(i).path_source(), v1::PATH_SOURCE_CACHE_HIT);
   }
+  EXPECT_EQ(moves, 6);
+  // A start that is no key point has no stored path for its first movement: planned online.
+  v1::PlanActionRequest elsewhere = Request("blue", "A1", v1::ACTION_STRATEGY_PRECOMPUTED, 1);
+  v1::GetSceneResponse scene;
+  ASSERT_TRUE(scenes_->GetScene(CallContext(kCallS).get(), {}, &scene).ok());
+  *elsewhere.mutable_start() = scene.scene().robot();
+  elsewhere.mutable_start()->set_positions(0, 0.2);  // along the track
+  v1::PlanActionResponse moved;
+  status = planner_->PlanAction(CallContext(kCallS).get(), elsewhere, &moved);
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  EXPECT_EQ(moved.movements(0).path_source(), v1::PATH_SOURCE_CACHE_MISS);
 }
 
 TEST_F(PlanActionTest, LookaheadWithTheHumanReaching) {

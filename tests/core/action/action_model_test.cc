@@ -42,7 +42,7 @@ TEST(PickAndPlaceTest, WithoutTheRetreatTheEightMovementsOfTheDesign) {
 
 TEST(PickAndPlaceTest, Defaults) {
   const ActionModel model = PickAndPlace();
-  EXPECT_DOUBLE_EQ(model.approach_offset_m, 0.06);
+  EXPECT_DOUBLE_EQ(model.approach_offset_m, 0.07);
   EXPECT_DOUBLE_EQ(model.movements[1].duration_s, 0.5);
   EXPECT_DOUBLE_EQ(model.movements[3].duration_s, 0.5);
 }

@@ -134,11 +134,16 @@ TEST(GoalGenerationTest, BlueCubesOnlyAndEveryGoalReachesItsPoseCollisionFree) {
       const auto& grasps = goals->objects[goal.object_id == "cube-blue-01" ? 0 : 1].grasps;
       f.checker.Detach();
       ASSERT_TRUE(f.checker.SetAllowedObjects({}).ok());
+      // At the grasp and the place the cube rests on the table: in contact with it, nothing else.
+      const std::vector<std::string> table = {"table"};
+      const bool down = ReachesDown(movement.target, /*at_goal=*/true);
+      ASSERT_TRUE(f.checker.SetMarginExempt(down ? table : std::vector<std::string>{}).ok());
       if (movement.target == TargetKind::kPick) {
         const std::vector<std::string> allowed = {object.id};
         ASSERT_TRUE(f.checker.SetAllowedObjects(allowed).ok());
       } else if (movement.target != TargetKind::kPrePick) {
-        // As the action planner carries it: CarriedObject's box, a resting contact is no collision.
+        // As the action planner carries it: CarriedObject's box at its size; resting on the exempt table
+        // it counts kCarriedContactTolerance smaller, so the contact is no collision.
         ASSERT_TRUE(f.checker.Attach(CarriedObject(object, grasps[goal.grasp_index])).ok());
       }
       EXPECT_TRUE(f.checker.IsValid(goal.q)) << movement.movement;
@@ -146,6 +151,7 @@ TEST(GoalGenerationTest, BlueCubesOnlyAndEveryGoalReachesItsPoseCollisionFree) {
   }
   // The checker is left clean.
   f.checker.Detach();
+  ASSERT_TRUE(f.checker.SetMarginExempt({}).ok());
 }
 
 TEST(GoalGenerationTest, PlacedObjectKeepsItsGrasp) {

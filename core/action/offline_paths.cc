@@ -1,0 +1,275 @@
+#include "core/action/offline_paths.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <optional>
+#include <set>
+#include <string>
+#include <thread>
+#include <utility>
+
+#include "core/action/goal_generation.h"
+#include "core/collision/collision_checker.h"
+#include "core/common/str_cat.h"
+#include "core/model/eigen_pose.h"
+#include "core/motion/joint_metric.h"
+
+namespace tandem::action {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double SecondsSince(Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); }
+
+// The goal of `goals` nearest to `from` whose object and grasp `accept` takes; nullopt when there is none.
+template <typename Accept>
+std::optional<Goal> Nearest(const std::vector<Goal>& goals, const std::vector<double>& from,
+                            const motion::JointMetric& metric, Accept accept) {
+  std::optional<Goal> best;
+  double best_distance = std::numeric_limits<double>::infinity();
+  for (const Goal& goal : goals) {
+    if (!accept(goal)) continue;
+    const double d = metric.Distance(from, goal.q);
+    if (d < best_distance) {
+      best_distance = d;
+      best = goal;
+    }
+  }
+  return best;
+}
+
+const std::vector<Goal>* GoalsOf(const ActionGoals& goals, TargetKind target) {
+  for (const MovementGoals& movement : goals.movements) {
+    if (movement.target == target) return &movement.goals;
+  }
+  return nullptr;
+}
+
+bool Fits(const model::Object& object, const model::Slot& slot, const std::vector<model::Tags>& only) {
+  if (object.state != model::ObjectState::kFree || !model::HasAllTags(object.tags, slot.required_tags)) return false;
+  return only.empty() || std::any_of(only.begin(), only.end(), [&](const model::Tags& t) { return model::HasAllTags(object.tags, t); });
+}
+
+bool Filled(const model::Scene& scene, const model::Slot& slot) {
+  return std::any_of(scene.objects.begin(), scene.objects.end(), [&](const model::Object& o) {
+    return o.state == model::ObjectState::kPlaced && model::Distance(o.pose.position, slot.pose.position) < 1e-3;
+  });
+}
+
+Eigen::Vector3d PositionOf(const model::Pose& pose) { return {pose.position.x, pose.position.y, pose.position.z}; }
+
+// What the gripper holds and may touch on a movement, as the online planner sets it up.
+struct Setup {
+  std::optional<collision::AttachedObject> carried;
+  int carried_grasp = -1;
+  std::vector<std::string> allowed;
+  std::vector<std::string> exempt;
+};
+
+}  // namespace
+
+absl::StatusOr<OfflinePhaseReport> PrecomputePaths(PathCache& cache, const model::Scene& scene,
+                                                   const robot::InverseKinematics& ik, const ActionModel& action,
+                                                   const std::vector<double>& home, const OfflinePhaseOptions& options,
+                                                   const Termination& termination) {
+  const Clock::time_point started = Clock::now();
+  if (!(options.movement_budget_s > 0.0) || !std::isfinite(options.movement_budget_s)) {
+    return absl::InvalidArgumentError(StrCat("movement_budget_s: ", options.movement_budget_s, " must be > 0 s"));
+  }
+  const auto& joints = cache.world()->robot().joints();
+  if (home.size() != joints.size()) {
+    return absl::InvalidArgumentError(StrCat("home: ", home.size(), " positions for ", joints.size(), " joints"));
+  }
+  // One phase at a time on a cache; a caller waiting for another's keeps to its own termination.
+  std::unique_lock offline(cache.offline_mutex(), std::defer_lock);
+  while (!offline.try_lock()) {
+    if (termination.Cancelled()) return absl::CancelledError("offline phase cancelled while another ran");
+    if (termination.Expired()) return absl::DeadlineExceededError("ran out of time waiting for another offline phase");
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  OfflinePhaseReport report;
+  if (cache.complete()) return report;
+
+  const motion::JointMetric metric(joints, options.movement.prismatic_weight);
+  collision::CollisionChecker checker(cache.world(), options.safety);
+  GoalGenerationOptions goal_options;
+  goal_options.turn_copies = robot::TurnCopies::kNearest;
+  goal_options.seed = home;
+
+  // Key points, slot by slot: each slot's goal generation gives the goals of every cube that fits it.
+  struct Cube {
+    const model::Object* object = nullptr;
+    int grasp = 0;
+    Grasp hold;
+    std::vector<std::vector<double>> approach_grasp_retreat;  // pre_pick, pick, post_grasp
+    std::vector<std::string> slots;                           // it fits, with a key point for its grasp
+  };
+  struct SlotPoint {
+    const model::Slot* slot = nullptr;
+    int grasp = 0;
+    const Cube* example = nullptr;                            // a cube arriving in that grasp
+    std::vector<std::vector<double>> approach_place_retreat;  // pre_place, place, post_place
+  };
+  std::map<std::string, Cube> cubes;
+  std::vector<SlotPoint> slot_points;
+  const TargetKind kPickSide[] = {TargetKind::kPrePick, TargetKind::kPick, TargetKind::kPostGrasp};
+  const TargetKind kPlaceSide[] = {TargetKind::kPrePlace, TargetKind::kPlace, TargetKind::kPostPlace};
+  std::map<std::pair<std::string, int>, std::vector<std::string>> slot_grasps;  // (slot, grasp) -> cubes
+  for (const model::Slot& slot : scene.slots) {
+    if (Filled(scene, slot)) continue;
+    ObjectSelector selector;
+    selector.tags = slot.required_tags;
+    for (const model::Object& o : scene.objects) {
+      if (model::HasAllTags(o.tags, slot.required_tags) && !Fits(o, slot, options.tags)) selector.excluded_ids.insert(o.id);
+    }
+    auto goals = GenerateGoals(scene, action, selector, slot.label, ik, checker, goal_options, termination);
+    if (!goals.ok()) {
+      if (absl::IsCancelled(goals.status()) || absl::IsDeadlineExceeded(goals.status())) return goals.status();
+      continue;  // no cube reaches this slot (none fits, or none has goals): nothing to store for it
+    }
+    for (const ObjectGrasps& object : goals->objects) {
+      auto [it, added] = cubes.try_emplace(object.object_id);
+      Cube& cube = it->second;
+      if (added) {
+        cube.object = &*std::find_if(scene.objects.begin(), scene.objects.end(),
+                                     [&](const model::Object& o) { return o.id == object.object_id; });
+        std::vector<double> previous = home;
+        for (const TargetKind target : kPickSide) {
+          const std::vector<Goal>* target_goals = GoalsOf(*goals, target);
+          if (target_goals == nullptr) break;
+          const bool first = target == TargetKind::kPrePick;
+          auto key = Nearest(*target_goals, previous, metric, [&](const Goal& g) {
+            return g.object_id == object.object_id && (first || g.grasp_index == cube.grasp);
+          });
+          if (!key) break;
+          if (first) cube.grasp = key->grasp_index;
+          cube.approach_grasp_retreat.push_back(key->q);
+          previous = key->q;
+        }
+        if (cube.approach_grasp_retreat.size() != 3) {
+          cubes.erase(it);
+          continue;
+        }
+        cube.hold = object.grasps[cube.grasp];
+        for (size_t k = 0; k < 3; ++k) {
+          cache.SetKey({kPickSide[k], cube.object->id, "", -1}, {cube.approach_grasp_retreat[k], cube.grasp});
+        }
+      }
+      slot_grasps[{slot.label, cube.grasp}].push_back(object.object_id);
+    }
+    for (auto& [key, ids] : slot_grasps) {
+      if (key.first != slot.label) continue;
+      SlotPoint point{&slot, key.second, &cubes.at(ids.front()), {}};
+      std::vector<double> previous = home;
+      for (const TargetKind target : kPlaceSide) {
+        const std::vector<Goal>* target_goals = GoalsOf(*goals, target);
+        if (target_goals == nullptr) break;
+        auto found = Nearest(*target_goals, previous, metric, [&](const Goal& g) { return g.grasp_index == point.grasp; });
+        if (!found) break;
+        point.approach_place_retreat.push_back(found->q);
+        previous = found->q;
+      }
+      if (point.approach_place_retreat.size() != 3) continue;
+      for (size_t k = 0; k < 3; ++k) cache.SetKey({kPlaceSide[k], "", slot.label, point.grasp}, {point.approach_place_retreat[k], point.grasp});
+      for (const std::string& id : ids) cubes.at(id).slots.push_back(slot.label);
+      slot_points.push_back(std::move(point));
+    }
+  }
+  report.cubes = static_cast<int>(cubes.size());
+  report.slot_points = static_cast<int>(slot_points.size());
+
+  // The paths, each planned with the set-up the online planner gives that movement.
+  struct Planned {
+    std::vector<double> from, to;
+    Setup setup;
+  };
+  std::vector<Planned> paths;
+  auto add = [&](const std::vector<double>& from, const std::vector<double>& to, Setup setup) {
+    paths.push_back({from, to, std::move(setup)});
+  };
+  auto carried = [](const Cube& cube) {
+    Setup s;
+    s.carried = CarriedObject(*cube.object, cube.hold);
+    s.carried_grasp = cube.grasp;
+    return s;
+  };
+  std::map<std::string, const SlotPoint*> point_of;  // (slot label + grasp) -> point
+  for (const SlotPoint& point : slot_points) point_of[StrCat(point.slot->label, "#", point.grasp)] = &point;
+  for (const auto& [id, cube] : cubes) {
+    const auto& q = cube.approach_grasp_retreat;
+    std::vector<std::string> contacts = ContactEntities(scene, PositionOf(cube.object->pose), cube.object->size);
+    if (std::find(contacts.begin(), contacts.end(), id) == contacts.end()) contacts.push_back(id);
+    add(home, q[0], {});
+    add(q[0], q[1], {.allowed = {id}, .exempt = contacts});
+    Setup lifting = carried(cube);
+    lifting.exempt = contacts;
+    add(q[1], q[2], lifting);
+    for (const std::string& label : cube.slots) {
+      add(q[2], point_of.at(StrCat(label, "#", cube.grasp))->approach_place_retreat[0], carried(cube));
+    }
+  }
+  for (const SlotPoint& point : slot_points) {
+    const auto& q = point.approach_place_retreat;
+    const model::Object& example = *point.example->object;
+    std::vector<std::string> contacts = ContactEntities(scene, PositionOf(point.slot->pose), example.size);
+    contacts.push_back(example.id);
+    Setup placing = carried(*point.example);
+    placing.exempt = contacts;
+    add(q[0], q[1], placing);
+    add(q[1], q[2], {.exempt = contacts});
+    for (const auto& [id, cube] : cubes) add(q[2], cube.approach_grasp_retreat[0], {});
+    add(q[2], home, {});
+  }
+  report.paths = static_cast<int>(paths.size());
+
+  // Stopped, it still counts what it planned: the next call goes on from there.
+  auto stop = [&](absl::Status status) {
+    cache.CountOfflinePhase(report.planned, report.failures, report.planning_time_s);
+    return status;
+  };
+  for (const Planned& path : paths) {
+    PathQuery query{path.from, path.to, path.setup.carried, path.setup.carried_grasp, path.setup.allowed, options.safety,
+                    path.setup.exempt};
+    if (cache.Contains(query)) continue;
+    if (termination.Cancelled()) {
+      return stop(absl::CancelledError(StrCat("offline phase cancelled after ", report.planned, " of ", report.paths, " paths")));
+    }
+    if (termination.Expired()) {
+      return stop(absl::DeadlineExceededError(StrCat("the offline phase ran out of time after planning ", report.planned, " of ",
+                                                report.paths, " paths; call again to go on")));
+    }
+    checker.Detach();
+    if (auto s = checker.SetAllowedObjects(query.allowed_objects); !s.ok()) return s;
+    if (auto s = checker.SetMarginExempt(query.margin_exempt); !s.ok()) return s;
+    if (query.carried) {
+      if (auto s = checker.Attach(*query.carried); !s.ok()) return s;
+    }
+    auto planned = motion::PlanToGoalSet(checker, query.from, {query.to}, options.movement,
+                                         termination.Within(options.movement_budget_s));
+    if (!planned.ok()) return stop(planned.status());
+    if (planned->status == motion::MovementStatus::kCancelled) {
+      return stop(absl::CancelledError(StrCat("offline phase cancelled after ", report.planned, " of ", report.paths, " paths")));
+    }
+    if (planned->status == motion::MovementStatus::kTimeout && termination.Expired()) {
+      return stop(absl::DeadlineExceededError(StrCat("the offline phase ran out of time after planning ", report.planned, " of ",
+                                                report.paths, " paths; call again to go on")));
+    }
+    ++report.planned;
+    report.planning_time_s += planned->planning_time_s;
+    if (planned->status == motion::MovementStatus::kExactSolution) {
+      report.straight += planned->waypoints.size() == 2;
+      cache.Store(query, *std::move(planned));
+    } else {
+      ++report.failures;
+    }
+  }
+  cache.CountOfflinePhase(report.planned, report.failures, report.planning_time_s);
+  cache.MarkComplete();
+  report.time_s = SecondsSince(started);
+  return report;
+}
+
+}  // namespace tandem::action
