@@ -1,7 +1,7 @@
 // action_planning: the paper's Experiment 2 on our cell, in two cells: the open one (mosaic-50) and the
-// cluttered one (mosaic-50-cluttered: posts and low bars between the supply and the mosaic). The robot's 25 pick-and-place tasks of one fixed
-// feasible task plan of the 50-cube mosaic, executed in the plan's order, each planned online against the
-// scene as it is by then, with the human present.
+// cluttered one (mosaic-50-cluttered: posts and a low bar between the supply and the mosaic). The robot's
+// 25 pick-and-place tasks of one fixed feasible task plan of the 50-cube mosaic, executed in the plan's
+// order, each planned online against the scene as it is by then, with the human present.
 //
 // Protocol:
 // - The task plan: FEASIBLE (a random feasible plan) of the mosaic-50 model as the server builds it, the
@@ -341,13 +341,15 @@ struct CellResult {
   StrategySummary multi;
 };
 
+// `full_runs`: runs per strategy of a full (not --quick) run; a quarter of them (at least one) also plan
+// paired, and with fewer than 20 the goal-set sweep takes one seed over the first 10 tasks.
 absl::StatusOr<CellResult> RunCell(const robot::RobotModel& robot_model, const model::Scene& scene,
-                                   const std::string& cell_name, bool quick) {
-  const int runs = quick ? 3 : 20;
-  const int paired_runs = quick ? 1 : 5;
+                                   const std::string& cell_name, int full_runs, bool quick) {
+  const int runs = quick ? 3 : full_runs;
+  const int paired_runs = quick ? 1 : std::max(1, runs / 4);
   const double reference_budget_s = quick ? 2.0 : 10.0;
-  const int sweep_tasks = quick ? 5 : kRobotTasks;
-  const int sweep_seeds = quick ? 1 : 2;
+  const int sweep_tasks = quick ? 5 : (runs >= 20 ? kRobotTasks : 10);
+  const int sweep_seeds = quick || runs < 20 ? 1 : 2;
   auto acm = collision::ComputeAllowedCollisionMatrix(robot_model, scene, {2000, 1});
   if (!acm.ok()) return acm.status();
   Cell cell{robot_model, std::make_shared<const robot::InverseKinematics>(robot_model), *acm, scene};
@@ -467,7 +469,8 @@ absl::StatusOr<CellResult> RunCell(const robot::RobotModel& robot_model, const m
 
   // JSON.
   std::ostringstream json;
-  json << "\"scene\": \"" << scene.name << "\", \"runs\": " << runs
+  json << "\"scene\": \"" << scene.name << "\", \"runs\": " << runs << ", \"paired_runs\": " << paired_runs
+       << ", \"goal_set_sweep\": {\"tasks\": " << sweep_tasks << ", \"seeds\": " << sweep_seeds << "}"
        << ",\n  \"task_plan\": {\"strategy\": \"feasible\", \"seed\": " << plan_seed << ", \"robot_tasks\": " << robot_tasks.size()
        << ", \"human_tasks\": " << human_tasks.size() << ", \"expected_makespan_s\": " << Number(plan_makespan, 2)
        << "},\n  \"budget_per_movement_s\": 1.0,\n  \"strategies\": {";
@@ -568,10 +571,16 @@ int main(int argc, char** argv) {
     std::cerr << robot.status() << "\n";
     return 1;
   }
-  // The open cell of the earlier runs, and the cluttered one where the choice of goal matters.
-  const std::vector<std::pair<std::string, std::string>> cells = {{"open", "mosaic-50"}, {"cluttered", "mosaic-50-cluttered"}};
+  // The open cell of the earlier runs, 20 runs per strategy; the cluttered one, where the choice of goal
+  // matters, 5: its orange transfers are searched by RRT* for their whole budget, about a minute of
+  // planning per run.
+  struct CellSetting {
+    std::string name, scene;
+    int runs;
+  };
+  const std::vector<CellSetting> cells = {{"open", "mosaic-50", 20}, {"cluttered", "mosaic-50-cluttered", 5}};
   std::map<std::string, CellResult> results;
-  for (const auto& [cell_name, scene_name] : cells) {
+  for (const auto& [cell_name, scene_name, full_runs] : cells) {
     // TANDEM_BENCH_CELL=NAME runs that cell alone, for debugging; the results then lack the other.
     if (const char* only = std::getenv("TANDEM_BENCH_CELL"); only != nullptr && cell_name != only) continue;
     const auto scene = bench::LoadScene(arguments->data_dir, scene_name);
@@ -579,7 +588,7 @@ int main(int argc, char** argv) {
       std::cerr << scene.status() << "\n";
       return 1;
     }
-    auto result = RunCell(*robot, *scene, cell_name, arguments->quick);
+    auto result = RunCell(*robot, *scene, cell_name, full_runs, arguments->quick);
     if (!result.ok()) {
       std::cerr << cell_name << ": " << result.status() << "\n";
       return 1;
@@ -595,7 +604,7 @@ int main(int argc, char** argv) {
   json << "{\n  \"benchmark\": \"action_planning\",\n  \"quick\": " << (arguments->quick ? "true" : "false") << ",\n  "
        << results["open"].json << ",\n  \"cells\": {";
   for (size_t i = 0; i < cells.size(); ++i) {
-    json << (i ? "," : "") << "\n    \"" << cells[i].first << "\": {" << results[cells[i].first].json << "}";
+    json << (i ? "," : "") << "\n    \"" << cells[i].name << "\": {" << results[cells[i].name].json << "}";
   }
   json << "\n  },\n  \"profile\": {\"cell\": \"open\", \"strategy\": \"multi_goal\", \"goal_generation_ms\": "
        << ms(m.goal_generation) << ", \"ik_ms\": " << ms(m.ik) << ", \"collision_ms\": " << ms(m.collision)
@@ -612,7 +621,7 @@ int main(int argc, char** argv) {
   std::ofstream(arguments->out_file) << json.str();
 
   std::ostringstream md;
-  for (const auto& [cell_name, scene_name] : cells) md << results[cell_name].md << "\n";
+  for (const CellSetting& cell : cells) md << results[cell.name].md << "\n";
   md << "Where multi-goal's planning time per action goes on the open cell (medians): goal generation "
      << ms(m.goal_generation) << " ms (inverse kinematics " << ms(m.ik) << " ms, collision checks of its solutions "
      << ms(m.collision) << " ms), movement planning " << ms(m.planner) << " ms, time parametrization "

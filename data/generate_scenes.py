@@ -63,11 +63,11 @@ SHARED_BLOCK_Y = tuple(0.43 + 0.06 * i for i in range(5))
 CLUTTER_POST_SIDE = 0.03
 CLUTTER_POST_HEIGHT = 0.15  # the wrist of a top grasp passes above them, a carried cube must rise over
 CLUTTER_POSTS_Y = 0.345  # midway between the robot's supply row and the mosaic's first row
-CLUTTER_POSTS_X = (-0.24, -0.12, 0.0, 0.12, 0.24)
+CLUTTER_POSTS_X = (-0.2, 0.0, 0.2)
 CLUTTER_BARS = (
-    # Low bars between the outer posts: a fence a carried cube must rise over or pass between posts.
-    ("bar-left", (-0.225, -0.135), (0.335, 0.355), (0.04, 0.06)),
-    ("bar-right", (0.135, 0.225), (0.335, 0.355), (0.04, 0.06)),
+    # A low bar joining the left and the middle post: a carried cube must rise over it or go through the
+    # gap on the right.
+    ("bar", (-0.185, -0.015), (0.335, 0.355), (0.04, 0.06)),
 )
 CLUTTER_MIN_GAP = 0.02  # horizontal gap from clutter to any cube or slot footprint
 

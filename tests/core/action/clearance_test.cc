@@ -1,5 +1,5 @@
 // The clearance a pick-and-place keeps, measured on its returned trajectories by exact distance queries at
-// a tenth of the planner's check step, in the cluttered cell (posts and low bars between the supply and the
+// a tenth of the planner's check step, in the cluttered cell (posts and a low bar between the supply and the
 // mosaic) with the human reaching; the cluttered scene's validity; and exact repetition of a seeded,
 // iteration-capped plan.
 
@@ -199,8 +199,8 @@ TEST(Clearance, TheClutteredCellIsValidAndEveryRobotSlotReachable) {
   ASSERT_TRUE(model::ValidateScene(scene).ok());
   ASSERT_TRUE(collision::CheckEntityIds(Robot(), scene).ok());
   int clutter = 0;
-  for (const model::Obstacle& o : scene.obstacles) clutter += o.id.rfind("post-", 0) == 0 || o.id.rfind("bar-", 0) == 0;
-  EXPECT_EQ(clutter, 7);
+  for (const model::Obstacle& o : scene.obstacles) clutter += o.id.rfind("post-", 0) == 0 || o.id == "bar";
+  EXPECT_EQ(clutter, 4);
   const auto world = WorldOf(scene);
   const robot::InverseKinematics ik(Robot());
   collision::CollisionChecker checker(world, ActionPlanningOptions{}.safety);
