@@ -14,6 +14,7 @@
 #include "core/collision/motion_validator.h"
 #include "core/model/eigen_pose.h"
 #include "core/robot/kinematics.h"
+#include "tests/core/action/planning_fixtures.h"
 #include "tests/core/collision/test_cell.h"
 
 namespace tandem::action {
@@ -21,12 +22,11 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 using collision::testing::Robot;
-
-std::shared_ptr<const collision::CollisionWorld> WorldOf(const model::Scene& scene) {
-  auto world = collision::CollisionWorld::Create(Robot(), scene, collision::testing::SampledAcm());
-  if (!world.ok()) throw std::runtime_error(std::string(world.status().message()));
-  return *world;
-}
+using testing::Capped;
+using testing::HumanReachingFor;
+using testing::Options;
+using testing::SlotOf;
+using testing::WorldOf;
 
 // One scene, its world and the robot's IK, shared by the tests of a binary (building a world is cheap, the
 // scene's JSON is not).
@@ -46,34 +46,6 @@ ObjectSelector Blue() {
   ObjectSelector selector;
   selector.tags = {{"color", "blue"}};
   return selector;
-}
-
-// A budget no movement reaches on any machine and a cap on RRT* iterations per movement: convergence or
-// the cap ends each movement, never a clock, so a seeded plan repeats exactly.
-Termination Capped() {
-  Termination termination;
-  termination.max_iterations = 3000;
-  return termination;
-}
-
-ActionPlanningOptions Options(ActionStrategy strategy, std::uint64_t seed = 1) {
-  ActionPlanningOptions options;
-  options.strategy = strategy;
-  options.movement.seed = seed;
-  options.movement_budget_s = 60.0;
-  options.goals.turn_copies = robot::TurnCopies::kNearest;
-  return options;
-}
-
-const model::Slot& SlotOf(const model::Scene& scene, const std::string& label) {
-  if (const model::Slot* slot = model::FindSlot(scene, label)) return *slot;
-  throw std::runtime_error("no slot " + label);
-}
-
-// The human reaching for the slot of its concurrent task.
-std::vector<collision::HumanCapsule> HumanReachingFor(const model::Scene& scene, const std::string& label) {
-  const Eigen::Vector3d point = model::ToIsometry(SlotOf(scene, label).pose).translation();
-  return HumanPosture(scene.human, ReachFor(scene.human, point));
 }
 
 // Everything a plan must satisfy whatever its strategy: it starts at `start`, each movement continues where

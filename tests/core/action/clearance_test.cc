@@ -20,48 +20,22 @@
 #include "core/model/eigen_pose.h"
 #include "core/model/scene_validation.h"
 #include "core/robot/kinematics.h"
+#include "tests/core/action/planning_fixtures.h"
 #include "tests/core/collision/test_cell.h"
 
 namespace tandem::action {
 namespace {
 
 using collision::testing::Robot;
-
-std::shared_ptr<const collision::CollisionWorld> WorldOf(const model::Scene& scene) {
-  auto world = collision::CollisionWorld::Create(Robot(), scene, collision::testing::SampledAcm());
-  if (!world.ok()) throw std::runtime_error(std::string(world.status().message()));
-  return *world;
-}
+using testing::Capped;
+using testing::HumanReachingFor;
+using testing::Options;
+using testing::SlotOf;
+using testing::WorldOf;
 
 const model::Scene& Cluttered() {
   static const model::Scene* scene = new model::Scene(tandem::testing::ShippedScene("mosaic-50-cluttered"));
   return *scene;
-}
-
-const model::Slot& SlotOf(const model::Scene& scene, const std::string& label) {
-  if (const model::Slot* slot = model::FindSlot(scene, label)) return *slot;
-  throw std::runtime_error("no slot " + label);
-}
-
-std::vector<collision::HumanCapsule> HumanReachingFor(const model::Scene& scene, const std::string& label) {
-  const Eigen::Vector3d point = model::ToIsometry(SlotOf(scene, label).pose).translation();
-  return HumanPosture(scene.human, ReachFor(scene.human, point));
-}
-
-// A budget no movement reaches and a cap on RRT* iterations: a seeded plan repeats exactly.
-Termination Capped() {
-  Termination termination;
-  termination.max_iterations = 3000;
-  return termination;
-}
-
-ActionPlanningOptions Options(ActionStrategy strategy, std::uint64_t seed = 1) {
-  ActionPlanningOptions options;
-  options.strategy = strategy;
-  options.movement.seed = seed;
-  options.movement_budget_s = 60.0;
-  options.goals.turn_copies = robot::TurnCopies::kNearest;
-  return options;
 }
 
 // `scene` without the obstacles and objects named in `ids`.

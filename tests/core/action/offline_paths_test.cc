@@ -15,6 +15,7 @@
 #include "core/collision/collision_world.h"
 #include "core/model/eigen_pose.h"
 #include "core/robot/kinematics.h"
+#include "tests/core/action/planning_fixtures.h"
 #include "tests/core/collision/test_cell.h"
 
 namespace tandem::action {
@@ -22,20 +23,11 @@ namespace {
 
 using ::testing::HasSubstr;
 using collision::testing::Robot;
+using testing::WorldOf;
 
-std::shared_ptr<const collision::CollisionWorld> WorldOf(const model::Scene& scene) {
-  auto world = collision::CollisionWorld::Create(Robot(), scene, collision::testing::SampledAcm());
-  if (!world.ok()) throw std::runtime_error(std::string(world.status().message()));
-  return *world;
-}
+Termination Capped() { return testing::Capped(2000); }
 
 std::vector<double> Home() { return collision::testing::kHome; }
-
-Termination Capped() {
-  Termination termination;
-  termination.max_iterations = 2000;
-  return termination;
-}
 
 OfflinePhaseOptions Offline() {
   OfflinePhaseOptions options;
