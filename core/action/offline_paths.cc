@@ -203,7 +203,7 @@ absl::StatusOr<OfflinePhaseReport> PrecomputePaths(PathCache& cache, const model
     std::vector<std::string> contacts = ContactEntities(scene, PositionOf(cube.object->pose), cube.object->size);
     if (std::find(contacts.begin(), contacts.end(), id) == contacts.end()) contacts.push_back(id);
     add(home, q[0], {});
-    add(q[0], q[1], {.allowed = {id}, .exempt = contacts});
+    add(q[0], q[1], {std::nullopt, -1, {id}, contacts});
     Setup lifting = carried(cube);
     lifting.exempt = contacts;
     add(q[1], q[2], lifting);
@@ -219,7 +219,7 @@ absl::StatusOr<OfflinePhaseReport> PrecomputePaths(PathCache& cache, const model
     Setup placing = carried(*point.example);
     placing.exempt = contacts;
     add(q[0], q[1], placing);
-    add(q[1], q[2], {.exempt = contacts});
+    add(q[1], q[2], {std::nullopt, -1, {}, contacts});
     for (const auto& [id, cube] : cubes) add(q[2], cube.approach_grasp_retreat[0], {});
     add(q[2], home, {});
   }

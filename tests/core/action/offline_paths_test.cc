@@ -58,7 +58,10 @@ TEST(PathCache, KeepsItsBoundDroppingTheLeastRecentlyUsed) {
   for (int i = 0; i < 6; ++i) {
     std::vector<double> to = Home();
     to[0] = 0.1 * (i + 1);
-    queries.push_back({Home(), to});
+    PathQuery query;
+    query.from = Home();
+    query.to = to;
+    queries.push_back(query);
   }
   for (int i = 0; i < 4; ++i) cache.Store(queries[i], Straight(queries[i].from, queries[i].to));
   ASSERT_TRUE(cache.Find(queries[0]).has_value());  // now the most recently used
@@ -138,7 +141,9 @@ TEST(OfflinePhase, OnlineItReplaysHitsFromKeyPointsAndPlansMissesAndWhatChangedO
   auto replayed = PlanAction(scene, world, ik, PickAndPlace(), blue, "A1", Home(), Precomputed(cache), Capped());
   ASSERT_TRUE(replayed.ok()) << replayed.status();
   for (const PlannedMovement& m : replayed->movements) {
-    if (!m.trajectory.samples.empty()) EXPECT_EQ(m.source, PathSource::kCacheHit) << m.name;
+    if (!m.trajectory.samples.empty()) {
+      EXPECT_EQ(m.source, PathSource::kCacheHit) << m.name;
+    }
   }
   EXPECT_GT(replayed->cost_rad, 0.0);
 
