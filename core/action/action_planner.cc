@@ -129,6 +129,16 @@ absl::StatusOr<MovementChoice> PlanSingleGoal(const MovementContext& c, const st
   return choice;
 }
 
+// Whether the straight segments between `waypoints` are collision-free at `resolution`.
+bool PolylineCollisionFree(const std::vector<std::vector<double>>& waypoints, collision::CollisionChecker& checker,
+                           double resolution, double prismatic_weight) {
+  collision::MotionValidator validator(checker, {.resolution = resolution, .prismatic_weight = prismatic_weight});
+  for (size_t i = 1; i < waypoints.size(); ++i) {
+    if (!validator.Check(waypoints[i - 1], waypoints[i]).valid) return false;
+  }
+  return true;
+}
+
 // kPrecomputed's key points for a movement to `target`: at a cube, one per candidate object, in the grasp
 // its key configuration holds it by (a candidate too); at the slot, the one of the grasp chosen.
 std::vector<Goal> KeyGoals(const MovementContext& c, const PathCache& cache, TargetKind target,
@@ -175,13 +185,8 @@ absl::StatusOr<MovementChoice> PlanPrecomputed(const MovementContext& c, const P
     query.from = c.current;
     query.to = key->q;
     if (std::optional<motion::MovementResult> stored = cache.Find(query)) {
-      collision::MotionValidator validator(c.checker, {.resolution = c.options.movement.resolution,
-                                                       .prismatic_weight = c.options.movement.prismatic_weight});
-      bool valid = true;
-      for (size_t i = 1; i < stored->waypoints.size() && valid; ++i) {
-        valid = validator.Check(stored->waypoints[i - 1], stored->waypoints[i]).valid;
-      }
-      if (valid) {
+      if (PolylineCollisionFree(stored->waypoints, c.checker, c.options.movement.resolution,
+                                c.options.movement.prismatic_weight)) {
         MovementChoice choice{*std::move(stored), 0, 1, PathSource::kCacheHit, key};
         choice.result.goal_index = 0;
         choice.result.planning_time_s = 0.0;  // planned offline
@@ -256,16 +261,6 @@ bool SamplesCollisionFree(const motion::Trajectory& trajectory, collision::Colli
   const auto& samples = trajectory.samples;
   for (size_t i = 1; i < samples.size(); ++i) {
     if (!validator.Check(samples[i - 1].positions, samples[i].positions).valid) return false;
-  }
-  return true;
-}
-
-// Whether the straight segments between `waypoints` are collision-free at `resolution`.
-bool PolylineCollisionFree(const std::vector<std::vector<double>>& waypoints, collision::CollisionChecker& checker,
-                           double resolution, double prismatic_weight) {
-  collision::MotionValidator validator(checker, {.resolution = resolution, .prismatic_weight = prismatic_weight});
-  for (size_t i = 1; i < waypoints.size(); ++i) {
-    if (!validator.Check(waypoints[i - 1], waypoints[i]).valid) return false;
   }
   return true;
 }
