@@ -26,7 +26,8 @@ constexpr double kStraightAngle = 1e-9;
 // centre to infinity, so instead the robot stops at the corner.
 constexpr double kReversalAngle = 1e-6;
 // The phase plane is integrated on a grid of path steps: about this many over the whole path, at least
-// kMinLineSteps per line and kMinBlendSteps per blend. Blends get more because the tangent turns along
+// kMinLineSteps per line and kMinBlendSteps per blend, except on a line from rest to rest, whose grid has
+// its nodes at the profile's switching points (RestToRestSwitches). Blends get more because the tangent turns along
 // them while the limits are only enforced at the start, middle and end of each step; 48 steps turn the
 // tangent by at most pi / 48 each, which keeps the excess between checked points of order
 // (pi / 96)^2 / 8 ~ 1e-4 of the limits (measured: below 3e-4).
@@ -158,30 +159,6 @@ struct GridStep {
   PathPoint middle;
 };
 
-std::vector<GridStep> BuildGrid(const Path& path) {
-  double total_length = 0.0;
-  for (const Segment& segment : path.segments) total_length += segment.length;
-  const double target_step = total_length / kPathSteps;
-  std::vector<GridStep> grid;
-  for (std::size_t j = 0; j < path.segments.size(); ++j) {
-    const Segment& segment = path.segments[j];
-    const int min_steps = segment.circular ? kMinBlendSteps : kMinLineSteps;
-    const int steps = std::max(min_steps, static_cast<int>(std::ceil(segment.length / target_step)));
-    const double ds = segment.length / steps;
-    for (int k = 0; k < steps; ++k) {
-      GridStep step;
-      step.segment = static_cast<int>(j);
-      step.s0 = k * ds;
-      step.ds = ds;
-      step.begin = {segment.Tangent(step.s0), segment.Curvature(step.s0)};
-      step.end = {segment.Tangent(step.s0 + ds), segment.Curvature(step.s0 + ds)};
-      step.middle = {segment.Tangent(step.s0 + ds / 2.0), segment.Curvature(step.s0 + ds / 2.0)};
-      grid.push_back(std::move(step));
-    }
-  }
-  return grid;
-}
-
 // The largest s_dot^2 at which the velocity limits hold for this path tangent.
 double VelocityLimitSquared(const VectorXd& tangent, const TimeParametrizationOptions& options) {
   double limit = kInfinity;
@@ -189,6 +166,54 @@ double VelocityLimitSquared(const VectorXd& tangent, const TimeParametrizationOp
     if (tangent[i] != 0.0) limit = std::min(limit, std::pow(options.max_velocity[i] / tangent[i], 2));
   }
   return limit;
+}
+
+// Where the time-optimal profile of a line from rest to rest switches, as arc lengths strictly inside it:
+// the constraints are the same all along a line (a constant path acceleration bound and speed cap), so it
+// accelerates at the bound to the cap or to half way, cruises, and brakes symmetrically. Grid nodes there
+// make the phase-plane integration exact with two or three steps.
+std::vector<double> RestToRestSwitches(const Segment& line, const TimeParametrizationOptions& options) {
+  double acceleration = kInfinity;  // of s
+  for (Eigen::Index i = 0; i < line.u.size(); ++i) {
+    if (std::abs(line.u[i]) > kTinyTangent) acceleration = std::min(acceleration, options.max_acceleration[i] / std::abs(line.u[i]));
+  }
+  const double cap = VelocityLimitSquared(line.u, options);
+  // Accelerating from rest over s reaches s_dot^2 = 2 a s.
+  const double cruise_from = cap / (2.0 * acceleration);
+  if (!(cruise_from < line.length / 2.0 * (1.0 - 1e-9))) return {line.length / 2.0};
+  return {cruise_from, line.length - cruise_from};
+}
+
+std::vector<GridStep> BuildGrid(const Path& path, const TimeParametrizationOptions& options) {
+  double total_length = 0.0;
+  for (const Segment& segment : path.segments) total_length += segment.length;
+  const double target_step = total_length / kPathSteps;
+  std::vector<GridStep> grid;
+  for (std::size_t j = 0; j < path.segments.size(); ++j) {
+    const Segment& segment = path.segments[j];
+    const bool rest_to_rest = !segment.circular && (j == 0 || path.stop_at_start[j]) &&
+                              (j + 1 == path.segments.size() || path.stop_at_start[j + 1]);
+    std::vector<double> nodes = {0.0};
+    if (rest_to_rest) {
+      for (double s : RestToRestSwitches(segment, options)) nodes.push_back(s);
+    } else {
+      const int min_steps = segment.circular ? kMinBlendSteps : kMinLineSteps;
+      const int steps = std::max(min_steps, static_cast<int>(std::ceil(segment.length / target_step)));
+      for (int k = 1; k < steps; ++k) nodes.push_back(segment.length * k / steps);
+    }
+    nodes.push_back(segment.length);
+    for (std::size_t k = 0; k + 1 < nodes.size(); ++k) {
+      GridStep step;
+      step.segment = static_cast<int>(j);
+      step.s0 = nodes[k];
+      step.ds = nodes[k + 1] - nodes[k];
+      step.begin = {segment.Tangent(step.s0), segment.Curvature(step.s0)};
+      step.end = {segment.Tangent(nodes[k + 1]), segment.Curvature(nodes[k + 1])};
+      step.middle = {segment.Tangent(step.s0 + step.ds / 2.0), segment.Curvature(step.s0 + step.ds / 2.0)};
+      grid.push_back(std::move(step));
+    }
+  }
+  return grid;
 }
 
 // The maximum velocity curve at one path point, as s_dot^2: the largest path speed at which the velocity
@@ -416,7 +441,7 @@ absl::StatusOr<Trajectory> ParametrizeTimeOptimal(const std::vector<std::vector<
   const Path path = BuildPath(points, options.max_deviation);
   // Only sub-picometre steps: nothing to move along.
   if (path.segments.empty()) return Trajectory{{{waypoints.front(), zero, 0.0}}, 0.0};
-  const std::vector<GridStep> grid = BuildGrid(path);
+  const std::vector<GridStep> grid = BuildGrid(path, options);
   const std::vector<double> x = PhasePlaneProfile(grid, MaxVelocityCurve(path, grid, options), options);
 
   std::vector<double> node_times(x.size(), 0.0);

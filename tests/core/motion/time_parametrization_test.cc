@@ -155,7 +155,8 @@ TEST(ParametrizeTimeOptimalTest, StraightSegmentMatchesTrapezoidalAndTriangularP
     ASSERT_TRUE(trajectory.ok()) << trajectory.status();
     ExpectValid(*trajectory, waypoints, options);
     const double expected = StraightLineMinimumTime(waypoints[0], waypoints[1], options);
-    EXPECT_NEAR(trajectory->duration_s, expected, 0.01 * expected);
+    // Exact, not within a grid step: a line from rest to rest has its grid nodes at the switching points.
+    EXPECT_NEAR(trajectory->duration_s, expected, 1e-9 * expected);
   }
 }
 
@@ -176,7 +177,7 @@ TEST(ParametrizeTimeOptimalTest, ReversalStopsAtTheCorner) {
   ASSERT_TRUE(trajectory.ok()) << trajectory.status();
   ExpectValid(*trajectory, waypoints, options);
   const double one_way = StraightLineMinimumTime(waypoints[0], waypoints[1], options);
-  EXPECT_NEAR(trajectory->duration_s, 2.0 * one_way, 0.01 * one_way);
+  EXPECT_NEAR(trajectory->duration_s, 2.0 * one_way, 1e-9 * one_way);
 }
 
 TEST(ParametrizeTimeOptimalTest, CornerBlendKeepsWithinDeviationAndBeatsStopping) {
