@@ -299,6 +299,43 @@ absl::StatusOr<std::shared_ptr<const collision::CollisionWorld>> PlacedWorld(con
   return collision::CollisionWorld::Create(world.robot(), placed, world.acm());
 }
 
+// The goals among `candidates` (indices into `goals`) that a movement may end at: every checked one, and the
+// unchecked ones (GoalChecks::kWitness) checked nearest to `current` first until `limit` valid goals are
+// found (0: no limit), as many as the movement planner keeps; farther unchecked goals are dropped. In the
+// goals' order.
+absl::StatusOr<std::vector<size_t>> CheckedCandidates(const model::Scene& scene, const model::Slot& slot,
+                                                      const ActionGoals& action_goals, const Movement& movement,
+                                                      const std::vector<Goal>& goals, const std::vector<size_t>& candidates,
+                                                      collision::CollisionChecker& checker, const std::vector<double>& current,
+                                                      const motion::JointMetric& metric, int limit,
+                                                      const Termination& termination) {
+  GoalChecker goal_checker(scene, slot, action_goals, checker);
+  std::vector<std::pair<double, size_t>> by_distance;
+  for (size_t i : candidates) by_distance.push_back({metric.Distance(current, goals[i].q), i});
+  std::stable_sort(by_distance.begin(), by_distance.end(),
+                   [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::vector<size_t> kept;
+  int valid = 0;
+  int checks = 0;
+  for (const auto& [distance, i] : by_distance) {
+    if (!goals[i].checked) {
+      if (limit > 0 && valid >= limit) continue;
+      // A few milliseconds per 64 checks: polled as often as goal generation polls.
+      if (++checks % 64 == 0) {
+        if (termination.Cancelled()) return absl::CancelledError("goal checks cancelled");
+        if (termination.Expired()) return absl::DeadlineExceededError("goal checks ran out of time");
+      }
+      absl::StatusOr<bool> free = goal_checker.IsValid(movement, goals[i]);
+      if (!free.ok()) return free.status();
+      if (!*free) continue;
+    }
+    ++valid;
+    kept.push_back(i);
+  }
+  std::sort(kept.begin(), kept.end());
+  return kept;
+}
+
 // Approach poses an online strategy tries before it takes one whose way down is blocked.
 constexpr int kApproachAttempts = 4;
 
@@ -335,10 +372,7 @@ std::vector<std::string> MarginExemptAlong(const Movement& movement, const model
                                            const model::Object& object) {
   if (movement.kind != MovementKind::kMove || !ReachesDown(movement.target, /*at_goal=*/false)) return {};
   const bool at_pick = movement.target == TargetKind::kPick || movement.target == TargetKind::kPostGrasp;
-  const model::Pose& where = at_pick ? object.pose : slot.pose;
-  std::vector<std::string> ids = ContactEntities(scene, {where.position.x, where.position.y, where.position.z}, object.size);
-  if (std::find(ids.begin(), ids.end(), object.id) == ids.end()) ids.push_back(object.id);
-  return ids;
+  return at_pick ? PickExempt(scene, object) : PlaceExempt(scene, slot, object);
 }
 
 }  // namespace
@@ -390,6 +424,10 @@ absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr
   }
   GoalGenerationOptions goal_options = options.goals;
   if (goal_options.seed.empty()) goal_options.seed = start;
+  // Of thousands of goals a movement plans to the max_goals nearest: only those are checked
+  // (CheckedCandidates). The pre-computed baseline picks its key points among all objects and grasps and
+  // falls back to the nearest goals, so it gets every goal checked.
+  goal_options.checks = options.strategy == ActionStrategy::kPrecomputed ? GoalChecks::kEvery : GoalChecks::kWitness;
   using Clock = std::chrono::steady_clock;
   const auto seconds_since = [](Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); };
   ActionProfile profile;
@@ -407,6 +445,7 @@ absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr
 
   ActionPlan plan;
   bool chosen = false;
+  const model::Object* chosen_object = nullptr;  // the scene's, once chosen
   PathQuery carried;  // what the gripper holds, for the path cache
   carried.safety = options.safety;
   std::vector<double> current = start;
@@ -421,10 +460,8 @@ absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr
         for (const auto& candidate : goals->objects) {
           if (candidate.object_id == plan.object_id) object = &candidate;
         }
-        const auto scene_object = std::find_if(scene.objects.begin(), scene.objects.end(),
-                                               [&](const model::Object& o) { return o.id == plan.object_id; });
-        if (object && scene_object != scene.objects.end()) {
-          carried.carried = CarriedObject(*scene_object, object->grasps[plan.grasp_index]);
+        if (object && chosen_object != nullptr) {
+          carried.carried = CarriedObject(*chosen_object, object->grasps[plan.grasp_index]);
           carried.carried_grasp = plan.grasp_index;
           if (auto s = checker->Attach(*carried.carried); !s.ok()) return s;
         }
@@ -453,6 +490,23 @@ absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr
       const Goal& goal = movement_goals[i];
       if (!chosen || (goal.object_id == plan.object_id && goal.grasp_index == plan.grasp_index)) candidates.push_back(i);
     }
+    {
+      const Clock::time_point checks_started = Clock::now();
+      auto checked = CheckedCandidates(scene, *slot, *goals, movement, movement_goals, candidates, *checker, current,
+                                       metric, options.movement.max_goals, termination);
+      // The goal checks set their own conditions: back to what the gripper holds.
+      if (carried.carried) {
+        if (auto s = checker->Attach(*carried.carried); !s.ok()) return s;
+      } else {
+        checker->Detach();
+      }
+      if (!checked.ok()) return ByDeadline(checked.status(), termination);
+      candidates = *std::move(checked);
+      // Deferred from goal generation, and counted there.
+      const double checks_s = seconds_since(checks_started);
+      profile.collision_s += checks_s;
+      profile.goal_generation_s += checks_s;
+    }
     if (candidates.empty()) {
       return absl::FailedPreconditionError(StrCat("movement ", movement.name, ": no goal left for object \"",
                                                   plan.object_id, "\" in grasp ", plan.grasp_index));
@@ -462,11 +516,7 @@ absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr
                                                                             : std::vector<std::string>{};
     if (auto s = checker->SetAllowedObjects(carried.allowed_objects); !s.ok()) return s;
     carried.margin_exempt.clear();
-    if (chosen) {
-      const auto object = std::find_if(scene.objects.begin(), scene.objects.end(),
-                                       [&](const model::Object& o) { return o.id == plan.object_id; });
-      if (object != scene.objects.end()) carried.margin_exempt = MarginExemptAlong(movement, scene, *slot, *object);
-    }
+    if (chosen_object != nullptr) carried.margin_exempt = MarginExemptAlong(movement, scene, *slot, *chosen_object);
     if (movement_index == 0) carried.margin_exempt.insert(carried.margin_exempt.end(), start_exempt.begin(), start_exempt.end());
     if (auto s = checker->SetMarginExempt(carried.margin_exempt); !s.ok()) return s;
     std::vector<size_t> remaining = candidates;  // the context's candidates, less the dead-end approach poses
@@ -527,6 +577,9 @@ absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr
       plan.object_id = reached.object_id;
       plan.grasp_index = reached.grasp_index;
       chosen = true;
+      const auto object = std::find_if(scene.objects.begin(), scene.objects.end(),
+                                       [&](const model::Object& o) { return o.id == plan.object_id; });
+      if (object != scene.objects.end()) chosen_object = &*object;
     }
     // Every trajectory is checked at half the planner's resolution; a path that fails it is planned again
     // to the same goal at that resolution.

@@ -49,6 +49,7 @@ struct ActionPlanningOptions {
   motion::MovementPlanningOptions movement;  // per movement: seed, resolution, convergence, ...
   // Wall-clock budget of each movement's planner, s, within the call's termination; > 0.
   double movement_budget_s = 1.0;
+  // Goal generation; its `checks` is PlanAction's own choice (GoalChecks::kWitness, kEvery for kPrecomputed).
   GoalGenerationOptions goals;
   // Acceleration limits of the time parametrization per joint (the URDF gives velocities only); empty:
   // 3 rad/s^2 for revolute joints and 1 m/s^2 for prismatic ones.
@@ -92,7 +93,8 @@ struct PlannedMovement {
 };
 
 // Where an action's planning time went (s): goal generation (of which inverse kinematics and the
-// collision checks of its solutions), movement planning, and time parametrization with its checks.
+// collision checks of its solutions, including those of the candidates each movement checks before it
+// plans), movement planning, and time parametrization with its checks.
 struct ActionProfile {
   double goal_generation_s = 0.0;
   double ik_s = 0.0;

@@ -149,7 +149,32 @@ std::vector<std::string> ContactEntities(const model::Scene& scene, const Eigen:
   return ids;
 }
 
+std::vector<std::string> PickExempt(const model::Scene& scene, const model::Object& object) {
+  std::vector<std::string> ids = ContactEntities(scene, model::ToIsometry(object.pose).translation(), object.size);
+  if (std::find(ids.begin(), ids.end(), object.id) == ids.end()) ids.push_back(object.id);
+  return ids;
+}
+
+std::vector<std::string> PlaceExempt(const model::Scene& scene, const model::Slot& slot, const model::Object& object) {
+  std::vector<std::string> ids = ContactEntities(scene, model::ToIsometry(slot.pose).translation(), object.size);
+  if (std::find(ids.begin(), ids.end(), object.id) == ids.end()) ids.push_back(object.id);
+  return ids;
+}
+
 namespace {
+
+bool AtSlot(TargetKind target) {
+  return target == TargetKind::kPrePlace || target == TargetKind::kPlace || target == TargetKind::kPostPlace;
+}
+
+// The entities exempt from the margin at the end of `movement` with `object`: the contact entities of the
+// grasp or the place where the goal reaches down to it, else none.
+std::vector<std::string> GoalExempt(const model::Scene& scene, const model::Slot& slot, const Movement& movement,
+                                    const model::Object& object) {
+  if (!ReachesDown(movement.target, /*at_goal=*/true)) return {};
+  const model::Pose& where = AtSlot(movement.target) ? slot.pose : object.pose;
+  return ContactEntities(scene, model::ToIsometry(where).translation(), object.size);
+}
 
 // Sets the checker up for the end of `movement` with `object` held by `grasp` or about to be grasped;
 // `exempt` are the entities the margin does not apply to there.
@@ -228,8 +253,7 @@ absl::StatusOr<MovementGoals> GoalsOfMovement(const model::Scene& scene, const m
   result.movement = movement.name;
   result.target = movement.target;
   // The place-side poses depend on the slot and the grasp index only: solve them once for all objects.
-  const bool at_slot = movement.target == TargetKind::kPrePlace || movement.target == TargetKind::kPlace ||
-                       movement.target == TargetKind::kPostPlace;
+  const bool at_slot = AtSlot(movement.target);
   std::map<std::size_t, std::vector<std::vector<double>>> slot_solutions;
   // With the object carried to the slot, a configuration's validity hardly depends on which object it is:
   // objects of one size held by the same grasp index look alike. Each (size, grasp) is checked once with
@@ -246,14 +270,9 @@ absl::StatusOr<MovementGoals> GoalsOfMovement(const model::Scene& scene, const m
   // The margin does not hold against the table and the neighbours at the grasp and the place goals.
   const bool reaches_down = ReachesDown(movement.target, /*at_goal=*/true);
   std::vector<std::string> slot_contacts;
-  if (reaches_down && at_slot) {
-    const model::Object& any = *objects.front();
-    slot_contacts = ContactEntities(scene, model::ToIsometry(slot.pose).translation(), any.size);
-  }
+  if (reaches_down && at_slot) slot_contacts = GoalExempt(scene, slot, movement, *objects.front());
   auto exempt_for = [&](const model::Object& object) {
-    if (!reaches_down) return std::vector<std::string>{};
-    if (at_slot) return slot_contacts;
-    return ContactEntities(scene, model::ToIsometry(object.pose).translation(), object.size);
+    return at_slot ? slot_contacts : GoalExempt(scene, slot, movement, object);
   };
   std::set<std::string> candidate_ids;
   for (const model::Object* object : objects) candidate_ids.insert(object->id);
@@ -320,9 +339,15 @@ absl::StatusOr<MovementGoals> GoalsOfMovement(const model::Scene& scene, const m
         recorded = &(approaches[{i, g}] = Approach{*solutions, std::vector<bool>(solutions->size(), false)});
       }
       // IK solutions come sorted and distinct per pose, and objects and grasps in order: goals stay sorted.
+      bool witnessed = false;  // a valid goal of this pair found (GoalChecks::kWitness)
       for (std::size_t k = 0; k < solutions->size(); ++k) {
         const std::vector<double>& q = (*solutions)[k];
         bool valid = false;
+        if (witnessed && (shared == nullptr || (*shared)[k] == Shared::kPerObject) &&
+            (approach == nullptr || !approach->blocked_for_good[k])) {
+          result.goals.push_back({objects[i]->id, static_cast<int>(g), q, /*checked=*/false});
+          continue;
+        }
         if (shared != nullptr && (*shared)[k] != Shared::kPerObject) {
           valid = (*shared)[k] == Shared::kValid;
         } else if (approach != nullptr && approach->blocked_for_good[k]) {
@@ -342,7 +367,10 @@ absl::StatusOr<MovementGoals> GoalsOfMovement(const model::Scene& scene, const m
             valid = checker.IsValid(q);
           }
         }
-        if (valid) result.goals.push_back({objects[i]->id, static_cast<int>(g), q});
+        if (valid) {
+          result.goals.push_back({objects[i]->id, static_cast<int>(g), q});
+          witnessed = options.checks == GoalChecks::kWitness;
+        }
       }
       collision_s += seconds_since(checks_started);
     }
@@ -423,6 +451,35 @@ absl::StatusOr<ActionGoals> GenerateGoals(const model::Scene& scene, const Actio
     movement.goals = RoundRobin(std::move(movement.goals), options.max_goals_per_movement);
   }
   return result;
+}
+
+GoalChecker::GoalChecker(const model::Scene& scene, const model::Slot& slot, const ActionGoals& goals,
+                         collision::CollisionChecker& checker)
+    : scene_(scene), slot_(slot), goals_(goals), checker_(checker) {}
+
+absl::StatusOr<bool> GoalChecker::IsValid(const Movement& movement, const Goal& goal) {
+  if (goal.checked) return true;
+  if (prepared_movement_ != &movement || prepared_object_ != goal.object_id || prepared_grasp_ != goal.grasp_index) {
+    const auto object = std::find_if(scene_.objects.begin(), scene_.objects.end(),
+                                     [&](const model::Object& o) { return o.id == goal.object_id; });
+    const auto grasps = std::find_if(goals_.objects.begin(), goals_.objects.end(),
+                                     [&](const ObjectGrasps& o) { return o.object_id == goal.object_id; });
+    if (object == scene_.objects.end() || grasps == goals_.objects.end()) {
+      return absl::NotFoundError(StrCat("goal of object ", goal.object_id, ": not among the action's objects"));
+    }
+    if (goal.grasp_index < 0 || goal.grasp_index >= static_cast<int>(grasps->grasps.size())) {
+      return absl::NotFoundError(StrCat("goal of object ", goal.object_id, ": grasp ", goal.grasp_index, " unknown"));
+    }
+    prepared_movement_ = nullptr;  // until prepared
+    const std::vector<std::string> exempt = GoalExempt(scene_, slot_, movement, *object);
+    if (absl::Status s = PrepareChecker(movement, *object, grasps->grasps[goal.grasp_index], exempt, checker_); !s.ok()) {
+      return s;
+    }
+    prepared_movement_ = &movement;
+    prepared_object_ = goal.object_id;
+    prepared_grasp_ = goal.grasp_index;
+  }
+  return checker_.IsValid(goal.q);
 }
 
 }  // namespace tandem::action

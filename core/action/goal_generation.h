@@ -30,7 +30,17 @@ struct ObjectSelector {
   std::set<std::string> excluded_ids;
 };
 
+// Which goals GenerateGoals checks for collisions.
+enum class GoalChecks {
+  kEvery,  // every goal returned is valid
+  // Per (object, grasp) and movement only until its first valid goal, which shows the pair reaches that
+  // movement (what keeping complete pairs needs); the rest come unchecked (Goal::checked false), for a
+  // caller that checks those it may use (GoalChecker), e.g. only the nearest of thousands.
+  kWitness,
+};
+
 struct GoalGenerationOptions {
+  GoalChecks checks = GoalChecks::kEvery;
   double track_resolution = 0.05;  // m between the track samples of IK
   // At most this many goals per movement, taken in turn from each (object, grasp) so that none is starved;
   // 0 keeps them all.
@@ -75,11 +85,20 @@ bool ReachesDown(TargetKind target, bool at_goal);
 std::vector<std::string> ContactEntities(const model::Scene& scene, const Eigen::Vector3d& position,
                                          const model::Vector3& object_size);
 
+// The entities the margin does not hold against on the way down to a grasp of `object` and back up with it
+// (the pick and post-grasp movements): its ContactEntities, the object itself among them.
+std::vector<std::string> PickExempt(const model::Scene& scene, const model::Object& object);
+
+// The same for placing `object` into `slot` and leaving it there (place and post-place): the contact
+// entities of the slot, and the object, placed there from the opening of the gripper.
+std::vector<std::string> PlaceExempt(const model::Scene& scene, const model::Slot& slot, const model::Object& object);
+
 // One joint configuration that ends a movement.
 struct Goal {
   std::string object_id;  // the object it takes or carries
   int grasp_index = 0;    // into that object's grasps
   std::vector<double> q;  // RobotModel::joints() order
+  bool checked = true;    // false: not checked yet (GoalChecks::kWitness), maybe in collision
 };
 
 // The goals of one kMove movement, sorted by (object_id, grasp_index, q).
@@ -111,5 +130,31 @@ absl::StatusOr<ActionGoals> GenerateGoals(const model::Scene& scene, const Actio
                                           const ObjectSelector& selector, std::string_view slot_label,
                                           const robot::InverseKinematics& ik, collision::CollisionChecker& checker,
                                           const GoalGenerationOptions& options = {}, const Termination& termination = {});
+
+// Checks goals under the conditions GenerateGoals checks them in (the object touched at the grasp, carried
+// from there to the place, the contact entities exempt from the margin where the robot reaches down), for
+// those it left unchecked. Changes the checker's attachment, allowed objects and exemptions as it goes and
+// leaves them so: the caller sets its own afterwards. It remembers what it set, so the checker must not be
+// changed by anyone else while it is in use: one per batch of checks.
+class GoalChecker {
+ public:
+  // `slot` and the objects of `goals` must outlive it (those GenerateGoals was given and returned).
+  GoalChecker(const model::Scene& scene, const model::Slot& slot, const ActionGoals& goals,
+              collision::CollisionChecker& checker);
+
+  // Whether `goal`, one of `movement`'s, is collision-free; true without a check when it is `checked`.
+  // NOT_FOUND for an object or grasp not among the goals' (a goal from elsewhere).
+  absl::StatusOr<bool> IsValid(const Movement& movement, const Goal& goal);
+
+ private:
+  const model::Scene& scene_;
+  const model::Slot& slot_;
+  const ActionGoals& goals_;
+  collision::CollisionChecker& checker_;
+  // The conditions last set: (movement, object, grasp).
+  const Movement* prepared_movement_ = nullptr;
+  std::string prepared_object_;
+  int prepared_grasp_ = -1;
+};
 
 }  // namespace tandem::action

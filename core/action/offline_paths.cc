@@ -59,8 +59,6 @@ bool Filled(const model::Scene& scene, const model::Slot& slot) {
   });
 }
 
-Eigen::Vector3d PositionOf(const model::Pose& pose) { return {pose.position.x, pose.position.y, pose.position.z}; }
-
 // What the gripper holds and may touch on a movement, as the online planner sets it up.
 struct Setup {
   std::optional<collision::AttachedObject> carried;
@@ -200,8 +198,7 @@ absl::StatusOr<OfflinePhaseReport> PrecomputePaths(PathCache& cache, const model
   for (const SlotPoint& point : slot_points) point_of[StrCat(point.slot->label, "#", point.grasp)] = &point;
   for (const auto& [id, cube] : cubes) {
     const auto& q = cube.approach_grasp_retreat;
-    std::vector<std::string> contacts = ContactEntities(scene, PositionOf(cube.object->pose), cube.object->size);
-    if (std::find(contacts.begin(), contacts.end(), id) == contacts.end()) contacts.push_back(id);
+    const std::vector<std::string> contacts = PickExempt(scene, *cube.object);
     add(home, q[0], {});
     add(q[0], q[1], {std::nullopt, -1, {id}, contacts});
     Setup lifting = carried(cube);
@@ -214,8 +211,7 @@ absl::StatusOr<OfflinePhaseReport> PrecomputePaths(PathCache& cache, const model
   for (const SlotPoint& point : slot_points) {
     const auto& q = point.approach_place_retreat;
     const model::Object& example = *point.example->object;
-    std::vector<std::string> contacts = ContactEntities(scene, PositionOf(point.slot->pose), example.size);
-    contacts.push_back(example.id);
+    const std::vector<std::string> contacts = PlaceExempt(scene, *point.slot, example);
     Setup placing = carried(*point.example);
     placing.exempt = contacts;
     add(q[0], q[1], placing);

@@ -181,14 +181,20 @@ TEST(ActionPlannerTest, LookaheadIsNeverWorseThanGreedyMultiGoalOnSeededProblems
 
 TEST(ActionPlannerTest, CancellationStopsWithin100MsInGoalGenerationAndPlanning) {
   const Cell& cell = Mosaic50();
+  ActionPlanningOptions options = Options(ActionStrategy::kMultiGoal);
+  options.movement_budget_s = 30.0;
+  options.movement.convergence_fraction = 0.0;  // keep improving until stopped
+  // Cancelled at a tenth, a third and two thirds of the time the whole call takes uncancelled: in goal
+  // generation, and in the movements.
+  const auto uncancelled_start = Clock::now();
+  ASSERT_TRUE(PlanAction(cell.scene, cell.world, cell.ik, PickAndPlace(), Blue(), "J5", Home(), options, {}).ok());
+  const double uncancelled_s = std::chrono::duration<double>(Clock::now() - uncancelled_start).count();
   int cancelled_calls = 0;
-  for (const double cancel_after_s : {0.01, 0.2, 0.4}) {
+  for (const double fraction : {0.1, 0.33, 0.67}) {
+    const double cancel_after_s = fraction * uncancelled_s;
     SCOPED_TRACE(cancel_after_s);
     const auto start = Clock::now();
     const auto cancel_at = start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(cancel_after_s));
-    ActionPlanningOptions options = Options(ActionStrategy::kMultiGoal);
-    options.movement_budget_s = 30.0;
-    options.movement.convergence_fraction = 0.0;  // keep improving until stopped
     // Whether the planner ever saw the cancellation: a plan finished between its last look and the cancel
     // time may still return after that time, but a planner that saw it must not return a plan.
     std::atomic<bool> saw_cancellation{false};

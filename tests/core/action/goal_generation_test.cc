@@ -251,6 +251,56 @@ TEST(GoalGenerationTest, Mosaic50BlueSlot) {
   }
 }
 
+// kWitness checks far fewer goals, and what it leaves unchecked GoalChecker decides as kEvery would have:
+// the same goals come out valid, movement by movement, and every pair keeps a checked goal in each.
+TEST(GoalGenerationTest, WitnessChecksAndGoalCheckerFindTheGoalsEveryCheckFinds) {
+  Fixture f(tandem::testing::ShippedScene("mosaic-50"));
+  const auto slot = std::find_if(f.scene.slots.begin(), f.scene.slots.end(), [](const model::Slot& s) {
+    return s.required_tags == model::Tags{{"color", "blue"}};
+  });
+  ASSERT_NE(slot, f.scene.slots.end());
+  GoalGenerationOptions options;
+  options.turn_copies = robot::TurnCopies::kNearest;
+  options.seed = collision::testing::kHome;
+  const ActionModel action = PickAndPlace();
+  auto every = GenerateGoals(f.scene, action, ByTags({{"color", "blue"}}), slot->label, f.ik, f.checker, options);
+  options.checks = GoalChecks::kWitness;
+  auto witness = GenerateGoals(f.scene, action, ByTags({{"color", "blue"}}), slot->label, f.ik, f.checker, options);
+  ASSERT_TRUE(every.ok()) << every.status();
+  ASSERT_TRUE(witness.ok()) << witness.status();
+  ASSERT_EQ(witness->movements.size(), every->movements.size());
+  GoalChecker goal_checker(f.scene, *slot, *witness, f.checker);
+  size_t checked = 0, total = 0;
+  size_t movement_index = 0;
+  for (const Movement& movement : action.movements) {
+    if (movement.kind != MovementKind::kMove) continue;
+    const MovementGoals& all = every->movements[movement_index];
+    const MovementGoals& lazy = witness->movements[movement_index++];
+    SCOPED_TRACE(movement.name);
+    std::vector<std::vector<double>> expected, found;
+    for (const Goal& goal : all.goals) expected.push_back(goal.q);
+    std::set<std::pair<std::string, int>> pairs, witnessed;
+    for (const Goal& goal : lazy.goals) {
+      ++total;
+      pairs.insert({goal.object_id, goal.grasp_index});
+      if (goal.checked) {
+        ++checked;
+        witnessed.insert({goal.object_id, goal.grasp_index});
+      }
+      absl::StatusOr<bool> valid = goal_checker.IsValid(movement, goal);
+      ASSERT_TRUE(valid.ok()) << valid.status();
+      if (*valid) found.push_back(goal.q);
+    }
+    EXPECT_EQ(found, expected);
+    EXPECT_EQ(witnessed, pairs);
+  }
+  EXPECT_GT(total, 1000u);
+  EXPECT_LT(checked * 4, total) << checked << " of " << total << " goals checked";
+  // A goal of an object the goals do not hold is refused by name.
+  Goal stranger{"cube-orange-01", 0, std::vector<double>(7, 0.0), false};
+  EXPECT_EQ(goal_checker.IsValid(action.movements.front(), stranger).status().code(), absl::StatusCode::kNotFound);
+}
+
 TEST(GoalGenerationTest, LastSlotOfAFilledMosaicIsPlaceable) {
   // Every slot but D3 (blue, in the middle of the mosaic) holds a cube, so D3 has neighbours on all eight
   // sides, 1 cm away; one blue cube is left in the supply.
