@@ -109,13 +109,13 @@ std::vector<size_t> NearestFirst(const MovementContext& c) {
 }
 
 // kSingleGoal: the nearest candidate; when the planner fails on it (no path within the budget), the next
-// nearest, up to single_goal_attempts goals, each with the full budget, as a user of a single-goal planner
+// nearest, up to attempts_per_movement goals, each with the full budget, as a user of a single-goal planner
 // would retry rather than give up the task.
 // `order`: the candidates as NearestFirst gives them.
 absl::StatusOr<MovementChoice> PlanSingleGoal(const MovementContext& c, const std::vector<size_t>& order) {
   double total_time = 0.0;
   absl::StatusOr<MovementChoice> choice;
-  for (int attempt = 0; attempt < c.options.single_goal_attempts && attempt < static_cast<int>(order.size()); ++attempt) {
+  for (int attempt = 0; attempt < c.options.attempts_per_movement && attempt < static_cast<int>(order.size()); ++attempt) {
     choice = PlanTo(c, {order[attempt]}, c.options.movement, c.options.movement_budget_s);
     if (!choice.ok()) return choice;
     total_time += choice->result.planning_time_s;
@@ -124,6 +124,28 @@ absl::StatusOr<MovementChoice> PlanSingleGoal(const MovementContext& c, const st
         status == motion::MovementStatus::kInvalidStart) {
       break;
     }
+  }
+  choice->result.planning_time_s = total_time;
+  return choice;
+}
+
+// kMultiGoal: the whole candidate set; when the planner finds no path within the budget (its first search
+// is the nearest goal's, which may be out of reach), the set again without that goal, up to
+// attempts_per_movement searches, as single-goal tries its next goal.
+absl::StatusOr<MovementChoice> PlanMultiGoal(const MovementContext& c) {
+  std::vector<size_t> targets = c.candidates;
+  double total_time = 0.0;
+  absl::StatusOr<MovementChoice> choice;
+  for (int attempt = 0; attempt < c.options.attempts_per_movement && !targets.empty(); ++attempt) {
+    choice = PlanTo(c, targets, c.options.movement, c.options.movement_budget_s);
+    if (!choice.ok()) return choice;
+    total_time += choice->result.planning_time_s;
+    const motion::MovementStatus status = choice->result.status;
+    if (status != motion::MovementStatus::kTimeout && status != motion::MovementStatus::kNoSolution) break;
+    const auto nearest = std::min_element(targets.begin(), targets.end(), [&](size_t a, size_t b) {
+      return c.metric.Distance(c.current, c.goals[a].q) < c.metric.Distance(c.current, c.goals[b].q);
+    });
+    targets.erase(nearest);
   }
   choice->result.planning_time_s = total_time;
   return choice;
@@ -399,8 +421,8 @@ absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr
   if (options.strategy == ActionStrategy::kPrecomputed && options.path_cache == nullptr) {
     return absl::InvalidArgumentError("strategy precomputed needs a path cache");
   }
-  if (options.single_goal_attempts < 1) {
-    return absl::InvalidArgumentError(StrCat("single_goal_attempts: ", options.single_goal_attempts, " must be >= 1"));
+  if (options.attempts_per_movement < 1) {
+    return absl::InvalidArgumentError(StrCat("attempts_per_movement: ", options.attempts_per_movement, " must be >= 1"));
   }
   if (options.lookahead_goals < 1) {
     return absl::InvalidArgumentError(StrCat("lookahead_goals: ", options.lookahead_goals, " must be >= 1"));
@@ -534,7 +556,7 @@ absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr
     for (int attempt = 1;; ++attempt) {
       switch (options.strategy) {
         case ActionStrategy::kMultiGoal:
-          choice = PlanTo(context, remaining, options.movement, options.movement_budget_s);
+          choice = PlanMultiGoal(context);
           break;
         case ActionStrategy::kSingleGoal:
           choice = PlanSingleGoal(context, NearestFirst(context));

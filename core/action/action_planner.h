@@ -25,7 +25,7 @@ namespace tandem::action {
 enum class ActionStrategy {
   kMultiGoal,    // plan to the whole goal set of each movement (the paper's method)
   // The paper's baseline: the one goal closest in joint space, same planner and budget; the next closest
-  // when no path to it is found (single_goal_attempts).
+  // when no path to it is found (attempts_per_movement).
   kSingleGoal,
   // The paper's offline baseline: the nearest key point of the cell as set up, its path replayed from the
   // PathCache its offline phase filled (offline_paths.h); a replayed path that collides in the current
@@ -63,9 +63,10 @@ struct ActionPlanningOptions {
   // kLookahead: candidate goals planned per movement besides the multi-goal choice, each with
   // movement_budget_s / lookahead_goals (and the termination's iteration cap likewise shared); > 0.
   int lookahead_goals = 8;
-  // kSingleGoal (and kPrecomputed's online fallback): goals tried, nearest first, when the planner finds no
-  // path to one within the budget; > 0.
-  int single_goal_attempts = 3;
+  // Searches per movement, each with the full budget, while none finds a path: kSingleGoal (and
+  // kPrecomputed's online fallback) tries the goals nearest first; kMultiGoal the goal set without its
+  // nearest goal of the search before, whose box that search sampled first (motion::PlanToGoalSet); > 0.
+  int attempts_per_movement = 3;
   // kPrecomputed: the cache to replay from, filled by its offline phase; required for it, unused by the
   // others.
   PathCache* path_cache = nullptr;

@@ -482,20 +482,22 @@ absl::StatusOr<MovementResult> PlanToGoalSet(collision::CollisionChecker& checke
     if (searched.empty()) return direct_result();
   }
 
-  // The search runs in two bands of the bound: first the goals within search_margin of the nearest one's
-  // bound, in a box around them that stays small and so is sampled densely (what makes single-goal RRT*
-  // quick); then, with the time left, every goal whose bound can still beat the best path found, at once.
-  // One search over all goals spreads its samples over the span of every goal, and before its first
-  // solution (when informed sampling starts) that can miss a detour to the nearest goal that the small box
-  // finds: multi-goal then did worse than single-goal.
+  // The search runs in two bands of the bound: first the nearest goal alone, in a box around it that stays
+  // small and so is sampled densely, exactly the search a single-goal planner runs, with the same budget;
+  // then, with the time left, every goal whose bound can still beat the best path found, at once. The
+  // result is never worse than the nearest goal's own search with the same seed; a caller may plan again
+  // without that goal when it has no path in time, as a single-goal planner tries the next one. One
+  // search over many goals spreads its samples over the span of all of them, and before its first solution
+  // (when informed sampling starts) it can miss a detour to the nearest goal that the small box finds:
+  // multi-goal did worse than single-goal in the cluttered cell while its first band held every goal
+  // within search_margin of the nearest.
   std::optional<Search> best;
   if (direct_goal) {
     best = Search{MovementStatus::kExactSolution, {}, direct_goal->index, direct_goal->lower_bound, 0};
   }
   MovementStatus last_status = MovementStatus::kNoSolution;
-  const double near_band = searched.front().lower_bound + options.search_margin;
-  std::vector<KeptGoal> near, far;
-  for (const KeptGoal& goal : searched) (goal.lower_bound <= near_band ? near : far).push_back(goal);
+  std::vector<KeptGoal> near = {searched.front()};
+  std::vector<KeptGoal> far(searched.begin() + 1, searched.end());
   for (std::vector<KeptGoal>* band : {&near, &far}) {
     if (best) {
       const double beat = best->cost * (1.0 - options.convergence_fraction);

@@ -71,7 +71,13 @@ double Distance(const std::vector<double>& a, const std::vector<double>& b) {
   return std::sqrt(sum);
 }
 
-// Every property a returned path must have, checked independently of the planner.
+// No margin, but the continuous check: a segment the planner's MotionValidator passes is free at every
+// configuration, not only at the checked states (collision::SafetyMargin).
+constexpr collision::SafetyMargin kSwept{.margin_m = 0.0, .sweep_allowance_m = 0.005};
+
+// Every property a returned path must have, checked independently of the planner. The collision check is
+// exact at a resolution finer than the planner's: it holds for paths planned with kSwept, and may fail by
+// a graze between checked states for those planned without it.
 void ExpectValidPath(const MovementResult& result, const std::vector<double>& start,
                      const std::vector<std::vector<double>>& goals) {
   ASSERT_EQ(result.status, MovementStatus::kExactSolution);
@@ -98,7 +104,7 @@ void ExpectValidPath(const MovementResult& result, const std::vector<double>& st
 }
 
 TEST(MultiGoalPlannerTest, SingleGoalPathIsValidAndAvoidsThePost) {
-  collision::CollisionChecker checker(PostWorld());
+  collision::CollisionChecker checker(PostWorld(), kSwept);
   const std::vector<std::vector<double>> goals = Goals(1);
   // The straight line is blocked, so the planner really had to search.
   collision::MotionValidator straight(checker);
@@ -112,7 +118,7 @@ TEST(MultiGoalPlannerTest, SingleGoalPathIsValidAndAvoidsThePost) {
 }
 
 TEST(MultiGoalPlannerTest, MultiGoalPathReachesOneGoalExactly) {
-  collision::CollisionChecker checker(PostWorld());
+  collision::CollisionChecker checker(PostWorld(), kSwept);
   const std::vector<std::vector<double>> goals = Goals(10);
   const auto result = PlanToGoalSet(checker, Start(), goals, Seeded(2), Capped());
   ASSERT_TRUE(result.ok()) << result.status();
@@ -133,7 +139,8 @@ TEST(MultiGoalPlannerTest, GoalSetIsNeverWorseThanTheNearestGoalAlone) {
     ASSERT_TRUE(single.ok() && multi.ok());
     ASSERT_EQ(single->status, MovementStatus::kExactSolution) << "seed " << seed;
     ASSERT_EQ(multi->status, MovementStatus::kExactSolution) << "seed " << seed;
-    EXPECT_LE(multi->cost, single->cost * 1.05) << "seed " << seed;
+    // Its first search is the nearest goal's own, same seed and cap: never worse, not only on average.
+    EXPECT_LE(multi->cost, single->cost + 1e-9) << "seed " << seed;
   }
 }
 
@@ -217,7 +224,7 @@ TEST(MultiGoalPlannerTest, CancellationStopsWithin100Ms) {
 }
 
 TEST(MultiGoalPlannerTest, TinyBudgetTimesOutOrReturnsAValidPath) {
-  collision::CollisionChecker checker(PostWorld());
+  collision::CollisionChecker checker(PostWorld(), kSwept);
   const std::vector<std::vector<double>> goals = Goals(10);
   const auto result = PlanToGoalSet(checker, Start(), goals, Seeded(1), Termination::After(1e-4));
   ASSERT_TRUE(result.ok());
@@ -231,7 +238,7 @@ TEST(MultiGoalPlannerTest, TinyBudgetTimesOutOrReturnsAValidPath) {
 }
 
 TEST(MultiGoalPlannerTest, GoalAtTheStartIsAZeroCostPath) {
-  collision::CollisionChecker checker(PostWorld());
+  collision::CollisionChecker checker(PostWorld(), kSwept);
   const auto result = PlanToGoalSet(checker, Start(), {Goals(1)[0], Start()}, Seeded(1), Capped());
   ASSERT_TRUE(result.ok());
   ExpectValidPath(*result, Start(), {Goals(1)[0], Start()});
