@@ -508,7 +508,21 @@ absl::StatusOr<MovementResult> PlanToGoalSet(collision::CollisionChecker& checke
       if (!best) last_status = MovementStatus::kTimeout;
       continue;
     }
-    Search found = SearchGoals(space, checker, start, goals, *band, options, validator_options, termination, result.iterations);
+    // With a convergence stop the nearest goal's search ends when it has converged and leaves the rest of
+    // the budget to the other goals. Without one (a reference run that spends its whole budget improving)
+    // it would leave them nothing: it gets half the time and the iterations left.
+    Termination band_termination = termination;
+    if (band == &near && !far.empty() && !(options.convergence_fraction > 0.0)) {
+      if (termination.deadline != Termination::Clock::time_point::max()) {
+        const Termination::Clock::time_point now = Termination::Clock::now();
+        band_termination.deadline = now + (termination.deadline - now) / 2;
+      }
+      if (termination.max_iterations != std::numeric_limits<std::int64_t>::max()) {
+        band_termination.max_iterations = result.iterations + (termination.max_iterations - result.iterations) / 2;
+      }
+    }
+    Search found = SearchGoals(space, checker, start, goals, *band, options, validator_options, band_termination,
+                               result.iterations);
     result.iterations += found.iterations;
     if (found.status == MovementStatus::kCancelled) return finish(MovementStatus::kCancelled);
     last_status = found.status;
