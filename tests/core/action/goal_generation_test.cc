@@ -223,16 +223,26 @@ TEST(GoalGenerationTest, ExcludedObjectsAreNeverGoals) {
   EXPECT_EQ(refused.status().code(), absl::StatusCode::kFailedPrecondition);
 }
 
-TEST(GoalGenerationTest, Mosaic50BlueSlot) {
-  Fixture f(tandem::testing::ShippedScene("mosaic-50"));
-  const auto slot = std::find_if(f.scene.slots.begin(), f.scene.slots.end(), [](const model::Slot& s) {
+const model::Slot* FirstBlueSlot(const model::Scene& scene) {
+  const auto slot = std::find_if(scene.slots.begin(), scene.slots.end(), [](const model::Slot& s) {
     return s.required_tags == model::Tags{{"color", "blue"}};
   });
-  ASSERT_NE(slot, f.scene.slots.end());
-  // The copies nearest to home keep the test fast; the full kAll set takes ~12 s on this scene.
+  return slot == scene.slots.end() ? nullptr : &*slot;
+}
+
+// The copies nearest to home keep the tests fast; the full kAll set takes ~12 s on mosaic-50.
+GoalGenerationOptions NearestToHome() {
   GoalGenerationOptions options;
   options.turn_copies = robot::TurnCopies::kNearest;
   options.seed = collision::testing::kHome;
+  return options;
+}
+
+TEST(GoalGenerationTest, Mosaic50BlueSlot) {
+  Fixture f(tandem::testing::ShippedScene("mosaic-50"));
+  const model::Slot* slot = FirstBlueSlot(f.scene);
+  ASSERT_NE(slot, nullptr);
+  GoalGenerationOptions options = NearestToHome();
   if (std::getenv("TANDEM_ACTION_ALL_COPIES") != nullptr) options.turn_copies = robot::TurnCopies::kAll;
   const auto start = std::chrono::steady_clock::now();
   auto goals = GenerateGoals(f.scene, PickAndPlace(), ByTags({{"color", "blue"}}), slot->label, f.ik, f.checker,
@@ -255,13 +265,9 @@ TEST(GoalGenerationTest, Mosaic50BlueSlot) {
 // the same goals come out valid, movement by movement, and every pair keeps a checked goal in each.
 TEST(GoalGenerationTest, WitnessChecksAndGoalCheckerFindTheGoalsEveryCheckFinds) {
   Fixture f(tandem::testing::ShippedScene("mosaic-50"));
-  const auto slot = std::find_if(f.scene.slots.begin(), f.scene.slots.end(), [](const model::Slot& s) {
-    return s.required_tags == model::Tags{{"color", "blue"}};
-  });
-  ASSERT_NE(slot, f.scene.slots.end());
-  GoalGenerationOptions options;
-  options.turn_copies = robot::TurnCopies::kNearest;
-  options.seed = collision::testing::kHome;
+  const model::Slot* slot = FirstBlueSlot(f.scene);
+  ASSERT_NE(slot, nullptr);
+  GoalGenerationOptions options = NearestToHome();
   const ActionModel action = PickAndPlace();
   auto every = GenerateGoals(f.scene, action, ByTags({{"color", "blue"}}), slot->label, f.ik, f.checker, options);
   options.checks = GoalChecks::kWitness;
@@ -319,9 +325,7 @@ TEST(GoalGenerationTest, LastSlotOfAFilledMosaicIsPlaceable) {
   }
   ASSERT_TRUE(kept_one_blue);
   Fixture f(scene);
-  GoalGenerationOptions options;
-  options.turn_copies = robot::TurnCopies::kNearest;
-  options.seed = collision::testing::kHome;
+  GoalGenerationOptions options = NearestToHome();
   auto goals = GenerateGoals(f.scene, PickAndPlace(), ByTags({{"color", "blue"}}), last, f.ik, f.checker, options);
   ASSERT_TRUE(goals.ok()) << goals.status();
   ASSERT_EQ(goals->objects.size(), 1u);
