@@ -129,25 +129,34 @@ absl::StatusOr<MovementChoice> PlanSingleGoal(const MovementContext& c, const st
   return choice;
 }
 
-// kMultiGoal: the whole candidate set; when the planner finds no path within the budget (its first search
-// is the nearest goal's, which may be out of reach), the set again without that goal, up to
-// attempts_per_movement searches, as single-goal tries its next goal.
+// kMultiGoal: the whole candidate set. When the planner's time ran out on the nearest goal (its first
+// search, which may be out of reach) before it had a path, or before it searched the rest, the set again
+// without that goal, up to attempts_per_movement searches, as single-goal tries its next goal; the best
+// path of all of them. Without that, a blocked nearest goal left only the straight path to some far goal.
 absl::StatusOr<MovementChoice> PlanMultiGoal(const MovementContext& c) {
   std::vector<size_t> targets = c.candidates;
   double total_time = 0.0;
+  std::optional<MovementChoice> best;
   absl::StatusOr<MovementChoice> choice;
   for (int attempt = 0; attempt < c.options.attempts_per_movement && !targets.empty(); ++attempt) {
     choice = PlanTo(c, targets, c.options.movement, c.options.movement_budget_s);
     if (!choice.ok()) return choice;
     total_time += choice->result.planning_time_s;
     const motion::MovementStatus status = choice->result.status;
-    if (status != motion::MovementStatus::kTimeout && status != motion::MovementStatus::kNoSolution) break;
+    if (status == motion::MovementStatus::kExactSolution && (!best || choice->result.cost < best->result.cost)) {
+      best = *choice;
+    }
+    const bool again = status == motion::MovementStatus::kTimeout || status == motion::MovementStatus::kNoSolution ||
+                       (status == motion::MovementStatus::kExactSolution && choice->result.cut_short);
+    if (!again) break;
     const auto nearest = std::min_element(targets.begin(), targets.end(), [&](size_t a, size_t b) {
       return c.metric.Distance(c.current, c.goals[a].q) < c.metric.Distance(c.current, c.goals[b].q);
     });
     targets.erase(nearest);
   }
+  if (best && choice->result.status != motion::MovementStatus::kCancelled) choice = *std::move(best);
   choice->result.planning_time_s = total_time;
+  choice->goal_count = static_cast<int>(c.candidates.size());
   return choice;
 }
 

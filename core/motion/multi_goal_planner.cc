@@ -506,6 +506,7 @@ absl::StatusOr<MovementResult> PlanToGoalSet(collision::CollisionChecker& checke
     if (band->empty()) continue;
     if (termination.Expired() || termination.ReachedCap(result.iterations)) {
       if (!best) last_status = MovementStatus::kTimeout;
+      result.cut_short = true;
       continue;
     }
     // With a convergence stop the nearest goal's search ends when it has converged and leaves the rest of
@@ -525,6 +526,7 @@ absl::StatusOr<MovementResult> PlanToGoalSet(collision::CollisionChecker& checke
                                result.iterations);
     result.iterations += found.iterations;
     if (found.status == MovementStatus::kCancelled) return finish(MovementStatus::kCancelled);
+    if (found.status == MovementStatus::kTimeout) result.cut_short = true;
     last_status = found.status;
     if (found.status == MovementStatus::kExactSolution && (!best || found.cost < best->cost)) best = std::move(found);
   }

@@ -91,6 +91,10 @@ struct MovementResult {
   double planning_time_s = 0.0;  // the whole call, including goal filtering and shortcutting
   int iterations = 0;            // RRT* iterations
   int goals_considered = 0;      // goals left after the validity, cost_bound and max_goals filters
+  // The deadline or the iteration cap ended a search before it had a path, or came before every goal
+  // that could beat the path had been searched: a path returned then (say the straight one to a far goal)
+  // may be far from what the goal set allows.
+  bool cut_short = false;
 };
 
 // Plans from `start` to any of `goals` (each a joint vector in the order of RobotModel::joints()) in the

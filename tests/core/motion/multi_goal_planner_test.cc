@@ -246,6 +246,22 @@ TEST(MultiGoalPlannerTest, GoalAtTheStartIsAZeroCostPath) {
   EXPECT_EQ(result->cost, 0.0);
 }
 
+TEST(MultiGoalPlannerTest, ASearchEndedByTheCapIsCutShortAndAFinishedOneIsNot) {
+  collision::CollisionChecker checker(PostWorld());
+  const std::vector<std::vector<double>> goals = Goals(10);
+  // Five iterations find no way around the post: whatever comes back, the caller must know it is not
+  // what the goal set allows.
+  const auto capped = PlanToGoalSet(checker, Start(), goals, Seeded(1), Capped(5));
+  ASSERT_TRUE(capped.ok()) << capped.status();
+  EXPECT_TRUE(capped->cut_short);
+  EXPECT_NE(capped->status, MovementStatus::kExactSolution);  // no straight line to any goal either
+  // A goal at the start is a finished search: nothing can beat a zero-cost path.
+  const auto finished = PlanToGoalSet(checker, Start(), {goals[0], Start()}, Seeded(1), Capped(5));
+  ASSERT_TRUE(finished.ok()) << finished.status();
+  EXPECT_EQ(finished->status, MovementStatus::kExactSolution);
+  EXPECT_FALSE(finished->cut_short);
+}
+
 TEST(MultiGoalPlannerTest, MalformedInputsAreErrors) {
   collision::CollisionChecker checker(PostWorld());
   const std::vector<double> short_start = {0, 0, 0};
