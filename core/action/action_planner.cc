@@ -96,17 +96,20 @@ absl::StatusOr<MovementChoice> PlanTo(const MovementContext& c, const std::vecto
   return choice;
 }
 
-// The candidates, closest to the current configuration in joint space first: the single-goal baseline's
-// order of choice.
-std::vector<size_t> NearestFirst(const MovementContext& c) {
+// `candidates` (indices into `goals`), closest to `current` in joint space first, ties in their order.
+std::vector<size_t> ByDistance(const motion::JointMetric& metric, const std::vector<double>& current,
+                               const std::vector<Goal>& goals, const std::vector<size_t>& candidates) {
   std::vector<std::pair<double, size_t>> by_distance;
-  for (size_t i : c.candidates) by_distance.push_back({c.metric.Distance(c.current, c.goals[i].q), i});
+  for (size_t i : candidates) by_distance.push_back({metric.Distance(current, goals[i].q), i});
   std::stable_sort(by_distance.begin(), by_distance.end(),
                    [](const auto& a, const auto& b) { return a.first < b.first; });
   std::vector<size_t> order;
   for (const auto& entry : by_distance) order.push_back(entry.second);
   return order;
 }
+
+// The candidates, closest to the current configuration first: the single-goal baseline's order of choice.
+std::vector<size_t> NearestFirst(const MovementContext& c) { return ByDistance(c.metric, c.current, c.goals, c.candidates); }
 
 // kSingleGoal: the nearest candidate; when the planner fails on it (no path within the budget), the next
 // nearest, up to attempts_per_movement goals, each with the full budget, as a user of a single-goal planner
@@ -341,14 +344,10 @@ absl::StatusOr<std::vector<size_t>> CheckedCandidates(const model::Scene& scene,
                                                       const motion::JointMetric& metric, int limit,
                                                       const Termination& termination) {
   GoalChecker goal_checker(scene, slot, action_goals, checker);
-  std::vector<std::pair<double, size_t>> by_distance;
-  for (size_t i : candidates) by_distance.push_back({metric.Distance(current, goals[i].q), i});
-  std::stable_sort(by_distance.begin(), by_distance.end(),
-                   [](const auto& a, const auto& b) { return a.first < b.first; });
   std::vector<size_t> kept;
   int valid = 0;
   int checks = 0;
-  for (const auto& [distance, i] : by_distance) {
+  for (size_t i : ByDistance(metric, current, goals, candidates)) {
     if (!goals[i].checked) {
       if (limit > 0 && valid >= limit) continue;
       // A few milliseconds per 64 checks: polled as often as goal generation polls.

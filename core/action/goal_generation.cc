@@ -149,16 +149,24 @@ std::vector<std::string> ContactEntities(const model::Scene& scene, const Eigen:
   return ids;
 }
 
-std::vector<std::string> PickExempt(const model::Scene& scene, const model::Object& object) {
-  std::vector<std::string> ids = ContactEntities(scene, model::ToIsometry(object.pose).translation(), object.size);
+namespace {
+
+// The contact entities of `object` with its centre at `where`, and the object itself.
+std::vector<std::string> ContactsAndObject(const model::Scene& scene, const model::Pose& where,
+                                           const model::Object& object) {
+  std::vector<std::string> ids = ContactEntities(scene, model::ToIsometry(where).translation(), object.size);
   if (std::find(ids.begin(), ids.end(), object.id) == ids.end()) ids.push_back(object.id);
   return ids;
 }
 
+}  // namespace
+
+std::vector<std::string> PickExempt(const model::Scene& scene, const model::Object& object) {
+  return ContactsAndObject(scene, object.pose, object);
+}
+
 std::vector<std::string> PlaceExempt(const model::Scene& scene, const model::Slot& slot, const model::Object& object) {
-  std::vector<std::string> ids = ContactEntities(scene, model::ToIsometry(slot.pose).translation(), object.size);
-  if (std::find(ids.begin(), ids.end(), object.id) == ids.end()) ids.push_back(object.id);
-  return ids;
+  return ContactsAndObject(scene, slot.pose, object);
 }
 
 namespace {
