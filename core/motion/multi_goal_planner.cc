@@ -148,15 +148,17 @@ std::mutex& SeedMutex() {
   return mutex;
 }
 
-// Once any seed was drawn, OMPL logs an error on every restart of its seed sequence, since RNGs created
-// concurrently elsewhere would draw from the restarted sequence. Here that is expected: every restart
-// happens under SeedMutex. This handler drops that one message and passes every other one on to the
-// handler OMPL had; it is installed once, before the first restart, so that no process-wide setting of
-// OMPL (its handler, its log level) changes while another thread is inside solve().
-class SeedRestartFilter final : public ompl::msg::OutputHandler {
+// What OMPL may print: its warnings and errors, not the lines every solve writes at its info level
+// (several per movement, which flood a server's log and a benchmark's output), and not the error it logs,
+// once any seed was drawn, on every restart of its seed sequence: RNGs created concurrently elsewhere would
+// draw from the restarted sequence, but here every restart happens under SeedMutex. The rest goes on to the
+// handler OMPL had. Installed once, before the first restart, so that no process-wide setting of OMPL (its
+// handler, its log level) changes while another thread is inside solve().
+class OmplLogFilter final : public ompl::msg::OutputHandler {
  public:
-  explicit SeedRestartFilter(ompl::msg::OutputHandler* next) : next_(next) {}
+  explicit OmplLogFilter(ompl::msg::OutputHandler* next) : next_(next) {}
   void log(const std::string& text, ompl::msg::LogLevel level, const char* filename, int line) override {
+    if (level < ompl::msg::LOG_WARN) return;
     if (level == ompl::msg::LOG_ERROR && text.rfind(kSeedRestartMessage, 0) == 0) return;
     if (next_ != nullptr) next_->log(text, level, filename, line);
   }
@@ -170,7 +172,7 @@ class SeedRestartFilter final : public ompl::msg::OutputHandler {
 void RestartOmplSeeds(std::uint64_t seed) {
   static std::once_flag filter_installed;
   std::call_once(filter_installed, [] {
-    static SeedRestartFilter filter(ompl::msg::getOutputHandler());
+    static OmplLogFilter filter(ompl::msg::getOutputHandler());
     ompl::msg::useOutputHandler(&filter);
   });
   auto seed32 = static_cast<std::uint_fast32_t>((seed ^ (seed >> 32)) & 0xffffffffu);

@@ -117,6 +117,21 @@ TEST(MultiGoalPlannerTest, SingleGoalPathIsValidAndAvoidsThePost) {
   EXPECT_GT(result->iterations, 0);
 }
 
+TEST(MultiGoalPlannerTest, ASearchPrintsNoneOfOmplsInfoLines) {
+  collision::CollisionChecker checker(PostWorld(), kSwept);
+  // Two searches: the second restarts OMPL's seed sequence after seeds were drawn, which OMPL reports as
+  // an error that does not apply here.
+  ::testing::internal::CaptureStderr();
+  ::testing::internal::CaptureStdout();
+  const auto first = PlanToGoalSet(checker, Start(), Goals(1), Seeded(1), Capped());
+  const auto second = PlanToGoalSet(checker, Start(), Goals(1), Seeded(2), Capped());
+  const std::string out = ::testing::internal::GetCapturedStdout();
+  const std::string err = ::testing::internal::GetCapturedStderr();
+  ASSERT_TRUE(first.ok() && second.ok());
+  ASSERT_GT(first->iterations, 0);  // RRT* ran, and would have said so at OMPL's info level
+  EXPECT_EQ(out + err, "");
+}
+
 TEST(MultiGoalPlannerTest, MultiGoalPathReachesOneGoalExactly) {
   collision::CollisionChecker checker(PostWorld(), kSwept);
   const std::vector<std::vector<double>> goals = Goals(10);
