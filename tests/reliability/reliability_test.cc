@@ -501,13 +501,23 @@ TEST_F(ReliabilityTest, FourClientsOfMixedCallsSeeNoErrorsAndFlatMemory) {
     return failed.load();
   };
   ASSERT_EQ(run_rounds(0, 2), 0);  // warm-up: caches, allocator pools, gRPC's threads
-  const long warm = ResidentKiB(server_->pid());
-  ASSERT_GT(warm, 0);
-  EXPECT_EQ(run_rounds(2, 6), 0);
-  const long after = ResidentKiB(server_->pid());
-  RecordProperty("resident_kib_after_warm_up", static_cast<int>(warm));
-  RecordProperty("resident_kib_after_six_more_rounds", static_cast<int>(after));
-  EXPECT_LT(after - warm, 32 * 1024) << "resident memory grew from " << warm << " KiB to " << after << " KiB";
+  // Resident memory after the warm-up and after each of three batches of two rounds. A leak grows with
+  // every batch; malloc's per-thread arenas under parallel load still grow over the first batches and
+  // then level off, so the test asks that the last batch adds little, besides a bound on the whole.
+  std::vector<long> resident = {ResidentKiB(server_->pid())};
+  ASSERT_GT(resident.front(), 0);
+  for (int batch = 0; batch < 3; ++batch) {
+    EXPECT_EQ(run_rounds(2 + 2 * batch, 2), 0);
+    resident.push_back(ResidentKiB(server_->pid()));
+  }
+  for (size_t i = 0; i < resident.size(); ++i) RecordProperty("resident_kib_" + std::to_string(i), static_cast<int>(resident[i]));
+  const std::string trace = [&] {
+    std::string t;
+    for (long kib : resident) t += std::to_string(kib) + " KiB ";
+    return t;
+  }();
+  EXPECT_LT(resident[3] - resident[2], 8 * 1024) << "the last batch still grew resident memory: " << trace;
+  EXPECT_LT(resident[3] - resident[0], 48 * 1024) << "resident memory grew too much: " << trace;
 }
 
 }  // namespace
