@@ -108,6 +108,17 @@ std::vector<size_t> ByDistance(const motion::JointMetric& metric, const std::vec
   return order;
 }
 
+// The planner's options for a movement's search number `attempt` (from 0): the last of several is a
+// feasibility search (RRT-Connect). It is reached only when the optimizing searches before it found no path
+// in their budget, or none that they could finish improving; RRT* then mostly misses a detour around a
+// post that RRT-Connect's two trees find in a fraction of the time. Without it single-goal gave up such a
+// movement, and multi-goal took the straight segment to a far goal (4.5 rad where 0.7 rad would do).
+motion::MovementPlanningOptions AttemptOptions(const ActionPlanningOptions& options, int attempt) {
+  motion::MovementPlanningOptions movement = options.movement;
+  if (attempt > 0 && attempt == options.attempts_per_movement - 1) movement.search = motion::SearchKind::kFeasible;
+  return movement;
+}
+
 // The candidates, closest to the current configuration first: the single-goal baseline's order of choice.
 std::vector<size_t> NearestFirst(const MovementContext& c) { return ByDistance(c.metric, c.current, c.goals, c.candidates); }
 
@@ -119,7 +130,7 @@ absl::StatusOr<MovementChoice> PlanSingleGoal(const MovementContext& c, const st
   double total_time = 0.0;
   absl::StatusOr<MovementChoice> choice;
   for (int attempt = 0; attempt < c.options.attempts_per_movement && attempt < static_cast<int>(order.size()); ++attempt) {
-    choice = PlanTo(c, {order[attempt]}, c.options.movement, c.options.movement_budget_s);
+    choice = PlanTo(c, {order[attempt]}, AttemptOptions(c.options, attempt), c.options.movement_budget_s);
     if (!choice.ok()) return choice;
     total_time += choice->result.planning_time_s;
     const motion::MovementStatus status = choice->result.status;
@@ -142,7 +153,7 @@ absl::StatusOr<MovementChoice> PlanMultiGoal(const MovementContext& c) {
   std::optional<MovementChoice> best;
   absl::StatusOr<MovementChoice> choice;
   for (int attempt = 0; attempt < c.options.attempts_per_movement && !targets.empty(); ++attempt) {
-    choice = PlanTo(c, targets, c.options.movement, c.options.movement_budget_s);
+    choice = PlanTo(c, targets, AttemptOptions(c.options, attempt), c.options.movement_budget_s);
     if (!choice.ok()) return choice;
     total_time += choice->result.planning_time_s;
     const motion::MovementStatus status = choice->result.status;

@@ -65,7 +65,8 @@ struct ActionPlanningOptions {
   int lookahead_goals = 8;
   // Searches per movement, each with the full budget, while none finds a path: kSingleGoal (and
   // kPrecomputed's online fallback) tries the goals nearest first; kMultiGoal the goal set without its
-  // nearest goal of the search before, whose box that search sampled first (motion::PlanToGoalSet); > 0.
+  // nearest goal of the search before, whose box that search sampled first (motion::PlanToGoalSet). The
+  // last of two or more is a feasibility search (motion::SearchKind::kFeasible); > 0.
   int attempts_per_movement = 3;
   // kPrecomputed: the cache to replay from, filled by its offline phase; required for it, unused by the
   // others.

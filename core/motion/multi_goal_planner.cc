@@ -28,6 +28,7 @@
 #include <ompl/geometric/PathGeometric.h>
 #include <ompl/geometric/PathSimplifier.h>
 #include <ompl/geometric/planners/rrt/InformedRRTstar.h>
+#include <ompl/geometric/planners/rrt/RRTConnect.h>
 #include <ompl/util/Console.h>
 #include <ompl/util/RandomNumbers.h>
 
@@ -140,6 +141,13 @@ class SeededInformedRrtStar : public og::InformedRRTstar {
  public:
   using og::InformedRRTstar::InformedRRTstar;
   void AllocateSamplers() { allocSampler(); }
+};
+
+// RRT-Connect likewise: it allocates its sampler in solve() unless one is there.
+class SeededRrtConnect : public og::RRTConnect {
+ public:
+  using og::RRTConnect::RRTConnect;
+  void AllocateSamplers() { sampler_ = si_->allocStateSampler(); }
 };
 
 // Serialises restarting OMPL's process-wide seed sequence and creating the RNGs that draw from it.
@@ -316,7 +324,7 @@ class CostConvergence {
   unsigned reference_iteration_ = 0;
 };
 
-// One InformedRRT* search from `start` to the goals `searched` (a subset of the kept goals, sorted by
+// One search (InformedRRT* or RRT-Connect, options.search) from `start` to the goals `searched` (a subset of the kept goals, sorted by
 // bound), in the box spanned by them and the start. The shortcut path when one was found.
 struct Search {
   MovementStatus status = MovementStatus::kNoSolution;
@@ -364,33 +372,50 @@ Search SearchGoals(const JointSpace& space, collision::CollisionChecker& checker
   objective->setCostThreshold(ob::Cost(searched.front().lower_bound * (1.0 + options.convergence_fraction)));
   pdef->setOptimizationObjective(objective);
 
-  std::shared_ptr<SeededInformedRrtStar> planner;
+  std::shared_ptr<ob::Planner> planner;
+  std::shared_ptr<SeededInformedRrtStar> rrt_star;  // the planner, when it is the optimizing one
   std::unique_ptr<og::PathSimplifier> simplifier;
   {
     const std::lock_guard<std::mutex> lock(SeedMutex());
     RestartOmplSeeds(options.seed);
     si->setup();
-    planner = std::make_shared<SeededInformedRrtStar>(si);
-    if (options.range > 0) planner->setRange(options.range);
-    planner->setProblemDefinition(pdef);
-    planner->setup();
-    planner->AllocateSamplers();
+    if (options.search == SearchKind::kOptimizing) {
+      rrt_star = std::make_shared<SeededInformedRrtStar>(si);
+      if (options.range > 0) rrt_star->setRange(options.range);
+      rrt_star->setProblemDefinition(pdef);
+      rrt_star->setup();
+      rrt_star->AllocateSamplers();
+      planner = rrt_star;
+    } else {
+      auto connect = std::make_shared<SeededRrtConnect>(si);
+      if (options.range > 0) connect->setRange(options.range);
+      connect->setProblemDefinition(pdef);
+      connect->setup();
+      connect->AllocateSamplers();
+      planner = connect;
+    }
     simplifier = std::make_unique<og::PathSimplifier>(si);
   }
 
   bool timed_out = false;
   bool cancelled = false;
-  CostConvergence converged(*planner, options.convergence_fraction, options.convergence_iterations);
+  // RRT-Connect counts no iterations: it polls the termination once per extension, which counts as one.
+  std::int64_t polls = 0;
+  const auto iterations = [&]() -> std::int64_t {
+    return rrt_star ? static_cast<std::int64_t>(rrt_star->numIterations()) : polls;
+  };
+  std::optional<CostConvergence> converged;
+  if (rrt_star) converged.emplace(*rrt_star, options.convergence_fraction, options.convergence_iterations);
   const ob::PlannerTerminationCondition ptc = ob::plannerOrTerminationCondition(
       ob::plannerOrTerminationCondition(
           ob::PlannerTerminationCondition([&] {
-            return timed_out = timed_out || termination.Expired() ||
-                               termination.ReachedCap(iterations_before + static_cast<std::int64_t>(planner->numIterations()));
+            ++polls;
+            return timed_out = timed_out || termination.Expired() || termination.ReachedCap(iterations_before + iterations());
           }),
           ob::PlannerTerminationCondition([&] { return cancelled = cancelled || termination.Cancelled(); })),
-      ob::PlannerTerminationCondition([&] { return converged(); }));
+      ob::PlannerTerminationCondition([&] { return converged && (*converged)(); }));
   const ob::PlannerStatus solved = planner->solve(ptc);
-  search.iterations = static_cast<int>(planner->numIterations());
+  search.iterations = static_cast<int>(iterations());
   if (cancelled) {
     search.status = MovementStatus::kCancelled;
     return search;

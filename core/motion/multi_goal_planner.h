@@ -46,7 +46,18 @@ enum class MovementStatus {
 // The enumerator's name without the leading k ("ExactSolution"), for logs and status messages.
 std::string_view ToString(MovementStatus status);
 
+// How the planner searches each band of goals.
+enum class SearchKind {
+  // Informed RRT*: improves its path until it converges or the budget ends (the paper's planner).
+  kOptimizing,
+  // RRT-Connect, then the shortcuts of `simplify`: two trees, one from the start and one from the goals,
+  // stop at their first connection. A path through a narrow detour in a fraction of RRT*'s time (RRT*
+  // grows one tree and only aims at the goal now and then), but no shorter than that first one.
+  kFeasible,
+};
+
 struct MovementPlanningOptions {
+  SearchKind search = SearchKind::kOptimizing;
   // Cost convergence: the solve stops once the best cost improved by less than this fraction over the last
   // `convergence_iterations` iterations, or is within this fraction of the straight-line lower bound of
   // the nearest kept goal (no path can then improve it by more). In [0, 1).

@@ -1,8 +1,9 @@
 // The clearance a pick-and-place keeps, measured on its returned trajectories by exact distance queries at
 // a tenth of the planner's check step, in the cluttered cell (posts and a low bar between the supply and the
-// mosaic) with the human reaching; the cluttered scene's validity; and exact repetition of a seeded,
-// iteration-capped plan.
+// mosaic) with the human reaching; the cluttered scene's validity; exact repetition of a seeded,
+// iteration-capped plan; and the feasibility search that ends a movement's attempts.
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -164,6 +165,44 @@ TEST(Clearance, ASeededIterationCappedPlanRepeatsExactly) {
     }
     EXPECT_EQ(first->cost_rad, second->cost_rad);
   }
+}
+
+// From home to C1 the carried orange cube must go around a post: within 300 iterations RRT* finds no
+// way to the nearest goal, and single-goal on that search alone gives up. The last search of a movement
+// is a feasibility search (RRT-Connect), which finds the detour within the same cap; multi-goal, which had
+// the straight segment to a far goal, keeps the shorter path.
+TEST(Clearance, ALastFeasibilitySearchFindsTheDetourRrtStarMissedWithinItsCap) {
+  const model::Scene& scene = Cluttered();
+  const auto world = WorldOf(scene);
+  const robot::InverseKinematics ik(Robot());
+  ObjectSelector orange;
+  orange.tags = {{"color", "orange"}};
+  const auto plan = [&](ActionStrategy strategy, int attempts) {
+    ActionPlanningOptions options = Options(strategy, 1);
+    options.attempts_per_movement = attempts;
+    options.human = HumanReachingFor(scene, "E1");
+    return PlanAction(scene, world, ik, PickAndPlace(), orange, "C1", collision::testing::kHome, options, Capped(300));
+  };
+  const auto pre_place = [](const ActionPlan& p) {
+    for (const PlannedMovement& m : p.movements) {
+      if (m.name == "pre_place") return m;
+    }
+    throw std::runtime_error("no pre_place");
+  };
+  const auto single_alone = plan(ActionStrategy::kSingleGoal, 1);
+  ASSERT_FALSE(single_alone.ok());
+  EXPECT_THAT(std::string(single_alone.status().message()), ::testing::HasSubstr("pre_place"));
+  const auto single = plan(ActionStrategy::kSingleGoal, 2);
+  ASSERT_TRUE(single.ok()) << single.status();
+  EXPECT_GT(pre_place(*single).waypoints, 2);  // a detour, not a straight segment
+  EXPECT_GE(LeastClearance(scene, *single, "C1", HumanReachingFor(scene, "E1")), kDefaultSafetyMargin);
+
+  const auto multi_alone = plan(ActionStrategy::kMultiGoal, 1);
+  const auto multi = plan(ActionStrategy::kMultiGoal, 2);
+  ASSERT_TRUE(multi_alone.ok()) << multi_alone.status();
+  ASSERT_TRUE(multi.ok()) << multi.status();
+  EXPECT_LT(pre_place(*multi).cost_rad, pre_place(*multi_alone).cost_rad);
+  EXPECT_GE(LeastClearance(scene, *multi, "C1", HumanReachingFor(scene, "E1")), kDefaultSafetyMargin);
 }
 
 // The cluttered cell is a valid scene whose every slot the robot may fill (orange and blue) has goals for

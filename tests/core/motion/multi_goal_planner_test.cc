@@ -159,6 +159,48 @@ TEST(MultiGoalPlannerTest, GoalSetIsNeverWorseThanTheNearestGoalAlone) {
   }
 }
 
+MovementPlanningOptions Feasible(std::uint64_t seed) {
+  MovementPlanningOptions options = Seeded(seed);
+  options.search = SearchKind::kFeasible;
+  return options;
+}
+
+TEST(MultiGoalPlannerTest, FeasibleSearchFindsAValidWayAroundThePostAndRepeatsWithItsSeed) {
+  collision::CollisionChecker checker(PostWorld(), kSwept);
+  for (const int n : {1, 10}) {
+    const std::vector<std::vector<double>> goals = Goals(n);
+    for (std::uint64_t seed : {1u, 2u, 3u}) {
+      SCOPED_TRACE(::testing::Message() << n << " goals, seed " << seed);
+      const auto first = PlanToGoalSet(checker, Start(), goals, Feasible(seed), Capped());
+      const auto second = PlanToGoalSet(checker, Start(), goals, Feasible(seed), Capped());
+      ASSERT_TRUE(first.ok() && second.ok());
+      ASSERT_EQ(first->status, MovementStatus::kExactSolution);
+      ExpectValidPath(*first, Start(), goals);
+      EXPECT_GT(first->waypoints.size(), 2u);  // around the post, not the blocked straight line
+      EXPECT_GT(first->iterations, 0);
+      EXPECT_FALSE(first->cut_short);
+      EXPECT_EQ(first->waypoints, second->waypoints);
+      EXPECT_EQ(first->iterations, second->iterations);
+    }
+  }
+}
+
+TEST(MultiGoalPlannerTest, FeasibleSearchHonoursTheCapAndTheCancellation) {
+  collision::CollisionChecker checker(PostWorld());
+  // Two extensions cannot get around the post: the cap ends the search, which says so.
+  const auto capped = PlanToGoalSet(checker, Start(), Goals(1), Feasible(1), Capped(2));
+  ASSERT_TRUE(capped.ok());
+  EXPECT_EQ(capped->status, MovementStatus::kTimeout);
+  EXPECT_TRUE(capped->cut_short);
+  EXPECT_LE(capped->iterations, 3);
+  Termination cancelled = Capped();
+  cancelled.cancelled = [] { return true; };
+  const auto at_once = PlanToGoalSet(checker, Start(), Goals(1), Feasible(1), cancelled);
+  ASSERT_TRUE(at_once.ok());
+  EXPECT_EQ(at_once->status, MovementStatus::kCancelled);
+  EXPECT_TRUE(at_once->waypoints.empty());
+}
+
 TEST(MultiGoalPlannerTest, SameSeedGivesTheSamePath) {
   collision::CollisionChecker checker(PostWorld());
   const std::vector<std::vector<double>> goals = Goals(5);
