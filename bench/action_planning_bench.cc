@@ -15,7 +15,9 @@
 // - Each robot task starts where the previous one ended (home for the first).
 // - Strategies: multi_goal, single_goal, precomputed and lookahead, each `runs` runs with seeds 1..runs and
 //   the server's settings (1 s budget per movement, goals at the nearest turn copy, the 1 cm safety
-//   margin). precomputed first runs its offline phase (core/action/offline_paths.h) on the scene as set up,
+//   margin). A task a strategy fails (after waiting for the human) counts as failed and is planned again
+//   with 10 s per movement, as an executive would retry it; its distance counts, so that every sum covers
+//   the same tasks. precomputed first runs its offline phase (core/action/offline_paths.h) on the scene as set up,
 //   for the colours the plan gives the robot, timed and reported, then replays it blind in every run.
 // - reference: one run, multi-goal with 10 s per movement and no convergence stop (2 s with --quick), as the
 //   best cost reachable.
@@ -64,6 +66,8 @@ namespace {
 using namespace tandem;
 
 constexpr int kRobotTasks = 25;
+// Per movement, for a task a strategy failed: the reference's budget.
+constexpr double kRetryBudgetS = 10.0;
 
 // The paper's Experiment 2 (Table II): 25 robot tasks on its cell.
 struct PaperRow {
@@ -188,7 +192,8 @@ struct RunResult {
   std::vector<TaskResult> tasks;
   double distance_rad = 0.0;
   double exec_time_s = 0.0;
-  int failures = 0;
+  int failures = 0;   // tasks not planned within the strategy's budget
+  int unplanned = 0;  // of those, tasks not planned with kRetryBudgetS either; left out of the sums
   int waits = 0;  // tasks planned again once the human's reaching arm was out of the way
 };
 
@@ -241,6 +246,7 @@ RunResult Execute(const Cell& cell, const std::vector<TaskRef>& robot_tasks, con
       options.human = action::HumanPosture(scene.human);
       plan = action::PlanAction(scene, *world, *cell.ik, Action(), selector, task.slot, q, options, Termination{});
     }
+    const double attempts_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     if (paired) {
       auto single_options = options;
       single_options.strategy = action::ActionStrategy::kSingleGoal;
@@ -263,6 +269,19 @@ RunResult Execute(const Cell& cell, const std::vector<TaskRef>& robot_tasks, con
       paired->single.push_back(single.ok() ? single->cost_rad : nan);
       paired->lookahead.push_back(look.ok() ? look->cost_rad : nan);
     }
+    if (!plan.ok()) {
+      // Not planned within the strategy's budget, even once the human withdrew: a failure, counted. The
+      // task must still be done, so it is planned again as an executive would, with the reference's budget
+      // per movement, and its distance counts: every run's sum then covers the same tasks, and a strategy
+      // gains nothing by failing the hard ones (single-goal's sums used to leave its failures out).
+      ++run.failures;
+      std::cerr << setting.name << " seed " << seed << " task " << task.slot << ": " << plan.status()
+                << "; planned again with " << kRetryBudgetS << " s per movement\n";
+      failed_attempt_s = attempts_s;
+      action::ActionPlanningOptions patient = options;
+      patient.movement_budget_s = std::max(options.movement_budget_s, kRetryBudgetS);
+      plan = action::PlanAction(scene, *world, *cell.ik, Action(), selector, task.slot, q, patient, Termination{});
+    }
     TaskResult result = ResultOf(plan);
     if (plan.ok() && std::getenv("TANDEM_BENCH_DEBUG")) {
       std::cerr << "  " << setting.name << " " << task.slot << " " << plan->object_id << " g" << plan->grasp_index << ":";
@@ -278,8 +297,8 @@ RunResult Execute(const Cell& cell, const std::vector<TaskRef>& robot_tasks, con
       q = plan->movements.back().goal;
       Place(scene, plan->object_id, task.slot);
     } else {
-      ++run.failures;
-      std::cerr << setting.name << " seed " << seed << " task " << task.slot << ": " << plan.status() << "\n";
+      ++run.unplanned;
+      std::cerr << setting.name << " seed " << seed << " task " << task.slot << " not planned: " << plan.status() << "\n";
       if (std::getenv("TANDEM_BENCH_DEBUG")) {
         collision::CollisionChecker checker(*world);
         (void)checker.SetHumanCapsules(options.human);
@@ -296,6 +315,7 @@ struct StrategySummary {
   // Per action, s: goal generation, its IK and collision checks, movement planning, parametrization.
   std::vector<double> goal_generation, ik, collision, planner, parametrization;
   int failures = 0;
+  int unplanned = 0;
   int attempts = 0;  // tasks planned
   int waits = 0;
   int runs = 0;
@@ -311,6 +331,7 @@ StrategySummary Summarize(const std::vector<RunResult>& runs) {
     summary.distance.push_back(run.distance_rad);
     summary.exec_time.push_back(run.exec_time_s);
     summary.failures += run.failures;
+    summary.unplanned += run.unplanned;
     summary.attempts += static_cast<int>(run.tasks.size());
     summary.waits += run.waits;
     for (const TaskResult& task : run.tasks) {
@@ -480,7 +501,8 @@ absl::StatusOr<CellResult> RunCell(const robot::RobotModel& robot_model, const m
     json << (first ? "" : ",") << "\n    \"" << setting.name << "\": {\"distance_rad\": " << StatJson(s.distance)
          << ", \"exec_time_s\": " << StatJson(s.exec_time) << ", \"planning_time_s_per_action\": {\"median\": "
          << Number(Median(s.planning_per_action), 4) << ", \"mean\": " << Number(Mean(s.planning_per_action), 4)
-         << "}, \"failed_tasks\": " << s.failures << ", \"waits_for_human\": " << s.waits
+         << "}, \"failed_tasks\": " << s.failures << ", \"unplanned_tasks\": " << s.unplanned
+         << ", \"waits_for_human\": " << s.waits
          << ", \"straight_segment_movements\": " << Number(s.moves ? double(s.straight_moves) / s.moves : 0.0, 4)
          << ", \"path_sources\": {";
     bool first_source = true;
@@ -503,6 +525,7 @@ absl::StatusOr<CellResult> RunCell(const robot::RobotModel& robot_model, const m
   json << ",\n    \"reference\": {\"distance_rad\": {\"mean\": " << Number(reference.distance_rad, 4)
        << ", \"std\": 0}, \"exec_time_s\": {\"mean\": " << Number(reference.exec_time_s, 4)
        << ", \"std\": 0}, \"budget_per_movement_s\": " << reference_budget_s << ", \"failed_tasks\": " << reference.failures
+       << ", \"unplanned_tasks\": " << reference.unplanned
        << "}\n  },\n  \"paired\": {\"tasks\": " << compared << ", \"multi_over_single_cost_ratio_mean\": "
        << Number(Mean(single_ratio), 4) << ", \"tasks_multi_worse_than_single_by_5pct\": " << single_better
        << ", \"lookahead_over_multi_cost_ratio_mean\": " << Number(Mean(lookahead_ratio), 4)
@@ -516,7 +539,7 @@ absl::StatusOr<CellResult> RunCell(const robot::RobotModel& robot_model, const m
   std::ostringstream md;
   md << "### " << cell_name << " (" << scene.name << ")\n\nExperiment 2: " << robot_tasks.size() << " robot tasks of the FEASIBLE plan (seed " << plan_seed
      << "), " << runs << " runs per strategy, 1 s budget per movement, human reaching for its concurrent task.\n\n";
-  md << "| strategy | distance (rad) | exec time (s) | planning / action, median (s) | mean (s) | tasks planned | waits for the human | straight-segment movements | paper distance | paper exec | paper planning |\n";
+  md << "| strategy | distance (rad) | exec time (s) | planning / action, median (s) | mean (s) | tasks planned in the budget | waits for the human | straight-segment movements | paper distance | paper exec | paper planning |\n";
   md << "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   for (const Setting& setting : settings) {
     const StrategySummary& s = summaries[setting.name];
@@ -524,7 +547,9 @@ absl::StatusOr<CellResult> RunCell(const robot::RobotModel& robot_model, const m
     md << "| " << setting.name << " | " << Number(Mean(s.distance), 1) << " ± " << Number(Stdev(s.distance), 1) << " | "
        << Number(Mean(s.exec_time), 1) << " ± " << Number(Stdev(s.exec_time), 1) << " | "
        << Number(Median(s.planning_per_action), 3) << " | " << Number(Mean(s.planning_per_action), 3) << " | "
-       << s.attempts - s.failures << " / " << s.attempts << " | " << s.waits << " | "
+       << s.attempts - s.failures << " / " << s.attempts;
+    if (s.failures > 0) md << " (" << s.failures - s.unplanned << " more with " << kRetryBudgetS << " s)";
+    md << " | " << s.waits << " | "
        << Number(s.moves ? 100.0 * s.straight_moves / s.moves : 0.0, 1) << " % | ";
     if (paper != kPaper.end()) {
       md << paper->second.distance_rad << " | " << paper->second.exec_time_s << " | "
