@@ -112,7 +112,7 @@ std::vector<size_t> ByDistance(const motion::JointMetric& metric, const std::vec
 // feasibility search (RRT-Connect). It is reached only when the optimizing searches before it found no path
 // in their budget, or none that they could finish improving; RRT* then mostly misses a detour around a
 // post that RRT-Connect's two trees find in a fraction of the time. Without it single-goal gave up such a
-// movement, and multi-goal took the straight segment to a far goal (4.5 rad where 0.7 rad would do).
+// movement, and multi-goal took the straight segment to a far goal, several times longer than the detour.
 motion::MovementPlanningOptions AttemptOptions(const ActionPlanningOptions& options, int attempt) {
   motion::MovementPlanningOptions movement = options.movement;
   if (attempt > 0 && attempt == options.attempts_per_movement - 1) movement.search = motion::SearchKind::kFeasible;

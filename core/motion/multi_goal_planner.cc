@@ -324,8 +324,9 @@ class CostConvergence {
   unsigned reference_iteration_ = 0;
 };
 
-// One search (InformedRRT* or RRT-Connect, options.search) from `start` to the goals `searched` (a subset of the kept goals, sorted by
-// bound), in the box spanned by them and the start. The shortcut path when one was found.
+// One search (InformedRRT* or RRT-Connect, options.search) from `start` to the goals `searched` (a subset
+// of the kept goals, sorted by bound), in the box spanned by them and the start. The shortcut path when one
+// was found.
 struct Search {
   MovementStatus status = MovementStatus::kNoSolution;
   std::vector<std::vector<double>> waypoints;
