@@ -1,7 +1,7 @@
 // robot: the costs the motion planner pays per query on the cell's robot (UR5 on its track, 7 joints):
 // forward kinematics of the tool, analytic arm IK (all solutions), IK of the 7-joint robot on a track
-// grid, one full-robot collision check in the 50-cube scene, one distance query. Targets: FK < 1 us, arm
-// IK < 5 us, collision < 20 us (medians).
+// grid, one full-robot collision check in the 50-cube scene, one distance query, and the world after a cube
+// was placed, built again and derived. Targets: FK < 1 us, arm IK < 5 us, collision < 20 us (medians).
 
 #include <benchmark/benchmark.h>
 
@@ -109,6 +109,24 @@ void BM_distance(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(checker.Distance(cell.configurations[i++ % cell.configurations.size()]));
 }
 BENCHMARK(BM_distance)->Unit(benchmark::kMicrosecond);
+
+// The world after the robot released a cube in a slot: built again from the scene with the cube moved
+// (what PlanAction did) against derived from the current world (CollisionWorld::WithObjectAt).
+void BM_world_rebuilt_with_a_cube_placed(benchmark::State& state) {
+  Cell& cell = TheCell();
+  model::Scene placed = cell.scene;
+  model::PlaceObjectInSlot(placed, placed.objects.front().id, placed.slots.front().label);
+  for (auto _ : state) benchmark::DoNotOptimize(collision::CollisionWorld::Create(*cell.robot, placed, cell.world->acm()));
+}
+BENCHMARK(BM_world_rebuilt_with_a_cube_placed)->Unit(benchmark::kMicrosecond);
+
+void BM_world_derived_with_a_cube_placed(benchmark::State& state) {
+  Cell& cell = TheCell();
+  const std::string& cube = cell.scene.objects.front().id;
+  const model::Pose& slot = cell.scene.slots.front().pose;
+  for (auto _ : state) benchmark::DoNotOptimize(cell.world->WithObjectAt(cube, slot));
+}
+BENCHMARK(BM_world_derived_with_a_cube_placed)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

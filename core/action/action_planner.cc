@@ -332,18 +332,6 @@ absl::StatusOr<std::optional<motion::Trajectory>> ParametrizeCollisionFree(
   return std::nullopt;
 }
 
-// `world` with `object_id` moved to the slot `slot_label`, as it is once released there.
-absl::StatusOr<std::shared_ptr<const collision::CollisionWorld>> PlacedWorld(const model::Scene& scene,
-                                                                            const collision::CollisionWorld& world,
-                                                                            const std::string& object_id,
-                                                                            const std::string& slot_label) {
-  model::Scene placed = scene;
-  if (!model::PlaceObjectInSlot(placed, object_id, slot_label)) {
-    return absl::NotFoundError(StrCat("object ", object_id, " or slot ", slot_label, " unknown"));
-  }
-  return collision::CollisionWorld::Create(world.robot(), placed, world.acm());
-}
-
 // The goals among `candidates` (indices into `goals`) that a movement may end at: every checked one, and the
 // unchecked ones (GoalChecks::kWitness) checked nearest to `current` first until `limit` valid goals are
 // found (0: no limit), as many as the movement planner keeps; farther unchecked goals are dropped. In the
@@ -511,7 +499,7 @@ absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr
         checker->Detach();
         carried.carried.reset();
         carried.carried_grasp = -1;
-        auto placed = PlacedWorld(scene, *world, plan.object_id, slot_label);
+        auto placed = world->WithObjectAt(plan.object_id, slot->pose);
         if (!placed.ok()) return placed.status();
         checker = std::make_unique<collision::CollisionChecker>(*placed, options.safety);
         if (auto s = checker->SetHumanCapsules(options.human); !s.ok()) return s;

@@ -1,5 +1,6 @@
 #include "core/collision/collision_world.h"
 
+#include <algorithm>
 #include <cstdlib>
 #include <map>
 #include <string>
@@ -91,6 +92,30 @@ absl::StatusOr<std::shared_ptr<const CollisionWorld>> CollisionWorld::Create(con
   data->primitives = internal::RobotPrimitives(robot);
   if (auto s = AddStatics(scene, *data); !s.ok()) return s;
   ResolveAllowedPairs(*data);
+  for (StaticEntity& entity : data->statics) {
+    entity.object.setUserData(&entity);
+    data->manager.registerObject(&entity.object);
+  }
+  data->manager.setup();
+  return std::shared_ptr<const CollisionWorld>(new CollisionWorld(std::move(data)));
+}
+
+absl::StatusOr<std::shared_ptr<const CollisionWorld>> CollisionWorld::WithObjectAt(const std::string& object_id,
+                                                                                   const model::Pose& pose) const {
+  if (auto s = model::ValidatePose(pose, "pose"); !s.ok()) return s;
+  const auto moved = std::find_if(data_->statics.begin(), data_->statics.end(), [&](const StaticEntity& e) {
+    return e.entity.kind == EntityKind::kObject && e.entity.name == object_id;
+  });
+  if (moved == data_->statics.end()) return absl::NotFoundError(StrCat("object_id: no object ", Quoted(object_id)));
+  auto data = std::make_unique<WorldData>(data_->robot);
+  data->base = data_->base;
+  data->acm = data_->acm;
+  data->primitives = data_->primitives;
+  data->self_pairs = data_->self_pairs;
+  data->static_allowed = data_->static_allowed;
+  data->statics.reserve(data_->statics.size());
+  for (const StaticEntity& entity : data_->statics) data->statics.push_back(entity);  // the geometry is shared
+  data->statics[moved->index].object.SetPose(model::ToIsometry(pose));
   for (StaticEntity& entity : data->statics) {
     entity.object.setUserData(&entity);
     data->manager.registerObject(&entity.object);

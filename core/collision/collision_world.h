@@ -10,6 +10,7 @@
 // static scene changes (a cube placed), build a new world; checkers keep the world they were made with.
 
 #include <memory>
+#include <string>
 
 #include <Eigen/Geometry>
 
@@ -40,6 +41,12 @@ class CollisionWorld {
   static absl::StatusOr<std::shared_ptr<const CollisionWorld>> Create(const robot::RobotModel& robot,
                                                                       const model::Scene& scene,
                                                                       const AllowedCollisionMatrix& acm);
+  // This world with the object `object_id` at `pose` instead, as when the robot releases a cube in its
+  // slot: the robot's geometry and the ACM's resolution are this world's, only the broad phase is built
+  // again. Equal to Create on the scene with that object moved. Errors: NOT_FOUND when no object of the
+  // world has that id (an obstacle's id included); INVALID_ARGUMENT naming `pose` for an invalid pose.
+  absl::StatusOr<std::shared_ptr<const CollisionWorld>> WithObjectAt(const std::string& object_id,
+                                                                    const model::Pose& pose) const;
   ~CollisionWorld();
   CollisionWorld(const CollisionWorld&) = delete;
   CollisionWorld& operator=(const CollisionWorld&) = delete;

@@ -167,6 +167,59 @@ TEST(CollisionWorld, RejectsAmbiguousIdsAndInvalidGeometry) {
   EXPECT_THAT(std::string(status.message()), HasSubstr("obstacles[0].shape.box.size.y"));
 }
 
+TEST(CollisionWorld, AWorldWithAnObjectMovedEqualsOneBuiltWithItThere) {
+  const model::Scene scene = testing::ShippedScene("mosaic-50");
+  const std::shared_ptr<const CollisionWorld> world = MakeWorld(scene);
+  const model::Object& cube = scene.objects.front();
+  const model::Slot& slot = scene.slots.front();
+  model::Scene placed = scene;
+  ASSERT_TRUE(model::PlaceObjectInSlot(placed, cube.id, slot.label));
+  auto derived = world->WithObjectAt(cube.id, slot.pose);
+  ASSERT_TRUE(derived.ok()) << derived.status();
+  const std::shared_ptr<const CollisionWorld> rebuilt = MakeWorld(placed);
+
+  // The palm pressed onto the cube's old place and onto the slot (the tcp 4 cm below a cube's centre puts
+  // the cube under the palm), then random configurations.
+  const auto under_palm = [](const model::Pose& pose) {
+    return testing::TcpDownAt(Eigen::Vector3d(pose.position.x, pose.position.y, pose.position.z - 0.04));
+  };
+  std::vector<std::vector<double>> configurations = {under_palm(cube.pose), under_palm(slot.pose)};
+  std::mt19937_64 rng(7);
+  for (int i = 0; i < 300; ++i) {
+    std::vector<double> q(7);
+    for (size_t j = 0; j < q.size(); ++j) {
+      const robot::JointLimits& limits = testing::Robot().joints()[j].limits;
+      q[j] = std::uniform_real_distribution<double>(limits.lower, limits.upper)(rng);
+    }
+    configurations.push_back(q);
+  }
+  CollisionChecker derived_checker(*derived), rebuilt_checker(rebuilt), original_checker(world);
+  for (const auto& q : configurations) {
+    EXPECT_EQ(Names(derived_checker.Contacts(q)), Names(rebuilt_checker.Contacts(q)));
+    EXPECT_EQ(derived_checker.Distance(q, 0.5).environment.distance, rebuilt_checker.Distance(q, 0.5).environment.distance);
+  }
+  // At the old place the palm meets the cube in the original world only; at the slot, in the derived one
+  // only: the original is unchanged.
+  const auto touches_cube = [&](CollisionChecker& checker, const std::vector<double>& q) {
+    for (const Contact& c : checker.Contacts(q)) {
+      if (c.other.name == cube.id) return true;
+    }
+    return false;
+  };
+  EXPECT_TRUE(touches_cube(original_checker, configurations[0]));
+  EXPECT_FALSE(touches_cube(derived_checker, configurations[0]));
+  EXPECT_FALSE(touches_cube(original_checker, configurations[1]));
+  EXPECT_TRUE(touches_cube(derived_checker, configurations[1]));
+
+  EXPECT_EQ(world->WithObjectAt("table", slot.pose).status().code(), absl::StatusCode::kNotFound);
+  EXPECT_THAT(std::string(world->WithObjectAt("cube-none", slot.pose).status().message()), HasSubstr("cube-none"));
+  model::Pose zero = slot.pose;
+  zero.orientation = {0, 0, 0, 0};
+  const absl::Status bad = world->WithObjectAt(cube.id, zero).status();
+  EXPECT_EQ(bad.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(bad.message()), HasSubstr("pose"));
+}
+
 // --- The human ----------------------------------------------------------------------------------------
 
 HumanCapsule Hand(const Eigen::Vector3d& centre) {
