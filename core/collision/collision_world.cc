@@ -63,6 +63,15 @@ void ResolveAllowedPairs(WorldData& data) {
   }
 }
 
+// Points each static's FCL object back at it and builds the broad phase over them; `data.statics` is final.
+void BuildBroadPhase(WorldData& data) {
+  for (StaticEntity& entity : data.statics) {
+    entity.object.setUserData(&entity);
+    data.manager.registerObject(&entity.object);
+  }
+  data.manager.setup();
+}
+
 }  // namespace
 
 absl::Status CheckEntityIds(const robot::RobotModel& robot, const model::Scene& scene) {
@@ -92,11 +101,7 @@ absl::StatusOr<std::shared_ptr<const CollisionWorld>> CollisionWorld::Create(con
   data->primitives = internal::RobotPrimitives(robot);
   if (auto s = AddStatics(scene, *data); !s.ok()) return s;
   ResolveAllowedPairs(*data);
-  for (StaticEntity& entity : data->statics) {
-    entity.object.setUserData(&entity);
-    data->manager.registerObject(&entity.object);
-  }
-  data->manager.setup();
+  BuildBroadPhase(*data);
   return std::shared_ptr<const CollisionWorld>(new CollisionWorld(std::move(data)));
 }
 
@@ -116,11 +121,7 @@ absl::StatusOr<std::shared_ptr<const CollisionWorld>> CollisionWorld::WithObject
   data->statics.reserve(data_->statics.size());
   for (const StaticEntity& entity : data_->statics) data->statics.push_back(entity);  // the geometry is shared
   data->statics[moved->index].object.SetPose(model::ToIsometry(pose));
-  for (StaticEntity& entity : data->statics) {
-    entity.object.setUserData(&entity);
-    data->manager.registerObject(&entity.object);
-  }
-  data->manager.setup();
+  BuildBroadPhase(*data);
   return std::shared_ptr<const CollisionWorld>(new CollisionWorld(std::move(data)));
 }
 

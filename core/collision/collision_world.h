@@ -7,7 +7,8 @@
 // shared_ptr<const CollisionWorld>, by any number of threads. Everything that changes per query (the
 // robot's posed FCL objects, the carried object, the human's capsules, the allowed objects) lives in a
 // CollisionChecker, one per thread, because FCL objects carry their transforms as mutable state. When the
-// static scene changes (a cube placed), build a new world; checkers keep the world they were made with.
+// static scene changes, build a new world (for one object moved, as a cube placed, derive it with
+// WithObjectAt); checkers keep the world they were made with.
 
 #include <memory>
 #include <string>

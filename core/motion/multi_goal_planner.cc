@@ -150,6 +150,19 @@ class SeededRrtConnect : public og::RRTConnect {
   void AllocateSamplers() { sampler_ = si_->allocStateSampler(); }
 };
 
+// A seeded planner (SeededInformedRrtStar, SeededRrtConnect) on `pdef`, set up with its samplers drawn
+// now; the caller holds SeedMutex. `range`: its extension range, 0 for OMPL's default.
+template <typename SeededPlanner>
+std::shared_ptr<SeededPlanner> SetUp(const ob::SpaceInformationPtr& si, const ob::ProblemDefinitionPtr& pdef,
+                                     double range) {
+  auto planner = std::make_shared<SeededPlanner>(si);
+  if (range > 0) planner->setRange(range);
+  planner->setProblemDefinition(pdef);
+  planner->setup();
+  planner->AllocateSamplers();
+  return planner;
+}
+
 // Serialises restarting OMPL's process-wide seed sequence and creating the RNGs that draw from it.
 std::mutex& SeedMutex() {
   static std::mutex mutex;
@@ -381,19 +394,9 @@ Search SearchGoals(const JointSpace& space, collision::CollisionChecker& checker
     RestartOmplSeeds(options.seed);
     si->setup();
     if (options.search == SearchKind::kOptimizing) {
-      rrt_star = std::make_shared<SeededInformedRrtStar>(si);
-      if (options.range > 0) rrt_star->setRange(options.range);
-      rrt_star->setProblemDefinition(pdef);
-      rrt_star->setup();
-      rrt_star->AllocateSamplers();
-      planner = rrt_star;
+      planner = rrt_star = SetUp<SeededInformedRrtStar>(si, pdef, options.range);
     } else {
-      auto connect = std::make_shared<SeededRrtConnect>(si);
-      if (options.range > 0) connect->setRange(options.range);
-      connect->setProblemDefinition(pdef);
-      connect->setup();
-      connect->AllocateSamplers();
-      planner = connect;
+      planner = SetUp<SeededRrtConnect>(si, pdef, options.range);
     }
     simplifier = std::make_unique<og::PathSimplifier>(si);
   }

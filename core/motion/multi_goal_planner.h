@@ -100,7 +100,7 @@ struct MovementResult {
   int goal_index = -1;  // index in `goals` of the goal reached; -1 without a path
   double cost = 0.0;    // weighted joint-space length of `waypoints`, rad; 0 without a path
   double planning_time_s = 0.0;  // the whole call, including goal filtering and shortcutting
-  int iterations = 0;            // RRT* iterations
+  int iterations = 0;            // RRT* iterations; for kFeasible, RRT-Connect's polls of the termination
   int goals_considered = 0;      // goals left after the validity, cost_bound and max_goals filters
   // The deadline or the iteration cap ended a search before it had a path, or came before every goal
   // that could beat the path had been searched: a path returned then (say the straight one to a far goal)
