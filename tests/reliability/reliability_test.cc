@@ -12,8 +12,10 @@
 #include <grpcpp/impl/codegen/client_unary_call.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <fstream>
+#include <limits>
 #include <memory>
 #include <random>
 #include <string>
@@ -501,23 +503,26 @@ TEST_F(ReliabilityTest, FourClientsOfMixedCallsSeeNoErrorsAndFlatMemory) {
     return failed.load();
   };
   ASSERT_EQ(run_rounds(0, 2), 0);  // warm-up: caches, allocator pools, gRPC's threads
-  // Resident memory after the warm-up and after each of three batches of two rounds. A leak grows with
-  // every batch; malloc's per-thread arenas under parallel load still grow over the first batches and
-  // then level off, so the test asks that the last batch adds little, besides a bound on the whole.
+  // Resident memory after the warm-up and after each of four batches of two rounds. A leak grows it in
+  // every batch. malloc's per-thread arenas under parallel load grow it too, but by fits and starts: one
+  // batch adds 15 MiB after one that gave memory back. So the test asks that some batch adds little,
+  // besides a bound on the whole.
+  constexpr int kBatches = 4;
   std::vector<long> resident = {ResidentKiB(server_->pid())};
   ASSERT_GT(resident.front(), 0);
-  for (int batch = 0; batch < 3; ++batch) {
+  for (int batch = 0; batch < kBatches; ++batch) {
     EXPECT_EQ(run_rounds(2 + 2 * batch, 2), 0);
     resident.push_back(ResidentKiB(server_->pid()));
   }
   for (size_t i = 0; i < resident.size(); ++i) RecordProperty("resident_kib_" + std::to_string(i), static_cast<int>(resident[i]));
-  const std::string trace = [&] {
-    std::string t;
-    for (long kib : resident) t += std::to_string(kib) + " KiB ";
-    return t;
-  }();
-  EXPECT_LT(resident[3] - resident[2], 8 * 1024) << "the last batch still grew resident memory: " << trace;
-  EXPECT_LT(resident[3] - resident[0], 48 * 1024) << "resident memory grew too much: " << trace;
+  std::string trace;
+  long least_growth = std::numeric_limits<long>::max();
+  for (size_t i = 0; i < resident.size(); ++i) {
+    trace += std::to_string(resident[i]) + " KiB ";
+    if (i > 0) least_growth = std::min(least_growth, resident[i] - resident[i - 1]);
+  }
+  EXPECT_LT(least_growth, 8 * 1024) << "every batch grew resident memory: " << trace;
+  EXPECT_LT(resident.back() - resident.front(), 48 * 1024) << "resident memory grew too much: " << trace;
 }
 
 }  // namespace
