@@ -39,6 +39,10 @@ ROBOT_HOME = (0.0, 0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0)
 
 HUMAN_POSITION = (0.0, 1.25, 0.0)
 
+# Speed-and-separation monitoring, the defaults of the core's model::SeparationMonitoring: held within
+# 0.05 m of the human, slowed from 0.30 m, to a tenth of full speed at the protective distance.
+SEPARATION_MONITORING = {"protectiveDistanceM": 0.05, "slowdownDistanceM": 0.30, "reducedSpeedFraction": 0.1}
+
 CUBE_SIDE = 0.05
 CUBE_CENTRE_Z = TABLE_TOP_Z + CUBE_SIDE / 2
 MIN_GAP = 0.01
@@ -113,7 +117,8 @@ def box_obstacle(obstacle_id, x_range, y_range, z_range):
 
 
 def cell_layout():
-    """The fixed part of every scene, in Scene field order: robotBase, obstacles, robot, human."""
+    """The fixed part of every scene, in Scene field order: robotBase, obstacles, robot, human,
+    separationMonitoring."""
     human_facing_minus_y = (0.0, 0.0, -SQRT_HALF, SQRT_HALF)  # z-rotation by -90 degrees
     return {
         "robotBase": pose((0.0, 0.0, TABLE_TOP_Z)),
@@ -123,6 +128,7 @@ def cell_layout():
         ],
         "robot": {"jointNames": list(ROBOT_JOINTS), "positions": [num(p) for p in ROBOT_HOME]},
         "human": {"pose": pose(HUMAN_POSITION, human_facing_minus_y)},
+        "separationMonitoring": dict(SEPARATION_MONITORING),
     }
 
 
@@ -167,6 +173,7 @@ def scene(name, layout, objects=(), slots=()):
         result["slots"] = list(slots)
     result["robot"] = layout["robot"]
     result["human"] = layout["human"]
+    result["separationMonitoring"] = layout["separationMonitoring"]
     return result
 
 

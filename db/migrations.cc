@@ -117,6 +117,16 @@ CREATE INDEX task_durations_by_task ON task_durations(worker_id, task_id);
       R"sql(
 ALTER TABLE cell ADD COLUMN guarded INTEGER NOT NULL DEFAULT 0 CHECK (guarded IN (0, 1));
 )sql",
+      // 5: the cell's speed-and-separation monitoring; a cell stored before it gets the defaults of
+      // model::SeparationMonitoring. The CHECKs restate model::ValidateSeparationMonitoring's ranges.
+      R"sql(
+ALTER TABLE cell ADD COLUMN protective_distance_m REAL NOT NULL DEFAULT 0.05
+  CHECK (protective_distance_m >= 0);
+ALTER TABLE cell ADD COLUMN slowdown_distance_m REAL NOT NULL DEFAULT 0.30
+  CHECK (slowdown_distance_m > protective_distance_m AND slowdown_distance_m <= 5);
+ALTER TABLE cell ADD COLUMN reduced_speed_fraction REAL NOT NULL DEFAULT 0.1
+  CHECK (reduced_speed_fraction > 0 AND reduced_speed_fraction <= 1);
+)sql",
   };
   return migrations;
 }

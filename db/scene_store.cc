@@ -406,9 +406,14 @@ absl::StatusOr<std::int64_t> SceneStore::ImportScene(const Scene& scene) {
             "DELETE FROM obstacles;");
     SQLite::Statement cell(db,
                            "UPDATE cell SET scene_name = ?, base_px = ?, base_py = ?, base_pz = ?, base_qx = ?, "
-                           "base_qy = ?, base_qz = ?, base_qw = ?, guarded = ? WHERE id = 1");
+                           "base_qy = ?, base_qz = ?, base_qw = ?, guarded = ?, protective_distance_m = ?, "
+                           "slowdown_distance_m = ?, reduced_speed_fraction = ? WHERE id = 1");
     cell.bind(1, scene.name);
-    cell.bind(BindPose(cell, 2, scene.robot_base), scene.guarded ? 1 : 0);
+    const int next = BindPose(cell, 2, scene.robot_base);
+    cell.bind(next, scene.guarded ? 1 : 0);
+    cell.bind(next + 1, scene.separation_monitoring.protective_distance_m);
+    cell.bind(next + 2, scene.separation_monitoring.slowdown_distance_m);
+    cell.bind(next + 3, scene.separation_monitoring.reduced_speed_fraction);
     cell.exec();
     WriteHuman(db, scene.human);
     WriteRobot(db, scene.robot);
@@ -434,7 +439,8 @@ absl::StatusOr<Scene> SceneStore::GetScene() {
     {
       SQLite::Statement cell(db,
                              "SELECT scene_name, version, base_px, base_py, base_pz, base_qx, base_qy, base_qz, "
-                             "base_qw, human_px, human_py, human_pz, human_qx, human_qy, human_qz, human_qw, guarded "
+                             "base_qw, human_px, human_py, human_pz, human_qx, human_qy, human_qz, human_qw, guarded, "
+                             "protective_distance_m, slowdown_distance_m, reduced_speed_fraction "
                              "FROM cell WHERE id = 1");
       cell.executeStep();
       scene.name = cell.getColumn(0).getString();
@@ -442,6 +448,8 @@ absl::StatusOr<Scene> SceneStore::GetScene() {
       scene.robot_base = ReadPose(cell, 2);
       scene.human.pose = ReadPose(cell, 9);
       scene.guarded = cell.getColumn(16).getInt() != 0;
+      scene.separation_monitoring = {cell.getColumn(17).getDouble(), cell.getColumn(18).getDouble(),
+                                     cell.getColumn(19).getDouble()};
     }
     scene.robot = ReadRobot(db);
     scene.obstacles = ReadObstacles(db);

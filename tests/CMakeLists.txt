@@ -21,6 +21,7 @@ endfunction()
 
 add_subdirectory(core)
 add_subdirectory(fuzz)
+add_subdirectory(proto)
 if(NOT TANDEM_BUILD_SERVICE)
   return()
 endif()

@@ -106,6 +106,25 @@ struct HumanState {
   bool operator==(const HumanState&) const = default;
 };
 
+// The cell's speed-and-separation monitoring (ISO/TS 15066 style): the robot's speed as a function of its
+// least distance to the human. Full speed beyond the slowdown distance, slowing linearly to the reduced
+// speed below it, held at or within the protective distance. One description, kept with the scene, so that
+// the planner's duration estimates and the cell's robot (simulated or real) slow down alike.
+struct SeparationMonitoring {
+  // The robot must not move while the human is this close, metres. ISO/TS 15066 derives it from the
+  // human's approach speed over the robot's stopping time plus an intrusion margin; in this cell the human
+  // and the robot share the mosaic, so the default is the intrusion margin of a hand (5 cm) with the robot's
+  // speed already reduced near the human.
+  double protective_distance_m = 0.05;
+  // Beyond this the robot runs at full speed, metres.
+  double slowdown_distance_m = 0.30;
+  // The speed at the protective distance, a fraction of full speed in (0, 1]. Not zero: a speed ramping to
+  // zero would let the robot crawl towards the protective distance forever instead of reaching it and
+  // stopping.
+  double reduced_speed_fraction = 0.1;
+  bool operator==(const SeparationMonitoring&) const = default;
+};
+
 // The whole cell as stored: fixtures, supply, slots, robot and human.
 struct Scene {
   std::string name;
@@ -118,6 +137,7 @@ struct Scene {
   std::int64_t version = 0;  // set by the store; increases with every committed change
   // Nobody can be inside while the robot moves (fence and interlock): only then may a plan leave the human out.
   bool guarded = false;
+  SeparationMonitoring separation_monitoring;
   bool operator==(const Scene&) const = default;
 };
 

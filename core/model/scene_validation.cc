@@ -178,6 +178,24 @@ absl::Status ValidateHumanState(const HumanState& human, std::string_view field)
   return ValidatePose(human.pose, StrCat(field, ".pose"));
 }
 
+absl::Status ValidateSeparationMonitoring(const SeparationMonitoring& m, std::string_view field) {
+  const std::string protective = StrCat(field, ".protective_distance_m");
+  const std::string slowdown = StrCat(field, ".slowdown_distance_m");
+  if (auto s = ValidateFinite(m.protective_distance_m, protective); !s.ok()) return s;
+  if (auto s = ValidateFinite(m.slowdown_distance_m, slowdown); !s.ok()) return s;
+  if (m.protective_distance_m < 0.0) return Invalid(protective, StrCat(m.protective_distance_m, " m must be >= 0"));
+  if (m.slowdown_distance_m <= m.protective_distance_m) {
+    return Invalid(slowdown, StrCat(m.slowdown_distance_m, " m must exceed protective_distance_m ",
+                                    m.protective_distance_m, " m"));
+  }
+  if (m.slowdown_distance_m > kMaxSlowdownDistance_m) {
+    return Invalid(slowdown, StrCat(m.slowdown_distance_m, " m must be <= ", kMaxSlowdownDistance_m, " m"));
+  }
+  if (m.reduced_speed_fraction > 0.0 && m.reduced_speed_fraction <= 1.0) return absl::OkStatus();
+  return Invalid(StrCat(field, ".reduced_speed_fraction"),
+                 StrCat(m.reduced_speed_fraction, " must be a fraction of full speed in (0, 1]"));
+}
+
 absl::Status ValidateScene(const Scene& scene) {
   if (scene.name.size() > 128) return Invalid("name", StrCat(scene.name.size(), " characters; at most 128"));
   for (auto [count, cap, field] : {std::tuple{scene.obstacles.size(), kMaxObstacles, "obstacles"},
@@ -188,6 +206,9 @@ absl::Status ValidateScene(const Scene& scene) {
   if (auto s = ValidatePose(scene.robot_base, "robot_base"); !s.ok()) return s;
   if (auto s = ValidateRobotConfiguration(scene.robot, "robot"); !s.ok()) return s;
   if (auto s = ValidateHumanState(scene.human, "human"); !s.ok()) return s;
+  if (auto s = ValidateSeparationMonitoring(scene.separation_monitoring, "separation_monitoring"); !s.ok()) {
+    return s;
+  }
 
   std::unordered_map<std::string_view, size_t> obstacle_index;
   for (size_t i = 0; i < scene.obstacles.size(); ++i) {

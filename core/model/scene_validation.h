@@ -18,6 +18,9 @@ inline constexpr double kUnitQuaternionTolerance = 1e-6;
 // reaches FCL finite and bounded (a 1e200 m cube made its distance queries crash).
 inline constexpr double kMaxCoordinate_m = 100.0;
 inline constexpr double kMaxSize_m = 20.0;
+// Speed-and-separation monitoring slows the robot from at most this far from the human: beyond a few
+// metres the whole cell would run slowed, which is a mistyped value rather than a setting.
+inline constexpr double kMaxSlowdownDistance_m = 5.0;
 // Caps on what one scene and one request may hold (a cell has tens of each): beyond them a request is
 // refused before any work, naming the cap.
 inline constexpr std::size_t kMaxObstacles = 1000;
@@ -43,6 +46,9 @@ absl::Status ValidateObstacle(const Obstacle& obstacle, std::string_view field);
 // Unique non-empty joint names, one finite position each. An empty configuration is valid (not set).
 absl::Status ValidateRobotConfiguration(const RobotConfiguration& robot, std::string_view field);
 absl::Status ValidateHumanState(const HumanState& human, std::string_view field);
+// Finite distances with 0 <= protective < slowdown <= kMaxSlowdownDistance_m, and a reduced speed fraction
+// in (0, 1].
+absl::Status ValidateSeparationMonitoring(const SeparationMonitoring& m, std::string_view field);
 
 // Every part of the scene plus its cross references: unique ids and labels, placed objects name an
 // existing slot (one object per slot), a slot's filled_by (when given) names the object placed there.

@@ -79,6 +79,22 @@ v1::Shape ToProto(const model::Shape& shape) {
   return out;
 }
 
+// All three zero is what an unset message reads as: the core's defaults, as the API documents.
+model::SeparationMonitoring FromProto(const v1::SeparationMonitoring& m) {
+  if (m.protective_distance_m() == 0.0 && m.slowdown_distance_m() == 0.0 && m.reduced_speed_fraction() == 0.0) {
+    return {};
+  }
+  return {m.protective_distance_m(), m.slowdown_distance_m(), m.reduced_speed_fraction()};
+}
+
+v1::SeparationMonitoring ToProto(const model::SeparationMonitoring& m) {
+  v1::SeparationMonitoring out;
+  out.set_protective_distance_m(m.protective_distance_m);
+  out.set_slowdown_distance_m(m.slowdown_distance_m);
+  out.set_reduced_speed_fraction(m.reduced_speed_fraction);
+  return out;
+}
+
 }  // namespace
 
 model::Pose FromProto(const v1::Pose& pose) {
@@ -142,6 +158,7 @@ absl::StatusOr<model::Scene> FromProto(const v1::Scene& scene) {
   model::Scene out;
   out.name = scene.name();
   out.guarded = scene.guarded();
+  out.separation_monitoring = FromProto(scene.separation_monitoring());
   out.robot_base = FromProto(scene.robot_base());
   for (const auto& obstacle : scene.obstacles()) {
     out.obstacles.push_back({obstacle.id(), FromProto(obstacle.shape()), FromProto(obstacle.pose())});
@@ -206,6 +223,7 @@ v1::Scene ToProto(const model::Scene& scene) {
   v1::Scene out;
   out.set_name(scene.name);
   out.set_guarded(scene.guarded);
+  *out.mutable_separation_monitoring() = ToProto(scene.separation_monitoring);
   *out.mutable_robot_base() = ToProto(scene.robot_base);
   for (const auto& obstacle : scene.obstacles) {
     auto* o = out.add_obstacles();

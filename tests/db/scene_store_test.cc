@@ -6,7 +6,9 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <thread>
+#include <vector>
 
 #include "SQLiteCpp/Database.h"
 #include "db/migrations.h"
@@ -140,6 +142,8 @@ TEST_F(SceneStoreTest, ImportRoundTripsTheWholeScene) {
   scene.objects[2].pose.orientation = {0, 0, std::sqrt(0.5), std::sqrt(0.5)};
   scene.obstacles.push_back({"post", model::Cylinder{0.05, 1.2}, {{1, 1, 0.6}, {}}});
   scene.obstacles.push_back({"ball", model::Sphere{0.1}, {{-1, 1, 0.6}, {}}});
+  scene.guarded = true;
+  scene.separation_monitoring = {0.1, 0.8, 0.25};
   const auto version = store->ImportScene(scene);
   ASSERT_TRUE(version.ok()) << version.status();
   EXPECT_EQ(*version, 1);
@@ -198,6 +202,55 @@ TEST_F(SceneStoreTest, InvalidImportLeavesTheSceneAsItWas) {
   const auto result = store->ImportScene(bad);
   EXPECT_EQ(result.status().code(), absl::StatusCode::kInvalidArgument);
   EXPECT_EQ(*store->GetScene(), before);
+}
+
+TEST_F(SceneStoreTest, InvalidSeparationMonitoringIsRefusedAndNothingIsStored) {
+  auto store = OpenStore();
+  ASSERT_TRUE(store->ImportScene(testing::SmallScene()).ok());
+  const Scene before = *store->GetScene();
+  for (double slowdown : {0.02, std::numeric_limits<double>::quiet_NaN()}) {
+    SCOPED_TRACE(slowdown);
+    Scene bad = testing::SmallScene();
+    bad.name = "bad";
+    bad.separation_monitoring.slowdown_distance_m = slowdown;
+    const auto result = store->ImportScene(bad);
+    EXPECT_EQ(result.status().code(), absl::StatusCode::kInvalidArgument);
+    EXPECT_THAT(std::string(result.status().message()), HasSubstr("separation_monitoring.slowdown_distance_m"));
+    EXPECT_EQ(*store->GetScene(), before);
+  }
+}
+
+// A database written before migration 5: the tables of migrations 1 to 4, the cell row without the
+// separation-monitoring columns.
+TEST_F(SceneStoreTest, ASchema4DatabaseMigratesAndReadsTheDefaultSeparationMonitoring) {
+  Scene scene = testing::SmallScene();
+  scene.guarded = true;
+  {
+    auto store = OpenStore();
+    ASSERT_NE(store, nullptr);
+    ASSERT_TRUE(store->ImportScene(scene).ok());
+  }
+  {
+    SQLite::Database raw(path_, SQLite::OPEN_READWRITE);
+    std::vector<std::string> later_tables;
+    SQLite::Statement tables(raw, "SELECT name FROM sqlite_master WHERE type = 'table' AND name NOT IN ('cell', "
+                                  "'robot_joints', 'obstacles', 'slots', 'slot_required_tags', 'objects', "
+                                  "'object_tags', 'executions', 'execution_events', 'task_durations', "
+                                  "'sqlite_sequence')");
+    while (tables.executeStep()) later_tables.push_back(tables.getColumn(0).getString());
+    for (const std::string& table : later_tables) raw.exec("DROP TABLE " + table);
+    // In reverse order: slowdown's CHECK refers to protective_distance_m.
+    raw.exec("ALTER TABLE cell DROP COLUMN reduced_speed_fraction; "
+             "ALTER TABLE cell DROP COLUMN slowdown_distance_m; "
+             "ALTER TABLE cell DROP COLUMN protective_distance_m; PRAGMA user_version = 4");
+  }
+  auto store = OpenStore();
+  ASSERT_NE(store, nullptr);
+  SQLite::Database raw(path_);
+  EXPECT_EQ(raw.execAndGet("PRAGMA user_version").getInt(), LatestSchemaVersion());
+  const Scene stored = *store->GetScene();
+  EXPECT_EQ(stored.separation_monitoring, model::SeparationMonitoring{});
+  EXPECT_EQ(Unversioned(stored), scene);
 }
 
 // A failure in the middle of the write transaction (here a trigger that aborts one insert, standing in for

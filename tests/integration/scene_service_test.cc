@@ -121,6 +121,27 @@ TEST_F(SceneServiceTest, ExportedSceneReimportsUnchanged) {
   EXPECT_TRUE(MessageDifferencer::Equals(exported, again));
 }
 
+TEST_F(SceneServiceTest, SeparationMonitoringIsStoredWithTheSceneAndDefaultsWhenUnset) {
+  ImportFile("scenes/mosaic-4.json");
+  v1::ImportSceneRequest request;
+  *request.mutable_scene() = StoredScene();
+  EXPECT_EQ(request.scene().separation_monitoring().slowdown_distance_m(), 0.30);
+  v1::SeparationMonitoring* ssm = request.mutable_scene()->mutable_separation_monitoring();
+  ssm->set_protective_distance_m(0.1);
+  ssm->set_slowdown_distance_m(0.8);
+  ssm->set_reduced_speed_fraction(0.25);
+  v1::ImportSceneResponse response;
+  ASSERT_TRUE(stub_->ImportScene(CallContext(kCallS).get(), request, &response).ok());
+  EXPECT_TRUE(MessageDifferencer::Equals(StoredScene().separation_monitoring(), *ssm));
+
+  request.mutable_scene()->clear_separation_monitoring();
+  ASSERT_TRUE(stub_->ImportScene(CallContext(kCallS).get(), request, &response).ok());
+  const v1::SeparationMonitoring defaults = StoredScene().separation_monitoring();
+  EXPECT_EQ(defaults.protective_distance_m(), 0.05);
+  EXPECT_EQ(defaults.slowdown_distance_m(), 0.30);
+  EXPECT_EQ(defaults.reduced_speed_fraction(), 0.1);
+}
+
 // One bad request: what it sends and what the status must say.
 struct BadImport {
   std::string name;
@@ -169,6 +190,15 @@ TEST_F(SceneServiceTest, BadImportsAreRejectedAndLeaveTheSceneAsItWas) {
        "human.pose.position.x: 1e+308 m is not a coordinate within 100 m"},
       {"unknown joint", R"({"robot": {"jointNames": ["elbow"], "positions": [0]}})", grpc::StatusCode::INVALID_ARGUMENT,
        "scene.robot"},
+      {"slowdown within the protective distance",
+       R"({"separationMonitoring": {"protectiveDistanceM": 0.05, "slowdownDistanceM": 0.02,
+                                     "reducedSpeedFraction": 0.1}})",
+       grpc::StatusCode::INVALID_ARGUMENT,
+       "separation_monitoring.slowdown_distance_m: 0.02 m must exceed protective_distance_m 0.05 m"},
+      {"nan slowdown distance",
+       R"({"separationMonitoring": {"protectiveDistanceM": 0.05, "slowdownDistanceM": "NaN",
+                                     "reducedSpeedFraction": 0.1}})",
+       grpc::StatusCode::INVALID_ARGUMENT, "separation_monitoring.slowdown_distance_m: nan"},
       {"joint beyond its limit",
        R"({"robot": {"jointNames": ["track_joint", "shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
                                      "wrist_1_joint", "wrist_2_joint", "wrist_3_joint"],

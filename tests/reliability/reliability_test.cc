@@ -129,6 +129,14 @@ std::vector<Hostile> HostileRequests() {
       {"SceneService/ImportScene", R"({"scene":{"robot":)" + Configuration("[0,0,0,0,0,0,1e9]") + "}}",
        StatusCode::INVALID_ARGUMENT},
       {"SceneService/ImportScene", R"({"scene":{"human":{"pose":)" + pose_far + "}}}", StatusCode::INVALID_ARGUMENT},
+      {"SceneService/ImportScene",
+       R"({"scene":{"separationMonitoring":{"protectiveDistanceM":0.05,"slowdownDistanceM":1e308)"
+       R"(,"reducedSpeedFraction":0.1}}})",
+       StatusCode::INVALID_ARGUMENT},
+      {"SceneService/ImportScene",
+       R"({"scene":{"separationMonitoring":{"protectiveDistanceM":"NaN","slowdownDistanceM":0.3)"
+       R"(,"reducedSpeedFraction":0.1}}})",
+       StatusCode::INVALID_ARGUMENT},
       {"SceneService/ImportScene", R"({"scene":{"obstacles":[{"id":"wall","shape":{"sphere":{"radius":-1}},"pose":{"orientation":{"w":1}}}]}})",
        StatusCode::INVALID_ARGUMENT},
       // SceneService: reads.

@@ -184,6 +184,33 @@ TEST(SceneValidation, HumanPoseIsChecked) {
   ExpectInvalid(ValidateScene(scene), "human.pose.orientation", "norm 1.41421");
 }
 
+TEST(SceneValidation, SeparationMonitoringTakesOrderedFiniteDistancesAndAFractionOfFullSpeed) {
+  EXPECT_TRUE(ValidateSeparationMonitoring({}, "ssm").ok());  // the defaults
+  EXPECT_TRUE(ValidateSeparationMonitoring({0.0, kMaxSlowdownDistance_m, 1.0}, "ssm").ok());
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  ExpectInvalid(ValidateSeparationMonitoring({nan, 0.3, 0.1}, "ssm"), "ssm.protective_distance_m", "nan");
+  ExpectInvalid(ValidateSeparationMonitoring({0.05, inf, 0.1}, "ssm"), "ssm.slowdown_distance_m", "inf");
+  ExpectInvalid(ValidateSeparationMonitoring({-0.01, 0.3, 0.1}, "ssm"), "ssm.protective_distance_m",
+                "-0.01 m must be >= 0");
+  ExpectInvalid(ValidateSeparationMonitoring({0.05, 0.02, 0.1}, "ssm"), "ssm.slowdown_distance_m",
+                "0.02 m must exceed protective_distance_m 0.05 m");
+  ExpectInvalid(ValidateSeparationMonitoring({0.05, 0.05, 0.1}, "ssm"), "ssm.slowdown_distance_m", "0.05 m");
+  ExpectInvalid(ValidateSeparationMonitoring({0.05, 5.5, 0.1}, "ssm"), "ssm.slowdown_distance_m",
+                "5.5 m must be <= 5 m");
+  for (double fraction : {0.0, -0.1, 1.5, nan}) {
+    SCOPED_TRACE(fraction);
+    ExpectInvalid(ValidateSeparationMonitoring({0.05, 0.3, fraction}, "ssm"), "ssm.reduced_speed_fraction",
+                  StrCat(fraction, " must be a fraction of full speed in (0, 1]"));
+  }
+}
+
+TEST(SceneValidation, SeparationMonitoringIsCheckedWithTheScene) {
+  Scene scene = testing::SmallScene();
+  scene.separation_monitoring.slowdown_distance_m = 0.02;
+  ExpectInvalid(ValidateScene(scene), "separation_monitoring.slowdown_distance_m", "0.02 m");
+}
+
 TEST(SceneTags, HasAllTagsMatchesSubsets) {
   const Tags tags = {{"color", "blue"}, {"size", "small"}};
   EXPECT_TRUE(HasAllTags(tags, {}));

@@ -1,0 +1,1 @@
+tandem_test(scene_convert_test SOURCES scene_convert_test.cc LIBS tandem_convert)
