@@ -48,11 +48,15 @@ v1::ProcessPlan ActualTimelines(const v1::Execution& execution, double* end) {
 }
 
 void PrintMetrics(const v1::ExecutionMetrics& m) {
-  std::cout << "process time ET_P " << FormatNumber(m.process_time_s(), 1) << " s (robot " << FormatNumber(m.robot_time_s(), 1)
-            << " s, human " << FormatNumber(m.human_time_s(), 1) << " s), idle IT " << FormatNumber(m.idle_time_percent(), 1)
-            << " %, concurrent CT " << FormatNumber(m.concurrent_time_percent(), 1) << " %, safety holds ST "
-            << FormatNumber(m.safety_stop_time_s(), 1) << " s, robot distance " << FormatNumber(m.robot_distance_rad(), 2)
-            << " rad, replans " << m.replans() << "\n";
+  // An execution stored before the initial plan was kept has no planned makespan.
+  const std::string planned =
+      m.planned_makespan_s() > 0 ? ", planned " + FormatNumber(m.planned_makespan_s(), 1) + " s" : std::string();
+  std::cout << "process time ET_P " << FormatNumber(m.process_time_s(), 1) << " s" << planned << " (robot "
+            << FormatNumber(m.robot_time_s(), 1) << " s, human " << FormatNumber(m.human_time_s(), 1) << " s), idle IT "
+            << FormatNumber(m.idle_time_percent(), 1) << " %, concurrent CT " << FormatNumber(m.concurrent_time_percent(), 1)
+            << " %, safety holds ST " << FormatNumber(m.safety_stop_time_s(), 1) << " s, robot distance "
+            << FormatNumber(m.robot_distance_rad(), 2) << " rad, replans " << m.replans()
+            << ", tasks outside their duration bounds " << m.tasks_outside_bounds() << "\n";
 }
 
 void PrintTasks(const v1::Execution& execution) {

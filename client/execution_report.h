@@ -13,6 +13,7 @@ std::string TaskStatusName(v1::TaskStatus status);    // "DONE"
 // What happened, as a plan: each worker's tasks over their actual (or, not yet done, current) spans; `end`
 // is set to the latest of them.
 v1::ProcessPlan ActualTimelines(const v1::Execution& execution, double* end);
+// One line: ET_P beside the planned makespan, the other indexes, replans and tasks outside their bounds.
 void PrintMetrics(const v1::ExecutionMetrics& metrics);
 // The state line, each task's planned window next to what happened, and the metrics.
 void PrintTasks(const v1::Execution& execution);

@@ -37,6 +37,8 @@ v1::ExecutionMetrics ToProto(const execution::ExecutionMetrics& metrics) {
   out.set_safety_stop_time_s(metrics.safety_stop_time_s);
   out.set_robot_distance_rad(metrics.robot_distance_rad);
   out.set_replans(metrics.replans);
+  out.set_planned_makespan_s(metrics.planned_makespan_s);
+  out.set_tasks_outside_bounds(metrics.tasks_outside_bounds);
   return out;
 }
 

@@ -156,6 +156,7 @@ v1::Execution ExecutionService::Snapshot(const Session& session, bool details) c
   out.set_id(session.id);
   out.set_state(ToProto(executive.state()));
   *out.mutable_plan() = ToProto(executive.plan());
+  *out.mutable_initial_plan() = ToProto(executive.initial_plan());
   *out.mutable_metrics() = ToProto(executive.Metrics());
   out.set_failure(executive.failure());
   out.set_plan_origin_s(executive.plan_origin_s());

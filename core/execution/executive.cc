@@ -81,6 +81,7 @@ absl::StatusOr<std::unique_ptr<Executive>> Executive::Start(model::ProcessModel 
   }
   std::unique_ptr<Executive> executive(new Executive(std::move(model), clock, robot_planner, std::move(options)));
   executive->start_s_ = clock.NowS();
+  executive->initial_plan_ = plan;
   if (auto status = executive->Adopt(executive->model_, std::move(plan), executive->start_s_); !status.ok()) return status;
   return executive;
 }
@@ -205,6 +206,7 @@ std::optional<Dispatch> Executive::DispatchTask(const std::string& task, double 
   }
   record.status = TaskStatus::kDispatched;
   record.dispatched_s = now_s;
+  record.duration_bounds = {planned.duration.min_s(), planned.duration.max_s()};
   Log(now_s, ExecutionEventKind::kDispatched, task, record.worker_id,
       StrCat("start in [", dispatch.start_window.lower_s, ", ", dispatch.start_window.upper_s, "] s"));
   return dispatch;
@@ -498,6 +500,11 @@ ExecutionMetrics Executive::Metrics() const {
   ExecutionMetrics metrics;
   for (const auto& [task, record] : records_) {
     if (record.status != TaskStatus::kDone) continue;
+    const double took = *record.end_s - *record.start_s;
+    if (took < record.duration_bounds.lower_s - options_.tolerance_s ||
+        took > record.duration_bounds.upper_s + options_.tolerance_s) {
+      ++metrics.tasks_outside_bounds;
+    }
     if (IsRobot(record.worker_id)) {
       metrics.robot_time_s = std::max(metrics.robot_time_s, *record.end_s - start_s_);
       metrics.safety_stop_time_s += record.safety_hold_s;
@@ -513,6 +520,7 @@ ExecutionMetrics Executive::Metrics() const {
         100.0 * (std::min(metrics.robot_time_s, metrics.human_time_s) - metrics.safety_stop_time_s) / metrics.process_time_s;
   }
   metrics.replans = static_cast<int>(replans_.size());
+  metrics.planned_makespan_s = initial_plan_.makespan_s;
   return metrics;
 }
 

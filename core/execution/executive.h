@@ -145,6 +145,10 @@ struct ExecutionMetrics {
   double safety_stop_time_s = 0.0;       // ST: the robots' reported safety holds
   double robot_distance_rad = 0.0;       // joint-space length of the finished robot actions
   int replans = 0;
+  double planned_makespan_s = 0.0;  // the initial plan's expected process time, to read ET_P against
+  // Done tasks whose duration fell outside the bounds they were dispatched with (their worker's duration
+  // in the plan's network, as the overrun check takes it), by more than ExecutiveOptions::tolerance_s.
+  int tasks_outside_bounds = 0;
 };
 
 struct ExecutiveOptions {
@@ -212,6 +216,9 @@ class Executive {
   const std::vector<ReplanRecord>& replans() const { return replans_; }
   // The current plan (its times relative to plan_origin_s()) and the model it was made for.
   const model::ProcessPlan& plan() const { return plan_; }
+  // The plan Start was given, never replaced by a replan; its time 0 is the execution's start (the first
+  // plan_origin_s()).
+  const model::ProcessPlan& initial_plan() const { return initial_plan_; }
   double plan_origin_s() const { return origin_s_; }
   std::vector<TaskProgress> Progress() const;
   ExecutionMetrics Metrics() const;
@@ -233,6 +240,7 @@ class Executive {
     double safety_hold_s = 0.0;
     std::string object_id;         // the object used, once done
     std::string action_object_id;  // a robot task's: the object its dispatched action picks
+    model::TimeInterval duration_bounds;  // the duration the plan it was last dispatched under allows
   };
 
   Executive(model::ProcessModel model, const Clock& clock, RobotActionPlanner& robot_planner, ExecutiveOptions options);
@@ -274,6 +282,7 @@ class Executive {
   std::map<std::string, TaskRecord> records_;
   std::map<std::string, std::set<std::string>> excluded_workers_;  // task -> workers that refused or failed it
   std::map<std::string, int> given_back_;  // task -> times given back to its only worker
+  model::ProcessPlan initial_plan_;
   model::ProcessPlan plan_;
   process::PlanNetwork network_;
   double start_s_ = 0.0;   // clock time of the execution's start

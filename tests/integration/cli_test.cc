@@ -16,6 +16,7 @@
 namespace tandem::testing {
 namespace {
 
+using ::testing::ContainsRegex;
 using ::testing::HasSubstr;
 using ::testing::Not;
 
@@ -181,6 +182,9 @@ TEST_F(CliTest, TheSimulatedCellRunsAVirtualExecutionAndTheCliShowsWhatHappened)
   EXPECT_THAT(run.out, HasSubstr("execution exec-1: SUCCEEDED"));
   EXPECT_THAT(run.out, HasSubstr("Gantt (what happened"));
   EXPECT_THAT(run.out, HasSubstr("least distance to the human"));
+  // Executed against planned, and how many tasks took longer or shorter than their bounds allowed.
+  EXPECT_THAT(run.out, ContainsRegex("process time ET_P [0-9.]+ s, planned [0-9.]+ s \\(robot"));
+  EXPECT_THAT(run.out, ContainsRegex("tasks outside their duration bounds [0-9]+"));
   EXPECT_TRUE(std::filesystem::exists(svg));
   const auto bad = testing::Run(TANDEM_CELL_BIN, {"--server", server_->address(), "--move-cube", "cube-blue-01@soon"});
   EXPECT_EQ(bad.exit_code, 2);
@@ -195,9 +199,25 @@ TEST_F(CliTest, TheSimulatedCellRunsAVirtualExecutionAndTheCliShowsWhatHappened)
   const auto got = Cli({"exec", "get", "exec-1", "--json"});
   EXPECT_EQ(got.exit_code, 0);
   EXPECT_THAT(got.out, HasSubstr("\"state\": \"EXECUTION_STATE_SUCCEEDED\""));
+  EXPECT_THAT(got.out, HasSubstr("\"initialPlan\": {"));
+  EXPECT_THAT(got.out, HasSubstr("\"plannedMakespanS\": "));
+  EXPECT_THAT(got.out, HasSubstr("\"tasksOutsideBounds\": "));
+  const auto shown = Cli({"exec", "get", "exec-1"});
+  EXPECT_EQ(shown.exit_code, 0) << shown.err;
+  EXPECT_THAT(shown.out, ContainsRegex("process time ET_P [0-9.]+ s, planned [0-9.]+ s"));
+  EXPECT_THAT(shown.out, HasSubstr("tasks outside their duration bounds "));
   const auto missing = Cli({"exec", "get", "exec-7"});
   EXPECT_EQ(missing.exit_code, 1);
   EXPECT_THAT(missing.err, HasSubstr("NOT_FOUND"));
+}
+
+TEST_F(CliTest, TheSimulatedCellsJsonHasThePlannedMakespanAndTheTasksOutsideTheirBounds) {
+  ASSERT_EQ(Cli({"scene", "import", DataPath("scenes/mosaic-9.json")}).exit_code, 0);
+  const auto run = testing::Run(TANDEM_CELL_BIN, {"--server", server_->address(), "--json"});
+  EXPECT_EQ(run.exit_code, 0) << run.err << run.out;
+  EXPECT_THAT(run.out, ContainsRegex("\"initialPlan\": ?\\{\"timelines\""));
+  EXPECT_THAT(run.out, ContainsRegex("\"plannedMakespanS\": ?[1-9]"));
+  EXPECT_THAT(run.out, ContainsRegex("\"tasksOutsideBounds\": ?[0-9]"));
 }
 
 TEST_F(CliTest, TheHmiReportsWhatThePersonTypes) {

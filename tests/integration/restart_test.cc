@@ -1,6 +1,6 @@
-// Durability and shutdown of the real server process: data survives a graceful restart and a kill -9
-// right after a committed import, and an online backup restores as another server's database; SIGTERM
-// ends open watch streams and exits cleanly.
+// Durability and shutdown of the real server process: data (an execution's initial plan too) survives a
+// graceful restart and a kill -9 right after a committed import, and an online backup restores as another
+// server's database; SIGTERM ends open watch streams and exits cleanly.
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -88,6 +88,37 @@ TEST_F(RestartTest, AnOnlineBackupRestoresTheSceneAndTheExecutions) {
   EXPECT_TRUE(status.ok()) << status.error_message();
   EXPECT_EQ(execution.execution().id(), started.execution().id());
   EXPECT_EQ(restored->Stop(), 0);
+}
+
+// The plan an execution started with is part of its stored snapshot: planned against executed can be read
+// after a restart.
+TEST_F(RestartTest, AnExecutionsInitialPlanSurvivesARestart) {
+  auto server = Start();
+  ASSERT_NE(server, nullptr);
+  ASSERT_EQ(ImportFile(*server, "scenes/mosaic-9.json"), 9);
+  v1::StartExecutionResponse started;
+  ASSERT_TRUE(StartMosaicExecution(server->channel(), 1, v1::CLOCK_MODE_VIRTUAL, &started).ok());
+  const v1::ProcessPlan& plan = started.execution().plan();
+  ASSERT_GT(plan.objectives().makespan_s(), 0.0);
+  EXPECT_EQ(server->Stop(), 0);
+
+  auto restarted = Start();
+  ASSERT_NE(restarted, nullptr);
+  v1::GetExecutionRequest request;
+  request.set_execution_id(started.execution().id());
+  v1::GetExecutionResponse got;
+  const grpc::Status status =
+      v1::ExecutionService::NewStub(restarted->channel())->GetExecution(CallContext(kCallS).get(), request, &got);
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  const v1::Execution& execution = got.execution();
+  EXPECT_EQ(execution.state(), v1::EXECUTION_STATE_INTERRUPTED);
+  EXPECT_DOUBLE_EQ(execution.initial_plan().objectives().makespan_s(), plan.objectives().makespan_s());
+  EXPECT_DOUBLE_EQ(execution.metrics().planned_makespan_s(), plan.objectives().makespan_s());
+  ASSERT_EQ(execution.initial_plan().timelines_size(), plan.timelines_size());
+  for (int i = 0; i < plan.timelines_size(); ++i) {
+    EXPECT_EQ(execution.initial_plan().timelines(i).tokens_size(), plan.timelines(i).tokens_size()) << i;
+  }
+  EXPECT_EQ(restarted->Stop(), 0);
 }
 
 TEST_F(RestartTest, ABackupIsRefusedToAViewerAndLeavesNoFile) {

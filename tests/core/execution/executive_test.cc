@@ -1,7 +1,8 @@
 // The executive on a virtual clock with scripted workers: every task done once by a worker allowed to do
 // it, durations inside their bounds absorbed without replanning, a late human replanned around, refusals
 // and unplannable robot actions re-allocated (or the execution failed, named), windows that follow the
-// observations, metrics that add up, bad reports refused without effect, the same run for the same seed.
+// observations, metrics that add up (tasks outside their bounds counted), the initial plan kept through a
+// replan, bad reports refused without effect, the same run for the same seed.
 
 #include "core/execution/executive.h"
 
@@ -88,6 +89,8 @@ struct ExecutionRun {
   std::map<std::string, std::string> done_by;  // task -> worker
   std::vector<TaskProgress> progress;
   std::string failure;
+  model::ProcessPlan initial_plan;
+  model::ProcessPlan plan;  // the last one
 };
 
 ExecutionRun Execute(const model::ProcessModel& m, ScriptedWorkers workers, ScriptedActionPlanner& planner,
@@ -129,7 +132,7 @@ ExecutionRun Execute(const model::ProcessModel& m, ScriptedWorkers workers, Scri
     }
   }
   return {(*executive)->state(), (*executive)->history(), (*executive)->Metrics(), done_by, (*executive)->Progress(),
-          (*executive)->failure()};
+          (*executive)->failure(), (*executive)->initial_plan(), (*executive)->plan()};
 }
 
 int Count(const ExecutionRun& run, ExecutionEventKind kind) {
@@ -161,6 +164,7 @@ TEST(Executive, DurationsInsideTheirBoundsAreAbsorbedWithoutReplanning) {
     ExpectEveryTaskDoneOnceByAnAllowedWorker(m, run);
     EXPECT_EQ(run.metrics.replans, 0);
     EXPECT_EQ(Count(run, ExecutionEventKind::kOverrun), 0);
+    EXPECT_EQ(run.metrics.tasks_outside_bounds, 0);
   }
 }
 
@@ -241,6 +245,59 @@ TEST(Executive, ALateHumanCausesOneReplanAndTheProcessStillFinishes) {
   // Detected when its longest duration ran out, not when it finally ended.
   const auto& duration = m.tasks[std::stoi(late.substr(4))].durations.back();
   EXPECT_NEAR(overrun->time_s, duration.max_s(), 0.01);
+}
+
+// The task values of `worker`'s timeline in `plan`, in order.
+std::vector<std::string> TasksOf(const model::ProcessPlan& plan, const std::string& worker) {
+  std::vector<std::string> tasks;
+  for (const auto& timeline : plan.timelines) {
+    if (timeline.worker_id != worker) continue;
+    for (const auto& token : timeline.tokens) tasks.push_back(token.value);
+  }
+  return tasks;
+}
+
+TEST(Executive, TheInitialPlanIsKeptThroughAReplan) {
+  const model::ProcessModel m = CellModel();
+  const model::ProcessPlan plan = PlanOf(m);
+  const std::string late = TasksOf(plan, "human").front();
+  ScriptedWorkers workers;
+  workers.duration = [&](const model::TaskDuration& d, const std::string& task) {
+    return task == late ? d.max_s() + 3.0 : d.nominal_s;
+  };
+  ScriptedActionPlanner planner;
+  const ExecutionRun run = Execute(m, workers, planner);
+  ASSERT_EQ(run.state, ExecutionState::kSucceeded) << run.failure;
+  ASSERT_EQ(run.metrics.replans, 1);
+  // The replan covers only what was left; the initial plan is the one started, every task in it.
+  EXPECT_LT(TasksOf(run.plan, "human").size() + TasksOf(run.plan, "robot").size(), m.tasks.size());
+  EXPECT_EQ(TasksOf(run.initial_plan, "human"), TasksOf(plan, "human"));
+  EXPECT_EQ(TasksOf(run.initial_plan, "robot"), TasksOf(plan, "robot"));
+  EXPECT_DOUBLE_EQ(run.initial_plan.makespan_s, plan.makespan_s);
+  EXPECT_DOUBLE_EQ(run.metrics.planned_makespan_s, plan.makespan_s);
+}
+
+TEST(Executive, TasksOutsideTheirBoundsAreCountedAndOnesAtTheirBoundsAreNot) {
+  const model::ProcessModel m = CellModel();
+  const model::ProcessPlan plan = PlanOf(m);
+  const std::vector<std::string> human = TasksOf(plan, "human");
+  const std::vector<std::string> robot = TasksOf(plan, "robot");
+  ASSERT_GE(human.size(), 2u);
+  const std::string late = human[0];       // past its longest duration
+  const std::string at_bound = human[1];   // at its longest duration exactly: on time
+  const std::string early = robot.front(); // short of its shortest duration
+  ScriptedWorkers workers;
+  workers.duration = [&](const model::TaskDuration& d, const std::string& task) {
+    if (task == late) return d.max_s() + 3.0;
+    if (task == at_bound) return d.max_s();
+    if (task == early) return d.min_s() - 0.5;
+    return d.nominal_s;
+  };
+  ScriptedActionPlanner planner;
+  const ExecutionRun run = Execute(m, workers, planner);
+  ASSERT_EQ(run.state, ExecutionState::kSucceeded) << run.failure;
+  ExpectEveryTaskDoneOnceByAnAllowedWorker(m, run);
+  EXPECT_EQ(run.metrics.tasks_outside_bounds, 2);
 }
 
 TEST(Executive, ARefusedTaskMovesToTheRobotWhenTheAllocationAllows) {
