@@ -177,4 +177,36 @@ absl::StatusOr<std::map<std::pair<std::string, std::string>, std::vector<double>
   }
 }
 
+absl::Status ExecutionStore::PutDurationEstimate(const std::string& digest, const std::string& estimate, int keep) {
+  std::lock_guard lock(mutex_);
+  try {
+    SQLite::Transaction transaction(*database_);
+    SQLite::Statement insert(*database_, "INSERT OR REPLACE INTO duration_estimates (digest, estimate) VALUES (?, ?)");
+    insert.bind(1, digest);
+    insert.bind(2, estimate);
+    insert.exec();
+    SQLite::Statement prune(*database_,
+                            "DELETE FROM duration_estimates WHERE seq NOT IN "
+                            "(SELECT seq FROM duration_estimates ORDER BY seq DESC LIMIT ?)");
+    prune.bind(1, keep);
+    prune.exec();
+    transaction.commit();
+    return absl::OkStatus();
+  } catch (const SQLite::Exception& e) {
+    return Unavailable("cannot store a duration estimate", e);
+  }
+}
+
+absl::StatusOr<std::optional<std::string>> ExecutionStore::GetDurationEstimate(const std::string& digest) {
+  std::lock_guard lock(mutex_);
+  try {
+    SQLite::Statement query(*database_, "SELECT estimate FROM duration_estimates WHERE digest = ?");
+    query.bind(1, digest);
+    if (!query.executeStep()) return std::optional<std::string>();
+    return std::optional<std::string>(query.getColumn(0).getString());
+  } catch (const SQLite::Exception& e) {
+    return Unavailable("cannot read a duration estimate", e);
+  }
+}
+
 }  // namespace tandem::db

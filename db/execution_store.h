@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <utility>
 #include <memory>
 #include <mutex>
@@ -56,6 +57,12 @@ class ExecutionStore {
                                   const std::string& execution_id);
   // The latest `per_task` durations of every (worker, task) observed, oldest first.
   absl::StatusOr<std::map<std::pair<std::string, std::string>, std::vector<double>>> TaskDurations(int per_task = 50);
+
+  // Stores the duration estimate of the scene content `digest` names (replacing one of the same digest),
+  // keeping the newest `keep` estimates only.
+  absl::Status PutDurationEstimate(const std::string& digest, const std::string& estimate, int keep = 8);
+  // The estimate stored for `digest`; nullopt when there is none.
+  absl::StatusOr<std::optional<std::string>> GetDurationEstimate(const std::string& digest);
 
  private:
   explicit ExecutionStore(std::unique_ptr<SQLite::Database> database) : database_(std::move(database)) {}

@@ -127,6 +127,15 @@ ALTER TABLE cell ADD COLUMN slowdown_distance_m REAL NOT NULL DEFAULT 0.30
 ALTER TABLE cell ADD COLUMN reduced_speed_fraction REAL NOT NULL DEFAULT 0.1
   CHECK (reduced_speed_fraction > 0 AND reduced_speed_fraction <= 1);
 )sql",
+      // 6: the robot's durations estimated by planning, per digest of the scene content they hold for;
+      // the estimate is the server's serialization (the API's JSON mapping of DurationEstimate), opaque here.
+      R"sql(
+CREATE TABLE duration_estimates (
+  seq INTEGER PRIMARY KEY AUTOINCREMENT,
+  digest TEXT NOT NULL UNIQUE,
+  estimate TEXT NOT NULL
+);
+)sql",
   };
   return migrations;
 }

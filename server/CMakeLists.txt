@@ -3,6 +3,7 @@ add_library(tandem_server_lib
   access_control.cc
   action_convert.cc
   call_log.cc
+  duration_estimates.cc
   execution_convert.cc
   execution_service.cc
   joint_vector.cc
@@ -19,7 +20,7 @@ add_library(tandem_server_lib
   transport_security.cc
   world_cache.cc)
 target_include_directories(tandem_server_lib PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(tandem_server_lib PUBLIC tandem_proto tandem_convert tandem_db tandem_execution tandem_process tandem_action tandem_collision tandem_robot tandem_model spdlog::spdlog
+target_link_libraries(tandem_server_lib PUBLIC tandem_proto tandem_convert tandem_db tandem_cell tandem_execution tandem_process tandem_action tandem_collision tandem_robot tandem_model spdlog::spdlog
                       gRPC::grpc++ OpenSSL::Crypto)
 tandem_warnings(tandem_server_lib)
 

@@ -88,7 +88,7 @@ struct ExecutionService::Session {
 };
 
 ExecutionService::ExecutionService(db::SceneStore& store, db::ExecutionStore& executions, SceneService& scene,
-                                   SceneChangeHub& changes, RobotDurationFactory robot_durations,
+                                   SceneChangeHub& changes, MosaicDurations durations,
                                    const robot::RobotModel& robot,
                                    std::shared_ptr<const robot::InverseKinematics> ik, WorldCache& worlds,
                                    const AccessControl& access, ExecutionServiceOptions options)
@@ -97,7 +97,7 @@ ExecutionService::ExecutionService(db::SceneStore& store, db::ExecutionStore& ex
       executions_(executions),
       scene_(scene),
       changes_(changes),
-      robot_durations_(std::move(robot_durations)),
+      durations_(std::move(durations)),
       robot_(robot),
       ik_(std::move(ik)),
       worlds_(worlds),
@@ -353,6 +353,16 @@ grpc::Status ExecutionService::StartExecution(grpc::ServerContext* context, cons
     return {grpc::StatusCode::INVALID_ARGUMENT, StrCat("clock: unknown enum value ", static_cast<int>(request->clock()))};
   }
   const std::uint64_t seed = request->seed() == 0 ? 1 : request->seed();
+  // The mosaic's model before the service's lock: its duration estimate may take seconds the first time.
+  std::optional<MosaicModel> mosaic;
+  if (request->has_mosaic()) {
+    if (request->has_model() || request->has_plan()) {
+      return {grpc::StatusCode::INVALID_ARGUMENT, "mosaic: give either mosaic or model and plan, not both"};
+    }
+    auto built = MosaicModelFor(request->mosaic(), store_, executions_, durations_, TerminationOf(*context));
+    if (!built.ok()) return ToGrpcStatus(built.status());
+    mosaic = *std::move(built);
+  }
 
   // One execution at a time in the cell; starts are serialized so that two cannot both pass this check.
   std::lock_guard lock(mutex_);
@@ -368,13 +378,8 @@ grpc::Status ExecutionService::StartExecution(grpc::ServerContext* context, cons
   session->id = StrCat(kIdPrefix, next_id_);
   session->clock_mode = clock_mode;
   model::ProcessPlan plan;
-  if (request->has_mosaic()) {
-    if (request->has_model() || request->has_plan()) {
-      return {grpc::StatusCode::INVALID_ARGUMENT, "mosaic: give either mosaic or model and plan, not both"};
-    }
-    auto built = MosaicModelFor(request->mosaic(), store_, executions_, robot_durations_);
-    if (!built.ok()) return ToGrpcStatus(built.status());
-    session->model = *std::move(built);
+  if (mosaic) {
+    session->model = std::move(mosaic->model);
     process::ProcessPlanningOptions planning;
     planning.strategy = process_strategy->strategy;
     planning.fixed_durations = process_strategy->fixed_durations;

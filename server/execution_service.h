@@ -54,7 +54,7 @@ class ExecutionService final : public v1::ExecutionService::Service {
  public:
   // Marks the executions stored as running interrupted (this server did not run them).
   ExecutionService(db::SceneStore& store, db::ExecutionStore& executions, SceneService& scene,
-                   SceneChangeHub& changes, RobotDurationFactory robot_durations,
+                   SceneChangeHub& changes, MosaicDurations durations,
                    const robot::RobotModel& robot, std::shared_ptr<const robot::InverseKinematics> ik,
                    WorldCache& worlds, const AccessControl& access, ExecutionServiceOptions options = {});
   ~ExecutionService() override;
@@ -110,7 +110,7 @@ class ExecutionService final : public v1::ExecutionService::Service {
   db::ExecutionStore& executions_;
   SceneService& scene_;
   SceneChangeHub& changes_;
-  RobotDurationFactory robot_durations_;
+  MosaicDurations durations_;
   const robot::RobotModel& robot_;
   std::shared_ptr<const robot::InverseKinematics> ik_;
   WorldCache& worlds_;

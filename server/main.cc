@@ -248,17 +248,19 @@ int main(int argc, char** argv) {
   const tandem::server::RobotDurationFactory robot_durations = [inverse_kinematics](const tandem::model::Scene& scene) {
     return tandem::process::RobotJointMotionDuration(inverse_kinematics, scene);
   };
+  tandem::server::DurationEstimates duration_estimates(**execution_store, *robot, inverse_kinematics, worlds);
+  const tandem::server::MosaicDurations mosaic_durations{robot_durations, duration_estimates};
   tandem::server::PlanningLimits planning_limits(options.planning);
   const tandem::collision::SafetyMargin safety{.margin_m = options.safety_margin_m,
                                                .sweep_allowance_m = tandem::action::kDefaultSweepAllowance};
-  tandem::server::PlannerService planner_service(**store, **execution_store, robot_durations, *robot, inverse_kinematics,
+  tandem::server::PlannerService planner_service(**store, **execution_store, mosaic_durations, *robot, inverse_kinematics,
                                                  worlds, planning_limits, *access,
                                                  static_cast<std::size_t>(options.path_cache_paths), safety);
   tandem::server::RobotService robot_service(*robot, inverse_kinematics, **store, worlds, *access);
   tandem::server::ExecutionServiceOptions execution_options;
   execution_options.worker_timeout_s = options.worker_timeout_s;
   execution_options.safety = safety;
-  tandem::server::ExecutionService execution_service(**store, **execution_store, scene_service, changes, robot_durations,
+  tandem::server::ExecutionService execution_service(**store, **execution_store, scene_service, changes, mosaic_durations,
                                                      *robot, inverse_kinematics, worlds, *access, execution_options);
 
   grpc::EnableDefaultHealthCheckService(true);

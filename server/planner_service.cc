@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <optional>
 
 #include "core/common/str_cat.h"
 #include "core/action/pick_and_place.h"
@@ -81,9 +82,9 @@ process::MosaicModelOptions MosaicOptionsFor(const model::Scene& scene, const Ro
   return options;
 }
 
-absl::StatusOr<model::ProcessModel> MosaicModelFor(const v1::MosaicGoal& goal, db::SceneStore& store,
-                                                   db::ExecutionStore& executions,
-                                                   const RobotDurationFactory& robot_durations) {
+absl::StatusOr<MosaicModel> MosaicModelFor(const v1::MosaicGoal& goal, db::SceneStore& store,
+                                           db::ExecutionStore& executions, const MosaicDurations& durations,
+                                           const Termination& estimate_termination) {
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wdeprecated-declarations"  // refusing the deprecated field reads it
   const bool action_planner_durations = goal.use_action_planner_durations();
@@ -93,25 +94,44 @@ absl::StatusOr<model::ProcessModel> MosaicModelFor(const v1::MosaicGoal& goal, d
         "mosaic.use_action_planner_durations: deprecated and never built; set mosaic.durations_from_history to plan "
         "with the durations executions measured");
   }
+  if (!v1::DurationsSource_IsValid(goal.durations_source())) {
+    return absl::InvalidArgumentError(
+        StrCat("mosaic.durations_source: unknown enum value ", static_cast<int>(goal.durations_source())));
+  }
   auto scene = store.GetScene();
   if (!scene.ok()) return scene.status();
-  std::optional<process::DurationHistory> history;
+  MosaicModel built;
+  auto model = process::MosaicProcessModel(*scene, MosaicOptionsFor(*scene, durations.geometric), nullptr);
+  if (!model.ok()) return model.status();
+  built.model = *std::move(model);
+  built.durations_source = v1::DURATIONS_SOURCE_GEOMETRIC;
+  if (goal.durations_source() != v1::DURATIONS_SOURCE_GEOMETRIC) {
+    auto estimate = durations.planned.For(*scene, built.model, estimate_termination);
+    if (!estimate.ok()) return estimate.status();
+    if (auto s = cell::ApplyDurationEstimate(FromProto(estimate->estimate), built.model); !s.ok()) return s;
+    built.durations_source = v1::DURATIONS_SOURCE_PLANNED;
+  }
   if (goal.durations_from_history()) {
     auto observed = executions.TaskDurations();
     if (!observed.ok()) return observed.status();
-    history = *std::move(observed);
+    process::ApplyDurationHistory(*observed, built.model);
   }
-  return process::MosaicProcessModel(*scene, MosaicOptionsFor(*scene, robot_durations), history ? &*history : nullptr);
+  return built;
 }
 
-absl::StatusOr<model::ProcessModel> PlannerService::ModelOf(const v1::PlanProcessRequest& request) {
+absl::StatusOr<MosaicModel> PlannerService::ModelOf(const v1::PlanProcessRequest& request,
+                                                    const Termination& estimate_termination) {
+  const auto given = [](absl::StatusOr<model::ProcessModel> model) -> absl::StatusOr<MosaicModel> {
+    if (!model.ok()) return model.status();
+    return MosaicModel{*std::move(model), v1::DURATIONS_SOURCE_UNSPECIFIED};
+  };
   switch (request.model_source_case()) {
     case v1::PlanProcessRequest::kModel:
-      return FromProto(request.model());
+      return given(FromProto(request.model()));
     case v1::PlanProcessRequest::kModelJson:
-      return convert::ProcessModelFromJson(request.model_json(), "model_json");
+      return given(convert::ProcessModelFromJson(request.model_json(), "model_json"));
     case v1::PlanProcessRequest::kMosaic:
-      return MosaicModelFor(request.mosaic(), store_, executions_, robot_durations_);
+      return MosaicModelFor(request.mosaic(), store_, executions_, durations_, estimate_termination);
     case v1::PlanProcessRequest::MODEL_SOURCE_NOT_SET:
       break;
   }
@@ -128,9 +148,7 @@ grpc::Status PlannerService::PlanProcess(grpc::ServerContext* context, const v1:
     return {grpc::StatusCode::INVALID_ARGUMENT,
             StrCat("time_budget_s: ", request->time_budget_s(), " must be in [0, 3600] seconds")};
   }
-  // The budget runs from here: reading, validating and compiling the model count against it, as does the
-  // wait for a planning turn. It ends at the call's deadline or --max-plan-seconds if either comes first.
-  const Termination termination = limits_.Bounded(TerminationOf(*context)).Within(budget);
+  const Termination call = TerminationOf(*context);
   if (!std::isfinite(request->stop_gap()) || request->stop_gap() < 0.0) {
     return {grpc::StatusCode::INVALID_ARGUMENT, StrCat("stop_gap: ", request->stop_gap(), " must be >= 0")};
   }
@@ -159,6 +177,17 @@ grpc::Status PlannerService::PlanProcess(grpc::ServerContext* context, const v1:
             "strategy: PROCESS_STRATEGY_FIXED_DURATION is a task-level baseline; the movement level is searched as planned"};
   }
 
+  // A mosaic's duration estimate (computed once per scene content, seconds the first time) is bounded by
+  // the call alone, its deadline and cancellation: it measures the cell, and is no part of the search.
+  std::optional<MosaicModel> built;
+  if (!movement_level) {
+    auto made = ModelOf(*request, call);
+    if (!made.ok()) return ToGrpcStatus(made.status());
+    built = *std::move(made);
+  }
+  // The budget runs from here: compiling the model counts against it, as does the wait for a planning
+  // turn. It ends at the call's deadline or --max-plan-seconds if either comes first.
+  const Termination termination = limits_.Bounded(call).Within(budget);
   auto turn = limits_.Acquire(termination);
   if (!turn.ok()) return ToGrpcStatus(turn.status());
   options->seed = request->seed() == 0 ? 1 : request->seed();
@@ -169,14 +198,13 @@ grpc::Status PlannerService::PlanProcess(grpc::ServerContext* context, const v1:
   if (movement_level) {
     auto scene = store_.GetScene();
     if (!scene.ok()) return ToGrpcStatus(scene.status());
-    auto planned = process::PlanMovementLevel(*scene, MosaicOptionsFor(*scene, robot_durations_), *options, termination);
+    auto planned = process::PlanMovementLevel(*scene, MosaicOptionsFor(*scene, durations_.geometric), *options, termination);
     if (!planned.ok()) return ToGrpcStatus(planned.status());
     model = std::move(planned->realized_model);
     result = std::move(planned->planning);
   } else {
-    auto built = ModelOf(*request);
-    if (!built.ok()) return ToGrpcStatus(built.status());
-    model = *std::move(built);
+    model = std::move(built->model);
+    response->set_durations_source(built->durations_source);
     result = process::PlanProcess(model, *options, termination);
   }
   if (!result.ok()) return ToGrpcStatus(result.status());

@@ -20,6 +20,7 @@
 #include "db/execution_store.h"
 #include "db/scene_store.h"
 #include "server/access_control.h"
+#include "server/duration_estimates.h"
 #include "server/metrics.h"
 #include "server/planning_limits.h"
 #include "server/world_cache.h"
@@ -39,16 +40,30 @@ absl::StatusOr<action::ActionStrategy> ActionStrategyFromProto(v1::ActionStrateg
 // The mosaic builder's options for `scene`: the robot's estimate from `robot_durations`, the human's reach.
 process::MosaicModelOptions MosaicOptionsFor(const model::Scene& scene, const RobotDurationFactory& robot_durations);
 
-// The process model of the stored scene's mosaic as `goal` asks for it: the geometric estimates, or with
-// durations_from_history what executions observed where they did. INVALID_ARGUMENT for the deprecated
-// use_action_planner_durations; the store's and the mosaic builder's errors as they come.
-absl::StatusOr<model::ProcessModel> MosaicModelFor(const v1::MosaicGoal& goal, db::SceneStore& store,
-                                                   db::ExecutionStore& executions,
-                                                   const RobotDurationFactory& robot_durations);
+// Where a mosaic model's robot durations come from: the geometric estimate (the fallback, and the model's
+// first draft) and the estimates by planning.
+struct MosaicDurations {
+  RobotDurationFactory geometric;
+  DurationEstimates& planned;
+};
+
+struct MosaicModel {
+  model::ProcessModel model;
+  v1::DurationsSource durations_source = v1::DURATIONS_SOURCE_UNSPECIFIED;
+};
+
+// The process model of the stored scene's mosaic as `goal` asks for it: the robot's durations and synergy
+// estimated by planning (computed within `estimate_termination` when the scene's content has none kept),
+// or the geometric fallback; with durations_from_history, what executions observed refines them.
+// INVALID_ARGUMENT for the deprecated use_action_planner_durations or an unknown durations_source; the
+// store's, the estimator's and the mosaic builder's errors as they come.
+absl::StatusOr<MosaicModel> MosaicModelFor(const v1::MosaicGoal& goal, db::SceneStore& store,
+                                           db::ExecutionStore& executions, const MosaicDurations& durations,
+                                           const Termination& estimate_termination);
 
 class PlannerService final : public v1::PlannerService::Service {
  public:
-  PlannerService(db::SceneStore& store, db::ExecutionStore& executions, RobotDurationFactory robot_durations,
+  PlannerService(db::SceneStore& store, db::ExecutionStore& executions, MosaicDurations durations,
                  const robot::RobotModel& robot, std::shared_ptr<const robot::InverseKinematics> ik, WorldCache& worlds,
                  PlanningLimits& limits, const AccessControl& access,
                  std::size_t max_cached_paths = action::kDefaultMaxCachedPaths,
@@ -57,7 +72,7 @@ class PlannerService final : public v1::PlannerService::Service {
         limits_(limits),
         store_(store),
         executions_(executions),
-        robot_durations_(std::move(robot_durations)),
+        durations_(std::move(durations)),
         robot_(robot),
         ik_(std::move(ik)),
         worlds_(worlds),
@@ -76,13 +91,13 @@ class PlannerService final : public v1::PlannerService::Service {
   action::PathCacheStatistics path_cache_statistics() const { return path_caches_.statistics(); }
 
  private:
-  absl::StatusOr<model::ProcessModel> ModelOf(const v1::PlanProcessRequest& request);
+  absl::StatusOr<MosaicModel> ModelOf(const v1::PlanProcessRequest& request, const Termination& estimate_termination);
 
   const AccessControl& access_;
   PlanningLimits& limits_;
   db::SceneStore& store_;
   db::ExecutionStore& executions_;
-  RobotDurationFactory robot_durations_;
+  MosaicDurations durations_;
   const robot::RobotModel& robot_;
   std::shared_ptr<const robot::InverseKinematics> ik_;
   WorldCache& worlds_;

@@ -30,7 +30,6 @@ add_subdirectory(server)
 add_subdirectory(integration)
 add_subdirectory(reliability)
 add_subdirectory(clients)
-add_subdirectory(client)
 
 # The installed tree (cmake --install into a temporary prefix), run from outside the source and build trees.
 add_test(NAME installed_tree COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/installed_tree_test.sh ${CMAKE_BINARY_DIR})

@@ -1,15 +1,11 @@
 # tandem-cell: the simulated cell (robot driver + human) as a gRPC caller of the service. It uses core for
-# the mannequin and collision distance, never server/ or db/.
+# the mannequin, collision distance and the safety model (core/cell), never server/ or db/.
 add_library(tandem_cell_lib
   action_playback.cc
-  human_motion.cc
-  separation_monitor.cc
   simulated_cell.cc
-  synergy_estimate.cc
-  trajectory_playback.cc
   worker_link.cc)
 target_include_directories(tandem_cell_lib PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(tandem_cell_lib PUBLIC tandem_proto tandem_convert tandem_action tandem_collision tandem_process
+target_link_libraries(tandem_cell_lib PUBLIC tandem_proto tandem_convert tandem_cell tandem_action tandem_collision tandem_process
                       tandem_robot tandem_model gRPC::grpc++)
 tandem_warnings(tandem_cell_lib)
 

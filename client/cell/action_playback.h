@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
-#include "client/cell/trajectory_playback.h"
+#include "core/cell/trajectory_playback.h"
 #include "core/robot/robot_model.h"
 #include "tandem/v1/planner.pb.h"
 

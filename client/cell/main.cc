@@ -12,7 +12,6 @@
 
 #include "CLI/CLI.hpp"
 #include "client/cell/simulated_cell.h"
-#include "client/cell/synergy_estimate.h"
 #include "client/cli.h"
 #include "client/execution_report.h"
 #include "client/strategy_names.h"
@@ -136,55 +135,6 @@ int StartMosaicExecution(const tandem::client::GlobalOptions& global, const Star
   return kExitOk;
 }
 
-// `estimate-synergy`: the model (a file, or the stored mosaic's as PlanProcess builds it) with its synergy
-// measured in the simulated cell, written to `out`.
-int EstimateSynergy(const tandem::client::GlobalOptions& global, const StartOptions& start,
-                    const tandem::robot::RobotModel& robot, const tandem::cell::CellOptions& cell, const std::string& out) {
-  namespace v1 = tandem::v1;
-  v1::ProcessModel model;
-  if (!start.model_file.empty()) {
-    const std::optional<std::string> content = ReadFile(start.model_file);
-    if (!content || !google::protobuf::util::JsonStringToMessage(*content, &model).ok()) {
-      std::cerr << "tandem-cell: --model " << start.model_file << " is not a readable ProcessModel JSON file\n";
-      return tandem::client::kExitInputError;
-    }
-  } else {
-    v1::PlanProcessRequest request;
-    request.mutable_mosaic()->set_durations_from_history(start.durations_from_history);
-    request.set_time_budget_s(0.2);
-    v1::PlanProcessResponse planned;
-    tandem::client::GlobalOptions call = global;
-    call.timeout_s = std::max(global.timeout_s, 60.0);
-    const grpc::Status status = v1::PlannerService::NewStub(tandem::client::Channel(global))
-                                    ->PlanProcess(tandem::client::CallContext(call).get(), request, &planned);
-    if (!status.ok()) return tandem::client::ReportFailure("plan process", status, global);
-    model = planned.model();
-  }
-  const int estimated = model.synergy_size();
-  tandem::cell::SynergyEstimateOptions options;
-  options.monitor = cell.monitor;
-  options.human = cell.human;
-  options.step_s = cell.step_s;
-  auto measured = tandem::cell::EstimateSynergyOverApi(tandem::client::Channel(global), robot, model, options);
-  if (!measured.ok()) {
-    std::cerr << "tandem-cell: estimate-synergy: " << measured.status().ToString() << "\n";
-    return kExitCallFailed;
-  }
-  google::protobuf::util::JsonPrintOptions print;
-  print.add_whitespace = true;
-  std::string json;
-  if (!google::protobuf::util::MessageToJsonString(*measured, &json, print).ok() || !(std::ofstream(out) << json)) {
-    std::cerr << "tandem-cell: cannot write " << out << "\n";
-    return tandem::client::kExitInputError;
-  }
-  double total = 0.0;
-  for (const auto& entry : measured->synergy()) total += entry.extra_s();
-  std::cout << "synergy measured in the simulated cell: " << measured->synergy_size() << " entries (the geometric estimate had "
-            << estimated << "), " << tandem::client::FormatNumber(total, 1) << " s in all; model written to " << out
-            << " (plan it with: tandem plan process --model " << out << ")\n";
-  return kExitOk;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -211,13 +161,6 @@ int main(int argc, char** argv) {
   app.add_option("--step", cell.step_s, "simulation step, seconds")->capture_default_str();
   app.add_option("--human-delta", human_delta, "human durations drawn in nominal +- this, seconds (default: the plan's bound)");
   app.add_option("--refusal-probability", cell.refusal_probability, "probability the human refuses a task")->capture_default_str();
-  app.add_option("--protective-distance", cell.monitor.protective_distance_m, "robot held at or below this distance to the human, m")
-      ->capture_default_str();
-  app.add_option("--slowdown-distance", cell.monitor.slowdown_distance_m, "robot at full speed beyond this distance, m")
-      ->capture_default_str();
-  app.add_option("--reduced-speed", cell.monitor.reduced_speed_fraction,
-                 "speed fraction at the protective distance (linear from 1 at the slowdown distance)")
-      ->capture_default_str();
   app.add_option("--move-cube", moves, "move a cube at an execution time: ID@T:x,y,z");
   app.add_option("--remove-cube", removals, "take a cube out of the cell at an execution time: ID@T");
   app.add_option("--late-human", late_humans, "the human starts TASK this many seconds after its dispatch: TASK@S");
@@ -226,11 +169,6 @@ int main(int argc, char** argv) {
   app.add_option("--robot-urdf", robot_urdf, "URDF of the cell's robot (the server's)")->capture_default_str();
   app.add_option("--svg", svg_file, "also write the Gantt chart of what happened as SVG");
   app.add_flag("--json", global.json, "print the execution and the cell's figures as JSON");
-  std::string synergy_out;
-  CLI::App* synergy = app.add_subcommand(
-      "estimate-synergy", "measure s_ij: every robot task beside every human task in the simulated cell; write the model");
-  synergy->add_option("--out", synergy_out, "the model with the measured synergy, JSON")->required();
-  synergy->fallthrough();
   app.require_subcommand(0, 1);
   try {
     app.parse(argc, argv);
@@ -276,7 +214,6 @@ int main(int argc, char** argv) {
       return kExitUsage;
     }
   }
-  if (synergy->parsed()) return EstimateSynergy(global, start, *robot, cell, synergy_out);
   const bool started_here = cell.execution_id.empty();
   if (started_here) {
     if (int code = StartMosaicExecution(global, start, cell.real_time, &cell.execution_id); code != kExitOk) return code;

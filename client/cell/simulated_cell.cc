@@ -11,7 +11,7 @@
 
 #include "client/cell/action_playback.h"
 #include "client/cell/grpc_call.h"
-#include "client/cell/trajectory_playback.h"
+#include "core/cell/trajectory_playback.h"
 #include "client/cell/worker_link.h"
 #include "core/common/str_cat.h"
 #include "core/robot/joint_vector.h"
@@ -162,7 +162,7 @@ absl::Status Cell::Load() {
   auto start = robot::JointVector(robot_, scene->robot, "stored robot configuration");
   if (!start.ok()) return start.status();
   q_ = *std::move(start);
-  auto monitor = SeparationMonitor::Create(robot_, *scene, options_.monitor);
+  auto monitor = SeparationMonitor::Create(robot_, *scene, scene->separation_monitoring);
   if (!monitor.ok()) return monitor.status();
   monitor_.emplace(*std::move(monitor));
   robot_link_ = std::make_unique<WorkerLink>(*executions_, options_.execution_id, options_.robot_worker);
@@ -461,7 +461,6 @@ absl::StatusOr<CellReport> Cell::Run() {
 }  // namespace
 
 absl::Status ValidateCellOptions(const CellOptions& options) {
-  if (auto s = ValidateSeparationMonitorOptions(options.monitor); !s.ok()) return s;
   const auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
   if (options.execution_id.empty()) return absl::InvalidArgumentError("execution: an execution id is needed");
   if (options.robot_worker.empty() || options.human_worker.empty() || options.robot_worker == options.human_worker) {

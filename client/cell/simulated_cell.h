@@ -2,7 +2,7 @@
 // The simulated cell: the robot's driver and the human of one execution, over the same gRPC API a real
 // robot driver, HMI or MES uses (ExecutionService.ConnectWorker, SceneService), with no back door.
 //
-// - The robot plays each dispatched action's trajectories back in time, its speed scaled by
+// - The robot plays each dispatched action's trajectories back in time, its speed scaled by the scene's
 //   speed-and-separation monitoring from its minimum distance to the human's mannequin (FCL); it reports
 //   STARTED / FINISHED with the time it was held. Before closing the gripper it looks at the cube (the
 //   scene): one moved or removed since the action was planned fails the task, as a grasp would.
@@ -23,8 +23,8 @@
 #include <grpcpp/grpcpp.h>
 
 #include "absl/status/statusor.h"
-#include "client/cell/human_motion.h"
-#include "client/cell/separation_monitor.h"
+#include "core/cell/human_motion.h"
+#include "core/cell/separation_monitor.h"
 #include "core/robot/robot_model.h"
 #include "tandem/v1/execution.pb.h"
 
@@ -59,7 +59,6 @@ struct CellOptions {
   // executive gives a task no other worker may do back a few times only, so a run meant to succeed keeps
   // this below that.
   int max_refusals_per_task = -1;
-  SeparationMonitorOptions monitor;
   HumanMotionOptions human;
   double human_publish_period_s = 0.1;
   std::vector<ScenePerturbation> perturbations;

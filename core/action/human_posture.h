@@ -1,7 +1,7 @@
 #pragma once
 // The human mannequin as collision capsules (torso, head, upper arms, forearms, hands) at its HumanState
 // pose, optionally reaching with one hand for a point: goal generation checks the robot against it, and
-// the simulated cell (client/cell/human_motion) moves the same body through its tasks.
+// the simulated cell (core/cell/human_motion) moves the same body through its tasks.
 
 #include <memory>
 #include <numbers>

@@ -1,4 +1,5 @@
 add_subdirectory(action)
+add_subdirectory(cell)
 add_subdirectory(collision)
 add_subdirectory(execution)
 add_subdirectory(model)

@@ -538,9 +538,14 @@ TEST_F(ExecutionServiceTest, AWorkerThatReconnectsResumesAndOneThatStaysAwayHasI
     EXPECT_EQ(event.task_id(), task);
     EXPECT_THAT(event.detail(), HasSubstr("worker disconnected for more than 0.5 s"));
   }
-  const bool moved = Count(after, v1::EXECUTION_EVENT_KIND_REALLOCATED) == 1 && Task(after, task)->worker_id() == "human";
+  // Reallocated by the replan (to whichever worker it finds best: the robot may be back by then), or the
+  // execution failed naming it.
+  const bool moved = Count(after, v1::EXECUTION_EVENT_KIND_REALLOCATED) == 1 &&
+                     Task(after, task)->status() == v1::TASK_STATUS_PENDING;
   const bool named = after.state() == v1::EXECUTION_STATE_FAILED && after.failure().find(task) != std::string::npos;
-  EXPECT_TRUE(moved || named) << after.failure();
+  EXPECT_TRUE(moved || named) << v1::ExecutionState_Name(after.state()) << " " << after.failure() << "; task " << task
+                              << " now " << Task(after, task)->worker_id() << " "
+                              << v1::TaskStatus_Name(Task(after, task)->status());
 }
 
 

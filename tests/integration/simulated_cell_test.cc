@@ -10,9 +10,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <optional>
 
 #include "client/cell/simulated_cell.h"
 #include "core/common/shipped_data.h"
+#include "proto/convert/json_files.h"
+#include "proto/convert/scene_convert.h"
 #include "tandem/v1/execution.grpc.pb.h"
 #include "tandem/v1/scene.grpc.pb.h"
 #include "tests/integration/server_process.h"
@@ -42,10 +45,19 @@ class SimulatedCellTest : public ServerTest {
     robot_ = std::make_unique<robot::RobotModel>(*std::move(robot));
   }
 
-  // A fresh mosaic scene and an execution of its optimized plan (virtual clock unless `clock` says).
+  // A fresh mosaic scene and an execution of its optimized plan (virtual clock unless `clock` says); the
+  // scene's separation monitoring as `monitoring` says, its own when unset.
   v1::Execution Start(std::uint64_t seed = 1, const std::string& scene = "mosaic-9",
-                      v1::ClockMode clock = v1::CLOCK_MODE_VIRTUAL) {
-    const grpc::Status imported = ImportDataScene(server_->channel(), "scenes/" + scene + ".json");
+                      v1::ClockMode clock = v1::CLOCK_MODE_VIRTUAL,
+                      std::optional<model::SeparationMonitoring> monitoring = std::nullopt) {
+    auto stored = convert::ReadSceneFile(std::string(TANDEM_DATA_DIR) + "/scenes/" + scene + ".json");
+    EXPECT_TRUE(stored.ok()) << stored.status();
+    if (monitoring) stored->separation_monitoring = *monitoring;
+    grpc::ClientContext context;
+    v1::ImportSceneRequest request;
+    *request.mutable_scene() = convert::ToProto(*stored);
+    v1::ImportSceneResponse imported_scene;
+    const grpc::Status imported = scenes_->ImportScene(&context, request, &imported_scene);
     EXPECT_TRUE(imported.ok()) << imported.error_message();
     v1::StartExecutionResponse response;
     const grpc::Status status = StartMosaicExecution(server_->channel(), seed, clock, &response);
@@ -115,19 +127,36 @@ TEST_F(SimulatedCellTest, AWholeMosaicRunFillsEverySlotAndItsMetricsAddUp) {
   EXPECT_GT(m.robot_distance_rad(), 0.0);
   // The monitoring never let the robot move within the protective distance, and the person's arm stopped
   // short of the robot wherever it stood.
-  EXPECT_GT(report.min_distance_moving_m, options.monitor.protective_distance_m);
+  EXPECT_GT(report.min_distance_moving_m, model::SeparationMonitoring{}.protective_distance_m);
   EXPECT_GT(report.min_distance_m, 0.0);
   // The human published where it stands, and is back home at the end.
   const v1::Scene scene = Scene();
   EXPECT_NEAR(scene.human().pose().position().x(), 0.0, 1e-9);
 }
 
+// A fresh database: the plan's robot durations are estimated by planning (no calibration run), and the
+// robot, playing what it was dispatched under the scene's monitoring beside the human, keeps every bound.
+TEST_F(SimulatedCellTest, OnAFreshDatabaseTheRobotKeepsThePlannedBoundsOfEveryTask) {
+  for (std::uint64_t seed : {1u, 2u}) {
+    cell::CellOptions options;
+    options.seed = seed;
+    options.execution_id = Start(seed).id();
+    const cell::CellReport report = Run(options);
+    ASSERT_EQ(report.execution.state(), v1::EXECUTION_STATE_SUCCEEDED) << report.execution.failure();
+    int robot_tasks = 0;
+    for (const v1::ExecutionEvent& event : report.execution.history()) {
+      EXPECT_FALSE(event.kind() == v1::EXECUTION_EVENT_KIND_OVERRUN && event.worker_id() == "robot")
+          << "seed " << seed << ": " << event.task_id() << " at " << event.time_s() << " s: " << event.detail();
+      robot_tasks += event.kind() == v1::EXECUTION_EVENT_KIND_FINISHED && event.worker_id() == "robot";
+    }
+    EXPECT_GT(robot_tasks, 0);
+  }
+}
+
 TEST_F(SimulatedCellTest, MonitoringSlowsAndHoldsTheRobotNearTheHumanAndNeverMovesItTooClose) {
   cell::CellOptions options;
-  options.execution_id = Start().id();
-  // A wide monitored zone: the shared mosaic is always within it.
-  options.monitor.protective_distance_m = 0.20;
-  options.monitor.slowdown_distance_m = 0.60;
+  // A wide monitored zone, the scene's: the shared mosaic is always within it.
+  options.execution_id = Start(1, "mosaic-9", v1::CLOCK_MODE_VIRTUAL, model::SeparationMonitoring{0.20, 0.60, 0.1}).id();
   const cell::CellReport report = Run(options);
   ASSERT_EQ(report.execution.state(), v1::EXECUTION_STATE_SUCCEEDED) << report.execution.failure();
   EXPECT_GT(report.robot_slowed_s, 0.0);
@@ -212,11 +241,11 @@ TEST_F(SimulatedCellTest, OnTheRealClockAMosaicTakesItsOwnTime) {
 TEST_F(SimulatedCellTest, BadOptionsAndAWrongClockAreRefusedNamingWhy) {
   cell::CellOptions options;
   options.execution_id = Start().id();
-  options.monitor.slowdown_distance_m = 0.01;
+  options.step_s = 0.0;
   auto bad = cell::RunSimulatedCell(server_->channel(), *robot_, options);
   ASSERT_FALSE(bad.ok());
-  EXPECT_THAT(std::string(bad.status().message()), HasSubstr("slowdown_distance_m: 0.01"));
-  options.monitor = {};
+  EXPECT_THAT(std::string(bad.status().message()), HasSubstr("step_s: 0"));
+  options.step_s = cell::CellOptions{}.step_s;
   options.real_time = true;
   auto wrong_clock = cell::RunSimulatedCell(server_->channel(), *robot_, options);
   ASSERT_FALSE(wrong_clock.ok());

@@ -48,10 +48,11 @@ TEST(ServicesConcurrency, PlanActionsWritesReadsAndASubscriberAtOnce) {
   PlanningLimitsOptions limits_options;
   limits_options.max_concurrent = 4;
   PlanningLimits limits(limits_options);
-  const RobotDurationFactory durations = [ik](const model::Scene& scene) {
+  const RobotDurationFactory geometric = [ik](const model::Scene& scene) {
     return process::RobotJointMotionDuration(ik, scene);
   };
-  PlannerService planner(**store, **executions, durations, *robot, ik, worlds, limits, access);
+  DurationEstimates estimates(**executions, *robot, ik, worlds);
+  PlannerService planner(**store, **executions, MosaicDurations{geometric, estimates}, *robot, ik, worlds, limits, access);
 
   constexpr int kWrites = 40;
   std::atomic<bool> writes_done{false};

@@ -1,5 +1,5 @@
-// The simulated cell's parts without a server: speed-and-separation monitoring, trajectory playback, the
-// human's motion through a task, and synergy measured by simulation.
+// The cell's behaviour models (core/cell): speed-and-separation monitoring, trajectory playback, the human's
+// motion through a task, and a robot action's duration under monitoring beside the human.
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -7,10 +7,10 @@
 #include <cmath>
 #include <limits>
 
-#include "client/cell/human_motion.h"
-#include "client/cell/separation_monitor.h"
-#include "client/cell/synergy_estimate.h"
-#include "client/cell/trajectory_playback.h"
+#include "core/cell/human_motion.h"
+#include "core/cell/separation_monitor.h"
+#include "core/cell/duration_estimate.h"
+#include "core/cell/trajectory_playback.h"
 #include "core/model/eigen_pose.h"
 
 namespace tandem::cell {
@@ -54,16 +54,16 @@ TrajectoryPlayback Standing(const std::vector<double>& q, double seconds) {
 }
 
 TEST(SeparationMonitor, FullSpeedFarALinearSlowdownAndAHoldAtTheProtectiveDistance) {
-  const SeparationMonitorOptions options{0.05, 0.30, 0.1};
+  const model::SeparationMonitoring options{0.05, 0.30, 0.1};
   EXPECT_EQ(SpeedScale(options, std::numeric_limits<double>::infinity()), 1.0);
   EXPECT_EQ(SpeedScale(options, 0.30), 1.0);
   EXPECT_NEAR(SpeedScale(options, 0.175), 0.55, 1e-12);
   EXPECT_NEAR(SpeedScale(options, 0.0501), 0.1, 1e-3);
   EXPECT_EQ(SpeedScale(options, 0.05), 0.0);
   EXPECT_EQ(SpeedScale(options, 0.0), 0.0);
-  EXPECT_THAT(std::string(ValidateSeparationMonitorOptions({0.2, 0.1, 0.1}).message()), HasSubstr("slowdown_distance_m: 0.1"));
-  EXPECT_THAT(std::string(ValidateSeparationMonitorOptions({-1, 0.1, 0.1}).message()), HasSubstr("protective_distance_m: -1"));
-  EXPECT_THAT(std::string(ValidateSeparationMonitorOptions({0.05, 0.3, 0.0}).message()), HasSubstr("reduced_speed_fraction: 0"));
+  const auto refused = SeparationMonitor::Create(Robot(), Cell(), {0.2, 0.1, 0.1});
+  EXPECT_EQ(refused.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(refused.status().message()), HasSubstr("slowdown_distance_m"));
 }
 
 TEST(TrajectoryPlayback, InterpolatesInTimeAcrossMovementsAndRefusesBadInput) {
@@ -147,30 +147,25 @@ TEST(SeparationMonitor, HoldsTheRobotRatherThanStepWithinTheProtectiveDistance) 
   EXPECT_LT(q[0], 0.0) << "the robot went past the person";
 }
 
-TEST(SynergyEstimate, AHumanWorkingNearTheRobotCostsItTimeAndOneFarAwayDoesNot) {
+TEST(MonitoredDuration, AHumanWorkingNearTheRobotCostsItTimeAndOneFarAwayDoesNot) {
   const robot::RobotModel robot = Robot();
-  SynergyEstimateOptions options;
-  options.monitor = {0.05, 1.2, 0.1};  // a wide slowdown zone: the human's reach decides the robot's speed
-  auto monitor = SeparationMonitor::Create(robot, Cell(), options.monitor);
+  // A wide slowdown zone: the human's reach decides the robot's speed.
+  auto monitor = SeparationMonitor::Create(robot, Cell(), {0.05, 1.2, 0.1});
   ASSERT_TRUE(monitor.ok()) << monitor.status();
-  std::vector<RobotTaskAction> robot_tasks;
-  robot_tasks.push_back({"PickPlace_B2", Standing(Home(), 3.0), Home()});
-  std::vector<HumanTaskMotionOf> human_tasks;
+  const HumanMotionOptions human;
+  const RobotTaskAction action{"PickPlace_B2", Standing(Home(), 3.0), Home()};
   // Reaching over the table towards the robot, and staying back at the far edge of the table.
-  human_tasks.push_back({"PickPlace_A1", HumanTaskMotion(StandingHuman(), {0.0, 0.45, 0.8}, {0.0, 0.45, 0.8}, 3.0, options.human)});
-  human_tasks.push_back({"PickPlace_J5", HumanTaskMotion(StandingHuman(), {0.35, 0.95, 0.8}, {0.35, 0.95, 0.8}, 3.0, options.human)});
-  const double alone = MonitoredDuration(*monitor, robot_tasks[0], nullptr, StandingHuman(), options, 100.0);
-  const double near = MonitoredDuration(*monitor, robot_tasks[0], &human_tasks[0].motion, StandingHuman(), options, 100.0);
-  const double far = MonitoredDuration(*monitor, robot_tasks[0], &human_tasks[1].motion, StandingHuman(), options, 100.0);
+  const HumanTaskMotion reaching(StandingHuman(), {0.0, 0.45, 0.8}, {0.0, 0.45, 0.8}, 3.0, human);
+  const HumanTaskMotion staying_back(StandingHuman(), {0.35, 0.95, 0.8}, {0.35, 0.95, 0.8}, 3.0, human);
+  const double alone = MonitoredDuration(*monitor, action, nullptr, StandingHuman(), human, 0.05, 100.0);
+  const double near = MonitoredDuration(*monitor, action, &reaching, StandingHuman(), human, 0.05, 100.0);
+  const double far = MonitoredDuration(*monitor, action, &staying_back, StandingHuman(), human, 0.05, 100.0);
   EXPECT_GE(alone, 3.0 - 1e-9);
   EXPECT_GT(near, alone + 0.2);
   EXPECT_LT(far, near);
-  const auto entries = EstimateSynergy(*monitor, robot_tasks, human_tasks, StandingHuman(), options);
-  ASSERT_FALSE(entries.empty());
-  EXPECT_EQ(entries[0].robot_task_id, "PickPlace_B2");
-  EXPECT_EQ(entries[0].human_task_id, "PickPlace_A1");
-  EXPECT_NEAR(entries[0].extra_s, near - alone, 1e-9);
-  for (const auto& entry : entries) EXPECT_GE(entry.extra_s, options.min_extra_s);
+  EXPECT_EQ(MonitoredDuration(*monitor, action, &reaching, StandingHuman(), human, 0.05, 1.0),
+            std::numeric_limits<double>::infinity())
+      << "past its limit the playback gives up";
 }
 
 }  // namespace

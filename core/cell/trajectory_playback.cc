@@ -1,4 +1,4 @@
-#include "client/cell/trajectory_playback.h"
+#include "core/cell/trajectory_playback.h"
 
 #include <algorithm>
 #include <cmath>

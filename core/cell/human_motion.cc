@@ -1,4 +1,4 @@
-#include "client/cell/human_motion.h"
+#include "core/cell/human_motion.h"
 
 #include <algorithm>
 #include <cmath>

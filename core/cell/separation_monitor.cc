@@ -1,31 +1,15 @@
-#include "client/cell/separation_monitor.h"
+#include "core/cell/separation_monitor.h"
 
 #include <algorithm>
 #include <cmath>
 
 #include "core/collision/allowed_collision_sampling.h"
 #include "core/collision/collision_world.h"
-#include "core/common/str_cat.h"
+#include "core/model/scene_validation.h"
 
 namespace tandem::cell {
 
-absl::Status ValidateSeparationMonitorOptions(const SeparationMonitorOptions& options) {
-  if (!std::isfinite(options.protective_distance_m) || options.protective_distance_m < 0.0) {
-    return absl::InvalidArgumentError(
-        StrCat("protective_distance_m: ", options.protective_distance_m, " is not a distance >= 0"));
-  }
-  if (!std::isfinite(options.slowdown_distance_m) || options.slowdown_distance_m <= options.protective_distance_m) {
-    return absl::InvalidArgumentError(StrCat("slowdown_distance_m: ", options.slowdown_distance_m,
-                                             " must exceed the protective distance ", options.protective_distance_m));
-  }
-  if (!(options.reduced_speed_fraction > 0.0 && options.reduced_speed_fraction <= 1.0)) {
-    return absl::InvalidArgumentError(
-        StrCat("reduced_speed_fraction: ", options.reduced_speed_fraction, " is not in (0, 1]"));
-  }
-  return absl::OkStatus();
-}
-
-double SpeedScale(const SeparationMonitorOptions& options, double distance_m) {
+double SpeedScale(const model::SeparationMonitoring& options, double distance_m) {
   if (distance_m <= options.protective_distance_m) return 0.0;
   if (distance_m >= options.slowdown_distance_m) return 1.0;
   const double across = std::clamp((distance_m - options.protective_distance_m) /
@@ -35,8 +19,8 @@ double SpeedScale(const SeparationMonitorOptions& options, double distance_m) {
 }
 
 absl::StatusOr<SeparationMonitor> SeparationMonitor::Create(const robot::RobotModel& robot, const model::Scene& scene,
-                                                             const SeparationMonitorOptions& options) {
-  if (auto s = ValidateSeparationMonitorOptions(options); !s.ok()) return s;
+                                                             const model::SeparationMonitoring& options) {
+  if (auto s = model::ValidateSeparationMonitoring(options, "separation_monitoring"); !s.ok()) return s;
   constexpr int kAcmSamples = 2000;  // as the server samples its world's ACM
   model::Scene fixtures = scene;
   fixtures.objects.clear();

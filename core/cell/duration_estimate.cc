@@ -1,0 +1,492 @@
+#include "core/cell/duration_estimate.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <mutex>
+#include <numeric>
+#include <optional>
+#include <random>
+#include <set>
+#include <thread>
+#include <variant>
+
+#include "core/action/pick_and_place.h"
+#include "core/cell/plan_playback.h"
+#include "core/common/str_cat.h"
+#include "core/model/eigen_pose.h"
+#include "core/process/mosaic_model.h"
+#include "core/robot/joint_vector.h"
+
+namespace tandem::cell {
+namespace {
+
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
+// The robot's links, its gripper and a carried cube lie within this of the link frames' origins, metres
+// (the UR5's forearm is 0.39 m between origins with a 6 cm radius; the gripper and cube reach 0.2 m past
+// the flange): what the swept-box test of a robot and a human task inflates the origins by.
+constexpr double kRobotReachBeyondOrigins_m = 0.30;
+// The swept boxes are sampled this often along a motion, seconds.
+constexpr double kSweepSample_s = 0.1;
+
+struct RobotTaskInput {
+  std::string task_id;
+  const model::Slot* slot = nullptr;
+};
+
+struct HumanTaskInput {
+  std::string task_id;
+  HumanTaskMotion motion;
+};
+
+// One planned and monitored sample of a robot task.
+struct Sample {
+  bool planned = false;
+  double duration_s = kInfinity;   // monitored, beside the idle human
+  std::vector<double> end;         // where the robot stands after it
+  std::optional<RobotTaskAction> action;
+};
+
+struct Box {
+  Eigen::Vector3d lower = Eigen::Vector3d::Constant(kInfinity);
+  Eigen::Vector3d upper = Eigen::Vector3d::Constant(-kInfinity);
+  void Add(const Eigen::Vector3d& p, double radius) {
+    lower = lower.cwiseMin(p - Eigen::Vector3d::Constant(radius));
+    upper = upper.cwiseMax(p + Eigen::Vector3d::Constant(radius));
+  }
+  double DistanceTo(const Box& other) const {
+    const Eigen::Vector3d gap = (other.lower - upper).cwiseMax(lower - other.upper).cwiseMax(0.0);
+    return gap.norm();
+  }
+};
+
+// Runs body(i, worker) for i in [0, n) on `threads` threads; stops handing out work once `stop` says so.
+template <typename Body>
+void ParallelFor(int n, int threads, const Termination& termination, Body body) {
+  std::atomic<int> next{0};
+  auto work = [&](int worker) {
+    for (int i = next++; i < n; i = next++) {
+      if (termination.Expired() || termination.Cancelled()) return;
+      body(i, worker);
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(work, t);
+  work(0);
+  for (std::thread& thread : pool) thread.join();
+}
+
+absl::Status Stopped(const Termination& termination) {
+  if (termination.Cancelled() && !termination.CancelledByDeadline()) {
+    return absl::CancelledError("the duration estimate was cancelled");
+  }
+  if (termination.Expired() || termination.Cancelled()) {
+    return absl::DeadlineExceededError("the duration estimate did not finish before the deadline; nothing was kept");
+  }
+  return absl::OkStatus();
+}
+
+Eigen::Vector3d ToEigen(const model::Vector3& v) { return {v.x, v.y, v.z}; }
+
+// The box a robot action sweeps in the cell frame: its link origins along the playback, inflated.
+Box SweptBox(const RobotTaskAction& action, const robot::Kinematics& kinematics, const Eigen::Isometry3d& base) {
+  Box box;
+  std::vector<Eigen::Isometry3d> links(static_cast<size_t>(kinematics.num_links()));
+  const double duration = action.playback.duration_s();
+  for (double t = 0.0;; t += kSweepSample_s) {
+    const std::vector<double> q = action.playback.PositionAt(std::min(t, duration));
+    kinematics.LinkPoses(q, links);
+    for (const Eigen::Isometry3d& link : links) box.Add(base * link.translation(), kRobotReachBeyondOrigins_m);
+    if (t >= duration) break;
+  }
+  return box;
+}
+
+// The box a human task's capsules sweep (its idle posture included: it starts and ends there).
+Box SweptBox(const HumanTaskMotion& motion) {
+  Box box;
+  for (double t = 0.0;; t += kSweepSample_s) {
+    for (const collision::HumanCapsule& capsule : motion.At(std::min(t, motion.duration_s())).capsules) {
+      const Eigen::Vector3d axis = capsule.pose.linear().col(2) * (0.5 * capsule.length);
+      box.Add(capsule.pose.translation() + axis, capsule.radius);
+      box.Add(capsule.pose.translation() - axis, capsule.radius);
+    }
+    if (t >= motion.duration_s()) break;
+  }
+  return box;
+}
+
+// The estimate's share of the seeded randomness for one (task, sample): the same whatever the threads.
+std::mt19937_64 RandomFor(std::uint64_t seed, size_t task, int sample) {
+  std::seed_seq sequence{seed, static_cast<std::uint64_t>(task), static_cast<std::uint64_t>(sample)};
+  return std::mt19937_64(sequence);
+}
+
+absl::StatusOr<std::vector<RobotTaskInput>> RobotTasksOf(const model::ProcessModel& model, const model::Scene& scene) {
+  std::set<std::string> robots;
+  for (const model::Worker& worker : model.workers) {
+    if (worker.kind == model::WorkerKind::kRobot) robots.insert(worker.id);
+  }
+  std::vector<RobotTaskInput> tasks;
+  for (const model::Task& task : model.tasks) {
+    const bool robot = std::any_of(task.durations.begin(), task.durations.end(),
+                                   [&](const model::TaskDuration& d) { return robots.count(d.worker_id) > 0; });
+    if (!robot) continue;
+    const std::optional<std::string> label = process::SlotOfMosaicTask(task.id);
+    const model::Slot* slot = label ? model::FindSlot(scene, *label) : nullptr;
+    if (slot == nullptr) {
+      return absl::InvalidArgumentError(
+          StrCat("model.tasks: robot task ", task.id, " is no pick-and-place into a slot of the stored scene"));
+    }
+    tasks.push_back({task.id, slot});
+  }
+  return tasks;
+}
+
+std::vector<const model::Object*> FreeCubesFor(const model::Scene& scene, const model::Slot& slot) {
+  std::vector<const model::Object*> free;
+  for (const model::Object& object : scene.objects) {
+    if (object.state == model::ObjectState::kFree && model::HasAllTags(object.tags, slot.required_tags)) {
+      free.push_back(&object);
+    }
+  }
+  return free;
+}
+
+// Every human task's motion: the cube the cell's human takes, in the model's nominal duration.
+std::vector<HumanTaskInput> HumanTasksOf(const model::ProcessModel& model, const model::Scene& scene,
+                                         const HumanMotionOptions& options) {
+  std::set<std::string> humans;
+  for (const model::Worker& worker : model.workers) {
+    if (worker.kind == model::WorkerKind::kHuman) humans.insert(worker.id);
+  }
+  std::vector<HumanTaskInput> tasks;
+  for (const model::Task& task : model.tasks) {
+    const std::optional<std::string> label = process::SlotOfMosaicTask(task.id);
+    const model::Slot* slot = label ? model::FindSlot(scene, *label) : nullptr;
+    if (slot == nullptr) continue;  // no motion to stand for it: it interferes with nothing it can be said of
+    for (const model::TaskDuration& duration : task.durations) {
+      if (!humans.count(duration.worker_id)) continue;
+      const model::Object* cube = CubeTheHumanTakes(FreeCubesFor(scene, *slot), scene.human);
+      if (cube == nullptr) continue;
+      tasks.push_back({task.id, HumanTaskMotion(scene.human, ToEigen(cube->pose.position), ToEigen(slot->pose.position),
+                                                duration.nominal_s, options)});
+      break;
+    }
+  }
+  return tasks;
+}
+
+// The estimator's state across its phases.
+class Estimator {
+ public:
+  Estimator(const model::Scene& scene, std::shared_ptr<const collision::CollisionWorld> world,
+            const robot::RobotModel& robot, const robot::InverseKinematics& ik, const DurationEstimateOptions& options,
+            const Termination& termination)
+      : scene_(scene), world_(std::move(world)), robot_(robot), ik_(ik), options_(options), termination_(termination) {}
+
+  absl::StatusOr<DurationEstimate> Run(const model::ProcessModel& model, const EstimateProgress& progress);
+
+ private:
+  // Plans and monitors sample `s` of robot task `t` from `start` with `excluded` cubes taken already.
+  Sample PlanSample(size_t t, int s, const model::RobotConfiguration& start, std::set<std::string> excluded,
+                    SeparationMonitor& monitor) const;
+  // The later samples' starts (ends of other tasks' first samples) and taken cubes.
+  Sample PlanLaterSample(size_t t, int s, SeparationMonitor& monitor) const;
+  std::vector<model::SynergyEntry> SynergyOf(size_t t, SeparationMonitor& monitor, const std::vector<Box>& human_boxes) const;
+  double Limit(const RobotTaskAction& action) const { return 10.0 * action.playback.duration_s() + 60.0; }
+
+  const model::Scene& scene_;
+  std::shared_ptr<const collision::CollisionWorld> world_;
+  const robot::RobotModel& robot_;
+  const robot::InverseKinematics& ik_;
+  const DurationEstimateOptions& options_;
+  const Termination& termination_;
+  std::vector<RobotTaskInput> robot_tasks_;
+  std::vector<HumanTaskInput> human_tasks_;
+  std::vector<std::vector<Sample>> samples_;  // [task][sample]
+};
+
+Sample Estimator::PlanSample(size_t t, int s, const model::RobotConfiguration& start, std::set<std::string> excluded,
+                             SeparationMonitor& monitor) const {
+  const model::Slot& slot = *robot_tasks_[t].slot;
+  action::PickAndPlaceRequest request;
+  request.object = {slot.required_tags, {}, std::move(excluded)};
+  request.slot_label = slot.label;
+  request.start = start;
+  request.human = {};  // standing with its arms hanging: the interference of its tasks is the synergy's
+  request.strategy = action::ActionStrategy::kMultiGoal;
+  request.movement_budget_s = options_.movement_budget_s;
+  request.max_iterations = options_.max_iterations_per_movement;
+  request.seed = RandomFor(options_.seed, t, s)();
+  if (request.seed == 0) request.seed = 1;
+  Sample sample;
+  auto plan = action::PlanPickAndPlace(scene_, world_, ik_, request, nullptr, termination_);
+  if (!plan.ok()) return sample;
+  auto from = robot::JointVector(robot_, start, "start");
+  if (!from.ok()) return sample;
+  auto playback = PlaybackOf(*plan, *from);
+  if (!playback.ok()) return sample;
+  RobotTaskAction action{robot_tasks_[t].task_id, *std::move(playback), *from};
+  sample.duration_s = MonitoredDuration(monitor, action, nullptr, scene_.human, options_.human, options_.step_s, Limit(action));
+  sample.planned = std::isfinite(sample.duration_s);
+  sample.end = action.playback.PositionAt(action.playback.duration_s());
+  sample.action = std::move(action);
+  return sample;
+}
+
+Sample Estimator::PlanLaterSample(size_t t, int s, SeparationMonitor& monitor) const {
+  std::mt19937_64 random = RandomFor(options_.seed ^ 0x5eedULL, t, s);
+  // Where the robot may stand when the task begins: after another robot task (the first samples' ends).
+  std::vector<size_t> others;
+  for (size_t o = 0; o < robot_tasks_.size(); ++o) {
+    if (o != t && samples_[o][0].planned) others.push_back(o);
+  }
+  model::RobotConfiguration start = scene_.robot;
+  if (!others.empty()) {
+    const size_t other = others[std::uniform_int_distribution<size_t>(0, others.size() - 1)(random)];
+    start = {robot_.joint_names(), samples_[other][0].end};
+  }
+  // A share of the matching cubes already used by earlier tasks (at least one left).
+  std::vector<const model::Object*> cubes = FreeCubesFor(scene_, *robot_tasks_[t].slot);
+  std::shuffle(cubes.begin(), cubes.end(), random);
+  const double taken = std::uniform_real_distribution<double>(0.0, 1.0)(random);
+  const auto count = std::min(cubes.size() - std::min<size_t>(cubes.size(), 1),
+                              static_cast<size_t>(taken * static_cast<double>(cubes.size())));
+  std::set<std::string> excluded;
+  for (size_t i = 0; i < count; ++i) excluded.insert(cubes[i]->id);
+  return PlanSample(t, s, start, std::move(excluded), monitor);
+}
+
+std::vector<model::SynergyEntry> Estimator::SynergyOf(size_t t, SeparationMonitor& monitor,
+                                                      const std::vector<Box>& human_boxes) const {
+  std::vector<model::SynergyEntry> entries;
+  const Sample& first = samples_[t][0];
+  if (!first.planned) return entries;
+  const RobotTaskAction& action = *first.action;
+  const Box robot_box = SweptBox(action, ik_.kinematics(), model::ToIsometry(scene_.robot_base));
+  for (size_t h = 0; h < human_tasks_.size(); ++h) {
+    const HumanTaskInput& human = human_tasks_[h];
+    if (human.task_id == action.task_id) continue;  // one task is never done by both
+    // Apart by more than the slowdown distance all along: the monitor never slows the robot.
+    if (robot_box.DistanceTo(human_boxes[h]) > monitor.options().slowdown_distance_m) continue;
+    const double together =
+        MonitoredDuration(monitor, action, &human.motion, scene_.human, options_.human, options_.step_s, Limit(action));
+    const double extra = std::isfinite(together) ? together - first.duration_s : Limit(action);
+    if (extra >= options_.min_synergy_s) entries.push_back({action.task_id, human.task_id, extra});
+  }
+  return entries;
+}
+
+absl::StatusOr<DurationEstimate> Estimator::Run(const model::ProcessModel& model, const EstimateProgress& progress) {
+  const auto started = std::chrono::steady_clock::now();
+  auto robot_tasks = RobotTasksOf(model, scene_);
+  if (!robot_tasks.ok()) return robot_tasks.status();
+  robot_tasks_ = *std::move(robot_tasks);
+  human_tasks_ = HumanTasksOf(model, scene_, options_.human);
+  const int threads = std::max(1, std::min(options_.threads, static_cast<int>(robot_tasks_.size())));
+  // One monitor per thread: a checker holds the human's capsules it measures against.
+  std::vector<SeparationMonitor> monitors;
+  for (int i = 0; i < threads; ++i) {
+    auto monitor = SeparationMonitor::Create(robot_, scene_, scene_.separation_monitoring);
+    if (!monitor.ok()) return monitor.status();
+    monitors.push_back(*std::move(monitor));
+  }
+  samples_.assign(robot_tasks_.size(), std::vector<Sample>(static_cast<size_t>(options_.samples_per_task)));
+  const int n = static_cast<int>(robot_tasks_.size());
+  // First samples from the stored configuration; later samples start where first samples end.
+  ParallelFor(n, threads, termination_, [&](int t, int worker) {
+    samples_[t][0] = PlanSample(t, 0, scene_.robot, {}, monitors[worker]);
+  });
+  if (auto s = Stopped(termination_); !s.ok()) return s;
+  std::mutex progress_mutex;
+  std::atomic<int> done{0};
+  std::vector<std::vector<model::SynergyEntry>> synergy(robot_tasks_.size());
+  std::vector<Box> human_boxes;
+  for (const HumanTaskInput& human : human_tasks_) human_boxes.push_back(SweptBox(human.motion));
+  ParallelFor(n, threads, termination_, [&](int t, int worker) {
+    for (int s = 1; s < options_.samples_per_task; ++s) samples_[t][s] = PlanLaterSample(t, s, monitors[worker]);
+    synergy[t] = SynergyOf(t, monitors[worker], human_boxes);
+    const int finished = ++done;
+    if (progress) {
+      std::lock_guard<std::mutex> lock(progress_mutex);
+      progress(finished, n, robot_tasks_[t].task_id);
+    }
+  });
+  if (auto s = Stopped(termination_); !s.ok()) return s;
+
+  DurationEstimate estimate;
+  for (size_t t = 0; t < robot_tasks_.size(); ++t) {
+    RobotTaskEstimate task{robot_tasks_[t].task_id, {}, 0.0, 0.0, 0.0};
+    for (const Sample& sample : samples_[t]) {
+      if (sample.action) ++estimate.actions_planned;
+      if (sample.planned) task.samples_s.push_back(sample.duration_s);
+    }
+    if (task.samples_s.empty()) {
+      estimate.unplannable_tasks.push_back(task.task_id);
+      continue;
+    }
+    for (const model::SynergyEntry& entry : synergy[t]) task.worst_interference_s = std::max(task.worst_interference_s, entry.extra_s);
+    const auto [shortest, longest] = std::minmax_element(task.samples_s.begin(), task.samples_s.end());
+    const double mean = std::accumulate(task.samples_s.begin(), task.samples_s.end(), 0.0) / static_cast<double>(task.samples_s.size());
+    const double margin = std::max(options_.margin_fraction * *longest, options_.min_margin_s);
+    // The plan expects the mean; its bound reaches below the shortest and above the longest sample by the
+    // margin, and above by the most one human task beside it can add (the planner keeps overlaps few by
+    // their synergy, but execution moves tasks within their windows).
+    task.nominal_s = mean;
+    task.delta_s = std::min(mean, std::max(mean - *shortest + margin, *longest - mean + margin + task.worst_interference_s));
+    estimate.robot_tasks.push_back(std::move(task));
+    for (model::SynergyEntry& entry : synergy[t]) estimate.synergy.push_back(std::move(entry));
+  }
+  estimate.computation_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  return estimate;
+}
+
+}  // namespace
+
+absl::Status ValidateDurationEstimateOptions(const DurationEstimateOptions& options) {
+  const auto in = [](double v, double lo, double hi) { return std::isfinite(v) && v >= lo && v <= hi; };
+  if (options.samples_per_task < 1 || options.samples_per_task > 16) {
+    return absl::InvalidArgumentError(StrCat("samples_per_task: ", options.samples_per_task, " is not in [1, 16]"));
+  }
+  if (options.threads < 1 || options.threads > 16) {
+    return absl::InvalidArgumentError(StrCat("threads: ", options.threads, " is not in [1, 16]"));
+  }
+  if (!in(options.margin_fraction, 0.0, 1.0)) {
+    return absl::InvalidArgumentError(StrCat("margin_fraction: ", options.margin_fraction, " is not in [0, 1]"));
+  }
+  if (!in(options.min_margin_s, 0.0, 60.0)) {
+    return absl::InvalidArgumentError(StrCat("min_margin_s: ", options.min_margin_s, " is not in [0, 60] s"));
+  }
+  if (options.max_iterations_per_movement < 1 || options.max_iterations_per_movement > action::kMaxIterations) {
+    return absl::InvalidArgumentError(StrCat("max_iterations_per_movement: ", options.max_iterations_per_movement,
+                                             " is not in [1, ", action::kMaxIterations, "]"));
+  }
+  if (!(options.movement_budget_s > 0.0) || options.movement_budget_s > action::kMaxMovementBudgetS) {
+    return absl::InvalidArgumentError(StrCat("movement_budget_s: ", options.movement_budget_s, " is not in (0, ",
+                                             action::kMaxMovementBudgetS, "] s"));
+  }
+  if (!(options.step_s > 0.0 && options.step_s <= 1.0)) {
+    return absl::InvalidArgumentError(StrCat("step_s: ", options.step_s, " is not in (0, 1] s"));
+  }
+  if (!in(options.min_synergy_s, 0.0, 60.0)) {
+    return absl::InvalidArgumentError(StrCat("min_synergy_s: ", options.min_synergy_s, " is not in [0, 60] s"));
+  }
+  return absl::OkStatus();
+}
+
+namespace {
+
+// FNV-1a, 64 bits, over the bytes of each value in turn.
+class Digest {
+ public:
+  Digest& Add(const void* data, size_t size) {
+    const auto* bytes = static_cast<const unsigned char*>(data);
+    for (size_t i = 0; i < size; ++i) hash_ = (hash_ ^ bytes[i]) * 0x100000001b3ULL;
+    return *this;
+  }
+  Digest& Add(double v) { return Add(&v, sizeof v); }
+  Digest& Add(std::int64_t v) { return Add(&v, sizeof v); }
+  Digest& Add(const std::string& s) { return Add(static_cast<std::int64_t>(s.size())).Add(s.data(), s.size()); }
+  Digest& Add(const model::Vector3& v) { return Add(v.x).Add(v.y).Add(v.z); }
+  Digest& Add(const model::Pose& p) {
+    return Add(p.position).Add(p.orientation.x).Add(p.orientation.y).Add(p.orientation.z).Add(p.orientation.w);
+  }
+  Digest& Add(const model::Tags& tags) {
+    for (const auto& [key, value] : tags) Add(key).Add(value);
+    return Add(static_cast<std::int64_t>(tags.size()));
+  }
+  std::string Hex() const {
+    static constexpr char kDigits[] = "0123456789abcdef";
+    std::string out(16, '0');
+    for (int i = 0; i < 16; ++i) out[static_cast<size_t>(15 - i)] = kDigits[(hash_ >> (4 * i)) & 0xf];
+    return out;
+  }
+
+ private:
+  std::uint64_t hash_ = 0xcbf29ce484222325ULL;
+};
+
+}  // namespace
+
+std::string EstimateDigest(const model::Scene& scene, const DurationEstimateOptions& options) {
+  Digest digest;
+  digest.Add(scene.robot_base).Add(scene.human.pose);
+  const model::SeparationMonitoring& m = scene.separation_monitoring;
+  digest.Add(m.protective_distance_m).Add(m.slowdown_distance_m).Add(m.reduced_speed_fraction);
+  digest.Add(static_cast<std::int64_t>(scene.guarded));
+  for (const model::Obstacle& obstacle : scene.obstacles) {
+    digest.Add(obstacle.id).Add(obstacle.pose).Add(static_cast<std::int64_t>(obstacle.shape.index()));
+    std::visit([&](const auto& shape) { digest.Add(&shape, sizeof shape); }, obstacle.shape);
+  }
+  for (const model::Object& object : scene.objects) {
+    digest.Add(object.id).Add(object.pose).Add(object.size).Add(object.tags).Add(object.slot_label);
+    digest.Add(static_cast<std::int64_t>(object.state)).Add(static_cast<std::int64_t>(object.kind));
+  }
+  for (const model::Slot& slot : scene.slots) digest.Add(slot.label).Add(slot.pose).Add(slot.required_tags);
+  digest.Add(static_cast<std::int64_t>(options.samples_per_task)).Add(options.margin_fraction).Add(options.min_margin_s);
+  digest.Add(options.max_iterations_per_movement).Add(options.movement_budget_s);
+  digest.Add(static_cast<std::int64_t>(options.seed)).Add(options.step_s).Add(options.min_synergy_s);
+  return digest.Hex();
+}
+
+double MonitoredDuration(SeparationMonitor& monitor, const RobotTaskAction& robot, const HumanTaskMotion* human,
+                         const model::HumanState& home, const HumanMotionOptions& human_options, double step_s,
+                         double limit_s) {
+  const HumanSnapshot idle = IdleHuman(home, human_options);
+  std::vector<double> q = robot.start;
+  double progress = 0.0;
+  for (double t = 0.0; t < limit_s; t += step_s) {
+    if (progress + 1e-9 >= robot.playback.duration_s()) return t;
+    const double human_t = t + step_s;
+    const HumanSnapshot now = human && human_t < human->duration_s() ? human->AtClearOf(human_t, monitor.checker(), q) : idle;
+    MonitoredStep step = monitor.Step(robot.playback, progress, q, now.capsules, step_s);
+    progress = step.progress_s;
+    q = std::move(step.q);
+  }
+  return kInfinity;
+}
+
+absl::StatusOr<DurationEstimate> EstimateRobotDurations(const model::Scene& scene,
+                                                        std::shared_ptr<const collision::CollisionWorld> world,
+                                                        const robot::RobotModel& robot, const robot::InverseKinematics& ik,
+                                                        const model::ProcessModel& model,
+                                                        const DurationEstimateOptions& options,
+                                                        const Termination& termination, const EstimateProgress& progress) {
+  if (auto s = ValidateDurationEstimateOptions(options); !s.ok()) return s;
+  Estimator estimator(scene, std::move(world), robot, ik, options, termination);
+  return estimator.Run(model, progress);
+}
+
+absl::Status ApplyDurationEstimate(const DurationEstimate& estimate, model::ProcessModel& model) {
+  std::set<std::string> robots;
+  for (const model::Worker& worker : model.workers) {
+    if (worker.kind == model::WorkerKind::kRobot) robots.insert(worker.id);
+  }
+  std::map<std::string, const RobotTaskEstimate*> by_task;
+  for (const RobotTaskEstimate& task : estimate.robot_tasks) by_task[task.task_id] = &task;
+  const std::set<std::string> unplannable(estimate.unplannable_tasks.begin(), estimate.unplannable_tasks.end());
+  model::ProcessModel estimated = model;
+  for (model::Task& task : estimated.tasks) {
+    const auto found = by_task.find(task.id);
+    std::erase_if(task.durations, [&](const model::TaskDuration& d) { return robots.count(d.worker_id) && unplannable.count(task.id); });
+    for (model::TaskDuration& duration : task.durations) {
+      if (robots.count(duration.worker_id) && found != by_task.end()) {
+        duration.nominal_s = found->second->nominal_s;
+        duration.delta_s = found->second->delta_s;
+      }
+    }
+    if (task.durations.empty()) {
+      return absl::FailedPreconditionError(StrCat("task ", task.id, ": the robot's action cannot be planned in this cell ",
+                                                  "and no other worker may do it"));
+    }
+  }
+  estimated.synergy = estimate.synergy;
+  model = std::move(estimated);
+  return absl::OkStatus();
+}
+
+}  // namespace tandem::cell

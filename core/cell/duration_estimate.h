@@ -1,0 +1,107 @@
+#pragma once
+// The robot's task durations and its interference with the human, estimated by planning, as the paper does
+// after Pellegrinelli et al. 2018 (§V-A): each robot task's action is planned by the action planner on the
+// stored scene from representative starts, played through the cell's speed-and-separation monitor beside
+// the human standing idle (its duration samples), and beside each human task the mannequin may do
+// meanwhile (the synergy s_ij: the extra time monitoring costs the robot's action). A plan built on these
+// durations promises what the cell keeps without calibration runs.
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "core/cell/human_motion.h"
+#include "core/cell/separation_monitor.h"
+#include "core/cell/trajectory_playback.h"
+#include "core/collision/collision_world.h"
+#include "core/common/termination.h"
+#include "core/model/process_model.h"
+#include "core/model/scene.h"
+#include "core/robot/inverse_kinematics.h"
+
+namespace tandem::cell {
+
+struct DurationEstimateOptions {
+  // Samples per robot task: one from the stored configuration, the others from where other robot tasks
+  // end, each with a seeded share of the matching cubes taken already (the supply empties as the mosaic
+  // fills). In [1, 16].
+  int samples_per_task = 4;
+  // The bound's margin beyond the samples: the larger of this fraction of the longest sample and
+  // min_margin_s.
+  double margin_fraction = 0.10;
+  double min_margin_s = 0.25;
+  // The planner's work per movement: a cap (deterministic for a seed) within a time budget.
+  std::int64_t max_iterations_per_movement = 2000;
+  double movement_budget_s = 2.0;
+  std::uint64_t seed = 1;
+  double step_s = 0.05;          // of the monitored playback, as the cell steps it
+  double min_synergy_s = 0.1;    // extra time below this is no synergy entry (one step's resolution)
+  int threads = 2;               // in [1, 16]
+  HumanMotionOptions human;
+};
+
+// INVALID_ARGUMENT naming the option for a value out of its range.
+absl::Status ValidateDurationEstimateOptions(const DurationEstimateOptions& options);
+
+// One robot task's estimate: what its samples took beside the idle human, and the duration the plan
+// gets, nominal +- delta, which contains every sample with the margin and the interference the human's
+// tasks may add.
+struct RobotTaskEstimate {
+  std::string task_id;
+  std::vector<double> samples_s;
+  double nominal_s = 0.0;
+  double delta_s = 0.0;
+  // The most that one human task beside it adds (the largest s_ij of this task), seconds.
+  double worst_interference_s = 0.0;
+};
+
+struct DurationEstimate {
+  std::vector<RobotTaskEstimate> robot_tasks;  // in the model's task order
+  std::vector<model::SynergyEntry> synergy;
+  // Robot tasks no sample could be planned for: the robot cannot do them in this cell.
+  std::vector<std::string> unplannable_tasks;
+  int actions_planned = 0;
+  double computation_s = 0.0;
+};
+
+// Called after each robot task's samples are in: tasks done, tasks in all, the one just done.
+using EstimateProgress = std::function<void(int done, int total, const std::string& task_id)>;
+
+// The estimate for `model`'s robot tasks that are mosaic pick-and-places (PickPlace_<slot>) of `scene`,
+// beside its human tasks (the cube the cell's human takes, in the model's nominal duration). `world` is
+// the scene's collision world; `robot` and `ik` the cell's robot. The scene's separation monitoring
+// slows the robot. INVALID_ARGUMENT for bad options or a robot task that is no pick-and-place into a slot
+// of the scene; DEADLINE_EXCEEDED or CANCELLED from `termination` (nothing half-made is returned); the
+// monitor's and the scene's errors.
+absl::StatusOr<DurationEstimate> EstimateRobotDurations(const model::Scene& scene,
+                                                        std::shared_ptr<const collision::CollisionWorld> world,
+                                                        const robot::RobotModel& robot, const robot::InverseKinematics& ik,
+                                                        const model::ProcessModel& model,
+                                                        const DurationEstimateOptions& options,
+                                                        const Termination& termination, const EstimateProgress& progress = {});
+
+// A digest of what an estimate depends on: the scene's fixtures, robot base, cubes, slots, the human's
+// place and the separation monitoring, and the options. The robot's stored configuration is left out:
+// the estimate stands for wherever the robot may be when a task begins. Equal digests, equal estimates.
+std::string EstimateDigest(const model::Scene& scene, const DurationEstimateOptions& options);
+
+// `model` with the estimate's robot durations and synergy in place of its own. A robot task the estimate
+// found unplannable loses its robot duration (left to a human if one may do it); FAILED_PRECONDITION
+// naming the task when no worker is left for it, and then `model` is unchanged.
+absl::Status ApplyDurationEstimate(const DurationEstimate& estimate, model::ProcessModel& model);
+
+// A robot action played back from `start` beside `human` (nullptr: the human standing idle at `home`), both
+// starting at once, each step scaled by `monitor`: how long it takes, seconds; +infinity past `limit_s`.
+struct RobotTaskAction {
+  std::string task_id;
+  TrajectoryPlayback playback;
+  std::vector<double> start;
+};
+double MonitoredDuration(SeparationMonitor& monitor, const RobotTaskAction& robot, const HumanTaskMotion* human,
+                         const model::HumanState& home, const HumanMotionOptions& human_options, double step_s,
+                         double limit_s);
+
+}  // namespace tandem::cell

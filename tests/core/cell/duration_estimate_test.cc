@@ -1,0 +1,146 @@
+// The robot's durations and interference estimated by planning (core/cell/duration_estimate): seeded and
+// capped, so every figure repeats; bounds that contain what was sampled; errors that name the task.
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <memory>
+
+#include "core/cell/duration_estimate.h"
+#include "core/collision/collision_world.h"
+#include "core/process/mosaic_model.h"
+#include "core/robot/inverse_kinematics.h"
+#include "tests/core/collision/test_cell.h"
+
+namespace tandem::cell {
+namespace {
+
+using ::testing::HasSubstr;
+
+struct Mosaic {
+  explicit Mosaic(const std::string& name)
+      : scene(collision::testing::ShippedScene(name)),
+        world(*collision::CollisionWorld::Create(collision::testing::Robot(), scene, collision::testing::SampledAcm())),
+        ik(collision::testing::Robot()) {
+    process::MosaicModelOptions options;
+    options.robot_duration = [](const model::Object&, const model::Slot&) { return 4.0; };
+    options.human_duration = process::HumanReachDuration(scene.human);
+    model = *process::BuildMosaicModel(scene, options);
+  }
+  absl::StatusOr<DurationEstimate> Estimate(const DurationEstimateOptions& options, const Termination& termination = {}) const {
+    return EstimateRobotDurations(scene, world, collision::testing::Robot(), ik, model, options, termination);
+  }
+  model::Scene scene;
+  std::shared_ptr<const collision::CollisionWorld> world;
+  robot::InverseKinematics ik;
+  model::ProcessModel model;
+};
+
+// Capped searches with a budget no movement reaches: the cap ends each one, so a seed repeats exactly.
+DurationEstimateOptions Capped(std::uint64_t seed = 1) {
+  DurationEstimateOptions options;
+  options.samples_per_task = 3;
+  options.max_iterations_per_movement = 300;
+  options.movement_budget_s = 60.0;
+  options.seed = seed;
+  return options;
+}
+
+const Mosaic& Nine() {
+  static const Mosaic* mosaic = new Mosaic("mosaic-9");
+  return *mosaic;
+}
+
+TEST(DurationEstimate, BoundsContainEverySampleWithTheMarginAndTheWorstInterference) {
+  const Mosaic& mosaic = Nine();
+  const DurationEstimateOptions options = Capped();
+  auto estimate = mosaic.Estimate(options);
+  ASSERT_TRUE(estimate.ok()) << estimate.status();
+  EXPECT_TRUE(estimate->unplannable_tasks.empty());
+  int robot_tasks = 0;
+  for (const model::Task& task : mosaic.model.tasks) {
+    robot_tasks += std::any_of(task.durations.begin(), task.durations.end(), [](const auto& d) { return d.worker_id == "robot"; });
+  }
+  ASSERT_EQ(static_cast<int>(estimate->robot_tasks.size()), robot_tasks);
+  for (const RobotTaskEstimate& task : estimate->robot_tasks) {
+    ASSERT_EQ(task.samples_s.size(), 3u) << task.task_id;
+    const auto [shortest, longest] = std::minmax_element(task.samples_s.begin(), task.samples_s.end());
+    EXPECT_GT(*shortest, 1.0) << task.task_id << ": a pick-and-place with four gripper commands takes time";
+    EXPECT_LE(task.nominal_s - task.delta_s, *shortest - options.min_margin_s + 1e-9) << task.task_id;
+    EXPECT_GE(task.nominal_s + task.delta_s, *longest + options.min_margin_s + task.worst_interference_s - 1e-9) << task.task_id;
+    EXPECT_GE(task.nominal_s - task.delta_s, 0.0) << task.task_id;
+  }
+  for (const model::SynergyEntry& entry : estimate->synergy) {
+    EXPECT_GE(entry.extra_s, options.min_synergy_s);
+    EXPECT_NE(entry.robot_task_id, entry.human_task_id);
+  }
+  EXPECT_EQ(estimate->actions_planned, 3 * robot_tasks);
+}
+
+TEST(DurationEstimate, RepeatsForASeedWhateverTheThreadsAndVariesWithIt) {
+  const Mosaic& mosaic = Nine();
+  DurationEstimateOptions one_thread = Capped(7);
+  one_thread.threads = 1;
+  auto first = mosaic.Estimate(Capped(7));
+  auto second = mosaic.Estimate(one_thread);
+  auto other = mosaic.Estimate(Capped(8));
+  ASSERT_TRUE(first.ok() && second.ok() && other.ok());
+  ASSERT_EQ(first->robot_tasks.size(), second->robot_tasks.size());
+  bool differs = false;
+  for (size_t t = 0; t < first->robot_tasks.size(); ++t) {
+    EXPECT_EQ(first->robot_tasks[t].samples_s, second->robot_tasks[t].samples_s) << first->robot_tasks[t].task_id;
+    differs = differs || first->robot_tasks[t].samples_s != other->robot_tasks[t].samples_s;
+  }
+  ASSERT_EQ(first->synergy.size(), second->synergy.size());
+  for (size_t i = 0; i < first->synergy.size(); ++i) EXPECT_EQ(first->synergy[i].extra_s, second->synergy[i].extra_s);
+  EXPECT_TRUE(differs) << "another seed samples other starts and supplies";
+}
+
+TEST(DurationEstimate, StopsAtTheDeadlineOrACancellationWithNothingHalfMade) {
+  const Mosaic& mosaic = Nine();
+  Termination cancelled;
+  cancelled.cancelled = [] { return true; };
+  EXPECT_EQ(mosaic.Estimate(Capped(), cancelled).status().code(), absl::StatusCode::kCancelled);
+  EXPECT_EQ(mosaic.Estimate(Capped(), Termination::After(0.0)).status().code(), absl::StatusCode::kDeadlineExceeded);
+}
+
+TEST(DurationEstimate, RefusesBadOptionsAndARobotTaskThatIsNoPickAndPlaceNamingThem) {
+  const Mosaic& mosaic = Nine();
+  DurationEstimateOptions options = Capped();
+  options.samples_per_task = 0;
+  auto refused = mosaic.Estimate(options);
+  EXPECT_EQ(refused.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(refused.status().message()), HasSubstr("samples_per_task: 0"));
+  model::ProcessModel model = mosaic.model;
+  model.tasks.push_back({"Weld_1", {{"robot", 3.0, 0.3}}});
+  auto unknown = EstimateRobotDurations(mosaic.scene, mosaic.world, collision::testing::Robot(), mosaic.ik, model, Capped(), {});
+  EXPECT_EQ(unknown.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(unknown.status().message()), HasSubstr("Weld_1"));
+}
+
+TEST(DurationEstimate, AppliedItReplacesTheRobotsDurationsAndTheSynergyOrNamesATaskNobodyIsLeftFor) {
+  model::ProcessModel model;
+  model.workers = {{"robot", model::WorkerKind::kRobot, {}}, {"human", model::WorkerKind::kHuman, {}}};
+  model.tasks = {{"PickPlace_A1", {{"robot", 4.0, 0.4}, {"human", 6.0, 1.5}}}, {"PickPlace_A2", {{"robot", 4.0, 0.4}}}};
+  DurationEstimate estimate;
+  estimate.robot_tasks = {{"PickPlace_A1", {5.0, 6.0}, 5.5, 1.0, 0.2}, {"PickPlace_A2", {7.0}, 7.0, 0.5, 0.0}};
+  estimate.synergy = {{"PickPlace_A1", "PickPlace_A2", 0.4}};
+  ASSERT_TRUE(ApplyDurationEstimate(estimate, model).ok());
+  EXPECT_EQ(model.tasks[0].durations[0].nominal_s, 5.5);
+  EXPECT_EQ(model.tasks[0].durations[0].delta_s, 1.0);
+  EXPECT_EQ(model.tasks[0].durations[1].nominal_s, 6.0) << "the human's duration stays";
+  EXPECT_EQ(model.tasks[1].durations[0].nominal_s, 7.0);
+  ASSERT_EQ(model.synergy.size(), 1u);
+
+  estimate.unplannable_tasks = {"PickPlace_A2"};
+  const model::ProcessModel before = model;
+  const absl::Status status = ApplyDurationEstimate(estimate, model);
+  EXPECT_EQ(status.code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(std::string(status.message()), HasSubstr("PickPlace_A2"));
+  EXPECT_EQ(model.tasks.size(), before.tasks.size());
+  EXPECT_EQ(model.tasks[1].durations.size(), 1u) << "unchanged on failure";
+}
+
+}  // namespace
+}  // namespace tandem::cell
