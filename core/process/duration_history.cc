@@ -4,8 +4,18 @@
 #include <cmath>
 #include <numeric>
 
+#include "absl/strings/str_cat.h"
+
 namespace tandem::process {
 namespace {
+
+absl::Status CheckOptions(const DurationHistoryOptions& options) {
+  if (!(options.prior_weight >= 0.0) || !std::isfinite(options.prior_weight)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("prior_weight: ", options.prior_weight, " must be finite and >= 0 (samples the estimate is worth)"));
+  }
+  return absl::OkStatus();
+}
 
 std::optional<double> MeanOf(const std::vector<double>& samples) {
   if (samples.empty()) return std::nullopt;
@@ -14,9 +24,29 @@ std::optional<double> MeanOf(const std::vector<double>& samples) {
   return mean;
 }
 
+// The prior `duration` updated by `samples` (their mean `mean`), as ApplyDurationHistory states.
+void Refine(const std::vector<double>& samples, double mean, double prior_weight, model::TaskDuration& duration) {
+  const double n = static_cast<double>(samples.size());
+  const double prior_share = prior_weight / (prior_weight + n);
+  const double nominal = (prior_weight * duration.nominal_s + n * mean) / (prior_weight + n);
+  double reach = 0.0;   // of the samples from the new nominal
+  double spread = 0.0;  // of the samples about their mean
+  for (double sample : samples) {
+    reach = std::max(reach, std::abs(sample - nominal));
+    spread = std::max(spread, std::abs(sample - mean));
+  }
+  const double blended =
+      prior_share * (std::abs(duration.nominal_s - nominal) + duration.delta_s) + (1.0 - prior_share) * spread;
+  duration.nominal_s = nominal;
+  duration.delta_s = std::max(0.0, std::min(std::max(reach, blended), nominal));
+}
+
 }  // namespace
 
-std::map<std::string, double> WorkerCalibration(const DurationHistory& history, const model::ProcessModel& model) {
+absl::StatusOr<std::map<std::string, double>> WorkerCalibration(const DurationHistory& history,
+                                                                const model::ProcessModel& model,
+                                                                const DurationHistoryOptions& options) {
+  if (auto status = CheckOptions(options); !status.ok()) return status;
   std::map<std::string, std::vector<double>> ratios;
   for (const model::Task& task : model.tasks) {
     for (const model::TaskDuration& duration : task.durations) {
@@ -27,36 +57,31 @@ std::map<std::string, double> WorkerCalibration(const DurationHistory& history, 
   }
   std::map<std::string, double> calibration;
   for (auto& [worker, values] : ratios) {
-    std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2), values.end());
-    calibration[worker] = values[values.size() / 2];
+    const auto middle = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
+    std::nth_element(values.begin(), middle, values.end());
+    const double n = static_cast<double>(values.size());
+    calibration[worker] = (options.prior_weight + n * *middle) / (options.prior_weight + n);
   }
   return calibration;
 }
 
-void ApplyDurationHistory(const DurationHistory& history, model::ProcessModel& model) {
-  const std::map<std::string, double> calibration = WorkerCalibration(history, model);
+absl::Status ApplyDurationHistory(const DurationHistory& history, model::ProcessModel& model,
+                                  const DurationHistoryOptions& options) {
+  const auto calibration = WorkerCalibration(history, model, options);  // of the estimates, before any update
+  if (!calibration.ok()) return calibration.status();
   for (model::Task& task : model.tasks) {
     for (model::TaskDuration& duration : task.durations) {
       const auto observed = history.find({duration.worker_id, task.id});
       const std::optional<double> mean = observed == history.end() ? std::nullopt : MeanOf(observed->second);
-      if (!mean) {
-        if (const auto factor = calibration.find(duration.worker_id); factor != calibration.end()) {
-          duration.nominal_s *= factor->second;
-          duration.delta_s *= factor->second;
-        }
-        continue;
+      if (mean) {
+        Refine(observed->second, *mean, options.prior_weight, duration);
+      } else if (const auto factor = calibration->find(duration.worker_id); factor != calibration->end()) {
+        duration.nominal_s *= factor->second;
+        duration.delta_s *= factor->second;
       }
-      const std::vector<double>& samples = observed->second;
-      double delta = 0.0;
-      if (samples.size() >= 2) {
-        for (double sample : samples) delta = std::max(delta, std::abs(sample - *mean));
-      } else {
-        delta = duration.nominal_s > 0.0 ? duration.delta_s / duration.nominal_s * *mean : 0.0;
-      }
-      duration.nominal_s = *mean;
-      duration.delta_s = std::min(delta, *mean);
     }
   }
+  return absl::OkStatus();
 }
 
 }  // namespace tandem::process

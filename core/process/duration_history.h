@@ -1,6 +1,8 @@
 #pragma once
 // Durations learned from execution (beyond the paper): what finished tasks took, per worker and task,
-// replacing the geometric estimate of a model where executions observed it.
+// refining the model's estimate (geometric or planned) where executions observed it. The estimate is the
+// prior and the samples update it: a few odd samples (a hesitant first run) move it part way only, many
+// samples make it theirs.
 
 #include <map>
 #include <optional>
@@ -8,6 +10,8 @@
 #include <utility>
 #include <vector>
 
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
 #include "core/model/process_model.h"
 
 namespace tandem::process {
@@ -15,14 +19,33 @@ namespace tandem::process {
 // Observed durations, seconds, keyed by (worker id, task id).
 using DurationHistory = std::map<std::pair<std::string, std::string>, std::vector<double>>;
 
-// Each of the model's task durations that the history observed becomes: nominal = the samples' mean;
-// delta = their largest deviation from it with two samples or more, the estimate's relative spread
-// (delta / nominal) times the mean with one. Always 0 <= delta <= nominal. A duration the history did not
-// observe is scaled by its worker's calibration (the estimate is off for unobserved tasks as it was for
-// the observed ones); a worker without observations keeps its estimates.
-void ApplyDurationHistory(const DurationHistory& history, model::ProcessModel& model);
+struct DurationHistoryOptions {
+  // How many samples the model's estimate is worth; finite and >= 0. The default, 3, lets one sample move
+  // a nominal a quarter of the way and leaves the estimate under a tenth of the weight from 27 samples on
+  // (the store keeps the latest 50 per task). 0: the samples replace the estimate.
+  double prior_weight = 3.0;
+};
 
-// Per worker with observations: the median over its observed tasks of (observed mean / estimated nominal).
-std::map<std::string, double> WorkerCalibration(const DurationHistory& history, const model::ProcessModel& model);
+// Each of the model's task durations (the prior: nominal p, delta d) that the history observed with n
+// samples s_i (mean m, spread S = max |s_i - m|) becomes, with w = prior_weight:
+//   nominal = (w p + n m) / (w + n);
+//   delta   = max(max |s_i - nominal|, w / (w + n) (|p - nominal| + d) + n / (w + n) S),
+// i.e. the bound holds every sample, and the prior's bound about the new nominal and the samples' spread
+// weigh in as the nominal's parts do: with no sample it is the prior's, with many the samples' own. Then
+// clamped to 0 <= delta <= nominal (a sample beyond twice the nominal stays outside). A duration the
+// history did not observe is scaled by its worker's calibration (the estimate is off for unobserved tasks
+// as it was for the observed ones); a worker without observations keeps its estimates. Samples whose mean
+// is not a positive finite number are ignored. INVALID_ARGUMENT, the model untouched, for invalid options.
+absl::Status ApplyDurationHistory(const DurationHistory& history, model::ProcessModel& model,
+                                  const DurationHistoryOptions& options = {});
+
+// Per worker with observations, the factor ApplyDurationHistory scales its unobserved durations by: the
+// median c over its n observed tasks of (observed mean / estimated nominal), shrunk towards 1 as the mean
+// of n such ratios and prior_weight ratios of 1 (the estimate's) would be: (w + n c) / (w + n). Each
+// observed task is one observation of how far off the worker's estimates are, so one odd task does not
+// rescale the whole worker. INVALID_ARGUMENT for invalid options.
+absl::StatusOr<std::map<std::string, double>> WorkerCalibration(const DurationHistory& history,
+                                                                const model::ProcessModel& model,
+                                                                const DurationHistoryOptions& options = {});
 
 }  // namespace tandem::process

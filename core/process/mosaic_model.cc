@@ -141,7 +141,9 @@ absl::StatusOr<model::ProcessModel> MosaicProcessModel(const model::Scene& scene
     return absl::FailedPreconditionError(StrCat("every slot of the stored mosaic (", scene.slots.size(),
                                                 ") is filled: nothing to do; import the scene again to start over"));
   }
-  if (history != nullptr) ApplyDurationHistory(*history, *model);
+  if (history != nullptr) {
+    if (auto status = ApplyDurationHistory(*history, *model); !status.ok()) return status;
+  }
   return model;
 }
 

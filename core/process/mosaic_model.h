@@ -52,9 +52,9 @@ std::optional<std::string> SlotOfMosaicTask(std::string_view task_id);
 // a slot's colour exists (naming the slot).
 absl::StatusOr<model::ProcessModel> BuildMosaicModel(const model::Scene& scene, const MosaicModelOptions& options);
 
-// The process model of the mosaic as PlanProcess and an execution plan it: BuildMosaicModel, with the
-// durations executions observed where `history` is given (ApplyDurationHistory). FAILED_PRECONDITION when
-// every slot is filled already: nothing to plan.
+// The process model of the mosaic as PlanProcess and an execution plan it: BuildMosaicModel, its estimates
+// refined by the durations executions observed where `history` is given (ApplyDurationHistory).
+// FAILED_PRECONDITION when every slot is filled already: nothing to plan.
 absl::StatusOr<model::ProcessModel> MosaicProcessModel(const model::Scene& scene, const MosaicModelOptions& options,
                                                        const DurationHistory* history);
 

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cmath>
 #include <condition_variable>
 #include <deque>
 #include <functional>
@@ -575,7 +576,11 @@ TEST_F(ExecutionServiceTest, PlansLearnTheDurationsExecutionsMeasured) {
   request.mutable_mosaic()->set_durations_from_history(false);
   v1::PlanProcessResponse estimated;
   ASSERT_TRUE(planner->PlanProcess(CallContext(kCallS).get(), request, &estimated).ok());
-  // Per worker: the median (upper middle) over its observed tasks of took / estimated, as the server's.
+  // The server's history weighs the estimate as this many samples (process::DurationHistoryOptions): one
+  // execution moves the durations part way to what it measured.
+  constexpr double kPriorWeight = 3.0;
+  // Per worker: the median (upper middle) over its observed tasks of took / estimated, shrunk towards 1 by
+  // the estimate's weight, as the server's.
   const auto Calibration = [&](const std::string& worker) {
     std::vector<double> ratios;
     for (const auto& task : done.tasks()) {
@@ -589,7 +594,8 @@ TEST_F(ExecutionServiceTest, PlansLearnTheDurationsExecutionsMeasured) {
     }
     if (ratios.empty()) return 1.0;
     std::nth_element(ratios.begin(), ratios.begin() + static_cast<std::ptrdiff_t>(ratios.size() / 2), ratios.end());
-    return ratios[ratios.size() / 2];
+    const double n = static_cast<double>(ratios.size());
+    return (kPriorWeight + n * ratios[ratios.size() / 2]) / (kPriorWeight + n);
   };
   int checked = 0;
   for (const auto& task : done.tasks()) {
@@ -599,7 +605,12 @@ TEST_F(ExecutionServiceTest, PlansLearnTheDurationsExecutionsMeasured) {
       for (int d = 0; d < model_task.durations_size(); ++d) {
         const auto& duration = model_task.durations(d);
         if (duration.worker_id() == task.worker_id()) {
-          EXPECT_NEAR(duration.nominal_s(), took.at(task.task_id()), 1e-6) << task.task_id();
+          // Observed once: the estimate and the sample, weighed 3 to 1; the bound holds the sample.
+          const double sample = took.at(task.task_id());
+          const double estimate = estimated.model().tasks(t).durations(d).nominal_s();
+          EXPECT_NEAR(duration.nominal_s(), (kPriorWeight * estimate + sample) / (kPriorWeight + 1.0), 1e-6)
+              << task.task_id();
+          EXPECT_LE(std::abs(sample - duration.nominal_s()), duration.delta_s() + 1e-6) << task.task_id();
           ++checked;
         } else {
           // Not observed on that worker: the estimate, calibrated by what the worker's other tasks took.

@@ -1,11 +1,17 @@
-// Durations learned from execution replace the estimate where observed, and only there.
+// Durations learned from execution refine the estimate where observed, and only there: the estimate is a
+// prior worth a few samples.
 
 #include "core/process/duration_history.h"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <limits>
 
 namespace tandem::process {
 namespace {
+
+using ::testing::HasSubstr;
 
 model::ProcessModel TwoTasks() {
   model::ProcessModel m;
@@ -15,39 +21,129 @@ model::ProcessModel TwoTasks() {
   return m;
 }
 
-TEST(DurationHistory, TheMeanAndTheLargestDeviationOfSeveralSamples) {
+// One robot task estimated at 10 s +- 1 s.
+model::ProcessModel OneTask() {
+  model::ProcessModel m;
+  m.workers = {{"robot", model::WorkerKind::kRobot, {}}};
+  m.tasks = {{"a", {{"robot", 10.0, 1.0}}}};
+  m.targets = {{"all", {"a"}}};
+  return m;
+}
+
+// The bound is a duration's: every sample inside it, and 0 <= delta <= nominal.
+void ExpectBoundHolds(const model::TaskDuration& duration, const std::vector<double>& samples) {
+  EXPECT_GE(duration.delta_s, 0.0);
+  EXPECT_LE(duration.delta_s, duration.nominal_s);
+  for (double sample : samples) {
+    EXPECT_GE(sample, duration.min_s() - 1e-12) << sample;
+    EXPECT_LE(sample, duration.nominal_s + duration.delta_s + 1e-12) << sample;
+  }
+}
+
+void ExpectSameDurations(const model::ProcessModel& actual, const model::ProcessModel& expected) {
+  ASSERT_EQ(actual.tasks.size(), expected.tasks.size());
+  for (size_t t = 0; t < actual.tasks.size(); ++t) {
+    ASSERT_EQ(actual.tasks[t].durations.size(), expected.tasks[t].durations.size());
+    for (size_t d = 0; d < actual.tasks[t].durations.size(); ++d) {
+      EXPECT_EQ(actual.tasks[t].durations[d].nominal_s, expected.tasks[t].durations[d].nominal_s);
+      EXPECT_EQ(actual.tasks[t].durations[d].delta_s, expected.tasks[t].durations[d].delta_s);
+    }
+  }
+}
+
+TEST(DurationHistory, NoSampleLeavesTheModelAsItWas) {
   model::ProcessModel m = TwoTasks();
-  ApplyDurationHistory({{{"human", "a"}, {7.0, 9.0, 8.0}}}, m);
-  EXPECT_DOUBLE_EQ(m.tasks[0].durations[1].nominal_s, 8.0);
-  EXPECT_DOUBLE_EQ(m.tasks[0].durations[1].delta_s, 1.0);
+  ASSERT_TRUE(ApplyDurationHistory({}, m).ok());
+  ExpectSameDurations(m, TwoTasks());
+  ASSERT_TRUE(ApplyDurationHistory({{{"human", "a"}, {}}}, m).ok());
+  ExpectSameDurations(m, TwoTasks());
+}
+
+TEST(DurationHistory, OneSampleMovesTheNominalPartWayAndTheBoundKeepsThePriors) {
+  model::ProcessModel m = OneTask();
+  // Worth 3 samples, the estimate 10 s and one sample of 14 s make (3 * 10 + 14) / 4 = 11 s.
+  ASSERT_TRUE(ApplyDurationHistory({{{"robot", "a"}, {14.0}}}, m).ok());
+  const model::TaskDuration& duration = m.tasks[0].durations[0];
+  EXPECT_DOUBLE_EQ(duration.nominal_s, 11.0);
+  EXPECT_DOUBLE_EQ(duration.delta_s, 3.0);  // reaching the sample: [8, 14]
+  ExpectBoundHolds(duration, {14.0, 9.0, 11.0});  // the sample and the prior's [9, 11]
+}
+
+TEST(DurationHistory, ManySamplesMakeTheEstimateTheirs) {
+  std::vector<double> samples;
+  for (int i = 0; i < 200; ++i) samples.push_back(i % 2 == 0 ? 13.5 : 14.5);  // 14 s +- 0.5 s
+  model::ProcessModel m = OneTask();
+  ASSERT_TRUE(ApplyDurationHistory({{{"robot", "a"}, samples}}, m).ok());
+  const model::TaskDuration& duration = m.tasks[0].durations[0];
+  EXPECT_NEAR(duration.nominal_s, 14.0, 0.1);
+  EXPECT_NEAR(duration.delta_s, 0.5, 0.1);  // the prior's 1 s is all but gone
+  ExpectBoundHolds(duration, samples);
+}
+
+TEST(DurationHistory, SeveralSamplesShareTheSayWithTheEstimate) {
+  model::ProcessModel m = TwoTasks();
+  const std::vector<double> samples = {7.0, 9.0, 8.0};
+  ASSERT_TRUE(ApplyDurationHistory({{{"human", "a"}, samples}}, m).ok());
+  // (3 * 6 + 24) / 6 = 7; the bound reaches the sample 9: max(2, (1 + 1.5) / 2 + 1 / 2) = 2.
+  EXPECT_DOUBLE_EQ(m.tasks[0].durations[1].nominal_s, 7.0);
+  EXPECT_DOUBLE_EQ(m.tasks[0].durations[1].delta_s, 2.0);
+  ExpectBoundHolds(m.tasks[0].durations[1], samples);
   // A worker never observed keeps its estimate.
   EXPECT_DOUBLE_EQ(m.tasks[0].durations[0].nominal_s, 4.0);
+}
+
+TEST(DurationHistory, WithoutPriorWeightTheSamplesReplaceTheEstimate) {
+  model::ProcessModel m = TwoTasks();
+  ASSERT_TRUE(ApplyDurationHistory({{{"human", "a"}, {7.0, 9.0, 8.0}}}, m, {.prior_weight = 0.0}).ok());
+  EXPECT_DOUBLE_EQ(m.tasks[0].durations[1].nominal_s, 8.0);
+  EXPECT_DOUBLE_EQ(m.tasks[0].durations[1].delta_s, 1.0);
 }
 
 TEST(DurationHistory, AnUnobservedTaskIsScaledByItsWorkersCalibration) {
   model::ProcessModel m = TwoTasks();
   m.tasks.push_back({"c", {{"human", 10.0, 2.0}}});
   m.targets[0].task_ids.push_back("c");
-  // Human: a took 8/6 of its estimate, b 6/5: the median of the two ratios is 4/3 (the upper middle).
-  ApplyDurationHistory({{{"human", "a"}, {8.0}}, {{"human", "b"}, {6.0}}}, m);
-  EXPECT_DOUBLE_EQ(WorkerCalibration({{{"human", "a"}, {8.0}}, {{"human", "b"}, {6.0}}}, TwoTasks()).at("human"), 8.0 / 6.0);
-  EXPECT_DOUBLE_EQ(m.tasks[2].durations[0].nominal_s, 10.0 * 8.0 / 6.0);
-  EXPECT_DOUBLE_EQ(m.tasks[2].durations[0].delta_s, 2.0 * 8.0 / 6.0);
+  // Human: a took 8/6 of its estimate, b 6/5: the median of the two ratios is 4/3 (the upper middle),
+  // shrunk with the estimate's 3 ratios of 1: (3 + 2 * 4/3) / (3 + 2) = 17/15.
+  const DurationHistory history = {{{"human", "a"}, {8.0}}, {{"human", "b"}, {6.0}}};
+  ASSERT_TRUE(ApplyDurationHistory(history, m).ok());
+  EXPECT_DOUBLE_EQ(WorkerCalibration(history, TwoTasks()).value().at("human"), 17.0 / 15.0);
+  EXPECT_DOUBLE_EQ(m.tasks[2].durations[0].nominal_s, 10.0 * 17.0 / 15.0);
+  EXPECT_DOUBLE_EQ(m.tasks[2].durations[0].delta_s, 2.0 * 17.0 / 15.0);
   EXPECT_DOUBLE_EQ(m.tasks[0].durations[0].nominal_s, 4.0);  // the robot: no observation, no calibration
 }
 
-TEST(DurationHistory, OneSampleKeepsTheEstimatesRelativeSpread) {
+TEST(DurationHistory, OneOddTaskDoesNotRescaleTheWholeWorker) {
   model::ProcessModel m = TwoTasks();
-  ApplyDurationHistory({{{"robot", "a"}, {5.0}}}, m);
-  EXPECT_DOUBLE_EQ(m.tasks[0].durations[0].nominal_s, 5.0);
-  EXPECT_DOUBLE_EQ(m.tasks[0].durations[0].delta_s, 0.5);
+  // a took twice its estimate once: b, unobserved, grows by (3 + 2) / 4 = 1.25, not by 2.
+  ASSERT_TRUE(ApplyDurationHistory({{{"human", "a"}, {12.0}}}, m).ok());
+  EXPECT_DOUBLE_EQ(m.tasks[1].durations[0].nominal_s, 5.0 * 1.25);
+  EXPECT_DOUBLE_EQ(m.tasks[1].durations[0].delta_s, 1.25 * 1.25);
+  ExpectBoundHolds(m.tasks[0].durations[1], {12.0});
 }
 
 TEST(DurationHistory, TheSpreadNeverExceedsTheNominalAndUnusableSamplesAreIgnored) {
   model::ProcessModel m = TwoTasks();
-  ApplyDurationHistory({{{"human", "b"}, {0.5, 10.0, 0.5, 0.5}}, {{"robot", "a"}, {0.0}}}, m);
+  ASSERT_TRUE(ApplyDurationHistory({{{"human", "b"}, {0.5, 10.0, 0.5, 0.5}}, {{"robot", "a"}, {0.0}}}, m).ok());
   EXPECT_LE(m.tasks[1].durations[0].delta_s, m.tasks[1].durations[0].nominal_s);
   EXPECT_DOUBLE_EQ(m.tasks[0].durations[0].nominal_s, 4.0);
+}
+
+TEST(DurationHistory, APriorWeightBelowZeroOrNotFiniteIsRefusedAndChangesNothing) {
+  for (const double weight : {-1.0, std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()}) {
+    SCOPED_TRACE(weight);
+    model::ProcessModel m = TwoTasks();
+    const DurationHistory history = {{{"human", "a"}, {8.0}}};
+    const absl::Status status = ApplyDurationHistory(history, m, {.prior_weight = weight});
+    EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+    EXPECT_THAT(std::string(status.message()), HasSubstr("prior_weight: "));
+    ExpectSameDurations(m, TwoTasks());
+    EXPECT_EQ(WorkerCalibration(history, m, {.prior_weight = weight}).status().code(),
+              absl::StatusCode::kInvalidArgument);
+  }
+  model::ProcessModel m = TwoTasks();
+  EXPECT_THAT(std::string(ApplyDurationHistory({}, m, {.prior_weight = -1.0}).message()),
+              HasSubstr("prior_weight: -1 must be finite and >= 0"));
 }
 
 }  // namespace

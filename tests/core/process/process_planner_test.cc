@@ -133,7 +133,7 @@ TEST(ProcessPlanner, APastDeadlineReturnsAtOnce) {
   EXPECT_EQ(result.status().code(), absl::StatusCode::kDeadlineExceeded);
 }
 
-TEST(MosaicProcessModel, AFilledMosaicIsNothingToPlanAndHistoryReplacesTheEstimates) {
+TEST(MosaicProcessModel, AFilledMosaicIsNothingToPlanAndHistoryRefinesTheEstimates) {
   model::Scene scene = ShippedScene("mosaic-4");
   MosaicModelOptions options;
   options.robot_duration = CartesianRobotDuration;
@@ -141,7 +141,8 @@ TEST(MosaicProcessModel, AFilledMosaicIsNothingToPlanAndHistoryReplacesTheEstima
   const auto estimated = MosaicProcessModel(scene, options, nullptr);
   ASSERT_TRUE(estimated.ok()) << estimated.status();
   ASSERT_EQ(estimated->tasks.size(), 4u);
-  // One observation of a task the human may do: its nominal becomes what was observed.
+  // One observation of a task the human may do: its nominal moves a quarter of the way to what was
+  // observed (the estimate is worth 3 samples).
   size_t observed = estimated->tasks.size();
   for (size_t t = 0; t < estimated->tasks.size() && observed == estimated->tasks.size(); ++t) {
     for (const model::TaskDuration& duration : estimated->tasks[t].durations) {
@@ -154,9 +155,10 @@ TEST(MosaicProcessModel, AFilledMosaicIsNothingToPlanAndHistoryReplacesTheEstima
   const auto learned = MosaicProcessModel(scene, options, &history);
   ASSERT_TRUE(learned.ok()) << learned.status();
   int checked = 0;
-  for (const model::TaskDuration& duration : learned->tasks[observed].durations) {
+  for (size_t d = 0; d < learned->tasks[observed].durations.size(); ++d) {
+    const model::TaskDuration& duration = learned->tasks[observed].durations[d];
     if (duration.worker_id != "human") continue;
-    EXPECT_DOUBLE_EQ(duration.nominal_s, 42.0);
+    EXPECT_DOUBLE_EQ(duration.nominal_s, (3.0 * estimated->tasks[observed].durations[d].nominal_s + 42.0) / 4.0);
     ++checked;
   }
   EXPECT_EQ(checked, 1);
