@@ -6,6 +6,7 @@
 #include <iostream>
 #include <map>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <string>
 
@@ -210,6 +211,68 @@ int PlanAction(const GlobalOptions& options, const ActionArguments& arguments) {
   return kExitOk;
 }
 
+// The estimate by planning takes seconds per robot task the first time: a call this long at least.
+constexpr double kEstimateTimeoutS = 120.0;
+
+// "6.1, 6.5, 7.0": each sample with one decimal.
+std::string Samples(const v1::RobotTaskEstimate& task) {
+  std::string text;
+  for (double sample : task.samples_s()) text += (text.empty() ? "" : ", ") + FormatNumber(sample, 1);
+  return text.empty() ? "-" : text;
+}
+
+void PrintEstimate(const v1::DurationEstimate& estimate, bool kept) {
+  std::map<std::string, int> synergy_entries;  // robot task id -> its entries
+  for (const auto& entry : estimate.synergy()) ++synergy_entries[entry.robot_task_id()];
+  Table table({"TASK", "NOMINAL ± DELTA (s)", "SAMPLES (s)", "WORST INTERFERENCE (s)", "SYNERGY ENTRIES"});
+  for (const auto& task : estimate.robot_tasks()) {
+    table.AddRow({task.task_id(), FormatNumber(task.nominal_s(), 2) + " ± " + FormatNumber(task.delta_s(), 2),
+                  Samples(task), FormatNumber(task.worst_interference_s(), 2),
+                  std::to_string(synergy_entries[task.task_id()])});
+  }
+  table.Print(std::cout);
+  if (estimate.unplannable_task_ids_size() > 0) {
+    std::cout << "unplannable robot tasks (left to the human where it may do them):";
+    for (const auto& task : estimate.unplannable_task_ids()) std::cout << " " << task;
+    std::cout << "\n";
+  }
+  std::cout << "\n" << estimate.robot_tasks_size() << " robot tasks, " << estimate.actions_planned()
+            << " actions planned, computation time " << FormatNumber(estimate.computation_s(), 1) << " s, "
+            << (kept ? "kept (computed before)" : "computed now") << ", scene version " << estimate.scene_version()
+            << "\n";
+}
+
+int PlanEstimate(const GlobalOptions& options, bool recompute) {
+  v1::EstimateDurationsRequest request;
+  request.set_recompute(recompute);
+  GlobalOptions call = options;
+  call.timeout_s = std::max(options.timeout_s, kEstimateTimeoutS);
+  auto context = CallContext(call);
+  auto reader = v1::PlannerService::NewStub(Channel(options))->EstimateDurations(context.get(), request);
+  v1::EstimateDurationsResponse update;
+  std::optional<v1::EstimateDurationsResponse> last;
+  while (reader->Read(&update)) {
+    if (update.has_progress()) {
+      std::cerr << "estimating robot durations: " << update.progress().tasks_done() << "/"
+                << update.progress().tasks_total() << " " << update.progress().task_id() << std::endl;
+    } else if (update.has_estimate()) {
+      last = update;
+    }
+  }
+  const grpc::Status status = reader->Finish();
+  if (!status.ok()) return ReportFailure("plan estimate", status, options);
+  if (!last) {
+    std::cerr << "tandem: plan estimate failed: the server's stream ended without an estimate\n";
+    return kExitCallFailed;
+  }
+  if (options.json) {
+    PrintJson(*last);
+  } else {
+    PrintEstimate(last->estimate(), last->kept());
+  }
+  return kExitOk;
+}
+
 }  // namespace
 
 void AddPlanCommands(CLI::App& app, const GlobalOptions& options, int& exit_code) {
@@ -237,6 +300,12 @@ void AddPlanCommands(CLI::App& app, const GlobalOptions& options, int& exit_code
   process->add_option("--seed", arguments->seed, "seed of the random choices")->capture_default_str();
   process->add_option("--svg", arguments->svg_file, "also write the Gantt chart as SVG to this file");
   process->callback([&options, &exit_code, arguments] { exit_code = PlanProcess(options, *arguments); });
+
+  auto recompute = std::make_shared<bool>(false);
+  CLI::App* estimate = plan->add_subcommand(
+      "estimate", "estimate the stored mosaic's robot durations by planning, as plan process uses them");
+  estimate->add_flag("--recompute", *recompute, "compute the estimate anew even when one is kept for the scene");
+  estimate->callback([&options, &exit_code, recompute] { exit_code = PlanEstimate(options, *recompute); });
 
   auto action = std::make_shared<ActionArguments>();
   CLI::App* action_command = plan->add_subcommand("action", "plan one robot pick-and-place against the stored scene");

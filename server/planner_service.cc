@@ -2,7 +2,9 @@
 
 #include <chrono>
 #include <cmath>
+#include <mutex>
 #include <optional>
+#include <string>
 
 #include "core/common/str_cat.h"
 #include "core/action/pick_and_place.h"
@@ -25,6 +27,21 @@ namespace {
 
 // The anytime search's budget when the request gives none.
 constexpr double kDefaultBudgetS = 1.0;
+
+// The stored scene and its mosaic's model with the geometric robot durations: the model's first draft,
+// which the estimate by planning is made for.
+struct MosaicDraft {
+  model::Scene scene;
+  model::ProcessModel model;
+};
+
+absl::StatusOr<MosaicDraft> GeometricMosaicDraft(db::SceneStore& store, const RobotDurationFactory& geometric) {
+  auto scene = store.GetScene();
+  if (!scene.ok()) return scene.status();
+  auto model = process::MosaicProcessModel(*scene, MosaicOptionsFor(*scene, geometric), nullptr);
+  if (!model.ok()) return model.status();
+  return MosaicDraft{*std::move(scene), *std::move(model)};
+}
 
 }  // namespace
 
@@ -98,15 +115,13 @@ absl::StatusOr<MosaicModel> MosaicModelFor(const v1::MosaicGoal& goal, db::Scene
     return absl::InvalidArgumentError(
         StrCat("mosaic.durations_source: unknown enum value ", static_cast<int>(goal.durations_source())));
   }
-  auto scene = store.GetScene();
-  if (!scene.ok()) return scene.status();
+  auto draft = GeometricMosaicDraft(store, durations.geometric);
+  if (!draft.ok()) return draft.status();
   MosaicModel built;
-  auto model = process::MosaicProcessModel(*scene, MosaicOptionsFor(*scene, durations.geometric), nullptr);
-  if (!model.ok()) return model.status();
-  built.model = *std::move(model);
+  built.model = std::move(draft->model);
   built.durations_source = v1::DURATIONS_SOURCE_GEOMETRIC;
   if (goal.durations_source() != v1::DURATIONS_SOURCE_GEOMETRIC) {
-    auto estimate = durations.planned.For(*scene, built.model, estimate_termination);
+    auto estimate = durations.planned.For(draft->scene, built.model, estimate_termination);
     if (!estimate.ok()) return estimate.status();
     if (auto s = cell::ApplyDurationEstimate(FromProto(estimate->estimate), built.model); !s.ok()) return s;
     built.durations_source = v1::DURATIONS_SOURCE_PLANNED;
@@ -260,6 +275,36 @@ grpc::Status PlannerService::PlanAction(grpc::ServerContext* context, const v1::
   response->set_duration_s(plan->duration_s);
   response->set_planning_time_s(plan->planning_time_s);
   action_planning_seconds_.Observe(plan->planning_time_s);
+  return grpc::Status::OK;
+}
+
+grpc::Status PlannerService::EstimateDurations(grpc::ServerContext* context, const v1::EstimateDurationsRequest* request,
+                                               grpc::ServerWriter<v1::EstimateDurationsResponse>* writer) {
+  if (grpc::Status denied = access_.Require(*context, Role::kOperator); !denied.ok()) return denied;
+  auto draft = GeometricMosaicDraft(store_, durations_.geometric);
+  if (!draft.ok()) return ToGrpcStatus(draft.status());
+  // The writer takes one message at a time; progress comes from the estimator's threads and the estimate
+  // from this one. Tasks done are counted here, under the same lock, so that the stream's count rises one
+  // by one whichever thread reports first.
+  std::mutex writing;
+  int written = 0;
+  const cell::EstimateProgress progress = [&](int /*done*/, int total, const std::string& task_id) {
+    std::lock_guard lock(writing);
+    v1::EstimateDurationsResponse message;
+    v1::EstimateDurationsProgress* update = message.mutable_progress();
+    update->set_tasks_done(++written);
+    update->set_tasks_total(total);
+    update->set_task_id(task_id);
+    writer->Write(message);  // a caller gone cancels the call, and the termination ends the estimate
+  };
+  // Bounded by the call alone, as PlanProcess bounds it: the estimate measures the cell, it plans nothing.
+  auto found = durations_.planned.For(draft->scene, draft->model, TerminationOf(*context), progress, request->recompute());
+  if (!found.ok()) return ToGrpcStatus(found.status());
+  v1::EstimateDurationsResponse last;
+  *last.mutable_estimate() = std::move(found->estimate);
+  last.set_kept(found->kept);
+  std::lock_guard lock(writing);
+  if (!writer->Write(last)) return {grpc::StatusCode::CANCELLED, "EstimateDurations: the caller went away"};
   return grpc::Status::OK;
 }
 

@@ -1,7 +1,8 @@
 #pragma once
 // PlannerService: PlanProcess on the timeline planner (a model inline, a model file's JSON, or the mosaic
-// of the stored scene, at the task or the movement level) and PlanAction on the
-// multi-goal action planner against the stored scene, with the human at its stored pose.
+// of the stored scene, at the task or the movement level), PlanAction on the
+// multi-goal action planner against the stored scene, with the human at its stored pose, and
+// EstimateDurations: the stored mosaic's robot durations estimated by planning, streamed as they come.
 
 #include <functional>
 #include <memory>
@@ -83,6 +84,10 @@ class PlannerService final : public v1::PlannerService::Service {
                            v1::PlanProcessResponse* response) override;
   grpc::Status PlanAction(grpc::ServerContext* context, const v1::PlanActionRequest* request,
                           v1::PlanActionResponse* response) override;
+  // The estimate a mosaic goal's plan uses (kept, or computed within the call's deadline and
+  // cancellation), after a progress message per robot task when it is computed.
+  grpc::Status EstimateDurations(grpc::ServerContext* context, const v1::EstimateDurationsRequest* request,
+                                 grpc::ServerWriter<v1::EstimateDurationsResponse>* writer) override;
 
   // The planners' own times of the plans they returned (for the metrics).
   const Histogram& process_planning_seconds() const { return process_planning_seconds_; }

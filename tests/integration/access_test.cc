@@ -100,6 +100,15 @@ std::vector<Rpc> EveryRpc() {
           }},
       UNARY(PlannerService, PlanProcess, Role::kOperator),
       UNARY(PlannerService, PlanAction, Role::kOperator),
+      Rpc{"PlannerService/EstimateDurations", Role::kOperator,
+          [](const std::shared_ptr<grpc::Channel>& channel, grpc::ClientContext& context) {
+            auto reader =
+                v1::PlannerService::NewStub(channel)->EstimateDurations(&context, v1::EstimateDurationsRequest());
+            v1::EstimateDurationsResponse update;
+            while (reader->Read(&update)) {
+            }
+            return reader->Finish();
+          }},
       UNARY(RobotService, GetRobotModel, Role::kViewer),
       UNARY(RobotService, ComputeFk, Role::kViewer),
       UNARY(RobotService, ComputeIk, Role::kViewer),

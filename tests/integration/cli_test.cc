@@ -135,6 +135,43 @@ TEST_F(CliTest, PlanProcessOfTheExampleModelFile) {
   EXPECT_GE(parsed.plan().objectives().makespan_s(), parsed.lower_bound_s());
 }
 
+TEST_F(CliTest, PlanEstimateShowsItsProgressThenEachRobotTasksDuration) {
+  ASSERT_EQ(Cli({"scene", "import", DataPath("scenes/mosaic-9.json")}).exit_code, 0);
+  const auto computed = Cli({"plan", "estimate"});
+  ASSERT_EQ(computed.exit_code, 0) << computed.err;
+  EXPECT_THAT(computed.err, ContainsRegex("estimating robot durations: 1/[0-9]+ PickPlace_[A-C][1-3]\n"));
+  EXPECT_THAT(computed.out, HasSubstr("TASK"));
+  EXPECT_THAT(computed.out, HasSubstr("NOMINAL ± DELTA (s)"));
+  EXPECT_THAT(computed.out, HasSubstr("WORST INTERFERENCE (s)"));
+  // A row: the task, its bound, its samples with one decimal, its worst interference and synergy entries.
+  EXPECT_THAT(computed.out, ContainsRegex("PickPlace_[A-C][1-3] +[0-9]+\\.[0-9]{2} ± [0-9]+\\.[0-9]{2} +"
+                                          "[0-9]+\\.[0-9](, [0-9]+\\.[0-9])* +[0-9]+\\.[0-9]{2} +[0-9]+\n"));
+  EXPECT_THAT(computed.out, ContainsRegex("[0-9]+ robot tasks, [1-9][0-9]* actions planned, computation time "
+                                          "[0-9.]+ s, computed now, scene version [1-9]"));
+
+  const auto kept = Cli({"plan", "estimate", "--json"});
+  ASSERT_EQ(kept.exit_code, 0) << kept.err;
+  EXPECT_THAT(kept.err, Not(HasSubstr("estimating")));
+  v1::EstimateDurationsResponse parsed;
+  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(kept.out, &parsed).ok()) << kept.out;
+  EXPECT_TRUE(parsed.kept());
+  EXPECT_GT(parsed.estimate().robot_tasks_size(), 0);
+  EXPECT_THAT(Cli({"plan", "estimate"}).out, HasSubstr("kept (computed before)"));
+
+  const auto recomputed = Cli({"plan", "estimate", "--recompute", "--json"});
+  ASSERT_EQ(recomputed.exit_code, 0) << recomputed.err;
+  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(recomputed.out, &parsed).ok()) << recomputed.out;
+  EXPECT_FALSE(parsed.kept());
+  EXPECT_THAT(recomputed.err, HasSubstr("estimating robot durations: "));
+}
+
+TEST_F(CliTest, PlanEstimateOfNoMosaicIsOneLine) {
+  const auto result = Cli({"plan", "estimate"});
+  EXPECT_EQ(result.exit_code, 1);
+  EXPECT_THAT(result.err, HasSubstr("FAILED_PRECONDITION"));
+  EXPECT_EQ(Lines(result.err), 1);
+}
+
 TEST_F(CliTest, PlanActionPrintsEachMovementAndWhereItsPathCameFrom) {
   // mosaic-4 keeps PRECOMPUTED's offline phase (run by the first call) short.
   Cli({"scene", "import", DataPath("scenes/mosaic-4.json")});

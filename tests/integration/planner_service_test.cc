@@ -1,10 +1,16 @@
 // PlanProcess over real gRPC: plans of the stored mosaic pass the independent plan checker, bad models
 // get FAILED_PRECONDITION / INVALID_ARGUMENT naming the task, cycle or field, and deadlines are honoured.
+// EstimateDurations: progress, then an estimate whose bounds hold its samples, kept until the scene's
+// content changes; the mosaic's plan says where its durations came from.
 
 #include <gmock/gmock.h>
+#include <google/protobuf/util/message_differencer.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
+#include <optional>
+#include <set>
 #include <string>
 #include <thread>
 #include <vector>
@@ -36,6 +42,36 @@ class PlannerServiceTest : public ServerTest {
 
   grpc::Status Plan(const v1::PlanProcessRequest& request, v1::PlanProcessResponse* response, double seconds = 20) {
     return planner_->PlanProcess(CallContext(seconds).get(), request, response);
+  }
+
+  // One EstimateDurations call to its end: what it streamed, and how long it took.
+  struct Estimated {
+    grpc::Status status;
+    std::vector<v1::EstimateDurationsProgress> progress;
+    std::optional<v1::EstimateDurationsResponse> last;  // the message with the estimate
+    int after_last = 0;                                // messages after it (none should come)
+    double elapsed_s = 0.0;
+  };
+  Estimated Estimate(bool recompute) {
+    v1::EstimateDurationsRequest request;
+    request.set_recompute(recompute);
+    Estimated estimated;
+    const auto start = std::chrono::steady_clock::now();
+    auto context = CallContext(120);
+    auto reader = planner_->EstimateDurations(context.get(), request);
+    v1::EstimateDurationsResponse update;
+    while (reader->Read(&update)) {
+      if (estimated.last) {
+        ++estimated.after_last;
+      } else if (update.has_progress()) {
+        estimated.progress.push_back(update.progress());
+      } else if (update.has_estimate()) {
+        estimated.last = update;
+      }
+    }
+    estimated.status = reader->Finish();
+    estimated.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return estimated;
   }
 
   std::unique_ptr<v1::PlannerService::Stub> planner_;
@@ -117,6 +153,130 @@ TEST_F(PlannerServiceTest, PlansTheStoredMosaicAndThePlanPassesTheChecker) {
     const bool fixed = strategy == v1::PROCESS_STRATEGY_FIXED_DURATION;
     EXPECT_TRUE(process::CheckPlan(*model, plan, fixed).ok()) << process::CheckPlan(*model, plan, fixed);
   }
+}
+
+// The ids of `model`'s tasks that a robot worker may do.
+std::set<std::string> RobotCapableTasks(const v1::ProcessModel& model) {
+  std::set<std::string> robots;
+  for (const auto& worker : model.workers()) {
+    if (worker.kind() == v1::WORKER_KIND_ROBOT) robots.insert(worker.id());
+  }
+  std::set<std::string> tasks;
+  for (const auto& task : model.tasks()) {
+    for (const auto& duration : task.durations()) {
+      if (robots.count(duration.worker_id())) tasks.insert(task.id());
+    }
+  }
+  return tasks;
+}
+
+TEST_F(PlannerServiceTest, EstimateDurationsStreamsProgressThenAnEstimateKeptUntilTheSceneChanges) {
+  Import("scenes/mosaic-9.json");
+  v1::PlanProcessRequest plan;
+  plan.mutable_mosaic()->set_durations_source(v1::DURATIONS_SOURCE_GEOMETRIC);
+  plan.set_time_budget_s(0.5);
+  v1::PlanProcessResponse geometric;
+  const grpc::Status planned_geometric = Plan(plan, &geometric);
+  ASSERT_TRUE(planned_geometric.ok()) << planned_geometric.error_message();
+  EXPECT_EQ(geometric.durations_source(), v1::DURATIONS_SOURCE_GEOMETRIC);
+  const std::set<std::string> robot_tasks = RobotCapableTasks(geometric.model());
+  ASSERT_FALSE(robot_tasks.empty());
+
+  // Computed: one progress message per robot task, tasks_done rising to tasks_total, then the estimate.
+  const Estimated first = Estimate(false);
+  ASSERT_TRUE(first.status.ok()) << first.status.error_message();
+  ASSERT_TRUE(first.last.has_value());
+  EXPECT_FALSE(first.last->kept());
+  EXPECT_EQ(first.after_last, 0);
+  ASSERT_EQ(first.progress.size(), robot_tasks.size());
+  std::set<std::string> progressed;
+  for (size_t i = 0; i < first.progress.size(); ++i) {
+    EXPECT_EQ(first.progress[i].tasks_done(), static_cast<int>(i) + 1);
+    EXPECT_EQ(first.progress[i].tasks_total(), static_cast<int>(robot_tasks.size()));
+    progressed.insert(first.progress[i].task_id());
+  }
+  EXPECT_EQ(progressed, robot_tasks);
+  const v1::DurationEstimate& estimate = first.last->estimate();
+  EXPECT_EQ(estimate.unplannable_task_ids_size(), 0);
+  std::set<std::string> estimated;
+  for (const auto& task : estimate.robot_tasks()) {
+    SCOPED_TRACE(task.task_id());
+    estimated.insert(task.task_id());
+    ASSERT_GT(task.samples_s_size(), 0);
+    const auto [fastest, slowest] = std::minmax_element(task.samples_s().begin(), task.samples_s().end());
+    EXPECT_LE(task.nominal_s() - task.delta_s(), *fastest + 1e-9);
+    EXPECT_GE(task.nominal_s() + task.delta_s(), *slowest - 1e-9);
+  }
+  EXPECT_EQ(estimated, robot_tasks);
+  EXPECT_EQ(estimate.robot_tasks_size(), static_cast<int>(robot_tasks.size()));
+  EXPECT_GT(estimate.actions_planned(), 0);
+  EXPECT_GT(estimate.scene_version(), 0);
+
+  // Asked again: the same estimate, kept, without progress and without planning anything.
+  const Estimated second = Estimate(false);
+  ASSERT_TRUE(second.status.ok()) << second.status.error_message();
+  ASSERT_TRUE(second.last.has_value());
+  EXPECT_TRUE(second.last->kept());
+  EXPECT_TRUE(second.progress.empty());
+  EXPECT_LT(second.elapsed_s, 2.0) << "a kept estimate is read, not computed (the first took " << first.elapsed_s << " s)";
+  EXPECT_TRUE(google::protobuf::util::MessageDifferencer::Equals(second.last->estimate(), estimate))
+      << second.last->estimate().DebugString() << "\nvs\n" << estimate.DebugString();
+
+  // The mosaic's plan takes its robot durations from that estimate unless told otherwise.
+  plan.mutable_mosaic()->clear_durations_source();
+  v1::PlanProcessResponse planned;
+  const grpc::Status planned_status = Plan(plan, &planned);
+  ASSERT_TRUE(planned_status.ok()) << planned_status.error_message();
+  EXPECT_EQ(planned.durations_source(), v1::DURATIONS_SOURCE_PLANNED);
+
+  const Estimated recomputed = Estimate(true);
+  ASSERT_TRUE(recomputed.status.ok()) << recomputed.status.error_message();
+  ASSERT_TRUE(recomputed.last.has_value());
+  EXPECT_FALSE(recomputed.last->kept());
+  EXPECT_EQ(recomputed.progress.size(), robot_tasks.size());
+
+  // A free cube moved: the scene's content is another, and so is its estimate.
+  auto scenes = v1::SceneService::NewStub(server_->channel());
+  v1::UpdateObjectRequest move;
+  move.mutable_object()->set_id("cube-blue-02");
+  auto* position = move.mutable_object()->mutable_pose()->mutable_position();
+  position->set_x(0.4);
+  position->set_y(0.37);
+  position->set_z(0.775);
+  move.mutable_object()->mutable_pose()->mutable_orientation()->set_w(1.0);
+  move.mutable_update_mask()->add_paths("pose");
+  v1::UpdateObjectResponse moved;
+  const grpc::Status move_status = scenes->UpdateObject(CallContext(kCallS).get(), move, &moved);
+  ASSERT_TRUE(move_status.ok()) << move_status.error_message();
+  const Estimated stale = Estimate(false);
+  ASSERT_TRUE(stale.status.ok()) << stale.status.error_message();
+  ASSERT_TRUE(stale.last.has_value());
+  EXPECT_FALSE(stale.last->kept());
+  EXPECT_EQ(stale.last->estimate().scene_version(), moved.version());
+  EXPECT_NE(stale.last->estimate().scene_digest(), estimate.scene_digest());
+}
+
+TEST_F(PlannerServiceTest, EstimateDurationsNeedsAMosaicAndHonoursTheDeadline) {
+  v1::EstimateDurationsResponse update;
+  auto empty_context = CallContext(kCallS);
+  auto reader = planner_->EstimateDurations(empty_context.get(), {});
+  while (reader->Read(&update)) {
+  }
+  const grpc::Status empty = reader->Finish();  // nothing imported yet
+  EXPECT_EQ(empty.error_code(), grpc::StatusCode::FAILED_PRECONDITION) << empty.error_message();
+  EXPECT_THAT(empty.error_message(), HasSubstr("no slots"));
+
+  Import("scenes/mosaic-50.json");
+  const auto start = std::chrono::steady_clock::now();
+  auto context = CallContext(0.5);
+  auto short_call = planner_->EstimateDurations(context.get(), {});
+  bool estimate_came = false;
+  while (short_call->Read(&update)) estimate_came = estimate_came || update.has_estimate();
+  const grpc::Status status = short_call->Finish();
+  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << status.error_message();
+  EXPECT_FALSE(estimate_came);
+  EXPECT_LT(elapsed, 3.0);
 }
 
 TEST_F(PlannerServiceTest, InlineModelRespectsPrecedence) {
