@@ -4,6 +4,9 @@
   tamp                   Experiment 3: optimized vs feasible plans on mosaic-50 (ET_P, IT, CT, ST, replans).
   robustness             Experiment 1.2: flexible vs FIXED_DURATION plans, human durations +-5 s, mosaic-4/9/16.
   online_vs_precomputed  Experiment 1.1: PRECOMPUTED vs MULTI_GOAL actions, needed cubes and all 50 in supply.
+  estimation             A plan that knows the cell: on a fresh database (no history), the first plan's
+                         makespan against the executed time, replans, and robot tasks inside their planned
+                         bounds, for mosaic-9/16/50; the duration estimate's time and a plan's with it kept.
 
 Every run gets a fresh server on a copy of one database and a fresh import of its scene, so both sides of a
 comparison see the same model; both sides use the same seeds. tamp and robustness plan with durations
@@ -263,20 +266,98 @@ def online_vs_precomputed(cell, runs, scenes=("mosaic-4", "mosaic-9", "mosaic-16
     return result, rows
 
 
+def robot_bounds(execution):
+    """Per robot task of the execution: (actual duration, the initial plan's duration bound)."""
+    bounds = {}
+    for timeline in execution.get("initialPlan", {}).get("timelines", []):
+        for token in timeline.get("tokens", []):
+            d = token.get("duration", {})
+            bounds[(timeline["workerId"], token["value"])] = (d.get("lowerS", 0.0), d.get("upperS", 0.0))
+    out = []
+    for task in execution.get("tasks", []):
+        if task.get("workerId") != "robot" or ("robot", task["taskId"]) not in bounds:
+            continue
+        out.append((task["actualEndS"] - task["actualStartS"], bounds[("robot", task["taskId"])]))
+    return out
+
+
+def timed_plan(server):
+    started = time.time()
+    planned = run([CLI, "--server", server.address, "--timeout", "300", "--json", "plan", "process", "--stored-mosaic",
+                   "--budget", "1s"])
+    if planned.returncode != 0:
+        raise RuntimeError(planned.stderr)
+    response = json.loads(planned.stdout)
+    return time.time() - started, response
+
+
+def estimation(cell, runs, scenes=("mosaic-9", "mosaic-16", "mosaic-50")):
+    result = {"commit": run(["git", "-C", ROOT, "rev-parse", "--short", "HEAD"]).stdout.strip(), "scenes": {}}
+    rows = [f"Measured at commit {result['commit']}. Every run on a fresh database with no execution history.", "",
+            "| mosaic | runs ok | first plan (s) | executed ET_P (s) | gap | replans | robot tasks in bounds | "
+            "estimate + first plan (s) | plan with the estimate kept (s) |",
+            "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for scene in scenes:
+        samples = []
+        for seed in range(1, runs + 1):
+            db = os.path.join(cell.work, "run.db")
+            for suffix in ("", "-wal", "-shm"):
+                if os.path.exists(db + suffix):
+                    os.remove(db + suffix)
+            server = Server(db, cell.work)
+            try:
+                run([CLI, "--server", server.address, "scene", "import", os.path.join(ROOT, "data/scenes", scene + ".json")])
+                first_s, first = timed_plan(server)
+                kept_s, _ = timed_plan(server)
+                measured = run([CELL, "--server", server.address, "--seed", str(seed), "--json"], timeout=900)
+                execution = json.loads(measured.stdout)["execution"]
+            finally:
+                server.stop()
+            metrics = execution.get("metrics", {})
+            bounded = robot_bounds(execution)
+            inside = sum(1 for actual, (lower, upper) in bounded if lower - 1e-3 <= actual <= upper + 1e-3)
+            planned = metrics.get("plannedMakespanS", 0.0)
+            samples.append({
+                "succeeded": execution.get("state") == "EXECUTION_STATE_SUCCEEDED",
+                "planned_s": planned, "etp_s": metrics.get("processTimeS", 0.0),
+                "gap_pct": 100.0 * (metrics.get("processTimeS", 0.0) / planned - 1.0) if planned else 0.0,
+                "replans": metrics.get("replans", 0),
+                "robot_inside_pct": 100.0 * inside / len(bounded) if bounded else 100.0,
+                "estimate_and_plan_s": first_s, "kept_plan_s": kept_s,
+                "durations_source": first.get("durationsSource", ""), "failure": execution.get("failure", ""),
+            })
+        summary_of = side(samples, ["planned_s", "etp_s", "gap_pct", "replans", "robot_inside_pct",
+                                    "estimate_and_plan_s", "kept_plan_s"])
+        summary_of["durations_sources"] = sorted({r["durations_source"] for r in samples})
+        result["scenes"][scene] = summary_of
+        m = {k: (summary_of[k] or {}).get("median", float("nan")) for k in
+             ("planned_s", "etp_s", "gap_pct", "replans", "robot_inside_pct", "estimate_and_plan_s", "kept_plan_s")}
+        rows.append(f"| {scene} | {summary_of['succeeded']}/{summary_of['runs']} | {m['planned_s']:.1f} | {m['etp_s']:.1f} | "
+                    f"{m['gap_pct']:+.1f} % | {m['replans']:.0f} | {m['robot_inside_pct']:.0f} % | "
+                    f"{m['estimate_and_plan_s']:.2f} | {m['kept_plan_s']:.2f} |")
+    rows += ["", "Medians over the seeded runs. Targets: gap within 5 %, at most 2 replans, at least 95 % of robot "
+             "tasks inside their bounds; the estimate of mosaic-50 within 10 s, a plan with it kept within 0.1 s "
+             "(both times here are whole CLI calls, process start included)."]
+    return result, rows
+
+
 def main():
     parser = argparse.ArgumentParser()
-    parser.add_argument("name", choices=["tamp", "robustness", "online_vs_precomputed"])
+    parser.add_argument("name", choices=["tamp", "robustness", "online_vs_precomputed", "estimation"])
     parser.add_argument("--out", required=True)
     parser.add_argument("--markdown", required=True)
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--runs", type=int, default=0)
     args = parser.parse_args()
-    runs = args.runs or (3 if args.quick else {"tamp": 20, "robustness": 20, "online_vs_precomputed": 5}[args.name])
+    runs = args.runs or (3 if args.quick else {"tamp": 20, "robustness": 20, "online_vs_precomputed": 5,
+                                               "estimation": 10}[args.name])
     work = tempfile.mkdtemp(prefix="tandem-bench-")
     started = time.time()
     try:
         cell = Cell(work)
-        result, rows = {"tamp": tamp, "robustness": robustness, "online_vs_precomputed": online_vs_precomputed}[args.name](cell, runs)
+        experiments = {"tamp": tamp, "robustness": robustness, "online_vs_precomputed": online_vs_precomputed,
+                       "estimation": estimation}
+        result, rows = experiments[args.name](cell, runs)
     finally:
         shutil.rmtree(work, ignore_errors=True)
     result["runs_per_side"] = runs

@@ -9,7 +9,7 @@ name="${1:-}"
 quick=0
 [ "${2:-}" = "--quick" ] && quick=1
 # The simulated cell's experiments (bench/cell_experiments.py) and the NAME_bench targets.
-cell_experiments="tamp robustness online_vs_precomputed"
+cell_experiments="tamp robustness online_vs_precomputed estimation"
 available="$cell_experiments $(sed -n 's/^add_executable(\([a-z_]*\)_bench .*/\1/p' bench/CMakeLists.txt | tr '\n' ' ')"
 if [ -z "$name" ] || ! grep -qw "$name" <<<"$available"; then
   echo "usage: bench/run.sh NAME [--quick]; NAME one of: $available" >&2

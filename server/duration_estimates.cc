@@ -2,6 +2,8 @@
 
 #include <google/protobuf/util/json_util.h>
 
+#include <chrono>
+
 #include <spdlog/spdlog.h>
 #include "proto/convert/process_convert.h"
 
@@ -16,6 +18,8 @@ v1::DurationEstimate ToProto(const cell::DurationEstimate& estimate) {
     t->set_nominal_s(task.nominal_s);
     t->set_delta_s(task.delta_s);
     t->set_worst_interference_s(task.worst_interference_s);
+    t->set_expected_interference_s(task.expected_interference_s);
+    t->set_blocking_human_tasks(task.blocking_human_tasks);
   }
   for (const model::SynergyEntry& entry : estimate.synergy) {
     v1::SynergyEntry* e = out.add_synergy();
@@ -33,7 +37,8 @@ cell::DurationEstimate FromProto(const v1::DurationEstimate& estimate) {
   cell::DurationEstimate out;
   for (const v1::RobotTaskEstimate& task : estimate.robot_tasks()) {
     out.robot_tasks.push_back({task.task_id(), {task.samples_s().begin(), task.samples_s().end()}, task.nominal_s(),
-                               task.delta_s(), task.worst_interference_s()});
+                               task.delta_s(), task.worst_interference_s(), task.expected_interference_s(),
+                               task.blocking_human_tasks()});
   }
   for (const v1::SynergyEntry& entry : estimate.synergy()) {
     out.synergy.push_back({entry.robot_task_id(), entry.human_task_id(), entry.extra_s()});
@@ -67,7 +72,16 @@ absl::StatusOr<DurationEstimates::Found> DurationEstimates::For(const model::Sce
   if (!recompute) {
     if (auto found = kept()) return Found{*std::move(found), true};
   }
-  std::lock_guard computing(computing_);
+  // Polled, so that a caller waiting for another's estimate keeps to its own deadline and cancellation.
+  std::unique_lock computing(computing_, std::defer_lock);
+  while (!computing.try_lock_for(std::chrono::milliseconds(50))) {
+    if (termination.Cancelled() && !termination.CancelledByDeadline()) {
+      return absl::CancelledError("cancelled while another duration estimate was computed");
+    }
+    if (termination.Expired() || termination.Cancelled()) {
+      return absl::DeadlineExceededError("the deadline came while another duration estimate was computed");
+    }
+  }
   if (!recompute) {
     if (auto found = kept()) return Found{*std::move(found), true};  // computed while this call waited
     auto stored = store_.GetDurationEstimate(digest);

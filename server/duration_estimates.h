@@ -39,7 +39,8 @@ class DurationEstimates {
     bool kept = false;              // found kept (memory or store), not computed by this call
   };
   // The estimate of `model`'s robot tasks in `scene`: the kept one for the scene's digest, or computed
-  // within `termination` (then kept; `recompute` computes it anyway). The estimator's errors as they come;
+  // within `termination` (then kept; `recompute` computes it anyway). A caller that waits for another's
+  // estimate waits within `termination` too. The estimator's errors as they come;
   // a store that cannot keep it is logged and the estimate still returned.
   absl::StatusOr<Found> For(const model::Scene& scene, const model::ProcessModel& model, const Termination& termination,
                             const cell::EstimateProgress& progress = {}, bool recompute = false);
@@ -52,7 +53,7 @@ class DurationEstimates {
   std::shared_ptr<const robot::InverseKinematics> ik_;
   WorldCache& worlds_;
   const cell::DurationEstimateOptions options_;
-  std::mutex computing_;  // one estimate at a time
+  std::timed_mutex computing_;  // one estimate at a time
   std::mutex mutex_;      // guards kept_
   std::list<std::pair<std::string, v1::DurationEstimate>> kept_;  // digest -> estimate, newest first
 };

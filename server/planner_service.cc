@@ -129,7 +129,7 @@ absl::StatusOr<MosaicModel> MosaicModelFor(const v1::MosaicGoal& goal, db::Scene
   if (goal.durations_from_history()) {
     auto observed = executions.TaskDurations();
     if (!observed.ok()) return observed.status();
-    process::ApplyDurationHistory(*observed, built.model);
+    if (auto s = process::ApplyDurationHistory(*observed, built.model); !s.ok()) return s;
   }
   return built;
 }

@@ -14,7 +14,9 @@
 #include <thread>
 #include <variant>
 
+#include "core/action/human_posture.h"
 #include "core/action/pick_and_place.h"
+#include "core/collision/collision_checker.h"
 #include "core/cell/plan_playback.h"
 #include "core/common/str_cat.h"
 #include "core/model/eigen_pose.h"
@@ -39,6 +41,7 @@ struct RobotTaskInput {
 
 struct HumanTaskInput {
   std::string task_id;
+  std::string slot_label;
   HumanTaskMotion motion;
 };
 
@@ -48,6 +51,7 @@ struct Sample {
   double duration_s = kInfinity;   // monitored, beside the idle human
   std::vector<double> end;         // where the robot stands after it
   std::optional<RobotTaskAction> action;
+  std::vector<std::vector<double>> place_goals;  // the configurations its placing movements end at
 };
 
 struct Box {
@@ -172,8 +176,9 @@ std::vector<HumanTaskInput> HumanTasksOf(const model::ProcessModel& model, const
       if (!humans.count(duration.worker_id)) continue;
       const model::Object* cube = CubeTheHumanTakes(FreeCubesFor(scene, *slot), scene.human);
       if (cube == nullptr) continue;
-      tasks.push_back({task.id, HumanTaskMotion(scene.human, ToEigen(cube->pose.position), ToEigen(slot->pose.position),
-                                                duration.nominal_s, options)});
+      tasks.push_back({task.id, slot->label,
+                       HumanTaskMotion(scene.human, ToEigen(cube->pose.position), ToEigen(slot->pose.position),
+                                       duration.nominal_s, options)});
       break;
     }
   }
@@ -196,7 +201,11 @@ class Estimator {
                     SeparationMonitor& monitor) const;
   // The later samples' starts (ends of other tasks' first samples) and taken cubes.
   Sample PlanLaterSample(size_t t, int s, SeparationMonitor& monitor) const;
-  std::vector<model::SynergyEntry> SynergyOf(size_t t, SeparationMonitor& monitor, const std::vector<Box>& human_boxes) const;
+  std::vector<model::SynergyEntry> SynergyOf(size_t t, SeparationMonitor& monitor, const std::vector<Box>& human_boxes,
+                                             std::vector<bool>& blocked) const;
+  // Whether the robot's placing configurations of its first sample collide with the mannequin reaching
+  // for `human`'s slot: the action cannot be planned while that task is under way, and the robot waits.
+  bool BlockedBy(const Sample& sample, const HumanTaskInput& human, collision::CollisionChecker& checker) const;
   double Limit(const RobotTaskAction& action) const { return 10.0 * action.playback.duration_s() + 60.0; }
 
   const model::Scene& scene_;
@@ -228,6 +237,9 @@ Sample Estimator::PlanSample(size_t t, int s, const model::RobotConfiguration& s
   if (!plan.ok()) return sample;
   auto from = robot::JointVector(robot_, start, "start");
   if (!from.ok()) return sample;
+  for (const action::PlannedMovement& movement : plan->movements) {
+    if (movement.name == "pre_place" || movement.name == "place") sample.place_goals.push_back(movement.goal);
+  }
   auto playback = PlaybackOf(*plan, *from);
   if (!playback.ok()) return sample;
   RobotTaskAction action{robot_tasks_[t].task_id, *std::move(playback), *from};
@@ -261,22 +273,46 @@ Sample Estimator::PlanLaterSample(size_t t, int s, SeparationMonitor& monitor) c
   return PlanSample(t, s, start, std::move(excluded), monitor);
 }
 
+bool Estimator::BlockedBy(const Sample& sample, const HumanTaskInput& human, collision::CollisionChecker& checker) const {
+  auto reaching = action::HumanForPlanning({false, human.slot_label}, scene_, world_, sample.action->start,
+                                           action::PickAndPlaceRequest{}.safety);
+  if (!reaching.ok()) return true;  // the mannequin reaching there touches the robot where it starts
+  if (!checker.SetHumanCapsules(*reaching).ok()) return false;
+  // The human alone: a place pose touches the table and its neighbours by design (the planner exempts it).
+  const double margin = action::PickAndPlaceRequest{}.safety.margin_m;
+  return std::any_of(sample.place_goals.begin(), sample.place_goals.end(), [&](const std::vector<double>& q) {
+    return checker.Distance(q, 2.0 * margin + 0.1).human.distance <= margin;
+  });
+}
+
 std::vector<model::SynergyEntry> Estimator::SynergyOf(size_t t, SeparationMonitor& monitor,
-                                                      const std::vector<Box>& human_boxes) const {
+                                                      const std::vector<Box>& human_boxes,
+                                                      std::vector<bool>& blocked) const {
   std::vector<model::SynergyEntry> entries;
   const Sample& first = samples_[t][0];
   if (!first.planned) return entries;
   const RobotTaskAction& action = *first.action;
+  collision::CollisionChecker checker(world_, action::PickAndPlaceRequest{}.safety);
   const Box robot_box = SweptBox(action, ik_.kinematics(), model::ToIsometry(scene_.robot_base));
   for (size_t h = 0; h < human_tasks_.size(); ++h) {
     const HumanTaskInput& human = human_tasks_[h];
     if (human.task_id == action.task_id) continue;  // one task is never done by both
     // Apart by more than the slowdown distance all along: the monitor never slows the robot.
     if (robot_box.DistanceTo(human_boxes[h]) > monitor.options().slowdown_distance_m) continue;
+    if (BlockedBy(first, human, checker)) {
+      // The robot waits for the human's task to end before it can start: what the overlap costs, though
+      // not part of the robot's duration once it starts.
+      entries.push_back({action.task_id, human.task_id, human.motion.duration_s()});
+      blocked.push_back(true);
+      continue;
+    }
     const double together =
         MonitoredDuration(monitor, action, &human.motion, scene_.human, options_.human, options_.step_s, Limit(action));
     const double extra = std::isfinite(together) ? together - first.duration_s : Limit(action);
-    if (extra >= options_.min_synergy_s) entries.push_back({action.task_id, human.task_id, extra});
+    if (extra >= options_.min_synergy_s) {
+      entries.push_back({action.task_id, human.task_id, extra});
+      blocked.push_back(false);
+    }
   }
   return entries;
 }
@@ -303,24 +339,24 @@ absl::StatusOr<DurationEstimate> Estimator::Run(const model::ProcessModel& model
   });
   if (auto s = Stopped(termination_); !s.ok()) return s;
   std::mutex progress_mutex;
-  std::atomic<int> done{0};
+  int done = 0;  // guarded by progress_mutex, so that reports rise one by one
   std::vector<std::vector<model::SynergyEntry>> synergy(robot_tasks_.size());
+  std::vector<std::vector<bool>> blocked(robot_tasks_.size());  // per entry: a wait before the start
   std::vector<Box> human_boxes;
   for (const HumanTaskInput& human : human_tasks_) human_boxes.push_back(SweptBox(human.motion));
   ParallelFor(n, threads, termination_, [&](int t, int worker) {
     for (int s = 1; s < options_.samples_per_task; ++s) samples_[t][s] = PlanLaterSample(t, s, monitors[worker]);
-    synergy[t] = SynergyOf(t, monitors[worker], human_boxes);
-    const int finished = ++done;
-    if (progress) {
-      std::lock_guard<std::mutex> lock(progress_mutex);
-      progress(finished, n, robot_tasks_[t].task_id);
-    }
+    synergy[t] = SynergyOf(t, monitors[worker], human_boxes, blocked[t]);
+    std::lock_guard<std::mutex> lock(progress_mutex);
+    ++done;
+    if (progress) progress(done, n, robot_tasks_[t].task_id);
   });
   if (auto s = Stopped(termination_); !s.ok()) return s;
 
   DurationEstimate estimate;
   for (size_t t = 0; t < robot_tasks_.size(); ++t) {
-    RobotTaskEstimate task{robot_tasks_[t].task_id, {}, 0.0, 0.0, 0.0};
+    RobotTaskEstimate task;
+    task.task_id = robot_tasks_[t].task_id;
     for (const Sample& sample : samples_[t]) {
       if (sample.action) ++estimate.actions_planned;
       if (sample.planned) task.samples_s.push_back(sample.duration_s);
@@ -329,15 +365,31 @@ absl::StatusOr<DurationEstimate> Estimator::Run(const model::ProcessModel& model
       estimate.unplannable_tasks.push_back(task.task_id);
       continue;
     }
-    for (const model::SynergyEntry& entry : synergy[t]) task.worst_interference_s = std::max(task.worst_interference_s, entry.extra_s);
+    double interference = 0.0;
+    int interfering = 0;
+    for (size_t e = 0; e < synergy[t].size(); ++e) {
+      if (blocked[t][e]) {
+        ++task.blocking_human_tasks;
+        continue;
+      }
+      task.worst_interference_s = std::max(task.worst_interference_s, synergy[t][e].extra_s);
+      interference += synergy[t][e].extra_s;
+      ++interfering;
+    }
+    task.expected_interference_s = interfering == 0 ? 0.0 : interference / interfering;
     const auto [shortest, longest] = std::minmax_element(task.samples_s.begin(), task.samples_s.end());
     const double mean = std::accumulate(task.samples_s.begin(), task.samples_s.end(), 0.0) / static_cast<double>(task.samples_s.size());
     const double margin = std::max(options_.margin_fraction * *longest, options_.min_margin_s);
-    // The plan expects the mean; its bound reaches below the shortest and above the longest sample by the
-    // margin, and above by the most one human task beside it can add (the planner keeps overlaps few by
-    // their synergy, but execution moves tasks within their windows).
-    task.nominal_s = mean;
-    task.delta_s = std::min(mean, std::max(mean - *shortest + margin, *longest - mean + margin + task.worst_interference_s));
+    // The human works beside the robot nearly all the time, and the plan keeps it at tasks it can do
+    // meanwhile, near the robot's: the plan expects the mean sample plus the mean interference of the human
+    // tasks that interfere at all. The bound reaches below the shortest
+    // sample by the margin, and above the longest by the margin and by what the human tasks it can overlap
+    // may add: a robot task shorter than the human's overlaps two of them at most, each adding up to the
+    // worst s_ij.
+    task.nominal_s = mean + task.expected_interference_s;
+    const double lowest = *shortest - margin;
+    const double highest = *longest + margin + options_.overlapped_human_tasks * task.worst_interference_s;
+    task.delta_s = std::min(task.nominal_s, std::max(task.nominal_s - lowest, highest - task.nominal_s));
     estimate.robot_tasks.push_back(std::move(task));
     for (model::SynergyEntry& entry : synergy[t]) estimate.synergy.push_back(std::move(entry));
   }
@@ -371,6 +423,9 @@ absl::Status ValidateDurationEstimateOptions(const DurationEstimateOptions& opti
   }
   if (!(options.step_s > 0.0 && options.step_s <= 1.0)) {
     return absl::InvalidArgumentError(StrCat("step_s: ", options.step_s, " is not in (0, 1] s"));
+  }
+  if (options.overlapped_human_tasks < 0 || options.overlapped_human_tasks > 8) {
+    return absl::InvalidArgumentError(StrCat("overlapped_human_tasks: ", options.overlapped_human_tasks, " is not in [0, 8]"));
   }
   if (!in(options.min_synergy_s, 0.0, 60.0)) {
     return absl::InvalidArgumentError(StrCat("min_synergy_s: ", options.min_synergy_s, " is not in [0, 60] s"));
@@ -430,6 +485,7 @@ std::string EstimateDigest(const model::Scene& scene, const DurationEstimateOpti
   digest.Add(static_cast<std::int64_t>(options.samples_per_task)).Add(options.margin_fraction).Add(options.min_margin_s);
   digest.Add(options.max_iterations_per_movement).Add(options.movement_budget_s);
   digest.Add(static_cast<std::int64_t>(options.seed)).Add(options.step_s).Add(options.min_synergy_s);
+  digest.Add(static_cast<std::int64_t>(options.overlapped_human_tasks));
   return digest.Hex();
 }
 

@@ -33,6 +33,9 @@ struct DurationEstimateOptions {
   // min_margin_s.
   double margin_fraction = 0.10;
   double min_margin_s = 0.25;
+  // How many human tasks one robot task may overlap in execution, each adding up to its worst s_ij to the
+  // bound: two for a mosaic, whose robot tasks are shorter than the human's. In [0, 8].
+  int overlapped_human_tasks = 2;
   // The planner's work per movement: a cap (deterministic for a seed) within a time budget.
   std::int64_t max_iterations_per_movement = 2000;
   double movement_budget_s = 2.0;
@@ -47,8 +50,8 @@ struct DurationEstimateOptions {
 absl::Status ValidateDurationEstimateOptions(const DurationEstimateOptions& options);
 
 // One robot task's estimate: what its samples took beside the idle human, and the duration the plan
-// gets, nominal +- delta, which contains every sample with the margin and the interference the human's
-// tasks may add.
+// gets, nominal +- delta: the mean sample plus the expected interference, within a bound that contains
+// every sample with the margin and the interference of the human tasks it may overlap.
 struct RobotTaskEstimate {
   std::string task_id;
   std::vector<double> samples_s;
@@ -56,6 +59,12 @@ struct RobotTaskEstimate {
   double delta_s = 0.0;
   // The most that one human task beside it adds (the largest s_ij of this task), seconds.
   double worst_interference_s = 0.0;
+  // What a human task beside it adds on average: the mean of its s_ij over the human tasks that interfere.
+  double expected_interference_s = 0.0;
+  // Human tasks whose reach blocks its placing configurations: beside one of them the action cannot be
+  // planned and the robot waits for it to end. Their synergy entries are that wait (the human task's
+  // duration), the planner's cost of the overlap, and no part of the robot's duration bound.
+  int blocking_human_tasks = 0;
 };
 
 struct DurationEstimate {

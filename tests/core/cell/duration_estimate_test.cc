@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <memory>
+#include <numeric>
 
 #include "core/cell/duration_estimate.h"
 #include "core/collision/collision_world.h"
@@ -68,7 +69,12 @@ TEST(DurationEstimate, BoundsContainEverySampleWithTheMarginAndTheWorstInterfere
     const auto [shortest, longest] = std::minmax_element(task.samples_s.begin(), task.samples_s.end());
     EXPECT_GT(*shortest, 1.0) << task.task_id << ": a pick-and-place with four gripper commands takes time";
     EXPECT_LE(task.nominal_s - task.delta_s, *shortest - options.min_margin_s + 1e-9) << task.task_id;
-    EXPECT_GE(task.nominal_s + task.delta_s, *longest + options.min_margin_s + task.worst_interference_s - 1e-9) << task.task_id;
+    EXPECT_GE(task.nominal_s + task.delta_s,
+              *longest + options.min_margin_s + options.overlapped_human_tasks * task.worst_interference_s - 1e-9)
+        << task.task_id;
+    const double mean = std::accumulate(task.samples_s.begin(), task.samples_s.end(), 0.0) / 3.0;
+    EXPECT_NEAR(task.nominal_s, mean + task.expected_interference_s, 1e-9) << task.task_id;
+    EXPECT_LE(task.expected_interference_s, task.worst_interference_s + 1e-12) << task.task_id;
     EXPECT_GE(task.nominal_s - task.delta_s, 0.0) << task.task_id;
   }
   for (const model::SynergyEntry& entry : estimate->synergy) {
