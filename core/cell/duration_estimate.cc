@@ -196,11 +196,14 @@ class Estimator {
   absl::StatusOr<DurationEstimate> Run(const model::ProcessModel& model, const EstimateProgress& progress);
 
  private:
-  // Plans and monitors sample `s` of robot task `t` from `start` with `excluded` cubes taken already.
+  // Plans and monitors sample `s` of robot task `t` from `start` with `excluded` cubes taken already,
+  // around the mannequin reaching for `reach_slot` (empty: standing with its arms hanging).
   Sample PlanSample(size_t t, int s, const model::RobotConfiguration& start, std::set<std::string> excluded,
-                    SeparationMonitor& monitor) const;
-  // The later samples' starts (ends of other tasks' first samples) and taken cubes.
-  Sample PlanLaterSample(size_t t, int s, SeparationMonitor& monitor) const;
+                    const std::string& reach_slot, SeparationMonitor& monitor) const;
+  // The later samples' starts (ends of other tasks' first samples) and taken cubes. The last one is
+  // planned as the executive plans beside a human task under way: around the mannequin reaching for the
+  // slot of one of the human tasks that interfere with this one (`interfering`), if any.
+  Sample PlanLaterSample(size_t t, int s, const std::vector<std::string>& interfering, SeparationMonitor& monitor) const;
   std::vector<model::SynergyEntry> SynergyOf(size_t t, SeparationMonitor& monitor, const std::vector<Box>& human_boxes,
                                              std::vector<bool>& blocked) const;
   // Whether the robot's placing configurations of its first sample collide with the mannequin reaching
@@ -220,16 +223,21 @@ class Estimator {
 };
 
 Sample Estimator::PlanSample(size_t t, int s, const model::RobotConfiguration& start, std::set<std::string> excluded,
-                             SeparationMonitor& monitor) const {
+                             const std::string& reach_slot, SeparationMonitor& monitor) const {
   const model::Slot& slot = *robot_tasks_[t].slot;
   action::PickAndPlaceRequest request;
   request.object = {slot.required_tags, {}, std::move(excluded)};
   request.slot_label = slot.label;
   request.start = start;
-  request.human = {};  // standing with its arms hanging: the interference of its tasks is the synergy's
+  // Kept clear of as the executive's online planning keeps clear of it; the slowdowns beside its tasks are
+  // the synergy's.
+  request.human = {false, reach_slot};
   request.strategy = action::ActionStrategy::kMultiGoal;
   request.movement_budget_s = options_.movement_budget_s;
-  request.max_iterations = options_.max_iterations_per_movement;
+  // Around a reaching mannequin the search runs to its cap instead of converging on a straight line; a
+  // quarter of it finds the detour, a little longer than polished, which errs on the side of the bound.
+  request.max_iterations = reach_slot.empty() ? options_.max_iterations_per_movement
+                                              : std::max<std::int64_t>(1, options_.max_iterations_per_movement / 4);
   request.seed = RandomFor(options_.seed, t, s)();
   if (request.seed == 0) request.seed = 1;
   Sample sample;
@@ -250,7 +258,8 @@ Sample Estimator::PlanSample(size_t t, int s, const model::RobotConfiguration& s
   return sample;
 }
 
-Sample Estimator::PlanLaterSample(size_t t, int s, SeparationMonitor& monitor) const {
+Sample Estimator::PlanLaterSample(size_t t, int s, const std::vector<std::string>& interfering,
+                                  SeparationMonitor& monitor) const {
   std::mt19937_64 random = RandomFor(options_.seed ^ 0x5eedULL, t, s);
   // Where the robot may stand when the task begins: after another robot task (the first samples' ends).
   std::vector<size_t> others;
@@ -270,7 +279,11 @@ Sample Estimator::PlanLaterSample(size_t t, int s, SeparationMonitor& monitor) c
                               static_cast<size_t>(taken * static_cast<double>(cubes.size())));
   std::set<std::string> excluded;
   for (size_t i = 0; i < count; ++i) excluded.insert(cubes[i]->id);
-  return PlanSample(t, s, start, std::move(excluded), monitor);
+  std::string reach_slot;
+  if (s == options_.samples_per_task - 1 && !interfering.empty()) {
+    reach_slot = interfering[std::uniform_int_distribution<size_t>(0, interfering.size() - 1)(random)];
+  }
+  return PlanSample(t, s, start, std::move(excluded), reach_slot, monitor);
 }
 
 bool Estimator::BlockedBy(const Sample& sample, const HumanTaskInput& human, collision::CollisionChecker& checker) const {
@@ -335,7 +348,7 @@ absl::StatusOr<DurationEstimate> Estimator::Run(const model::ProcessModel& model
   const int n = static_cast<int>(robot_tasks_.size());
   // First samples from the stored configuration; later samples start where first samples end.
   ParallelFor(n, threads, termination_, [&](int t, int worker) {
-    samples_[t][0] = PlanSample(t, 0, scene_.robot, {}, monitors[worker]);
+    samples_[t][0] = PlanSample(t, 0, scene_.robot, {}, {}, monitors[worker]);
   });
   if (auto s = Stopped(termination_); !s.ok()) return s;
   std::mutex progress_mutex;
@@ -345,8 +358,15 @@ absl::StatusOr<DurationEstimate> Estimator::Run(const model::ProcessModel& model
   std::vector<Box> human_boxes;
   for (const HumanTaskInput& human : human_tasks_) human_boxes.push_back(SweptBox(human.motion));
   ParallelFor(n, threads, termination_, [&](int t, int worker) {
-    for (int s = 1; s < options_.samples_per_task; ++s) samples_[t][s] = PlanLaterSample(t, s, monitors[worker]);
     synergy[t] = SynergyOf(t, monitors[worker], human_boxes, blocked[t]);
+    std::vector<std::string> interfering;  // the slots of the human tasks that slow this one
+    for (size_t e = 0; e < synergy[t].size(); ++e) {
+      if (blocked[t][e]) continue;
+      if (auto slot = process::SlotOfMosaicTask(synergy[t][e].human_task_id)) interfering.push_back(*slot);
+    }
+    for (int s = 1; s < options_.samples_per_task; ++s) {
+      samples_[t][s] = PlanLaterSample(t, s, interfering, monitors[worker]);
+    }
     std::lock_guard<std::mutex> lock(progress_mutex);
     ++done;
     if (progress) progress(done, n, robot_tasks_[t].task_id);

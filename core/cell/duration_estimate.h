@@ -27,7 +27,8 @@ namespace tandem::cell {
 struct DurationEstimateOptions {
   // Samples per robot task: one from the stored configuration, the others from where other robot tasks
   // end, each with a seeded share of the matching cubes taken already (the supply empties as the mosaic
-  // fills). In [1, 16].
+  // fills); the last planned around the mannequin reaching for the slot of a human task that interferes,
+  // as the executive plans beside a human at work. In [1, 16].
   int samples_per_task = 4;
   // The bound's margin beyond the samples: the larger of this fraction of the longest sample and
   // min_margin_s.
@@ -40,7 +41,8 @@ struct DurationEstimateOptions {
   std::int64_t max_iterations_per_movement = 2000;
   double movement_budget_s = 2.0;
   std::uint64_t seed = 1;
-  double step_s = 0.05;          // of the monitored playback, as the cell steps it
+  // Of the monitored playback: twice the cell's step, the resolution of min_synergy_s, at half the cost.
+  double step_s = 0.1;
   double min_synergy_s = 0.1;    // extra time below this is no synergy entry (one step's resolution)
   int threads = 2;               // in [1, 16]
   HumanMotionOptions human;
