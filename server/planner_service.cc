@@ -2,7 +2,6 @@
 
 #include <chrono>
 #include <cmath>
-#include <mutex>
 #include <optional>
 #include <string>
 
@@ -283,16 +282,12 @@ grpc::Status PlannerService::EstimateDurations(grpc::ServerContext* context, con
   if (grpc::Status denied = access_.Require(*context, Role::kOperator); !denied.ok()) return denied;
   auto draft = GeometricMosaicDraft(store_, durations_.geometric);
   if (!draft.ok()) return ToGrpcStatus(draft.status());
-  // The writer takes one message at a time; progress comes from the estimator's threads and the estimate
-  // from this one. Tasks done are counted here, under the same lock, so that the stream's count rises one
-  // by one whichever thread reports first.
-  std::mutex writing;
-  int written = 0;
-  const cell::EstimateProgress progress = [&](int /*done*/, int total, const std::string& task_id) {
-    std::lock_guard lock(writing);
+  // The estimator reports one call at a time and none after it returns (cell::EstimateProgress), so the
+  // writer never takes two messages at once.
+  const cell::EstimateProgress progress = [&](int done, int total, const std::string& task_id) {
     v1::EstimateDurationsResponse message;
     v1::EstimateDurationsProgress* update = message.mutable_progress();
-    update->set_tasks_done(++written);
+    update->set_tasks_done(done);
     update->set_tasks_total(total);
     update->set_task_id(task_id);
     writer->Write(message);  // a caller gone cancels the call, and the termination ends the estimate
@@ -303,7 +298,6 @@ grpc::Status PlannerService::EstimateDurations(grpc::ServerContext* context, con
   v1::EstimateDurationsResponse last;
   *last.mutable_estimate() = std::move(found->estimate);
   last.set_kept(found->kept);
-  std::lock_guard lock(writing);
   if (!writer->Write(last)) return {grpc::StatusCode::CANCELLED, "EstimateDurations: the caller went away"};
   return grpc::Status::OK;
 }

@@ -45,6 +45,14 @@ struct HumanTaskInput {
   HumanTaskMotion motion;
 };
 
+// A human task's synergy entry for a robot task, and whether its reach blocks the robot's task (the entry
+// is then the wait before the start, not a slowdown).
+struct Interference {
+  model::SynergyEntry entry;
+  bool blocking = false;
+  const HumanTaskInput* human = nullptr;
+};
+
 // One planned and monitored sample of a robot task.
 struct Sample {
   bool planned = false;
@@ -129,11 +137,16 @@ std::mt19937_64 RandomFor(std::uint64_t seed, size_t task, int sample) {
   return std::mt19937_64(sequence);
 }
 
-absl::StatusOr<std::vector<RobotTaskInput>> RobotTasksOf(const model::ProcessModel& model, const model::Scene& scene) {
-  std::set<std::string> robots;
+std::set<std::string> WorkerIdsOf(const model::ProcessModel& model, model::WorkerKind kind) {
+  std::set<std::string> ids;
   for (const model::Worker& worker : model.workers) {
-    if (worker.kind == model::WorkerKind::kRobot) robots.insert(worker.id);
+    if (worker.kind == kind) ids.insert(worker.id);
   }
+  return ids;
+}
+
+absl::StatusOr<std::vector<RobotTaskInput>> RobotTasksOf(const model::ProcessModel& model, const model::Scene& scene) {
+  const std::set<std::string> robots = WorkerIdsOf(model, model::WorkerKind::kRobot);
   std::vector<RobotTaskInput> tasks;
   for (const model::Task& task : model.tasks) {
     const bool robot = std::any_of(task.durations.begin(), task.durations.end(),
@@ -163,10 +176,7 @@ std::vector<const model::Object*> FreeCubesFor(const model::Scene& scene, const 
 // Every human task's motion: the cube the cell's human takes, in the model's nominal duration.
 std::vector<HumanTaskInput> HumanTasksOf(const model::ProcessModel& model, const model::Scene& scene,
                                          const HumanMotionOptions& options) {
-  std::set<std::string> humans;
-  for (const model::Worker& worker : model.workers) {
-    if (worker.kind == model::WorkerKind::kHuman) humans.insert(worker.id);
-  }
+  const std::set<std::string> humans = WorkerIdsOf(model, model::WorkerKind::kHuman);
   std::vector<HumanTaskInput> tasks;
   for (const model::Task& task : model.tasks) {
     const std::optional<std::string> label = process::SlotOfMosaicTask(task.id);
@@ -204,8 +214,7 @@ class Estimator {
   // planned as the executive plans beside a human task under way: around the mannequin reaching for the
   // slot of one of the human tasks that interfere with this one (`interfering`), if any.
   Sample PlanLaterSample(size_t t, int s, const std::vector<std::string>& interfering, SeparationMonitor& monitor) const;
-  std::vector<model::SynergyEntry> SynergyOf(size_t t, SeparationMonitor& monitor, const std::vector<Box>& human_boxes,
-                                             std::vector<bool>& blocked) const;
+  std::vector<Interference> SynergyOf(size_t t, SeparationMonitor& monitor, const std::vector<Box>& human_boxes) const;
   // Whether the robot's placing configurations of its first sample collide with the mannequin reaching
   // for `human`'s slot: the action cannot be planned while that task is under way, and the robot waits.
   bool BlockedBy(const Sample& sample, const HumanTaskInput& human, collision::CollisionChecker& checker) const;
@@ -298,10 +307,9 @@ bool Estimator::BlockedBy(const Sample& sample, const HumanTaskInput& human, col
   });
 }
 
-std::vector<model::SynergyEntry> Estimator::SynergyOf(size_t t, SeparationMonitor& monitor,
-                                                      const std::vector<Box>& human_boxes,
-                                                      std::vector<bool>& blocked) const {
-  std::vector<model::SynergyEntry> entries;
+std::vector<Interference> Estimator::SynergyOf(size_t t, SeparationMonitor& monitor,
+                                               const std::vector<Box>& human_boxes) const {
+  std::vector<Interference> entries;
   const Sample& first = samples_[t][0];
   if (!first.planned) return entries;
   const RobotTaskAction& action = *first.action;
@@ -315,17 +323,13 @@ std::vector<model::SynergyEntry> Estimator::SynergyOf(size_t t, SeparationMonito
     if (BlockedBy(first, human, checker)) {
       // The robot waits for the human's task to end before it can start: what the overlap costs, though
       // not part of the robot's duration once it starts.
-      entries.push_back({action.task_id, human.task_id, human.motion.duration_s()});
-      blocked.push_back(true);
+      entries.push_back({{action.task_id, human.task_id, human.motion.duration_s()}, true, &human});
       continue;
     }
     const double together =
         MonitoredDuration(monitor, action, &human.motion, scene_.human, options_.human, options_.step_s, Limit(action));
     const double extra = std::isfinite(together) ? together - first.duration_s : Limit(action);
-    if (extra >= options_.min_synergy_s) {
-      entries.push_back({action.task_id, human.task_id, extra});
-      blocked.push_back(false);
-    }
+    if (extra >= options_.min_synergy_s) entries.push_back({{action.task_id, human.task_id, extra}, false, &human});
   }
   return entries;
 }
@@ -353,16 +357,14 @@ absl::StatusOr<DurationEstimate> Estimator::Run(const model::ProcessModel& model
   if (auto s = Stopped(termination_); !s.ok()) return s;
   std::mutex progress_mutex;
   int done = 0;  // guarded by progress_mutex, so that reports rise one by one
-  std::vector<std::vector<model::SynergyEntry>> synergy(robot_tasks_.size());
-  std::vector<std::vector<bool>> blocked(robot_tasks_.size());  // per entry: a wait before the start
+  std::vector<std::vector<Interference>> synergy(robot_tasks_.size());
   std::vector<Box> human_boxes;
   for (const HumanTaskInput& human : human_tasks_) human_boxes.push_back(SweptBox(human.motion));
   ParallelFor(n, threads, termination_, [&](int t, int worker) {
-    synergy[t] = SynergyOf(t, monitors[worker], human_boxes, blocked[t]);
+    synergy[t] = SynergyOf(t, monitors[worker], human_boxes);
     std::vector<std::string> interfering;  // the slots of the human tasks that slow this one
-    for (size_t e = 0; e < synergy[t].size(); ++e) {
-      if (blocked[t][e]) continue;
-      if (auto slot = process::SlotOfMosaicTask(synergy[t][e].human_task_id)) interfering.push_back(*slot);
+    for (const Interference& interference : synergy[t]) {
+      if (!interference.blocking) interfering.push_back(interference.human->slot_label);
     }
     for (int s = 1; s < options_.samples_per_task; ++s) {
       samples_[t][s] = PlanLaterSample(t, s, interfering, monitors[worker]);
@@ -387,13 +389,13 @@ absl::StatusOr<DurationEstimate> Estimator::Run(const model::ProcessModel& model
     }
     double interference = 0.0;
     int interfering = 0;
-    for (size_t e = 0; e < synergy[t].size(); ++e) {
-      if (blocked[t][e]) {
+    for (const Interference& entry : synergy[t]) {
+      if (entry.blocking) {
         ++task.blocking_human_tasks;
         continue;
       }
-      task.worst_interference_s = std::max(task.worst_interference_s, synergy[t][e].extra_s);
-      interference += synergy[t][e].extra_s;
+      task.worst_interference_s = std::max(task.worst_interference_s, entry.entry.extra_s);
+      interference += entry.entry.extra_s;
       ++interfering;
     }
     task.expected_interference_s = interfering == 0 ? 0.0 : interference / interfering;
@@ -411,7 +413,7 @@ absl::StatusOr<DurationEstimate> Estimator::Run(const model::ProcessModel& model
     const double highest = *longest + margin + options_.overlapped_human_tasks * task.worst_interference_s;
     task.delta_s = std::min(task.nominal_s, std::max(task.nominal_s - lowest, highest - task.nominal_s));
     estimate.robot_tasks.push_back(std::move(task));
-    for (model::SynergyEntry& entry : synergy[t]) estimate.synergy.push_back(std::move(entry));
+    for (Interference& entry : synergy[t]) estimate.synergy.push_back(std::move(entry.entry));
   }
   estimate.computation_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   return estimate;
@@ -538,10 +540,7 @@ absl::StatusOr<DurationEstimate> EstimateRobotDurations(const model::Scene& scen
 }
 
 absl::Status ApplyDurationEstimate(const DurationEstimate& estimate, model::ProcessModel& model) {
-  std::set<std::string> robots;
-  for (const model::Worker& worker : model.workers) {
-    if (worker.kind == model::WorkerKind::kRobot) robots.insert(worker.id);
-  }
+  const std::set<std::string> robots = WorkerIdsOf(model, model::WorkerKind::kRobot);
   std::map<std::string, const RobotTaskEstimate*> by_task;
   for (const RobotTaskEstimate& task : estimate.robot_tasks) by_task[task.task_id] = &task;
   const std::set<std::string> unplannable(estimate.unplannable_tasks.begin(), estimate.unplannable_tasks.end());

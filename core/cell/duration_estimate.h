@@ -78,7 +78,8 @@ struct DurationEstimate {
   double computation_s = 0.0;
 };
 
-// Called after each robot task's samples are in: tasks done, tasks in all, the one just done.
+// Called after each robot task's samples are in: tasks done, tasks in all, the one just done. Calls come
+// one at a time, from the estimator's threads, `done` rising by one, and none after the estimate returns.
 using EstimateProgress = std::function<void(int done, int total, const std::string& task_id)>;
 
 // The estimate for `model`'s robot tasks that are mosaic pick-and-places (PickPlace_<slot>) of `scene`,
