@@ -9,6 +9,10 @@
 
 namespace tandem::execution {
 
+// The latest time an execution may reach, seconds: about 11.6 days, far beyond any cell's process. A
+// worker's report of a later time is refused, not taken as a jump of the virtual clock.
+inline constexpr double kMaxExecutionTime_s = 1e6;
+
 class Clock {
  public:
   virtual ~Clock() = default;
@@ -32,7 +36,8 @@ class SteadyClock final : public Clock {
 class VirtualClock final : public Clock {
  public:
   double NowS() const override { return now_s_; }
-  // INVALID_ARGUMENT, and no change, if `time_s` is not finite or earlier than now.
+  // INVALID_ARGUMENT, and no change, if `time_s` is not finite, earlier than now or past
+  // kMaxExecutionTime_s.
   absl::Status AdvanceTo(double time_s);
 
  private:

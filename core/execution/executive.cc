@@ -76,6 +76,7 @@ absl::StatusOr<std::unique_ptr<Executive>> Executive::Start(model::ProcessModel 
                                                              const Clock& clock, RobotActionPlanner& robot_planner,
                                                              ExecutiveOptions options) {
   if (auto status = model::ValidateProcessModel(model); !status.ok()) return status;
+  if (auto status = model::ValidateProcessPlan(plan); !status.ok()) return status;
   if (!model.running.empty()) {
     return absl::InvalidArgumentError("model.running: an execution starts with no task under way");
   }
@@ -258,9 +259,8 @@ std::vector<Dispatch> Executive::Step() {
   return dispatches;
 }
 
-absl::Status Executive::Report(const WorkerEvent& reported) {
+absl::StatusOr<WorkerEvent> Executive::Checked(const WorkerEvent& reported, double now) const {
   WorkerEvent event = reported;
-  const double now = clock_.NowS();
   if (state_ != ExecutionState::kRunning) {
     return absl::FailedPreconditionError(StrCat("the execution is ", ToString(state_), ": no more events"));
   }
@@ -271,7 +271,7 @@ absl::Status Executive::Report(const WorkerEvent& reported) {
   if (found == records_.end()) {
     return absl::InvalidArgumentError(StrCat("task_id: ", Quoted(event.task_id), " is not a task of the model"));
   }
-  TaskRecord& record = found->second;
+  const TaskRecord& record = found->second;
   const std::string what = StrCat(ToString(event.kind), " of task ", event.task_id, " from worker ", event.worker_id);
   if (!std::isfinite(event.time_s) || event.time_s > now + options_.tolerance_s + options_.worker_clock_skew_s) {
     return absl::InvalidArgumentError(StrCat("time_s: ", event.time_s, " for ", what, " is not a time up to now (", now, " s)"));
@@ -300,7 +300,32 @@ absl::Status Executive::Report(const WorkerEvent& reported) {
     return absl::InvalidArgumentError(StrCat("safety_hold_s: ", event.safety_hold_s, " for ", what,
                                              " must be in [0, the task's duration]"));
   }
+  if (event.reason.size() > kMaxWorkerReasonBytes) {
+    return absl::InvalidArgumentError(StrCat("message: ", event.reason.size(), " bytes for ", what, "; at most ",
+                                             kMaxWorkerReasonBytes));
+  }
+  // Shown on operators' screens and in logs: one line, no control characters.
+  event.reason = Escaped(event.reason, kMaxWorkerReasonBytes, /*quotes=*/false);
+  if (event.kind == WorkerEventKind::kFinished && options_.check_used_object) {
+    TaskProgress done = ProgressOf(event.task_id);
+    done.status = TaskStatus::kDone;
+    done.actual_end_s = event.time_s;
+    done.object_id = event.object_id.empty() ? record.action_object_id : event.object_id;
+    if (auto s = options_.check_used_object(done); !s.ok()) {
+      return absl::Status(s.code(), StrCat(what, ": ", s.message()));
+    }
+  }
+  return event;
+}
 
+absl::Status Executive::Check(const WorkerEvent& event, double at_s) const { return Checked(event, at_s).status(); }
+
+absl::Status Executive::Report(const WorkerEvent& reported) {
+  const double now = clock_.NowS();
+  auto checked = Checked(reported, now);
+  if (!checked.ok()) return checked.status();
+  const WorkerEvent& event = *checked;
+  TaskRecord& record = records_.at(event.task_id);
   const process::PlannedTask& planned = network_.tasks.at(event.task_id);
   switch (event.kind) {
     case WorkerEventKind::kStarted: {
@@ -314,11 +339,20 @@ absl::Status Executive::Report(const WorkerEvent& reported) {
       break;
     }
     case WorkerEventKind::kFinished: {
+      const TaskRecord before = record;
       record.status = TaskStatus::kDone;
       record.end_s = event.time_s;
       record.object_id = event.object_id.empty() ? record.action_object_id : event.object_id;
       record.safety_hold_s = event.safety_hold_s;
-      if (options_.on_task_done) record.object_id = options_.on_task_done(ProgressOf(event.task_id));
+      if (options_.on_task_done) {
+        // The task is done only once its effect is recorded: a failed record leaves it running.
+        auto recorded = options_.on_task_done(ProgressOf(event.task_id));
+        if (!recorded.ok()) {
+          record = before;
+          return recorded.status();
+        }
+        record.object_id = *std::move(recorded);
+      }
       Log(event.time_s, ExecutionEventKind::kFinished, event.task_id, event.worker_id, record.object_id);
       const bool all_done = std::all_of(records_.begin(), records_.end(),
                                         [](const auto& entry) { return entry.second.status == TaskStatus::kDone; });

@@ -22,6 +22,7 @@
 // Not thread-safe: one caller at a time (the service serializes its calls). Times are seconds on the
 // executive's Clock, 0 at the start of the execution.
 
+#include <cstddef>
 #include <functional>
 #include <map>
 #include <memory>
@@ -69,6 +70,10 @@ struct Dispatch {
 };
 
 enum class WorkerEventKind { kStarted, kFinished, kFailed, kRefused };
+
+// The longest reason a worker may give, bytes: a line on an operator's screen, not a document (a 7 MB
+// reason once made its execution too large to read back).
+inline constexpr std::size_t kMaxWorkerReasonBytes = 1024;
 std::string_view ToString(WorkerEventKind kind);
 
 // What a worker reports about a task dispatched to it.
@@ -79,7 +84,7 @@ struct WorkerEvent {
   double time_s = 0.0;        // when it happened, on the execution's clock
   std::string object_id;      // kFinished: the object the worker used, if it knows
   double safety_hold_s = 0.0; // kFinished by a robot: time it was held by speed-and-separation monitoring
-  std::string reason;         // kFailed, kRefused: why, in the worker's words
+  std::string reason;         // kFailed, kRefused: why, in the worker's words; kept escaped (one line)
 };
 
 enum class ExecutionState { kRunning, kSucceeded, kFailed, kCancelled };
@@ -177,16 +182,22 @@ struct ExecutiveOptions {
   // one): a report that early before its task's dispatch or start is taken at that dispatch or start, one
   // that far ahead of now is taken now.
   double worker_clock_skew_s = 0.0;
+  // Called before a FINISHED report is taken, with the task as it would be done (its object_id the
+  // worker's or the robot action's, empty if neither names one): an error refuses the report, nothing
+  // changed (e.g. a cube the slot does not accept, one placed elsewhere or carried by another worker).
+  std::function<absl::Status(const TaskProgress&)> check_used_object;
   // Called when a task is done (e.g. to record the cube in its slot in the scene); returns the object the
-  // task used as recorded (the worker's, the robot action's, or one the callee chose), empty if none.
-  std::function<std::string(const TaskProgress&)> on_task_done;
+  // task used as recorded (the worker's, the robot action's, or one the callee chose), empty if none. An
+  // error (the record could not be stored) refuses the report: the task stays running.
+  std::function<absl::StatusOr<std::string>(const TaskProgress&)> on_task_done;
 };
 
 class Executive {
  public:
   // Starts executing `plan` (made for `model`, e.g. by PlanProcess); the plan's time 0 is clock.NowS().
-  // INVALID_ARGUMENT / FAILED_PRECONDITION when the model is invalid or the plan
-  // is not one of it (process::BuildPlanNetwork's reasons). `clock` and `robot_planner` must outlive it.
+  // INVALID_ARGUMENT when the model or the plan is malformed (model::ValidateProcessPlan: a NaN or
+  // inverted window); FAILED_PRECONDITION when the plan is not one of the model (process::BuildPlanNetwork's
+  // reasons). `clock` and `robot_planner` must outlive it.
   static absl::StatusOr<std::unique_ptr<Executive>> Start(model::ProcessModel model, model::ProcessPlan plan,
                                                           const Clock& clock, RobotActionPlanner& robot_planner,
                                                           ExecutiveOptions options = {});
@@ -198,8 +209,12 @@ class Executive {
   // A worker's report. Nothing changes on error: FAILED_PRECONDITION when the execution has ended, the
   // task is not dispatched to or running on that worker as the event requires (FINISHED before STARTED,
   // a second FINISHED, ...); INVALID_ARGUMENT for an unknown worker or task, a time that is not finite,
-  // in the future, or before the task was dispatched or started (by more than worker_clock_skew_s).
+  // in the future, or before the task was dispatched or started (by more than worker_clock_skew_s), a
+  // reason longer than kMaxWorkerReasonBytes.
   absl::Status Report(const WorkerEvent& reported);
+  // What Report would answer if `event` came when the clock reads `at_s`, changing nothing; a virtual
+  // clock is moved to a report's time only once the report is known to be taken.
+  absl::Status Check(const WorkerEvent& event, double at_s) const;
 
   // Ends the execution as cancelled (its workers are to be told to stop). No effect once it has ended.
   void Cancel(const std::string& reason);
@@ -242,6 +257,10 @@ class Executive {
     std::string action_object_id;  // a robot task's: the object its dispatched action picks
     model::TimeInterval duration_bounds;  // the duration the plan it was last dispatched under allows
   };
+
+  // The report as it would be taken at `now` (its time clamped to the task's dispatch or start and to
+  // now), or why it would not be.
+  absl::StatusOr<WorkerEvent> Checked(const WorkerEvent& reported, double now) const;
 
   Executive(model::ProcessModel model, const Clock& clock, RobotActionPlanner& robot_planner, ExecutiveOptions options);
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <map>
 #include <set>
 #include <tuple>
@@ -223,6 +224,52 @@ absl::Status ValidateProcessModel(const ProcessModel& model) {
           StrCat("max_process_time_s ", model.max_process_time_s, " is below the makespan lower bound ",
                  bound.value_s(), " s (", bound.critical_path_s >= bound.load_s ? "critical path" : "worker loads",
                  "): the tasks do not fit in the horizon"));
+    }
+  }
+  return absl::OkStatus();
+}
+
+namespace {
+
+absl::Status CheckPlanTime(double value, const std::string& field) {
+  if (std::isfinite(value) && value >= 0.0 && value <= kMaxPlanTime_s) return absl::OkStatus();
+  return Invalid(field, StrCat(value, " must be a time in [0, ", kMaxPlanTime_s, "] s"));
+}
+
+absl::Status CheckPlanInterval(const TimeInterval& interval, const std::string& field) {
+  if (auto s = CheckPlanTime(interval.lower_s, field + ".lower_s"); !s.ok()) return s;
+  // An open window (a model without max_process_time_s) ends at +infinity.
+  const bool open = interval.upper_s == std::numeric_limits<double>::infinity();
+  if (!open) {
+    if (auto s = CheckPlanTime(interval.upper_s, field + ".upper_s"); !s.ok()) return s;
+  }
+  if (interval.lower_s > interval.upper_s) {
+    return Invalid(field, StrCat("[", interval.lower_s, ", ", interval.upper_s, "] is not an interval (lower > upper)"));
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+absl::Status ValidateProcessPlan(const ProcessPlan& plan) {
+  if (auto s = CheckPlanTime(plan.makespan_s, "plan.objectives.makespan_s"); !s.ok()) return s;
+  if (!std::isfinite(plan.synergy_s) || std::abs(plan.synergy_s) > kMaxPlanTime_s) {
+    return Invalid("plan.objectives.synergy_s", StrCat(plan.synergy_s, " must be finite, at most ", kMaxPlanTime_s));
+  }
+  for (size_t l = 0; l < plan.timelines.size(); ++l) {
+    const PlannedTimeline& timeline = plan.timelines[l];
+    for (size_t k = 0; k < timeline.tokens.size(); ++k) {
+      const PlannedToken& token = timeline.tokens[k];
+      const std::string field = StrCat("plan.timelines[", l, "].tokens[", k, "]");
+      if (auto s = CheckPlanInterval(token.start, field + ".start"); !s.ok()) return s;
+      if (auto s = CheckPlanInterval(token.end, field + ".end"); !s.ok()) return s;
+      if (auto s = CheckPlanInterval(token.duration, field + ".duration"); !s.ok()) return s;
+      if (auto s = CheckPlanTime(token.expected_start_s, field + ".expected_start_s"); !s.ok()) return s;
+      if (auto s = CheckPlanTime(token.expected_end_s, field + ".expected_end_s"); !s.ok()) return s;
+      if (token.expected_start_s > token.expected_end_s) {
+        return Invalid(field, StrCat("expected_start_s ", token.expected_start_s, " is after expected_end_s ",
+                                     token.expected_end_s));
+      }
     }
   }
   return absl::OkStatus();

@@ -24,4 +24,13 @@ inline constexpr std::size_t kMaxSynergyPairs = 250000;
 
 absl::Status ValidateProcessModel(const ProcessModel& model);
 
+// The latest time a plan may state, seconds from its origin: far beyond any cell's process.
+inline constexpr double kMaxPlanTime_s = 1e7;
+
+// A plan as a caller gives it (StartExecution's): every window, duration and expected time in
+// [0, kMaxPlanTime_s] and ordered (lower <= upper, expected start <= expected end), an upper bound +infinity
+// where the window is open (a model without max_process_time_s); the objectives finite.
+// Whether it is a plan of its model is process::BuildPlanNetwork's to say.
+absl::Status ValidateProcessPlan(const ProcessPlan& plan);
+
 }  // namespace tandem::model

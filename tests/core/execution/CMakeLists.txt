@@ -1,2 +1,3 @@
 tandem_test(executive_test SOURCES executive_test.cc LIBS tandem_execution)
 tandem_test(object_offers_test SOURCES object_offers_test.cc LIBS tandem_execution)
+tandem_test(used_object_test SOURCES used_object_test.cc LIBS tandem_execution)

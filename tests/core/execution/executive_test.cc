@@ -534,6 +534,9 @@ TEST_F(BadReports, AreRefusedWithTheReasonAndChangeNothing) {
                 "is not a time up to now");
   ExpectRefused(Event(WorkerEventKind::kStarted, d.worker_id, d.task_id, -3.0), absl::StatusCode::kInvalidArgument,
                 "before the task was dispatched");
+  WorkerEvent long_reason = Event(WorkerEventKind::kRefused, d.worker_id, d.task_id, 0.5);
+  long_reason.reason = std::string(kMaxWorkerReasonBytes + 1, 'x');
+  ExpectRefused(long_reason, absl::StatusCode::kInvalidArgument, "message: 1025 bytes");
 
   ASSERT_TRUE(executive_->Report(Event(WorkerEventKind::kStarted, d.worker_id, d.task_id, 0.5)).ok());
   ExpectRefused(Event(WorkerEventKind::kStarted, d.worker_id, d.task_id, 0.6), absl::StatusCode::kFailedPrecondition,
@@ -584,8 +587,90 @@ TEST(Executive, APlanThatDoesNotFitItsModelIsRefusedAtStart) {
   EXPECT_THAT(std::string(started.status().message()), HasSubstr("is done by nobody"));
 }
 
+TEST(Executive, APlanWithANaNOrInvertedWindowIsRefusedAtStartNamingTheField) {
+  const model::ProcessModel m = CellModel();
+  VirtualClock clock;
+  ScriptedActionPlanner planner;
+  model::ProcessPlan nan_window = PlanOf(m);
+  nan_window.timelines.front().tokens.front().end.upper_s = std::nan("");
+  auto started = Executive::Start(m, nan_window, clock, planner);
+  EXPECT_EQ(started.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(started.status().message()), HasSubstr("plan.timelines[0].tokens[0].end.upper_s: nan"));
+  model::ProcessPlan inverted = PlanOf(m);
+  model::PlannedToken& token = inverted.timelines.back().tokens.front();
+  token.start = {token.start.lower_s + 5.0, token.start.lower_s};
+  started = Executive::Start(m, inverted, clock, planner);
+  EXPECT_EQ(started.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(started.status().message()), HasSubstr("is not an interval (lower > upper)"));
+}
+
+// The object a FINISHED report names is checked before anything changes, and a task whose effect cannot
+// be recorded stays running.
+TEST_F(BadReports, AFinishedReportWithAnObjectTheCheckRefusesOrARecordThatFailsChangesNothing) {
+  ExecutiveOptions options;
+  std::string refused_object = "cube-orange";
+  std::vector<std::string> checked;
+  options.check_used_object = [&](const TaskProgress& task) -> absl::Status {
+    checked.push_back(task.object_id);
+    if (task.object_id == refused_object) return absl::InvalidArgumentError("object_id: the slot wants blue");
+    return absl::OkStatus();
+  };
+  bool store_fails = true;
+  options.on_task_done = [&](const TaskProgress& task) -> absl::StatusOr<std::string> {
+    if (store_fails) return absl::UnavailableError("the disk is full");
+    return task.object_id;
+  };
+  VirtualClock clock;
+  auto started = Executive::Start(model_, PlanOf(model_), clock, planner_, options);
+  ASSERT_TRUE(started.ok()) << started.status();
+  Executive& executive = **started;
+  const std::vector<Dispatch> dispatches = executive.Step();
+  ASSERT_FALSE(dispatches.empty());
+  const Dispatch& d = dispatches.front();
+  ASSERT_TRUE(executive.Report(Event(WorkerEventKind::kStarted, d.worker_id, d.task_id, 0.0)).ok());
+  ASSERT_TRUE(clock.AdvanceTo(1.0).ok());
+  const size_t history = executive.history().size();
+  WorkerEvent wrong = Event(WorkerEventKind::kFinished, d.worker_id, d.task_id, 1.0);
+  wrong.object_id = refused_object;
+  // Check answers as Report would, at any time, and changes nothing either.
+  EXPECT_EQ(executive.Check(wrong, 1.0).code(), absl::StatusCode::kInvalidArgument);
+  const absl::Status refused = executive.Report(wrong);
+  EXPECT_EQ(refused.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(refused.message()), HasSubstr("FINISHED of task " + d.task_id));
+  EXPECT_THAT(std::string(refused.message()), HasSubstr("the slot wants blue"));
+  EXPECT_EQ(executive.history().size(), history);
+  // A robot task's report without an object is checked with its action's.
+  WorkerEvent unnamed = Event(WorkerEventKind::kFinished, d.worker_id, d.task_id, 1.0);
+  EXPECT_EQ(executive.Report(unnamed).code(), absl::StatusCode::kUnavailable);
+  EXPECT_EQ(checked.back(), d.action ? d.action->object_id : "");
+  EXPECT_EQ(executive.history().size(), history);
+  for (const TaskProgress& task : executive.Progress()) {
+    if (task.task_id == d.task_id) {
+      EXPECT_EQ(task.status, TaskStatus::kRunning) << "not done while its effect is not stored";
+      EXPECT_FALSE(task.actual_end_s.has_value());
+    }
+  }
+  // Sent again once the store works, it is taken.
+  store_fails = false;
+  EXPECT_TRUE(executive.Report(unnamed).ok());
+  EXPECT_EQ(executive.history()[history].kind, ExecutionEventKind::kFinished);
+}
+
+TEST_F(BadReports, AReasonIsKeptOnOneLine) {
+  const Dispatch& d = dispatches_.front();
+  WorkerEvent refusal = Event(WorkerEventKind::kRefused, d.worker_id, d.task_id, 0.5);
+  refusal.reason = "busy\nFINISHED task0 (forged line)\x1b[2J";
+  ASSERT_TRUE(executive_->Report(refusal).ok());
+  const auto refused = std::find_if(executive_->history().begin(), executive_->history().end(),
+                                    [](const ExecutionEvent& e) { return e.kind == ExecutionEventKind::kRefused; });
+  ASSERT_NE(refused, executive_->history().end());
+  EXPECT_EQ(refused->detail, "busy\\x0aFINISHED task0 (forged line)\\x1b[2J");
+}
+
 TEST(VirtualClock, MovesOnlyForward) {
   VirtualClock clock;
+  EXPECT_EQ(clock.AdvanceTo(1e308).code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(clock.AdvanceTo(kMaxExecutionTime_s + 1.0).code(), absl::StatusCode::kInvalidArgument);
   EXPECT_TRUE(clock.AdvanceTo(2.5).ok());
   EXPECT_EQ(clock.AdvanceTo(1.0).code(), absl::StatusCode::kInvalidArgument);
   EXPECT_EQ(clock.AdvanceTo(std::nan("")).code(), absl::StatusCode::kInvalidArgument);
