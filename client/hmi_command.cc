@@ -4,6 +4,7 @@
 #include <condition_variable>
 #include <deque>
 #include <iostream>
+#include <map>
 #include <mutex>
 #include <optional>
 #include <string>
@@ -41,8 +42,16 @@ int RunHmi(const GlobalOptions& options, const HmiArguments& arguments) {
 
   grpc::ClientContext context;
   auto stream = stub->ConnectWorker(&context);
+  // The task each report was about, by sequence: a FINISHED the server refuses (a cube the slot does not
+  // accept) is asked for again.
+  std::map<std::uint64_t, std::pair<v1::TaskEventKind, std::string>> sent;
+  std::uint64_t next_sequence = 1;
   auto send = [&](v1::TaskEventKind event, const std::string& task, const std::string& object = {}) {
     v1::ConnectWorkerRequest request;
+    if (event != v1::TASK_EVENT_KIND_UNSPECIFIED) {
+      request.set_sequence(next_sequence);
+      sent[next_sequence++] = {event, task};
+    }
     request.set_execution_id(arguments.execution);
     request.set_worker_id(arguments.worker);
     request.set_task_id(task);
@@ -84,10 +93,23 @@ int RunHmi(const GlobalOptions& options, const HmiArguments& arguments) {
       std::cout << "stop: " << offer->stop_reason() << "\n";
       break;
     }
+    if (offer->acknowledged_sequence() != 0) continue;
+    std::string line;
+    if (offer->has_rejected()) {
+      std::cout << "\nthe server did not take that: " << offer->rejected().message() << "\n";
+      const auto what = sent.find(offer->rejected().sequence());
+      if (what == sent.end() || what->second.first != v1::TASK_EVENT_KIND_FINISHED) continue;
+      const std::string task = what->second.second;
+      std::cout << "task " << task << " is still yours\n  Enter = finished (or type the id of the cube used), q = quit > "
+                << std::flush;
+      if (!std::getline(std::cin, line) || line == "q") break;
+      send(v1::TASK_EVENT_KIND_FINISHED, task, line);
+      std::cout << "finished " << task << " at " << FormatNumber(now_s(), 1) << " s\n";
+      continue;
+    }
     std::cout << "\ntask " << offer->task_id() << ": start in " << Window(offer->start_window()) << " s, end in "
               << Window(offer->end_window()) << " s (now " << FormatNumber(now_s(), 1) << " s)\n"
               << "  Enter = started, r = refuse, q = quit > " << std::flush;
-    std::string line;
     if (!std::getline(std::cin, line) || line == "q") break;
     if (line == "r") {
       send(v1::TASK_EVENT_KIND_REFUSED, offer->task_id());

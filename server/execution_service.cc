@@ -12,6 +12,7 @@
 #include "core/common/quote.h"
 #include "core/common/str_cat.h"
 #include "core/execution/object_offers.h"
+#include "core/execution/used_object.h"
 #include "core/process/mosaic_model.h"
 #include "core/robot/joint_vector.h"
 #include "server/call_termination.h"
@@ -35,6 +36,8 @@ constexpr int kMaxPageSize = 500;
 constexpr auto kWriterPoll = std::chrono::milliseconds(100);
 
 constexpr const char* kInterrupted = "interrupted";
+// Taken reports remembered per worker, to answer one sent again rather than take it twice.
+constexpr std::size_t kRememberedReports = 256;
 
 // A state as the store keeps it: lower case.
 std::string StoredState(execution::ExecutionState state) {
@@ -56,8 +59,15 @@ v1::ExecutionEventKind EventKindFromStored(const std::string& name) {
 struct ExecutionService::Session {
   struct Worker {
     bool connected = false;
+    // Counts the streams this worker has connected on; only the latest one writes or disconnects it.
+    std::uint64_t stream = 0;
+    grpc::ServerContext* context = nullptr;        // the latest stream's, while connected
     std::deque<v1::ConnectWorkerResponse> outbox;  // dispatches not yet written, kept while disconnected
     std::optional<SteadyTime> disconnected_at;     // mid-execution drop, until it reconnects or times out
+    // The reports taken, by sequence: their content, so that one sent again (after a reconnect, or after
+    // an UNAVAILABLE) is answered, not taken twice, while a new report reusing a number (a restarted
+    // worker) is taken.
+    std::map<std::uint64_t, std::string> taken_reports;
   };
   struct Watcher {
     std::deque<v1::WatchExecutionResponse> queue;
@@ -78,6 +88,9 @@ struct ExecutionService::Session {
   std::vector<std::shared_ptr<Watcher>> watchers;
   std::map<std::string, action::ActionPlan> actions;  // robot tasks' dispatched actions
   std::map<std::string, std::vector<std::string>> offers;  // human tasks' offered cubes, as last dispatched
+  // Each task's last dispatch and its order, to send again to a worker that reconnects before starting it.
+  std::map<std::string, std::pair<std::uint64_t, v1::ConnectWorkerResponse>> dispatched;
+  std::uint64_t dispatch_count = 0;
   size_t published_history = 0;
   size_t stored_history = 0;
   bool snapshot_stored = false;
@@ -185,7 +198,7 @@ std::vector<std::string> ExecutionService::ObjectChoices(const Session& session,
   return execution::OfferedObjects(*scene, *slot, taken);
 }
 
-void ExecutionService::StepAndPublish(Session& session, const std::string& cause) {
+absl::Status ExecutionService::StepAndPublish(Session& session, const std::string& cause) {
   const std::vector<execution::Dispatch> dispatches = session.executive->Step();
   // Robot actions first: the cubes they take are no human's choice.
   for (const execution::Dispatch& dispatch : dispatches) {
@@ -198,6 +211,7 @@ void ExecutionService::StepAndPublish(Session& session, const std::string& cause
       for (const std::string& choice : offered) message.add_object_choices(choice);
       session.offers[dispatch.task_id] = std::move(offered);
     }
+    session.dispatched[dispatch.task_id] = {++session.dispatch_count, message};
     session.workers[dispatch.worker_id].outbox.push_back(std::move(message));
   }
   const auto& history = session.executive->history();
@@ -215,7 +229,7 @@ void ExecutionService::StepAndPublish(Session& session, const std::string& cause
     update.set_description(description);
     for (const auto& watcher : session.watchers) watcher->queue.push_back(update);
   }
-  Persist(session);
+  const absl::Status stored = Persist(session);
   if (!session.Running() && !session.stop_sent) {
     session.stop_sent = true;
     for (const model::Worker& worker : session.model.workers) {
@@ -227,18 +241,21 @@ void ExecutionService::StepAndPublish(Session& session, const std::string& cause
     }
   }
   session.changed.notify_all();
+  return stored;
 }
 
-void ExecutionService::Persist(Session& session) {
+absl::Status ExecutionService::Persist(Session& session) {
   const auto& history = session.executive->history();
   // Every change of state is an event of the history: without a new one (a heartbeat, a real-time tick)
   // there is nothing new to store, and no reason for a synchronous write.
-  if (session.snapshot_stored && history.size() == session.stored_history) return;
+  if (session.snapshot_stored && history.size() == session.stored_history) return absl::OkStatus();
   db::StoredExecution stored{session.id, StoredState(session.executive->state()), {}};
   v1::Execution snapshot = Snapshot(session, /*details=*/true);
   snapshot.clear_history();  // stored as rows
   google::protobuf::util::JsonPrintOptions print;
-  if (!google::protobuf::util::MessageToJsonString(snapshot, &stored.snapshot, print).ok()) return;
+  if (auto printed = google::protobuf::util::MessageToJsonString(snapshot, &stored.snapshot, print); !printed.ok()) {
+    return absl::InternalError(StrCat("execution ", session.id, ": its state cannot be written as JSON: ", printed.message()));
+  }
   std::vector<db::StoredExecutionEvent> events;
   for (size_t i = session.stored_history; i < history.size(); ++i) {
     const execution::ExecutionEvent& e = history[i];
@@ -246,10 +263,12 @@ void ExecutionService::Persist(Session& session) {
   }
   if (auto s = executions_.Update(stored, static_cast<std::int64_t>(session.stored_history), events); !s.ok()) {
     spdlog::error("execution {}: {}", session.id, s.ToString());
-    return;
+    return absl::UnavailableError(StrCat("execution ", session.id, ": its progress cannot be stored (", s.message(),
+                                         "); the report was taken: send it again"));
   }
   session.stored_history = history.size();
   session.snapshot_stored = true;
+  return absl::OkStatus();
 }
 
 absl::StatusOr<v1::Execution> ExecutionService::Stored(const std::string& id, bool details) {
@@ -286,7 +305,7 @@ absl::StatusOr<v1::Execution> ExecutionService::FromStored(const db::StoredExecu
   return execution;
 }
 
-std::string ExecutionService::RecordInScene(Session& session, const execution::TaskProgress& done) {
+absl::StatusOr<std::string> ExecutionService::RecordInScene(Session& session, const execution::TaskProgress& done) {
   if (done.actual_start_s && done.actual_end_s) {
     const double took = *done.actual_end_s - *done.actual_start_s;
     if (auto s = executions_.RecordTaskDuration(done.worker_id, done.task_id, took, session.id); !s.ok()) {
@@ -329,12 +348,34 @@ std::string ExecutionService::RecordInScene(Session& session, const execution::T
   }
   if (object.empty()) {
     spdlog::warn("execution {}: {} done, but no free object for slot {} is in the scene", session.id, done.task_id, *slot);
-    return {};
+    return std::string();
   }
   if (auto s = scene_.PlaceObject(object, *slot); !s.ok()) {
     spdlog::warn("execution {}: cannot record {} in slot {}: {}", session.id, object, *slot, s.ToString());
+    // Not done until the scene holds it: a store that cannot write is the worker's to retry; anything
+    // else (the cube moved meanwhile) is a refusal that names it.
+    if (s.code() == absl::StatusCode::kUnavailable) return s;
+    return absl::Status(s.code(), StrCat("the scene cannot record ", Quoted(object), " in slot ", *slot, ": ", s.message()));
   }
   return object;
+}
+
+absl::Status ExecutionService::CheckUsedObject(const Session& session, const execution::TaskProgress& done) {
+  const std::optional<std::string> label = process::SlotOfMosaicTask(done.task_id);
+  if (!label || done.object_id.empty()) return absl::OkStatus();  // no cube named: one is chosen when recorded
+  auto scene = store_.GetScene();
+  if (!scene.ok()) return scene.status();
+  const model::Slot* slot = model::FindSlot(*scene, *label);
+  if (slot == nullptr) return absl::FailedPreconditionError(StrCat("slot ", *label, " is no longer in the scene"));
+  std::map<std::string, std::string> held;  // the cubes the tasks in flight take
+  for (const execution::TaskProgress& task : session.executive->Progress()) {
+    const bool in_flight = task.status == execution::TaskStatus::kDispatched || task.status == execution::TaskStatus::kRunning;
+    if (!in_flight) continue;
+    if (auto action = session.actions.find(task.task_id); action != session.actions.end()) {
+      held[action->second.object_id] = task.task_id;
+    }
+  }
+  return execution::CheckUsedObject(*scene, *slot, done.task_id, done.object_id, held);
 }
 
 grpc::Status ExecutionService::StartExecution(grpc::ServerContext* context, const v1::StartExecutionRequest* request,
@@ -446,6 +487,7 @@ grpc::Status ExecutionService::StartExecution(grpc::ServerContext* context, cons
   executive_options.replanning.fixed_durations = process_strategy->fixed_durations;
   executive_options.replanning.seed = seed;
   Session* raw = session.get();
+  executive_options.check_used_object = [this, raw](const execution::TaskProgress& done) { return CheckUsedObject(*raw, done); };
   executive_options.on_task_done = [this, raw](const execution::TaskProgress& done) { return RecordInScene(*raw, done); };
   auto executive = execution::Executive::Start(session->model, std::move(plan), *session->clock, *session->action_planner,
                                                std::move(executive_options));
@@ -457,7 +499,7 @@ grpc::Status ExecutionService::StartExecution(grpc::ServerContext* context, cons
   ++next_id_;
   {
     std::lock_guard session_lock(session->mutex);
-    StepAndPublish(*session, "started");
+    if (auto stored = StepAndPublish(*session, "started"); !stored.ok()) return ToGrpcStatus(stored);
     *response->mutable_execution() = Snapshot(*session, /*details=*/true);
   }
   sessions_.push_back(session);
@@ -476,22 +518,74 @@ grpc::Status ExecutionService::HandleReport(Session& session, const std::string&
     return {grpc::StatusCode::INVALID_ARGUMENT,
             StrCat("worker_id: ", Quoted(request.worker_id()), ", but this stream is worker ", worker_id, "'s")};
   }
-  if (!std::isfinite(request.time_s())) {
-    return {grpc::StatusCode::INVALID_ARGUMENT, StrCat("time_s: ", request.time_s(), " is not a time")};
+  if (!std::isfinite(request.time_s()) || request.time_s() > execution::kMaxExecutionTime_s) {
+    return {grpc::StatusCode::INVALID_ARGUMENT, StrCat("time_s: ", request.time_s(), " is not a time of an execution (at most ",
+                                                       execution::kMaxExecutionTime_s, " s)")};
   }
   std::lock_guard lock(session.mutex);
-  // A virtual clock moves to the latest time a worker reports; what falls due on the way is done first.
-  if (session.virtual_clock && request.time_s() > session.virtual_clock->NowS() && session.Running()) {
-    if (auto s = session.virtual_clock->AdvanceTo(request.time_s()); !s.ok()) return ToGrpcStatus(s);
-    StepAndPublish(session, {});
+  Session::Worker& worker = session.workers[worker_id];
+  const bool heartbeat = request.event() == v1::TASK_EVENT_KIND_UNSPECIFIED;
+  const std::string content = heartbeat || request.sequence() == 0 ? std::string() : request.SerializeAsString();
+  if (!content.empty()) {
+    if (auto taken = worker.taken_reports.find(request.sequence());
+        taken != worker.taken_reports.end() && taken->second == content) {
+      // Sent again: it was taken; answered once it is stored.
+      return ToGrpcStatus(Persist(session));
+    }
   }
-  if (request.event() == v1::TASK_EVENT_KIND_UNSPECIFIED) return grpc::Status::OK;  // a heartbeat
-  auto event = FromProto(request);
-  if (!event.ok()) return ToGrpcStatus(event.status());
-  event->worker_id = worker_id;
+  std::optional<execution::WorkerEvent> event;
+  if (!heartbeat) {
+    auto converted = FromProto(request);
+    if (!converted.ok()) return ToGrpcStatus(converted.status());
+    converted->worker_id = worker_id;
+    event = *std::move(converted);
+  }
+  // A virtual clock moves to the latest time a worker reports, once the report is known to be taken; what
+  // falls due on the way is done first.
+  if (session.virtual_clock && request.time_s() > session.virtual_clock->NowS() && session.Running()) {
+    if (event) {
+      if (auto s = session.executive->Check(*event, request.time_s()); !s.ok()) return ToGrpcStatus(s);
+    }
+    if (auto s = session.virtual_clock->AdvanceTo(request.time_s()); !s.ok()) return ToGrpcStatus(s);
+    if (auto s = StepAndPublish(session, {}); !s.ok() && !event) return ToGrpcStatus(s);
+  }
+  if (!event) return grpc::Status::OK;
   if (auto s = session.executive->Report(*event); !s.ok()) return ToGrpcStatus(s);
-  StepAndPublish(session, {});
-  return grpc::Status::OK;
+  if (!content.empty()) {
+    worker.taken_reports[request.sequence()] = content;
+    // A worker resends only its latest reports; the oldest are forgotten.
+    while (worker.taken_reports.size() > kRememberedReports) worker.taken_reports.erase(worker.taken_reports.begin());
+  }
+  return ToGrpcStatus(StepAndPublish(session, {}));
+}
+
+void ExecutionService::Answer(Session& session, const std::string& worker_id, v1::ConnectWorkerResponse answer) {
+  Session::Worker& worker = session.workers[worker_id];
+  // Before a stop: the report that ended the execution is answered, then the stream is told to stop.
+  const auto stop = std::find_if(worker.outbox.begin(), worker.outbox.end(),
+                                 [](const v1::ConnectWorkerResponse& m) { return m.stop(); });
+  worker.outbox.insert(stop, std::move(answer));
+  session.changed.notify_all();
+}
+
+void ExecutionService::Resend(Session& session, const std::string& worker_id) {
+  Session::Worker& worker = session.workers[worker_id];
+  // What the old stream had queued or written may never have arrived: its dispatches are sent again, the
+  // stop kept; its answers were for that stream (a report sent again is answered again).
+  std::deque<v1::ConnectWorkerResponse> kept;
+  for (v1::ConnectWorkerResponse& message : worker.outbox) {
+    if (message.stop()) kept.push_back(std::move(message));
+  }
+  std::vector<const std::pair<std::uint64_t, v1::ConnectWorkerResponse>*> pending;
+  for (const execution::TaskProgress& task : session.executive->Progress()) {
+    if (task.worker_id != worker_id || task.status != execution::TaskStatus::kDispatched) continue;
+    if (auto sent = session.dispatched.find(task.task_id); sent != session.dispatched.end()) pending.push_back(&sent->second);
+  }
+  std::sort(pending.begin(), pending.end(), [](const auto* a, const auto* b) { return a->first < b->first; });
+  worker.outbox.clear();
+  for (const auto* dispatch : pending) worker.outbox.push_back(dispatch->second);
+  for (v1::ConnectWorkerResponse& message : kept) worker.outbox.push_back(std::move(message));
+  session.changed.notify_all();
 }
 
 grpc::Status ExecutionService::ConnectWorker(
@@ -506,6 +600,7 @@ grpc::Status ExecutionService::ConnectWorker(
   if (!session) return {grpc::StatusCode::NOT_FOUND, StrCat("execution ", Quoted(first.execution_id()), " not found")};
   const std::string worker_id = first.worker_id();
   Session::Worker* worker = nullptr;
+  std::uint64_t my_stream = 0;
   {
     std::lock_guard lock(session->mutex);
     const bool in_model = std::any_of(session->model.workers.begin(), session->model.workers.end(),
@@ -516,18 +611,27 @@ grpc::Status ExecutionService::ConnectWorker(
     }
     worker = &session->workers[worker_id];
     if (worker->connected) {
-      return {grpc::StatusCode::FAILED_PRECONDITION,
-              StrCat("worker ", worker_id, " is already connected to execution ", session->id, " on another stream")};
+      // The worker is back on a new stream: the old one is half-open (its peer gone without a FIN) or about
+      // to close. It is ended, and this one takes over.
+      spdlog::warn("execution {}: worker {} reconnected; its earlier stream is closed", session->id, worker_id);
+      worker->context->TryCancel();
     }
     worker->connected = true;
+    worker->context = context;
+    my_stream = ++worker->stream;
     worker->disconnected_at.reset();
+    Resend(*session, worker_id);
   }
 
   bool reading_done = false;  // guarded by session->mutex
+  const auto replaced = [&] { return worker->stream != my_stream; };
   std::thread writer([&] {
     std::unique_lock lock(session->mutex);
     while (true) {
-      session->changed.wait_for(lock, kWriterPoll, [&] { return !worker->outbox.empty() || reading_done || session->closed; });
+      session->changed.wait_for(lock, kWriterPoll, [&] {
+        return !worker->outbox.empty() || reading_done || session->closed || replaced();
+      });
+      if (replaced()) break;
       if (!worker->outbox.empty()) {
         const v1::ConnectWorkerResponse message = std::move(worker->outbox.front());
         worker->outbox.pop_front();
@@ -540,21 +644,32 @@ grpc::Status ExecutionService::ConnectWorker(
       if (reading_done || session->closed || context->IsCancelled()) break;
     }
   });
-  // Handles a message and, when it asks, answers it after everything it caused is queued.
+  // Handles a message and answers it after everything it caused is queued: an acknowledgement when it
+  // asks for one, a rejection whenever it was not taken (the stream stays open).
   const auto handle = [&](const v1::ConnectWorkerRequest& request) {
-    grpc::Status handled = HandleReport(*session, worker_id, request);
-    if (handled.ok() && request.sequence() > 0) {
-      v1::ConnectWorkerResponse acknowledgement;
-      acknowledgement.set_acknowledged_sequence(request.sequence());
-      std::lock_guard lock(session->mutex);
-      worker->outbox.push_back(std::move(acknowledgement));
-      session->changed.notify_all();
+    const grpc::Status handled = HandleReport(*session, worker_id, request);
+    v1::ConnectWorkerResponse answer;
+    if (!handled.ok()) {
+      answer.mutable_rejected()->set_sequence(request.sequence());
+      answer.mutable_rejected()->set_code(static_cast<int>(handled.error_code()));
+      answer.mutable_rejected()->set_message(handled.error_message());
+    } else if (request.sequence() > 0) {
+      answer.set_acknowledged_sequence(request.sequence());
+    } else {
+      return;
     }
-    return handled;
+    std::lock_guard lock(session->mutex);
+    if (!replaced()) Answer(*session, worker_id, std::move(answer));
   };
-  grpc::Status status = handle(first);
+  handle(first);
   v1::ConnectWorkerRequest message;
-  while (status.ok() && stream->Read(&message)) status = handle(message);
+  while (stream->Read(&message)) {
+    {
+      std::lock_guard lock(session->mutex);
+      if (replaced()) break;
+    }
+    handle(message);
+  }
   {
     std::lock_guard lock(session->mutex);
     reading_done = true;
@@ -562,9 +677,14 @@ grpc::Status ExecutionService::ConnectWorker(
   }
   writer.join();
   std::lock_guard lock(session->mutex);
+  if (replaced()) {
+    return {grpc::StatusCode::ABORTED, StrCat("worker ", worker_id, " connected to execution ", session->id,
+                                              " on a newer stream, which replaces this one")};
+  }
   worker->connected = false;
+  worker->context = nullptr;
   if (session->Running()) worker->disconnected_at = std::chrono::steady_clock::now();
-  return status;
+  return grpc::Status::OK;
 }
 
 grpc::Status ExecutionService::WatchExecution(grpc::ServerContext* context, const v1::WatchExecutionRequest* request,
@@ -664,7 +784,9 @@ grpc::Status ExecutionService::CancelExecution(grpc::ServerContext* context, con
             StrCat("execution ", session->id, " has already ended (", execution::ToString(session->executive->state()), ")")};
   }
   session->executive->Cancel("cancelled by a caller");
-  StepAndPublish(*session, {});
+  // Cancelled in memory: the workers are stopped whatever the store says; a failed store is logged and
+  // tried again at the next change.
+  (void)StepAndPublish(*session, {});
   *response->mutable_execution() = Snapshot(*session, /*details=*/true);
   return grpc::Status::OK;
 }
@@ -680,7 +802,7 @@ void ExecutionService::ReopenEmptiedSlots(Session& session) {
       spdlog::warn("execution {}: {}", session.id, s.ToString());
     }
   }
-  StepAndPublish(session, {});
+  (void)StepAndPublish(session, {});  // a failed store is logged and tried again at the next change
 }
 
 int ExecutionService::running_executions() {
@@ -761,8 +883,9 @@ void ExecutionService::Tick() {
           }
         }
       }
-      if (session->Running() && session->clock_mode == v1::CLOCK_MODE_REAL) StepAndPublish(*session, {});
-      else if (session->published_history != session->executive->history().size()) StepAndPublish(*session, {});
+      // A failed store is logged and tried again at the next change.
+      if (session->Running() && session->clock_mode == v1::CLOCK_MODE_REAL) (void)StepAndPublish(*session, {});
+      else if (session->published_history != session->executive->history().size()) (void)StepAndPublish(*session, {});
     }
     lock.lock();
   }

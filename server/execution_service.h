@@ -84,19 +84,29 @@ class ExecutionService final : public v1::ExecutionService::Service {
 
   std::shared_ptr<Session> Find(const std::string& id);
   // Steps the session's executive and hands out what changed: dispatches to the workers' outboxes, a
-  // snapshot to the watchers, a stop to everyone once it has ended. Holds session.mutex.
-  void StepAndPublish(Session& session, const std::string& cause);
+  // snapshot to the watchers, a stop to everyone once it has ended. Holds session.mutex. UNAVAILABLE when
+  // the change could not be stored (Persist).
+  absl::Status StepAndPublish(Session& session, const std::string& cause);
+  // Whether a finished mosaic task may have used the cube its report names (execution::CheckUsedObject
+  // against the stored scene and the cubes the tasks in flight take).
+  absl::Status CheckUsedObject(const Session& session, const execution::TaskProgress& done);
   // Records a finished task in the scene (its cube in its slot, the robot's configuration); returns the
-  // object recorded, empty if none.
-  std::string RecordInScene(Session& session, const execution::TaskProgress& done);
-  // Handles one message of a worker's stream (a report or a heartbeat).
+  // object recorded, empty if none; an error when the cube could not be recorded in its slot.
+  absl::StatusOr<std::string> RecordInScene(Session& session, const execution::TaskProgress& done);
+  // Handles one message of a worker's stream (a report or a heartbeat): OK once it is taken and stored.
   grpc::Status HandleReport(Session& session, const std::string& worker_id, const v1::ConnectWorkerRequest& request);
+  // Queues the answer to a worker's message, before any stop. Holds session.mutex.
+  void Answer(Session& session, const std::string& worker_id, v1::ConnectWorkerResponse answer);
+  // A worker (re)connected: its outbox becomes the dispatches it has not started, in dispatch order, then
+  // any stop. Holds session.mutex.
+  void Resend(Session& session, const std::string& worker_id);
   v1::Execution Snapshot(const Session& session, bool details) const;
   // The cubes a human's mosaic task is offered (execution::OfferedObjects): free, accepted by its slot,
   // none that the robot's dispatched or running actions are about to take.
   std::vector<std::string> ObjectChoices(const Session& session, const std::string& task_id);
-  // Stores the session's state and the history entries not stored yet. Holds session.mutex.
-  void Persist(Session& session);
+  // Stores the session's state and the history entries not stored yet; UNAVAILABLE when the store cannot
+  // (what is not stored is tried again at the next change). Holds session.mutex.
+  absl::Status Persist(Session& session);
   // An execution of an earlier server run, as stored (with its history); NOT_FOUND if there is none.
   absl::StatusOr<v1::Execution> Stored(const std::string& id, bool details);
   absl::StatusOr<v1::Execution> FromStored(const db::StoredExecution& stored, bool details);

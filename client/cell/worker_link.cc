@@ -57,6 +57,11 @@ absl::StatusOr<std::vector<v1::ConnectWorkerResponse>> WorkerLink::Exchange(v1::
     inbox_.pop_front();
     if (message.acknowledged_sequence() == sequence) return before;
     if (message.acknowledged_sequence() != 0) continue;  // an earlier message's, answered late
+    if (message.has_rejected()) {
+      if (message.rejected().sequence() != sequence) continue;
+      return absl::Status(static_cast<absl::StatusCode>(message.rejected().code()),
+                          StrCat("worker ", worker_id_, ": message ", sequence, " was refused: ", message.rejected().message()));
+    }
     const bool stop = message.stop();
     before.push_back(std::move(message));
     if (stop) {

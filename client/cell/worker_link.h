@@ -25,8 +25,8 @@ class WorkerLink {
 
   // Sends `request` (execution, worker and sequence filled in) and waits until the server has handled it.
   // Returns the messages that came before its acknowledgement, a stop included (after which nothing more
-  // comes). UNAVAILABLE / the stream's status when the stream ends first; DEADLINE_EXCEEDED after
-  // `timeout_s` without an answer.
+  // comes). The server's rejection (its code and message) when it did not take the message; UNAVAILABLE
+  // when the stream ends first; DEADLINE_EXCEEDED after `timeout_s` without an answer.
   absl::StatusOr<std::vector<v1::ConnectWorkerResponse>> Exchange(v1::ConnectWorkerRequest request,
                                                                    double timeout_s = 60.0);
   const std::string& worker_id() const { return worker_id_; }

@@ -16,79 +16,22 @@
 #include <mutex>
 #include <thread>
 
+#include <SQLiteCpp/SQLiteCpp.h>
+
 #include "tandem/v1/execution.grpc.pb.h"
 #include "tandem/v1/planner.grpc.pb.h"
 #include "tandem/v1/robot.grpc.pb.h"
 #include "tandem/v1/scene.grpc.pb.h"
 #include "tests/integration/server_process.h"
+#include "tests/integration/worker_stream.h"
 
 namespace tandem::testing {
 namespace {
 
 using ::testing::HasSubstr;
-using WorkerStream = grpc::ClientReaderWriter<v1::ConnectWorkerRequest, v1::ConnectWorkerResponse>;
 
 // Calls of this suite get 30 s unless they say otherwise.
 constexpr double kCallS = 30;
-
-// One worker's stream, with a thread that queues what the server sends down.
-class Worker {
- public:
-  Worker(v1::ExecutionService::Stub& stub, const std::string& execution, const std::string& id)
-      : id_(id), execution_(execution), context_(CallContext(120)), stream_(stub.ConnectWorker(context_.get())) {
-    Send(v1::TASK_EVENT_KIND_UNSPECIFIED, "", 0.0);
-    reader_ = std::thread([this] {
-      v1::ConnectWorkerResponse response;
-      while (stream_->Read(&response)) {
-        std::lock_guard lock(mutex_);
-        received_.push_back(response);
-        ready_.notify_all();
-      }
-    });
-  }
-  ~Worker() { Close(); }
-
-  void Send(v1::TaskEventKind event, const std::string& task, double time_s, const std::string& object_id = {}) {
-    v1::ConnectWorkerRequest request;
-    request.set_execution_id(execution_);
-    request.set_worker_id(id_);
-    request.set_task_id(task);
-    request.set_event(event);
-    request.set_time_s(time_s);
-    request.set_object_id(object_id);
-    ASSERT_TRUE(stream_->Write(request)) << id_;
-  }
-
-  // The next message down, waiting up to 20 s.
-  std::optional<v1::ConnectWorkerResponse> Next() {
-    std::unique_lock lock(mutex_);
-    if (!ready_.wait_for(lock, std::chrono::seconds(20), [&] { return !received_.empty(); })) return std::nullopt;
-    v1::ConnectWorkerResponse response = received_.front();
-    received_.pop_front();
-    return response;
-  }
-
-  grpc::Status Close() {
-    if (closed_) return status_;
-    closed_ = true;
-    stream_->WritesDone();
-    if (reader_.joinable()) reader_.join();
-    status_ = stream_->Finish();
-    return status_;
-  }
-
- private:
-  std::string id_;
-  std::string execution_;
-  std::unique_ptr<grpc::ClientContext> context_;
-  std::unique_ptr<WorkerStream> stream_;
-  std::thread reader_;
-  std::mutex mutex_;
-  std::condition_variable ready_;
-  std::deque<v1::ConnectWorkerResponse> received_;
-  bool closed_ = false;
-  grpc::Status status_;
-};
 
 // The nominal duration of `task` on `worker` in the plan's expected schedule.
 double ExpectedDuration(const v1::Execution& execution, const std::string& worker, const std::string& task) {
@@ -350,23 +293,203 @@ TEST_F(ExecutionServiceTest, BadStreamsAndReportsGetAClearStatus) {
     EXPECT_THAT(status.error_message(), HasSubstr("\"welder\" is not a worker"));
   }
   Worker robot(*executions_, execution.id(), "robot");
-  auto dispatch = robot.Next();
+  auto dispatch = robot.NextDispatch();
   ASSERT_TRUE(dispatch.has_value());
-  {
-    Worker twin(*executions_, execution.id(), "robot");
-    const grpc::Status status = twin.Close();
-    EXPECT_EQ(status.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
-    EXPECT_THAT(status.error_message(), HasSubstr("already connected"));
-  }
+  // A refused report is answered with why, changes nothing, and leaves the stream open.
   const size_t history = Get(execution.id()).history_size();
-  robot.Send(v1::TASK_EVENT_KIND_FINISHED, dispatch->task_id(), 0.0);
-  const grpc::Status status = robot.Close();
-  EXPECT_EQ(status.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
-  EXPECT_THAT(status.error_message(), HasSubstr("not started yet"));
+  robot.Send(v1::TASK_EVENT_KIND_FINISHED, dispatch->task_id(), 0.0, {}, 7);
+  auto refused = robot.AnswerTo(7);
+  ASSERT_TRUE(refused.has_value());
+  ASSERT_TRUE(refused->has_rejected());
+  EXPECT_EQ(refused->rejected().code(), static_cast<int>(grpc::StatusCode::FAILED_PRECONDITION));
+  EXPECT_THAT(refused->rejected().message(), HasSubstr("not started yet"));
   EXPECT_EQ(Get(execution.id()).history_size(), history) << "a refused report changes nothing";
+  // A reason too long for a screen, and a time past any execution's, are refused naming the field, and the
+  // virtual clock does not move.
+  robot.Send(v1::TASK_EVENT_KIND_REFUSED, dispatch->task_id(), 0.0, {}, 8, std::string(2000, 'x'));
+  auto too_long = robot.AnswerTo(8);
+  ASSERT_TRUE(too_long.has_value());
+  EXPECT_THAT(too_long->rejected().message(), HasSubstr("message: 2000 bytes"));
+  robot.Send(v1::TASK_EVENT_KIND_STARTED, dispatch->task_id(), 1e308, {}, 9);
+  auto far = robot.AnswerTo(9);
+  ASSERT_TRUE(far.has_value());
+  EXPECT_EQ(far->rejected().code(), static_cast<int>(grpc::StatusCode::INVALID_ARGUMENT));
+  EXPECT_THAT(far->rejected().message(), HasSubstr("time_s: 1e+308"));
+  // A report that fails only on the executive's checks does not move the clock either.
+  robot.Send(v1::TASK_EVENT_KIND_FINISHED, dispatch->task_id(), 50.0, {}, 10);
+  ASSERT_TRUE(robot.AnswerTo(10)->has_rejected());
+  EXPECT_EQ(Get(execution.id()).now_s(), 0.0);
+  // The stream still works.
+  robot.Send(v1::TASK_EVENT_KIND_STARTED, dispatch->task_id(), 0.0, {}, 11);
+  auto taken = robot.AnswerTo(11);
+  ASSERT_TRUE(taken.has_value());
+  EXPECT_EQ(taken->acknowledged_sequence(), 11u);
+  EXPECT_EQ(Get(execution.id()).history_size(), history + 1);
   EXPECT_EQ(Get(execution.id()).state(), v1::EXECUTION_STATE_RUNNING);
+  EXPECT_TRUE(robot.Close().ok());
 }
 
+TEST_F(ExecutionServiceTest, APlanWithANaNWindowIsRefusedAtStartNamingTheField) {
+  v1::PlanProcessRequest plan_request;
+  plan_request.mutable_mosaic();
+  v1::PlanProcessResponse planned;
+  auto planner = v1::PlannerService::NewStub(server_->channel());
+  ASSERT_TRUE(planner->PlanProcess(CallContext(kCallS).get(), plan_request, &planned).ok());
+  v1::StartExecutionRequest request;
+  *request.mutable_model() = planned.model();
+  *request.mutable_plan() = planned.plan();
+  request.set_clock(v1::CLOCK_MODE_VIRTUAL);
+  request.mutable_plan()->mutable_timelines(0)->mutable_tokens(0)->mutable_start()->set_upper_s(std::nan(""));
+  v1::StartExecutionResponse response;
+  const grpc::Status status = executions_->StartExecution(CallContext(kCallS).get(), request, &response);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(status.error_message(), HasSubstr("plan.timelines[0].tokens[0].start.upper_s: nan"));
+  v1::ListExecutionsResponse listed;
+  ASSERT_TRUE(executions_->ListExecutions(CallContext(kCallS).get(), {}, &listed).ok());
+  EXPECT_EQ(listed.executions_size(), 0) << "nothing stored";
+}
+
+// The cube a worker names is checked against the task's slot before anything changes; a refusal says why
+// and the worker may report again.
+TEST_F(ExecutionServiceTest, AFinishedReportNamingACubeTheSlotCannotTakeIsRefusedAndTheRightOneIsTaken) {
+  const v1::Execution started = StartMosaic();
+  Worker robot(*executions_, started.id(), "robot");
+  Worker human(*executions_, started.id(), "human");
+  auto dispatch = human.NextDispatch();
+  ASSERT_TRUE(dispatch.has_value());
+  ASSERT_FALSE(dispatch->stop());
+  ASSERT_GT(dispatch->object_choices_size(), 0);
+  const std::string task = dispatch->task_id();
+  const std::string slot = task.substr(task.find('_') + 1);
+  v1::GetSceneResponse scene;
+  ASSERT_TRUE(scenes_->GetScene(CallContext(kCallS).get(), {}, &scene).ok());
+  std::string required;
+  for (const auto& s : scene.scene().slots()) {
+    if (s.label() == slot) required = s.required_tags().at("color");
+  }
+  std::string wrong_colour;
+  for (const auto& object : scene.scene().objects()) {
+    if (object.tags().at("color") != required && wrong_colour.empty()) wrong_colour = object.id();
+  }
+  ASSERT_FALSE(wrong_colour.empty());
+  // The robot's first dispatch, if it has one, takes a cube too: the human may not name it.
+  auto robot_dispatch = robot.NextDispatch();
+  ASSERT_TRUE(robot_dispatch.has_value());
+  human.Send(v1::TASK_EVENT_KIND_STARTED, task, 0.0, {}, 1);
+  ASSERT_EQ(human.AnswerTo(1)->acknowledged_sequence(), 1u);
+  const size_t history = Get(started.id()).history_size();
+  struct Case {
+    std::string object;
+    grpc::StatusCode code;
+    std::string words;
+  };
+  std::vector<Case> cases = {{wrong_colour, grpc::StatusCode::INVALID_ARGUMENT, "requires {color=" + required + "}"},
+                             {"cube-that-is-not-there", grpc::StatusCode::INVALID_ARGUMENT, "is no object of the scene"}};
+  // The robot's cube, when the slot would accept its colour.
+  for (const auto& object : scene.scene().objects()) {
+    if (object.id() == robot_dispatch->object_id() && object.tags().at("color") == required) {
+      cases.push_back({object.id(), grpc::StatusCode::FAILED_PRECONDITION, "taken by task " + robot_dispatch->task_id()});
+    }
+  }
+  std::uint64_t sequence = 2;
+  for (const Case& c : cases) {
+    human.Send(v1::TASK_EVENT_KIND_FINISHED, task, 1.0, c.object, sequence);
+    auto answer = human.AnswerTo(sequence++);
+    ASSERT_TRUE(answer.has_value()) << c.object;
+    ASSERT_TRUE(answer->has_rejected()) << c.object << " was taken";
+    EXPECT_EQ(answer->rejected().code(), static_cast<int>(c.code)) << answer->rejected().message();
+    EXPECT_THAT(answer->rejected().message(), HasSubstr(c.words));
+    EXPECT_EQ(Get(started.id()).history_size(), history) << c.object << " changed the history";
+  }
+  v1::GetSceneResponse unchanged;
+  ASSERT_TRUE(scenes_->GetScene(CallContext(kCallS).get(), {}, &unchanged).ok());
+  for (const auto& s : unchanged.scene().slots()) {
+    if (s.label() == slot) {
+      EXPECT_TRUE(s.filled_by().empty()) << "slot " << slot << " holds " << s.filled_by();
+    }
+  }
+  // The cube it was offered is taken, and recorded in its slot.
+  human.Send(v1::TASK_EVENT_KIND_FINISHED, task, 1.0, dispatch->object_choices(0), sequence);
+  auto answer = human.AnswerTo(sequence);
+  ASSERT_TRUE(answer.has_value());
+  EXPECT_EQ(answer->acknowledged_sequence(), sequence) << answer->rejected().message();
+  EXPECT_EQ(Task(Get(started.id()), task)->object_id(), dispatch->object_choices(0));
+}
+
+// A worker whose stream dropped (or went silent) between a dispatch and its start gets the dispatch again
+// on its new stream, which replaces the old one; a report sent again is answered, not taken twice.
+TEST_F(ExecutionServiceTest, AReconnectingWorkerTakesOverItsIdAndGetsItsDispatchAgain) {
+  const v1::Execution started = StartMosaic();
+  Worker first(*executions_, started.id(), "robot");
+  auto dispatch = first.NextDispatch();
+  ASSERT_TRUE(dispatch.has_value());
+  ASSERT_FALSE(dispatch->stop());
+  // The old stream stays open, as a half-open one would: the new one takes over all the same.
+  Worker second(*executions_, started.id(), "robot");
+  auto again = second.NextDispatch();
+  ASSERT_TRUE(again.has_value());
+  EXPECT_EQ(again->task_id(), dispatch->task_id());
+  EXPECT_EQ(again->object_id(), dispatch->object_id());
+  EXPECT_EQ(again->movements_size(), dispatch->movements_size());
+  // The old stream is cancelled by the server (it may be a peer that is gone).
+  EXPECT_EQ(first.Close().error_code(), grpc::StatusCode::CANCELLED);
+
+  second.Send(v1::TASK_EVENT_KIND_STARTED, dispatch->task_id(), 0.0, {}, 1);
+  ASSERT_EQ(second.AnswerTo(1)->acknowledged_sequence(), 1u);
+  const int starts = Count(Get(started.id()), v1::EXECUTION_EVENT_KIND_STARTED);
+  // Its answer lost, the worker sends it again on a third stream: answered, not taken twice.
+  second.Abandon();
+  Worker third(*executions_, started.id(), "robot");
+  third.Send(v1::TASK_EVENT_KIND_STARTED, dispatch->task_id(), 0.0, {}, 1);
+  auto answer = third.AnswerTo(1);
+  ASSERT_TRUE(answer.has_value());
+  EXPECT_EQ(answer->acknowledged_sequence(), 1u) << answer->rejected().message();
+  EXPECT_EQ(Count(Get(started.id()), v1::EXECUTION_EVENT_KIND_STARTED), starts);
+  // A running task is not sent again; a new report with a reused number is a new report.
+  third.Send(v1::TASK_EVENT_KIND_FINISHED, dispatch->task_id(), 2.0, dispatch->object_id(), 1);
+  answer = third.AnswerTo(1);
+  ASSERT_TRUE(answer.has_value());
+  EXPECT_EQ(answer->acknowledged_sequence(), 1u) << answer->rejected().message();
+  EXPECT_EQ(Task(Get(started.id()), dispatch->task_id())->status(), v1::TASK_STATUS_DONE);
+}
+
+// An acknowledgement means stored: a report the store cannot take is answered UNAVAILABLE, and sent again
+// once it can, it is answered and kept across a restart.
+TEST_F(ExecutionServiceTest, AReportIsAcknowledgedOnlyOnceItIsStored) {
+  const v1::Execution started = StartMosaic();
+  std::string task;
+  {
+    Worker robot(*executions_, started.id(), "robot");
+    auto dispatch = robot.NextDispatch();
+    ASSERT_TRUE(dispatch.has_value());
+    task = dispatch->task_id();
+    {
+      SQLite::Database other((directory_.path() / "tandem.db").string(), SQLite::OPEN_READWRITE);
+      other.exec("BEGIN EXCLUSIVE");
+      robot.Send(v1::TASK_EVENT_KIND_STARTED, task, 0.0, {}, 1);
+      auto refused = robot.AnswerTo(1);
+      ASSERT_TRUE(refused.has_value());
+      ASSERT_TRUE(refused->has_rejected()) << "acknowledged while the store could not write";
+      EXPECT_EQ(refused->rejected().code(), static_cast<int>(grpc::StatusCode::UNAVAILABLE));
+      EXPECT_THAT(refused->rejected().message(), HasSubstr("send it again"));
+      other.exec("ROLLBACK");
+    }
+    robot.Send(v1::TASK_EVENT_KIND_STARTED, task, 0.0, {}, 1);
+    auto answer = robot.AnswerTo(1);
+    ASSERT_TRUE(answer.has_value());
+    EXPECT_EQ(answer->acknowledged_sequence(), 1u) << answer->rejected().message();
+    EXPECT_EQ(Count(Get(started.id()), v1::EXECUTION_EVENT_KIND_STARTED), 1);
+  }
+  executions_.reset();
+  scenes_.reset();
+  server_->Kill();
+  server_ = ServerProcess::Start(directory_.path() / "tandem.db", directory_.path() / "server.log");
+  ASSERT_NE(server_, nullptr);
+  executions_ = v1::ExecutionService::NewStub(server_->channel());
+  const v1::Execution after = Get(started.id());
+  EXPECT_EQ(after.state(), v1::EXECUTION_STATE_INTERRUPTED);
+  EXPECT_EQ(Count(after, v1::EXECUTION_EVENT_KIND_STARTED), 1) << "the acknowledged report survived the crash";
+}
 
 TEST_F(ExecutionServiceTest, ALateHumanIsReplannedAroundOnceAndTheMosaicStillFills) {
   const v1::Execution started = StartMosaic();
