@@ -104,7 +104,7 @@ ExecutionService::ExecutionService(db::SceneStore& store, db::ExecutionStore& ex
                                    SceneChangeHub& changes, MosaicDurations durations,
                                    const robot::RobotModel& robot,
                                    std::shared_ptr<const robot::InverseKinematics> ik, WorldCache& worlds,
-                                   const AccessControl& access, ExecutionServiceOptions options)
+                                   PlanningLimits& limits, const AccessControl& access, ExecutionServiceOptions options)
     : access_(access),
       store_(store),
       executions_(executions),
@@ -114,6 +114,7 @@ ExecutionService::ExecutionService(db::SceneStore& store, db::ExecutionStore& ex
       robot_(robot),
       ik_(std::move(ik)),
       worlds_(worlds),
+      limits_(limits),
       options_(options) {
   if (auto interrupted = executions_.MarkRunningInterrupted(); !interrupted.ok()) {
     spdlog::error("{}", interrupted.status().ToString());
@@ -394,44 +395,57 @@ grpc::Status ExecutionService::StartExecution(grpc::ServerContext* context, cons
     return {grpc::StatusCode::INVALID_ARGUMENT, StrCat("clock: unknown enum value ", static_cast<int>(request->clock()))};
   }
   const std::uint64_t seed = request->seed() == 0 ? 1 : request->seed();
-  // The mosaic's model before the service's lock: its duration estimate may take seconds the first time.
-  std::optional<MosaicModel> mosaic;
-  if (request->has_mosaic()) {
-    if (request->has_model() || request->has_plan()) {
-      return {grpc::StatusCode::INVALID_ARGUMENT, "mosaic: give either mosaic or model and plan, not both"};
-    }
-    auto built = MosaicModelFor(request->mosaic(), store_, executions_, durations_, TerminationOf(*context));
-    if (!built.ok()) return ToGrpcStatus(built.status());
-    mosaic = *std::move(built);
+  if (request->has_mosaic() && (request->has_model() || request->has_plan())) {
+    return {grpc::StatusCode::INVALID_ARGUMENT, "mosaic: give either mosaic or model and plan, not both"};
+  }
+  if (!request->has_mosaic() && (!request->has_model() || !request->has_plan())) {
+    return {grpc::StatusCode::INVALID_ARGUMENT, "model, plan: give both (e.g. PlanProcess's model and plan), or mosaic"};
   }
 
-  // One execution at a time in the cell; starts are serialized so that two cannot both pass this check.
-  std::lock_guard lock(mutex_);
-  for (const auto& session : sessions_) {
-    std::lock_guard session_lock(session->mutex);
-    if (session->Running()) {
-      return {grpc::StatusCode::FAILED_PRECONDITION,
-              StrCat("execution ", session->id, " is running in the cell; cancel it or wait for it to end")};
+  // One execution at a time in the cell. The cell is claimed here, under the service's lock, and the
+  // planning below (the estimate, the plan, PRECOMPUTED's offline paths: seconds) runs without it, so that
+  // no other call waits for it.
+  {
+    std::lock_guard lock(mutex_);
+    if (starting_) {
+      return {grpc::StatusCode::FAILED_PRECONDITION, "another execution is being started in the cell; wait for it"};
     }
+    for (const auto& session : sessions_) {
+      std::lock_guard session_lock(session->mutex);
+      if (session->Running()) {
+        return {grpc::StatusCode::FAILED_PRECONDITION,
+                StrCat("execution ", session->id, " is running in the cell; cancel it or wait for it to end")};
+      }
+    }
+    starting_ = true;
   }
+  struct Unclaim {
+    ExecutionService* service;
+    ~Unclaim() {
+      std::lock_guard lock(service->mutex_);
+      service->starting_ = false;
+    }
+  } unclaim{this};
+  // Its planning takes a turn like any other call's.
+  const Termination termination = limits_.Bounded(TerminationOf(*context));
+  auto turn = limits_.Acquire(termination);
+  if (!turn.ok()) return ToGrpcStatus(turn.status());
 
   auto session = std::make_shared<Session>();
-  session->id = StrCat(kIdPrefix, next_id_);
   session->clock_mode = clock_mode;
   model::ProcessPlan plan;
-  if (mosaic) {
+  if (request->has_mosaic()) {
+    auto mosaic = MosaicModelFor(request->mosaic(), store_, executions_, durations_, termination);
+    if (!mosaic.ok()) return ToGrpcStatus(mosaic.status());
     session->model = std::move(mosaic->model);
     process::ProcessPlanningOptions planning;
     planning.strategy = process_strategy->strategy;
     planning.fixed_durations = process_strategy->fixed_durations;
     planning.seed = seed;
-    auto planned = process::PlanProcess(session->model, planning, Termination::After(options_.planning_budget_s));
+    auto planned = process::PlanProcess(session->model, planning, termination.Within(options_.planning_budget_s));
     if (!planned.ok()) return ToGrpcStatus(planned.status());
     plan = std::move(planned->plan);
   } else {
-    if (!request->has_model() || !request->has_plan()) {
-      return {grpc::StatusCode::INVALID_ARGUMENT, "model, plan: give both (e.g. PlanProcess's model and plan), or mosaic"};
-    }
     auto model = FromProto(request->model());
     if (!model.ok()) return ToGrpcStatus(model.status());
     session->model = *std::move(model);
@@ -468,7 +482,7 @@ grpc::Status ExecutionService::StartExecution(grpc::ServerContext* context, cons
     offline.movement_budget_s = options_.action_budget_s;
     offline.safety = options_.safety;
     auto phase = action::PrecomputePaths(*session->path_cache, *scene, *ik_, action::PickAndPlace(), *home, offline,
-                                         TerminationOf(*context));
+                                         termination);
     if (!phase.ok()) return ToGrpcStatus(phase.status());
   }
   // Read while the executive steps, under the session's mutex like every change to the offers.
@@ -493,6 +507,9 @@ grpc::Status ExecutionService::StartExecution(grpc::ServerContext* context, cons
                                                std::move(executive_options));
   if (!executive.ok()) return ToGrpcStatus(executive.status());
   session->executive = *std::move(executive);
+
+  std::lock_guard lock(mutex_);
+  session->id = StrCat(kIdPrefix, next_id_);
   if (auto s = executions_.Create({session->id, StoredState(session->executive->state()), "{}"}); !s.ok()) {
     return ToGrpcStatus(s);
   }
@@ -522,7 +539,6 @@ grpc::Status ExecutionService::HandleReport(Session& session, const std::string&
     return {grpc::StatusCode::INVALID_ARGUMENT, StrCat("time_s: ", request.time_s(), " is not a time of an execution (at most ",
                                                        execution::kMaxExecutionTime_s, " s)")};
   }
-  std::lock_guard lock(session.mutex);
   Session::Worker& worker = session.workers[worker_id];
   const bool heartbeat = request.event() == v1::TASK_EVENT_KIND_UNSPECIFIED;
   const std::string content = heartbeat || request.sequence() == 0 ? std::string() : request.SerializeAsString();
@@ -645,8 +661,12 @@ grpc::Status ExecutionService::ConnectWorker(
     }
   });
   // Handles a message and answers it after everything it caused is queued: an acknowledgement when it
-  // asks for one, a rejection whenever it was not taken (the stream stays open).
+  // asks for one, a rejection whenever it was not taken (the stream stays open). False once a newer
+  // stream has replaced this one.
   const auto handle = [&](const v1::ConnectWorkerRequest& request) {
+    // One lock from the report to its answer: the writer cannot send a stop the report caused before it.
+    std::lock_guard lock(session->mutex);
+    if (replaced()) return false;
     const grpc::Status handled = HandleReport(*session, worker_id, request);
     v1::ConnectWorkerResponse answer;
     if (!handled.ok()) {
@@ -656,19 +676,14 @@ grpc::Status ExecutionService::ConnectWorker(
     } else if (request.sequence() > 0) {
       answer.set_acknowledged_sequence(request.sequence());
     } else {
-      return;
+      return true;
     }
-    std::lock_guard lock(session->mutex);
-    if (!replaced()) Answer(*session, worker_id, std::move(answer));
+    Answer(*session, worker_id, std::move(answer));
+    return true;
   };
   handle(first);
   v1::ConnectWorkerRequest message;
-  while (stream->Read(&message)) {
-    {
-      std::lock_guard lock(session->mutex);
-      if (replaced()) break;
-    }
-    handle(message);
+  while (stream->Read(&message) && handle(message)) {
   }
   {
     std::lock_guard lock(session->mutex);

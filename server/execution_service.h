@@ -30,6 +30,7 @@
 #include "db/scene_store.h"
 #include "server/access_control.h"
 #include "server/planner_service.h"
+#include "server/planning_limits.h"
 #include "server/scene_change_hub.h"
 #include "server/scene_service.h"
 #include "server/world_cache.h"
@@ -56,7 +57,8 @@ class ExecutionService final : public v1::ExecutionService::Service {
   ExecutionService(db::SceneStore& store, db::ExecutionStore& executions, SceneService& scene,
                    SceneChangeHub& changes, MosaicDurations durations,
                    const robot::RobotModel& robot, std::shared_ptr<const robot::InverseKinematics> ik,
-                   WorldCache& worlds, const AccessControl& access, ExecutionServiceOptions options = {});
+                   WorldCache& worlds, PlanningLimits& limits, const AccessControl& access,
+                   ExecutionServiceOptions options = {});
   ~ExecutionService() override;
 
   grpc::Status StartExecution(grpc::ServerContext* context, const v1::StartExecutionRequest* request,
@@ -94,6 +96,7 @@ class ExecutionService final : public v1::ExecutionService::Service {
   // object recorded, empty if none; an error when the cube could not be recorded in its slot.
   absl::StatusOr<std::string> RecordInScene(Session& session, const execution::TaskProgress& done);
   // Handles one message of a worker's stream (a report or a heartbeat): OK once it is taken and stored.
+  // Holds session.mutex.
   grpc::Status HandleReport(Session& session, const std::string& worker_id, const v1::ConnectWorkerRequest& request);
   // Queues the answer to a worker's message, before any stop. Holds session.mutex.
   void Answer(Session& session, const std::string& worker_id, v1::ConnectWorkerResponse answer);
@@ -124,9 +127,12 @@ class ExecutionService final : public v1::ExecutionService::Service {
   const robot::RobotModel& robot_;
   std::shared_ptr<const robot::InverseKinematics> ik_;
   WorldCache& worlds_;
+  PlanningLimits& limits_;  // a start's planning takes a turn like PlanProcess's
   const ExecutionServiceOptions options_;
 
+  // Guards the list of sessions and the cell's claim; held for moments, never while planning.
   std::mutex mutex_;
+  bool starting_ = false;  // a StartExecution has claimed the cell and is planning
   std::vector<std::shared_ptr<Session>> sessions_;  // in start order
   int next_id_ = 1;
   bool closed_ = false;

@@ -57,11 +57,9 @@ struct ServerOptions {
   std::string tls_key;
   std::string tls_client_ca;
   bool insecure = false;
-  tandem::server::PlanningLimitsOptions planning = [] {
-    tandem::server::PlanningLimitsOptions limits;
-    limits.max_concurrent = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-    return limits;
-  }();
+  // Two plans at once: a PlanProcess at the synergy cap takes about 450 MB, and the shipped pod's limit is
+  // 2 GiB (a container sees the node's cores, not its share of them).
+  tandem::server::PlanningLimitsOptions planning;
 };
 
 // The embedded default: a file under the user's data directory, so a plain `tandem-server` keeps its scene.
@@ -149,8 +147,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 300.0))
       ->capture_default_str();
   app.add_option("--max-concurrent-plans", options.planning.max_concurrent,
-                 "PlanProcess and PlanAction calls planning at once; more wait in a short queue, then get "
-                 "RESOURCE_EXHAUSTED")
+                 "PlanProcess, PlanAction and StartExecution calls planning at once (each may take ~450 MB); "
+                 "more wait in a short queue, then get RESOURCE_EXHAUSTED")
       ->check(CLI::Range(1, 256))
       ->capture_default_str();
   app.add_option("--max-queued-plans", options.planning.max_waiting,
@@ -261,7 +259,8 @@ int main(int argc, char** argv) {
   execution_options.worker_timeout_s = options.worker_timeout_s;
   execution_options.safety = safety;
   tandem::server::ExecutionService execution_service(**store, **execution_store, scene_service, changes, mosaic_durations,
-                                                     *robot, inverse_kinematics, worlds, *access, execution_options);
+                                                     *robot, inverse_kinematics, worlds, planning_limits, *access,
+                                                     execution_options);
 
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();

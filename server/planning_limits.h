@@ -1,5 +1,5 @@
 #pragma once
-// Bounds on the planners' work across calls (PlanProcess, PlanAction): at most `max_concurrent` plan at
+// Bounds on the planners' work across calls (PlanProcess, PlanAction, StartExecution's planning): at most `max_concurrent` plan at
 // once; up to `max_waiting` more wait for a turn, for at most `max_wait_s` (or their own deadline); any
 // further call gets RESOURCE_EXHAUSTED at once, naming the cap. And no call plans longer than
 // `max_plan_seconds`, whatever its budget and even without a deadline of its own.
@@ -14,7 +14,7 @@
 namespace tandem::server {
 
 struct PlanningLimitsOptions {
-  int max_concurrent = 2;   // --max-concurrent-plans (default: the core count)
+  int max_concurrent = 2;   // --max-concurrent-plans
   int max_waiting = 4;      // calls queued behind them
   double max_wait_s = 10.0;  // how long a queued call waits for a turn
   double max_plan_seconds = 300.0;  // --max-plan-seconds

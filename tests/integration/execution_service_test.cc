@@ -120,6 +120,9 @@ class ExecutionServiceTest : public ServerTest {
     std::function<void(const std::string& task)> on_done;
     std::map<std::string, std::unique_ptr<Worker>> workers;
     int robot_actions = 0;
+    // The last FINISHED sent: by whom, with which sequence (each FINISHED asks for an acknowledgement).
+    std::string last_reporter;
+    std::uint64_t last_sequence = 0;
   };
 
   void Drive(const v1::Execution& started, Script& script) {
@@ -169,8 +172,9 @@ class ExecutionServiceTest : public ServerTest {
       now = next->first;
       const auto [worker, dispatch] = next->second;
       ends.erase(next);
+      script.last_reporter = worker;
       script.workers.at(worker)->Send(v1::TASK_EVENT_KIND_FINISHED, dispatch.task_id(), now,
-                                      worker == "robot" ? dispatch.object_id() : "");
+                                      worker == "robot" ? dispatch.object_id() : "", ++script.last_sequence);
       WaitFor(started.id(), dispatch.task_id(), v1::TASK_STATUS_DONE);
       if (script.on_done) script.on_done(dispatch.task_id());
     }
@@ -218,11 +222,18 @@ TEST_F(ExecutionServiceTest, AMosaicIsExecutedByScriptedWorkersAndTheSceneFollow
               100.0 * std::abs(metrics.robot_time_s() - metrics.human_time_s()) / metrics.process_time_s(), 1e-9);
   EXPECT_NEAR(metrics.process_time_s(), started.plan().objectives().makespan_s(), 1e-3);
   EXPECT_GT(metrics.robot_distance_rad(), 0.0);
-  // Every worker is told to stop.
+  // Every worker is told to stop; the report that ended the execution is acknowledged first.
   for (auto& [id, worker] : workers) {
-    auto stop = worker->Next();
-    ASSERT_TRUE(stop.has_value()) << id;
-    EXPECT_TRUE(stop->stop()) << id;
+    bool acknowledged = false;
+    std::optional<v1::ConnectWorkerResponse> message;
+    while ((message = worker->Next()) && !message->stop()) {
+      if (message->acknowledged_sequence() == script.last_sequence) acknowledged = true;
+    }
+    ASSERT_TRUE(message.has_value()) << id;
+    EXPECT_TRUE(message->stop()) << id;
+    if (id == script.last_reporter) {
+      EXPECT_TRUE(acknowledged) << "the final report got a stop, not its answer";
+    }
     EXPECT_TRUE(worker->Close().ok()) << id;
   }
 
@@ -347,6 +358,51 @@ TEST_F(ExecutionServiceTest, APlanWithANaNWindowIsRefusedAtStartNamingTheField) 
   v1::ListExecutionsResponse listed;
   ASSERT_TRUE(executions_->ListExecutions(CallContext(kCallS).get(), {}, &listed).ok());
   EXPECT_EQ(listed.executions_size(), 0) << "nothing stored";
+}
+
+// A start plans (the duration estimate, the plan, PRECOMPUTED's offline paths: seconds on mosaic-16)
+// without holding the service's lock: reads issued meanwhile are answered before it returns, and a second
+// start is refused at once, naming the one under way.
+TEST_F(ExecutionServiceTest, CallsAreAnsweredWhileAStartPlans) {
+  ASSERT_TRUE(ImportDataScene(server_->channel(), "scenes/mosaic-16.json").ok());
+  const v1::Execution earlier = StartMosaic();
+  v1::CancelExecutionRequest cancel;
+  cancel.set_execution_id(earlier.id());
+  v1::CancelExecutionResponse cancelled;
+  ASSERT_TRUE(executions_->CancelExecution(CallContext(kCallS).get(), cancel, &cancelled).ok());
+  ASSERT_TRUE(ImportDataScene(server_->channel(), "scenes/mosaic-16.json").ok());  // a new estimate to make
+
+  using Clock = std::chrono::steady_clock;
+  Clock::time_point start_returned;
+  grpc::Status start_status;
+  std::thread start([&] {
+    v1::StartExecutionRequest request;
+    request.mutable_mosaic();
+    request.set_clock(v1::CLOCK_MODE_VIRTUAL);
+    request.set_action_strategy(v1::ACTION_STRATEGY_PRECOMPUTED);
+    v1::StartExecutionResponse response;
+    start_status = executions_->StartExecution(CallContext(120).get(), request, &response);
+    start_returned = Clock::now();
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  std::vector<Clock::time_point> answered;
+  grpc::Status second;
+  for (int i = 0; i < 3; ++i) {
+    v1::GetExecutionRequest get;
+    get.set_execution_id(earlier.id());
+    v1::GetExecutionResponse got;
+    ASSERT_TRUE(executions_->GetExecution(CallContext(kCallS).get(), get, &got).ok());
+    v1::ListExecutionsResponse listed;
+    ASSERT_TRUE(executions_->ListExecutions(CallContext(kCallS).get(), {}, &listed).ok());
+    answered.push_back(Clock::now());
+  }
+  StartMosaic(&second);
+  answered.push_back(Clock::now());
+  start.join();
+  ASSERT_TRUE(start_status.ok()) << start_status.error_message();
+  EXPECT_EQ(second.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_THAT(second.error_message(), HasSubstr("being started"));
+  for (const Clock::time_point& at : answered) EXPECT_LT(at, start_returned) << "a call waited for the start's planning";
 }
 
 // The cube a worker names is checked against the task's slot before anything changes; a refusal says why
