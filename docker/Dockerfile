@@ -17,7 +17,7 @@ RUN apt-get update -q \
       libgrpc++-dev libgrpc-dev protobuf-compiler-grpc protobuf-compiler libprotobuf-dev \
       libompl-dev libboost-serialization-dev libboost-filesystem-dev libboost-system-dev libode-dev \
       libfcl-dev liburdfdom-dev libeigen3-dev libsqlite3-dev \
-      libcli11-dev libspdlog-dev libsqlitecpp-dev \
+      libcli11-dev libspdlog-dev libsqlitecpp-dev libcpp-httplib-dev \
  && rm -rf /var/lib/apt/lists/*
 
 WORKDIR /src
@@ -49,7 +49,7 @@ LABEL org.opencontainers.image.title="tandem" \
 # liboctomap, console-bridge, tinyxml). libsqlitecpp-dev is a static library: nothing to install for it.
 RUN apt-get update -q \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends \
-      libgrpc++1.51 libprotobuf32 libsqlite3-0 libspdlog1.10 libfmt9 \
+      libgrpc++1.51 libprotobuf32 libsqlite3-0 libspdlog1.10 libfmt9 libcpp-httplib0.11 \
       libompl16 libode8 libfcl0.7 liburdfdom-model3.0 \
       libboost-serialization1.74.0 libboost-filesystem1.74.0 libboost-system1.74.0 \
  && rm -rf /var/lib/apt/lists/*

@@ -22,6 +22,7 @@ add_library(tandem_server_lib
 target_include_directories(tandem_server_lib PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(tandem_server_lib PUBLIC tandem_proto tandem_convert tandem_db tandem_cell tandem_execution tandem_process tandem_action tandem_collision tandem_robot tandem_model spdlog::spdlog
                       gRPC::grpc++ OpenSSL::Crypto)
+target_link_libraries(tandem_server_lib PRIVATE PkgConfig::HTTPLIB)
 tandem_warnings(tandem_server_lib)
 
 add_executable(tandem-server main.cc)

@@ -97,30 +97,38 @@ void Metrics::AddHistogram(std::string name, std::string help, std::string label
 }
 
 std::string Metrics::Exposition() const {
-  std::lock_guard lock(mutex_);
+  // The counts are copied under the lock; the values others own are read after it is released, since
+  // reading them may take their own locks (an execution's), and every finished call waits for this one.
   std::string text;
-  text += "# HELP tandem_rpc_calls_total Calls finished, by method and status code.\n";
-  text += "# TYPE tandem_rpc_calls_total counter\n";
-  for (const auto& [method, stats] : methods_) {
-    for (const auto& [code, count] : stats.calls_by_code) {
-      text += StrCat("tandem_rpc_calls_total{method=\"", LabelValue(method), "\",code=\"", LabelValue(code), "\"} ",
-                     count, "\n");
+  std::vector<OwnedHistogram> histograms;
+  std::vector<Read> reads;
+  {
+    std::lock_guard lock(mutex_);
+    text += "# HELP tandem_rpc_calls_total Calls finished, by method and status code.\n";
+    text += "# TYPE tandem_rpc_calls_total counter\n";
+    for (const auto& [method, stats] : methods_) {
+      for (const auto& [code, count] : stats.calls_by_code) {
+        text += StrCat("tandem_rpc_calls_total{method=\"", LabelValue(method), "\",code=\"", LabelValue(code), "\"} ",
+                       count, "\n");
+      }
     }
-  }
-  text += "# HELP tandem_rpc_latency_seconds Time from a call's start to its status, by method.\n";
-  text += "# TYPE tandem_rpc_latency_seconds histogram\n";
-  for (const auto& [method, stats] : methods_) {
-    text += stats.latency.Exposition("tandem_rpc_latency_seconds", StrCat("method=\"", LabelValue(method), "\""));
+    text += "# HELP tandem_rpc_latency_seconds Time from a call's start to its status, by method.\n";
+    text += "# TYPE tandem_rpc_latency_seconds histogram\n";
+    for (const auto& [method, stats] : methods_) {
+      text += stats.latency.Exposition("tandem_rpc_latency_seconds", StrCat("method=\"", LabelValue(method), "\""));
+    }
+    histograms = histograms_;
+    reads = reads_;
   }
   std::string described;  // a name's HELP and TYPE go once, before its first series
-  for (const OwnedHistogram& histogram : histograms_) {
+  for (const OwnedHistogram& histogram : histograms) {
     if (described != histogram.name) {
       text += StrCat("# HELP ", histogram.name, " ", histogram.help, "\n# TYPE ", histogram.name, " histogram\n");
       described = histogram.name;
     }
     text += histogram.histogram->Exposition(histogram.name, histogram.labels);
   }
-  for (const Read& read : reads_) {
+  for (const Read& read : reads) {
     text += StrCat("# HELP ", read.name, " ", read.help, "\n# TYPE ", read.name, " ", read.type, "\n", read.name, " ",
                    Number(read.read()), "\n");
   }

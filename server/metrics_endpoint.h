@@ -1,10 +1,11 @@
 #pragma once
-// A small HTTP/1.1 endpoint for Prometheus: `GET /metrics` answers Metrics::Exposition(), anything else 404
-// (405 for a method other than GET or HEAD). One connection at a time, each with a 2 s read timeout and a
-// request of at most 8 KB, on its own thread; the gRPC port stays free of it. It serves no secrets (counts
-// and times only) and needs no credentials: bind it to loopback or to the pod's network.
+// The HTTP side of the metrics, for Prometheus: `GET /metrics` (or HEAD) answers Metrics::Exposition(),
+// another path 404, another method 405. Served by cpp-httplib on its own pool of kMetricsThreads threads,
+// each connection one request with a 2 s read, write and idle timeout and a request of at most 8 KB, so that
+// idle or slow clients hold a thread each, one that sends nothing for at most 2 s and a
+// scrape still gets one. The gRPC port stays free of it. It serves no secrets (counts and times only) and
+// needs no credentials: bind it to loopback or to the pod's network.
 
-#include <atomic>
 #include <memory>
 #include <string>
 #include <thread>
@@ -12,7 +13,14 @@
 #include "absl/status/statusor.h"
 #include "server/metrics.h"
 
+namespace httplib {
+class Server;
+}
+
 namespace tandem::server {
+
+// Connections served at once; more wait for a thread.
+inline constexpr int kMetricsThreads = 32;
 
 class MetricsEndpoint {
  public:
@@ -24,14 +32,10 @@ class MetricsEndpoint {
   int port() const { return port_; }
 
  private:
-  MetricsEndpoint(int listen_fd, int stop_fd, int port, const Metrics& metrics);
-  void Serve();
-  void Answer(int connection) const;
+  MetricsEndpoint(std::unique_ptr<httplib::Server> server, int port);
 
-  const int listen_fd_;
-  const int stop_fd_;  // an eventfd written at destruction, so that the serving thread's poll returns
+  std::unique_ptr<httplib::Server> server_;
   const int port_;
-  const Metrics& metrics_;
   std::thread thread_;
 };
 

@@ -268,6 +268,67 @@ TEST_F(ObservabilityTest, WatchersPastTheCapAreRefusedAndAFreedPlaceCanBeTaken) 
   EXPECT_EQ(server_->Stop(), 0);
 }
 
+// A connection to 127.0.0.1:`port` that has sent `bytes` and then nothing (a slow or idle client).
+int HeldConnection(int port, const std::string& bytes) {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in address{};
+  address.sin_family = AF_INET;
+  address.sin_port = htons(static_cast<uint16_t>(port));
+  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  if (::connect(fd, reinterpret_cast<sockaddr*>(&address), sizeof address) != 0) {
+    ::close(fd);
+    return -1;
+  }
+  if (!bytes.empty() && ::send(fd, bytes.data(), bytes.size(), 0) != static_cast<ssize_t>(bytes.size())) {
+    ::close(fd);
+    return -1;
+  }
+  return fd;
+}
+
+// Whether the server has closed `fd` (or sent on it): a read that does not block has something.
+bool ClosedByServer(int fd) {
+  char byte = 0;
+  const ssize_t got = ::recv(fd, &byte, 1, MSG_DONTWAIT | MSG_PEEK);
+  return got >= 0;
+}
+
+// Slow and idle clients hold a thread each, not the endpoint: a scrape is answered while 20 of them (and
+// one sending a byte at a time) still hold their connections, before the server's read timeout frees any.
+TEST_F(ObservabilityTest, AScrapeIsAnsweredWhileSlowClientsHoldConnections) {
+  StartServer({});
+  const auto began = std::chrono::steady_clock::now();
+  std::vector<int> held;
+  for (int i = 0; i < 20; ++i) {
+    const int fd = HeldConnection(metrics_port_, i % 2 == 0 ? "" : "GET /metr");
+    ASSERT_GE(fd, 0);
+    held.push_back(fd);
+  }
+  const int trickle = HeldConnection(metrics_port_, "G");
+  ASSERT_GE(trickle, 0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));  // every connection accepted and waiting
+  EXPECT_TRUE(::send(trickle, "E", 1, MSG_NOSIGNAL) == 1);
+  const double connected_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count();
+  const std::string metrics = HttpGet(metrics_port_, "/metrics");
+  EXPECT_THAT(metrics, StartsWith("HTTP/1.1 200 OK\r\n"));
+  EXPECT_THAT(metrics, HasSubstr("tandem_rpc_calls_total"));
+  int still_held = 0;
+  for (int fd : held) still_held += ClosedByServer(fd) ? 0 : 1;
+  // (Connections past a short listen backlog once waited out SYN retransmissions, seconds.)
+  EXPECT_EQ(still_held, 20) << "the scrape waited for slow clients to time out: connected after " << connected_s
+                            << " s, scraped after "
+                            << std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count() << " s";
+  // The server does let them go, after its read timeout (2 s).
+  std::this_thread::sleep_for(std::chrono::milliseconds(4500));
+  int closed = 0;
+  for (int fd : held) closed += ClosedByServer(fd) ? 1 : 0;
+  EXPECT_EQ(closed, 20);
+  for (int fd : held) ::close(fd);
+  ::close(trickle);
+  EXPECT_THAT(HttpGet(metrics_port_, "/"), StartsWith("HTTP/1.1 404 Not Found\r\n"));
+  EXPECT_EQ(server_->Stop(), 0);
+}
+
 TEST_F(ObservabilityTest, HundredsOfWatchersTakeNoThreadEach) {
   StartServer({"--max-watchers", "1000"});
   const int threads_before = Threads(server_->pid());
