@@ -136,6 +136,14 @@ CREATE TABLE duration_estimates (
   estimate TEXT NOT NULL
 );
 )sql",
+      // 7: the readiness probe's row, rewritten at every probe (a write that reaches the disk).
+      R"sql(
+CREATE TABLE readiness_probe (
+  id INTEGER PRIMARY KEY CHECK (id = 1),
+  probed_at REAL NOT NULL,
+  payload BLOB NOT NULL
+);
+)sql",
   };
   return migrations;
 }

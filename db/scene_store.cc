@@ -25,6 +25,11 @@ using model::Slot;
 using model::Tags;
 
 constexpr int kBusyTimeoutMs = 5000;
+// The readiness probe waits less for a lock than a write does: a lock held longer than this is a server
+// that cannot write, to report within a probe interval.
+constexpr int kProbeBusyTimeoutMs = 500;
+// What the probe writes each time: enough to need new pages, so that a full volume fails it.
+constexpr int kProbeBytes = 4096;
 
 // SQLite's failures as the caller can act on them: a storage fault (busy, read-only, full, I/O) is
 // UNAVAILABLE, to retry once the operator fixed the storage; a damaged file is FAILED_PRECONDITION.
@@ -309,7 +314,9 @@ absl::StatusOr<T> FoundOrNotFound(Find&& find, std::string_view what, const std:
 
 }  // namespace
 
-SceneStore::SceneStore(std::unique_ptr<SQLite::Database> database) : database_(std::move(database)) {}
+SceneStore::SceneStore(std::unique_ptr<SQLite::Database> database, std::unique_ptr<SQLite::Database> reader,
+                       std::unique_ptr<SQLite::Database> prober)
+    : database_(std::move(database)), reader_(std::move(reader)), prober_(std::move(prober)) {}
 
 absl::StatusOr<std::unique_ptr<SceneStore>> SceneStore::Open(const std::string& path) {
   try {
@@ -328,7 +335,14 @@ absl::StatusOr<std::unique_ptr<SceneStore>> SceneStore::Open(const std::string& 
     // FULL: a committed import survives power loss too, not only a crashed process; writes are rare.
     database->exec("PRAGMA synchronous = FULL");
     if (auto status = Migrate(*database); !status.ok()) return status;
-    return std::unique_ptr<SceneStore>(new SceneStore(std::move(database)));
+    // Reads and the readiness probe have connections of their own: in WAL mode a read needs no lock, and
+    // neither waits behind a write that waits out another process's lock.
+    auto reader = std::make_unique<SQLite::Database>(path, SQLite::OPEN_READWRITE | SQLite::OPEN_FULLMUTEX);
+    reader->setBusyTimeout(kBusyTimeoutMs);
+    auto prober = std::make_unique<SQLite::Database>(path, SQLite::OPEN_READWRITE | SQLite::OPEN_FULLMUTEX);
+    prober->setBusyTimeout(kProbeBusyTimeoutMs);
+    prober->exec("PRAGMA synchronous = FULL");
+    return std::unique_ptr<SceneStore>(new SceneStore(std::move(database), std::move(reader), std::move(prober)));
   } catch (const SQLite::Exception& e) {
     return absl::UnavailableError(StrCat("cannot open scene database ", Quoted(path), ": ", e.what()));
   }
@@ -358,13 +372,15 @@ absl::StatusOr<std::int64_t> SceneStore::Write(const std::function<absl::Status(
 }
 
 absl::Status SceneStore::CheckWritable() {
-  std::lock_guard lock(mutex_);
-  SQLite::Database& db = *database_;
+  std::lock_guard lock(probe_mutex_);
+  SQLite::Database& db = *prober_;
   try {
     db.exec("BEGIN IMMEDIATE");
     try {
-      db.exec("UPDATE cell SET version = version WHERE id = 1");
-      db.exec("ROLLBACK");
+      // A real write, committed and synced: a rolled-back one never meets a full or read-only volume.
+      db.exec(StrCat("INSERT OR REPLACE INTO readiness_probe (id, probed_at, payload) "
+                     "VALUES (1, julianday('now'), randomblob(", kProbeBytes, "))"));
+      db.exec("COMMIT");
       return absl::OkStatus();
     } catch (...) {
       RollbackIfOpen(db);
@@ -376,7 +392,7 @@ absl::Status SceneStore::CheckWritable() {
 }
 
 absl::StatusOr<std::int64_t> SceneStore::Version() {
-  std::lock_guard lock(mutex_);
+  std::lock_guard lock(read_mutex_);
   try {
     return database_->execAndGet("SELECT version FROM cell WHERE id = 1").getInt64();
   } catch (const SQLite::Exception& e) {
@@ -425,8 +441,8 @@ absl::StatusOr<std::int64_t> SceneStore::ImportScene(const Scene& scene) {
 }
 
 absl::StatusOr<Scene> SceneStore::GetScene() {
-  std::lock_guard lock(mutex_);
-  SQLite::Database& db = *database_;
+  std::lock_guard lock(read_mutex_);
+  SQLite::Database& db = *reader_;
   try {
     // One read transaction: a consistent snapshot even while another process writes.
     db.exec("BEGIN");
@@ -471,8 +487,8 @@ absl::StatusOr<Scene> SceneStore::GetScene() {
 }
 
 absl::StatusOr<Page<Object>> SceneStore::ListObjects(const ObjectQuery& query) {
-  std::lock_guard lock(mutex_);
-  SQLite::Database& db = *database_;
+  std::lock_guard lock(read_mutex_);
+  SQLite::Database& db = *reader_;
   try {
     std::string sql = StrCat("SELECT ", kObjectColumns, " FROM objects WHERE id > ?");
     if (query.state != model::ObjectState::kUnspecified) sql += " AND state = ?";
@@ -490,9 +506,9 @@ absl::StatusOr<Page<Object>> SceneStore::ListObjects(const ObjectQuery& query) {
 }
 
 absl::StatusOr<Object> SceneStore::GetObject(const std::string& id) {
-  std::lock_guard lock(mutex_);
+  std::lock_guard lock(read_mutex_);
   try {
-    return FoundOrNotFound<Object>([&](const std::string& key) { return FindObject(*database_, key); }, "object", id);
+    return FoundOrNotFound<Object>([&](const std::string& key) { return FindObject(*reader_, key); }, "object", id);
   } catch (const SQLite::Exception& e) {
     return FromSqliteError(e);
   }
@@ -540,8 +556,8 @@ absl::StatusOr<std::int64_t> SceneStore::DeleteObject(const std::string& id) {
 }
 
 absl::StatusOr<Page<Slot>> SceneStore::ListSlots(const SlotQuery& query) {
-  std::lock_guard lock(mutex_);
-  SQLite::Database& db = *database_;
+  std::lock_guard lock(read_mutex_);
+  SQLite::Database& db = *reader_;
   try {
     const std::string sql =
         StrCat("SELECT ", kSlotColumns, " FROM slots WHERE label > ?",
@@ -558,9 +574,9 @@ absl::StatusOr<Page<Slot>> SceneStore::ListSlots(const SlotQuery& query) {
 }
 
 absl::StatusOr<Slot> SceneStore::GetSlot(const std::string& label) {
-  std::lock_guard lock(mutex_);
+  std::lock_guard lock(read_mutex_);
   try {
-    return FoundOrNotFound<Slot>([&](const std::string& key) { return FindSlot(*database_, key); }, "slot", label);
+    return FoundOrNotFound<Slot>([&](const std::string& key) { return FindSlot(*reader_, key); }, "slot", label);
   } catch (const SQLite::Exception& e) {
     return FromSqliteError(e);
   }

@@ -49,8 +49,9 @@ class SceneStore {
   SceneStore(const SceneStore&) = delete;
   SceneStore& operator=(const SceneStore&) = delete;
 
-  // OK when a write could be committed now: a write transaction is opened, written to and rolled back.
-  // UNAVAILABLE naming the cause (busy beyond the busy timeout, read-only, I/O error) otherwise.
+  // OK when a write could be committed now: the probe's row is rewritten (4 KB, committed and synced) on
+  // a connection of its own. UNAVAILABLE naming the cause (another process holding the write lock longer
+  // than 0.5 s, a read-only or full volume, an I/O error) otherwise. Never waits behind reads or writes.
   absl::Status CheckWritable();
 
   // The current scene version: 0 for a new database, +1 per committed change.
@@ -92,14 +93,19 @@ class SceneStore {
   absl::StatusOr<std::int64_t> SetHumanState(const model::HumanState& human);
 
  private:
-  explicit SceneStore(std::unique_ptr<SQLite::Database> database);
+  SceneStore(std::unique_ptr<SQLite::Database> database, std::unique_ptr<SQLite::Database> reader,
+             std::unique_ptr<SQLite::Database> prober);
 
   // Runs `body` in one IMMEDIATE transaction, bumps the version and commits; rolls back when `body`
   // fails or throws. Returns the new version.
   absl::StatusOr<std::int64_t> Write(const std::function<absl::Status()>& body);
 
-  std::mutex mutex_;
+  std::mutex mutex_;  // writes, on database_
   std::unique_ptr<SQLite::Database> database_;
+  std::mutex read_mutex_;  // reads, on reader_, and snapshot_
+  std::unique_ptr<SQLite::Database> reader_;
+  std::mutex probe_mutex_;  // CheckWritable, on prober_
+  std::unique_ptr<SQLite::Database> prober_;
   // The scene as GetScene() last read it: the version (bumped by every committed change, whoever made
   // it) says whether it is still the stored one, which saves reading every row and tag again.
   std::optional<model::Scene> snapshot_;

@@ -98,6 +98,9 @@ int main(int argc, char** argv) {
   sigaddset(&stop_signals, SIGINT);
   sigaddset(&stop_signals, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+  // A file-size limit reached (a quota) is a write that fails, reported UNAVAILABLE and NOT_SERVING, not a
+  // server killed by SIGXFSZ.
+  std::signal(SIGXFSZ, SIG_IGN);
 
   ServerOptions options;
   options.db_path = DefaultDatabasePath();
