@@ -18,6 +18,7 @@
 #include "server/call_termination.h"
 #include "server/execution_convert.h"
 #include "server/grpc_status.h"
+#include "server/latest_update.h"
 #include "proto/convert/process_convert.h"
 
 namespace tandem::server {
@@ -36,6 +37,8 @@ constexpr int kMaxPageSize = 500;
 constexpr auto kWriterPoll = std::chrono::milliseconds(100);
 
 constexpr const char* kInterrupted = "interrupted";
+// What a slow watcher is told of the updates it skipped, at most.
+constexpr std::size_t kMaxSkippedDescription = 4096;
 // Taken reports remembered per worker, to answer one sent again rather than take it twice.
 constexpr std::size_t kRememberedReports = 256;
 
@@ -69,8 +72,9 @@ struct ExecutionService::Session {
     // worker) is taken.
     std::map<std::uint64_t, std::string> taken_reports;
   };
+  // A watcher gets the latest snapshot, not every one: one that reads slowly skips to the newest.
   struct Watcher {
-    std::deque<v1::WatchExecutionResponse> queue;
+    LatestUpdate<v1::WatchExecutionResponse> updates{kMaxSkippedDescription};
   };
 
   std::string id;
@@ -95,6 +99,9 @@ struct ExecutionService::Session {
   size_t stored_history = 0;
   bool snapshot_stored = false;
   bool stop_sent = false;
+  // When the stop was queued (steady clock, ns; 0 while running): read without the session's lock, which
+  // a running execution may hold while it plans a robot action.
+  std::atomic<std::int64_t> ended_at_ns{0};
   bool closed = false;  // server shutdown
 
   bool Running() const { return executive->state() == execution::ExecutionState::kRunning; }
@@ -228,11 +235,13 @@ absl::Status ExecutionService::StepAndPublish(Session& session, const std::strin
     v1::WatchExecutionResponse update;
     *update.mutable_execution() = Snapshot(session, /*details=*/true);
     update.set_description(description);
-    for (const auto& watcher : session.watchers) watcher->queue.push_back(update);
+    for (const auto& watcher : session.watchers) watcher->updates.Offer(update);
   }
   const absl::Status stored = Persist(session);
   if (!session.Running() && !session.stop_sent) {
     session.stop_sent = true;
+    session.ended_at_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                              std::chrono::steady_clock::now().time_since_epoch()).count();
     for (const model::Worker& worker : session.model.workers) {
       v1::ConnectWorkerResponse stop;
       stop.set_stop(true);
@@ -411,8 +420,7 @@ grpc::Status ExecutionService::StartExecution(grpc::ServerContext* context, cons
       return {grpc::StatusCode::FAILED_PRECONDITION, "another execution is being started in the cell; wait for it"};
     }
     for (const auto& session : sessions_) {
-      std::lock_guard session_lock(session->mutex);
-      if (session->Running()) {
+      if (session->ended_at_ns.load() == 0) {
         return {grpc::StatusCode::FAILED_PRECONDITION,
                 StrCat("execution ", session->id, " is running in the cell; cancel it or wait for it to end")};
       }
@@ -520,6 +528,7 @@ grpc::Status ExecutionService::StartExecution(grpc::ServerContext* context, cons
     *response->mutable_execution() = Snapshot(*session, /*details=*/true);
   }
   sessions_.push_back(session);
+  EvictEnded();
   spdlog::info("execution {} started: {} tasks, {} clock", session->id, session->model.tasks.size(),
                v1::ClockMode_Name(clock_mode));
   return grpc::Status::OK;
@@ -607,6 +616,16 @@ void ExecutionService::Resend(Session& session, const std::string& worker_id) {
 grpc::Status ExecutionService::ConnectWorker(
     grpc::ServerContext* context, grpc::ServerReaderWriter<v1::ConnectWorkerResponse, v1::ConnectWorkerRequest>* stream) {
   if (grpc::Status denied = access_.Require(*context, Role::kOperator); !denied.ok()) return denied;
+  if (open_worker_streams_.fetch_add(1) >= options_.max_worker_streams) {
+    open_worker_streams_.fetch_sub(1);
+    return {grpc::StatusCode::RESOURCE_EXHAUSTED,
+            StrCat(options_.max_worker_streams, " ConnectWorker streams are open, the most this server takes")};
+  }
+  struct Release {
+    std::atomic<int>& count;
+    ~Release() { count.fetch_sub(1); }
+  } release{open_worker_streams_};
+  stream->SendInitialMetadata();  // the stream is taken: the worker may wait for this before it reports
   v1::ConnectWorkerRequest first;
   if (!stream->Read(&first)) return {grpc::StatusCode::INVALID_ARGUMENT, "the stream closed before its first message"};
   if (first.worker_id().empty()) {
@@ -716,21 +735,30 @@ grpc::Status ExecutionService::WatchExecution(grpc::ServerContext* context, cons
     writer->Write(update);
     return grpc::Status::OK;
   }
+  if (open_watchers_.fetch_add(1) >= options_.max_execution_watchers) {
+    open_watchers_.fetch_sub(1);
+    return {grpc::StatusCode::RESOURCE_EXHAUSTED,
+            StrCat(options_.max_execution_watchers, " WatchExecution streams are open, the most this server takes")};
+  }
+  struct Release {
+    std::atomic<int>& count;
+    ~Release() { count.fetch_sub(1); }
+  } release{open_watchers_};
   auto watcher = std::make_shared<Session::Watcher>();
   std::unique_lock lock(session->mutex);
   v1::WatchExecutionResponse current;
   *current.mutable_execution() = Snapshot(*session, /*details=*/true);
   current.set_description("current state");
-  watcher->queue.push_back(std::move(current));
+  watcher->updates.Offer(std::move(current));
   session->watchers.push_back(watcher);
   while (!context->IsCancelled() && !session->closed) {
-    if (watcher->queue.empty()) {
+    std::optional<v1::WatchExecutionResponse> next = watcher->updates.Take();
+    if (!next) {
       if (!session->Running()) break;  // the last update, the end, has been written
       session->changed.wait_for(lock, kWriterPoll);
       continue;
     }
-    const v1::WatchExecutionResponse update = std::move(watcher->queue.front());
-    watcher->queue.pop_front();
+    const v1::WatchExecutionResponse update = *std::move(next);
     lock.unlock();
     const bool written = writer->Write(update);
     lock.lock();
@@ -820,6 +848,30 @@ void ExecutionService::ReopenEmptiedSlots(Session& session) {
   (void)StepAndPublish(session, {});  // a failed store is logged and tried again at the next change
 }
 
+void ExecutionService::EvictEnded() {
+  const auto now = std::chrono::steady_clock::now();
+  const auto max_age = std::chrono::duration<double>(options_.kept_ended_s);
+  int kept = 0;
+  // Newest first: the most recent ended executions are the ones kept.
+  for (auto it = sessions_.rbegin(); it != sessions_.rend();) {
+    bool evict = false;
+    if (const std::int64_t ended_ns = (*it)->ended_at_ns.load(); ended_ns != 0) {
+      const SteadyTime ended_at{std::chrono::nanoseconds(ended_ns)};
+      evict = ++kept > options_.kept_ended_executions || now - ended_at > max_age;
+    }
+    if (evict) {
+      it = std::make_reverse_iterator(sessions_.erase(std::next(it).base()));
+    } else {
+      ++it;
+    }
+  }
+}
+
+int ExecutionService::sessions_in_memory() {
+  std::lock_guard lock(mutex_);
+  return static_cast<int>(sessions_.size());
+}
+
 int ExecutionService::running_executions() {
   std::vector<std::shared_ptr<Session>> sessions;
   {
@@ -873,6 +925,7 @@ void ExecutionService::Tick() {
   while (!closed_) {
     ticker_wake_.wait_for(lock, period);
     if (closed_) break;
+    EvictEnded();
     const std::vector<std::shared_ptr<Session>> sessions = sessions_;
     lock.unlock();
     for (const auto& session : sessions) {

@@ -12,6 +12,7 @@
 // is answered: a server that stops while one runs reports it INTERRUPTED after its restart, with its
 // history up to the last report it took.
 
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <deque>
@@ -49,6 +50,14 @@ struct ExecutionServiceOptions {
   double planning_budget_s = 1.0;
   // The clearance every robot action keeps (--safety-margin).
   collision::SafetyMargin safety = action::ActionPlanningOptions{}.safety;
+  // Streams open at once (each holds a thread): WatchExecution (--max-execution-watchers), and
+  // ConnectWorker (a worker id has one stream; these are streams not yet or no longer a worker's, too).
+  int max_execution_watchers = 256;
+  int max_worker_streams = 64;
+  // Ended executions kept in memory (for their watchers and fast reads): at most this many, none older
+  // than this (wall time since it ended); past either they are read from the store.
+  int kept_ended_executions = 4;
+  double kept_ended_s = 600.0;
 };
 
 class ExecutionService final : public v1::ExecutionService::Service {
@@ -80,6 +89,8 @@ class ExecutionService final : public v1::ExecutionService::Service {
 
   // Executions running now (for the metrics).
   int running_executions();
+  // Executions held in memory, running or ended (for the metrics and tests of eviction).
+  int sessions_in_memory();
 
  private:
   struct Session;
@@ -117,6 +128,9 @@ class ExecutionService final : public v1::ExecutionService::Service {
   // Follows the scene's changes: a done mosaic task whose slot is empty again is reopened.
   void FollowScene();
   void ReopenEmptiedSlots(Session& session);
+  // Drops ended executions past options_.kept_ended_executions or kept_ended_s from memory (their state
+  // is stored). Holds mutex_.
+  void EvictEnded();
 
   const AccessControl& access_;
   db::SceneStore& store_;
@@ -133,6 +147,8 @@ class ExecutionService final : public v1::ExecutionService::Service {
   // Guards the list of sessions and the cell's claim; held for moments, never while planning.
   std::mutex mutex_;
   bool starting_ = false;  // a StartExecution has claimed the cell and is planning
+  std::atomic<int> open_watchers_{0};
+  std::atomic<int> open_worker_streams_{0};
   std::vector<std::shared_ptr<Session>> sessions_;  // in start order
   int next_id_ = 1;
   bool closed_ = false;

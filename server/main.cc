@@ -51,6 +51,8 @@ struct ServerOptions {
   int max_message_bytes = 16 * 1024 * 1024;
   double shutdown_grace_s = 5.0;
   double worker_timeout_s = 10.0;
+  int max_execution_watchers = tandem::server::ExecutionServiceOptions{}.max_execution_watchers;
+  int kept_ended_executions = tandem::server::ExecutionServiceOptions{}.kept_ended_executions;
   double readiness_interval_s = 2.0;
   std::string tokens_file;
   std::string tls_cert;
@@ -189,6 +191,14 @@ int main(int argc, char** argv) {
                  "seconds a worker whose stream dropped mid-task has to reconnect before its task fails")
       ->check(CLI::Range(0.0, 3600.0))
       ->capture_default_str();
+  app.add_option("--max-execution-watchers", options.max_execution_watchers,
+                 "WatchExecution streams open at once (a thread each); more get RESOURCE_EXHAUSTED")
+      ->check(CLI::Range(1, 4096))
+      ->capture_default_str();
+  app.add_option("--kept-ended-executions", options.kept_ended_executions,
+                 "ended executions kept in memory (at most 10 min); older ones are read from the database")
+      ->check(CLI::Range(0, 1000))
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   tandem::server::LogFormat log_format = tandem::server::LogFormat::kText;
   tandem::server::ParseLogFormat(options.log_format, &log_format);
@@ -260,6 +270,8 @@ int main(int argc, char** argv) {
   tandem::server::RobotService robot_service(*robot, inverse_kinematics, **store, worlds, *access);
   tandem::server::ExecutionServiceOptions execution_options;
   execution_options.worker_timeout_s = options.worker_timeout_s;
+  execution_options.max_execution_watchers = options.max_execution_watchers;
+  execution_options.kept_ended_executions = options.kept_ended_executions;
   execution_options.safety = safety;
   tandem::server::ExecutionService execution_service(**store, **execution_store, scene_service, changes, mosaic_durations,
                                                      *robot, inverse_kinematics, worlds, planning_limits, *access,
@@ -317,6 +329,8 @@ int main(int argc, char** argv) {
                    [&] { return static_cast<double>(options.max_watchers); });
   metrics.AddGauge("tandem_executions_running", "Executions running now.",
                    [&] { return static_cast<double>(execution_service.running_executions()); });
+  metrics.AddGauge("tandem_executions_in_memory", "Executions held in memory, running or recently ended.",
+                   [&] { return static_cast<double>(execution_service.sessions_in_memory()); });
   metrics.AddGauge("tandem_plans_running", "Planning calls planning now.",
                    [&] { return static_cast<double>(planning_limits.running()); });
   metrics.AddGauge("tandem_plans_waiting", "Planning calls waiting for a turn.",

@@ -405,6 +405,92 @@ TEST_F(ExecutionServiceTest, CallsAreAnsweredWhileAStartPlans) {
   for (const Clock::time_point& at : answered) EXPECT_LT(at, start_returned) << "a call waited for the start's planning";
 }
 
+// Watchers past the cap are refused; a watcher that reads late still ends on the final state (it is sent
+// the latest snapshot, LatestUpdate); ended executions leave memory and are read from the store, whole.
+TEST_F(ExecutionServiceTest, WatchersAreCappedAndASlowOneGetsTheLatestSnapshot) {
+  executions_.reset();
+  scenes_.reset();
+  server_->Stop();
+  server_ = ServerProcess::Start(directory_.path() / "tandem.db", directory_.path() / "server.log",
+                                 {"--max-execution-watchers", "2", "--kept-ended-executions", "0"});
+  ASSERT_NE(server_, nullptr);
+  executions_ = v1::ExecutionService::NewStub(server_->channel());
+  scenes_ = v1::SceneService::NewStub(server_->channel());
+  const v1::Execution started = StartMosaic();
+  v1::WatchExecutionRequest watch;
+  watch.set_execution_id(started.id());
+  auto slow_context = CallContext(120);
+  auto slow = executions_->WatchExecution(slow_context.get(), watch);
+  v1::WatchExecutionResponse update;
+  ASSERT_TRUE(slow->Read(&update));
+  auto second_context = CallContext(120);
+  auto second = executions_->WatchExecution(second_context.get(), watch);
+  ASSERT_TRUE(second->Read(&update));
+  {
+    auto third_context = CallContext(kCallS);
+    auto third = executions_->WatchExecution(third_context.get(), watch);
+    EXPECT_FALSE(third->Read(&update));
+    const grpc::Status refused = third->Finish();
+    EXPECT_EQ(refused.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+    EXPECT_THAT(refused.error_message(), HasSubstr("2 WatchExecution streams"));
+  }
+  second_context->TryCancel();
+  while (second->Read(&update)) {
+  }
+  second->Finish();
+
+  Script script;
+  Drive(started, script);
+  const v1::Execution done = Get(started.id());
+  ASSERT_EQ(done.state(), v1::EXECUTION_STATE_SUCCEEDED);
+  int updates = 0;
+  v1::WatchExecutionResponse last;
+  while (slow->Read(&update)) {
+    ++updates;
+    last = update;
+  }
+  EXPECT_TRUE(slow->Finish().ok());
+  EXPECT_GT(updates, 0);
+  EXPECT_EQ(last.execution().state(), v1::EXECUTION_STATE_SUCCEEDED);
+  for (auto& [id, worker] : script.workers) worker->Close();
+
+  // Kept 0 ended executions: this one is read from the store, still whole.
+  const v1::Execution stored = Get(started.id());
+  EXPECT_EQ(stored.state(), v1::EXECUTION_STATE_SUCCEEDED);
+  EXPECT_EQ(stored.history_size(), done.history_size());
+  // It leaves memory at the service's next tick.
+  std::string description;
+  for (int i = 0; i < 100 && description != "stored state"; ++i) {
+    auto stored_context = CallContext(kCallS);
+    auto stored_watch = executions_->WatchExecution(stored_context.get(), watch);
+    ASSERT_TRUE(stored_watch->Read(&update));
+    description = update.description();
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  EXPECT_EQ(description, "stored state") << "still held in memory";
+}
+
+// Each ConnectWorker stream holds a thread: past 64 open at once (idle ones that never name their
+// worker included), a stream is refused at once rather than the server growing a thread for it.
+TEST_F(ExecutionServiceTest, WorkerStreamsPastTheCapAreRefused) {
+  std::vector<std::unique_ptr<grpc::ClientContext>> contexts;
+  std::vector<std::unique_ptr<WorkerStream>> idle;
+  for (int i = 0; i < 64; ++i) {
+    contexts.push_back(CallContext(60));
+    idle.push_back(executions_->ConnectWorker(contexts.back().get()));
+    idle.back()->WaitForInitialMetadata();
+  }
+  auto context = CallContext(kCallS);
+  auto refused = executions_->ConnectWorker(context.get());
+  v1::ConnectWorkerResponse response;
+  EXPECT_FALSE(refused->Read(&response));
+  const grpc::Status status = refused->Finish();
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_THAT(status.error_message(), HasSubstr("64 ConnectWorker streams"));
+  for (auto& c : contexts) c->TryCancel();
+  for (auto& stream : idle) stream->Finish();
+}
+
 // The cube a worker names is checked against the task's slot before anything changes; a refusal says why
 // and the worker may report again.
 TEST_F(ExecutionServiceTest, AFinishedReportNamingACubeTheSlotCannotTakeIsRefusedAndTheRightOneIsTaken) {
