@@ -12,6 +12,7 @@
 #include "core/common/quote.h"
 #include "core/common/str_cat.h"
 #include "core/execution/object_offers.h"
+#include "core/execution/planned_pick.h"
 #include "core/execution/used_object.h"
 #include "core/process/mosaic_model.h"
 #include "core/robot/joint_vector.h"
@@ -50,7 +51,7 @@ std::string StoredState(execution::ExecutionState state) {
 }
 
 v1::ExecutionEventKind EventKindFromStored(const std::string& name) {
-  for (int k = 0; k <= static_cast<int>(execution::ExecutionEventKind::kReopened); ++k) {
+  for (int k = 0; k <= static_cast<int>(execution::ExecutionEventKind::kWithdrawn); ++k) {
     const auto kind = static_cast<execution::ExecutionEventKind>(k);
     if (execution::ToString(kind) == name) return ToProto(kind);
   }
@@ -548,6 +549,7 @@ grpc::Status ExecutionService::HandleReport(Session& session, const std::string&
     return {grpc::StatusCode::INVALID_ARGUMENT, StrCat("time_s: ", request.time_s(), " is not a time of an execution (at most ",
                                                        execution::kMaxExecutionTime_s, " s)")};
   }
+  WithdrawStaleActions(session);
   Session::Worker& worker = session.workers[worker_id];
   const bool heartbeat = request.event() == v1::TASK_EVENT_KIND_UNSPECIFIED;
   const std::string content = heartbeat || request.sequence() == 0 ? std::string() : request.SerializeAsString();
@@ -834,6 +836,36 @@ grpc::Status ExecutionService::CancelExecution(grpc::ServerContext* context, con
   return grpc::Status::OK;
 }
 
+void ExecutionService::WithdrawStaleActions(Session& session) {
+  if (!session.Running() || session.actions.empty()) return;
+  auto scene = store_.GetScene();  // cached by version: a read of one row while nothing changed
+  if (!scene.ok()) return;
+  bool withdrew = false;
+  for (const execution::TaskProgress& task : session.executive->Progress()) {
+    const bool in_flight = task.status == execution::TaskStatus::kDispatched || task.status == execution::TaskStatus::kRunning;
+    if (!in_flight || !session.actions.count(task.task_id)) continue;
+    const std::optional<execution::PlannedPick> pick = session.action_planner->PickOf(task.task_id);
+    if (!pick) continue;
+    const std::optional<std::string> why = execution::WhyPickNoLongerHolds(*scene, *pick);
+    if (!why) continue;
+    if (auto s = session.executive->Withdraw(task.task_id, *why); !s.ok()) {
+      spdlog::warn("execution {}: {}", session.id, s.ToString());
+      continue;
+    }
+    spdlog::warn("execution {}: {} withdrawn from {}: {}", session.id, task.task_id, task.worker_id, *why);
+    session.actions.erase(task.task_id);
+    Session::Worker& worker = session.workers[task.worker_id];
+    // A dispatch of it not yet written is not written at all.
+    std::erase_if(worker.outbox, [&](const v1::ConnectWorkerResponse& m) { return m.task_id() == task.task_id; });
+    v1::ConnectWorkerResponse withdrawn;
+    withdrawn.set_withdrawn_task_id(task.task_id);
+    withdrawn.set_withdrawn_reason(*why);
+    worker.outbox.push_back(std::move(withdrawn));
+    withdrew = true;
+  }
+  if (withdrew) (void)StepAndPublish(session, {});  // a failed store is logged and tried again at the next change
+}
+
 void ExecutionService::ReopenEmptiedSlots(Session& session) {
   for (const execution::TaskProgress& task : session.executive->Progress()) {
     if (task.status != execution::TaskStatus::kDone || !session.Running()) continue;
@@ -912,6 +944,7 @@ void ExecutionService::FollowScene() {
     }
     for (const auto& session : sessions) {
       std::lock_guard lock(session->mutex);
+      if (session->Running()) WithdrawStaleActions(*session);
       if (session->Running()) ReopenEmptiedSlots(*session);
     }
   }

@@ -128,6 +128,10 @@ class ExecutionService final : public v1::ExecutionService::Service {
   // Follows the scene's changes: a done mosaic task whose slot is empty again is reopened.
   void FollowScene();
   void ReopenEmptiedSlots(Session& session);
+  // A robot action in flight whose cube moved (was placed, deleted) since it was planned is withdrawn
+  // (execution::WhyPickNoLongerHolds): its worker is told to stop it, and it is dispatched again with a
+  // new plan. Holds session.mutex; looked at before each report and at each scene change.
+  void WithdrawStaleActions(Session& session);
   // Drops ended executions past options_.kept_ended_executions or kept_ended_s from memory (their state
   // is stored). Holds mutex_.
   void EvictEnded();

@@ -80,7 +80,7 @@ std::string CellJson(const tandem::cell::CellReport& report) {
   std::ostringstream out;
   out << "{\"execution\": " << execution << ", \"cell\": {\"robotTasks\": " << report.robot_tasks
       << ", \"humanTasks\": " << report.human_tasks << ", \"refusals\": " << report.refusals
-      << ", \"graspFailures\": " << report.grasp_failures << ", \"robotHeldS\": " << number(report.robot_held_s)
+      << ", \"graspFailures\": " << report.grasp_failures << ", \"withdrawnTasks\": " << report.withdrawn_tasks << ", \"robotHeldS\": " << number(report.robot_held_s)
       << ", \"robotSlowedS\": " << number(report.robot_slowed_s)
       << ", \"minDistanceMovingM\": " << number(report.min_distance_moving_m)
       << ", \"minDistanceM\": " << number(report.min_distance_m) << ", \"wallTimeS\": " << number(report.wall_time_s)
@@ -235,7 +235,8 @@ int main(int argc, char** argv) {
   } else {
     tandem::client::PrintExecution(report->execution, svg_file);
     std::cout << "cell: " << report->robot_tasks << " robot and " << report->human_tasks << " human tasks taken, "
-              << report->refusals << " refused, " << report->grasp_failures << " grasps failed; robot held "
+              << report->refusals << " refused, " << report->grasp_failures << " grasps failed, " << report->withdrawn_tasks
+              << " robot tasks withdrawn; robot held "
               << tandem::client::FormatNumber(report->robot_held_s, 1) << " s, slowed "
               << tandem::client::FormatNumber(report->robot_slowed_s, 1) << " s; least distance to the human "
               << tandem::client::FormatNumber(report->min_distance_m, 3) << " m, while moving "

@@ -14,6 +14,7 @@
 #include "core/cell/trajectory_playback.h"
 #include "client/cell/worker_link.h"
 #include "core/common/str_cat.h"
+#include "core/execution/planned_pick.h"
 #include "core/robot/joint_vector.h"
 #include "core/process/mosaic_model.h"
 #include "proto/convert/scene_convert.h"
@@ -24,7 +25,6 @@ namespace tandem::cell {
 namespace {
 
 // A cube this far from where its action was planned is not where the gripper closes.
-constexpr double kGraspTolerance_m = 0.01;
 constexpr double kShortestHumanTask_s = 1.0;
 
 Eigen::Vector3d ToEigen(const model::Vector3& v) { return {v.x, v.y, v.z}; }
@@ -200,6 +200,20 @@ absl::Status Cell::Flush(bool heartbeat) {
 absl::Status Cell::Handle(const std::string& worker, const v1::ConnectWorkerResponse& message) {
   if (message.stop()) {
     report_.stop_reason = message.stop_reason();
+    return absl::OkStatus();
+  }
+  if (!message.withdrawn_task_id().empty()) {
+    // Stopped, unreported: the robot retraces its path to where the task began, where its new dispatch
+    // starts; the human puts down what they held.
+    const std::string& task = message.withdrawn_task_id();
+    auto& queue = reports_[worker];
+    std::erase_if(queue, [&](const v1::ConnectWorkerRequest& r) { return r.task_id() == task; });
+    if (worker == options_.robot_worker && robot_task_ && robot_task_->task_id == task) {
+      q_ = robot_task_->playback.PositionAt(0.0);
+      robot_task_.reset();
+      ++report_.withdrawn_tasks;
+    }
+    if (worker == options_.human_worker && human_task_ && human_task_->task_id == task) human_task_.reset();
     return absl::OkStatus();
   }
   if (message.task_id().empty()) return absl::OkStatus();
@@ -392,7 +406,7 @@ absl::Status Cell::StepRobot() {
     if (found.error_code() != grpc::StatusCode::OK && found.error_code() != grpc::StatusCode::NOT_FOUND) {
       return FromGrpc(found, "GetObject");
     }
-    if (!found.ok() || model::Distance(convert::FromProto(response.object().pose()).position, *task.object_position) > kGraspTolerance_m) {
+    if (!found.ok() || model::Distance(convert::FromProto(response.object().pose()).position, *task.object_position) > execution::kGraspTolerance_m) {
       ++report_.grasp_failures;
       reports_[options_.robot_worker].push_back(
           Report(v1::TASK_EVENT_KIND_FAILED, task.task_id,

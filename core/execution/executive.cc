@@ -49,10 +49,10 @@ std::string_view ToString(ExecutionState state) {
 }
 
 std::string_view ToString(ExecutionEventKind kind) {
-  static constexpr std::array<std::string_view, 13> kNames = {"dispatched", "started",   "finished",     "failed",
+  static constexpr std::array<std::string_view, 14> kNames = {"dispatched", "started",   "finished",     "failed",
                                                               "refused",    "overrun",   "action retry", "reallocated",
                                                               "replanned",  "succeeded", "aborted",      "cancelled",
-                                                              "reopened"};
+                                                              "reopened",   "withdrawn"};
   return EnumName(kind, kNames);
 }
 
@@ -397,6 +397,25 @@ absl::Status Executive::Reopen(const std::string& task_id, const std::string& wh
   record.worker_id = worker;
   Log(now, ExecutionEventKind::kReopened, task_id, worker, why);
   Replan(now, StrCat(task_id, " reopened: ", why));
+  return absl::OkStatus();
+}
+
+absl::Status Executive::Withdraw(const std::string& task_id, const std::string& why) {
+  const double now = clock_.NowS();
+  if (state_ != ExecutionState::kRunning) {
+    return absl::FailedPreconditionError(StrCat("the execution is ", ToString(state_), ": nothing to withdraw"));
+  }
+  auto found = records_.find(task_id);
+  if (found == records_.end()) return absl::InvalidArgumentError(StrCat("task_id: ", Quoted(task_id), " is not a task of the model"));
+  TaskRecord& record = found->second;
+  if (record.status != TaskStatus::kDispatched && record.status != TaskStatus::kRunning) {
+    return absl::FailedPreconditionError(StrCat("task ", task_id, " is ", ToString(record.status), ", not dispatched or running"));
+  }
+  const std::string worker = record.worker_id;
+  record = TaskRecord{};
+  record.worker_id = worker;
+  Log(now, ExecutionEventKind::kWithdrawn, task_id, worker, why);
+  Replan(now, StrCat(task_id, " withdrawn: ", why));
   return absl::OkStatus();
 }
 

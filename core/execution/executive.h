@@ -104,6 +104,7 @@ enum class ExecutionEventKind {
   kAborted,      // the execution failed
   kCancelled,
   kReopened,     // a done task's result was undone (e.g. its cube taken out of its slot)
+  kWithdrawn,    // a dispatched or running task's plan no longer held (its cube moved): stopped, to be redone
 };
 std::string_view ToString(ExecutionEventKind kind);
 
@@ -218,6 +219,12 @@ class Executive {
 
   // Ends the execution as cancelled (its workers are to be told to stop). No effect once it has ended.
   void Cancel(const std::string& reason);
+
+  // A dispatched or running task's plan no longer holds (e.g. the cube its robot action picks moved): it
+  // is pending again and the rest of the process is replanned, its worker kept (the task is still its to
+  // do, with a new plan). Its worker is to be told to stop it. FAILED_PRECONDITION when the execution has
+  // ended or the task is neither dispatched nor running; INVALID_ARGUMENT for an unknown task.
+  absl::Status Withdraw(const std::string& task_id, const std::string& why);
 
   // A done task must be done again (its result is gone, e.g. its cube left its slot): it is pending again
   // and the rest of the process is replanned. FAILED_PRECONDITION when the execution has ended or the task

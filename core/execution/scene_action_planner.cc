@@ -44,7 +44,19 @@ absl::StatusOr<action::ActionPlan> SceneActionPlanner::Plan(const RobotActionReq
   }
   task.slot_label = *slot_label;
   task.start.reset();
-  return action::PlanPickAndPlace(*scene, *world, ik_, task, path_cache_, {});
+  auto planned = action::PlanPickAndPlace(*scene, *world, ik_, task, path_cache_, {});
+  if (planned.ok()) {
+    for (const model::Object& object : scene->objects) {
+      if (object.id == planned->object_id) picks_[request.task_id] = {object.id, object.pose.position};
+    }
+  }
+  return planned;
+}
+
+std::optional<PlannedPick> SceneActionPlanner::PickOf(const std::string& task_id) const {
+  const auto found = picks_.find(task_id);
+  if (found == picks_.end()) return std::nullopt;
+  return found->second;
 }
 
 }  // namespace tandem::execution

@@ -5,6 +5,8 @@
 // the human reaching for the slot of the human task under way (standing, arms hanging, when there is none).
 
 #include <functional>
+#include <map>
+#include <optional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -14,6 +16,7 @@
 #include "core/action/pick_and_place.h"
 #include "core/collision/collision_world.h"
 #include "core/execution/executive.h"
+#include "core/execution/planned_pick.h"
 #include "core/model/scene.h"
 #include "core/robot/inverse_kinematics.h"
 
@@ -37,6 +40,9 @@ class SceneActionPlanner final : public RobotActionPlanner {
   // action planner's errors as they come (each means: no action now).
   absl::StatusOr<action::ActionPlan> Plan(const RobotActionRequest& request) override;
 
+  // The cube the last action planned for `task_id` picks, where the scene it was planned on had it.
+  std::optional<PlannedPick> PickOf(const std::string& task_id) const;
+
  private:
   SceneSource scene_;
   WorldSource world_;
@@ -44,6 +50,7 @@ class SceneActionPlanner final : public RobotActionPlanner {
   action::PickAndPlaceRequest policy_;
   action::PathCache* path_cache_;
   OfferSource offers_;
+  std::map<std::string, PlannedPick> picks_;  // by task
 };
 
 }  // namespace tandem::execution

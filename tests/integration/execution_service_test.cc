@@ -721,6 +721,57 @@ TEST_F(ExecutionServiceTest, ACubeMovedMidExecutionIsPickedWhereItNowIs) {
   ExpectEverySlotFilledRight();
 }
 
+// The cube a dispatched robot action picks, moved under it: the action is withdrawn (its worker told, an
+// event), and the task comes again with a grasp where the cube now is.
+TEST_F(ExecutionServiceTest, ACubeMovedUnderADispatchedRobotActionWithdrawsItAndDispatchesItAgain) {
+  const v1::Execution started = StartMosaic();
+  Worker robot(*executions_, started.id(), "robot");
+  auto dispatch = robot.NextDispatch();
+  ASSERT_TRUE(dispatch.has_value());
+  ASSERT_FALSE(dispatch->stop());
+  const std::string task = dispatch->task_id();
+  robot.Send(v1::TASK_EVENT_KIND_STARTED, task, 0.0, {}, 1);
+  ASSERT_EQ(robot.AnswerTo(1)->acknowledged_sequence(), 1u);
+  v1::GetObjectRequest get;
+  get.set_id(dispatch->object_id());
+  v1::GetObjectResponse cube;
+  ASSERT_TRUE(scenes_->GetObject(CallContext(kCallS).get(), get, &cube).ok());
+  v1::UpdateObjectRequest update;
+  *update.mutable_object() = cube.object();
+  update.mutable_object()->mutable_pose()->mutable_position()->set_x(cube.object().pose().position().x() + 0.07);
+  update.mutable_update_mask()->add_paths("pose");
+  v1::UpdateObjectResponse updated;
+  ASSERT_TRUE(scenes_->UpdateObject(CallContext(kCallS).get(), update, &updated).ok());
+
+  std::optional<v1::ConnectWorkerResponse> message;
+  while ((message = robot.Next()) && message->withdrawn_task_id().empty() && !message->stop()) {
+  }
+  ASSERT_TRUE(message.has_value()) << "the robot was never told";
+  EXPECT_EQ(message->withdrawn_task_id(), task);
+  EXPECT_THAT(message->withdrawn_reason(), HasSubstr("moved 70 mm"));
+  const v1::Execution after = WaitFor(started.id(), task, v1::TASK_STATUS_DISPATCHED);
+  EXPECT_EQ(Count(after, v1::EXECUTION_EVENT_KIND_WITHDRAWN), 1);
+  // The old run's end is refused; the new dispatch grasps where the cube is now, if it takes that cube.
+  robot.Send(v1::TASK_EVENT_KIND_FINISHED, task, 3.0, dispatch->object_id(), 2);
+  auto refused = robot.AnswerTo(2);
+  ASSERT_TRUE(refused.has_value());
+  EXPECT_TRUE(refused->has_rejected());
+  auto again = robot.NextDispatch();
+  ASSERT_TRUE(again.has_value());
+  EXPECT_EQ(again->task_id(), task);
+  if (again->object_id() == dispatch->object_id()) {
+    auto robot_service = v1::RobotService::NewStub(server_->channel());
+    for (const auto& movement : again->movements()) {
+      if (movement.name() != "pick") continue;
+      v1::ComputeFkRequest fk;
+      *fk.mutable_configuration() = movement.goal();
+      v1::ComputeFkResponse tool;
+      ASSERT_TRUE(robot_service->ComputeFk(CallContext(kCallS).get(), fk, &tool).ok());
+      EXPECT_NEAR(tool.tool().pose().position().x(), update.object().pose().position().x(), 0.02);
+    }
+  }
+}
+
 TEST_F(ExecutionServiceTest, AKilledServerReportsTheExecutionInterruptedWithItsHistory) {
   const v1::Execution started = StartMosaic();
   {

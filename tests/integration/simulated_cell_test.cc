@@ -186,11 +186,14 @@ TEST_F(SimulatedCellTest, ARefusalAndAMovedCubeAreHandledEndToEnd) {
   const v1::Execution& execution = report.execution;
   ASSERT_EQ(execution.state(), v1::EXECUTION_STATE_SUCCEEDED) << execution.failure();
   ExpectEverySlotFilledOnceWithTheRightColour();
-  EXPECT_EQ(report.grasp_failures, 1);
-  const bool grasp_failed = std::any_of(execution.history().begin(), execution.history().end(), [&](const v1::ExecutionEvent& e) {
-    return e.kind() == v1::EXECUTION_EVENT_KIND_FAILED && e.detail().find(picked) != std::string::npos;
+  // The server saw the cube move under the robot's action before the gripper closed: withdrawn, retraced,
+  // dispatched again; no grasp of empty air.
+  EXPECT_EQ(report.withdrawn_tasks, 1);
+  EXPECT_EQ(report.grasp_failures, 0);
+  const bool withdrawn = std::any_of(execution.history().begin(), execution.history().end(), [&](const v1::ExecutionEvent& e) {
+    return e.kind() == v1::EXECUTION_EVENT_KIND_WITHDRAWN && e.detail().find(picked) != std::string::npos;
   });
-  EXPECT_TRUE(grasp_failed) << "no FAILED event names " << picked;
+  EXPECT_TRUE(withdrawn) << "no WITHDRAWN event names " << picked;
   EXPECT_GT(report.refusals, 0);
   int human_refusals = 0;
   for (const v1::ExecutionEvent& e : execution.history()) {

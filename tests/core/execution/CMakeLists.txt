@@ -1,3 +1,4 @@
 tandem_test(executive_test SOURCES executive_test.cc LIBS tandem_execution)
 tandem_test(object_offers_test SOURCES object_offers_test.cc LIBS tandem_execution)
 tandem_test(used_object_test SOURCES used_object_test.cc LIBS tandem_execution)
+tandem_test(planned_pick_test SOURCES planned_pick_test.cc LIBS tandem_execution)

@@ -558,6 +558,31 @@ TEST_F(BadReports, NoneAreTakenOnceCancelled) {
   EXPECT_TRUE(executive_->Step().empty());
 }
 
+TEST_F(BadReports, AWithdrawnTaskIsPendingAgainOnItsWorkerAndDispatchedAnew) {
+  const Dispatch& d = dispatches_.front();
+  EXPECT_EQ(executive_->Withdraw("task42", "x").code(), absl::StatusCode::kInvalidArgument);
+  ASSERT_TRUE(executive_->Report(Event(WorkerEventKind::kStarted, d.worker_id, d.task_id, 0.5)).ok());
+  const int replans = executive_->Metrics().replans;
+  ASSERT_TRUE(executive_->Withdraw(d.task_id, "cube moved 70 mm").ok());
+  EXPECT_EQ(executive_->Metrics().replans, replans + 1);
+  const auto withdrawn = std::find_if(executive_->history().begin(), executive_->history().end(),
+                                      [](const ExecutionEvent& e) { return e.kind == ExecutionEventKind::kWithdrawn; });
+  ASSERT_NE(withdrawn, executive_->history().end());
+  EXPECT_EQ(withdrawn->detail, "cube moved 70 mm");
+  // Its worker's report of the withdrawn run is refused; the task comes again, to the same worker.
+  EXPECT_EQ(executive_->Report(Event(WorkerEventKind::kFinished, d.worker_id, d.task_id, 1.0)).code(),
+            absl::StatusCode::kFailedPrecondition);
+  bool again = false;
+  for (int step = 0; step < 20 && !again; ++step) {
+    for (const Dispatch& next : executive_->Step()) again = again || next.task_id == d.task_id;
+    if (!again) {
+      ASSERT_TRUE(clock_.AdvanceTo(clock_.NowS() + 0.5).ok());
+    }
+  }
+  EXPECT_TRUE(again) << d.task_id << " was not dispatched again";
+  EXPECT_EQ(executive_->Withdraw("task42", "x").code(), absl::StatusCode::kInvalidArgument);
+}
+
 TEST_F(BadReports, ReopeningNeedsADoneTask) {
   const Dispatch& d = dispatches_.front();
   EXPECT_EQ(executive_->Reopen(d.task_id, "x").code(), absl::StatusCode::kFailedPrecondition);
