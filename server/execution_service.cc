@@ -21,6 +21,7 @@
 #include "server/grpc_status.h"
 #include "server/latest_update.h"
 #include "proto/convert/process_convert.h"
+#include "proto/convert/scene_convert.h"
 
 namespace tandem::server {
 
@@ -577,6 +578,11 @@ grpc::Status ExecutionService::HandleReport(Session& session, const std::string&
     if (auto s = StepAndPublish(session, {}); !s.ok() && !event) return ToGrpcStatus(s);
   }
   if (!event) return grpc::Status::OK;
+  if (request.has_robot_configuration()) {
+    if (auto s = RecordWhereTheRobotStands(session, worker_id, *event, request.robot_configuration()); !s.ok()) {
+      return ToGrpcStatus(s);
+    }
+  }
   if (auto s = session.executive->Report(*event); !s.ok()) return ToGrpcStatus(s);
   if (!content.empty()) {
     worker.taken_reports[request.sequence()] = content;
@@ -584,6 +590,23 @@ grpc::Status ExecutionService::HandleReport(Session& session, const std::string&
     while (worker.taken_reports.size() > kRememberedReports) worker.taken_reports.erase(worker.taken_reports.begin());
   }
   return ToGrpcStatus(StepAndPublish(session, {}));
+}
+
+absl::Status ExecutionService::RecordWhereTheRobotStands(Session& session, const std::string& worker_id,
+                                                        const execution::WorkerEvent& event,
+                                                        const v1::RobotConfiguration& stands) {
+  const bool robot = std::any_of(session.model.workers.begin(), session.model.workers.end(), [&](const model::Worker& w) {
+    return w.id == worker_id && w.kind == model::WorkerKind::kRobot;
+  });
+  const bool stopped = event.kind == execution::WorkerEventKind::kFailed || event.kind == execution::WorkerEventKind::kRefused;
+  if (!robot || !stopped) {
+    return absl::InvalidArgumentError("robot_configuration: only a robot's FAILED or REFUSED report carries one");
+  }
+  // Checked as the report would be: a report that will be refused records nothing.
+  if (auto s = session.executive->Check(event, session.clock->NowS()); !s.ok()) return s;
+  const model::RobotConfiguration configuration = FromProto(stands);
+  if (auto valid = robot::JointVector(robot_, configuration, "robot_configuration"); !valid.ok()) return valid.status();
+  return scene_.RecordRobotConfiguration(configuration);
 }
 
 void ExecutionService::Answer(Session& session, const std::string& worker_id, v1::ConnectWorkerResponse answer) {

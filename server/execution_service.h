@@ -109,6 +109,11 @@ class ExecutionService final : public v1::ExecutionService::Service {
   // Handles one message of a worker's stream (a report or a heartbeat): OK once it is taken and stored.
   // Holds session.mutex.
   grpc::Status HandleReport(Session& session, const std::string& worker_id, const v1::ConnectWorkerRequest& request);
+  // A robot's FAILED or REFUSED report says where it stands: recorded as the robot's configuration (its
+  // next action starts there) once the report is known to be taken. INVALID_ARGUMENT for another report
+  // or a configuration the robot cannot have.
+  absl::Status RecordWhereTheRobotStands(Session& session, const std::string& worker_id,
+                                         const execution::WorkerEvent& event, const v1::RobotConfiguration& stands);
   // Queues the answer to a worker's message, before any stop. Holds session.mutex.
   void Answer(Session& session, const std::string& worker_id, v1::ConnectWorkerResponse answer);
   // A worker (re)connected: its outbox becomes the dispatches it has not started, in dispatch order, then

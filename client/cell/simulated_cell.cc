@@ -29,6 +29,9 @@ constexpr double kShortestHumanTask_s = 1.0;
 
 Eigen::Vector3d ToEigen(const model::Vector3& v) { return {v.x, v.y, v.z}; }
 
+// How far (rad, or m for the track) a dispatched trajectory may start from where the robot stands.
+constexpr double kStartTolerance = 1e-3;
+
 v1::ConnectWorkerRequest Report(v1::TaskEventKind kind, const std::string& task_id, const std::string& message = {}) {
   v1::ConnectWorkerRequest request;
   request.set_event(kind);
@@ -77,6 +80,8 @@ class Cell {
   absl::Status TakeHumanTask(const v1::ConnectWorkerResponse& dispatch);
   absl::Status ApplyPerturbations();
   absl::Status StepRobot();
+  // The robot's configuration as the API gives one: where it stands.
+  v1::RobotConfiguration Stands() const;
   absl::Status StepHuman();
   // The human begins its task: reports it and takes its cube (GRASPED in the scene), so that no robot
   // action is planned for the cube in its hand.
@@ -231,6 +236,18 @@ absl::Status Cell::TakeRobotTask(const v1::ConnectWorkerResponse& dispatch) {
     queue.push_back(Report(v1::TASK_EVENT_KIND_REFUSED, dispatch.task_id(), StrCat("unplayable action: ", playback.status().message())));
     return absl::OkStatus();
   }
+  // A trajectory that starts elsewhere would jump the robot there: refused, with where it stands.
+  const std::vector<double> begins = playback->PositionAt(0.0);
+  double off = 0.0;
+  for (size_t j = 0; j < begins.size() && j < q_.size(); ++j) off = std::max(off, std::abs(begins[j] - q_[j]));
+  if (off > kStartTolerance) {
+    v1::ConnectWorkerRequest refused = Report(v1::TASK_EVENT_KIND_REFUSED, dispatch.task_id(),
+                                              StrCat("its trajectory starts ", off, " from where the robot stands"));
+    *refused.mutable_robot_configuration() = Stands();
+    queue.push_back(std::move(refused));
+    ++report_.misplaced_trajectories;
+    return absl::OkStatus();
+  }
   RobotTask task{dispatch.task_id(), dispatch.object_id(), std::move(*playback), 0.0, 0.0, std::nullopt, false};
   if (!dispatch.object_id().empty()) {
     grpc::ClientContext context;
@@ -377,6 +394,15 @@ absl::Status Cell::StepHuman() {
   return absl::OkStatus();
 }
 
+v1::RobotConfiguration Cell::Stands() const {
+  v1::RobotConfiguration stands;
+  for (size_t j = 0; j < robot_.joints().size() && j < q_.size(); ++j) {
+    stands.add_joint_names(robot_.joints()[j].name);
+    stands.add_positions(q_[j]);
+  }
+  return stands;
+}
+
 absl::Status Cell::StepRobot() {
   if (!robot_task_) {
     report_.min_distance_m = std::min(report_.min_distance_m, monitor_->Distance(q_, human_.capsules));
@@ -408,9 +434,11 @@ absl::Status Cell::StepRobot() {
     }
     if (!found.ok() || model::Distance(convert::FromProto(response.object().pose()).position, *task.object_position) > execution::kGraspTolerance_m) {
       ++report_.grasp_failures;
-      reports_[options_.robot_worker].push_back(
+      v1::ConnectWorkerRequest failed =
           Report(v1::TASK_EVENT_KIND_FAILED, task.task_id,
-                 StrCat("cube ", task.object_id, found.ok() ? " is not where the action was planned to grasp it" : " is gone")));
+                 StrCat("cube ", task.object_id, found.ok() ? " is not where the action was planned to grasp it" : " is gone"));
+      *failed.mutable_robot_configuration() = Stands();
+      reports_[options_.robot_worker].push_back(std::move(failed));
       robot_task_.reset();
       return absl::OkStatus();
     }

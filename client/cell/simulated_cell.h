@@ -77,7 +77,8 @@ struct CellReport {
   int human_tasks = 0;
   int refusals = 0;
   int grasp_failures = 0;
-  int withdrawn_tasks = 0;  // robot tasks the server withdrew (their cube moved) and the robot retraced
+  int withdrawn_tasks = 0;
+  int misplaced_trajectories = 0;  // dispatches refused: their trajectory did not start where the robot stood  // robot tasks the server withdrew (their cube moved) and the robot retraced
   double robot_held_s = 0.0;     // speed 0 while it had a task
   double robot_slowed_s = 0.0;   // 0 < speed < 1
   // The least robot-human distance over the steps in which the robot moved (+infinity if none).

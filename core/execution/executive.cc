@@ -452,7 +452,9 @@ absl::StatusOr<model::ProcessModel> Executive::RemainingModel(double now_s) cons
   remaining.name = model_.name;
   remaining.workers = model_.workers;
   if (model_.max_process_time_s > 0.0) {
-    remaining.max_process_time_s = model_.max_process_time_s - now_s;
+    // The model's horizon counts from the execution's start, not from the clock's (which may have run
+    // through an offline phase before it).
+    remaining.max_process_time_s = model_.max_process_time_s - (now_s - start_s_);
     if (remaining.max_process_time_s <= 0.0) {
       return absl::FailedPreconditionError(StrCat("max_process_time_s ", model_.max_process_time_s, " has passed"));
     }

@@ -772,6 +772,59 @@ TEST_F(ExecutionServiceTest, ACubeMovedUnderADispatchedRobotActionWithdrawsItAnd
   }
 }
 
+// A robot that failed its task says where it stands: that is recorded, and its next action starts there.
+TEST_F(ExecutionServiceTest, ARobotsFailedReportRecordsWhereItStandsAndItsNextActionStartsThere) {
+  const v1::Execution started = StartMosaic();
+  Worker robot(*executions_, started.id(), "robot");
+  auto dispatch = robot.NextDispatch();
+  ASSERT_TRUE(dispatch.has_value());
+  ASSERT_FALSE(dispatch->stop());
+  robot.Send(v1::TASK_EVENT_KIND_STARTED, dispatch->task_id(), 0.0, {}, 1);
+  ASSERT_EQ(robot.AnswerTo(1)->acknowledged_sequence(), 1u);
+  // It stopped at the goal of its first movement.
+  ASSERT_GT(dispatch->movements_size(), 0);
+  const v1::RobotConfiguration stands = dispatch->movements(0).goal();
+  v1::ConnectWorkerRequest failed;
+  failed.set_execution_id(started.id());
+  failed.set_worker_id("robot");
+  failed.set_task_id(dispatch->task_id());
+  failed.set_event(v1::TASK_EVENT_KIND_FAILED);
+  failed.set_time_s(1.0);
+  failed.set_message("gripper fault");
+  failed.set_sequence(2);
+  *failed.mutable_robot_configuration() = stands;
+  // A configuration the robot cannot have is refused, and nothing is taken.
+  v1::ConnectWorkerRequest impossible = failed;
+  impossible.mutable_robot_configuration()->set_positions(0, 1e9);
+  impossible.set_sequence(3);
+  robot.Write(impossible);
+  auto refused = robot.AnswerTo(3);
+  ASSERT_TRUE(refused.has_value());
+  EXPECT_TRUE(refused->has_rejected());
+  EXPECT_THAT(refused->rejected().message(), HasSubstr("robot_configuration"));
+  robot.Write(failed);
+  auto answer = robot.AnswerTo(2);
+  ASSERT_TRUE(answer.has_value());
+  EXPECT_EQ(answer->acknowledged_sequence(), 2u) << answer->rejected().message();
+  v1::GetSceneResponse scene;
+  ASSERT_TRUE(scenes_->GetScene(CallContext(kCallS).get(), {}, &scene).ok());
+  ASSERT_EQ(scene.scene().robot().positions_size(), stands.positions_size());
+  for (int j = 0; j < stands.positions_size(); ++j) {
+    EXPECT_NEAR(scene.scene().robot().positions(j), stands.positions(j), 1e-9) << stands.joint_names(j);
+  }
+  // Its next action (the same task given back, or another) starts where it stands.
+  auto next = robot.NextDispatch();
+  ASSERT_TRUE(next.has_value());
+  ASSERT_FALSE(next->stop());
+  ASSERT_GT(next->movements_size(), 0);
+  for (const auto& movement : next->movements()) {
+    if (movement.trajectory().points().empty()) continue;
+    const auto& first = movement.trajectory().points(0);
+    for (int j = 0; j < stands.positions_size(); ++j) EXPECT_NEAR(first.positions(j), stands.positions(j), 1e-6);
+    break;
+  }
+}
+
 TEST_F(ExecutionServiceTest, AKilledServerReportsTheExecutionInterruptedWithItsHistory) {
   const v1::Execution started = StartMosaic();
   {

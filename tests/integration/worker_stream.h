@@ -53,6 +53,9 @@ class Worker {
     ASSERT_TRUE(stream_->Write(request)) << id_;
   }
 
+  // Writes `request` as it is (its execution, worker and sequence as the test set them).
+  void Write(const v1::ConnectWorkerRequest& request) { ASSERT_TRUE(stream_->Write(request)) << id_; }
+
   // The next message down, waiting up to 20 s.
   std::optional<v1::ConnectWorkerResponse> Next() {
     std::unique_lock lock(mutex_);

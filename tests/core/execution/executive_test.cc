@@ -612,6 +612,28 @@ TEST(Executive, APlanThatDoesNotFitItsModelIsRefusedAtStart) {
   EXPECT_THAT(std::string(started.status().message()), HasSubstr("is done by nobody"));
 }
 
+// A clock that ran before the start (an offline phase) does not eat into the model's horizon: a replan
+// counts it from the execution's start.
+TEST(Executive, AReplanCountsTheHorizonFromTheExecutionsStart) {
+  model::ProcessModel m = CellModel();
+  m.max_process_time_s = 200.0;
+  VirtualClock clock;
+  ASSERT_TRUE(clock.AdvanceTo(250.0).ok());  // 250 s of offline work before the start, past the horizon
+  ScriptedActionPlanner planner;
+  auto started = Executive::Start(m, PlanOf(m), clock, planner);
+  ASSERT_TRUE(started.ok()) << started.status();
+  Executive& executive = **started;
+  const std::vector<Dispatch> dispatches = executive.Step();
+  ASSERT_FALSE(dispatches.empty());
+  const Dispatch& d = dispatches.front();
+  ASSERT_TRUE(executive.Report(Event(WorkerEventKind::kStarted, d.worker_id, d.task_id, 250.0)).ok());
+  // Ending at once is outside its bounds: a replan at execution time 0.1 s, clock time 250.1 s.
+  ASSERT_TRUE(clock.AdvanceTo(250.1).ok());
+  ASSERT_TRUE(executive.Report(Event(WorkerEventKind::kFinished, d.worker_id, d.task_id, 250.1)).ok());
+  EXPECT_EQ(executive.state(), ExecutionState::kRunning) << executive.failure();
+  EXPECT_GE(executive.Metrics().replans, 1);
+}
+
 TEST(Executive, APlanWithANaNOrInvertedWindowIsRefusedAtStartNamingTheField) {
   const model::ProcessModel m = CellModel();
   VirtualClock clock;
