@@ -20,7 +20,7 @@ namespace tandem::collision {
 // construction (adjacent) from a sampled one (never), which is only as good as the sample count.
 enum class AllowedReason {
   kAdjacent,  // two bodies joined by one joint: their geometry meets at the joint by construction
-  kAlways,    // in contact in every sampled configuration, e.g. the carriage riding inside the track
+  kAlways,    // in contact in every sampled configuration: two bodies, or the carriage riding inside the track
   kNever,     // in contact in no sampled configuration
   kUser,      // set by hand
 };

@@ -56,6 +56,17 @@ bool BodyCollidesWith(const std::vector<int>& body, const PosedObject& fixture, 
   return false;
 }
 
+// The bodies the track alone carries: the root and every body below it reached through prismatic joints
+// only. They keep their orientation and height in the cell and slide along the rail, so their contact with
+// the fixture they ride in holds by construction; the first revolute joint ends them.
+int TrackCarriedBodies(const std::vector<robot::Joint>& joints) {
+  int bodies = 1;
+  while (bodies <= static_cast<int>(joints.size()) && joints[bodies - 1].type == robot::JointType::kPrismatic) {
+    ++bodies;
+  }
+  return bodies;
+}
+
 }  // namespace
 
 absl::StatusOr<AllowedCollisionMatrix> ComputeAllowedCollisionMatrix(const robot::RobotModel& robot,
@@ -107,6 +118,14 @@ absl::StatusOr<AllowedCollisionMatrix> ComputeAllowedCollisionMatrix(const robot
     }
   }
 
+  // The track is recognised by the id the options give, not by its overlap: a table grown around the
+  // robot or moved onto the rail overlaps the carriage in every sample just as the rail does, and allowing
+  // that would hide the carriage's collision with it. Only the track-carried bodies get the allowance, so a
+  // track grown around the arm is still a collision of the arm.
+  const int track_carried = TrackCarriedBodies(robot.joints());
+  const auto rides_in = [&](int body, size_t fixture) {
+    return body < track_carried && cell.obstacles[fixture].id == options.track_fixture;
+  };
   AllowedCollisionMatrix acm;
   for (int a = 0; a < bodies; ++a) {
     if (body_primitives[a].empty()) continue;
@@ -121,8 +140,10 @@ absl::StatusOr<AllowedCollisionMatrix> ComputeAllowedCollisionMatrix(const robot
     }
     for (size_t f = 0; f < fixtures.size(); ++f) {
       const int hits = fixture_hits[a * fixtures.size() + f];
-      if (hits == 0 || hits == options.num_samples) {
-        acm.Allow(name(a), cell.obstacles[f].id, hits == 0 ? AllowedReason::kNever : AllowedReason::kAlways);
+      if (hits == 0) {
+        acm.Allow(name(a), cell.obstacles[f].id, AllowedReason::kNever);
+      } else if (hits == options.num_samples && rides_in(a, f)) {
+        acm.Allow(name(a), cell.obstacles[f].id, AllowedReason::kAlways);
       }
     }
   }

@@ -8,14 +8,19 @@
 //   - body pairs in contact in no sample are allowed ("never"): checking them would only cost time. This is
 //     a statistical claim; a rare posture the samples missed is not checked, so sample generously and
 //     review the result;
-//   - (body, fixture) pairs follow the same two rules: "always" for the carriage riding inside the track,
-//     "never" for what cannot reach a fixture, such as the carriage beside the table. The latter matters
-//     beyond speed: distance queries skip allowed pairs, and a constant carriage-to-table gap would
-//     otherwise mask the arm's clearance. The matrix is therefore one of the robot in its cell: compute it
-//     again when a fixture moves.
+//   - (body, fixture) pairs in contact in no sample are allowed ("never"), such as the carriage beside the
+//     table. This matters beyond speed: distance queries skip allowed pairs, and a constant
+//     carriage-to-table gap would otherwise mask the arm's clearance. The matrix is therefore one of the
+//     robot in its cell: compute it again when a fixture moves;
+//   - a (body, fixture) pair in contact in every sample is allowed ("always") only when that contact holds
+//     by construction: a body the track alone carries (no revolute or continuous joint between it and the
+//     root: the carriage, with base_link welded to it) against the fixture it rides in, which the options
+//     name (AcmSamplingOptions::track_fixture). Any other fixture that overlaps a body in every sample
+//     (a table grown around the robot, or moved onto the rail) is a collision and stays checked.
 // Fixtures are the scene's obstacles, placed as in the cell; objects (cubes) are ignored.
 
 #include <cstdint>
+#include <string>
 
 #include "absl/status/statusor.h"
 #include "core/common/termination.h"
@@ -28,6 +33,10 @@ namespace tandem::collision {
 struct AcmSamplingOptions {
   int num_samples = 5000;  // random configurations, uniform within the joint limits
   std::uint64_t seed = 1;  // the same seed gives the same matrix
+  // The id of the fixture the track-carried bodies ride in (the rail the URDF's track joint runs on): the
+  // one fixture whose contact with them in every sample is allowed. It is configuration, not inferred from
+  // the scene, so that no fixture's shape or position can earn the allowance.
+  std::string track_fixture = "track";
 };
 
 // The ACM of `robot` placed in `cell` (its robot_base and obstacles), by sampling. Continuous joints are
