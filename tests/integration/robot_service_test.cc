@@ -1,10 +1,13 @@
 // RobotService over real gRPC on the 50-cube scene: FK, IK of a slot's top grasp with the collision state
-// of every solution, collision checks with named contacts, and requests with bad fields.
+// of every solution, collision checks with named contacts (a table edited to hold the robot included), and
+// requests with bad fields.
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
+#include <vector>
 
 #include "tandem/v1/robot.grpc.pb.h"
 #include "tandem/v1/scene.grpc.pb.h"
@@ -83,6 +86,42 @@ TEST_F(RobotServiceTest, CollisionCheckNamesContacts) {
   ASSERT_GT(response.contacts_size(), 0);
   EXPECT_FALSE(response.contacts(0).link().empty());
   EXPECT_FALSE(response.contacts(0).other().empty());
+}
+
+TEST_F(RobotServiceTest, ATableGrownAroundTheRobotIsACollision) {
+  // The stored configuration is free in the shipped scene; with the table ten times larger the whole
+  // robot is inside it, which the allowed-collision matrix must not excuse as "always in contact".
+  v1::CheckCollisionResponse response;
+  ASSERT_TRUE(robot_->CheckCollision(CallContext(kCallS).get(), {}, &response).ok());
+  EXPECT_FALSE(response.in_collision());
+
+  const auto scenes = v1::SceneService::NewStub(server_->channel());
+  v1::GetSceneResponse stored;
+  ASSERT_TRUE(scenes->GetScene(CallContext(kCallS).get(), {}, &stored).ok());
+  v1::ImportSceneRequest grown;
+  *grown.mutable_scene() = stored.scene();
+  bool found = false;
+  for (v1::Obstacle& obstacle : *grown.mutable_scene()->mutable_obstacles()) {
+    if (obstacle.id() != "table") continue;
+    v1::Vector3& size = *obstacle.mutable_shape()->mutable_box()->mutable_size();
+    size.set_x(10 * size.x());
+    size.set_y(10 * size.y());
+    size.set_z(10 * size.z());
+    found = true;
+  }
+  ASSERT_TRUE(found);
+  v1::ImportSceneResponse imported;
+  const grpc::Status status = scenes->ImportScene(CallContext(kCallS).get(), grown, &imported);
+  ASSERT_TRUE(status.ok()) << status.error_message();
+
+  ASSERT_TRUE(robot_->CheckCollision(CallContext(kCallS).get(), {}, &response).ok());
+  EXPECT_TRUE(response.in_collision());
+  EXPECT_EQ(response.min_distance_m(), 0.0);
+  std::vector<std::string> against_table;
+  for (const auto& contact : response.contacts()) {
+    if (contact.other() == "table") against_table.push_back(contact.link());
+  }
+  EXPECT_THAT(against_table, ::testing::IsSupersetOf({"carriage", "upper_arm_link", "wrist_3_link"}));
 }
 
 TEST_F(RobotServiceTest, BadConfigurationsAndTargetsAreNamed) {
