@@ -7,14 +7,25 @@
 // method's role first.
 //
 // The tokens file, one entry per line ('#' starts a comment):
-//   sha256:<64 hex digits of the token's SHA-256> <viewer|operator|admin> [name]
-//   subject:<client certificate common name> <viewer|operator|admin> [name]
+//   sha256:<64 hex digits of the token's SHA-256> <viewer|operator|admin> [name] [workers=<id>,<id>...]
+//   subject:<client certificate common name> <viewer|operator|admin> [name] [workers=<id>,<id>...]
+// `name` is what the call log shows for the caller (the key's kind and first digits without one);
+// `workers=` lists the worker ids the entry may connect as (ConnectWorker): an HMI's token may then be
+// the human and never the robot. Without it, an operator entry may be any worker.
+//
+// Wrong tokens are slowed: a peer address that presents more than `burst` unknown tokens (refilled at
+// `per_second`) has every call refused RESOURCE_EXHAUSTED until the bucket refills, before any token of it
+// is looked at, so guessing runs at `per_second`.
 // Without a tokens file access control is off and every caller is admin: the server allows that on a
 // loopback address only (or with --insecure).
 
 #include <grpcpp/server_context.h>
 
+#include <chrono>
 #include <map>
+#include <memory>
+#include <mutex>
+#include <set>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -27,24 +38,55 @@ enum class Role { kNone, kViewer, kOperator, kAdmin };
 
 std::string_view ToString(Role role);
 
+// Who a caller is, as the tokens file knows it.
+struct Caller {
+  Role role = Role::kNone;
+  std::string name;  // the entry's name; "anonymous" without credentials, "admin" with access control off
+  // The worker ids it may connect as; nullopt: any.
+  std::optional<std::set<std::string>> workers;
+};
+
+struct AuthFailureLimit {
+  double burst = 20;
+  double per_second = 2;
+};
+
 class AccessControl {
  public:
   // Off: every caller is admin.
   AccessControl() = default;
   // INVALID_ARGUMENT naming the line for a malformed entry; NOT_FOUND for a file that cannot be read.
-  static absl::StatusOr<AccessControl> FromTokensFile(const std::string& path);
+  static absl::StatusOr<AccessControl> FromTokensFile(const std::string& path, AuthFailureLimit limit = {});
 
   bool enabled() const { return enabled_; }
   // The caller's role: from its token or certificate; kNone when it presents neither or an unknown one.
-  Role RoleOf(const grpc::ServerContextBase& context) const;
+  Role RoleOf(const grpc::ServerContextBase& context) const { return Identify(context).role; }
+  // The caller's entry: role, name and the workers it may be.
+  Caller Identify(const grpc::ServerContextBase& context) const;
   // OK when the caller's role is at least `needed`; UNAUTHENTICATED without a known token or certificate,
-  // PERMISSION_DENIED naming the method's role and the caller's otherwise.
+  // PERMISSION_DENIED naming the method's role and the caller's otherwise; RESOURCE_EXHAUSTED while its
+  // peer address has presented too many unknown tokens.
   grpc::Status Require(const grpc::ServerContextBase& context, Role needed) const;
+  // OK when the caller may connect as `worker_id` (its entry's workers= list, if any); PERMISSION_DENIED
+  // naming the entry and the workers it may be otherwise.
+  grpc::Status RequireWorker(const grpc::ServerContextBase& context, const std::string& worker_id) const;
 
  private:
+  struct Bucket {
+    double tokens = 0;
+    std::chrono::steady_clock::time_point at;
+  };
+  // Refills `peer`'s bucket to now; true while it is empty.
+  bool Throttled(const std::string& peer) const;
+  void CountFailure(const std::string& peer) const;
+
   bool enabled_ = false;
-  std::map<std::string, Role> role_of_token_hash_;  // lower-case hex SHA-256 -> role
-  std::map<std::string, Role> role_of_subject_;     // certificate common name -> role
+  std::map<std::string, Caller> by_token_hash_;  // lower-case hex SHA-256 -> entry
+  std::map<std::string, Caller> by_subject_;     // certificate common name -> entry
+  AuthFailureLimit limit_;
+  // Unknown tokens per peer address; mutable: counting failures is not a change of who may do what.
+  mutable std::shared_ptr<std::mutex> failures_mutex_ = std::make_shared<std::mutex>();
+  mutable std::map<std::string, Bucket> failures_;
 };
 
 // Lower-case hex SHA-256 of `text` (what the tokens file holds instead of the tokens).

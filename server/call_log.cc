@@ -125,7 +125,7 @@ void LogCall(const CallRecord& record) {
   if (!logger->should_log(level)) return;
   if (ConfiguredFormat() == LogFormat::kJson) {
     std::string fields = StrCat(JsonField("request_id", record.request_id), ",", JsonField("method", record.method), ",",
-                                JsonField("peer", record.peer), ",", JsonField("role", record.role), ",",
+                                JsonField("peer", record.peer), ",", JsonField("role", record.role), ",", JsonField("caller", record.caller), ",",
                                 JsonField("code", record.code), ",\"latency_ms\":");
     char latency[32];
     std::snprintf(latency, sizeof latency, "%.3f", record.latency_ms);
@@ -134,7 +134,8 @@ void LogCall(const CallRecord& record) {
     logger->log(level, "{}", fields);
     return;
   }
-  const std::string who = StrCat("peer=", Escaped(record.peer, 100, false), " role=", record.role);
+  const std::string who = StrCat("peer=", Escaped(record.peer, 100, false), " role=", record.role, " caller=",
+                                 Escaped(record.caller, 64, false));
   if (record.message.empty()) {
     logger->log(level, "{} {} {} {:.2f} ms {}", Escaped(record.request_id, 64, false), record.method, record.code,
                 record.latency_ms, who);

@@ -24,6 +24,7 @@ struct CallRecord {
   std::string method;
   std::string peer;
   std::string role;
+  std::string caller;  // the tokens file entry's name (AccessControl's Caller)
   std::string code;   // the canonical name, e.g. "OK", "INVALID_ARGUMENT"
   double latency_ms = 0;
   std::string message;  // the status message of a failed call; empty when OK

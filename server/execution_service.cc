@@ -68,6 +68,7 @@ struct ExecutionService::Session {
     std::uint64_t stream = 0;
     grpc::ServerContext* context = nullptr;        // the latest stream's, while connected
     std::deque<v1::ConnectWorkerResponse> outbox;  // dispatches not yet written, kept while disconnected
+    std::string bound_to;  // the credentials (tokens file entry) that first connected it
     std::optional<SteadyTime> disconnected_at;     // mid-execution drop, until it reconnects or times out
     // The reports taken, by sequence: their content, so that one sent again (after a reconnect, or after
     // an UNAVAILABLE) is answered, not taken twice, while a new report reusing a number (a restarted
@@ -669,7 +670,17 @@ grpc::Status ExecutionService::ConnectWorker(
       return {grpc::StatusCode::INVALID_ARGUMENT,
               StrCat("worker_id: ", Quoted(worker_id), " is not a worker of execution ", session->id, "'s model")};
     }
+    if (grpc::Status denied = access_.RequireWorker(*context, worker_id); !denied.ok()) return denied;
     worker = &session->workers[worker_id];
+    // A worker id is bound to the credentials that first connected it: another caller's stream (an HMI's
+    // token) cannot take over the robot, or report its tasks; an admin can.
+    const Caller caller = access_.Identify(*context);
+    if (!worker->bound_to.empty() && worker->bound_to != caller.name && caller.role < Role::kAdmin) {
+      return {grpc::StatusCode::PERMISSION_DENIED,
+              StrCat("worker_id: ", Quoted(worker_id), " is bound to the credentials of ", Escaped(worker->bound_to, 64, false),
+                     " for execution ", session->id)};
+    }
+    if (worker->bound_to.empty()) worker->bound_to = caller.name;
     if (worker->connected) {
       // The worker is back on a new stream: the old one is half-open (its peer gone without a FIN) or about
       // to close. It is ended, and this one takes over.

@@ -51,6 +51,7 @@ struct ServerOptions {
   int max_message_bytes = 16 * 1024 * 1024;
   double shutdown_grace_s = 5.0;
   double worker_timeout_s = 10.0;
+  double auth_failure_burst = tandem::server::AuthFailureLimit{}.burst;
   int max_execution_watchers = tandem::server::ExecutionServiceOptions{}.max_execution_watchers;
   int kept_ended_executions = tandem::server::ExecutionServiceOptions{}.kept_ended_executions;
   double readiness_interval_s = 2.0;
@@ -191,6 +192,10 @@ int main(int argc, char** argv) {
                  "seconds a worker whose stream dropped mid-task has to reconnect before its task fails")
       ->check(CLI::Range(0.0, 3600.0))
       ->capture_default_str();
+  app.add_option("--auth-failure-burst", options.auth_failure_burst,
+                 "unknown tokens a peer address may present at once before its calls are refused (refilled at 2/s)")
+      ->check(CLI::Range(1.0, 1e6))
+      ->capture_default_str();
   app.add_option("--max-execution-watchers", options.max_execution_watchers,
                  "WatchExecution streams open at once (a thread each); more get RESOURCE_EXHAUSTED")
       ->check(CLI::Range(1, 4096))
@@ -205,7 +210,8 @@ int main(int argc, char** argv) {
   tandem::server::ConfigureLogging(log_format, options.log_level);
 
   auto access = options.tokens_file.empty() ? absl::StatusOr<tandem::server::AccessControl>(tandem::server::AccessControl())
-                                            : tandem::server::AccessControl::FromTokensFile(options.tokens_file);
+                                            : tandem::server::AccessControl::FromTokensFile(
+                                                  options.tokens_file, {options.auth_failure_burst, 2.0});
   if (!access.ok()) {
     spdlog::critical("{}", std::string(access.status().message()));
     return 2;

@@ -69,7 +69,9 @@ class RequestLogging final : public grpc::experimental::Interceptor {
       record.latency_ms = seconds * 1000;
       if (const grpc::ServerContextBase* context = info_->server_context(); context != nullptr) {
         record.peer = context->peer();
-        record.role = std::string(ToString(access_.RoleOf(*context)));
+        const Caller caller = access_.Identify(*context);
+        record.role = std::string(ToString(caller.role));
+        record.caller = caller.name;
       }
       if (!status.ok()) record.message = status.error_message();
       LogCall(record);

@@ -233,6 +233,17 @@ grpc::Status SceneService::UpdateObject(grpc::ServerContext* context, const v1::
   if (auto s = model::ValidateId(id, "object.id"); !s.ok()) return ToGrpcStatus(s);
   auto paths = MaskPaths(request->update_mask(), {"kind", "tags", "pose", "size", "state", "slot_label"}, "Object");
   if (!paths.ok()) return ToGrpcStatus(paths.status());
+  // An operator reports what moves in the cell (where a cube is, whether it is held or placed); what a
+  // cube is (its kind, tags, size) is the scene's definition, an admin's to edit.
+  if (access_.RoleOf(*context) < Role::kAdmin) {
+    for (const char* defining : {"kind", "tags", "size"}) {
+      if (paths->count(defining)) {
+        return {grpc::StatusCode::PERMISSION_DENIED,
+                StrCat("update_mask: \"", defining, "\" edits the scene and needs the role admin; an operator may ",
+                       "update pose, state and slot_label", request->update_mask().paths_size() == 0 ? " (name them in update_mask)" : "")};
+      }
+    }
+  }
   auto given = FromProto(request->object(), "object");
   if (!given.ok()) return ToGrpcStatus(given.status());
   if (grpc::Status fits = CheckSceneGrowth(request->object().ByteSizeLong()); !fits.ok()) return fits;

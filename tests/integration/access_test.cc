@@ -14,6 +14,7 @@
 #include <set>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "server/access_control.h"
@@ -31,6 +32,8 @@ using server::Role;
 constexpr const char* kViewerToken = "viewer-token-3f9a";
 constexpr const char* kOperatorToken = "operator-token-77c1";
 constexpr const char* kAdminToken = "admin-token-e05d";
+constexpr const char* kHmiToken = "hmi-token-51b0";            // an operator that may be the human only
+constexpr const char* kSecondOperatorToken = "operator-two-9d2e";
 
 std::string WriteTokensFile(const std::filesystem::path& directory, const std::string& extra = {}) {
   const std::string path = (directory / "tokens").string();
@@ -39,6 +42,8 @@ std::string WriteTokensFile(const std::filesystem::path& directory, const std::s
       << "sha256:" << server::Sha256Hex(kViewerToken) << " viewer hmi-display\n"
       << "sha256:" << server::Sha256Hex(kOperatorToken) << " operator cell-driver\n"
       << "sha256:" << server::Sha256Hex(kAdminToken) << " admin engineer\n"
+      << "sha256:" << server::Sha256Hex(kHmiToken) << " operator table-tablet workers=human\n"
+      << "sha256:" << server::Sha256Hex(kSecondOperatorToken) << " operator second-driver\n"
       << extra;
   return path;
 }
@@ -140,8 +145,9 @@ std::vector<Rpc> EveryRpc() {
 class AccessTest : public ::testing::Test {
  protected:
   void SetUp() override {
+    // The table test presents dozens of unknown tokens in a row: not slowed here (the limit has its test).
     server_ = ServerProcess::Start(directory_.path() / "tandem.db", directory_.path() / "server.log",
-                                   {"--tokens", WriteTokensFile(directory_.path())});
+                                   {"--tokens", WriteTokensFile(directory_.path()), "--auth-failure-burst", "10000"});
     ASSERT_NE(server_, nullptr);
   }
   TemporaryDirectory directory_;
@@ -243,6 +249,88 @@ grpc::Status GetScene(const std::shared_ptr<grpc::Channel>& channel, const std::
   if (!token.empty()) context.AddMetadata("authorization", "Bearer " + token);
   v1::GetSceneResponse response;
   return v1::SceneService::NewStub(channel)->GetScene(&context, {}, &response);
+}
+
+std::unique_ptr<grpc::ClientContext> As(const std::string& token, double seconds = 20) {
+  auto context = CallContext(seconds);
+  context->AddMetadata("authorization", "Bearer " + token);
+  return context;
+}
+
+// An HMI's token may be the human and never the robot; a worker id is bound to the credentials that
+// connected it (another operator cannot take the robot over, an admin can); an operator moves cubes but
+// cannot change what they are; the call log names the caller's entry.
+TEST_F(AccessTest, WorkersAreBoundToTheirCredentialsAndAnOperatorCannotRedefineACube) {
+  v1::ImportSceneRequest import;
+  import.set_scene_json(ReadDataFile("scenes/mosaic-9.json"));
+  v1::ImportSceneResponse imported;
+  ASSERT_TRUE(v1::SceneService::NewStub(server_->channel())->ImportScene(As(kAdminToken).get(), import, &imported).ok());
+  auto executions = v1::ExecutionService::NewStub(server_->channel());
+  v1::StartExecutionRequest start;
+  start.mutable_mosaic();
+  start.set_clock(v1::CLOCK_MODE_VIRTUAL);
+  v1::StartExecutionResponse started;
+  ASSERT_TRUE(executions->StartExecution(As(kOperatorToken, 60).get(), start, &started).ok());
+  const std::string id = started.execution().id();
+  const auto connect = [&](const std::string& token, const std::string& worker) {
+    auto context = As(token);
+    auto stream = executions->ConnectWorker(context.get());
+    v1::ConnectWorkerRequest hello;
+    hello.set_execution_id(id);
+    hello.set_worker_id(worker);
+    stream->Write(hello);
+    stream->WritesDone();
+    v1::ConnectWorkerResponse ignored;
+    while (stream->Read(&ignored)) {
+    }
+    return stream->Finish();
+  };
+  grpc::Status status = connect(kHmiToken, "robot");
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::PERMISSION_DENIED);
+  EXPECT_THAT(status.error_message(), ::testing::HasSubstr("table-tablet may connect as human only"));
+  EXPECT_TRUE(connect(kHmiToken, "human").ok());
+  EXPECT_TRUE(connect(kOperatorToken, "robot").ok());
+  status = connect(kSecondOperatorToken, "robot");
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::PERMISSION_DENIED);
+  EXPECT_THAT(status.error_message(), ::testing::HasSubstr("bound to the credentials of cell-driver"));
+  EXPECT_TRUE(connect(kAdminToken, "robot").ok()) << "an admin may take a worker over";
+
+  auto scenes = v1::SceneService::NewStub(server_->channel());
+  v1::UpdateObjectRequest update;
+  update.mutable_object()->set_id("cube-orange-01");
+  (*update.mutable_object()->mutable_tags())["color"] = "blue";
+  update.mutable_update_mask()->add_paths("tags");
+  v1::UpdateObjectResponse updated;
+  status = scenes->UpdateObject(As(kOperatorToken).get(), update, &updated);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::PERMISSION_DENIED);
+  EXPECT_THAT(status.error_message(), ::testing::HasSubstr("\"tags\" edits the scene and needs the role admin"));
+  update.clear_update_mask();  // an empty mask is every field
+  EXPECT_EQ(scenes->UpdateObject(As(kOperatorToken).get(), update, &updated).error_code(), grpc::StatusCode::PERMISSION_DENIED);
+  EXPECT_THAT(server_->Log(), ::testing::HasSubstr("caller=cell-driver"));
+}
+
+// Guessing tokens is slowed: past the burst of unknown tokens, every call from that address is refused
+// until the bucket refills (2 per second), a right token included; then calls go through again.
+TEST(AccessLimits, UnknownTokensFromOnePeerAreSlowed) {
+  TemporaryDirectory directory;
+  auto server = ServerProcess::Start(directory.path() / "tandem.db", directory.path() / "server.log",
+                                     {"--tokens", WriteTokensFile(directory.path()), "--auth-failure-burst", "5"});
+  ASSERT_NE(server, nullptr);
+  auto scenes = v1::SceneService::NewStub(server->channel());
+  std::map<grpc::StatusCode, int> codes;
+  for (int i = 0; i < 12; ++i) {
+    v1::GetSceneResponse response;
+    ++codes[scenes->GetScene(As("guess-" + std::to_string(i)).get(), {}, &response).error_code()];
+  }
+  EXPECT_EQ(codes[grpc::StatusCode::UNAUTHENTICATED], 5) << "the burst";
+  EXPECT_EQ(codes[grpc::StatusCode::RESOURCE_EXHAUSTED], 7);
+  v1::GetSceneResponse response;
+  const grpc::Status throttled = scenes->GetScene(As(kViewerToken).get(), {}, &response);
+  EXPECT_EQ(throttled.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << "a right guess is not told apart";
+  EXPECT_THAT(throttled.error_message(), ::testing::HasSubstr("too many unknown tokens"));
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // 3 refilled
+  EXPECT_TRUE(scenes->GetScene(As(kViewerToken).get(), {}, &response).ok());
+  EXPECT_EQ(server->Stop(), 0);
 }
 
 TEST(TransportSecurity, TlsWithTokensAndAClientCertificateAsARole) {
