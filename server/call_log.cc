@@ -1,5 +1,8 @@
 #include "server/call_log.h"
 
+#include <google/protobuf/stubs/logging.h>
+#include <grpc/support/log.h>
+
 #include <spdlog/formatter.h>
 #include <spdlog/spdlog.h>
 
@@ -109,7 +112,29 @@ bool ParseLogFormat(std::string_view name, LogFormat* format) {
   return true;
 }
 
+namespace {
+
+// gRPC's and libprotobuf's own messages (a TLS handshake that failed, a request with invalid UTF-8) go
+// through our logger, so that a JSON log holds nothing but JSON lines.
+void LogFromGrpc(gpr_log_func_args* args) {
+  const spdlog::level::level_enum level = args->severity == GPR_LOG_SEVERITY_ERROR ? spdlog::level::err
+                                          : args->severity == GPR_LOG_SEVERITY_INFO ? spdlog::level::info
+                                                                                    : spdlog::level::debug;
+  spdlog::log(level, "grpc: {} ({}:{})", args->message ? args->message : "", args->file ? args->file : "", args->line);
+}
+
+void LogFromProtobuf(google::protobuf::LogLevel severity, const char* file, int line, const std::string& message) {
+  const spdlog::level::level_enum level = severity >= google::protobuf::LOGLEVEL_ERROR     ? spdlog::level::err
+                                          : severity == google::protobuf::LOGLEVEL_WARNING ? spdlog::level::warn
+                                                                                           : spdlog::level::info;
+  spdlog::log(level, "protobuf: {} ({}:{})", message, file ? file : "", line);
+}
+
+}  // namespace
+
 void ConfigureLogging(LogFormat format, const std::string& level) {
+  gpr_set_log_function(LogFromGrpc);
+  google::protobuf::SetLogHandler(LogFromProtobuf);
   if (!CallLogger()) {
     CallLogger() = spdlog::default_logger()->clone(kCallLoggerName);
     spdlog::register_logger(CallLogger());

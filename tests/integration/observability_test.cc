@@ -126,7 +126,16 @@ TEST_F(ObservabilityTest, JsonLogHasOneParsableRecordPerCallWithItsRequestIdPeer
     EXPECT_NE(generated_id, "has spaces");
     EXPECT_FALSE(generated_id.empty());
   }
+  {
+    // A request libprotobuf refuses to parse (invalid UTF-8 in a string): its own error line is JSON too.
+    grpc::ClientContext context;
+    v1::GetObjectRequest request;
+    request.set_id(std::string("\xff\xfe not utf-8"));
+    v1::GetObjectResponse response;
+    EXPECT_FALSE(stub->GetObject(&context, request, &response).ok());
+  }
   ASSERT_EQ(server_->Stop(), 0);
+  EXPECT_THAT(server_->Log(), HasSubstr("protobuf: ")) << "libprotobuf's error did not reach the log";
 
   bool saw_get_scene = false, saw_list_objects = false;
   for (const std::string& line : Lines(server_->Log())) {
