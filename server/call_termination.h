@@ -5,7 +5,10 @@
 
 #include <chrono>
 
+#include "absl/status/status.h"
+#include "core/common/str_cat.h"
 #include "core/common/termination.h"
+#include "server/grpc_status.h"
 
 namespace tandem::server {
 
@@ -19,6 +22,17 @@ inline Termination TerminationOf(grpc::ServerContext& context) {
   }
   termination.cancelled = [&context] { return context.IsCancelled(); };
   return termination;
+}
+
+// A planner's status as its caller should read it. DEADLINE_EXCEEDED stays that only when the call's own
+// deadline has passed; when the request's budget, the server's --max-plan-seconds or the wait for a
+// planning turn ran out first, it is RESOURCE_EXHAUSTED ("the planning budget ran out": ask for more), so
+// that a caller can tell the two apart.
+inline grpc::Status PlanningStatus(const absl::Status& status, const grpc::ServerContext& context) {
+  if (status.code() != absl::StatusCode::kDeadlineExceeded || std::chrono::system_clock::now() >= context.deadline()) {
+    return ToGrpcStatus(status);
+  }
+  return {grpc::StatusCode::RESOURCE_EXHAUSTED, StrCat("the planning budget ran out before the call's deadline: ", status.message())};
 }
 
 }  // namespace tandem::server

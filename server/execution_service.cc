@@ -440,7 +440,7 @@ grpc::Status ExecutionService::StartExecution(grpc::ServerContext* context, cons
   // Its planning takes a turn like any other call's.
   const Termination termination = limits_.Bounded(TerminationOf(*context));
   auto turn = limits_.Acquire(termination);
-  if (!turn.ok()) return ToGrpcStatus(turn.status());
+  if (!turn.ok()) return PlanningStatus(turn.status(), *context);
 
   auto session = std::make_shared<Session>();
   session->clock_mode = clock_mode;
@@ -454,7 +454,7 @@ grpc::Status ExecutionService::StartExecution(grpc::ServerContext* context, cons
     planning.fixed_durations = process_strategy->fixed_durations;
     planning.seed = seed;
     auto planned = process::PlanProcess(session->model, planning, termination.Within(options_.planning_budget_s));
-    if (!planned.ok()) return ToGrpcStatus(planned.status());
+    if (!planned.ok()) return PlanningStatus(planned.status(), *context);
     plan = std::move(planned->plan);
   } else {
     auto model = FromProto(request->model());
@@ -494,7 +494,7 @@ grpc::Status ExecutionService::StartExecution(grpc::ServerContext* context, cons
     offline.safety = options_.safety;
     auto phase = action::PrecomputePaths(*session->path_cache, *scene, *ik_, action::PickAndPlace(), *home, offline,
                                          termination);
-    if (!phase.ok()) return ToGrpcStatus(phase.status());
+    if (!phase.ok()) return PlanningStatus(phase.status(), *context);
   }
   // Read while the executive steps, under the session's mutex like every change to the offers.
   auto offers = [session = session.get()](const std::string& human_task) {

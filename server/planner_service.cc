@@ -203,7 +203,7 @@ grpc::Status PlannerService::PlanProcess(grpc::ServerContext* context, const v1:
   // turn. It ends at the call's deadline or --max-plan-seconds if either comes first.
   const Termination termination = limits_.Bounded(call).Within(budget);
   auto turn = limits_.Acquire(termination);
-  if (!turn.ok()) return ToGrpcStatus(turn.status());
+  if (!turn.ok()) return PlanningStatus(turn.status(), *context);
   options->seed = request->seed() == 0 ? 1 : request->seed();
   options->stop_gap = request->stop_gap();
 
@@ -213,7 +213,7 @@ grpc::Status PlannerService::PlanProcess(grpc::ServerContext* context, const v1:
     auto scene = store_.GetScene();
     if (!scene.ok()) return ToGrpcStatus(scene.status());
     auto planned = process::PlanMovementLevel(*scene, MosaicOptionsFor(*scene, durations_.geometric), *options, termination);
-    if (!planned.ok()) return ToGrpcStatus(planned.status());
+    if (!planned.ok()) return PlanningStatus(planned.status(), *context);
     model = std::move(planned->realized_model);
     result = std::move(planned->planning);
   } else {
@@ -221,7 +221,7 @@ grpc::Status PlannerService::PlanProcess(grpc::ServerContext* context, const v1:
     response->set_durations_source(built->durations_source);
     result = process::PlanProcess(model, *options, termination);
   }
-  if (!result.ok()) return ToGrpcStatus(result.status());
+  if (!result.ok()) return PlanningStatus(result.status(), *context);
   if (context->IsCancelled()) return {grpc::StatusCode::CANCELLED, "PlanProcess cancelled by the caller"};
   *response->mutable_plan() = ToProto(result->plan);
   for (const auto& estimate : result->pareto_front) {
@@ -257,16 +257,16 @@ grpc::Status PlannerService::PlanAction(grpc::ServerContext* context, const v1::
   task.safety = safety_;
   const Termination termination = limits_.Bounded(TerminationOf(*context));
   auto turn = limits_.Acquire(termination);
-  if (!turn.ok()) return ToGrpcStatus(turn.status());
+  if (!turn.ok()) return PlanningStatus(turn.status(), *context);
   auto scene = store_.GetScene();
   if (!scene.ok()) return ToGrpcStatus(scene.status());
   auto world = worlds_.World(*scene, termination);
-  if (!world.ok()) return ToGrpcStatus(world.status());
+  if (!world.ok()) return PlanningStatus(world.status(), *context);
   // Kept alive for the call, even if the fixtures change meanwhile.
   std::shared_ptr<action::PathCache> path_cache;
   if (task.strategy == action::ActionStrategy::kPrecomputed) path_cache = path_caches_.For(*scene, *world);
   auto plan = action::PlanPickAndPlace(*scene, *world, *ik_, task, path_cache.get(), termination);
-  if (!plan.ok()) return ToGrpcStatus(plan.status());
+  if (!plan.ok()) return PlanningStatus(plan.status(), *context);
   const std::vector<std::string> names = robot_.joint_names();
   response->set_object_id(plan->object_id);
   for (const auto& movement : plan->movements) *response->add_movements() = ToProto(movement, names);

@@ -32,7 +32,7 @@ absl::StatusOr<PlanningLimits::Turn> PlanningLimits::Acquire(const Termination& 
     }
     if (waited.Expired()) {
       --waiting_;
-      if (termination.Expired()) return absl::DeadlineExceededError("the call's deadline passed while waiting for a planning turn");
+      if (termination.Expired()) return absl::DeadlineExceededError("the time ran out while waiting for a planning turn");
       ++refused_;
       return absl::ResourceExhaustedError(StrCat("no planning turn within ", options_.max_wait_s, " s: ", running_,
                                                  " calls running (--max-concurrent-plans ", options_.max_concurrent,

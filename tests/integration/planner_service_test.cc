@@ -437,6 +437,28 @@ TEST(PlanningLimits, ACallPastTheConcurrencyCapAndItsQueueIsRefusedNamingTheCap)
   EXPECT_TRUE(third.ok()) << third.error_message();
 }
 
+// A queued call whose budget runs out while it waits for a turn is told RESOURCE_EXHAUSTED, not
+// DEADLINE_EXCEEDED: its caller's deadline is far away, and a larger budget (or a later call) would do.
+TEST(PlanningLimits, ABudgetUsedUpInTheQueueIsToldApartFromTheCallersDeadline) {
+  TemporaryDirectory directory;
+  auto server = LimitedServer(directory, {"--max-concurrent-plans", "1", "--max-queued-plans", "1"});
+  ASSERT_NE(server, nullptr);
+  auto planner = v1::PlannerService::NewStub(server->channel());
+  std::thread first([&] {
+    v1::PlanProcessResponse response;
+    planner->PlanProcess(CallContext(60).get(), FullBudgetHardModel(6.0), &response);
+  });
+  std::this_thread::sleep_for(std::chrono::seconds(2));  // the first call is planning by now
+  v1::PlanProcessResponse queued;
+  const grpc::Status budget = planner->PlanProcess(CallContext(60).get(), FullBudgetHardModel(0.5), &queued);
+  EXPECT_EQ(budget.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << budget.error_message();
+  EXPECT_THAT(budget.error_message(), HasSubstr("planning budget ran out before the call's deadline"));
+  // With the caller's own deadline the first to run out, it is DEADLINE_EXCEEDED.
+  const grpc::Status deadline = planner->PlanProcess(CallContext(0.5).get(), FullBudgetHardModel(30.0), &queued);
+  EXPECT_EQ(deadline.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << deadline.error_message();
+  first.join();
+}
+
 TEST(PlanningLimits, NoCallPlansLongerThanTheServersCeiling) {
   TemporaryDirectory directory;
   auto server = LimitedServer(directory, {"--max-plan-seconds", "2"});
@@ -454,7 +476,9 @@ TEST(PlanningLimits, NoCallPlansLongerThanTheServersCeiling) {
     EXPECT_LT(response.statistics().planning_time_s(), 2.0 + 1e-3);
     EXPECT_FALSE(response.statistics().search_complete());
   } else {
-    EXPECT_EQ(status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << status.error_message();
+    // Not the caller's deadline (it had none): the server's ceiling, told apart.
+    EXPECT_EQ(status.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << status.error_message();
+    EXPECT_THAT(status.error_message(), HasSubstr("planning budget ran out"));
   }
 }
 

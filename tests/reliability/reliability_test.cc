@@ -356,7 +356,8 @@ TEST_F(ReliabilityTest, AModelAtEveryCapIsAnsweredNearItsBudgetAndOnePastThemAtO
     const auto start = std::chrono::steady_clock::now();
     const grpc::Status status = planner->PlanProcess(CallContext(kCallS).get(), request, &response);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    EXPECT_TRUE(status.ok() || status.error_code() == StatusCode::DEADLINE_EXCEEDED) << status.error_message();
+    // A budget that ran out is told apart from the caller's deadline.
+    EXPECT_TRUE(status.ok() || status.error_code() == StatusCode::RESOURCE_EXHAUSTED) << status.error_message();
     EXPECT_LT(seconds, 5.0) << "a 0.2 s budget";
   }
   {
