@@ -10,7 +10,7 @@ quick=0
 [ "${2:-}" = "--quick" ] && quick=1
 # The simulated cell's experiments (bench/cell_experiments.py) and the NAME_bench targets.
 cell_experiments="tamp robustness online_vs_precomputed estimation"
-available="$cell_experiments $(sed -n 's/^add_executable(\([a-z_]*\)_bench .*/\1/p' bench/CMakeLists.txt | tr '\n' ' ')"
+available="$cell_experiments service_trust $(sed -n 's/^add_executable(\([a-z_]*\)_bench .*/\1/p' bench/CMakeLists.txt | tr '\n' ' ')"
 if [ -z "$name" ] || ! grep -qw "$name" <<<"$available"; then
   echo "usage: bench/run.sh NAME [--quick]; NAME one of: $available" >&2
   exit 2
@@ -19,6 +19,12 @@ fi
 scripts/setup --no-build
 [ -f build/build.ninja ] || cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo
 mkdir -p bench/results
+if [ "$name" = service_trust ]; then
+  cmake --build build --target tandem-server tandem tandem-cell
+  /usr/bin/python3 bench/service_trust.py --out "bench/results/$name.json" --markdown "bench/results/$name.md" \
+    $( ((quick)) && echo --quick)
+  exit 0
+fi
 if grep -qw "$name" <<<"$cell_experiments"; then
   cmake --build build --target tandem-server tandem tandem-cell
   /usr/bin/python3 bench/cell_experiments.py "$name" --out "bench/results/$name.json" --markdown "bench/results/$name.md" \

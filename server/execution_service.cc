@@ -519,17 +519,21 @@ grpc::Status ExecutionService::StartExecution(grpc::ServerContext* context, cons
   if (!executive.ok()) return ToGrpcStatus(executive.status());
   session->executive = *std::move(executive);
 
-  std::lock_guard lock(mutex_);
-  session->id = StrCat(kIdPrefix, next_id_);
+  // Its id under the service's lock; its first write and its first step (the first robot action planned)
+  // without it: nobody can call for the execution before this call returns its id.
+  {
+    std::lock_guard lock(mutex_);
+    session->id = StrCat(kIdPrefix, next_id_++);
+  }
   if (auto s = executions_.Create({session->id, StoredState(session->executive->state()), "{}"}); !s.ok()) {
     return ToGrpcStatus(s);
   }
-  ++next_id_;
   {
     std::lock_guard session_lock(session->mutex);
     if (auto stored = StepAndPublish(*session, "started"); !stored.ok()) return ToGrpcStatus(stored);
     *response->mutable_execution() = Snapshot(*session, /*details=*/true);
   }
+  std::lock_guard lock(mutex_);
   sessions_.push_back(session);
   EvictEnded();
   spdlog::info("execution {} started: {} tasks, {} clock", session->id, session->model.tasks.size(),
