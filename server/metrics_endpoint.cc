@@ -5,6 +5,8 @@
 #include <sys/socket.h>
 
 #include <algorithm>
+#include <chrono>
+#include <future>
 #include <cstring>
 
 #include "core/common/quote.h"
@@ -36,7 +38,15 @@ absl::StatusOr<std::unique_ptr<MetricsEndpoint>> MetricsEndpoint::Start(const st
   }
 
   auto server = std::make_unique<httplib::Server>();
-  server->new_task_queue = [] { return new httplib::ThreadPool(kMetricsThreads); };
+  // The pool is made on the serving thread; Start returns once it exists, so that the server's threads
+  // are all there from the start (and a thread count read after it holds).
+  auto pool_made = std::make_shared<std::promise<void>>();
+  std::future<void> pool_ready = pool_made->get_future();
+  server->new_task_queue = [pool_made] {
+    auto* pool = new httplib::ThreadPool(kMetricsThreads);
+    pool_made->set_value();
+    return pool;
+  };
   server->set_read_timeout(kTimeoutS, 0);
   server->set_write_timeout(kTimeoutS, 0);
   server->set_keep_alive_timeout(kTimeoutS);  // a connection that sends nothing
@@ -78,7 +88,11 @@ absl::StatusOr<std::unique_ptr<MetricsEndpoint>> MetricsEndpoint::Start(const st
   if (bound < 0 || listen_fd < 0 || ::listen(listen_fd, kBacklog) != 0) {
     return absl::UnavailableError(StrCat("--metrics-listen: cannot listen on ", Quoted(address), ": ", std::strerror(errno)));
   }
-  return std::unique_ptr<MetricsEndpoint>(new MetricsEndpoint(std::move(server), bound));
+  auto endpoint = std::unique_ptr<MetricsEndpoint>(new MetricsEndpoint(std::move(server), bound));
+  if (pool_ready.wait_for(std::chrono::seconds(10)) != std::future_status::ready) {
+    return absl::UnavailableError("--metrics-listen: the metrics server did not start serving");
+  }
+  return endpoint;
 }
 
 MetricsEndpoint::MetricsEndpoint(std::unique_ptr<httplib::Server> server, int port)
