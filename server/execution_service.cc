@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <set>
+#include <utility>
 #include <cctype>
 #include <cmath>
 
@@ -39,6 +40,30 @@ constexpr int kMaxPageSize = 500;
 constexpr auto kWriterPoll = std::chrono::milliseconds(100);
 
 constexpr const char* kInterrupted = "interrupted";
+// One of a capped number of open streams, held for the stream's life.
+class StreamPlace {
+ public:
+  // A place when fewer than `cap` are taken; nullopt otherwise.
+  static std::optional<StreamPlace> Take(std::atomic<int>& open, int cap) {
+    if (open.fetch_add(1) >= cap) {
+      open.fetch_sub(1);
+      return std::nullopt;
+    }
+    return StreamPlace(open);
+  }
+  StreamPlace(StreamPlace&& other) noexcept : open_(std::exchange(other.open_, nullptr)) {}
+  StreamPlace(const StreamPlace&) = delete;
+  StreamPlace& operator=(const StreamPlace&) = delete;
+  StreamPlace& operator=(StreamPlace&&) = delete;
+  ~StreamPlace() {
+    if (open_ != nullptr) open_->fetch_sub(1);
+  }
+
+ private:
+  explicit StreamPlace(std::atomic<int>& open) : open_(&open) {}
+  std::atomic<int>* open_;
+};
+
 // What a slow watcher is told of the updates it skipped, at most.
 constexpr std::size_t kMaxSkippedDescription = 4096;
 // Taken reports remembered per worker, to answer one sent again rather than take it twice.
@@ -508,6 +533,7 @@ grpc::Status ExecutionService::StartExecution(grpc::ServerContext* context, cons
   execution::ExecutiveOptions executive_options;
   // Real workers' clocks are their own: a report stamped a little before its dispatch is no error.
   if (clock_mode == v1::CLOCK_MODE_REAL) executive_options.worker_clock_skew_s = kRealClockSkew_s;
+  executive_options.dispatch_timeout_s = options_.dispatch_timeout_s;
   executive_options.replanning.strategy = process_strategy->strategy;
   executive_options.replanning.fixed_durations = process_strategy->fixed_durations;
   executive_options.replanning.seed = seed;
@@ -646,15 +672,11 @@ void ExecutionService::Resend(Session& session, const std::string& worker_id) {
 grpc::Status ExecutionService::ConnectWorker(
     grpc::ServerContext* context, grpc::ServerReaderWriter<v1::ConnectWorkerResponse, v1::ConnectWorkerRequest>* stream) {
   if (grpc::Status denied = access_.Require(*context, Role::kOperator); !denied.ok()) return denied;
-  if (open_worker_streams_.fetch_add(1) >= options_.max_worker_streams) {
-    open_worker_streams_.fetch_sub(1);
+  const std::optional<StreamPlace> place = StreamPlace::Take(open_worker_streams_, options_.max_worker_streams);
+  if (!place) {
     return {grpc::StatusCode::RESOURCE_EXHAUSTED,
             StrCat(options_.max_worker_streams, " ConnectWorker streams are open, the most this server takes")};
   }
-  struct Release {
-    std::atomic<int>& count;
-    ~Release() { count.fetch_sub(1); }
-  } release{open_worker_streams_};
   stream->SendInitialMetadata();  // the stream is taken: the worker may wait for this before it reports
   v1::ConnectWorkerRequest first;
   if (!stream->Read(&first)) return {grpc::StatusCode::INVALID_ARGUMENT, "the stream closed before its first message"};
@@ -775,15 +797,11 @@ grpc::Status ExecutionService::WatchExecution(grpc::ServerContext* context, cons
     writer->Write(update);
     return grpc::Status::OK;
   }
-  if (open_watchers_.fetch_add(1) >= options_.max_execution_watchers) {
-    open_watchers_.fetch_sub(1);
+  const std::optional<StreamPlace> place = StreamPlace::Take(open_watchers_, options_.max_execution_watchers);
+  if (!place) {
     return {grpc::StatusCode::RESOURCE_EXHAUSTED,
             StrCat(options_.max_execution_watchers, " WatchExecution streams are open, the most this server takes")};
   }
-  struct Release {
-    std::atomic<int>& count;
-    ~Release() { count.fetch_sub(1); }
-  } release{open_watchers_};
   auto watcher = std::make_shared<Session::Watcher>();
   std::unique_lock lock(session->mutex);
   v1::WatchExecutionResponse current;
@@ -943,17 +961,11 @@ int ExecutionService::sessions_in_memory() {
 }
 
 int ExecutionService::running_executions() {
-  std::vector<std::shared_ptr<Session>> sessions;
-  {
-    std::lock_guard lock(mutex_);
-    sessions = sessions_;
-  }
-  int running = 0;
-  for (const auto& session : sessions) {
-    std::lock_guard lock(session->mutex);
-    running += session->Running() ? 1 : 0;
-  }
-  return running;
+  // Read without the sessions' locks (a running one may hold its lock while it plans a robot action): a
+  // metrics scrape never waits for the cell.
+  std::lock_guard lock(mutex_);
+  return static_cast<int>(std::count_if(sessions_.begin(), sessions_.end(),
+                                        [](const auto& session) { return session->ended_at_ns.load() == 0; }));
 }
 
 void ExecutionService::FollowScene() {

@@ -42,6 +42,9 @@ namespace tandem::server {
 struct ExecutionServiceOptions {
   // A worker whose stream dropped mid-task has this long (wall time) to reconnect before its task fails.
   double worker_timeout_s = 10.0;
+  // A dispatched task not started this long after its dispatch (execution time) is taken back and
+  // re-allocated (--dispatch-timeout); 0: never.
+  double dispatch_timeout_s = 60.0;
   // How often a real-time execution is stepped and worker timeouts are checked, seconds.
   double tick_s = 0.05;
   // Per movement of a robot action planned at dispatch.

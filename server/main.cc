@@ -52,6 +52,7 @@ struct ServerOptions {
   double shutdown_grace_s = 5.0;
   double worker_timeout_s = 10.0;
   double auth_failure_burst = tandem::server::AuthFailureLimit{}.burst;
+  double dispatch_timeout_s = tandem::server::ExecutionServiceOptions{}.dispatch_timeout_s;
   int max_execution_watchers = tandem::server::ExecutionServiceOptions{}.max_execution_watchers;
   int kept_ended_executions = tandem::server::ExecutionServiceOptions{}.kept_ended_executions;
   double readiness_interval_s = 2.0;
@@ -192,6 +193,11 @@ int main(int argc, char** argv) {
                  "seconds a worker whose stream dropped mid-task has to reconnect before its task fails")
       ->check(CLI::Range(0.0, 3600.0))
       ->capture_default_str();
+  app.add_option("--dispatch-timeout", options.dispatch_timeout_s,
+                 "seconds (execution time) a dispatched task may wait for its worker to start it before it is taken "
+                 "back and re-allocated; 0: never")
+      ->check(CLI::Range(0.0, 86400.0))
+      ->capture_default_str();
   app.add_option("--auth-failure-burst", options.auth_failure_burst,
                  "unknown tokens a peer address may present at once before its calls are refused (refilled at 2/s)")
       ->check(CLI::Range(1.0, 1e6))
@@ -276,6 +282,7 @@ int main(int argc, char** argv) {
   tandem::server::RobotService robot_service(*robot, inverse_kinematics, **store, worlds, *access);
   tandem::server::ExecutionServiceOptions execution_options;
   execution_options.worker_timeout_s = options.worker_timeout_s;
+  execution_options.dispatch_timeout_s = options.dispatch_timeout_s;
   execution_options.max_execution_watchers = options.max_execution_watchers;
   execution_options.kept_ended_executions = options.kept_ended_executions;
   execution_options.safety = safety;

@@ -234,6 +234,20 @@ std::vector<Dispatch> Executive::Step() {
       Replan(now, StrCat(task, " did not start within its window"));
       break;
     }
+    // A worker that never starts what it was sent (its screen off, its driver hung) would hold the task
+    // for good: past the dispatch timeout the task is taken back, as a refusal, and given to whom the
+    // model allows (back to this worker, later, if it is the only one).
+    if (record.status == TaskStatus::kDispatched && options_.dispatch_timeout_s > 0.0 &&
+        now > record.dispatched_s + options_.dispatch_timeout_s + options_.tolerance_s) {
+      const std::string worker = record.worker_id;
+      const std::string why = StrCat("not started within ", options_.dispatch_timeout_s, " s of its dispatch");
+      Log(now, ExecutionEventKind::kRefused, task, worker, why);
+      TaskRecord& taken_back = records_.at(task);
+      taken_back.status = TaskStatus::kPending;
+      taken_back.start_s.reset();
+      Reallocate(task, now, StrCat(why, " by ", worker));
+      break;
+    }
   }
   // Dispatch until nothing more is due (a replan after a failed action may make other tasks due).
   for (bool progress = true; progress && state_ == ExecutionState::kRunning;) {
@@ -595,6 +609,9 @@ double Executive::NextDueS() const {
         break;
       case TaskStatus::kDispatched:
         next = std::min(next, origin_s_ + network_.network.Latest(planned.start) + 2 * options_.tolerance_s);
+        if (options_.dispatch_timeout_s > 0.0) {
+          next = std::min(next, record.dispatched_s + options_.dispatch_timeout_s + 2 * options_.tolerance_s);
+        }
         break;
       case TaskStatus::kRunning:
         if (planned.contingent) next = std::min(next, LatestEnd(planned) + 2 * options_.tolerance_s);

@@ -177,6 +177,9 @@ struct ExecutiveOptions {
   // what blocks the action, and it ends.
   int robot_action_attempts_beside_human = 20;
   double retry_wait_s = 2.0;
+  // A task dispatched and not started this long after (clock time) is taken back as refused by its worker
+  // and re-allocated as a refusal would be; 0: never (the start window alone decides).
+  double dispatch_timeout_s = 0.0;
   // Observed times may differ from the network's bounds by this much (clock skew, rounding), seconds.
   double tolerance_s = 1e-3;
   // A worker's clock may run this far behind or ahead of the executive's (a real cell's clocks are not

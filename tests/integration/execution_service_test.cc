@@ -772,6 +772,35 @@ TEST_F(ExecutionServiceTest, ACubeMovedUnderADispatchedRobotActionWithdrawsItAnd
   }
 }
 
+// A worker connected but silent about its dispatch (its screen off) does not hold the task for good: past
+// --dispatch-timeout (execution time) the task is taken back, with an event, and re-allocated.
+TEST_F(ExecutionServiceTest, ADispatchNobodyStartsIsTakenBackAfterTheDispatchTimeout) {
+  executions_.reset();
+  scenes_.reset();
+  server_->Stop();
+  server_ = ServerProcess::Start(directory_.path() / "tandem.db", directory_.path() / "server.log",
+                                 {"--dispatch-timeout", "3"});
+  ASSERT_NE(server_, nullptr);
+  executions_ = v1::ExecutionService::NewStub(server_->channel());
+  scenes_ = v1::SceneService::NewStub(server_->channel());
+  const v1::Execution started = StartMosaic();
+  Worker robot(*executions_, started.id(), "robot");
+  auto dispatch = robot.NextDispatch();
+  ASSERT_TRUE(dispatch.has_value());
+  ASSERT_FALSE(dispatch->stop());
+  // Time moves (heartbeats) and the robot never starts it.
+  for (std::uint64_t t = 1; t <= 4; ++t) {
+    robot.Send(v1::TASK_EVENT_KIND_UNSPECIFIED, "", static_cast<double>(t), {}, t);
+    ASSERT_TRUE(robot.AnswerTo(t).has_value());
+  }
+  const v1::Execution after = Get(started.id());
+  const bool taken_back = std::any_of(after.history().begin(), after.history().end(), [&](const v1::ExecutionEvent& e) {
+    return e.kind() == v1::EXECUTION_EVENT_KIND_REFUSED && e.task_id() == dispatch->task_id() &&
+           e.detail().find("not started within 3 s of its dispatch") != std::string::npos;
+  });
+  EXPECT_TRUE(taken_back) << dispatch->task_id() << " is still held by its silent worker";
+}
+
 // A robot that failed its task says where it stands: that is recorded, and its next action starts there.
 TEST_F(ExecutionServiceTest, ARobotsFailedReportRecordsWhereItStandsAndItsNextActionStartsThere) {
   const v1::Execution started = StartMosaic();

@@ -612,6 +612,39 @@ TEST(Executive, APlanThatDoesNotFitItsModelIsRefusedAtStart) {
   EXPECT_THAT(std::string(started.status().message()), HasSubstr("is done by nobody"));
 }
 
+// A worker that never starts what it was sent does not hold the task for good: past the dispatch timeout
+// it is taken back as a refusal and re-allocated (NextDueS says when).
+TEST(Executive, ADispatchNotStartedWithinTheTimeoutIsTakenBackAndReallocated) {
+  const model::ProcessModel m = CellModel();
+  ExecutiveOptions options;
+  options.dispatch_timeout_s = 5.0;
+  VirtualClock clock;
+  ScriptedActionPlanner planner;
+  auto started = Executive::Start(m, PlanOf(m), clock, planner, options);
+  ASSERT_TRUE(started.ok()) << started.status();
+  Executive& executive = **started;
+  const std::vector<Dispatch> dispatches = executive.Step();
+  ASSERT_FALSE(dispatches.empty());
+  const Dispatch ignored = dispatches.front();
+  // Every other dispatch is started; the first is never.
+  for (size_t i = 1; i < dispatches.size(); ++i) {
+    ASSERT_TRUE(executive.Report(Event(WorkerEventKind::kStarted, dispatches[i].worker_id, dispatches[i].task_id, 0.0)).ok());
+  }
+  EXPECT_LE(executive.NextDueS(), 5.0 + 1e-2);
+  ASSERT_TRUE(clock.AdvanceTo(5.5).ok());
+  executive.Step();
+  const auto refusal = std::find_if(executive.history().begin(), executive.history().end(), [&](const ExecutionEvent& e) {
+    return e.kind == ExecutionEventKind::kRefused && e.task_id == ignored.task_id;
+  });
+  ASSERT_NE(refusal, executive.history().end()) << ignored.task_id << " was not taken back";
+  EXPECT_THAT(refusal->detail, HasSubstr("not started within 5 s of its dispatch"));
+  EXPECT_EQ(executive.state(), ExecutionState::kRunning) << executive.failure();
+  const bool reallocated = std::any_of(refusal, executive.history().end(), [&](const ExecutionEvent& e) {
+    return e.kind == ExecutionEventKind::kReallocated && e.task_id == ignored.task_id;
+  });
+  EXPECT_TRUE(reallocated) << ignored.task_id << " was taken back but not re-allocated";
+}
+
 // A clock that ran before the start (an offline phase) does not eat into the model's horizon: a replan
 // counts it from the execution's start.
 TEST(Executive, AReplanCountsTheHorizonFromTheExecutionsStart) {
