@@ -3,7 +3,8 @@
 
   start_under_load  While a PRECOMPUTED StartExecution of mosaic-50 plans (its offline paths: seconds),
                     GetExecution, ListExecutions and a metrics scrape are called every 20 ms; their
-                    latencies (median, max) against the start's own time. Target: none waits > 100 ms.
+                    latencies (median, max) per start, over 3 starts (medians of them). Target: none
+                    waits > 100 ms.
   slow_clients      20 metrics connections held open by idle or slow clients (half of them sent half a
                     request line); then 20 scrapes, one after another. Target: each <= 100 ms.
   watchers          200 WatchExecution streams on a mosaic-50 run of the simulated cell (virtual clock):
@@ -92,37 +93,46 @@ def summary_ms(seconds):
     return {"median_ms": statistics.median(values), "max_ms": max(values), "calls": len(values)}
 
 
-def start_under_load(server, execution_pb2, execution_grpc, planner_pb2, channel):
+def start_under_load(server, execution_pb2, execution_grpc, planner_pb2, channel, repetitions):
     stub = execution_grpc.ExecutionServiceStub(channel)
     # An earlier execution to read (and the duration estimate made, as a cell's first start would).
     earlier = stub.StartExecution(execution_pb2.StartExecutionRequest(mosaic={}, clock=2), timeout=300).execution.id
     stub.CancelExecution(execution_pb2.CancelExecutionRequest(execution_id=earlier), timeout=30)
-    done = threading.Event()
-    start_s = {}
+    runs = []
+    for _ in range(repetitions):
+        done = threading.Event()
+        start_s = {}
 
-    def start():
-        began = time.perf_counter()
-        request = execution_pb2.StartExecutionRequest(mosaic={}, clock=2,
-                                                      action_strategy=planner_pb2.ACTION_STRATEGY_PRECOMPUTED)
-        start_s["id"] = stub.StartExecution(request, timeout=600).execution.id
-        start_s["s"] = time.perf_counter() - began
-        done.set()
+        def start():
+            began = time.perf_counter()
+            request = execution_pb2.StartExecutionRequest(mosaic={}, clock=2,
+                                                          action_strategy=planner_pb2.ACTION_STRATEGY_PRECOMPUTED)
+            start_s["id"] = stub.StartExecution(request, timeout=600).execution.id
+            start_s["s"] = time.perf_counter() - began
+            done.set()
 
-    thread = threading.Thread(target=start)
-    thread.start()
-    latencies = {"GetExecution": [], "ListExecutions": [], "metrics scrape": []}
-    while not done.is_set():
-        began = time.perf_counter()
-        stub.GetExecution(execution_pb2.GetExecutionRequest(execution_id=earlier), timeout=30)
-        latencies["GetExecution"].append(time.perf_counter() - began)
-        began = time.perf_counter()
-        stub.ListExecutions(execution_pb2.ListExecutionsRequest(), timeout=30)
-        latencies["ListExecutions"].append(time.perf_counter() - began)
-        latencies["metrics scrape"].append(server.scrape())
-        time.sleep(0.02)
-    thread.join()
-    stub.CancelExecution(execution_pb2.CancelExecutionRequest(execution_id=start_s["id"]), timeout=30)
-    return {"start_s": start_s["s"], "calls": {name: summary_ms(values) for name, values in latencies.items()}}
+        thread = threading.Thread(target=start)
+        thread.start()
+        latencies = {"GetExecution": [], "ListExecutions": [], "metrics scrape": []}
+        while not done.is_set():
+            began = time.perf_counter()
+            stub.GetExecution(execution_pb2.GetExecutionRequest(execution_id=earlier), timeout=30)
+            latencies["GetExecution"].append(time.perf_counter() - began)
+            began = time.perf_counter()
+            stub.ListExecutions(execution_pb2.ListExecutionsRequest(), timeout=30)
+            latencies["ListExecutions"].append(time.perf_counter() - began)
+            latencies["metrics scrape"].append(server.scrape())
+            time.sleep(0.02)
+        thread.join()
+        stub.CancelExecution(execution_pb2.CancelExecutionRequest(execution_id=start_s["id"]), timeout=30)
+        runs.append({"start_s": start_s["s"], "calls": {name: summary_ms(values) for name, values in latencies.items()}})
+    names = runs[0]["calls"].keys()
+    return {"runs": runs, "start_s_median": statistics.median(r["start_s"] for r in runs),
+            "calls": {name: {"calls": sum(r["calls"][name]["calls"] for r in runs),
+                             "median_ms": statistics.median(r["calls"][name]["median_ms"] for r in runs),
+                             "max_ms_per_run": [r["calls"][name]["max_ms"] for r in runs],
+                             "max_ms_median": statistics.median(r["calls"][name]["max_ms"] for r in runs)}
+                      for name in names}}
 
 
 def slow_clients(server, scrapes):
@@ -195,7 +205,8 @@ def main():
             cli(server, "scene", "import", os.path.join(ROOT, "data/scenes/mosaic-50.json"))
             channel = grpc.insecure_channel(server.address)
             result = {"commit": commit,
-                      "start_under_load": start_under_load(server, execution_pb2, execution_grpc, planner_pb2, channel),
+                      "start_under_load": start_under_load(server, execution_pb2, execution_grpc, planner_pb2, channel,
+                                                          1 if args.quick else 3),
                       "slow_clients": slow_clients(server, 5 if args.quick else 20),
                       "watchers": watchers(server, execution_pb2, execution_grpc, channel, 50 if args.quick else 200)}
             channel.close()
@@ -208,10 +219,12 @@ def main():
         out.write("\n")
     load = result["start_under_load"]
     rows = [f"# service_trust at {commit}: a real tandem-server, mosaic-50", "",
-            f"PRECOMPUTED StartExecution took {load['start_s']:.2f} s; calls made meanwhile (target: max <= 100 ms):", "",
-            "| call | calls | median (ms) | max (ms) |", "|---|---|---|---|"]
+            f"PRECOMPUTED StartExecution, {len(load['runs'])} runs, median {load['start_s_median']:.2f} s; calls made "
+            "meanwhile (target: max <= 100 ms; medians over the runs):", "",
+            "| call | calls | median (ms) | max per run (ms) | median of the maxima (ms) |", "|---|---|---|---|---|"]
     for name, figures in load["calls"].items():
-        rows.append(f"| {name} | {figures['calls']} | {figures['median_ms']:.1f} | {figures['max_ms']:.1f} |")
+        per_run = ", ".join(f"{m:.1f}" for m in figures["max_ms_per_run"])
+        rows.append(f"| {name} | {figures['calls']} | {figures['median_ms']:.1f} | {per_run} | {figures['max_ms_median']:.1f} |")
     slow = result["slow_clients"]
     rows += ["", f"Metrics scrapes with 20 slow clients holding connections (target <= 100 ms): {slow['calls']} scrapes, "
                  f"median {slow['median_ms']:.1f} ms, max {slow['max_ms']:.1f} ms.", ""]
