@@ -10,6 +10,7 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <set>
 #include <string>
 #include <vector>
@@ -77,11 +78,12 @@ double LeastClearance(const model::Scene& scene, const ActionPlan& plan, const s
     }
     previous = movement.goal;
     if (movement.trajectory.samples.empty()) continue;
-    const Movement* kind = nullptr;
+    // A copy, not a pointer into the loop's temporary PickAndPlace(), which is gone after the loop.
+    std::optional<Movement> kind;
     for (const Movement& m : PickAndPlace().movements) {
-      if (m.name == movement.name && m.kind == MovementKind::kMove) kind = &m;
+      if (m.name == movement.name && m.kind == MovementKind::kMove) kind = m;
     }
-    if (kind == nullptr) throw std::runtime_error("unknown movement " + movement.name);
+    if (!kind) throw std::runtime_error("unknown movement " + movement.name);
     std::vector<std::string> exempt;
     if (ReachesDown(kind->target, /*at_goal=*/false)) {
       const bool at_pick = kind->target == TargetKind::kPick || kind->target == TargetKind::kPostGrasp;
