@@ -242,10 +242,7 @@ std::vector<Dispatch> Executive::Step() {
       const std::string worker = record.worker_id;
       const std::string why = StrCat("not started within ", options_.dispatch_timeout_s, " s of its dispatch");
       Log(now, ExecutionEventKind::kRefused, task, worker, why);
-      TaskRecord& taken_back = records_.at(task);
-      taken_back.status = TaskStatus::kPending;
-      taken_back.start_s.reset();
-      Reallocate(task, now, StrCat(why, " by ", worker));
+      TakeBack(task, now, StrCat(why, " by ", worker));
       break;
     }
   }
@@ -384,53 +381,60 @@ absl::Status Executive::Report(const WorkerEvent& reported) {
       const bool refused = event.kind == WorkerEventKind::kRefused;
       Log(event.time_s, refused ? ExecutionEventKind::kRefused : ExecutionEventKind::kFailed, event.task_id,
           event.worker_id, event.reason);
-      record.status = TaskStatus::kPending;
-      record.start_s.reset();
-      record.distance_rad = 0.0;
-      Reallocate(event.task_id, now, StrCat(refused ? "refused" : "failed", " by ", event.worker_id,
-                                            event.reason.empty() ? "" : StrCat(" (", event.reason, ")")));
+      TakeBack(event.task_id, now, StrCat(refused ? "refused" : "failed", " by ", event.worker_id,
+                                          event.reason.empty() ? "" : StrCat(" (", event.reason, ")")));
       break;
     }
   }
   return absl::OkStatus();
 }
 
-absl::Status Executive::Reopen(const std::string& task_id, const std::string& why) {
-  const double now = clock_.NowS();
+absl::StatusOr<Executive::TaskRecord*> Executive::RecordToRedo(const std::string& task_id, std::string_view what) {
   if (state_ != ExecutionState::kRunning) {
-    return absl::FailedPreconditionError(StrCat("the execution is ", ToString(state_), ": nothing to reopen"));
+    return absl::FailedPreconditionError(StrCat("the execution is ", ToString(state_), ": nothing to ", what));
   }
   auto found = records_.find(task_id);
   if (found == records_.end()) return absl::InvalidArgumentError(StrCat("task_id: ", Quoted(task_id), " is not a task of the model"));
-  TaskRecord& record = found->second;
-  if (record.status != TaskStatus::kDone) {
-    return absl::FailedPreconditionError(StrCat("task ", task_id, " is ", ToString(record.status), ", not done"));
-  }
+  return &found->second;
+}
+
+void Executive::Redo(const std::string& task_id, ExecutionEventKind kind, const std::string& why, std::string_view done_as) {
+  const double now = clock_.NowS();
+  TaskRecord& record = records_.at(task_id);
   const std::string worker = record.worker_id;
   record = TaskRecord{};
   record.worker_id = worker;
-  Log(now, ExecutionEventKind::kReopened, task_id, worker, why);
-  Replan(now, StrCat(task_id, " reopened: ", why));
+  Log(now, kind, task_id, worker, why);
+  Replan(now, StrCat(task_id, " ", done_as, ": ", why));
+}
+
+absl::Status Executive::Reopen(const std::string& task_id, const std::string& why) {
+  absl::StatusOr<TaskRecord*> record = RecordToRedo(task_id, "reopen");
+  if (!record.ok()) return record.status();
+  if ((*record)->status != TaskStatus::kDone) {
+    return absl::FailedPreconditionError(StrCat("task ", task_id, " is ", ToString((*record)->status), ", not done"));
+  }
+  Redo(task_id, ExecutionEventKind::kReopened, why, "reopened");
   return absl::OkStatus();
 }
 
 absl::Status Executive::Withdraw(const std::string& task_id, const std::string& why) {
-  const double now = clock_.NowS();
-  if (state_ != ExecutionState::kRunning) {
-    return absl::FailedPreconditionError(StrCat("the execution is ", ToString(state_), ": nothing to withdraw"));
+  absl::StatusOr<TaskRecord*> record = RecordToRedo(task_id, "withdraw");
+  if (!record.ok()) return record.status();
+  if ((*record)->status != TaskStatus::kDispatched && (*record)->status != TaskStatus::kRunning) {
+    return absl::FailedPreconditionError(
+        StrCat("task ", task_id, " is ", ToString((*record)->status), ", not dispatched or running"));
   }
-  auto found = records_.find(task_id);
-  if (found == records_.end()) return absl::InvalidArgumentError(StrCat("task_id: ", Quoted(task_id), " is not a task of the model"));
-  TaskRecord& record = found->second;
-  if (record.status != TaskStatus::kDispatched && record.status != TaskStatus::kRunning) {
-    return absl::FailedPreconditionError(StrCat("task ", task_id, " is ", ToString(record.status), ", not dispatched or running"));
-  }
-  const std::string worker = record.worker_id;
-  record = TaskRecord{};
-  record.worker_id = worker;
-  Log(now, ExecutionEventKind::kWithdrawn, task_id, worker, why);
-  Replan(now, StrCat(task_id, " withdrawn: ", why));
+  Redo(task_id, ExecutionEventKind::kWithdrawn, why, "withdrawn");
   return absl::OkStatus();
+}
+
+void Executive::TakeBack(const std::string& task, double now_s, const std::string& why) {
+  TaskRecord& record = records_.at(task);
+  record.status = TaskStatus::kPending;
+  record.start_s.reset();
+  record.distance_rad = 0.0;
+  Reallocate(task, now_s, why);
 }
 
 void Executive::Reallocate(const std::string& task, double now_s, const std::string& why) {

@@ -280,6 +280,15 @@ class Executive {
   void Replan(double now_s, const std::string& why);
   // The process still to do at `now_s`, as a model PlanProcess takes.
   absl::StatusOr<model::ProcessModel> RemainingModel(double now_s) const;
+  // The record of `task_id` to reopen or withdraw (`what`): FAILED_PRECONDITION once the execution has
+  // ended, INVALID_ARGUMENT for an unknown task.
+  absl::StatusOr<TaskRecord*> RecordToRedo(const std::string& task_id, std::string_view what);
+  // `task_id` is to be done again by its worker: its record cleared (the worker kept), the event `kind`
+  // logged, the rest replanned ("<task> <done_as>: <why>").
+  void Redo(const std::string& task_id, ExecutionEventKind kind, const std::string& why, std::string_view done_as);
+  // `task` is taken back from its worker (it refused or failed it, or never started it): pending again,
+  // then re-allocated.
+  void TakeBack(const std::string& task, double now_s, const std::string& why);
   // Moves `task` away from its current worker (who refused or failed it): replans, or fails if no other
   // worker may do it.
   void Reallocate(const std::string& task, double now_s, const std::string& why);
