@@ -181,8 +181,7 @@ grpc::Status AccessControl::Require(const grpc::ServerContextBase& context, Role
           StrCat("this call needs the role ", ToString(needed), "; the caller's role is ", ToString(role))};
 }
 
-grpc::Status AccessControl::RequireWorker(const grpc::ServerContextBase& context, const std::string& worker_id) const {
-  const Caller caller = Identify(context);
+grpc::Status AccessControl::RequireWorker(const Caller& caller, const std::string& worker_id) {
   if (!caller.workers || caller.workers->count(worker_id)) return grpc::Status::OK;
   std::string allowed;
   for (const std::string& id : *caller.workers) allowed += StrCat(allowed.empty() ? "" : ", ", id);

@@ -67,9 +67,9 @@ class AccessControl {
   // PERMISSION_DENIED naming the method's role and the caller's otherwise; RESOURCE_EXHAUSTED while its
   // peer address has presented too many unknown tokens.
   grpc::Status Require(const grpc::ServerContextBase& context, Role needed) const;
-  // OK when the caller may connect as `worker_id` (its entry's workers= list, if any); PERMISSION_DENIED
-  // naming the entry and the workers it may be otherwise.
-  grpc::Status RequireWorker(const grpc::ServerContextBase& context, const std::string& worker_id) const;
+  // OK when `caller` (Identify's) may connect as `worker_id` (its entry's workers= list, if any);
+  // PERMISSION_DENIED naming the entry and the workers it may be otherwise.
+  static grpc::Status RequireWorker(const Caller& caller, const std::string& worker_id);
 
  private:
   struct Bucket {

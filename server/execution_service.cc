@@ -40,6 +40,11 @@ constexpr int kMaxPageSize = 500;
 constexpr auto kWriterPoll = std::chrono::milliseconds(100);
 
 constexpr const char* kInterrupted = "interrupted";
+// Dispatched or running: its worker has it.
+bool InFlight(const execution::TaskProgress& task) {
+  return task.status == execution::TaskStatus::kDispatched || task.status == execution::TaskStatus::kRunning;
+}
+
 // One of a capped number of open streams, held for the stream's life.
 class StreamPlace {
  public:
@@ -218,13 +223,20 @@ v1::Execution ExecutionService::Snapshot(const Session& session, bool details) c
   return out;
 }
 
+std::map<std::string, std::string> ExecutionService::CubesInFlight(const Session& session) {
+  std::map<std::string, std::string> held;
+  for (const execution::TaskProgress& task : session.executive->Progress()) {
+    if (!InFlight(task)) continue;
+    if (auto action = session.actions.find(task.task_id); action != session.actions.end()) {
+      held[action->second.object_id] = task.task_id;
+    }
+  }
+  return held;
+}
+
 std::vector<std::string> ExecutionService::ObjectChoices(const Session& session, const std::string& task_id) {
   std::set<std::string> taken;
-  for (const execution::TaskProgress& task : session.executive->Progress()) {
-    const auto action = session.actions.find(task.task_id);
-    const bool in_flight = task.status == execution::TaskStatus::kDispatched || task.status == execution::TaskStatus::kRunning;
-    if (in_flight && action != session.actions.end()) taken.insert(action->second.object_id);
-  }
+  for (const auto& [object, task] : CubesInFlight(session)) taken.insert(object);
   const std::optional<std::string> slot_label = process::SlotOfMosaicTask(task_id);
   if (!slot_label) return {};
   auto scene = store_.GetScene();
@@ -405,15 +417,7 @@ absl::Status ExecutionService::CheckUsedObject(const Session& session, const exe
   if (!scene.ok()) return scene.status();
   const model::Slot* slot = model::FindSlot(*scene, *label);
   if (slot == nullptr) return absl::FailedPreconditionError(StrCat("slot ", *label, " is no longer in the scene"));
-  std::map<std::string, std::string> held;  // the cubes the tasks in flight take
-  for (const execution::TaskProgress& task : session.executive->Progress()) {
-    const bool in_flight = task.status == execution::TaskStatus::kDispatched || task.status == execution::TaskStatus::kRunning;
-    if (!in_flight) continue;
-    if (auto action = session.actions.find(task.task_id); action != session.actions.end()) {
-      held[action->second.object_id] = task.task_id;
-    }
-  }
-  return execution::CheckUsedObject(*scene, *slot, done.task_id, done.object_id, held);
+  return execution::CheckUsedObject(*scene, *slot, done.task_id, done.object_id, CubesInFlight(session));
 }
 
 grpc::Status ExecutionService::StartExecution(grpc::ServerContext* context, const v1::StartExecutionRequest* request,
@@ -696,11 +700,11 @@ grpc::Status ExecutionService::ConnectWorker(
       return {grpc::StatusCode::INVALID_ARGUMENT,
               StrCat("worker_id: ", Quoted(worker_id), " is not a worker of execution ", session->id, "'s model")};
     }
-    if (grpc::Status denied = access_.RequireWorker(*context, worker_id); !denied.ok()) return denied;
+    const Caller caller = access_.Identify(*context);
+    if (grpc::Status denied = AccessControl::RequireWorker(caller, worker_id); !denied.ok()) return denied;
     worker = &session->workers[worker_id];
     // A worker id is bound to the credentials that first connected it: another caller's stream (an HMI's
     // token) cannot take over the robot, or report its tasks; an admin can.
-    const Caller caller = access_.Identify(*context);
     if (!worker->bound_to.empty() && worker->bound_to != caller.name && caller.role < Role::kAdmin) {
       return {grpc::StatusCode::PERMISSION_DENIED,
               StrCat("worker_id: ", Quoted(worker_id), " is bound to the credentials of ", Escaped(worker->bound_to, 64, false),
@@ -893,16 +897,21 @@ grpc::Status ExecutionService::CancelExecution(grpc::ServerContext* context, con
 }
 
 void ExecutionService::WithdrawStaleActions(Session& session) {
-  if (!session.Running() || session.actions.empty()) return;
+  if (!session.Running()) return;
+  // Looked at before every report: the scene is read only while a robot action is in flight.
+  std::vector<std::pair<execution::TaskProgress, execution::PlannedPick>> picks;
+  for (const execution::TaskProgress& task : session.executive->Progress()) {
+    if (!InFlight(task) || !session.actions.count(task.task_id)) continue;
+    if (std::optional<execution::PlannedPick> pick = session.action_planner->PickOf(task.task_id)) {
+      picks.emplace_back(task, *std::move(pick));
+    }
+  }
+  if (picks.empty()) return;
   auto scene = store_.GetScene();  // cached by version: a read of one row while nothing changed
   if (!scene.ok()) return;
   bool withdrew = false;
-  for (const execution::TaskProgress& task : session.executive->Progress()) {
-    const bool in_flight = task.status == execution::TaskStatus::kDispatched || task.status == execution::TaskStatus::kRunning;
-    if (!in_flight || !session.actions.count(task.task_id)) continue;
-    const std::optional<execution::PlannedPick> pick = session.action_planner->PickOf(task.task_id);
-    if (!pick) continue;
-    const std::optional<std::string> why = execution::WhyPickNoLongerHolds(*scene, *pick);
+  for (const auto& [task, pick] : picks) {
+    const std::optional<std::string> why = execution::WhyPickNoLongerHolds(*scene, pick);
     if (!why) continue;
     if (auto s = session.executive->Withdraw(task.task_id, *why); !s.ok()) {
       spdlog::warn("execution {}: {}", session.id, s.ToString());

@@ -123,6 +123,8 @@ class ExecutionService final : public v1::ExecutionService::Service {
   // any stop. Holds session.mutex.
   void Resend(Session& session, const std::string& worker_id);
   v1::Execution Snapshot(const Session& session, bool details) const;
+  // The cubes the robot actions in flight take: object id -> its task.
+  static std::map<std::string, std::string> CubesInFlight(const Session& session);
   // The cubes a human's mosaic task is offered (execution::OfferedObjects): free, accepted by its slot,
   // none that the robot's dispatched or running actions are about to take.
   std::vector<std::string> ObjectChoices(const Session& session, const std::string& task_id);
