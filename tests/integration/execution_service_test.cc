@@ -55,6 +55,18 @@ class ExecutionServiceTest : public ServerTest {
     ASSERT_TRUE(ImportDataScene(server_->channel(), "scenes/mosaic-9.json").ok());
   }
 
+  // The server again on the same database, with `flags`; the stubs on its new channel. (Ours are dropped
+  // first: an open channel would hold the graceful stop to its grace period.)
+  void RestartWith(const std::vector<std::string>& flags) {
+    executions_.reset();
+    scenes_.reset();
+    server_->Stop();
+    server_ = ServerProcess::Start(directory_.path() / "tandem.db", directory_.path() / "server.log", flags);
+    ASSERT_NE(server_, nullptr);
+    executions_ = v1::ExecutionService::NewStub(server_->channel());
+    scenes_ = v1::SceneService::NewStub(server_->channel());
+  }
+
   v1::Execution StartMosaic(grpc::Status* status = nullptr) {
     v1::StartExecutionResponse response;
     const grpc::Status started = StartMosaicExecution(server_->channel(), 1, v1::CLOCK_MODE_VIRTUAL, &response);
@@ -408,14 +420,8 @@ TEST_F(ExecutionServiceTest, CallsAreAnsweredWhileAStartPlans) {
 // Watchers past the cap are refused; a watcher that reads late still ends on the final state (it is sent
 // the latest snapshot, LatestUpdate); ended executions leave memory and are read from the store, whole.
 TEST_F(ExecutionServiceTest, WatchersAreCappedAndASlowOneGetsTheLatestSnapshot) {
-  executions_.reset();
-  scenes_.reset();
-  server_->Stop();
-  server_ = ServerProcess::Start(directory_.path() / "tandem.db", directory_.path() / "server.log",
-                                 {"--max-execution-watchers", "2", "--kept-ended-executions", "0"});
-  ASSERT_NE(server_, nullptr);
-  executions_ = v1::ExecutionService::NewStub(server_->channel());
-  scenes_ = v1::SceneService::NewStub(server_->channel());
+  RestartWith({"--max-execution-watchers", "2", "--kept-ended-executions", "0"});
+  if (HasFatalFailure()) return;
   const v1::Execution started = StartMosaic();
   v1::WatchExecutionRequest watch;
   watch.set_execution_id(started.id());
@@ -775,14 +781,8 @@ TEST_F(ExecutionServiceTest, ACubeMovedUnderADispatchedRobotActionWithdrawsItAnd
 // A worker connected but silent about its dispatch (its screen off) does not hold the task for good: past
 // --dispatch-timeout (execution time) the task is taken back, with an event, and re-allocated.
 TEST_F(ExecutionServiceTest, ADispatchNobodyStartsIsTakenBackAfterTheDispatchTimeout) {
-  executions_.reset();
-  scenes_.reset();
-  server_->Stop();
-  server_ = ServerProcess::Start(directory_.path() / "tandem.db", directory_.path() / "server.log",
-                                 {"--dispatch-timeout", "3"});
-  ASSERT_NE(server_, nullptr);
-  executions_ = v1::ExecutionService::NewStub(server_->channel());
-  scenes_ = v1::SceneService::NewStub(server_->channel());
+  RestartWith({"--dispatch-timeout", "3"});
+  if (HasFatalFailure()) return;
   const v1::Execution started = StartMosaic();
   Worker robot(*executions_, started.id(), "robot");
   auto dispatch = robot.NextDispatch();
@@ -895,14 +895,8 @@ TEST_F(ExecutionServiceTest, AKilledServerReportsTheExecutionInterruptedWithItsH
 
 
 TEST_F(ExecutionServiceTest, AWorkerThatReconnectsResumesAndOneThatStaysAwayHasItsTaskFailed) {
-  executions_.reset();  // our channel would hold the graceful stop to its grace period
-  scenes_.reset();
-  server_->Stop();
-  server_ = ServerProcess::Start(directory_.path() / "tandem.db", directory_.path() / "server.log",
-                                 {"--worker-timeout", "0.5"});
-  ASSERT_NE(server_, nullptr);
-  executions_ = v1::ExecutionService::NewStub(server_->channel());
-  scenes_ = v1::SceneService::NewStub(server_->channel());
+  RestartWith({"--worker-timeout", "0.5"});
+  if (HasFatalFailure()) return;
   const v1::Execution started = StartMosaic();
   std::string task;
   {
