@@ -7,6 +7,7 @@ set(TANDEM_PROTOS
   ${CMAKE_CURRENT_SOURCE_DIR}/tandem/v1/planner.proto
   ${CMAKE_CURRENT_SOURCE_DIR}/tandem/v1/execution.proto
   ${CMAKE_CURRENT_SOURCE_DIR}/tandem/v1/robot.proto
+  ${CMAKE_CURRENT_SOURCE_DIR}/tandem/v1/access.proto
   ${CMAKE_CURRENT_SOURCE_DIR}/grpc/health/v1/health.proto)
 set(TANDEM_PROTO_OUT ${CMAKE_CURRENT_BINARY_DIR}/gen)
 file(MAKE_DIRECTORY ${TANDEM_PROTO_OUT})

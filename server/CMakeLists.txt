@@ -1,6 +1,7 @@
 # gRPC services (proto <-> core), call logs and metrics, and the tandem-server executable.
 add_library(tandem_server_lib
   access_control.cc
+  access_service.cc
   action_convert.cc
   call_log.cc
   duration_estimates.cc

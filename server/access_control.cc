@@ -160,19 +160,29 @@ void AccessControl::CountFailure(const std::string& peer) const {
   found->second.tokens = std::max(0.0, found->second.tokens - 1.0);
 }
 
-grpc::Status AccessControl::Require(const grpc::ServerContextBase& context, Role needed) const {
-  if (!enabled_) return grpc::Status::OK;
+grpc::Status AccessControl::Recognize(const grpc::ServerContextBase& context, Caller* caller) const {
+  if (!enabled_) {
+    *caller = Identify(context);
+    return grpc::Status::OK;
+  }
   const std::string peer = PeerAddress(context.peer());
   if (Throttled(peer)) {
     return {grpc::StatusCode::RESOURCE_EXHAUSTED,
             StrCat("too many unknown tokens from ", Escaped(peer, 64, false), "; calls from it are refused for a while (",
                    limit_.per_second, " per second)")};
   }
-  const Caller caller = Identify(context);
+  *caller = Identify(context);
+  if (caller->role == Role::kNone && context.client_metadata().count("authorization")) CountFailure(peer);
+  return grpc::Status::OK;
+}
+
+grpc::Status AccessControl::Require(const grpc::ServerContextBase& context, Role needed) const {
+  if (!enabled_) return grpc::Status::OK;
+  Caller caller;
+  if (grpc::Status throttled = Recognize(context, &caller); !throttled.ok()) return throttled;
   const Role role = caller.role;
   if (role >= needed) return grpc::Status::OK;
   if (role == Role::kNone) {
-    if (context.client_metadata().count("authorization")) CountFailure(peer);
     return {grpc::StatusCode::UNAUTHENTICATED,
             "no known credentials: send `authorization: Bearer <token>` (tandem --token) or a client certificate the "
             "server knows"};

@@ -70,6 +70,10 @@ class AccessControl {
   // OK when `caller` (Identify's) may connect as `worker_id` (its entry's workers= list, if any);
   // PERMISSION_DENIED naming the entry and the workers it may be otherwise.
   static grpc::Status RequireWorker(const Caller& caller, const std::string& worker_id);
+  // Who the caller is, for a caller that asks (AccessService.GetCaller): OK with role kNone for one without
+  // credentials. An unknown token counts against its peer as in Require, and a throttled peer is refused
+  // RESOURCE_EXHAUSTED: asking is no way around the limit on guessing.
+  grpc::Status Recognize(const grpc::ServerContextBase& context, Caller* caller) const;
 
  private:
   struct Bucket {

@@ -19,6 +19,7 @@
 #include "core/common/shipped_data.h"
 #include "CLI/CLI.hpp"
 #include "db/scene_store.h"
+#include "server/access_service.h"
 #include "server/call_log.h"
 #include "server/metrics.h"
 #include "server/metrics_endpoint.h"
@@ -89,7 +90,7 @@ bool WritePortFile(const std::string& path, int port) {
 }
 
 const std::vector<std::string> kServiceNames = {"tandem.v1.SceneService", "tandem.v1.PlannerService", "tandem.v1.RobotService",
-                                                "tandem.v1.ExecutionService"};
+                                                "tandem.v1.ExecutionService", "tandem.v1.AccessService"};
 
 }  // namespace
 
@@ -301,6 +302,8 @@ int main(int argc, char** argv) {
   builder.RegisterService(&planner_service);
   builder.RegisterService(&robot_service);
   builder.RegisterService(&execution_service);
+  tandem::server::AccessService access_service(*access);
+  builder.RegisterService(&access_service);
   std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> interceptors;
   tandem::server::Metrics metrics;
   interceptors.push_back(std::make_unique<tandem::server::RequestLoggingFactory>(*access, &metrics));

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "server/access_control.h"
+#include "tandem/v1/access.grpc.pb.h"
 #include "tandem/v1/execution.grpc.pb.h"
 #include "tandem/v1/planner.grpc.pb.h"
 #include "tandem/v1/robot.grpc.pb.h"
@@ -139,6 +140,7 @@ std::vector<Rpc> EveryRpc() {
       UNARY(ExecutionService, GetExecution, Role::kViewer),
       UNARY(ExecutionService, ListExecutions, Role::kViewer),
       UNARY(ExecutionService, CancelExecution, Role::kOperator),
+      UNARY(AccessService, GetCaller, Role::kNone),
   };
 }
 
@@ -158,7 +160,7 @@ TEST_F(AccessTest, EveryRpcAnswersEachRoleAsItsTableSays) {
   // The table names every method of the API: a new RPC without a role fails here.
   std::set<std::string> api;
   for (const char* service : {"tandem.v1.SceneService", "tandem.v1.PlannerService", "tandem.v1.RobotService",
-                              "tandem.v1.ExecutionService"}) {
+                              "tandem.v1.ExecutionService", "tandem.v1.AccessService"}) {
     const auto* descriptor = google::protobuf::DescriptorPool::generated_pool()->FindServiceByName(service);
     ASSERT_NE(descriptor, nullptr) << service;
     for (int m = 0; m < descriptor->method_count(); ++m) {
@@ -309,6 +311,33 @@ TEST_F(AccessTest, WorkersAreBoundToTheirCredentialsAndAnOperatorCannotRedefineA
   EXPECT_THAT(server_->Log(), ::testing::HasSubstr("caller=cell-driver"));
 }
 
+// GetCaller tells each caller its entry, and one without credentials that it has none.
+TEST_F(AccessTest, GetCallerTellsTheRoleNameAndWorkersOfEachCaller) {
+  auto access = v1::AccessService::NewStub(server_->channel());
+  struct Expected {
+    std::string token;
+    v1::CallerRole role;
+    std::string name;
+    std::vector<std::string> workers;
+  };
+  for (const Expected& expected : std::vector<Expected>{{"", v1::CALLER_ROLE_NONE, "anonymous", {}},
+                                                        {"not-a-token", v1::CALLER_ROLE_NONE, "anonymous", {}},
+                                                        {kViewerToken, v1::CALLER_ROLE_VIEWER, "hmi-display", {}},
+                                                        {kHmiToken, v1::CALLER_ROLE_OPERATOR, "table-tablet", {"human"}},
+                                                        {kAdminToken, v1::CALLER_ROLE_ADMIN, "engineer", {}}}) {
+    SCOPED_TRACE(expected.token);
+    auto context = CallContext(10);
+    if (!expected.token.empty()) context->AddMetadata("authorization", "Bearer " + expected.token);
+    v1::GetCallerResponse response;
+    const grpc::Status status = access->GetCaller(context.get(), {}, &response);
+    ASSERT_TRUE(status.ok()) << status.error_message();
+    EXPECT_EQ(response.role(), expected.role);
+    EXPECT_EQ(response.name(), expected.name);
+    EXPECT_EQ(std::vector<std::string>(response.workers().begin(), response.workers().end()), expected.workers);
+    EXPECT_TRUE(response.access_control());
+  }
+}
+
 // Guessing tokens is slowed: past the burst of unknown tokens, every call from that address is refused
 // until the bucket refills (2 per second), a right token included; then calls go through again.
 TEST(AccessLimits, UnknownTokensFromOnePeerAreSlowed) {
@@ -330,6 +359,15 @@ TEST(AccessLimits, UnknownTokensFromOnePeerAreSlowed) {
   EXPECT_THAT(throttled.error_message(), ::testing::HasSubstr("too many unknown tokens"));
   std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // 3 refilled
   EXPECT_TRUE(scenes->GetScene(As(kViewerToken).get(), {}, &response).ok());
+  // Asking who one is spends the same bucket: it is no way around the limit.
+  auto access = v1::AccessService::NewStub(server->channel());
+  int refused = 0;
+  for (int i = 0; i < 12; ++i) {
+    v1::GetCallerResponse caller;
+    const grpc::Status status = access->GetCaller(As("guess-again-" + std::to_string(i)).get(), {}, &caller);
+    if (status.error_code() == grpc::StatusCode::RESOURCE_EXHAUSTED) ++refused;
+  }
+  EXPECT_GE(refused, 6);
   EXPECT_EQ(server->Stop(), 0);
 }
 
