@@ -8,7 +8,9 @@
 #include <fstream>
 #include <iostream>
 #include <optional>
+#include <set>
 #include <sstream>
+#include <thread>
 
 #include "CLI/CLI.hpp"
 #include "client/cell/simulated_cell.h"
@@ -135,6 +137,56 @@ int StartMosaicExecution(const tandem::client::GlobalOptions& global, const Star
   return kExitOk;
 }
 
+// --robot-only without --execution: the robot's driver of a cell that a person shares. Joins each running
+// real-clock execution in turn (newest first), until the process is stopped.
+int ServeEveryExecution(const tandem::client::GlobalOptions& global, const tandem::robot::RobotModel& robot,
+                        const tandem::cell::CellOptions& options) {
+  namespace v1 = tandem::v1;
+  std::set<std::string> served;
+  bool said_waiting = false;
+  auto executions = v1::ExecutionService::NewStub(tandem::client::Channel(global));
+  while (true) {
+    v1::ListExecutionsRequest request;
+    request.set_page_size(20);
+    v1::ListExecutionsResponse response;
+    const grpc::Status listed = executions->ListExecutions(tandem::client::CallContext(global).get(), request, &response);
+    if (!listed.ok() && listed.error_code() != grpc::StatusCode::UNAVAILABLE) {
+      return tandem::client::ReportFailure("list executions", listed, global);
+    }
+    if (!listed.ok()) {  // the server restarts: wait for it
+      std::this_thread::sleep_for(std::chrono::milliseconds(500));
+      continue;
+    }
+    const v1::Execution* next = nullptr;
+    for (const v1::Execution& execution : response.executions()) {
+      if (execution.state() == v1::EXECUTION_STATE_RUNNING && execution.clock() == v1::CLOCK_MODE_REAL &&
+          !served.count(execution.id())) {
+        next = &execution;
+        break;
+      }
+    }
+    if (!next) {
+      if (!said_waiting) std::cout << "tandem-cell: the robot waits for a running real-clock execution" << std::endl;
+      said_waiting = true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(250));
+      continue;
+    }
+    said_waiting = false;
+    tandem::cell::CellOptions joined = options;
+    joined.execution_id = next->id();
+    served.insert(joined.execution_id);
+    std::cout << "tandem-cell: the robot joins execution " << joined.execution_id << std::endl;
+    auto report = tandem::cell::RunSimulatedCell(tandem::client::Channel(global), robot, joined);
+    if (!report.ok()) {
+      std::cerr << "tandem-cell: execution " << joined.execution_id << ": " << report.status().ToString() << "\n";
+      continue;
+    }
+    std::cout << "tandem-cell: execution " << joined.execution_id << " ended "
+              << v1::ExecutionState_Name(report->execution.state()) << "; the robot did " << report->robot_tasks
+              << " tasks, held " << tandem::client::FormatNumber(report->robot_held_s, 1) << " s" << std::endl;
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -158,6 +210,10 @@ int main(int argc, char** argv) {
   app.add_flag("--durations-from-history", start.durations_from_history,
                "plan a started execution with the task durations earlier executions measured");
   app.add_flag("--real-time", cell.real_time, "run on the real clock (default: the execution's virtual clock)");
+  app.add_flag("--robot-only", cell.robot_only,
+               "the simulated robot alone, on the real clock: a person does the human's tasks (tandem-web's worker "
+               "screen, tandem hmi). Without --execution it waits for each running execution and joins it, until "
+               "stopped");
   app.add_option("--step", cell.step_s, "simulation step, seconds")->capture_default_str();
   app.add_option("--human-delta", human_delta, "human durations drawn in nominal +- this, seconds (default: the plan's bound)");
   app.add_option("--refusal-probability", cell.refusal_probability, "probability the human refuses a task")->capture_default_str();
@@ -213,6 +269,10 @@ int main(int argc, char** argv) {
       std::cerr << "tandem-cell: " << s.message() << "\n";
       return kExitUsage;
     }
+  }
+  if (cell.robot_only) {
+    cell.real_time = true;
+    if (cell.execution_id.empty()) return ServeEveryExecution(global, *robot, cell);
   }
   const bool started_here = cell.execution_id.empty();
   if (started_here) {

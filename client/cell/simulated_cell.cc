@@ -92,7 +92,12 @@ class Cell {
     if (!options_.real_time) return now_s_;
     return origin_s_ + std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_origin_).count();
   }
-  bool Stopped() const { return robot_link_->stopped() && human_link_->stopped(); }
+  bool Stopped() const { return robot_link_->stopped() && (!human_link_ || human_link_->stopped()); }
+  // The links of the workers this cell plays, robot first.
+  std::vector<WorkerLink*> Links() const {
+    if (!human_link_) return {robot_link_.get()};
+    return {robot_link_.get(), human_link_.get()};
+  }
 
   const robot::RobotModel& robot_;
   CellOptions options_;
@@ -171,7 +176,9 @@ absl::Status Cell::Load() {
   if (!monitor.ok()) return monitor.status();
   monitor_.emplace(*std::move(monitor));
   robot_link_ = std::make_unique<WorkerLink>(*executions_, options_.execution_id, options_.robot_worker);
-  human_link_ = std::make_unique<WorkerLink>(*executions_, options_.execution_id, options_.human_worker);
+  if (!options_.robot_only) {
+    human_link_ = std::make_unique<WorkerLink>(*executions_, options_.execution_id, options_.human_worker);
+  }
   return absl::OkStatus();
 }
 
@@ -179,7 +186,7 @@ absl::Status Cell::Flush(bool heartbeat) {
   // A fixed order (robot, then human) keeps a virtual-clock run the same for the same seed.
   for (int round = 0; round < 16; ++round) {
     bool sent = false;
-    for (WorkerLink* link : {robot_link_.get(), human_link_.get()}) {
+    for (WorkerLink* link : Links()) {
       std::deque<v1::ConnectWorkerRequest>& queue = reports_[link->worker_id()];
       if (queue.empty() && heartbeat && round == 0) queue.push_back(v1::ConnectWorkerRequest{});
       while (!queue.empty() && !link->stopped()) {
@@ -480,19 +487,25 @@ absl::StatusOr<CellReport> Cell::Run() {
     }
     if (auto s = ApplyPerturbations(); !s.ok()) return s;
     now_s_ += options_.step_s;
-    if (auto s = StepHuman(); !s.ok()) return s;
+    if (!options_.robot_only) {
+      if (auto s = StepHuman(); !s.ok()) return s;
+    }
     if (auto s = StepRobot(); !s.ok()) return s;
-    if (auto s = PublishHuman(); !s.ok()) return s;
+    if (!options_.robot_only) {
+      if (auto s = PublishHuman(); !s.ok()) return s;
+    }
     if (options_.real_time) {
       std::this_thread::sleep_until(clock_origin_ + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                                        std::chrono::duration<double>(now_s_ - start_s)));
     }
     if (auto s = Flush(/*heartbeat=*/true); !s.ok()) return s;
   }
-  // Back home when it is over, so the stored scene does not keep a human mid-step.
-  human_ = IdleHuman(home_, options_.human);
-  published_at_s_ = -std::numeric_limits<double>::infinity();
-  if (auto s = PublishHuman(); !s.ok()) return s;
+  if (!options_.robot_only) {
+    // Back home when it is over, so the stored scene does not keep a human mid-step.
+    human_ = IdleHuman(home_, options_.human);
+    published_at_s_ = -std::numeric_limits<double>::infinity();
+    if (auto s = PublishHuman(); !s.ok()) return s;
+  }
   auto execution = ReadExecution();
   if (!execution.ok()) return execution.status();
   report_.execution = *execution;
@@ -523,6 +536,13 @@ absl::Status ValidateCellOptions(const CellOptions& options) {
         StrCat("human_publish_period_s: ", options.human_publish_period_s, " is not in (0, 0.1] s (10 Hz at least)"));
   }
   if (!positive(options.max_time_s)) return absl::InvalidArgumentError(StrCat("max_time_s: ", options.max_time_s, " is not > 0"));
+  if (options.robot_only && !options.real_time) {
+    return absl::InvalidArgumentError("robot_only: a person does the human's tasks, so the cell runs on the real clock");
+  }
+  if (options.robot_only && (options.refusal_probability > 0.0 || !options.late_starts.empty() || options.human_delta_s)) {
+    return absl::InvalidArgumentError(
+        "robot_only: the simulated human's refusals, late starts and durations do not apply; a person is the human");
+  }
   for (const ScenePerturbation& p : options.perturbations) {
     if (!std::isfinite(p.at_s) || p.at_s < 0.0) {
       return absl::InvalidArgumentError(StrCat("perturbation of ", p.object_id, ": time ", p.at_s, " is not >= 0"));

@@ -50,6 +50,9 @@ struct CellOptions {
   std::string robot_worker = "robot";
   std::string human_worker = "human";
   bool real_time = false;
+  // The robot alone: the human's tasks are someone else's (a person at the worker screen), and the robot's
+  // monitor keeps to the human where the scene says it stands. Needs the real clock.
+  bool robot_only = false;
   double step_s = 0.05;  // simulation step, seconds of execution time
   std::uint64_t seed = 1;
   // Half-width of the human's drawn durations; unset: the plan's own bound (half its duration interval).
