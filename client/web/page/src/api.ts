@@ -214,7 +214,7 @@ export interface EndStatus {
 }
 
 export interface StreamCallbacks<T> {
-  /** The response headers came (HTTP 2xx); messages wait until this resolves. */
+  /** The stream is open (see openStream); messages wait until this resolves. */
   onOpen?: () => Promise<void> | void;
   /** The worker stream's `event: session`. */
   onSession?: (session: string) => void;
@@ -253,8 +253,18 @@ export function parseFrame(frame: string): Frame | null {
 const IDLE_TIMEOUT_MS = 16000;
 
 /**
+ * How long a stream that sent nothing yet may still end at once: the bridge answers 200 before the gRPC call
+ * has reached the server, and a server that is away ends it with UNAVAILABLE within milliseconds. Only
+ * after this (or the first message) is the stream taken as open, so that a page does not read state (and
+ * get a 503, which the browser reports on its console) from a server that is not there.
+ */
+const SETTLE_MS = 120;
+
+/**
  * Opens one stream and reads it to its end. Resolves with the end status (the bridge's, or UNAVAILABLE when
  * the connection broke or went silent); throws ApiError when it could not be opened, AbortError on `signal`.
+ * `onOpen` runs once the stream has settled (see SETTLE_MS) or its first message came, before any message
+ * is handed on.
  */
 export async function openStream<T>(
   path: string,
@@ -292,15 +302,31 @@ export async function openStream<T>(
     }
     if (!response.ok) throw await errorOf(response, path);
     if (!response.body) throw new ApiError(response.status, "INTERNAL", 13, "the stream has no body", path);
-    await callbacks.onOpen?.();
     const reader = response.body.getReader();
     const decoder = new TextDecoder();
     let buffer = "";
+    let opened = false;
+    const held: T[] = [];
+    const open = async (): Promise<void> => {
+      if (opened) return;
+      opened = true;
+      await callbacks.onOpen?.();
+      for (const message of held.splice(0)) callbacks.onMessage(message);
+    };
+    let settled: Promise<"settled"> | null = new Promise((resolve) => setTimeout(() => resolve("settled"), SETTLE_MS));
     try {
+      let read = reader.read();
       for (;;) {
         watch();
-        const { value, done } = await reader.read();
+        const next = settled ? await Promise.race([read, settled]) : await read;
+        if (next === "settled") {
+          settled = null;
+          await open();
+          continue;
+        }
+        const { value, done } = next;
         if (done) break;
+        read = reader.read();
         buffer += decoder.decode(value, { stream: true });
         let end: number;
         while ((end = buffer.indexOf("\n\n")) >= 0) {
@@ -321,7 +347,16 @@ export async function openStream<T>(
             callbacks.onSession?.(session);
             continue;
           }
-          if (frame.event === "message" && frame.data !== "") callbacks.onMessage(JSON.parse(frame.data) as T);
+          if (frame.event !== "message" || frame.data === "") continue;
+          const message = JSON.parse(frame.data) as T;
+          if (opened) {
+            callbacks.onMessage(message);
+          } else {
+            // A message proves the stream reached the server: open now, this message after the state.
+            held.push(message);
+            settled = null;
+            await open();
+          }
         }
       }
     } catch (error) {

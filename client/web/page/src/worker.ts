@@ -69,8 +69,13 @@ const scene = new LiveScene({
   changed: (_model, change) => {
     picture.changed(change.kind, change.subject ?? "");
   },
-  state: () => undefined,
+  state: (state) => {
+    sceneLink = state;
+  },
 });
+// The scene stream tells whether the server is there: the screen asks for nothing while it is not (each
+// refused call would be an error on the browser's console).
+let sceneLink: LinkState = "connecting";
 
 function executionNow(): number {
   return clock.nowS + (performance.now() - clock.at) / 1000;
@@ -111,6 +116,11 @@ function say(text: string, error = false): void {
 async function findExecution(): Promise<Execution> {
   showLink("searching");
   for (;;) {
+    if (sceneLink !== "connected") {
+      setStatus("Waiting for the server…");
+      await new Promise((resolve) => setTimeout(resolve, 250));
+      continue;
+    }
     try {
       const list = await call<ListExecutionsResponse>("tandem.v1.ExecutionService/ListExecutions", { pageSize: 20 });
       const runningOnes = (list.executions ?? []).filter((e) => e.state === "EXECUTION_STATE_RUNNING");
