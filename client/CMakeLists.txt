@@ -24,3 +24,4 @@ tandem_warnings(tandem)
 install(TARGETS tandem RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 add_subdirectory(cell)
+add_subdirectory(web)

@@ -24,3 +24,6 @@ tandem_test(concurrency_test SOURCES concurrency_test.cc LIBS tandem_test_harnes
 tandem_test(readiness_test SOURCES readiness_test.cc LIBS tandem_test_harness SQLiteCpp)
 tandem_test(access_test SOURCES access_test.cc LIBS tandem_test_harness tandem_server_lib)
 tandem_test(observability_test SOURCES observability_test.cc LIBS tandem_test_harness)
+tandem_test(web_bridge_test SOURCES web_bridge_test.cc LIBS tandem_test_harness tandem_server_lib PkgConfig::HTTPLIB)
+target_compile_definitions(web_bridge_test PRIVATE TANDEM_WEB_BIN="$<TARGET_FILE:tandem-web>")
+add_dependencies(web_bridge_test tandem-web)

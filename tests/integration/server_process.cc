@@ -136,6 +136,46 @@ int ServerProcess::Stop(double timeout_s) {
   return status.value_or(-1);
 }
 
+std::unique_ptr<BackgroundProcess> BackgroundProcess::Start(const std::vector<std::string>& argv,
+                                                            const std::filesystem::path& log_file) {
+  const pid_t pid = Spawn(argv, {}, log_file, log_file);
+  if (pid < 0) {
+    ADD_FAILURE() << "cannot spawn " << argv.front();
+    return nullptr;
+  }
+  return std::unique_ptr<BackgroundProcess>(new BackgroundProcess(pid, log_file));
+}
+
+BackgroundProcess::~BackgroundProcess() {
+  if (Ended()) return;
+  kill(pid_, SIGTERM);
+  if (!WaitFor(pid_, 5.0)) {
+    kill(pid_, SIGKILL);
+    WaitFor(pid_, 5.0);
+  }
+}
+
+bool BackgroundProcess::Ended() const {
+  if (!ended_ && WaitFor(pid_, 0.0)) ended_ = true;
+  return ended_;
+}
+
+bool BackgroundProcess::Running() const { return !Ended(); }
+
+std::string BackgroundProcess::Log() const { return ReadFile(log_file_); }
+
+int BackgroundProcess::WaitForPort(const std::filesystem::path& port_file) const {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (!std::filesystem::exists(port_file)) {
+    if (!Running() || std::chrono::steady_clock::now() > deadline) {
+      ADD_FAILURE() << "no port in " << port_file << "; the process's log:\n" << Log();
+      return -1;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return std::stoi(ReadFile(port_file));
+}
+
 void ServerProcess::Kill() {
   kill(pid_, SIGKILL);
   WaitFor(pid_, 5.0);

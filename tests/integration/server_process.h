@@ -57,6 +57,31 @@ class ServerProcess {
   std::shared_ptr<grpc::Channel> channel_;
 };
 
+// A caller's process beside the server (tandem-web, tandem-cell), started in the background; SIGTERM then
+// SIGKILL when it goes out of scope.
+class BackgroundProcess {
+ public:
+  // Spawns `argv` (argv[0] the binary) with stdout and stderr to `log_file`; nullptr (and ADD_FAILURE)
+  // when it cannot be spawned.
+  static std::unique_ptr<BackgroundProcess> Start(const std::vector<std::string>& argv,
+                                                  const std::filesystem::path& log_file);
+  ~BackgroundProcess();
+  // The port the process wrote to `port_file` (its --port-file), waiting up to 20 s; -1 (and ADD_FAILURE
+  // with its log) when it did not, or it ended.
+  int WaitForPort(const std::filesystem::path& port_file) const;
+  // True while it runs.
+  bool Running() const;
+  std::string Log() const;
+
+ private:
+  BackgroundProcess(pid_t pid, std::filesystem::path log_file) : pid_(pid), log_file_(std::move(log_file)) {}
+  // Reaps it if it ended (once: a reaped pid is never waited for or signalled again).
+  bool Ended() const;
+  pid_t pid_;
+  std::filesystem::path log_file_;
+  mutable bool ended_ = false;
+};
+
 struct CommandResult {
   int exit_code = -1;
   std::string out;
