@@ -232,6 +232,7 @@ int main(int argc, char** argv) {
     return app.exit(error) == 0 ? kExitOk : kExitUsage;
   }
   if (human_delta >= 0.0) cell.human_delta_s = human_delta;
+  if (cell.robot_only) cell.real_time = true;
   for (const std::string& text : moves) {
     tandem::cell::ScenePerturbation p;
     if (!ParsePerturbation(text, true, p)) {
@@ -270,10 +271,7 @@ int main(int argc, char** argv) {
       return kExitUsage;
     }
   }
-  if (cell.robot_only) {
-    cell.real_time = true;
-    if (cell.execution_id.empty()) return ServeEveryExecution(global, *robot, cell);
-  }
+  if (cell.robot_only && cell.execution_id.empty()) return ServeEveryExecution(global, *robot, cell);
   const bool started_here = cell.execution_id.empty();
   if (started_here) {
     if (int code = StartMosaicExecution(global, start, cell.real_time, &cell.execution_id); code != kExitOk) return code;
