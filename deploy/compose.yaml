@@ -28,5 +28,20 @@ services:
     restart: unless-stopped
     # Time for the graceful shutdown on SIGTERM before Compose sends SIGKILL.
     stop_grace_period: 30s
+  # The browser console (/) and worker screen (/worker/<id>): a caller of the server's API like any other.
+  tandem-web:
+    image: tandem:0.1.0
+    depends_on:
+      - tandem
+    entrypoint: ["/opt/tandem/bin/tandem-web"]
+    command: ["--server", "tandem:50051", "--listen", "0.0.0.0:8080"]
+    ports:
+      - "127.0.0.1:8080:8080"
+    healthcheck:
+      test: ["CMD", "/usr/bin/env", "bash", "-c", "exec 3<>/dev/tcp/127.0.0.1/8080 && printf 'GET /healthz HTTP/1.0\\r\\n\\r\\n' >&3 && grep -q ok <&3"]
+      interval: 15s
+      timeout: 5s
+      retries: 3
+    restart: unless-stopped
 volumes:
   tandem-data:

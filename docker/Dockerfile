@@ -1,5 +1,6 @@
 # Tandem server image: a build stage with the toolchain and -dev packages, a runtime stage with only the
-# shared libraries the two binaries load. Build from the repository root:
+# shared libraries the binaries load (tandem-server, tandem, tandem-cell, and tandem-web with its built page
+# in /opt/tandem/share/tandem-web: run it with --entrypoint /opt/tandem/bin/tandem-web). Build from the repository root:
 #   buildah bud --isolation chroot --format docker -f docker/Dockerfile -t tandem .
 #   docker build -f docker/Dockerfile -t tandem .
 # (--format docker keeps the HEALTHCHECK; buildah's default OCI format drops it.)
@@ -18,16 +19,19 @@ RUN apt-get update -q \
       libompl-dev libboost-serialization-dev libboost-filesystem-dev libboost-system-dev libode-dev \
       libfcl-dev liburdfdom-dev libeigen3-dev libsqlite3-dev \
       libcli11-dev libspdlog-dev libsqlitecpp-dev libcpp-httplib-dev \
+      nodejs npm \
  && rm -rf /var/lib/apt/lists/*
 
 WORKDIR /src
 COPY . .
+# The web page's build tools (esbuild, TypeScript), pinned by its lock file; only the built page ships.
+RUN cd client/web/page && npm ci --no-audit --no-fund --loglevel=error
 
 # Empty: Ninja's default (cores + 2). Set it lower on small machines, e.g. --build-arg JOBS=2.
 ARG JOBS=
 RUN cmake -S . -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_INSTALL_PREFIX=/opt/tandem \
       -DTANDEM_BUILD_TESTS=OFF -DTANDEM_BUILD_BENCH=OFF \
- && cmake --build /build --target tandem-server tandem tandem-cell ${JOBS:+--parallel "$JOBS"} \
+ && cmake --build /build --target tandem-server tandem tandem-cell tandem-web ${JOBS:+--parallel "$JOBS"} \
  && cmake --install /build --prefix /opt/tandem --strip
 
 # ---- runtime ----------------------------------------------------------------------------------------
@@ -70,7 +74,7 @@ ENV PATH=/opt/tandem/bin:$PATH \
 VOLUME /var/lib/tandem
 WORKDIR /var/lib/tandem
 USER 10001:10001
-EXPOSE 50051
+EXPOSE 50051 8080
 
 # The CLI exits 0 only when the server's overall health status is SERVING. It checks the default port:
 # change it here too if TANDEM_LISTEN moves the server elsewhere.

@@ -40,6 +40,11 @@ spec:
       port: 50051
       targetPort: grpc
       appProtocol: grpc
+    # tandem-web, the browser console and worker screen (plain HTTP: put it behind the cluster's TLS
+    # ingress; its pages send the user's bearer token).
+    - name: http
+      port: 8080
+      targetPort: http
 ---
 apiVersion: apps/v1
 kind: StatefulSet
@@ -148,6 +153,42 @@ spec:
               readOnly: true
             - name: tokens
               mountPath: /etc/tandem/tokens
+              readOnly: true
+        # The browser's way in: calls the server beside it over the pod's loopback, with TLS, like any caller.
+        - name: tandem-web
+          image: tandem:0.1.0
+          imagePullPolicy: IfNotPresent
+          command: ["/opt/tandem/bin/tandem-web", "--server", "127.0.0.1:50051", "--listen", "0.0.0.0:8080",
+                    "--tls-ca", "/etc/tandem/tls/ca.crt"]
+          ports:
+            - name: http
+              containerPort: 8080
+              protocol: TCP
+          readinessProbe:
+            httpGet:
+              path: /healthz
+              port: http
+            periodSeconds: 10
+          livenessProbe:
+            httpGet:
+              path: /healthz
+              port: http
+            periodSeconds: 20
+          resources:
+            requests:
+              cpu: 50m
+              memory: 64Mi
+            limits:
+              cpu: 500m
+              memory: 256Mi
+          securityContext:
+            allowPrivilegeEscalation: false
+            readOnlyRootFilesystem: true
+            capabilities:
+              drop: ["ALL"]
+          volumeMounts:
+            - name: tls
+              mountPath: /etc/tandem/tls
               readOnly: true
       volumes:
         - name: tmp

@@ -43,6 +43,26 @@ grep -q "place" "$work/action.txt" || { cat "$work/action.txt"; echo "FAIL: no a
   { cat "$work/cell.txt"; echo "FAIL: the installed tandem-cell did not complete the mosaic"; exit 1; }
 grep -q "SUCCEEDED" "$work/cell.txt" || { cat "$work/cell.txt"; echo "FAIL: no successful execution"; exit 1; }
 
+# The installed tandem-web serves the installed page (share/tandem-web) and bridges to the installed server.
+"$prefix/bin/tandem-web" --server "127.0.0.1:$(cat "$work/port")" --listen 127.0.0.1:0 --port-file "$work/web-port" \
+  >"$work/web.log" 2>&1 &
+web_pid=$!
+for _ in $(seq 1 100); do
+  [ -s "$work/web-port" ] && break
+  kill -0 "$web_pid" 2>/dev/null || { cat "$work/web.log"; echo "FAIL: the installed tandem-web exited"; exit 1; }
+  sleep 0.1
+done
+web="http://127.0.0.1:$(cat "$work/web-port")"
+curl -fsS "$web/worker/human" -o "$work/worker.html" || { cat "$work/web.log"; echo "FAIL: no worker screen"; exit 1; }
+cmp -s "$work/worker.html" "$prefix/share/tandem-web/worker.html" ||
+  { echo "FAIL: the worker screen is not the installed page"; exit 1; }
+script=$(grep -o 'assets/[a-z_]*\.js' "$prefix/share/tandem-web/index.html" | head -n 1)
+curl -fsS "$web/$script" -o /dev/null || { echo "FAIL: $script is not served"; exit 1; }
+curl -fsS -X POST -H 'Content-Type: application/json' -d '{}' "$web/api/tandem.v1.SceneService/GetScene" |
+  grep -q '"name":"mosaic-9"' || { echo "FAIL: tandem-web does not bridge to the server"; exit 1; }
+kill -TERM "$web_pid"
+wait "$web_pid" || { echo "FAIL: tandem-web did not exit 0 on SIGTERM"; exit 1; }
+
 kill -TERM "$server_pid"
 status=0
 wait "$server_pid" || status=$?
