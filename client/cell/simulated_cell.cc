@@ -87,6 +87,10 @@ class Cell {
   // action is planned for the cube in its hand.
   absl::Status StartHumanTask();
   absl::Status PublishHuman();
+  // On the real clock, where the robot stands while it moves (SetRobotConfiguration, every publish period),
+  // as a real driver publishes its joint states: a console shows the robot where it is. The virtual clock
+  // keeps its runs to the reports alone.
+  absl::Status PublishRobot();
   // The time a report carries: the step's on the virtual clock, the clock's own on the real one.
   double ReportTime() const {
     if (!options_.real_time) return now_s_;
@@ -116,6 +120,8 @@ class Cell {
   HumanSnapshot human_;
   std::optional<model::HumanState> published_;
   double published_at_s_ = -std::numeric_limits<double>::infinity();
+  std::vector<double> robot_published_;
+  double robot_published_at_s_ = -std::numeric_limits<double>::infinity();
   std::set<size_t> applied_;
   std::set<std::string> delayed_;  // late starts already taken
   double now_s_ = 0.0;     // simulated time, on the step grid
@@ -462,7 +468,7 @@ absl::Status Cell::StepRobot() {
 
 absl::Status Cell::PublishHuman() {
   if (published_ && *published_ == human_.base) return absl::OkStatus();
-  if (published_ && now_s_ - published_at_s_ + 1e-9 < options_.human_publish_period_s) return absl::OkStatus();
+  if (published_ && now_s_ - published_at_s_ + 1e-9 < options_.publish_period_s) return absl::OkStatus();
   grpc::ClientContext context;
   SetCallDeadline(context);
   v1::SetHumanStateRequest request;
@@ -471,6 +477,22 @@ absl::Status Cell::PublishHuman() {
   if (auto s = scene_->SetHumanState(&context, request, &response); !s.ok()) return FromGrpc(s, "SetHumanState");
   published_ = human_.base;
   published_at_s_ = now_s_;
+  return absl::OkStatus();
+}
+
+absl::Status Cell::PublishRobot() {
+  if (!options_.real_time || q_ == robot_published_) return absl::OkStatus();
+  if (now_s_ - robot_published_at_s_ + 1e-9 < options_.publish_period_s) return absl::OkStatus();
+  grpc::ClientContext context;
+  SetCallDeadline(context);
+  v1::SetRobotConfigurationRequest request;
+  *request.mutable_configuration() = Stands();
+  v1::SetRobotConfigurationResponse response;
+  if (auto s = scene_->SetRobotConfiguration(&context, request, &response); !s.ok()) {
+    return FromGrpc(s, "SetRobotConfiguration");
+  }
+  robot_published_ = q_;
+  robot_published_at_s_ = now_s_;
   return absl::OkStatus();
 }
 
@@ -491,6 +513,7 @@ absl::StatusOr<CellReport> Cell::Run() {
       if (auto s = StepHuman(); !s.ok()) return s;
     }
     if (auto s = StepRobot(); !s.ok()) return s;
+    if (auto s = PublishRobot(); !s.ok()) return s;
     if (!options_.robot_only) {
       if (auto s = PublishHuman(); !s.ok()) return s;
     }
@@ -531,9 +554,9 @@ absl::Status ValidateCellOptions(const CellOptions& options) {
   if (!(options.refusal_probability >= 0.0 && options.refusal_probability <= 1.0)) {
     return absl::InvalidArgumentError(StrCat("refusal_probability: ", options.refusal_probability, " is not in [0, 1]"));
   }
-  if (!positive(options.human_publish_period_s) || options.human_publish_period_s > 0.1 + 1e-12) {
+  if (!positive(options.publish_period_s) || options.publish_period_s > 0.1 + 1e-12) {
     return absl::InvalidArgumentError(
-        StrCat("human_publish_period_s: ", options.human_publish_period_s, " is not in (0, 0.1] s (10 Hz at least)"));
+        StrCat("publish_period_s: ", options.publish_period_s, " is not in (0, 0.1] s (10 Hz at least)"));
   }
   if (!positive(options.max_time_s)) return absl::InvalidArgumentError(StrCat("max_time_s: ", options.max_time_s, " is not > 0"));
   if (options.robot_only && !options.real_time) {

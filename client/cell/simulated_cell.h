@@ -63,7 +63,9 @@ struct CellOptions {
   // this below that.
   int max_refusals_per_task = -1;
   HumanMotionOptions human;
-  double human_publish_period_s = 0.1;
+  // How often the cell publishes where the human stands (and, on the real clock, the robot) while they
+  // move, seconds.
+  double publish_period_s = 0.1;
   std::vector<ScenePerturbation> perturbations;
   std::vector<LateStart> late_starts;
   double max_time_s = 7200.0;  // execution time after which the cell gives up

@@ -8,6 +8,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
+#include <thread>
 #include <chrono>
 #include <cmath>
 #include <optional>
@@ -19,6 +21,7 @@
 #include "tandem/v1/execution.grpc.pb.h"
 #include "tandem/v1/scene.grpc.pb.h"
 #include "tests/integration/server_process.h"
+#include "tests/integration/worker_stream.h"
 
 namespace tandem::testing {
 namespace {
@@ -241,6 +244,54 @@ TEST_F(SimulatedCellTest, OnTheRealClockAMosaicTakesItsOwnTime) {
   EXPECT_LE(report.wall_time_s, wall_s);
 }
 
+// --robot-only: the cell is the robot alone; a person (here the test, on the human's stream) does the
+// human's tasks. On the real clock the robot publishes where it stands while it moves.
+TEST_F(SimulatedCellTest, RobotOnlyLeavesTheHumansTasksToAPersonAndPublishesWhereTheRobotStands) {
+  const v1::Execution started = Start(2, "mosaic-4", v1::CLOCK_MODE_REAL);
+  auto scenes = v1::SceneService::NewStub(server_->channel());
+  grpc::ClientContext watch_context;
+  auto watch = scenes->WatchScene(&watch_context, {});
+  std::atomic<int> robot_moves{0};
+  std::thread watcher([&] {
+    v1::WatchSceneResponse change;
+    while (watch->Read(&change)) {
+      if (change.kind() == v1::SCENE_CHANGE_KIND_ROBOT_MOVED) ++robot_moves;
+    }
+  });
+  const auto origin = std::chrono::steady_clock::now();
+  const double origin_s = started.now_s();
+  const auto now_s = [&] { return origin_s + std::chrono::duration<double>(std::chrono::steady_clock::now() - origin).count(); };
+  auto executions = v1::ExecutionService::NewStub(server_->channel());
+  int human_tasks = 0;
+  std::thread person([&] {
+    Worker human(*executions, started.id(), "human");
+    while (auto dispatch = human.NextDispatch()) {
+      if (dispatch->stop()) break;
+      ASSERT_FALSE(dispatch->object_choices().empty()) << dispatch->task_id();
+      human.Send(v1::TASK_EVENT_KIND_STARTED, dispatch->task_id(), now_s());
+      std::this_thread::sleep_for(std::chrono::milliseconds(300));
+      human.Send(v1::TASK_EVENT_KIND_FINISHED, dispatch->task_id(), now_s(), dispatch->object_choices(0));
+      ++human_tasks;
+    }
+    human.Close();
+  });
+  cell::CellOptions options;
+  options.execution_id = started.id();
+  options.robot_only = true;
+  options.real_time = true;
+  const cell::CellReport report = Run(options);
+  person.join();
+  watch_context.TryCancel();
+  watcher.join();
+  ASSERT_EQ(report.execution.state(), v1::EXECUTION_STATE_SUCCEEDED) << report.execution.failure();
+  ExpectEverySlotFilledOnceWithTheRightColour();
+  EXPECT_EQ(report.human_tasks, 0) << "the cell played no human";
+  EXPECT_GT(human_tasks, 0);
+  EXPECT_EQ(report.robot_tasks + human_tasks, 4);
+  // Several configurations per robot task while it moved (10 Hz), beside the one recorded at each end.
+  EXPECT_GT(robot_moves.load(), 2 * report.robot_tasks);
+}
+
 TEST_F(SimulatedCellTest, BadOptionsAndAWrongClockAreRefusedNamingWhy) {
   cell::CellOptions options;
   options.execution_id = Start().id();
@@ -254,6 +305,11 @@ TEST_F(SimulatedCellTest, BadOptionsAndAWrongClockAreRefusedNamingWhy) {
   ASSERT_FALSE(wrong_clock.ok());
   EXPECT_EQ(wrong_clock.status().code(), absl::StatusCode::kFailedPrecondition);
   EXPECT_THAT(std::string(wrong_clock.status().message()), HasSubstr("CLOCK_MODE_VIRTUAL"));
+  options.real_time = false;
+  options.robot_only = true;
+  auto robot_only_virtual = cell::RunSimulatedCell(server_->channel(), *robot_, options);
+  ASSERT_FALSE(robot_only_virtual.ok());
+  EXPECT_THAT(std::string(robot_only_virtual.status().message()), HasSubstr("robot_only: a person"));
 }
 
 }  // namespace
