@@ -481,6 +481,11 @@ export class LiveStream<T> {
           return;
         }
         detail = status.code === 0 ? "the stream ended" : `${status.codeName}: ${status.message}`;
+        // The server wants a token (16 UNAUTHENTICATED) or another one (7 PERMISSION_DENIED): ask, then retry.
+        if (status.code === 16 || status.code === 7) {
+          waitForToken = true;
+          if (status.code === 16) authListener?.(new ApiError(401, status.codeName, status.code, status.message, this.options.path));
+        }
       } catch (error) {
         if (this.stopped) return;
         if (!(this.immediate && isAbort(error))) {

@@ -10,7 +10,7 @@ import type { Execution, TaskProgress, Token } from "./types";
 const WIDTH = 1000;
 const LEFT = 86;
 const RIGHT = 16;
-const TOP = 22;
+const TOP = 32;
 const ROW = 54;
 const AXIS = 34;
 
@@ -113,17 +113,19 @@ export class GanttChart {
     axis.append(s("text", { x: WIDTH - RIGHT, y: axisY + 30, class: "gantt-unit" }, "execution time, s"));
     this.svg.append(axis);
 
-    for (const t of replans) {
+    replans.forEach((t, index) => {
+      // Labels of replans close together are staggered.
+      const close = index > 0 && x(t) - x(replans[index - 1]!) < 52;
       this.svg.append(
         s(
           "g",
           { class: "gantt-replan", "data-replan": t.toFixed(2) },
-          s("line", { x1: x(t), y1: TOP - 14, x2: x(t), y2: axisY }),
-          s("text", { x: x(t) + 3, y: TOP - 6 }, "replan"),
+          s("line", { x1: x(t), y1: TOP - 26, x2: x(t), y2: axisY }),
+          s("text", { x: x(t) + 3, y: close && index % 2 ? TOP - 16 : TOP - 6 }, "replan"),
           s("title", {}, `replanned at ${fixed(t)} s`),
         ),
       );
-    }
+    });
     if (running) {
       this.svg.append(
         s("g", { class: "gantt-now" }, s("line", { x1: x(now), y1: TOP - 4, x2: x(now), y2: axisY }), s("title", {}, `now: ${fixed(now)} s`)),

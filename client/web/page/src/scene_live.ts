@@ -11,6 +11,8 @@ export class SceneModel {
   version = -1;
   readonly objects = new Map<string, SceneObject>();
   readonly slots = new Map<string, Slot>();
+  /** The slots whose filled_by the last applied change moved (a cube placed or taken out). */
+  touchedSlots: string[] = [];
 
   load(scene: Scene | undefined): void {
     this.scene = scene ?? {};
@@ -31,14 +33,15 @@ export class SceneModel {
     if (change.kind === "SCENE_CHANGE_KIND_IMPORTED") return "reload";
     this.version = version;
     this.scene.version = change.version;
+    this.touchedSlots = [];
     const subject = change.subject ?? "";
     switch (change.kind) {
       case "SCENE_CHANGE_KIND_OBJECT_CREATED":
       case "SCENE_CHANGE_KIND_OBJECT_UPDATED":
-        if (change.object) this.objects.set(change.object.id, change.object);
+        if (change.object) this.placeObject(change.object.id, change.object);
         break;
       case "SCENE_CHANGE_KIND_OBJECT_DELETED":
-        this.objects.delete(subject);
+        this.placeObject(subject, undefined);
         break;
       case "SCENE_CHANGE_KIND_SLOT_CREATED":
       case "SCENE_CHANGE_KIND_SLOT_UPDATED":
@@ -59,6 +62,31 @@ export class SceneModel {
     this.scene.objects = [...this.objects.values()];
     this.scene.slots = [...this.slots.values()];
     return "applied";
+  }
+
+  /**
+   * Sets (or, with undefined, deletes) an object. A slot's filled_by is derived from the objects placed in it
+   * (the store keeps one column), so an object's change is also its slots' change: no slot change comes.
+   */
+  private placeObject(id: string, object: SceneObject | undefined): void {
+    const before = this.objects.get(id);
+    if (object) this.objects.set(id, object);
+    else this.objects.delete(id);
+    const placedIn = (o: SceneObject | undefined): string =>
+      o && o.state === "OBJECT_STATE_PLACED" && o.slotLabel ? o.slotLabel : "";
+    const was = placedIn(before);
+    const now = placedIn(object);
+    if (was === now) return;
+    const left = was ? this.slots.get(was) : undefined;
+    if (left && left.filledBy === id) {
+      left.filledBy = "";
+      this.touchedSlots.push(was);
+    }
+    const entered = now ? this.slots.get(now) : undefined;
+    if (entered) {
+      entered.filledBy = id;
+      this.touchedSlots.push(now);
+    }
   }
 
   /** Slots in label order: columns by letters, rows by number. */

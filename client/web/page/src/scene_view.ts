@@ -156,7 +156,8 @@ export class SceneView {
     if (!this.model) return;
     if (kind?.startsWith("SCENE_CHANGE_KIND_OBJECT_")) {
       this.updateObject(subject);
-      // A placed cube is drawn in its slot: the slot's state (filled_by) comes in its own change.
+      // Placing a cube (or taking it out) fills (or empties) its slot: filled_by follows the objects.
+      for (const label of this.model.touchedSlots) this.updateSlot(label);
       if (this.arrow?.objectId === subject) this.drawArrow();
     } else if (kind?.startsWith("SCENE_CHANGE_KIND_SLOT_")) {
       this.updateSlot(subject);
@@ -337,6 +338,8 @@ export class SceneView {
     attrs(group, {
       class: classes.join(" "),
       "data-object": id,
+      "data-x": p.x.toFixed(3),
+      "data-y": p.y.toFixed(3),
       "data-state": state,
       "data-color": colour,
       "data-in-slot": state === "placed" ? object.slotLabel ?? "" : undefined,

@@ -268,6 +268,7 @@ export interface ConnectWorkerRequest {
   workerId?: string;
   taskId?: string;
   event?: TaskEventKind;
+  timeS?: number;
   message?: string;
   objectId?: string;
   sequence?: string;

@@ -60,14 +60,17 @@ let clock = { nowS: 0, at: performance.now() };
 let notice = "";
 let noticeIsError = false;
 
-const picture = new SceneView({ orientation: "human", fit: "table", robot: false, human: false, label: "The table: your slot and the cubes you may take" });
+const picture = new SceneView({ orientation: "human", fit: "table", robot: false, human: false, label: "The table: the cubes you may take are ringed" });
+const mosaic = new SceneView({ orientation: "human", fit: "mosaic", robot: false, human: false, label: "The mosaic: your slot has a thick frame" });
 const scene = new LiveScene({
   loaded: (model) => {
     picture.render(model);
+    mosaic.render(model);
     render();
   },
   changed: (_model, change) => {
     picture.changed(change.kind, change.subject ?? "");
+    mosaic.changed(change.kind, change.subject ?? "");
   },
   state: (state) => {
     sceneLink = state;
@@ -81,8 +84,16 @@ function executionNow(): number {
   return clock.nowS + (performance.now() - clock.at) / 1000;
 }
 
-function anchorClock(next: Execution | undefined): void {
-  if (next && next.nowS !== undefined) clock = { nowS: num(next.nowS), at: performance.now() };
+/**
+ * Sets the execution's clock from GetExecution, timed from just before the call: the screen's clock then runs a
+ * call's latency ahead of the server's, never behind (the server refuses a report stamped before its
+ * dispatch). Taken again at every (re)connect.
+ */
+async function takeClock(id: string): Promise<Execution | undefined> {
+  const before = performance.now();
+  const got = await call<ExecutionResponse>("tandem.v1.ExecutionService/GetExecution", { executionId: id });
+  if (got.execution) clock = { nowS: num(got.execution.nowS), at: before };
+  return got.execution;
 }
 
 function nextSequence(): number {
@@ -141,8 +152,14 @@ async function findExecution(): Promise<Execution> {
 /** One ConnectWorker stream, read to its end. */
 async function runSession(target: Execution): Promise<"stopped" | "broken"> {
   executionId = target.id ?? "";
-  anchorClock(target);
   showLink("connecting");
+  try {
+    const current = await takeClock(executionId);
+    if (current) execution = current;
+  } catch (error) {
+    say(`Cannot read execution ${executionId}: ${describe(error)}`, true);
+    return "broken";
+  }
   setStatus(`Connecting to execution ${executionId} as ${workerId}…`);
   const abort = new AbortController();
   streamAbort = abort;
@@ -213,7 +230,6 @@ function watchExecution(id: string): LiveStream<WatchExecutionResponse> {
 
 function takeExecution(next: Execution): void {
   execution = next;
-  anchorClock(next);
   // A task of ours the server has as running is started here too (e.g. after a reload mid-task); a done one
   // is gone.
   for (const task of next.tasks ?? []) {
@@ -344,6 +360,8 @@ function report(kind: TaskEventKind, offer: Offer): void {
     workerId,
     taskId: offer.taskId,
     event: kind,
+    // Execution time, as the server checks it (a report before its task's dispatch is refused).
+    timeS: executionNow(),
     sequence: String(sequence),
   };
   if (kind === "TASK_EVENT_KIND_FINISHED" && offer.chosen) body.objectId = offer.chosen;
@@ -362,11 +380,15 @@ function currentOffer(): Offer | undefined {
   return offers.values().next().value;
 }
 
-function windowText(window: TimeInterval | undefined, now: number): string {
+/** When to start (or finish), relative to now: "between now and in 12 s", "in 3.0 s or later", ... */
+export function windowText(window: TimeInterval | undefined, now: number): string {
   if (!window) return "any time";
-  const low = num(window.lowerS), high = num(window.upperS, Infinity);
-  if (!Number.isFinite(high)) return `${relativeSeconds(low, now) === "now" ? "from now" : `from ${relativeSeconds(low, now)}`} on`;
-  return `between ${relativeSeconds(low, now)} and ${relativeSeconds(high, now)}`;
+  const low = num(window.lowerS);
+  const high = num(window.upperS, Infinity);
+  const from = low - now < 0.5 ? "now" : relativeSeconds(low, now);
+  if (!Number.isFinite(high)) return from === "now" ? "now or later (no deadline)" : `${from} or later (no deadline)`;
+  if (high < now) return `now: the window closed ${relativeSeconds(high, now).replace(" ago", "")} ago`;
+  return `between ${from} and ${relativeSeconds(high, now)}`;
 }
 
 function render(): void {
@@ -382,6 +404,7 @@ function render(): void {
     current.dataset["taskId"] = "";
     byId("idle").hidden = false;
     picture.setHighlight("", []);
+    mosaic.setHighlight("", []);
     renderNext(undefined);
     return;
   }
@@ -451,6 +474,7 @@ function render(): void {
   start.hidden = offer.started;
   done.hidden = !offer.started;
   picture.setHighlight(label ?? "", offer.choices);
+  mosaic.setHighlight(label ?? "", offer.choices);
   renderNext(offer);
 }
 
@@ -458,8 +482,15 @@ function updateWindows(): void {
   const offer = currentOffer();
   if (!offer) return;
   const now = executionNow();
-  byId("task-window").textContent = offer.started ? "started: press Done when the cube is in place" : `Start ${windowText(offer.startWindow, now)}`;
-  byId("task-end-window").textContent = `Done ${windowText(offer.endWindow, now)}`;
+  byId("task-window").textContent = offer.started
+    ? "Started: press Done when the cube is in place"
+    : `Start ${windowText(offer.startWindow, now)}`;
+  byId("task-end-window").textContent = `Finish ${windowText(offer.endWindow, now)}`;
+  // Seconds until the task may end at the earliest (negative once it may): for the browser test, which
+  // works as a person would, never faster than the shortest duration.
+  const current = byId("current");
+  current.dataset["finishIn"] = (num(offer.endWindow?.lowerS) - now).toFixed(2);
+  current.dataset["startIn"] = (num(offer.startWindow?.lowerS) - now).toFixed(2);
 }
 
 function renderNext(offer: Offer | undefined): void {
@@ -504,6 +535,7 @@ function renderNext(offer: Offer | undefined): void {
 async function main(): Promise<void> {
   byId("worker-name").textContent = workerId || "(no worker id)";
   document.title = `Tandem · ${workerId}`;
+  byId("mosaic-zoom").append(mosaic.svg);
   byId("mosaic-picture").append(picture.svg);
   const start = byId<HTMLButtonElement>("start");
   const done = byId<HTMLButtonElement>("done");
