@@ -34,3 +34,10 @@ add_subdirectory(clients)
 # The installed tree (cmake --install into a temporary prefix), run from outside the source and build trees.
 add_test(NAME installed_tree COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/installed_tree_test.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(installed_tree PROPERTIES TIMEOUT 180 LABELS grpc_transport)
+
+# The console and the worker screen in headless Chromium (Debian's), driven by playwright-core under node's
+# test runner, against the real server, tandem-web and the simulated robot (tests/web).
+find_program(TANDEM_CHROMIUM chromium)
+add_test(NAME web_browser COMMAND ${TANDEM_NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/web/browser.test.mjs)
+set_tests_properties(web_browser PROPERTIES TIMEOUT 300 LABELS grpc_transport ENVIRONMENT
+  "TANDEM_SERVER_BIN=$<TARGET_FILE:tandem-server>;TANDEM_WEB_BIN=$<TARGET_FILE:tandem-web>;TANDEM_CELL_BIN=$<TARGET_FILE:tandem-cell>;TANDEM_CLI_BIN=$<TARGET_FILE:tandem>;TANDEM_WEB_ASSETS=${CMAKE_BINARY_DIR}/share/tandem-web;TANDEM_DATA=${PROJECT_SOURCE_DIR}/data;TANDEM_ARTIFACTS=${CMAKE_BINARY_DIR}/web-artifacts;TANDEM_CHROMIUM=${TANDEM_CHROMIUM}")
