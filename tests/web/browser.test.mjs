@@ -23,7 +23,7 @@ import { test } from "node:test";
 import assert from "node:assert/strict";
 import { spawn, execFile } from "node:child_process";
 import { createHash, randomBytes } from "node:crypto";
-import { mkdtempSync, mkdirSync, readFileSync, rmSync, statSync, writeFileSync, existsSync, openSync, closeSync } from "node:fs";
+import { copyFileSync, mkdtempSync, mkdirSync, readFileSync, rmSync, statSync, writeFileSync, existsSync, openSync, closeSync } from "node:fs";
 import { createServer } from "node:net";
 import { tmpdir } from "node:os";
 import { join } from "node:path";
@@ -91,7 +91,21 @@ class Child {
         // the log is for reading after a failure only
       }
     });
-    this.exit = new Promise((resolve) => this.process.on("exit", (code, signal) => resolve({ code, signal })));
+    this.exit = new Promise((resolve) =>
+      this.process.on("exit", (code, signal) => {
+        try {
+          writeFileSync(this.log, `\n[${name} exited: code ${code}, signal ${signal}]\n`, { flag: "a" });
+        } catch {
+          // as above
+        }
+        resolve({ code, signal });
+      }),
+    );
+    this.process.on("error", (error) => {
+      // Not started (e.g. the binary is being rebuilt): an exit all the same, with the reason in the log.
+      writeFileSync(this.log, `\n[${name} could not run: ${error.message}]\n`, { flag: "a" });
+      this.process.emit("exit", null, null);
+    });
     this.exited = false;
     this.exit.then(() => {
       this.exited = true;
@@ -300,12 +314,20 @@ let consolePage = null;
 let workerPage = null;
 let webUrl = "";
 const screenshots = [];
+let firstExecution = "";
 
 test("tandem-web in headless Chromium", { timeout: 900000 }, async (t) => {
   t.after(async () => {
     sceneStub?.close();
     await browserContext?.close().catch(() => undefined);
     for (const child of Object.values(processes)) await child?.stop(3000).catch(() => undefined);
+    // The processes' logs stay beside the screenshots, for reading after a failure.
+    const logs = join(env.artifacts, "logs");
+    mkdirSync(logs, { recursive: true });
+    for (const name of ["tandem-server", "tandem-web", "tandem-cell"]) {
+      const log = join(work, `${name}.log`);
+      if (existsSync(log)) copyFileSync(log, join(logs, `${name}.log`));
+    }
     rmSync(work, { recursive: true, force: true });
   });
 
@@ -427,6 +449,7 @@ test("tandem-web in headless Chromium", { timeout: 900000 }, async (t) => {
     await consolePage.waitForSelector('#execution-state[data-state="EXECUTION_STATE_RUNNING"], #execution-state[data-state="EXECUTION_STATE_SUCCEEDED"]', { timeout: 240000 });
     const executionId = await consolePage.locator("#execution-summary").getAttribute("data-execution-id");
     assert.ok(executionId, "the console shows the started execution");
+    firstExecution = executionId;
 
     const done = [];
     const reportedAt = {};
@@ -514,9 +537,17 @@ test("tandem-web in headless Chromium", { timeout: 900000 }, async (t) => {
     assert.notEqual(await text(consolePage, '[data-metric="processTimeS"]'), "");
 
     // The worker's report to the console's filled slot: the report, the executive's scene write, WatchScene.
-    const filledAt = await consolePage.evaluate(() => window.__filledAt);
+    // Each filled slot's frame comes an animation frame after its DOM change.
+    const filledAt = await until(
+      "the frames after the slots were filled",
+      async () => {
+        const seen = await consolePage.evaluate(() => window.__filledAt);
+        return done.every((slot) => seen[slot]?.frame) ? seen : null;
+      },
+      5000,
+    ).catch(async () => consolePage.evaluate(() => window.__filledAt));
     const latencies = done.filter((slot) => filledAt[slot]?.frame).map((slot) => filledAt[slot].frame - reportedAt[slot]);
-    assert.equal(latencies.length, done.length, "each slot the person filled was seen filled");
+    assert.equal(latencies.length, done.length, `each slot the person filled was seen filled: done ${JSON.stringify(done)}, seen ${JSON.stringify(filledAt)}`);
     measured.reportToSlotShownMs = Math.round(Math.max(...latencies));
     measured.robotTasks = 4 - done.length;
 
@@ -549,6 +580,47 @@ test("tandem-web in headless Chromium", { timeout: 900000 }, async (t) => {
     await cli(["scene", "import", join(env.data, "scenes", "mosaic-4.json")]);
     await consolePage.waitForFunction(() => document.querySelectorAll('.scene-mosaic g.slot[data-filled="false"]').length === 4, null, { timeout: 10000 });
     await workerPage.waitForSelector('#connection[data-state="searching"]', { timeout: 30000 });
+  });
+
+  await t.test("an operator plans the mosaic, starts with a chosen strategy, the person refuses, the operator cancels", async () => {
+    // Plan mosaic: the result with makespan, lower bound, gap and allocation.
+    await consolePage.locator("#strategy").selectOption("PROCESS_STRATEGY_HR_BALANCING");
+    await consolePage.locator("#plan-mosaic").click();
+    await consolePage.waitForSelector('#plan-result[data-planned="true"]', { timeout: 180000 });
+    assert.match(await text(consolePage, '[data-plan="makespan"]'), /^\d+\.\d s$/);
+    assert.match(await text(consolePage, '[data-plan="lower-bound"]'), /^\d+\.\d s$/);
+    assert.match(await text(consolePage, '[data-plan="gap"]'), /^(\d+\.\d %|–)$/);
+    const allocated = await consolePage.locator("#plan-result .allocation li[data-worker]").evaluateAll((items) =>
+      items.map((li) => Number(li.getAttribute("data-tasks"))),
+    );
+    assert.equal(allocated.reduce((a, b) => a + b, 0), 4, `the four tasks are allocated: ${allocated}`);
+
+    // Start with that strategy (no robot this time), the person refuses the first task offered.
+    await consolePage.locator("#start-execution").click();
+    await consolePage.waitForFunction(
+      (before) => {
+        const state = document.querySelector("#execution-state")?.getAttribute("data-state");
+        const id = document.querySelector("#execution-summary")?.getAttribute("data-execution-id");
+        return id && id !== before && state === "EXECUTION_STATE_RUNNING";
+      },
+      firstExecution,
+      { timeout: 180000 },
+    );
+    await workerPage.waitForSelector("#current:not([hidden])", { timeout: 60000 });
+    await workerPage.waitForFunction(() => !document.querySelector("#refuse")?.disabled, null, { timeout: 15000 });
+    const refused = await workerPage.locator("#current").getAttribute("data-task-id");
+    await workerPage.locator("#refuse").click();
+    await consolePage.waitForSelector(`#event-log li[data-kind="EXECUTION_EVENT_KIND_REFUSED"]`, { timeout: 15000 });
+    assert.match(await text(consolePage, '#event-log li[data-kind="EXECUTION_EVENT_KIND_REFUSED"]'), new RegExp(`refused.*${refused.replace("PickPlace_", "")}`));
+
+    // Cancel: the console shows it cancelled, the worker screen is told to stop and waits for the next.
+    assert.equal(await consolePage.locator("#cancel-execution").isEnabled(), true);
+    await consolePage.locator("#cancel-execution").click();
+    await consolePage.waitForSelector('#execution-state[data-state="EXECUTION_STATE_CANCELLED"]', { timeout: 15000 });
+    assert.equal(await text(consolePage, "#execution-state"), "CANCELLED");
+    await workerPage.waitForFunction(() => /ended/.test(document.querySelector("#report-status")?.textContent ?? ""), null, { timeout: 15000 });
+    await workerPage.waitForSelector('#connection[data-state="searching"]', { timeout: 15000 });
+    assert.equal(await consolePage.locator("#start-execution").isEnabled(), true, "Start is enabled again");
   });
 
   await t.test("a viewer's token cannot press Start", async () => {

@@ -235,6 +235,10 @@ function takeExecution(next: Execution): void {
   for (const task of next.tasks ?? []) {
     if (task.workerId !== workerId || !task.taskId) continue;
     const offer = offers.get(task.taskId);
+    // The execution's windows are the current ones: a task started later than its earliest start may end
+    // later too.
+    if (offer && task.startWindow) offer.startWindow = task.startWindow;
+    if (offer && task.endWindow) offer.endWindow = task.endWindow;
     if (task.status === "TASK_STATUS_DONE") offers.delete(task.taskId);
     else if (task.status === "TASK_STATUS_RUNNING" && !offer) {
       offers.set(task.taskId, {
