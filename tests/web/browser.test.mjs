@@ -438,6 +438,13 @@ test("tandem-web in headless Chromium", { timeout: 900000 }, async (t) => {
         }
       };
       new MutationObserver(check).observe(document.body, { subtree: true, childList: true, attributes: true });
+      // The robot's running task, as an arrow from the cube it picks to its slot.
+      w.__arrows = [];
+      new MutationObserver(() => {
+        const arrow = document.querySelector(".scene-cell .task-arrow");
+        const key = arrow && `${arrow.getAttribute("data-arrow-object")}>${arrow.getAttribute("data-arrow-slot")}`;
+        if (key && !w.__arrows.includes(key)) w.__arrows.push(key);
+      }).observe(document.body, { subtree: true, childList: true, attributes: true });
     });
 
     // An operator (no tokens file: everyone is admin) starts it from the console, on the real clock.
@@ -550,6 +557,12 @@ test("tandem-web in headless Chromium", { timeout: 900000 }, async (t) => {
     assert.equal(latencies.length, done.length, `each slot the person filled was seen filled: done ${JSON.stringify(done)}, seen ${JSON.stringify(filledAt)}`);
     measured.reportToSlotShownMs = Math.round(Math.max(...latencies));
     measured.robotTasks = 4 - done.length;
+    const arrows = await consolePage.evaluate(() => window.__arrows);
+    const robotSlots = ["A1", "A2", "B1", "B2"].filter((slot) => !done.includes(slot));
+    assert.ok(
+      arrows.some((key) => robotSlots.includes(key.split(">")[1]) && key.split(">")[0].startsWith("cube-")),
+      `the robot's running task was drawn as an arrow to one of its slots ${robotSlots}: ${JSON.stringify(arrows)}`,
+    );
 
     await workerPage.waitForSelector('#connection[data-state="searching"], #connection[data-state="ended"]', { timeout: 20000 });
     screenshots.push(await screenshot(consolePage, "console-succeeded.png"));

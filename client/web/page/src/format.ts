@@ -1,6 +1,6 @@
 // Small pure helpers shared by both pages: numbers from the JSON mapping, names in words, colours.
 
-import type { JsonDouble, Pose, Slot, SceneObject } from "./types";
+import type { JsonDouble, Pose, Slot, SceneObject, TimeInterval } from "./types";
 
 /** A JSON-mapping double as a number ("Infinity" and friends included); `fallback` when absent or unreadable. */
 export function num(value: JsonDouble | undefined | null, fallback = 0): number {
@@ -143,4 +143,15 @@ export function relativeSeconds(at: number, now: number): string {
   if (Math.abs(delta) < 0.5) return "now";
   const amount = Math.abs(delta) < 10 ? Math.abs(delta).toFixed(1) : Math.round(Math.abs(delta)).toString();
   return delta > 0 ? `in ${amount} s` : `${amount} s ago`;
+}
+
+/** When to start (or finish), relative to now: "between now and in 12 s", "in 3.0 s or later", ... */
+export function windowText(window: TimeInterval | undefined, now: number): string {
+  if (!window) return "any time";
+  const low = num(window.lowerS);
+  const high = num(window.upperS, Infinity);
+  const from = low - now < 0.5 ? "now" : relativeSeconds(low, now);
+  if (!Number.isFinite(high)) return from === "now" ? "now or later (no deadline)" : `${from} or later (no deadline)`;
+  if (high < now) return `now: the window closed ${relativeSeconds(high, now).replace(" ago", "")} ago`;
+  return `between ${from} and ${relativeSeconds(high, now)}`;
 }

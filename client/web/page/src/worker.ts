@@ -7,7 +7,7 @@
 import { ApiError, call, canOperate, describe, LiveStream, openStream, post, type LinkState } from "./api";
 import { resolveCaller } from "./auth";
 import { byId, fill, h } from "./dom";
-import { cssColour, fixed, num, objectColour, relativeSeconds, shortTask, slotColour, slotOfTask } from "./format";
+import { cssColour, fixed, num, objectColour, relativeSeconds, shortTask, slotColour, slotOfTask, windowText } from "./format";
 import { LiveScene } from "./scene_live";
 import { SceneView } from "./scene_view";
 import type {
@@ -382,17 +382,6 @@ function currentOffer(): Offer | undefined {
   // A started task first (one finishes what it started), else the first dispatched.
   for (const offer of offers.values()) if (offer.started) return offer;
   return offers.values().next().value;
-}
-
-/** When to start (or finish), relative to now: "between now and in 12 s", "in 3.0 s or later", ... */
-export function windowText(window: TimeInterval | undefined, now: number): string {
-  if (!window) return "any time";
-  const low = num(window.lowerS);
-  const high = num(window.upperS, Infinity);
-  const from = low - now < 0.5 ? "now" : relativeSeconds(low, now);
-  if (!Number.isFinite(high)) return from === "now" ? "now or later (no deadline)" : `${from} or later (no deadline)`;
-  if (high < now) return `now: the window closed ${relativeSeconds(high, now).replace(" ago", "")} ago`;
-  return `between ${from} and ${relativeSeconds(high, now)}`;
 }
 
 function render(): void {
