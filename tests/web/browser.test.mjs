@@ -263,9 +263,10 @@ async function startWeb() {
 
 const consoleErrors = [];
 let browserContext = null;
+let profile = "";
 
 async function launchBrowser() {
-  const profile = mkdtempSync(join(tmpdir(), "tandem-chromium-"));
+  profile = mkdtempSync(join(tmpdir(), "tandem-chromium-"));
   browserContext = await chromium.launchPersistentContext(profile, {
     executablePath: CHROMIUM,
     headless: true,
@@ -320,6 +321,7 @@ test("tandem-web in headless Chromium", { timeout: 900000 }, async (t) => {
   t.after(async () => {
     sceneStub?.close();
     await browserContext?.close().catch(() => undefined);
+    if (profile) rmSync(profile, { recursive: true, force: true });
     for (const child of Object.values(processes)) await child?.stop(3000).catch(() => undefined);
     // The processes' logs stay beside the screenshots, for reading after a failure.
     const logs = join(env.artifacts, "logs");
