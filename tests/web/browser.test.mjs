@@ -33,7 +33,8 @@ import grpc from "@grpc/grpc-js";
 import protoLoader from "@grpc/proto-loader";
 import { chromium } from "playwright-core";
 
-const CHROMIUM = "/usr/bin/chromium";
+// Debian's chromium; TANDEM_CHROMIUM may name another system build (never one downloaded by playwright).
+const CHROMIUM = process.env.TANDEM_CHROMIUM || "/usr/bin/chromium";
 const CHROMIUM_ARGS = [
   "--headless",
   "--no-sandbox",
