@@ -58,6 +58,11 @@ std::shared_ptr<grpc::Channel> Channel(const GlobalOptions& options) {
   if (!channel) {
     grpc::ChannelArguments arguments;
     arguments.SetMaxReceiveMessageSize(64 * 1024 * 1024);
+    // Back within a second or two of a server that restarts (gRPC's default backoff grows to 120 s): a
+    // long-running caller (tandem-web, tandem-cell) must not sit out a restart for tens of seconds.
+    arguments.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, 250);
+    arguments.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, 250);
+    arguments.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, 2000);
     std::shared_ptr<grpc::ChannelCredentials> credentials = grpc::InsecureChannelCredentials();
     if (!options.tls_ca.empty()) {
       std::ifstream in(options.tls_ca);

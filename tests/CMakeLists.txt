@@ -41,3 +41,6 @@ find_program(TANDEM_CHROMIUM chromium)
 add_test(NAME web_browser COMMAND ${TANDEM_NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/web/browser.test.mjs)
 set_tests_properties(web_browser PROPERTIES TIMEOUT 300 LABELS grpc_transport ENVIRONMENT
   "TANDEM_SERVER_BIN=$<TARGET_FILE:tandem-server>;TANDEM_WEB_BIN=$<TARGET_FILE:tandem-web>;TANDEM_CELL_BIN=$<TARGET_FILE:tandem-cell>;TANDEM_CLI_BIN=$<TARGET_FILE:tandem>;TANDEM_WEB_ASSETS=${CMAKE_BINARY_DIR}/share/tandem-web;TANDEM_DATA=${PROJECT_SOURCE_DIR}/data;TANDEM_ARTIFACTS=${CMAKE_BINARY_DIR}/web-artifacts;TANDEM_CHROMIUM=${TANDEM_CHROMIUM}")
+# The page's own logic without a browser (SSE frames, reconnects, the scene model, words and windows).
+add_test(NAME web_page_unit COMMAND ${TANDEM_NODE} test.mjs WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/client/web/page)
+set_tests_properties(web_page_unit PROPERTIES TIMEOUT 60)

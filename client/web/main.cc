@@ -97,6 +97,8 @@ int main(int argc, char** argv) {
     return tandem::client::kExitUnreachable;
   }
   serving = &server;
+  // A browser that left mid-stream must cost a failed write, never the process.
+  std::signal(SIGPIPE, SIG_IGN);
   std::signal(SIGINT, StopServing);
   std::signal(SIGTERM, StopServing);
   if (!port_file.empty()) {

@@ -166,7 +166,7 @@ function summariseScene(model: SceneModel): void {
   fill(
     byId("legend"),
     ...[...colours.entries()].map(([colour, count]) =>
-      h("li", {}, h("span", { class: "swatch", "data-color": colour, style: `background:${cssColour(colour)}` }), `${colour || "any"}: ${count} slots`),
+      h("li", {}, h("span", { class: "swatch", "data-color": colour, style: `background:${cssColour(colour)}` }), `${colour || "any"}: ${count} ${count === 1 ? "slot" : "slots"}`),
     ),
   );
 }

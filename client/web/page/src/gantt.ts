@@ -1,7 +1,8 @@
 // The plan against reality: one row per worker of the current plan, each token as its expected span inside its
 // flexible window (start window and end window drawn as bands), what happened (TaskProgress's actual start and
 // end) drawn over it, replans as vertical lines, now as a line. The axis is execution time: the plan's times
-// are relative to Execution.planOriginS.
+// are relative to Execution.planOriginS. The plan the execution started with (Execution.initialPlan, its times
+// from the execution's start) is drawn as a thin line under each row: planned against executed after replans.
 
 import { s } from "./dom";
 import { fixed, num, shortTask } from "./format";
@@ -49,12 +50,14 @@ export class GanttChart {
     for (const task of tasks) if (task.workerId && !workers.includes(task.workerId)) workers.push(task.workerId);
     const progress = new Map<string, TaskProgress>();
     for (const task of tasks) if (task.taskId) progress.set(task.taskId, task);
+    const initial = (execution.initialPlan?.timelines ?? []).filter((t) => (t.workerId ?? "") !== "");
     const replans = (execution.history ?? []).filter((e) => e.kind === "EXECUTION_EVENT_KIND_REPLANNED").map((e) => num(e.timeS));
 
     // The axis: every expected end, observed time and replan, with a little room.
     let end = 1;
     for (const timeline of timelines)
       for (const token of timeline.tokens ?? []) end = Math.max(end, origin + num(token.expectedEndS));
+    for (const timeline of initial) for (const token of timeline.tokens ?? []) end = Math.max(end, num(token.expectedEndS));
     for (const task of tasks) end = Math.max(end, num(task.actualEndS, -1), num(task.actualStartS, -1));
     for (const t of replans) end = Math.max(end, t);
     const running = execution.state === "EXECUTION_STATE_RUNNING" || execution.state === "EXECUTION_STATE_REPLANNING";
@@ -75,6 +78,17 @@ export class GanttChart {
       );
       const timeline = timelines.find((t) => t.workerId === worker);
       for (const token of timeline?.tokens ?? []) group.append(this.token(token, origin, y, x, end));
+      for (const token of initial.find((t) => t.workerId === worker)?.tokens ?? []) {
+        const from = num(token.expectedStartS);
+        const to = num(token.expectedEndS);
+        group.append(
+          s(
+            "rect",
+            { x: x(from), y: y + 40, width: Math.max(1, x(to) - x(from) - 1), height: 4, class: "gantt-initial", "data-task": token.value ?? "" },
+            s("title", {}, `${token.value}: first planned ${fixed(from)}–${fixed(to)} s`),
+          ),
+        );
+      }
       for (const task of tasks) {
         if (task.workerId !== worker) continue;
         const start = num(task.actualStartS, -1);
