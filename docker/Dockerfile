@@ -24,8 +24,12 @@ RUN apt-get update -q \
 
 WORKDIR /src
 COPY . .
-# The web page's build tools (esbuild, TypeScript), pinned by its lock file; only the built page ships.
-RUN cd client/web/page && npm ci --no-audit --no-fund --loglevel=error
+# The web page's build tools (esbuild, TypeScript), pinned by its lock file; only the built page ships. A
+# network that reaches the npm registry through a TLS-inspecting proxy needs its CA: pass the certificates
+# as the build secret `ca` (scripts/image passes the host's bundle); without it the image's own CAs are used.
+RUN --mount=type=secret,id=ca cd client/web/page \
+ && if [ -s /run/secrets/ca ]; then export NODE_EXTRA_CA_CERTS=/run/secrets/ca; fi \
+ && npm ci --no-audit --no-fund --loglevel=error
 
 # Empty: Ninja's default (cores + 2). Set it lower on small machines, e.g. --build-arg JOBS=2.
 ARG JOBS=
