@@ -19,6 +19,9 @@ function(tandem_test name)
                        ENVIRONMENT "TANDEM_SOURCE_DIR=${PROJECT_SOURCE_DIR}" LABELS "${TANDEM_TEST_LABELS}")
 endfunction()
 
+# Dependencies point one way (DESIGN.md, "Layout"): an include against them fails here.
+add_test(NAME layering COMMAND ${PROJECT_SOURCE_DIR}/scripts/check_layering ${PROJECT_SOURCE_DIR})
+
 add_subdirectory(core)
 add_subdirectory(fuzz)
 add_subdirectory(proto)

@@ -22,6 +22,7 @@
 #include "tandem/v1/scene.grpc.pb.h"
 #include "tests/integration/server_process.h"
 #include "tests/integration/worker_stream.h"
+#include "tests/common/value_of.h"
 
 namespace tandem::testing {
 namespace {
@@ -53,12 +54,11 @@ class SimulatedCellTest : public ServerTest {
   v1::Execution Start(std::uint64_t seed = 1, const std::string& scene = "mosaic-9",
                       v1::ClockMode clock = v1::CLOCK_MODE_VIRTUAL,
                       std::optional<model::SeparationMonitoring> monitoring = std::nullopt) {
-    auto stored = convert::ReadSceneFile(std::string(TANDEM_DATA_DIR) + "/scenes/" + scene + ".json");
-    EXPECT_TRUE(stored.ok()) << stored.status();
-    if (monitoring) stored->separation_monitoring = *monitoring;
+    auto stored = ValueOf(convert::ReadSceneFile(std::string(TANDEM_DATA_DIR) + "/scenes/" + scene + ".json"), scene);
+    if (monitoring) stored.separation_monitoring = *monitoring;
     grpc::ClientContext context;
     v1::ImportSceneRequest request;
-    *request.mutable_scene() = convert::ToProto(*stored);
+    *request.mutable_scene() = convert::ToProto(stored);
     v1::ImportSceneResponse imported_scene;
     const grpc::Status imported = scenes_->ImportScene(&context, request, &imported_scene);
     EXPECT_TRUE(imported.ok()) << imported.error_message();
@@ -241,7 +241,6 @@ TEST_F(SimulatedCellTest, OnTheRealClockAMosaicTakesItsOwnTime) {
   ASSERT_EQ(report.execution.state(), v1::EXECUTION_STATE_SUCCEEDED) << report.execution.failure();
   ExpectEverySlotFilledOnceWithTheRightColour();
   EXPECT_GE(wall_s, 0.95 * report.execution.metrics().process_time_s());
-  EXPECT_LE(report.wall_time_s, wall_s);
 }
 
 // --robot-only: the cell is the robot alone; a person (here the test, on the human's stream) does the

@@ -6,12 +6,14 @@
 
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 #include "core/cell/human_motion.h"
 #include "core/cell/separation_monitor.h"
 #include "core/cell/duration_estimate.h"
 #include "core/cell/trajectory_playback.h"
 #include "core/model/eigen_pose.h"
+#include "tests/common/value_of.h"
 
 namespace tandem::cell {
 namespace {
@@ -41,16 +43,14 @@ model::Scene Cell() {
 std::vector<double> Home() { return {0.0, 0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0}; }
 
 robot::RobotModel Robot() {
-  auto robot = robot::RobotModel::FromUrdfFile(std::string(std::getenv("TANDEM_SOURCE_DIR")) + "/data/robot/ur5_track.urdf");
-  EXPECT_TRUE(robot.ok()) << robot.status();
-  return *std::move(robot);
+  const char* source = std::getenv("TANDEM_SOURCE_DIR");  // CTest sets it
+  if (source == nullptr) throw std::runtime_error("TANDEM_SOURCE_DIR is not set (run the test through CTest)");
+  return ValueOf(robot::RobotModel::FromUrdfFile(std::string(source) + "/data/robot/ur5_track.urdf"), "the cell's URDF");
 }
 
 // The robot standing still at `q` for `seconds`: how fast it gets through depends on the monitoring only.
 TrajectoryPlayback Standing(const std::vector<double>& q, double seconds) {
-  auto playback = TrajectoryPlayback::Create({{"wait", {0.0, seconds}, {q, q}}});
-  EXPECT_TRUE(playback.ok());
-  return *std::move(playback);
+  return ValueOf(TrajectoryPlayback::Create({{"wait", {0.0, seconds}, {q, q}}}), "TrajectoryPlayback::Create");
 }
 
 TEST(SeparationMonitor, FullSpeedFarALinearSlowdownAndAHoldAtTheProtectiveDistance) {

@@ -16,6 +16,7 @@
 #include <set>
 
 #include "core/process/process_planner.h"
+#include "tests/common/value_of.h"
 
 namespace tandem::execution {
 namespace {
@@ -51,9 +52,7 @@ model::ProcessPlan PlanOf(const model::ProcessModel& m, const process::ProcessPl
   process::ProcessPlanningOptions options;
   options.strategy = replanning.strategy;
   options.fixed_durations = replanning.fixed_durations;
-  auto result = process::PlanProcess(m, options, termination);
-  EXPECT_TRUE(result.ok()) << result.status();
-  return result->plan;
+  return ValueOf(process::PlanProcess(m, options, termination), "PlanProcess").plan;
 }
 
 // Plans every robot task as a fixed action, except the tasks told to fail.

@@ -17,6 +17,7 @@
 #include "core/process/plan_checker.h"
 #include "tests/common/shipped_scenes.h"
 #include "tests/common/strategies.h"
+#include "tests/common/value_of.h"
 
 namespace tandem::process {
 namespace {
@@ -39,9 +40,7 @@ model::ProcessModel MosaicModel(const std::string& scene_name) {
   MosaicModelOptions options;
   options.robot_duration = CartesianRobotDuration;
   options.human_duration = HumanReachDuration(scene.human);
-  auto built = BuildMosaicModel(scene, options);
-  EXPECT_TRUE(built.ok()) << built.status();
-  return *built;
+  return ValueOf(BuildMosaicModel(scene, options), "BuildMosaicModel");
 }
 
 Termination Budget(double seconds) {

@@ -12,6 +12,7 @@
 
 #include "core/robot/kinematics.h"
 #include "tests/core/robot/robot_test_util.h"
+#include "tests/common/value_of.h"
 
 namespace tandem::robot {
 namespace {
@@ -64,9 +65,7 @@ constexpr char kRosStyleUr5[] = R"(<robot name="ur5_ros">
 RobotModel CellArm() { return LoadCellRobot(ChainSpec{"base_link", "tcp"}); }
 
 UrIk CreateOrDie(const RobotModel& model) {
-  absl::StatusOr<UrIk> ur = UrIk::Create(model);
-  EXPECT_TRUE(ur.ok()) << ur.status();
-  return *std::move(ur);
+  return ValueOf(UrIk::Create(model), "UrIk::Create");
 }
 
 UrJointVector RandomArmConfiguration(const UrIk& ur, std::mt19937& rng) {
@@ -158,7 +157,7 @@ TEST(UrGeometryTest, RecoversTheDhFromARosStyleUrdf) {
 
 TEST(UrGeometryTest, RejectsArmsThatAreNotUr) {
   const auto message = [](const absl::StatusOr<RobotModel>& model) {
-    EXPECT_TRUE(model.ok()) << model.status();
+    if (!model.ok()) return "the model did not load: " + model.status().ToString();
     const absl::Status status = FindUrGeometry(*model).status();
     EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
     return std::string(status.message());
