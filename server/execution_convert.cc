@@ -19,12 +19,35 @@ v1::ExecutionState ToProto(execution::ExecutionState state) {
 }
 
 v1::ExecutionEventKind ToProto(execution::ExecutionEventKind kind) {
-  // The enums list the same kinds in the same order, the API's after its UNSPECIFIED.
-  return static_cast<v1::ExecutionEventKind>(static_cast<int>(kind) + 1);
+  // Named one by one, never by position: a kind added to either enum cannot shift the others.
+  using Kind = execution::ExecutionEventKind;
+  switch (kind) {
+    case Kind::kDispatched: return v1::EXECUTION_EVENT_KIND_DISPATCHED;
+    case Kind::kStarted: return v1::EXECUTION_EVENT_KIND_STARTED;
+    case Kind::kFinished: return v1::EXECUTION_EVENT_KIND_FINISHED;
+    case Kind::kFailed: return v1::EXECUTION_EVENT_KIND_FAILED;
+    case Kind::kRefused: return v1::EXECUTION_EVENT_KIND_REFUSED;
+    case Kind::kOverrun: return v1::EXECUTION_EVENT_KIND_OVERRUN;
+    case Kind::kActionRetry: return v1::EXECUTION_EVENT_KIND_ACTION_RETRY;
+    case Kind::kReallocated: return v1::EXECUTION_EVENT_KIND_REALLOCATED;
+    case Kind::kReplanned: return v1::EXECUTION_EVENT_KIND_REPLANNED;
+    case Kind::kSucceeded: return v1::EXECUTION_EVENT_KIND_SUCCEEDED;
+    case Kind::kAborted: return v1::EXECUTION_EVENT_KIND_ABORTED;
+    case Kind::kCancelled: return v1::EXECUTION_EVENT_KIND_CANCELLED;
+    case Kind::kReopened: return v1::EXECUTION_EVENT_KIND_REOPENED;
+    case Kind::kWithdrawn: return v1::EXECUTION_EVENT_KIND_WITHDRAWN;
+  }
+  return v1::EXECUTION_EVENT_KIND_UNSPECIFIED;
 }
 
 v1::TaskStatus ToProto(execution::TaskStatus status) {
-  return static_cast<v1::TaskStatus>(static_cast<int>(status) + 1);
+  switch (status) {
+    case execution::TaskStatus::kPending: return v1::TASK_STATUS_PENDING;
+    case execution::TaskStatus::kDispatched: return v1::TASK_STATUS_DISPATCHED;
+    case execution::TaskStatus::kRunning: return v1::TASK_STATUS_RUNNING;
+    case execution::TaskStatus::kDone: return v1::TASK_STATUS_DONE;
+  }
+  return v1::TASK_STATUS_UNSPECIFIED;
 }
 
 v1::ExecutionMetrics ToProto(const execution::ExecutionMetrics& metrics) {

@@ -155,7 +155,7 @@ absl::Status Cell::Load() {
   clock_origin_ = std::chrono::steady_clock::now();
   auto execution = ReadExecution();
   if (!execution.ok()) return execution.status();
-  if (execution->state() != v1::EXECUTION_STATE_RUNNING && execution->state() != v1::EXECUTION_STATE_REPLANNING) {
+  if (execution->state() != v1::EXECUTION_STATE_RUNNING) {
     return absl::FailedPreconditionError(StrCat("execution ", options_.execution_id, " has ended (",
                                                 v1::ExecutionState_Name(execution->state()), ")"));
   }

@@ -60,7 +60,7 @@ export class GanttChart {
     for (const timeline of initial) for (const token of timeline.tokens ?? []) end = Math.max(end, num(token.expectedEndS));
     for (const task of tasks) end = Math.max(end, num(task.actualEndS, -1), num(task.actualStartS, -1));
     for (const t of replans) end = Math.max(end, t);
-    const running = execution.state === "EXECUTION_STATE_RUNNING" || execution.state === "EXECUTION_STATE_REPLANNING";
+    const running = execution.state === "EXECUTION_STATE_RUNNING";
     if (running) end = Math.max(end, now);
     end *= 1.05;
     const scale = (WIDTH - LEFT - RIGHT) / end;
