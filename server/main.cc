@@ -92,25 +92,8 @@ bool WritePortFile(const std::string& path, int port) {
 const std::vector<std::string> kServiceNames = {"tandem.v1.SceneService", "tandem.v1.PlannerService", "tandem.v1.RobotService",
                                                 "tandem.v1.ExecutionService", "tandem.v1.AccessService"};
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  // Block the stop signals before anything can start a thread (gRPC starts its own as soon as credentials
-  // are made), so that only sigwait below receives them: a thread with them unblocked would take SIGTERM
-  // and end the process without its graceful shutdown.
-  sigset_t stop_signals;
-  sigemptyset(&stop_signals);
-  sigaddset(&stop_signals, SIGINT);
-  sigaddset(&stop_signals, SIGTERM);
-  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
-  // A file-size limit reached (a quota) is a write that fails, reported UNAVAILABLE and NOT_SERVING, not a
-  // server killed by SIGXFSZ.
-  std::signal(SIGXFSZ, SIG_IGN);
-
-  ServerOptions options;
-  options.db_path = DefaultDatabasePath();
-  options.robot_urdf = DefaultRobotUrdf();
-  CLI::App app{"tandem-server: gRPC planning service for human-robot collaborative work cells"};
+// Every command-line option of the server, into `options`.
+void AddServerOptions(CLI::App& app, ServerOptions& options) {
   app.add_option("--listen", options.listen, "address to listen on (host:port; port 0 picks a free one)")
       ->envname("TANDEM_LISTEN")
       ->capture_default_str();
@@ -211,6 +194,89 @@ int main(int argc, char** argv) {
                  "ended executions kept in memory (at most 10 min); older ones are read from the database")
       ->check(CLI::Range(0, 1000))
       ->capture_default_str();
+}
+
+// The services' counters and gauges, read at each scrape.
+void AddServiceMetrics(tandem::server::Metrics& metrics, tandem::server::PlannerService& planner_service,
+                       tandem::server::WorldCache& worlds, tandem::server::SceneService& scene_service,
+                       tandem::server::ExecutionService& execution_service,
+                       tandem::server::PlanningLimits& planning_limits, tandem::server::ReadinessMonitor& readiness,
+                       int max_watchers) {
+  metrics.AddHistogram("tandem_planning_seconds", "The planners' own time of each plan they returned.",
+                       "planner=\"process\"", &planner_service.process_planning_seconds());
+  metrics.AddHistogram("tandem_planning_seconds", "The planners' own time of each plan they returned.",
+                       "planner=\"action\"", &planner_service.action_planning_seconds());
+  metrics.AddCounter("tandem_world_cache_hits_total", "Collision-world lookups answered from the cache.",
+                     [&] { return static_cast<double>(worlds.hits()); });
+  metrics.AddCounter("tandem_world_cache_misses_total", "Collision-world lookups that built the world.",
+                     [&] { return static_cast<double>(worlds.misses()); });
+  metrics.AddCounter("tandem_acm_samplings_total", "Allowed-collision matrices sampled (once per fixture change).",
+                     [&] { return static_cast<double>(worlds.acm_samplings()); });
+  metrics.AddCounter("tandem_path_cache_hits_total", "PRECOMPUTED movements replayed from the path cache.",
+                     [&] { return static_cast<double>(planner_service.path_cache_statistics().hits); });
+  metrics.AddCounter("tandem_path_cache_misses_total", "PRECOMPUTED movements with no stored path: planned online.",
+                     [&] { return static_cast<double>(planner_service.path_cache_statistics().misses); });
+  metrics.AddCounter("tandem_path_cache_fallbacks_total",
+                     "PRECOMPUTED movements whose stored path collided in the current scene: planned online.",
+                     [&] { return static_cast<double>(planner_service.path_cache_statistics().fallbacks); });
+  metrics.AddCounter("tandem_path_cache_offline_paths_total", "Paths PRECOMPUTED's offline phases planned.",
+                     [&] { return static_cast<double>(planner_service.path_cache_statistics().offline_paths); });
+  metrics.AddCounter("tandem_path_cache_evictions_total", "Paths dropped from the path cache for its bound.",
+                     [&] { return static_cast<double>(planner_service.path_cache_statistics().evictions); });
+  metrics.AddGauge("tandem_path_cache_paths", "Paths the path cache stores now.",
+                   [&] { return static_cast<double>(planner_service.path_cache_statistics().paths); });
+  metrics.AddGauge("tandem_scene_watchers", "WatchScene streams open now.",
+                   [&] { return static_cast<double>(scene_service.open_watchers()); });
+  metrics.AddGauge("tandem_scene_watchers_max", "The cap on open WatchScene streams (--max-watchers).",
+                   [max_watchers] { return static_cast<double>(max_watchers); });
+  metrics.AddGauge("tandem_executions_running", "Executions running now.",
+                   [&] { return static_cast<double>(execution_service.running_executions()); });
+  metrics.AddGauge("tandem_executions_in_memory", "Executions held in memory, running or recently ended.",
+                   [&] { return static_cast<double>(execution_service.sessions_in_memory()); });
+  metrics.AddGauge("tandem_plans_running", "Planning calls planning now.",
+                   [&] { return static_cast<double>(planning_limits.running()); });
+  metrics.AddGauge("tandem_plans_waiting", "Planning calls waiting for a turn.",
+                   [&] { return static_cast<double>(planning_limits.waiting()); });
+  metrics.AddCounter("tandem_plans_refused_total", "Planning calls refused for want of a turn (RESOURCE_EXHAUSTED).",
+                     [&] { return static_cast<double>(planning_limits.refused()); });
+  metrics.AddGauge("tandem_database_writable", "1 while the scene database can be written, else 0.",
+                   [&] { return readiness.writable() ? 1.0 : 0.0; });
+}
+
+// Why the server must not listen as `options` ask (TLS files that go together, plaintext beyond loopback);
+// empty when it may.
+std::string RefusedTransport(const ServerOptions& options, bool access_control) {
+  if (options.tls_cert.empty() != options.tls_key.empty()) return "--tls-cert and --tls-key go together";
+  if (!options.tls_client_ca.empty() && options.tls_cert.empty()) return "--tls-client-ca needs --tls-cert and --tls-key";
+  const bool tls = !options.tls_cert.empty();
+  if (!tandem::server::IsLoopbackAddress(options.listen) && !(tls && access_control) && !options.insecure) {
+    return "refusing to listen on " + options.listen +
+           " without TLS and callers' tokens: anyone on that network could edit the cell. Give --tls-cert, --tls-key "
+           "and --tokens, listen on 127.0.0.1, or pass --insecure for a trusted, isolated network";
+  }
+  return {};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Block the stop signals before anything can start a thread (gRPC starts its own as soon as credentials
+  // are made), so that only sigwait below receives them: a thread with them unblocked would take SIGTERM
+  // and end the process without its graceful shutdown.
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGINT);
+  sigaddset(&stop_signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+  // A file-size limit reached (a quota) is a write that fails, reported UNAVAILABLE and NOT_SERVING, not a
+  // server killed by SIGXFSZ.
+  std::signal(SIGXFSZ, SIG_IGN);
+
+  ServerOptions options;
+  options.db_path = DefaultDatabasePath();
+  options.robot_urdf = DefaultRobotUrdf();
+  CLI::App app{"tandem-server: gRPC planning service for human-robot collaborative work cells"};
+  AddServerOptions(app, options);
   CLI11_PARSE(app, argc, argv);
   tandem::server::LogFormat log_format = tandem::server::LogFormat::kText;
   tandem::server::ParseLogFormat(options.log_format, &log_format);
@@ -223,23 +289,11 @@ int main(int argc, char** argv) {
     spdlog::critical("{}", std::string(access.status().message()));
     return 2;
   }
-  if (options.tls_cert.empty() != options.tls_key.empty()) {
-    spdlog::critical("--tls-cert and --tls-key go together");
-    return 2;
-  }
-  if (!options.tls_client_ca.empty() && options.tls_cert.empty()) {
-    spdlog::critical("--tls-client-ca needs --tls-cert and --tls-key");
+  if (const std::string refused = RefusedTransport(options, access->enabled()); !refused.empty()) {
+    spdlog::critical("{}", refused);
     return 2;
   }
   const bool tls = !options.tls_cert.empty();
-  if (!tandem::server::IsLoopbackAddress(options.listen) && !(tls && access->enabled()) && !options.insecure) {
-    spdlog::critical(
-        "refusing to listen on {} without TLS and callers' tokens: anyone on that network could edit the cell. "
-        "Give --tls-cert, --tls-key and --tokens, listen on 127.0.0.1, or pass --insecure for a trusted, "
-        "isolated network",
-        options.listen);
-    return 2;
-  }
   auto credentials = tandem::server::ServerCredentialsFor(options.tls_cert, options.tls_key, options.tls_client_ca);
   if (!credentials.ok()) {
     spdlog::critical("{}", std::string(credentials.status().message()));
@@ -316,45 +370,8 @@ int main(int argc, char** argv) {
   auto readiness = std::make_unique<tandem::server::ReadinessMonitor>(
       **store, *server->GetHealthCheckService(), kServiceNames,
       std::chrono::milliseconds(static_cast<int64_t>(options.readiness_interval_s * 1000)));
-  metrics.AddHistogram("tandem_planning_seconds", "The planners' own time of each plan they returned.",
-                       "planner=\"process\"", &planner_service.process_planning_seconds());
-  metrics.AddHistogram("tandem_planning_seconds", "The planners' own time of each plan they returned.",
-                       "planner=\"action\"", &planner_service.action_planning_seconds());
-  metrics.AddCounter("tandem_world_cache_hits_total", "Collision-world lookups answered from the cache.",
-                     [&] { return static_cast<double>(worlds.hits()); });
-  metrics.AddCounter("tandem_world_cache_misses_total", "Collision-world lookups that built the world.",
-                     [&] { return static_cast<double>(worlds.misses()); });
-  metrics.AddCounter("tandem_acm_samplings_total", "Allowed-collision matrices sampled (once per fixture change).",
-                     [&] { return static_cast<double>(worlds.acm_samplings()); });
-  metrics.AddCounter("tandem_path_cache_hits_total", "PRECOMPUTED movements replayed from the path cache.",
-                     [&] { return static_cast<double>(planner_service.path_cache_statistics().hits); });
-  metrics.AddCounter("tandem_path_cache_misses_total", "PRECOMPUTED movements with no stored path: planned online.",
-                     [&] { return static_cast<double>(planner_service.path_cache_statistics().misses); });
-  metrics.AddCounter("tandem_path_cache_fallbacks_total",
-                     "PRECOMPUTED movements whose stored path collided in the current scene: planned online.",
-                     [&] { return static_cast<double>(planner_service.path_cache_statistics().fallbacks); });
-  metrics.AddCounter("tandem_path_cache_offline_paths_total", "Paths PRECOMPUTED's offline phases planned.",
-                     [&] { return static_cast<double>(planner_service.path_cache_statistics().offline_paths); });
-  metrics.AddCounter("tandem_path_cache_evictions_total", "Paths dropped from the path cache for its bound.",
-                     [&] { return static_cast<double>(planner_service.path_cache_statistics().evictions); });
-  metrics.AddGauge("tandem_path_cache_paths", "Paths the path cache stores now.",
-                   [&] { return static_cast<double>(planner_service.path_cache_statistics().paths); });
-  metrics.AddGauge("tandem_scene_watchers", "WatchScene streams open now.",
-                   [&] { return static_cast<double>(scene_service.open_watchers()); });
-  metrics.AddGauge("tandem_scene_watchers_max", "The cap on open WatchScene streams (--max-watchers).",
-                   [&] { return static_cast<double>(options.max_watchers); });
-  metrics.AddGauge("tandem_executions_running", "Executions running now.",
-                   [&] { return static_cast<double>(execution_service.running_executions()); });
-  metrics.AddGauge("tandem_executions_in_memory", "Executions held in memory, running or recently ended.",
-                   [&] { return static_cast<double>(execution_service.sessions_in_memory()); });
-  metrics.AddGauge("tandem_plans_running", "Planning calls planning now.",
-                   [&] { return static_cast<double>(planning_limits.running()); });
-  metrics.AddGauge("tandem_plans_waiting", "Planning calls waiting for a turn.",
-                   [&] { return static_cast<double>(planning_limits.waiting()); });
-  metrics.AddCounter("tandem_plans_refused_total", "Planning calls refused for want of a turn (RESOURCE_EXHAUSTED).",
-                     [&] { return static_cast<double>(planning_limits.refused()); });
-  metrics.AddGauge("tandem_database_writable", "1 while the scene database can be written, else 0.",
-                   [&] { return readiness->writable() ? 1.0 : 0.0; });
+  AddServiceMetrics(metrics, planner_service, worlds, scene_service, execution_service, planning_limits, *readiness,
+                    options.max_watchers);
   std::unique_ptr<tandem::server::MetricsEndpoint> metrics_endpoint;
   if (!options.metrics_listen.empty()) {
     auto endpoint = tandem::server::MetricsEndpoint::Start(options.metrics_listen, metrics);

@@ -140,29 +140,8 @@ function unreachable(method: string, error: unknown): ApiError {
 // ---------------------------------------------------------------------------------------------------------
 // Unary calls
 
-/** POST /api/<method> with `body`; the response message. `method` is "tandem.v1.SceneService/GetScene". */
-export async function call<T>(method: string, body: unknown = {}, signal?: AbortSignal): Promise<T> {
-  let response: Response;
-  try {
-    response = await fetch(`/api/${method}`, {
-      method: "POST",
-      headers: requestHeaders(true),
-      body: JSON.stringify(body),
-      cache: "no-store",
-      signal,
-    });
-  } catch (error) {
-    if (isAbort(error)) throw error;
-    throw unreachable(method, error);
-  }
-  if (!response.ok) throw await errorOf(response, method);
-  if (response.status === 204) return {} as T;
-  const text = await response.text();
-  return (text ? JSON.parse(text) : {}) as T;
-}
-
-/** POST to a path outside /api/<method> (the worker's send): resolves on 2xx, throws ApiError otherwise. */
-export async function post(path: string, body: unknown, signal?: AbortSignal): Promise<void> {
+/** POSTs `body` as JSON to `path`; the response when it is 2xx, ApiError otherwise. */
+async function postJson(path: string, body: unknown, signal?: AbortSignal): Promise<Response> {
   let response: Response;
   try {
     response = await fetch(path, {
@@ -177,7 +156,20 @@ export async function post(path: string, body: unknown, signal?: AbortSignal): P
     throw unreachable(path, error);
   }
   if (!response.ok) throw await errorOf(response, path);
-  await response.arrayBuffer();
+  return response;
+}
+
+/** POST /api/<method> with `body`; the response message. `method` is "tandem.v1.SceneService/GetScene". */
+export async function call<T>(method: string, body: unknown = {}, signal?: AbortSignal): Promise<T> {
+  const response = await postJson(`/api/${method}`, body, signal);
+  if (response.status === 204) return {} as T;
+  const text = await response.text();
+  return (text ? JSON.parse(text) : {}) as T;
+}
+
+/** POST to a path outside /api/<method> (the worker's send): resolves on 2xx, throws ApiError otherwise. */
+export async function post(path: string, body: unknown, signal?: AbortSignal): Promise<void> {
+  await (await postJson(path, body, signal)).arrayBuffer();
 }
 
 function normaliseRole(role: unknown): Role {
