@@ -6,6 +6,7 @@
 
 import { ApiError, call, canOperate, describe, LiveStream, openStream, post, type LinkState } from "./api";
 import { resolveCaller } from "./auth";
+import { heldCubes, keptChoice, otherCubes } from "./cube_choice";
 import { byId, fill, h } from "./dom";
 import { cssColour, fixed, num, objectColour, relativeSeconds, shortTask, slotColour, slotOfTask, windowText } from "./format";
 import { LiveScene } from "./scene_live";
@@ -37,6 +38,8 @@ interface Offer {
   choices: string[];
   chosen: string;
   started: boolean;
+  /** "I took another cube" was pressed: the other free cubes that fit are listed. */
+  showOthers: boolean;
 }
 
 interface Pending {
@@ -71,6 +74,8 @@ const scene = new LiveScene({
   changed: (_model, change) => {
     picture.changed(change.kind, change.subject ?? "");
     mosaic.changed(change.kind, change.subject ?? "");
+    // A cube taken, placed or moved changes which cubes the person may say they took.
+    if (change.kind?.startsWith("SCENE_CHANGE_KIND_OBJECT_") || change.kind?.startsWith("SCENE_CHANGE_KIND_SLOT_")) render();
   },
   state: (state) => {
     sceneLink = state;
@@ -248,6 +253,7 @@ function takeExecution(next: Execution): void {
         choices: remembered(task.taskId),
         chosen: remembered(task.taskId)[0] ?? "",
         started: true,
+        showOthers: false,
       });
     } else if (task.status === "TASK_STATUS_RUNNING" && offer && !offer.started && pending?.taskId !== task.taskId) {
       offer.started = true;
@@ -307,7 +313,15 @@ function take(message: ConnectWorkerResponse): void {
       return;
     }
     if (mine) pending = null;
-    say(`The server did not take that: ${message.rejected.message ?? "no reason given"}`, true);
+    const reason = message.rejected.message || "no reason given";
+    // The task stays open: a Done not taken (e.g. a cube the slot cannot hold, or one taken meanwhile) is
+    // chosen again and sent again, with a new sequence.
+    say(
+      mine?.kind === "TASK_EVENT_KIND_FINISHED"
+        ? `Done was not taken: ${reason}. Choose the cube you took and press Done again.`
+        : `The server did not take that: ${reason}`,
+      true,
+    );
     return;
   }
   if (message.withdrawnTaskId) {
@@ -326,6 +340,7 @@ function take(message: ConnectWorkerResponse): void {
       choices,
       chosen: previous && choices.includes(previous.chosen) ? previous.chosen : choices[0] ?? "",
       started: false,
+      showOthers: false,
     };
     offers.set(message.taskId, offer);
     remember(offer);
@@ -417,41 +432,23 @@ function render(): void {
   byId("task-colour").dataset["color"] = colour;
   updateWindows();
 
-  // The cube taken, when there is a choice.
-  const choices = byId("cube-choices");
-  if (offer.choices.length > 1) {
-    choices.hidden = false;
-    fill(
-      choices,
-      h("p", { class: "choice-title", id: "choice-title" }, "The cube you take:"),
-      ...offer.choices.map((id) => {
-        const object = scene.model.objects.get(id);
-        const objectColourName = objectColour(object);
-        const button = h(
-          "button",
-          {
-            type: "button",
-            class: `choice${id === offer.chosen ? " chosen" : ""}`,
-            "aria-pressed": id === offer.chosen ? "true" : "false",
-            "data-object": id,
-            disabled: pending !== null,
-          },
-          h("span", { class: "swatch", style: `background:${cssColour(objectColourName)}` }),
-          `${id}${objectColourName ? ` (${objectColourName})` : ""}`,
-        );
-        button.addEventListener("click", () => {
-          offer.chosen = id;
-          render();
-        });
-        return button;
-      }),
-    );
-  } else {
-    choices.hidden = true;
-    choices.replaceChildren();
+  // The cube taken: the offered one(s) and, once started, the other free cubes that fit the slot.
+  const others = offer.started ? otherCubes(scene.model.objects.values(), slot, offer.choices, heldCubes(execution?.tasks, offer.taskId)) : [];
+  const kept = keptChoice(offer.chosen, offer.choices, others);
+  if (kept !== offer.chosen) {
+    if (!pending) {
+      notice = `${offer.chosen} is no longer free (taken or moved): choose the cube you took.`;
+      noticeIsError = true;
+      noticeElement.textContent = notice;
+      noticeElement.classList.add("error");
+    }
+    offer.chosen = kept;
   }
-  byId("cube-hint").textContent =
-    offer.choices.length === 0
+  renderChoices(offer, others);
+  const chosenOther = offer.chosen !== "" && !offer.choices.includes(offer.chosen);
+  byId("cube-hint").textContent = chosenOther
+    ? `You took ${offer.chosen}: Done reports it.`
+    : offer.choices.length === 0
       ? "Take any free cube of this colour."
       : offer.choices.length === 1
         ? `Take ${offer.choices[0]} (marked on the picture).`
@@ -466,9 +463,89 @@ function render(): void {
   refuse.disabled = !can || offer.started;
   start.hidden = offer.started;
   done.hidden = !offer.started;
-  picture.setHighlight(label ?? "", offer.choices);
-  mosaic.setHighlight(label ?? "", offer.choices);
+  const ringed = offer.chosen && !offer.choices.includes(offer.chosen) ? [...offer.choices, offer.chosen] : offer.choices;
+  picture.setHighlight(label ?? "", ringed);
+  mosaic.setHighlight(label ?? "", ringed);
   renderNext(offer);
+}
+
+/** One big labelled button per cube: its id and colour word; the chosen one pressed. */
+function cubeButton(offer: Offer, id: string, offered: boolean): HTMLButtonElement {
+  const colour = objectColour(scene.model.objects.get(id));
+  const button = h(
+    "button",
+    {
+      type: "button",
+      class: `choice${id === offer.chosen ? " chosen" : ""}`,
+      "aria-pressed": id === offer.chosen ? "true" : "false",
+      "data-object": id,
+      "data-offered": offered ? "true" : "false",
+      disabled: pending !== null,
+    },
+    h("span", { class: "swatch", style: `background:${cssColour(colour)}` }),
+    `${id}${colour ? ` (${colour})` : ""}`,
+  );
+  button.addEventListener("click", () => {
+    offer.chosen = id;
+    render();
+  });
+  return button;
+}
+
+/**
+ * The choice of the cube taken: shown when several are offered, or once the task is started and another
+ * free cube fits ("I took another cube" lists them). Drawn again only when what it shows changes, so that a
+ * button is not replaced under a finger.
+ */
+function renderChoices(offer: Offer, others: ReturnType<typeof otherCubes>): void {
+  const choices = byId("cube-choices");
+  const visible = offer.choices.length > 1 || others.length > 0;
+  const expanded = others.length > 0 && (offer.showOthers || others.some((o) => o.id === offer.chosen));
+  const key = JSON.stringify([offer.taskId, offer.started, offer.choices, others.map((o) => [o.id, objectColour(o)]), offer.chosen, expanded, pending !== null]);
+  if (!visible) {
+    choices.hidden = true;
+    choices.replaceChildren();
+    choices.dataset["key"] = "";
+    return;
+  }
+  choices.hidden = false;
+  if (choices.dataset["key"] === key) return;
+  choices.dataset["key"] = key;
+  const colour = slotColour(slotOfTask(offer.taskId) ? scene.model.slots.get(slotOfTask(offer.taskId)!) : undefined);
+  const toggle =
+    others.length > 0
+      ? h(
+          "button",
+          {
+            type: "button",
+            id: "other-cubes-toggle",
+            class: "choice other-toggle",
+            "aria-expanded": expanded ? "true" : "false",
+            "aria-controls": "other-cubes",
+            disabled: pending !== null,
+          },
+          "I took another cube",
+        )
+      : null;
+  toggle?.addEventListener("click", () => {
+    offer.showOthers = !expanded;
+    if (!offer.showOthers && !offer.choices.includes(offer.chosen)) offer.chosen = offer.choices[0] ?? "";
+    render();
+  });
+  fill(
+    choices,
+    h("p", { class: "choice-title", id: "choice-title" }, offer.started ? "The cube you took:" : "The cube you take:"),
+    ...offer.choices.map((id) => cubeButton(offer, id, true)),
+    toggle,
+    expanded
+      ? h(
+          "div",
+          { id: "other-cubes", class: "other-cubes", role: "group", "aria-label": `Other free ${colour || "fitting"} cubes` },
+          h("p", { class: "choice-title" }, `Other free ${colour ? `${colour} ` : ""}cubes that fit this slot:`),
+          ...others.map((o) => cubeButton(offer, o.id, false)),
+        )
+      : null,
+  );
 }
 
 function updateWindows(): void {
