@@ -22,6 +22,7 @@
 
 #include "absl/status/statusor.h"
 #include "core/collision/allowed_collision_matrix.h"
+#include "core/collision/allowed_collision_sampling.h"
 #include "core/collision/collision_world.h"
 #include "core/common/termination.h"
 #include "core/model/scene.h"
@@ -31,7 +32,7 @@ namespace tandem::server {
 
 struct WorldCacheOptions {
   int worlds = 4;           // worlds kept, the most recently used
-  int acm_samples = 2000;   // random configurations the allowed-collision matrix is sampled from
+  int acm_samples = collision::kCellAcmSamples;   // random configurations the allowed-collision matrix is sampled from
 };
 
 class WorldCache {

@@ -5,9 +5,7 @@
 
 #include <google/protobuf/util/json_util.h>
 
-#include <fstream>
 #include <iostream>
-#include <optional>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -19,6 +17,7 @@
 #include "client/strategy_names.h"
 #include "client/table.h"
 #include "core/common/shipped_data.h"
+#include "proto/convert/json_files.h"
 #include "tandem/v1/execution.grpc.pb.h"
 #include "tandem/v1/planner.grpc.pb.h"
 
@@ -35,15 +34,6 @@ struct StartOptions {
   bool durations_from_history = false;
   std::string model_file;  // a ProcessModel (JSON) to plan and execute instead of the stored mosaic
 };
-
-// The whole content of a file; nullopt when it cannot be read.
-std::optional<std::string> ReadFile(const std::string& path) {
-  std::ifstream file(path);
-  std::stringstream content;
-  content << file.rdbuf();
-  if (!file) return std::nullopt;
-  return content.str();
-}
 
 // "ID@T" -> (ID, T); "ID@T:x,y,z" also sets the position.
 bool ParsePerturbation(const std::string& text, bool with_position, tandem::cell::ScenePerturbation& out) {
@@ -105,9 +95,9 @@ int StartMosaicExecution(const tandem::client::GlobalOptions& global, const Star
     request.mutable_mosaic()->set_durations_from_history(start.durations_from_history);
   } else {
     // The given model: planned here (PlanProcess), then executed with its plan.
-    const std::optional<std::string> content = ReadFile(start.model_file);
-    if (!content) {
-      std::cerr << "tandem-cell: cannot read --model " << start.model_file << "\n";
+    const absl::StatusOr<std::string> content = tandem::convert::ReadTextFile(start.model_file);
+    if (!content.ok()) {
+      std::cerr << "tandem-cell: --model: " << content.status().message() << "\n";
       return tandem::client::kExitInputError;
     }
     v1::PlanProcessRequest plan_request;

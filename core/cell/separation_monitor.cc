@@ -21,10 +21,9 @@ double SpeedScale(const model::SeparationMonitoring& options, double distance_m)
 absl::StatusOr<SeparationMonitor> SeparationMonitor::Create(const robot::RobotModel& robot, const model::Scene& scene,
                                                              const model::SeparationMonitoring& options) {
   if (auto s = model::ValidateSeparationMonitoring(options, "separation_monitoring"); !s.ok()) return s;
-  constexpr int kAcmSamples = 2000;  // as the server samples its world's ACM
   model::Scene fixtures = scene;
   fixtures.objects.clear();
-  auto acm = collision::ComputeAllowedCollisionMatrix(robot, fixtures, {kAcmSamples, 1});
+  auto acm = collision::ComputeAllowedCollisionMatrix(robot, fixtures, {collision::kCellAcmSamples, 1});
   if (!acm.ok()) return acm.status();
   auto world = collision::CollisionWorld::Create(robot, fixtures, *acm);
   if (!world.ok()) return world.status();

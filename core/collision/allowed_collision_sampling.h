@@ -30,6 +30,10 @@
 
 namespace tandem::collision {
 
+// The samples a cell's ACM is drawn from wherever a world of the cell is built (the server's collision worlds,
+// the simulated cell's separation monitor), so that both allow the same pairs.
+inline constexpr int kCellAcmSamples = 2000;
+
 struct AcmSamplingOptions {
   int num_samples = 5000;  // random configurations, uniform within the joint limits
   std::uint64_t seed = 1;  // the same seed gives the same matrix
