@@ -3,7 +3,10 @@
 // It starts the real tandem-server (a temporary database), imports mosaic-4, starts tandem-web and the
 // simulated robot alone (tandem-cell --robot-only --real-time), and checks, in order:
 //   1. a person completes mosaic-4 on the worker screen while the simulated robot does its part: the console
-//      then shows every slot filled and the execution SUCCEEDED;
+//      then shows every slot filled and the execution SUCCEEDED; one of the person's blue tasks is done with
+//      the other blue cube than the one offered ("I took another cube"), first refused by the server (the
+//      report's cube rewritten in flight to one of another colour: the message is shown, the task stays
+//      open) and then taken, and the console shows that cube in that slot;
 //   2. the pages survive a server restart (same port, same database): the console is connected again and
 //      shows the scene;
 //   3. with a tokens file, a viewer's token cannot press Start (the button is disabled, the console says
@@ -450,7 +453,13 @@ test("tandem-web in headless Chromium", { timeout: 900000 }, async (t) => {
       }).observe(document.body, { subtree: true, childList: true, attributes: true });
     });
 
-    // An operator (no tokens file: everyone is admin) starts it from the console, on the real clock.
+    // An operator (no tokens file: everyone is admin) starts it from the console, on the real clock. With
+    // the FEASIBLE strategy the robot's only task is the orange one (A2) and the person has both blue slots:
+    // while the first of them runs, the other blue cube is free and no robot action holds it, so the person
+    // can take it instead of the one offered. (With OPTIMIZED the robot fills the other blue slot at the
+    // same time, and no blue cube is ever left to choose.) The loop below does that on whichever human task
+    // lists another cube, and fails afterwards if none did.
+    await consolePage.locator("#strategy").selectOption("PROCESS_STRATEGY_FEASIBLE");
     assert.equal(await consolePage.locator("#clock").inputValue(), "CLOCK_MODE_REAL");
     assert.equal(await consolePage.locator("#read-only-note").isVisible(), false);
     const start = consolePage.locator("#start-execution");
@@ -463,8 +472,90 @@ test("tandem-web in headless Chromium", { timeout: 900000 }, async (t) => {
 
     const done = [];
     const reportedAt = {};
+    // The task done with another cube than the one offered: { slot, offered, taken, rejection }.
+    let tookOther = null;
+    const stored = (await grpcCall("GetScene", {})).scene;
     let shotSmall = false;
     let shotLarge = false;
+    /**
+     * The started task of `slot`: "I took another cube", a listed cube chosen; Done refused once (the
+     * report's cube rewritten in flight to one the slot does not accept, as a stale choice would be), the
+     * server's message shown and the task kept open; Done again, with a new sequence, taken.
+     */
+    async function takeAnotherCube(slot, colour) {
+      const taskId = await workerPage.locator("#current").getAttribute("data-task-id");
+      const offeredButtons = workerPage.locator('#cube-choices button[data-offered="true"]');
+      assert.ok((await offeredButtons.count()) >= 1, `the offered cube is shown for ${slot}`);
+      const offered = await offeredButtons.first().getAttribute("data-object");
+      assert.equal(await offeredButtons.first().getAttribute("aria-pressed"), "true", "the offered cube is chosen by default");
+      const toggle = workerPage.locator("#other-cubes-toggle");
+      assert.equal(await toggle.textContent(), "I took another cube");
+      assert.equal(await toggle.getAttribute("aria-expanded"), "false");
+      await toggle.click();
+      const others = workerPage.locator('#other-cubes button[data-object][data-offered="false"]');
+      await others.first().waitFor({ timeout: 5000 });
+      const listed = await others.evaluateAll((buttons) => buttons.map((b) => ({ id: b.getAttribute("data-object"), label: b.textContent.trim() })));
+      // Only free cubes of the slot's colour, each labelled with its id and colour word.
+      const expected = stored.objects
+        .filter((o) => o.tags?.color === colour && o.id !== offered)
+        .map((o) => o.id);
+      for (const item of listed) {
+        assert.ok(expected.includes(item.id), `${item.id} listed for ${slot} is a ${colour} cube other than ${offered}: ${JSON.stringify(listed)}`);
+        assert.equal(item.label, `${item.id} (${colour})`);
+      }
+      const taken = listed[0].id;
+      for (const viewport of [{ width: 768, height: 1024 }, { width: 1920, height: 1080 }]) {
+        await workerPage.setViewportSize(viewport);
+        for (const button of [toggle, others.first(), offeredButtons.first(), workerPage.locator("#done")]) {
+          await button.scrollIntoViewIfNeeded();
+          const box = await button.boundingBox();
+          assert.ok(box && box.height >= 48 && box.width >= 48, `a touch target at ${viewport.width}x${viewport.height}: ${JSON.stringify(box)}`);
+        }
+      }
+      await workerPage.locator(`#other-cubes button[data-object="${taken}"]`).click();
+      await workerPage.waitForSelector(`#other-cubes button[data-object="${taken}"][aria-pressed="true"]`, { timeout: 5000 });
+      assert.equal(await offeredButtons.first().getAttribute("aria-pressed"), "false", "the offered cube is no longer chosen");
+      assert.equal(await text(workerPage, "#cube-hint"), `You took ${taken}: Done reports it.`);
+      screenshots.push(await screenshot(workerPage, "worker-other-cube.png"));
+
+      // The reports Done sends, as the server gets them.
+      const finished = [];
+      const wrong = stored.objects.find((o) => o.tags?.color && o.tags.color !== colour).id;
+      let rewrite = true;
+      const rewriteOnce = async (route) => {
+        const body = JSON.parse(route.request().postData() ?? "{}");
+        if (body.event !== "TASK_EVENT_KIND_FINISHED") return route.continue();
+        finished.push({ sequence: BigInt(body.sequence), chosen: body.objectId });
+        if (!rewrite) return route.continue();
+        rewrite = false;
+        return route.continue({ postData: JSON.stringify({ ...body, objectId: wrong }) });
+      };
+      await workerPage.route("**/api/worker/send/**", rewriteOnce);
+      try {
+        await workerPage.waitForFunction(() => Number(document.querySelector("#current")?.dataset.finishIn) <= 0, null, { timeout: 60000 });
+        await workerPage.locator("#done").click();
+        await workerPage.waitForSelector("#report-status.error", { timeout: 15000 });
+        const message = await text(workerPage, "#report-status");
+        assert.match(message, new RegExp(`^Done was not taken: .*${wrong}.*\\. Choose the cube you took and press Done again\\.$`));
+        assert.equal(finished.length, 1);
+        assert.equal(finished[0].chosen, taken, "Done reported the chosen cube");
+        // The task stays open, the choice kept: Done again.
+        assert.equal(await workerPage.locator("#current").getAttribute("data-task-id"), taskId);
+        assert.equal(await workerPage.locator("#current").getAttribute("data-started"), "true");
+        await workerPage.waitForFunction(() => !document.querySelector("#done")?.disabled, null, { timeout: 5000 });
+        assert.equal(await workerPage.locator(`#other-cubes button[data-object="${taken}"]`).getAttribute("aria-pressed"), "true");
+        reportedAt[slot] = await workerPage.evaluate(PAGE_NOW);
+        await workerPage.locator("#done").click();
+        await workerPage.waitForFunction((task) => document.querySelector("#current")?.getAttribute("data-task-id") !== task || document.querySelector("#current")?.hidden, taskId, { timeout: 15000 });
+      } finally {
+        await workerPage.unroute("**/api/worker/send/**", rewriteOnce);
+      }
+      assert.equal(finished.length, 2);
+      assert.equal(finished[1].chosen, taken);
+      assert.ok(finished[1].sequence > finished[0].sequence, `a new sequence: ${finished.map((f) => f.sequence)}`);
+      return { slot, offered, taken, rejection: wrong };
+    }
+
     const deadline = Date.now() + 420000;
     for (;;) {
       const state = await consolePage.locator("#execution-state").getAttribute("data-state");
@@ -513,9 +604,20 @@ test("tandem-web in headless Chromium", { timeout: 900000 }, async (t) => {
       }
       if (started && (await workerPage.locator("#done").isEnabled())) {
         const slot = await text(workerPage, "#task-slot");
+        const colour = await text(workerPage, "#task-colour");
         const choices = await workerPage.locator("#cube-choices button[data-object]").count();
         if (choices > 1) {
           assert.equal(await workerPage.locator('#cube-choices button[aria-pressed="true"]').count(), 1, "one cube is chosen by default");
+        }
+        const otherToggle = workerPage.locator("#other-cubes-toggle");
+        if (colour !== "blue") {
+          // mosaic-4 has one cube of each other colour: nothing else to take.
+          assert.equal(await otherToggle.count(), 0, `no other cube is offered for ${slot} (${colour})`);
+        }
+        if (!tookOther && (await otherToggle.count()) > 0) {
+          tookOther = await takeAnotherCube(slot, colour);
+          done.push(slot);
+          continue;
         }
         // Not faster than the task's shortest duration: the end window's lower bound.
         await workerPage.waitForFunction(() => Number(document.querySelector("#current")?.dataset.finishIn) <= 0, null, { timeout: 60000 });
@@ -529,6 +631,8 @@ test("tandem-web in headless Chromium", { timeout: 900000 }, async (t) => {
     }
     assert.ok(done.length >= 1, "the person did at least one task on the worker screen");
     measured.humanTasksOnWorkerScreen = done.length;
+    assert.ok(tookOther, `one of the person's tasks listed another free cube that fits (done: ${done.join(", ")})`);
+    measured.tookAnotherCube = tookOther;
 
     // Every slot filled, the execution SUCCEEDED, in the console's text and DOM.
     await consolePage.waitForFunction(() => document.querySelectorAll('.scene-mosaic g.slot[data-filled="true"]').length === 4, null, { timeout: 10000 });
@@ -539,6 +643,12 @@ test("tandem-web in headless Chromium", { timeout: 900000 }, async (t) => {
       assert.ok(filledBy, `${label} is filled`);
       assert.equal(await consolePage.locator(`.scene-mosaic g.cube[data-object="${filledBy}"]`).getAttribute("data-state"), "placed");
     }
+    // The cube the person took instead of the offered one is the one in that slot.
+    assert.equal(
+      await consolePage.locator(`.scene-mosaic g.slot[data-slot="${tookOther.slot}"]`).getAttribute("data-filled-by"),
+      tookOther.taken,
+      `slot ${tookOther.slot} holds the cube the person chose, ${tookOther.taken} (offered: ${tookOther.offered})`,
+    );
     // The Gantt chart has both workers, what happened drawn over the plan; the log says it succeeded.
     assert.ok((await consolePage.locator(".gantt .gantt-row[data-worker]").count()) >= 2);
     assert.ok((await consolePage.locator(".gantt .gantt-actual").count()) >= 4, "every task's actual span is drawn");
@@ -559,6 +669,7 @@ test("tandem-web in headless Chromium", { timeout: 900000 }, async (t) => {
     const latencies = done.filter((slot) => filledAt[slot]?.frame).map((slot) => filledAt[slot].frame - reportedAt[slot]);
     assert.equal(latencies.length, done.length, `each slot the person filled was seen filled: done ${JSON.stringify(done)}, seen ${JSON.stringify(filledAt)}`);
     measured.reportToSlotShownMs = Math.round(Math.max(...latencies));
+    measured.reportToSlotShownMsBySlot = Object.fromEntries(done.map((slot, i) => [slot, Math.round(latencies[i])]));
     measured.robotTasks = 4 - done.length;
     const arrows = await consolePage.evaluate(() => window.__arrows);
     const robotSlots = ["A1", "A2", "B1", "B2"].filter((slot) => !done.includes(slot));
