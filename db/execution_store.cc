@@ -99,7 +99,7 @@ absl::StatusOr<std::vector<std::string>> ExecutionStore::MarkRunningInterrupted(
   }
 }
 
-absl::StatusOr<std::vector<StoredExecution>> ExecutionStore::List() {
+absl::StatusOr<std::vector<StoredExecution>> ExecutionStore::List() const {
   std::lock_guard lock(mutex_);
   try {
     std::vector<StoredExecution> executions;
@@ -111,7 +111,7 @@ absl::StatusOr<std::vector<StoredExecution>> ExecutionStore::List() {
   }
 }
 
-absl::StatusOr<StoredExecution> ExecutionStore::Get(const std::string& id) {
+absl::StatusOr<StoredExecution> ExecutionStore::Get(const std::string& id) const {
   std::lock_guard lock(mutex_);
   try {
     SQLite::Statement query(*database_, "SELECT id, state, snapshot FROM executions WHERE id = ?");
@@ -123,7 +123,7 @@ absl::StatusOr<StoredExecution> ExecutionStore::Get(const std::string& id) {
   }
 }
 
-absl::StatusOr<std::vector<StoredExecutionEvent>> ExecutionStore::Events(const std::string& id) {
+absl::StatusOr<std::vector<StoredExecutionEvent>> ExecutionStore::Events(const std::string& id) const {
   std::lock_guard lock(mutex_);
   try {
     std::vector<StoredExecutionEvent> events;
@@ -161,7 +161,7 @@ absl::Status ExecutionStore::RecordTaskDuration(const std::string& worker_id, co
   }
 }
 
-absl::StatusOr<std::map<std::pair<std::string, std::string>, std::vector<double>>> ExecutionStore::TaskDurations(int per_task) {
+absl::StatusOr<std::map<std::pair<std::string, std::string>, std::vector<double>>> ExecutionStore::TaskDurations(int per_task) const {
   std::lock_guard lock(mutex_);
   try {
     std::map<std::pair<std::string, std::string>, std::vector<double>> durations;
@@ -197,7 +197,7 @@ absl::Status ExecutionStore::PutDurationEstimate(const std::string& digest, cons
   }
 }
 
-absl::StatusOr<std::optional<std::string>> ExecutionStore::GetDurationEstimate(const std::string& digest) {
+absl::StatusOr<std::optional<std::string>> ExecutionStore::GetDurationEstimate(const std::string& digest) const {
   std::lock_guard lock(mutex_);
   try {
     SQLite::Statement query(*database_, "SELECT estimate FROM duration_estimates WHERE digest = ?");

@@ -48,26 +48,26 @@ class ExecutionStore {
   // returns their ids.
   absl::StatusOr<std::vector<std::string>> MarkRunningInterrupted();
   // Newest first.
-  absl::StatusOr<std::vector<StoredExecution>> List();
-  absl::StatusOr<StoredExecution> Get(const std::string& id);
-  absl::StatusOr<std::vector<StoredExecutionEvent>> Events(const std::string& id);
+  absl::StatusOr<std::vector<StoredExecution>> List() const;
+  absl::StatusOr<StoredExecution> Get(const std::string& id) const;
+  absl::StatusOr<std::vector<StoredExecutionEvent>> Events(const std::string& id) const;
 
   // What a finished task took. INVALID_ARGUMENT for a negative or non-finite duration.
   absl::Status RecordTaskDuration(const std::string& worker_id, const std::string& task_id, double duration_s,
                                   const std::string& execution_id);
   // The latest `per_task` durations of every (worker, task) observed, oldest first.
-  absl::StatusOr<std::map<std::pair<std::string, std::string>, std::vector<double>>> TaskDurations(int per_task = 50);
+  absl::StatusOr<std::map<std::pair<std::string, std::string>, std::vector<double>>> TaskDurations(int per_task = 50) const;
 
   // Stores the duration estimate of the scene content `digest` names (replacing one of the same digest),
   // keeping the newest `keep` estimates only.
   absl::Status PutDurationEstimate(const std::string& digest, const std::string& estimate, int keep = 8);
   // The estimate stored for `digest`; nullopt when there is none.
-  absl::StatusOr<std::optional<std::string>> GetDurationEstimate(const std::string& digest);
+  absl::StatusOr<std::optional<std::string>> GetDurationEstimate(const std::string& digest) const;
 
  private:
   explicit ExecutionStore(std::unique_ptr<SQLite::Database> database) : database_(std::move(database)) {}
 
-  std::mutex mutex_;
+  mutable std::mutex mutex_;  // every call, reads too: one connection
   std::unique_ptr<SQLite::Database> database_;
 };
 

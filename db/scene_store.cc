@@ -391,7 +391,7 @@ absl::Status SceneStore::CheckWritable() {
   }
 }
 
-absl::StatusOr<std::int64_t> SceneStore::Version() {
+absl::StatusOr<std::int64_t> SceneStore::Version() const {
   std::lock_guard lock(read_mutex_);
   try {
     return database_->execAndGet("SELECT version FROM cell WHERE id = 1").getInt64();
@@ -440,7 +440,7 @@ absl::StatusOr<std::int64_t> SceneStore::ImportScene(const Scene& scene) {
   });
 }
 
-absl::StatusOr<Scene> SceneStore::GetScene() {
+absl::StatusOr<Scene> SceneStore::GetScene() const {
   std::lock_guard lock(read_mutex_);
   SQLite::Database& db = *reader_;
   try {
@@ -486,7 +486,7 @@ absl::StatusOr<Scene> SceneStore::GetScene() {
   }
 }
 
-absl::StatusOr<Page<Object>> SceneStore::ListObjects(const ObjectQuery& query) {
+absl::StatusOr<Page<Object>> SceneStore::ListObjects(const ObjectQuery& query) const {
   std::lock_guard lock(read_mutex_);
   SQLite::Database& db = *reader_;
   try {
@@ -505,7 +505,7 @@ absl::StatusOr<Page<Object>> SceneStore::ListObjects(const ObjectQuery& query) {
   }
 }
 
-absl::StatusOr<Object> SceneStore::GetObject(const std::string& id) {
+absl::StatusOr<Object> SceneStore::GetObject(const std::string& id) const {
   std::lock_guard lock(read_mutex_);
   try {
     return FoundOrNotFound<Object>([&](const std::string& key) { return FindObject(*reader_, key); }, "object", id);
@@ -555,7 +555,7 @@ absl::StatusOr<std::int64_t> SceneStore::DeleteObject(const std::string& id) {
   });
 }
 
-absl::StatusOr<Page<Slot>> SceneStore::ListSlots(const SlotQuery& query) {
+absl::StatusOr<Page<Slot>> SceneStore::ListSlots(const SlotQuery& query) const {
   std::lock_guard lock(read_mutex_);
   SQLite::Database& db = *reader_;
   try {
@@ -573,7 +573,7 @@ absl::StatusOr<Page<Slot>> SceneStore::ListSlots(const SlotQuery& query) {
   }
 }
 
-absl::StatusOr<Slot> SceneStore::GetSlot(const std::string& label) {
+absl::StatusOr<Slot> SceneStore::GetSlot(const std::string& label) const {
   std::lock_guard lock(read_mutex_);
   try {
     return FoundOrNotFound<Slot>([&](const std::string& key) { return FindSlot(*reader_, key); }, "slot", label);

@@ -55,7 +55,7 @@ class SceneStore {
   absl::Status CheckWritable();
 
   // The current scene version: 0 for a new database, +1 per committed change.
-  absl::StatusOr<std::int64_t> Version();
+  absl::StatusOr<std::int64_t> Version() const;
 
   // Writes a consistent copy of the whole database (every table) to a new file `destination` with
   // SQLite's online backup, in one step; returns the scene version it holds. The copy is a plain
@@ -68,10 +68,10 @@ class SceneStore {
   // Replaces the whole scene after validating it; returns the new version. On any failure the stored
   // scene is exactly as it was.
   absl::StatusOr<std::int64_t> ImportScene(const model::Scene& scene);
-  absl::StatusOr<model::Scene> GetScene();
+  absl::StatusOr<model::Scene> GetScene() const;
 
-  absl::StatusOr<Page<model::Object>> ListObjects(const ObjectQuery& query);
-  absl::StatusOr<model::Object> GetObject(const std::string& id);
+  absl::StatusOr<Page<model::Object>> ListObjects(const ObjectQuery& query) const;
+  absl::StatusOr<model::Object> GetObject(const std::string& id) const;
   // ALREADY_EXISTS for a taken id; INVALID_ARGUMENT for an unknown or already filled slot.
   absl::StatusOr<std::int64_t> CreateObject(const model::Object& object);
   // Reads the object, lets `mutate` change it (e.g. apply a field mask), validates and writes it back, all
@@ -80,8 +80,8 @@ class SceneStore {
       const std::string& id, const std::function<absl::Status(model::Object&)>& mutate);
   absl::StatusOr<std::int64_t> DeleteObject(const std::string& id);
 
-  absl::StatusOr<Page<model::Slot>> ListSlots(const SlotQuery& query);
-  absl::StatusOr<model::Slot> GetSlot(const std::string& label);
+  absl::StatusOr<Page<model::Slot>> ListSlots(const SlotQuery& query) const;
+  absl::StatusOr<model::Slot> GetSlot(const std::string& label) const;
   absl::StatusOr<std::int64_t> CreateSlot(const model::Slot& slot);
   // As UpdateObject; filled_by is derived from the objects and cannot be changed here.
   absl::StatusOr<std::pair<model::Slot, std::int64_t>> UpdateSlot(
@@ -102,13 +102,14 @@ class SceneStore {
 
   std::mutex mutex_;  // writes, on database_
   std::unique_ptr<SQLite::Database> database_;
-  std::mutex read_mutex_;  // reads, on reader_, and snapshot_
+  // Reads, on reader_, and snapshot_ (a cache of the last scene read): mutable, as reading changes neither.
+  mutable std::mutex read_mutex_;
   std::unique_ptr<SQLite::Database> reader_;
   std::mutex probe_mutex_;  // CheckWritable, on prober_
   std::unique_ptr<SQLite::Database> prober_;
   // The scene as GetScene() last read it: the version (bumped by every committed change, whoever made
   // it) says whether it is still the stored one, which saves reading every row and tag again.
-  std::optional<model::Scene> snapshot_;
+  mutable std::optional<model::Scene> snapshot_;
 };
 
 }  // namespace tandem::db
