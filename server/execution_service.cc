@@ -10,11 +10,13 @@
 #include <cmath>
 
 #include "core/action/offline_paths.h"
+#include "core/action/tool_path.h"
 #include "core/common/quote.h"
 #include "core/common/str_cat.h"
 #include "core/execution/object_offers.h"
 #include "core/execution/planned_pick.h"
 #include "core/execution/used_object.h"
+#include "core/model/eigen_pose.h"
 #include "core/process/mosaic_model.h"
 #include "core/robot/joint_vector.h"
 #include "server/call_termination.h"
@@ -124,6 +126,7 @@ struct ExecutionService::Session {
   std::map<std::string, Worker> workers;
   std::vector<std::shared_ptr<Watcher>> watchers;
   std::map<std::string, action::ActionPlan> actions;  // robot tasks' dispatched actions
+  std::map<std::string, std::vector<Eigen::Vector3d>> tool_paths;  // and where their tool goes (cell frame)
   std::map<std::string, std::vector<std::string>> offers;  // human tasks' offered cubes, as last dispatched
   // Each task's last dispatch and its order, to send again to a worker that reconnects before starting it.
   std::map<std::string, std::pair<std::uint64_t, v1::ConnectWorkerResponse>> dispatched;
@@ -217,7 +220,17 @@ v1::Execution ExecutionService::Snapshot(const Session& session, bool details) c
   out.set_clock(session.clock_mode);
   out.set_now_s(session.clock->NowS());
   if (details) {
-    for (const auto& task : executive.Progress()) *out.add_tasks() = ToProto(task);
+    for (const auto& task : executive.Progress()) {
+      v1::TaskProgress& progress = *out.add_tasks() = ToProto(task);
+      const auto path = session.tool_paths.find(task.task_id);
+      if (path == session.tool_paths.end() || !InFlight(task)) continue;
+      for (const Eigen::Vector3d& point : path->second) {
+        v1::Vector3& at = *progress.add_tool_path();
+        at.set_x(point.x());
+        at.set_y(point.y());
+        at.set_z(point.z());
+      }
+    }
     for (const auto& event : executive.history()) *out.add_history() = ToProto(event);
   }
   return out;
@@ -250,7 +263,13 @@ absl::Status ExecutionService::StepAndPublish(Session& session, const std::strin
   const std::vector<execution::Dispatch> dispatches = session.executive->Step();
   // Robot actions first: the cubes they take are no human's choice.
   for (const execution::Dispatch& dispatch : dispatches) {
-    if (dispatch.action) session.actions[dispatch.task_id] = *dispatch.action;
+    if (!dispatch.action) continue;
+    session.actions[dispatch.task_id] = *dispatch.action;
+    // Drawn by a console only: a scene that cannot be read leaves the path out, not the dispatch.
+    const auto scene = store_.GetScene();
+    session.tool_paths[dispatch.task_id] =
+        scene.ok() ? action::ToolPath(ik_->kinematics(), model::ToIsometry(scene->robot_base), *dispatch.action)
+                   : std::vector<Eigen::Vector3d>{};
   }
   for (const execution::Dispatch& dispatch : dispatches) {
     v1::ConnectWorkerResponse message = ToProto(dispatch, robot_.joint_names());
@@ -919,6 +938,7 @@ void ExecutionService::WithdrawStaleActions(Session& session) {
     }
     spdlog::warn("execution {}: {} withdrawn from {}: {}", session.id, task.task_id, task.worker_id, *why);
     session.actions.erase(task.task_id);
+    session.tool_paths.erase(task.task_id);
     Session::Worker& worker = session.workers[task.worker_id];
     // A dispatch of it not yet written is not written at all.
     std::erase_if(worker.outbox, [&](const v1::ConnectWorkerResponse& m) { return m.task_id() == task.task_id; });

@@ -9,7 +9,8 @@ add_library(tandem_action
   human_posture.cc
   offline_paths.cc
   path_cache.cc
-  pick_and_place.cc)
+  pick_and_place.cc
+  tool_path.cc)
 target_include_directories(tandem_action PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(tandem_action
   PUBLIC tandem_motion tandem_collision tandem_robot tandem_model Eigen3::Eigen absl::status absl::statusor)

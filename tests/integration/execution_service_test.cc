@@ -778,6 +778,67 @@ TEST_F(ExecutionServiceTest, ACubeMovedUnderADispatchedRobotActionWithdrawsItAnd
   }
 }
 
+// Where a dispatched robot task's tool goes is part of the execution, for a console to draw: the path starts
+// where its first trajectory starts and passes through its grasp; a human's task has none, nor a done one.
+TEST_F(ExecutionServiceTest, ADispatchedRobotTaskCarriesTheToolPathOfItsAction) {
+  const v1::Execution started = StartMosaic();
+  Worker robot(*executions_, started.id(), "robot");
+  auto dispatch = robot.NextDispatch();
+  ASSERT_TRUE(dispatch.has_value());
+  ASSERT_FALSE(dispatch->stop());
+  auto robot_service = v1::RobotService::NewStub(server_->channel());
+  const auto tool_at = [&](const v1::RobotConfiguration& configuration) {
+    v1::ComputeFkRequest fk;
+    *fk.mutable_configuration() = configuration;
+    v1::ComputeFkResponse tool;
+    EXPECT_TRUE(robot_service->ComputeFk(CallContext(kCallS).get(), fk, &tool).ok());
+    return tool.tool().pose().position();
+  };
+  const auto distance = [](const v1::Vector3& a, const v1::Vector3& b) {
+    return std::hypot(a.x() - b.x(), a.y() - b.y(), a.z() - b.z());
+  };
+  v1::GetExecutionRequest get;
+  get.set_execution_id(started.id());
+  v1::GetExecutionResponse got;
+  ASSERT_TRUE(executions_->GetExecution(CallContext(kCallS).get(), get, &got).ok());
+  const v1::TaskProgress* task = nullptr;
+  for (const v1::TaskProgress& t : got.execution().tasks()) {
+    if (t.task_id() == dispatch->task_id()) task = &t;
+    if (t.worker_id() != "robot") {
+      EXPECT_EQ(t.tool_path_size(), 0) << t.task_id();
+    }
+  }
+  ASSERT_NE(task, nullptr);
+  ASSERT_GE(task->tool_path_size(), 2);
+  EXPECT_LE(task->tool_path_size(), 256);
+  const v1::Movement& first = dispatch->movements(0);
+  v1::RobotConfiguration start;
+  *start.mutable_joint_names() = first.trajectory().joint_names();
+  *start.mutable_positions() = first.trajectory().points(0).positions();
+  EXPECT_LT(distance(task->tool_path(0), tool_at(start)), 1e-6);
+  bool grasped = false;
+  for (const v1::Movement& movement : dispatch->movements()) {
+    if (movement.name() != "pick") continue;
+    grasped = true;
+    const v1::Vector3 grasp = tool_at(movement.goal());
+    double nearest = 1e9;
+    for (const v1::Vector3& point : task->tool_path()) nearest = std::min(nearest, distance(point, grasp));
+    EXPECT_LT(nearest, 0.03) << "the path passes through the grasp";
+  }
+  EXPECT_TRUE(grasped) << "the action has a pick movement";
+
+  robot.Send(v1::TASK_EVENT_KIND_STARTED, dispatch->task_id(), 0.1, {}, 1);
+  ASSERT_EQ(robot.AnswerTo(1)->acknowledged_sequence(), 1u);
+  robot.Send(v1::TASK_EVENT_KIND_FINISHED, dispatch->task_id(), 6.0, dispatch->object_id(), 2);
+  ASSERT_EQ(robot.AnswerTo(2)->acknowledged_sequence(), 2u);
+  ASSERT_TRUE(executions_->GetExecution(CallContext(kCallS).get(), get, &got).ok());
+  for (const v1::TaskProgress& t : got.execution().tasks()) {
+    if (t.task_id() == dispatch->task_id()) {
+      EXPECT_EQ(t.tool_path_size(), 0) << "done: no path to draw";
+    }
+  }
+}
+
 // A worker connected but silent about its dispatch (its screen off) does not hold the task for good: past
 // --dispatch-timeout (execution time) the task is taken back, with an event, and re-allocated.
 TEST_F(ExecutionServiceTest, ADispatchNobodyStartsIsTakenBackAfterTheDispatchTimeout) {

@@ -450,6 +450,9 @@ test("tandem-web in headless Chromium", { timeout: 900000 }, async (t) => {
         const arrow = document.querySelector(".scene-cell .task-arrow");
         const key = arrow && `${arrow.getAttribute("data-arrow-object")}>${arrow.getAttribute("data-arrow-slot")}`;
         if (key && !w.__arrows.includes(key)) w.__arrows.push(key);
+        // And the path of its tool, drawn from the execution's tool_path (the most points seen).
+        const path = document.querySelector(".scene-cell .tool-path");
+        w.__toolPathPoints = Math.max(w.__toolPathPoints ?? 0, Number(path?.getAttribute("data-points") ?? 0));
       }).observe(document.body, { subtree: true, childList: true, attributes: true });
     });
 
@@ -677,6 +680,9 @@ test("tandem-web in headless Chromium", { timeout: 900000 }, async (t) => {
       arrows.some((key) => robotSlots.includes(key.split(">")[1]) && key.split(">")[0].startsWith("cube-")),
       `the robot's running task was drawn as an arrow to one of its slots ${robotSlots}: ${JSON.stringify(arrows)}`,
     );
+    const toolPathPoints = await consolePage.evaluate(() => window.__toolPathPoints ?? 0);
+    assert.ok(toolPathPoints >= 2, `the robot's running task's tool path was drawn (${toolPathPoints} points)`);
+    measured.toolPathPoints = toolPathPoints;
 
     await workerPage.waitForSelector('#connection[data-state="searching"], #connection[data-state="ended"]', { timeout: 20000 });
     screenshots.push(await screenshot(consolePage, "console-succeeded.png"));

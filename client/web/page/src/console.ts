@@ -172,14 +172,14 @@ function summariseScene(model: SceneModel): void {
 }
 
 
-/** The robot's running task: an arrow from the cube it picks to the slot of its task. */
+/** The robot's running task: an arrow from the cube it picks to the slot of its task, and its tool's path. */
 function updateArrow(): void {
   const robotWorkers = robotWorkerIds(execution?.plan);
   const task = (execution?.tasks ?? []).find(
     (t) => robotWorkers.has(t.workerId ?? "") && (t.status === "TASK_STATUS_RUNNING" || t.status === "TASK_STATUS_DISPATCHED") && t.objectId,
   );
   const slot = slotOfTask(task?.taskId);
-  cellView.setTaskArrow(task?.objectId ?? null, slot ?? null);
+  cellView.setTaskArrow(task?.objectId ?? null, slot ?? null, task?.toolPath ?? []);
   mosaicView.setTaskArrow(task?.objectId ?? null, slot ?? null);
 }
 

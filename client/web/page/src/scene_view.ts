@@ -89,6 +89,7 @@ export class SceneView {
   private highlightSlot = "";
   private highlightCubes = new Set<string>();
   private arrow: { objectId: string; slotLabel: string } | null = null;
+  private toolPath: { x: number; y: number }[] = [];
   private robotPoints: Point3[] | null = null;
 
   constructor(private readonly options: SceneViewOptions) {
@@ -417,15 +418,27 @@ export class SceneView {
     );
   }
 
-  /** The running robot task: an arrow from the cube it picks to its slot; nulls clear it. */
-  setTaskArrow(objectId: string | null, slotLabel: string | null): void {
+  /** The running robot task: an arrow from the cube it picks to its slot, and the path its tool follows
+   * (seen from above); nulls and an empty path clear them. */
+  setTaskArrow(objectId: string | null, slotLabel: string | null, toolPath: Vector3[] = []): void {
     this.arrow = objectId && slotLabel ? { objectId, slotLabel } : null;
+    this.toolPath = toolPath.map((p) => ({ x: num(p.x), y: num(p.y) }));
     this.drawArrow();
   }
 
   private drawArrow(): void {
     const layer = this.layers.arrows;
     layer.replaceChildren();
+    if (this.toolPath.length >= 2) {
+      const points = this.toolPath.map((p) => this.at(p.x, p.y).join(",")).join(" ");
+      layer.append(
+        s(
+          "polyline",
+          { points, class: "tool-path", "vector-effect": "non-scaling-stroke", "data-points": String(this.toolPath.length) },
+          s("title", {}, "the path of the robot's tool in its running task"),
+        ),
+      );
+    }
     const arrow = this.arrow;
     const object = arrow ? this.model?.objects.get(arrow.objectId) : undefined;
     const slot = arrow ? this.model?.slots.get(arrow.slotLabel) : undefined;

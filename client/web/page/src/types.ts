@@ -219,6 +219,8 @@ export interface TaskProgress {
   actualStartS?: JsonDouble;
   actualEndS?: JsonDouble;
   objectId?: string;
+  /** A dispatched or running robot task: where its tool goes (cell frame). */
+  toolPath?: Vector3[];
 }
 
 export interface ExecutionEvent {
