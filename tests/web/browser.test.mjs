@@ -581,7 +581,7 @@ test("tandem-web in headless Chromium", { timeout: 900000 }, async (t) => {
         const slot = await text(workerPage, "#task-slot");
         assert.equal(`PickPlace_${slot}`, taskId);
         assert.match(await text(workerPage, "#task-colour"), /^(blue|orange|white)$/);
-        assert.match(await text(workerPage, "#task-window"), /^Start (between|now|in)/);
+        assert.match(await text(workerPage, "#task-window"), /^Start (now|in)/);
         assert.match(await text(workerPage, "#task-end-window"), /^Finish /);
         assert.equal(await workerPage.locator(`.scene-table g.slot.highlight[data-slot="${slot}"]`).count(), 1, "the slot is marked on the picture");
         for (const id of ["#start", "#refuse"]) {

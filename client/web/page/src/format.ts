@@ -145,7 +145,7 @@ export function relativeSeconds(at: number, now: number): string {
   return delta > 0 ? `in ${amount} s` : `${amount} s ago`;
 }
 
-/** When to start (or finish), relative to now: "between now and in 12 s", "in 3.0 s or later", ... */
+/** When to start (or finish), relative to now: "now, within 12 s", "in 3.5 s to 6.2 s", "in 3.0 s or later", ... */
 export function windowText(window: TimeInterval | undefined, now: number): string {
   if (!window) return "any time";
   const low = num(window.lowerS);
@@ -153,5 +153,7 @@ export function windowText(window: TimeInterval | undefined, now: number): strin
   const from = low - now < 0.5 ? "now" : relativeSeconds(low, now);
   if (!Number.isFinite(high)) return from === "now" ? "now or later (no deadline)" : `${from} or later (no deadline)`;
   if (high < now) return `now: the window closed ${relativeSeconds(high, now).replace(" ago", "")} ago`;
-  return `between ${from} and ${relativeSeconds(high, now)}`;
+  const until = relativeSeconds(high, now);
+  if (from === "now") return until === "now" ? "now" : `now, within ${until.replace(/^in /, "")}`;
+  return `${from} to ${until.replace(/^in /, "")}`;
 }

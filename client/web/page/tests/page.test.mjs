@@ -166,7 +166,8 @@ test("numbers and words: JSON doubles, task slots, relative times, windows, even
   assert.equal(relativeSeconds(-5, 10), "15 s ago");
   assert.equal(windowText({ lowerS: 0, upperS: "Infinity" }, 4), "now or later (no deadline)");
   assert.equal(windowText({ lowerS: 7, upperS: "Infinity" }, 4), "in 3.0 s or later (no deadline)");
-  assert.equal(windowText({ lowerS: 2, upperS: 16 }, 4), "between now and in 12 s");
+  assert.equal(windowText({ lowerS: 2, upperS: 16 }, 4), "now, within 12 s");
+  assert.equal(windowText({ lowerS: 7.5, upperS: 10.2 }, 4), "in 3.5 s to 6.2 s");
   assert.equal(windowText({ lowerS: 0, upperS: 2 }, 4), "now: the window closed 2.0 s ago");
   assert.equal(eventWords("EXECUTION_EVENT_KIND_OVERRUN"), "overrun");
   assert.equal(eventWords("EXECUTION_EVENT_KIND_SOMETHING_NEW"), "something new");
