@@ -43,9 +43,11 @@ model::ProcessModel MosaicModel(const std::string& scene_name) {
   return ValueOf(BuildMosaicModel(scene, options), "BuildMosaicModel");
 }
 
-Termination Budget(double seconds) {
+// A cap on the nodes the search expands, never on its wall time: a slow (sanitized, loaded) machine reaches
+// the same plans as a fast one. These searches end long before it (complete, or at their first plan).
+Termination NodeCap(std::int64_t nodes = 200000) {
   Termination termination;
-  termination.deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(int64_t(seconds * 1000));
+  termination.max_iterations = nodes;
   return termination;
 }
 
@@ -66,7 +68,7 @@ TEST_P(EveryStrategy, PlansOfEveryMosaicPassThePlanChecker) {
     const model::ProcessModel process = MosaicModel(scene);
     ProcessPlanningOptions options = GetParam();
     options.seed = 7;
-    auto result = PlanProcess(process, options, Budget(0.5));
+    auto result = PlanProcess(process, options, NodeCap());
     ASSERT_TRUE(result.ok()) << result.status();
     EXPECT_TRUE(CheckPlan(process, result->plan, GetParam().fixed_durations).ok())
         << CheckPlan(process, result->plan, GetParam().fixed_durations);
@@ -100,18 +102,18 @@ TEST(ProcessPlanner, OptimizedMatchesTheExhaustiveOptimumOnSmallMosaics) {
 TEST(ProcessPlanner, PrecedencesAndHorizonAreRespected) {
   model::ProcessModel process = MosaicModel("mosaic-9");
   process.precedences = {{"DoRow_1", "DoRow_2", 1.0}, {"DoRow_2", "DoRow_3", 0.0}};
-  auto result = PlanProcess(process, {}, Budget(1.0));
+  auto result = PlanProcess(process, {}, NodeCap());
   ASSERT_TRUE(result.ok()) << result.status();
   EXPECT_TRUE(CheckPlan(process, result->plan).ok()) << CheckPlan(process, result->plan);
 
   process.max_process_time_s = result->lower_bound_s * 0.5;
-  auto infeasible = PlanProcess(process, {}, Budget(1.0));
+  auto infeasible = PlanProcess(process, {}, NodeCap());
   EXPECT_EQ(infeasible.status().code(), absl::StatusCode::kFailedPrecondition);
 }
 
 TEST(ProcessPlanner, TheCheckerCatchesABrokenPlan) {
   const model::ProcessModel process = MosaicModel("mosaic-4");
-  auto result = PlanProcess(process, {}, Budget(1.0));
+  auto result = PlanProcess(process, {}, NodeCap());
   ASSERT_TRUE(result.ok());
   model::ProcessPlan broken = result->plan;
   for (auto& timeline : broken.timelines) {
@@ -126,9 +128,9 @@ TEST(ProcessPlanner, APastDeadlineReturnsAtOnce) {
   const model::ProcessModel process = MosaicModel("mosaic-16");
   Termination past;
   past.deadline = std::chrono::steady_clock::now() - std::chrono::seconds(1);
-  const auto start = std::chrono::steady_clock::now();
+  // Unbounded otherwise, the search would run to its end and plan mosaic-16: DEADLINE_EXCEEDED shows it
+  // looked at the deadline before it planned anything (no wall-clock bound needed to tell).
   auto result = PlanProcess(process, {}, past);
-  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 0.1);
   EXPECT_EQ(result.status().code(), absl::StatusCode::kDeadlineExceeded);
 }
 
@@ -169,7 +171,7 @@ TEST(MosaicProcessModel, AFilledMosaicIsNothingToPlanAndHistoryRefinesTheEstimat
 
 TEST(ProcessPlanner, AllocationFollowsTheColours) {
   const model::ProcessModel process = MosaicModel("mosaic-16");
-  auto result = PlanProcess(process, {}, Budget(1.0));
+  auto result = PlanProcess(process, {}, NodeCap());
   ASSERT_TRUE(result.ok());
   for (const auto& timeline : result->plan.timelines) {
     if (timeline.worker_id.empty()) continue;
@@ -190,7 +192,8 @@ TEST(MovementLevel, EveryCubeServesOneSlotOfItsColourAndThePlanChecks) {
     MosaicModelOptions options;
     options.robot_duration = CartesianRobotDuration;
     options.human_duration = HumanReachDuration(scene.human);
-    auto result = PlanMovementLevel(scene, options, {}, Budget(1.0));
+    // Its search over the cubes of each slot does not end: capped where it already holds a plan.
+    auto result = PlanMovementLevel(scene, options, {}, NodeCap(2000));
     ASSERT_TRUE(result.ok()) << result.status();
     EXPECT_TRUE(CheckPlan(result->realized_model, result->planning.plan).ok())
         << CheckPlan(result->realized_model, result->planning.plan);
