@@ -210,11 +210,6 @@ ApiBridge::ApiBridge(std::shared_ptr<grpc::Channel> channel, BridgeOptions optio
 
 ApiBridge::~ApiBridge() = default;
 
-std::size_t ApiBridge::open_streams() const {
-  std::lock_guard lock(mutex_);
-  return open_streams_;
-}
-
 void ApiBridge::Mount(httplib::Server& server) {
   server.Get("/api/caller", [this](const httplib::Request& q, httplib::Response& r) { Caller(q, r); });
   server.Post("/api/worker/connect", [this](const httplib::Request& q, httplib::Response& r) { ConnectWorker(q, r); });

@@ -44,8 +44,6 @@ class ApiBridge {
 
   // Adds the /api routes to `server`.
   void Mount(httplib::Server& server);
-  // Open streams now (server streams and worker sessions).
-  std::size_t open_streams() const;
 
   class WorkerSession;
 
@@ -62,7 +60,7 @@ class ApiBridge {
   std::shared_ptr<grpc::Channel> channel_;
   BridgeOptions options_;
   std::unique_ptr<Routes> routes_;
-  mutable std::mutex mutex_;
+  std::mutex mutex_;  // open_streams_ and sessions_
   std::size_t open_streams_ = 0;
   std::map<std::string, std::weak_ptr<WorkerSession>> sessions_;
 };
