@@ -2,7 +2,7 @@
 // with protobuf-JSON bodies, server streams as server-sent events read with fetch() (EventSource can neither
 // POST nor send a header), the caller's token from localStorage, and HTTP errors as readable messages.
 
-import type { CallerInfo, Role } from "./types";
+import type { CallerInfo, Execution, ExecutionResponse, Role, WatchExecutionResponse } from "./types";
 
 export const TOKEN_KEY = "tandem.token";
 
@@ -140,17 +140,16 @@ function unreachable(method: string, error: unknown): ApiError {
 // ---------------------------------------------------------------------------------------------------------
 // Unary calls
 
+/** The POST of `body` as JSON to `path`, with the caller's token: every call and stream the page makes. */
+function postRequest(path: string, body: unknown, signal?: AbortSignal): Promise<Response> {
+  return fetch(path, { method: "POST", headers: requestHeaders(true), body: JSON.stringify(body), cache: "no-store", signal });
+}
+
 /** POSTs `body` as JSON to `path`; the response when it is 2xx, ApiError otherwise. */
 async function postJson(path: string, body: unknown, signal?: AbortSignal): Promise<Response> {
   let response: Response;
   try {
-    response = await fetch(path, {
-      method: "POST",
-      headers: requestHeaders(true),
-      body: JSON.stringify(body),
-      cache: "no-store",
-      signal,
-    });
+    response = await postRequest(path, body, signal);
   } catch (error) {
     if (isAbort(error)) throw error;
     throw unreachable(path, error);
@@ -280,13 +279,7 @@ export async function openStream<T>(
     let response: Response;
     watch();
     try {
-      response = await fetch(path, {
-        method: "POST",
-        headers: requestHeaders(true),
-        body: JSON.stringify(body),
-        cache: "no-store",
-        signal: local.signal,
-      });
+      response = await postRequest(path, body, local.signal);
     } catch (error) {
       if (signal.aborted) throw error;
       if (idle) return { code: 4, codeName: "DEADLINE_EXCEEDED", message: "the stream did not open in time" };
@@ -513,4 +506,27 @@ function anySignal(signals: AbortSignal[]): AbortSignal {
     signal.addEventListener("abort", () => controller.abort(), { once: true });
   }
   return controller.signal;
+}
+
+/** A live view of execution `id`: read afresh (GetExecution) whenever its WatchExecution stream (re)opens, then
+ * each update; `take` gets every state. The caller starts it. */
+export function liveExecution(
+  id: string,
+  take: (execution: Execution) => void,
+  options: Pick<LiveStreamOptions<WatchExecutionResponse>, "onEnd" | "onState">,
+): LiveStream<WatchExecutionResponse> {
+  return new LiveStream<WatchExecutionResponse>({
+    path: "/api/stream/tandem.v1.ExecutionService/WatchExecution",
+    body: () => ({ executionId: id }),
+    onOpen: async () => {
+      const got = await call<ExecutionResponse>("tandem.v1.ExecutionService/GetExecution", { executionId: id });
+      if (got.execution) take(got.execution);
+    },
+    onMessage: (message) => {
+      if (message.execution) take(message.execution);
+    },
+    baseDelayMs: 300,
+    maxDelayMs: 3000,
+    ...options,
+  });
 }

@@ -2,7 +2,7 @@
 // metrics, Gantt chart and event log), and the operator's controls: plan the stored mosaic, start an
 // execution, cancel it. A viewer sees everything and can press nothing.
 
-import { call, canOperate, describe, LiveStream, onUnauthenticated, setToken, type LinkState } from "./api";
+import { call, canOperate, describe, liveExecution, LiveStream, onUnauthenticated, setToken, type LinkState } from "./api";
 import { askForToken, resolveCaller } from "./auth";
 import { byId, fill, h } from "./dom";
 import {
@@ -211,23 +211,12 @@ async function pollExecutions(): Promise<void> {
 
 function watch(id: string): void {
   watched?.stream.stop();
-  const stream = new LiveStream<WatchExecutionResponse>({
-    path: "/api/stream/tandem.v1.ExecutionService/WatchExecution",
-    body: () => ({ executionId: id }),
-    onOpen: async () => {
-      const got = await call<ExecutionResponse>("tandem.v1.ExecutionService/GetExecution", { executionId: id });
-      if (got.execution) showExecution(got.execution);
-    },
-    onMessage: (message) => {
-      if (message.execution) showExecution(message.execution);
-    },
+  const stream = liveExecution(id, showExecution, {
     onEnd: () => (isTerminal(execution?.state) && execution?.id === id ? "stop" : "retry"),
     onState: (state) => {
       byId("execution-link").textContent = state === "connected" ? "live" : state === "connecting" ? "connecting…" : "reconnecting…";
       byId("execution-link").dataset["state"] = state;
     },
-    baseDelayMs: 300,
-    maxDelayMs: 3000,
   });
   watched = { id, stream };
   stream.start();

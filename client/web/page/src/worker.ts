@@ -4,7 +4,7 @@
 // table, the cubes they may take, the window; Start, Done (with the cube taken) and Refuse; what comes next.
 // It reconnects by itself: after a reconnect the server sends again every dispatch not yet started.
 
-import { ApiError, call, canOperate, describe, LiveStream, openStream, post, type LinkState } from "./api";
+import { ApiError, call, canOperate, describe, liveExecution, LiveStream, openStream, post, type LinkState } from "./api";
 import { resolveCaller } from "./auth";
 import { heldCubes, keptChoice, otherCubes } from "./cube_choice";
 import { byId, fill, h } from "./dom";
@@ -217,20 +217,7 @@ async function runSession(target: Execution): Promise<"stopped" | "broken"> {
 
 /** WatchExecution of the joined execution: the clock, the tasks' states and what comes next. */
 function watchExecution(id: string): LiveStream<WatchExecutionResponse> {
-  return new LiveStream<WatchExecutionResponse>({
-    path: "/api/stream/tandem.v1.ExecutionService/WatchExecution",
-    body: () => ({ executionId: id }),
-    onOpen: async () => {
-      const got = await call<ExecutionResponse>("tandem.v1.ExecutionService/GetExecution", { executionId: id });
-      if (got.execution) takeExecution(got.execution);
-    },
-    onMessage: (message) => {
-      if (message.execution) takeExecution(message.execution);
-    },
-    onEnd: () => "stop",
-    baseDelayMs: 300,
-    maxDelayMs: 3000,
-  }).start();
+  return liveExecution(id, takeExecution, { onEnd: () => "stop" }).start();
 }
 
 function takeExecution(next: Execution): void {
