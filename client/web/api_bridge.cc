@@ -283,11 +283,17 @@ void ApiBridge::Stream(const httplib::Request& request, httplib::Response& respo
   auto relay = std::make_shared<EventRelay>(options_.max_queued_messages, options_.keep_alive);
   Authorize(relay->context(), token);
   start(*relay);
+  ServeEvents(response, relay, [] {});
+}
+
+void ApiBridge::ServeEvents(httplib::Response& response, std::shared_ptr<EventRelay> relay,
+                            std::function<void()> after) {
   response.set_header("Cache-Control", "no-cache");
   response.set_chunked_content_provider(
       "text/event-stream", [relay](std::size_t, httplib::DataSink& sink) { return relay->WriteNext(sink); },
-      [this, relay](bool) {
+      [this, relay, after = std::move(after)](bool) {
         relay->Stop();
+        after();
         std::lock_guard lock(mutex_);
         --open_streams_;
       });
@@ -326,15 +332,11 @@ void ApiBridge::ConnectWorker(const httplib::Request& request, httplib::Response
     raw->ended = true;
     raw->relay->Finish(raw->stream->Finish());
   });
-  response.set_header("Cache-Control", "no-cache");
-  response.set_chunked_content_provider(
-      "text/event-stream", [session](std::size_t, httplib::DataSink& sink) { return session->relay->WriteNext(sink); },
-      [this, session, id](bool) {
-        session->relay->Stop();
-        std::lock_guard lock(mutex_);
-        sessions_.erase(id);
-        --open_streams_;
-      });
+  // The session lives as long as its response: the callback holds it.
+  ServeEvents(response, session->relay, [this, session, id] {
+    std::lock_guard lock(mutex_);
+    sessions_.erase(id);
+  });
 }
 
 void ApiBridge::SendAsWorker(const httplib::Request& request, httplib::Response& response) {

@@ -20,12 +20,15 @@
 
 #include <chrono>
 #include <cstddef>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <string>
 
 namespace tandem::web {
+
+class EventRelay;
 
 struct BridgeOptions {
   std::string fallback_token;  // sent when the browser sends none (tandem-web --token)
@@ -56,6 +59,9 @@ class ApiBridge {
   void Caller(const httplib::Request& request, httplib::Response& response);
   // Takes a stream place; false (and a 503 in `response`) when all are taken.
   bool TakeStreamPlace(httplib::Response& response);
+  // Answers with `relay`'s events; when the response ends (the stream's end, or the browser gone) the relay
+  // stops, `after` runs and the stream's place is given back.
+  void ServeEvents(httplib::Response& response, std::shared_ptr<EventRelay> relay, std::function<void()> after);
 
   std::shared_ptr<grpc::Channel> channel_;
   BridgeOptions options_;
