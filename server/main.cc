@@ -9,13 +9,12 @@
 #include <algorithm>
 #include <csignal>
 #include <cstdlib>
-#include <filesystem>
-#include <fstream>
 #include <memory>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "core/common/port_file.h"
 #include "core/common/shipped_data.h"
 #include "CLI/CLI.hpp"
 #include "db/scene_store.h"
@@ -75,19 +74,6 @@ std::string DefaultDatabasePath() {
 }
 
 std::string DefaultRobotUrdf() { return tandem::ShippedDataFile(TANDEM_DATA_DIR_FROM_BINARY, "robot/ur5_track.urdf"); }
-
-// Written atomically (write then rename) so a reader never sees a partial number.
-bool WritePortFile(const std::string& path, int port) {
-  const std::string temporary = path + ".tmp";
-  {
-    std::ofstream out(temporary);
-    out << port << "\n";
-    if (!out) return false;
-  }
-  std::error_code error;
-  std::filesystem::rename(temporary, path, error);
-  return !error;
-}
 
 const std::vector<std::string> kServiceNames = {"tandem.v1.SceneService", "tandem.v1.PlannerService", "tandem.v1.RobotService",
                                                 "tandem.v1.ExecutionService", "tandem.v1.AccessService"};
@@ -382,7 +368,7 @@ int main(int argc, char** argv) {
     }
     metrics_endpoint = *std::move(endpoint);
     spdlog::info("metrics on http://{}/metrics (port {})", options.metrics_listen, metrics_endpoint->port());
-    if (!options.metrics_port_file.empty() && !WritePortFile(options.metrics_port_file, metrics_endpoint->port())) {
+    if (!options.metrics_port_file.empty() && !tandem::WritePortFile(options.metrics_port_file, metrics_endpoint->port())) {
       spdlog::critical("cannot write port file {}", options.metrics_port_file);
       server->Shutdown();
       return 1;
@@ -391,7 +377,7 @@ int main(int argc, char** argv) {
   spdlog::info("tandem-server listening on port {} ({}, {}, {}), scene database {}", bound_port, options.listen,
                tls ? (options.tls_client_ca.empty() ? "TLS" : "mutual TLS") : "plaintext",
                access->enabled() ? "callers need a role" : "every caller is admin", options.db_path);
-  if (!options.port_file.empty() && !WritePortFile(options.port_file, bound_port)) {
+  if (!options.port_file.empty() && !tandem::WritePortFile(options.port_file, bound_port)) {
     spdlog::critical("cannot write port file {}", options.port_file);
     server->Shutdown();
     return 1;

@@ -5,16 +5,14 @@
 #include <httplib.h>
 
 #include <csignal>
-#include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <string>
-#include <thread>
 
 #include "CLI/CLI.hpp"
 #include "client/cli.h"
 #include "client/web/api_bridge.h"
 #include "client/web/static_pages.h"
+#include "core/common/port_file.h"
 #include "core/common/shipped_data.h"
 
 namespace {
@@ -101,16 +99,9 @@ int main(int argc, char** argv) {
   std::signal(SIGPIPE, SIG_IGN);
   std::signal(SIGINT, StopServing);
   std::signal(SIGTERM, StopServing);
-  if (!port_file.empty()) {
-    // Written whole under another name, then renamed: a reader never sees half a port.
-    const std::string partial = port_file + ".partial";
-    std::ofstream(partial) << bound << "\n";
-    std::error_code error;
-    std::filesystem::rename(partial, port_file, error);
-    if (error) {
-      std::cerr << "tandem-web: --port-file " << port_file << ": " << error.message() << "\n";
-      return tandem::client::kExitInputError;
-    }
+  if (!port_file.empty() && !tandem::WritePortFile(port_file, bound)) {
+    std::cerr << "tandem-web: --port-file " << port_file << ": cannot be written\n";
+    return tandem::client::kExitInputError;
   }
   std::cout << "tandem-web: serving http://" << host << ":" << bound << "/ (console) and /worker/<id> (worker screen)"
             << " for tandem-server " << connection.server << std::endl;
