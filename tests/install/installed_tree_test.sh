@@ -12,6 +12,17 @@ cleanup() {
   rm -rf "$work"
 }
 trap cleanup EXIT
+# wait_for_port PID PORT_FILE LOG WHAT: waits up to 10 s for the process to write its port file.
+wait_for_port() {
+  for _ in $(seq 1 100); do
+    [ -s "$2" ] && return 0
+    kill -0 "$1" 2>/dev/null || { cat "$3"; echo "FAIL: $4 exited"; exit 1; }
+    sleep 0.1
+  done
+  cat "$3"
+  echo "FAIL: $4 wrote no port file"
+  exit 1
+}
 
 prefix="$work/prefix"
 cmake --install "$build_dir" --prefix "$prefix" >"$work/install.log"
@@ -21,12 +32,7 @@ cd "$work/run"
 "$prefix/bin/tandem-server" --listen 127.0.0.1:0 --port-file "$work/port" --db "$work/db/tandem.db" \
   >"$work/server.log" 2>&1 &
 server_pid=$!
-for _ in $(seq 1 100); do
-  [ -s "$work/port" ] && break
-  kill -0 "$server_pid" 2>/dev/null || { cat "$work/server.log"; echo "FAIL: the installed server exited"; exit 1; }
-  sleep 0.1
-done
-[ -s "$work/port" ] || { cat "$work/server.log"; echo "FAIL: no port file"; exit 1; }
+wait_for_port "$server_pid" "$work/port" "$work/server.log" "the installed server"
 cli=("$prefix/bin/tandem" --server "127.0.0.1:$(cat "$work/port")" --timeout 60)
 
 "${cli[@]}" health || { cat "$work/server.log"; echo "FAIL: the installed server is not healthy"; exit 1; }
@@ -47,11 +53,7 @@ grep -q "SUCCEEDED" "$work/cell.txt" || { cat "$work/cell.txt"; echo "FAIL: no s
 "$prefix/bin/tandem-web" --server "127.0.0.1:$(cat "$work/port")" --listen 127.0.0.1:0 --port-file "$work/web-port" \
   >"$work/web.log" 2>&1 &
 web_pid=$!
-for _ in $(seq 1 100); do
-  [ -s "$work/web-port" ] && break
-  kill -0 "$web_pid" 2>/dev/null || { cat "$work/web.log"; echo "FAIL: the installed tandem-web exited"; exit 1; }
-  sleep 0.1
-done
+wait_for_port "$web_pid" "$work/web-port" "$work/web.log" "the installed tandem-web"
 web="http://127.0.0.1:$(cat "$work/web-port")"
 curl -fsS "$web/worker/human" -o "$work/worker.html" || { cat "$work/web.log"; echo "FAIL: no worker screen"; exit 1; }
 cmp -s "$work/worker.html" "$prefix/share/tandem-web/worker.html" ||

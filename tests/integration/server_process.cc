@@ -63,6 +63,21 @@ std::optional<int> WaitFor(pid_t pid, double timeout_s) {
   }
 }
 
+// The port `pid` wrote to `port_file` (its --port-file), waiting up to 20 s; nullopt when it did not, with
+// `*ended` set when that is because the process ended (it is reaped then).
+std::optional<int> PortWhenWritten(pid_t pid, const std::filesystem::path& port_file, bool* ended) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (!std::filesystem::exists(port_file)) {
+    if (WaitFor(pid, 0.0)) {
+      *ended = true;
+      return std::nullopt;
+    }
+    if (std::chrono::steady_clock::now() > deadline) return std::nullopt;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return std::stoi(ReadFile(port_file));
+}
+
 }  // namespace
 
 TemporaryDirectory::TemporaryDirectory() {
@@ -95,18 +110,17 @@ std::unique_ptr<ServerProcess> ServerProcess::Start(const std::filesystem::path&
     ADD_FAILURE() << "cannot spawn " << TANDEM_SERVER_BIN;
     return nullptr;
   }
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-  while (!std::filesystem::exists(port_file)) {
-    if (WaitFor(pid, 0.0) || std::chrono::steady_clock::now() > deadline) {
+  bool ended = false;
+  const std::optional<int> port = PortWhenWritten(pid, port_file, &ended);
+  if (!port) {
+    if (!ended) {
       kill(pid, SIGKILL);
       WaitFor(pid, 5.0);
-      ADD_FAILURE() << "tandem-server did not start; its log:\n" << ReadFile(log_file);
-      return nullptr;
     }
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    ADD_FAILURE() << "tandem-server did not start; its log:\n" << ReadFile(log_file);
+    return nullptr;
   }
-  const int port = std::stoi(ReadFile(port_file));
-  return std::unique_ptr<ServerProcess>(new ServerProcess(pid, port, log_file));
+  return std::unique_ptr<ServerProcess>(new ServerProcess(pid, *port, log_file));
 }
 
 ServerProcess::~ServerProcess() {
@@ -165,15 +179,14 @@ bool BackgroundProcess::Running() const { return !Ended(); }
 std::string BackgroundProcess::Log() const { return ReadFile(log_file_); }
 
 int BackgroundProcess::WaitForPort(const std::filesystem::path& port_file) const {
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-  while (!std::filesystem::exists(port_file)) {
-    if (!Running() || std::chrono::steady_clock::now() > deadline) {
-      ADD_FAILURE() << "no port in " << port_file << "; the process's log:\n" << Log();
-      return -1;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  bool ended = false;
+  const std::optional<int> port = Ended() ? std::nullopt : PortWhenWritten(pid_, port_file, &ended);
+  if (ended) ended_ = true;
+  if (!port) {
+    ADD_FAILURE() << "no port in " << port_file << "; the process's log:\n" << Log();
+    return -1;
   }
-  return std::stoi(ReadFile(port_file));
+  return *port;
 }
 
 void ServerProcess::Kill() {
