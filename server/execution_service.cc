@@ -321,6 +321,8 @@ absl::Status ExecutionService::Persist(Session& session) {
   db::StoredExecution stored{session.id, StoredState(session.executive->state()), {}};
   v1::Execution snapshot = Snapshot(session, /*details=*/true);
   snapshot.clear_history();  // stored as rows
+  // A tool path is for live viewers, derived from the action in flight: not written with every report.
+  for (v1::TaskProgress& task : *snapshot.mutable_tasks()) task.clear_tool_path();
   google::protobuf::util::JsonPrintOptions print;
   if (auto printed = google::protobuf::util::MessageToJsonString(snapshot, &stored.snapshot, print); !printed.ok()) {
     return absl::InternalError(StrCat("execution ", session.id, ": its state cannot be written as JSON: ", printed.message()));
