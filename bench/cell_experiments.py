@@ -291,8 +291,28 @@ def timed_plan(server):
     return time.time() - started, response
 
 
-def estimation(cell, runs, scenes=("mosaic-9", "mosaic-16", "mosaic-50")):
-    result = {"commit": run(["git", "-C", ROOT, "rev-parse", "--short", "HEAD"]).stdout.strip(), "scenes": {}}
+# The mosaic no shipped file holds: mosaic-16's table moved and turned, with a barrier and distractor cubes
+# (bench/scene_variant.py, this seed).
+GENERATED_BASE, GENERATED_SEED = "mosaic-16", 1
+
+
+def generated_scene(work):
+    base = os.path.join(ROOT, "data/scenes", GENERATED_BASE + ".json")
+    made = run([sys.executable, os.path.join(ROOT, "bench/scene_variant.py"), base, str(GENERATED_SEED)])
+    if made.returncode != 0:
+        raise RuntimeError("scene_variant.py: " + made.stderr)
+    path = os.path.join(work, f"{GENERATED_BASE}-variant-{GENERATED_SEED}.json")
+    with open(path, "w") as f:
+        f.write(made.stdout)
+    return path
+
+
+def estimation(cell, runs, scenes=("mosaic-9", "mosaic-16", "mosaic-50", "generated")):
+    result = {"commit": run(["git", "-C", ROOT, "rev-parse", "--short", "HEAD"]).stdout.strip(), "scenes": {},
+              "generated_scene": f"bench/scene_variant.py data/scenes/{GENERATED_BASE}.json {GENERATED_SEED}"}
+    paths = {scene: os.path.join(ROOT, "data/scenes", scene + ".json") for scene in scenes if scene != "generated"}
+    if "generated" in scenes:
+        paths["generated"] = generated_scene(cell.work)
     rows = [f"Measured at commit {result['commit']}. Every run on a fresh database with no execution history.", "",
             "| mosaic | runs ok | first plan (s) | executed ET_P (s) | gap | replans | robot tasks in bounds | "
             "estimate + first plan (s) | plan with the estimate kept (s) |",
@@ -306,7 +326,9 @@ def estimation(cell, runs, scenes=("mosaic-9", "mosaic-16", "mosaic-50")):
                     os.remove(db + suffix)
             server = Server(db, cell.work)
             try:
-                run([CLI, "--server", server.address, "scene", "import", os.path.join(ROOT, "data/scenes", scene + ".json")])
+                imported = run([CLI, "--server", server.address, "scene", "import", paths[scene]])
+                if imported.returncode != 0:
+                    raise RuntimeError(f"{scene}: " + imported.stderr)
                 first_s, first = timed_plan(server)
                 kept_s, _ = timed_plan(server)
                 measured = run([CELL, "--server", server.address, "--seed", str(seed), "--json"], timeout=900)
@@ -329,6 +351,7 @@ def estimation(cell, runs, scenes=("mosaic-9", "mosaic-16", "mosaic-50")):
         summary_of = side(samples, ["planned_s", "etp_s", "gap_pct", "replans", "robot_inside_pct",
                                     "estimate_and_plan_s", "kept_plan_s"])
         summary_of["durations_sources"] = sorted({r["durations_source"] for r in samples})
+        summary_of["gap_pct_per_seed"] = [round(r["gap_pct"], 2) for r in samples]
         result["scenes"][scene] = summary_of
         m = {k: (summary_of[k] or {}).get("median", float("nan")) for k in
              ("planned_s", "etp_s", "gap_pct", "replans", "robot_inside_pct", "estimate_and_plan_s", "kept_plan_s")}
@@ -337,7 +360,8 @@ def estimation(cell, runs, scenes=("mosaic-9", "mosaic-16", "mosaic-50")):
                     f"{m['estimate_and_plan_s']:.2f} | {m['kept_plan_s']:.2f} |")
     rows += ["", "Medians over the seeded runs. Targets: gap within 5 %, at most 2 replans, at least 95 % of robot "
              "tasks inside their bounds; the estimate of mosaic-50 within 10 s, a plan with it kept within 0.1 s "
-             "(both times here are whole CLI calls, process start included)."]
+             "(both times here are whole CLI calls, process start included); the generated mosaic (`"
+             + result["generated_scene"] + "`: the table moved and turned, a barrier, distractor cubes) within 10 %."]
     return result, rows
 
 

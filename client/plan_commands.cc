@@ -215,19 +215,20 @@ int PlanAction(const GlobalOptions& options, const ActionArguments& arguments) {
 constexpr double kEstimateTimeoutS = 120.0;
 
 // "6.1, 6.5, 7.0": each sample with one decimal.
-std::string Samples(const v1::RobotTaskEstimate& task) {
+std::string Samples(const google::protobuf::RepeatedField<double>& samples) {
   std::string text;
-  for (double sample : task.samples_s()) text += (text.empty() ? "" : ", ") + FormatNumber(sample, 1);
+  for (double sample : samples) text += (text.empty() ? "" : ", ") + FormatNumber(sample, 1);
   return text.empty() ? "-" : text;
 }
 
 void PrintEstimate(const v1::DurationEstimate& estimate, bool kept) {
   std::map<std::string, int> synergy_entries;  // robot task id -> its entries
   for (const auto& entry : estimate.synergy()) ++synergy_entries[entry.robot_task_id()];
-  Table table({"TASK", "NOMINAL ± DELTA (s)", "SAMPLES (s)", "WORST INTERFERENCE (s)", "SYNERGY ENTRIES"});
+  Table table({"TASK", "NOMINAL ± DELTA (s)", "SAMPLES IDLE (s)", "SAMPLES AT WORK (s)", "WORST INTERFERENCE (s)",
+               "SYNERGY ENTRIES"});
   for (const auto& task : estimate.robot_tasks()) {
     table.AddRow({task.task_id(), FormatNumber(task.nominal_s(), 2) + " ± " + FormatNumber(task.delta_s(), 2),
-                  Samples(task), FormatNumber(task.worst_interference_s(), 2),
+                  Samples(task.samples_s()), Samples(task.at_work_samples_s()), FormatNumber(task.worst_interference_s(), 2),
                   std::to_string(synergy_entries[task.task_id()])});
   }
   table.Print(std::cout);

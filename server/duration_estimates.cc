@@ -15,6 +15,7 @@ v1::DurationEstimate ToProto(const cell::DurationEstimate& estimate) {
     v1::RobotTaskEstimate* t = out.add_robot_tasks();
     t->set_task_id(task.task_id);
     for (double sample : task.samples_s) t->add_samples_s(sample);
+    for (double sample : task.at_work_samples_s) t->add_at_work_samples_s(sample);
     t->set_nominal_s(task.nominal_s);
     t->set_delta_s(task.delta_s);
     t->set_worst_interference_s(task.worst_interference_s);
@@ -36,7 +37,8 @@ v1::DurationEstimate ToProto(const cell::DurationEstimate& estimate) {
 cell::DurationEstimate FromProto(const v1::DurationEstimate& estimate) {
   cell::DurationEstimate out;
   for (const v1::RobotTaskEstimate& task : estimate.robot_tasks()) {
-    out.robot_tasks.push_back({task.task_id(), {task.samples_s().begin(), task.samples_s().end()}, task.nominal_s(),
+    out.robot_tasks.push_back({task.task_id(), {task.samples_s().begin(), task.samples_s().end()},
+                               {task.at_work_samples_s().begin(), task.at_work_samples_s().end()}, task.nominal_s(),
                                task.delta_s(), task.worst_interference_s(), task.expected_interference_s(),
                                task.blocking_human_tasks()});
   }

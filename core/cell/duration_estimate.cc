@@ -57,9 +57,11 @@ struct Interference {
 struct Sample {
   bool planned = false;
   double duration_s = kInfinity;   // monitored, beside the idle human
+  std::vector<double> at_work_s;   // monitored, beside the human at work (finite ones only)
   std::vector<double> end;         // where the robot stands after it
   std::optional<RobotTaskAction> action;
   std::vector<std::vector<double>> place_goals;  // the configurations its placing movements end at
+  collision::AttachedObject carried;             // the cube as the gripper holds it while placing
 };
 
 struct Box {
@@ -218,6 +220,13 @@ class Estimator {
   // Whether the robot's placing configurations of its first sample collide with the mannequin reaching
   // for `human`'s slot: the action cannot be planned while that task is under way, and the robot waits.
   bool BlockedBy(const Sample& sample, const HumanTaskInput& human, collision::CollisionChecker& checker) const;
+  // Plays each planned sample of robot task `t` beside the human at work on the human tasks that may
+  // overlap it: all but its own and those that block it (the executive waits for those to end).
+  void PlayBesideTheHumanAtWork(size_t t, const std::vector<Interference>& synergy, SeparationMonitor& monitor);
+  // One draw of the human's work: tasks of `pool` one after another from a share of the first already
+  // done, until `cover_s` past the robot's start.
+  std::vector<ScheduledHumanTask> HumanAtWork(std::mt19937_64& random, const std::vector<const HumanTaskMotion*>& pool,
+                                              double cover_s) const;
   double Limit(const RobotTaskAction& action) const { return 10.0 * action.playback.duration_s() + 60.0; }
 
   const model::Scene& scene_;
@@ -256,6 +265,14 @@ Sample Estimator::PlanSample(size_t t, int s, const model::RobotConfiguration& s
   if (!from.ok()) return sample;
   for (const action::PlannedMovement& movement : plan->movements) {
     if (movement.name == "pre_place" || movement.name == "place") sample.place_goals.push_back(movement.goal);
+    if (movement.name != "place") continue;
+    // At the place goal the cube stands on the slot: that gives where the gripper holds it.
+    const Eigen::Isometry3d tip = model::ToIsometry(scene_.robot_base) * ik_.kinematics().TipPose(movement.goal);
+    sample.carried.id = plan->object_id;
+    sample.carried.pose_in_link = tip.inverse() * model::ToIsometry(slot.pose);
+    for (const model::Object& object : scene_.objects) {
+      if (object.id == plan->object_id) sample.carried.shape = model::Box{object.size};
+    }
   }
   auto playback = PlaybackOf(*plan, *from);
   if (!playback.ok()) return sample;
@@ -300,11 +317,61 @@ bool Estimator::BlockedBy(const Sample& sample, const HumanTaskInput& human, col
                                            action::PickAndPlaceRequest{}.safety);
   if (!reaching.ok()) return true;  // the mannequin reaching there touches the robot where it starts
   if (!checker.SetHumanCapsules(*reaching).ok()) return false;
-  // The human alone: a place pose touches the table and its neighbours by design (the planner exempts it).
-  const double margin = action::PickAndPlaceRequest{}.safety.margin_m;
-  return std::any_of(sample.place_goals.begin(), sample.place_goals.end(), [&](const std::vector<double>& q) {
+  // The robot with the cube it carries, as the planner checks its placing goals; against the human alone:
+  // a place pose touches the table and its neighbours by design (the planner exempts it).
+  if (!sample.carried.id.empty() && !checker.Attach(sample.carried).ok()) return false;
+  // What the planner's validity check keeps from the human: the margin and the sweep allowance.
+  const double margin = action::PickAndPlaceRequest{}.safety.padding_m();
+  const bool blocked = std::any_of(sample.place_goals.begin(), sample.place_goals.end(), [&](const std::vector<double>& q) {
     return checker.Distance(q, 2.0 * margin + 0.1).human.distance <= margin;
   });
+  checker.Detach();
+  return blocked;
+}
+
+std::vector<ScheduledHumanTask> Estimator::HumanAtWork(std::mt19937_64& random,
+                                                      const std::vector<const HumanTaskMotion*>& pool,
+                                                      double cover_s) const {
+  std::vector<ScheduledHumanTask> work;
+  std::uniform_int_distribution<size_t> pick(0, pool.size() - 1);
+  const HumanTaskMotion* first = pool[pick(random)];
+  double start = -std::uniform_real_distribution<double>(0.0, 1.0)(random) * first->duration_s();
+  work.push_back({start, first});
+  for (start += first->duration_s(); start < cover_s;) {
+    const HumanTaskMotion* next = pool[pick(random)];
+    work.push_back({start, next});
+    start += next->duration_s();
+  }
+  return work;
+}
+
+void Estimator::PlayBesideTheHumanAtWork(size_t t, const std::vector<Interference>& synergy, SeparationMonitor& monitor) {
+  std::set<const HumanTaskInput*> blocking;
+  for (const Interference& entry : synergy) {
+    if (entry.blocking) blocking.insert(entry.human);
+  }
+  std::vector<const HumanTaskMotion*> pool;
+  for (const HumanTaskInput& human : human_tasks_) {
+    if (human.task_id != robot_tasks_[t].task_id && !blocking.count(&human)) pool.push_back(&human.motion);
+  }
+  for (int s = 0; s < options_.samples_per_task; ++s) {
+    Sample& sample = samples_[t][static_cast<size_t>(s)];
+    if (!sample.planned) continue;
+    std::mt19937_64 random = RandomFor(options_.seed ^ 0xa7f0cULL, t, s);
+    for (int draw = 0; draw < options_.at_work_draws_per_sample; ++draw) {
+      if (pool.empty()) {
+        sample.at_work_s.push_back(sample.duration_s);
+        continue;
+      }
+      const double limit = Limit(*sample.action);
+      const std::vector<ScheduledHumanTask> work = HumanAtWork(random, pool, limit);
+      const double duration =
+          MonitoredDuration(monitor, *sample.action, work, scene_.human, options_.human, options_.step_s, limit);
+      // Held past the limit: a posture the monitor never lets the robot past, which the idle samples and
+      // the synergy entries show already; no figure to average.
+      if (std::isfinite(duration)) sample.at_work_s.push_back(duration);
+    }
+  }
 }
 
 std::vector<Interference> Estimator::SynergyOf(size_t t, SeparationMonitor& monitor,
@@ -369,6 +436,7 @@ absl::StatusOr<DurationEstimate> Estimator::Run(const model::ProcessModel& model
     for (int s = 1; s < options_.samples_per_task; ++s) {
       samples_[t][s] = PlanLaterSample(t, s, interfering, monitors[worker]);
     }
+    PlayBesideTheHumanAtWork(t, synergy[t], monitors[worker]);
     std::lock_guard<std::mutex> lock(progress_mutex);
     ++done;
     if (progress) progress(done, n, robot_tasks_[t].task_id);
@@ -382,6 +450,7 @@ absl::StatusOr<DurationEstimate> Estimator::Run(const model::ProcessModel& model
     for (const Sample& sample : samples_[t]) {
       if (sample.action) ++estimate.actions_planned;
       if (sample.planned) task.samples_s.push_back(sample.duration_s);
+      task.at_work_samples_s.insert(task.at_work_samples_s.end(), sample.at_work_s.begin(), sample.at_work_s.end());
     }
     if (task.samples_s.empty()) {
       estimate.unplannable_tasks.push_back(task.task_id);
@@ -398,19 +467,26 @@ absl::StatusOr<DurationEstimate> Estimator::Run(const model::ProcessModel& model
       interference += entry.entry.extra_s;
       ++interfering;
     }
-    task.expected_interference_s = interfering == 0 ? 0.0 : interference / interfering;
     const auto [shortest, longest] = std::minmax_element(task.samples_s.begin(), task.samples_s.end());
-    const double mean = std::accumulate(task.samples_s.begin(), task.samples_s.end(), 0.0) / static_cast<double>(task.samples_s.size());
+    const auto mean_of = [](const std::vector<double>& v) {
+      return std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
+    };
+    const double mean = mean_of(task.samples_s);
     const double margin = std::max(options_.margin_fraction * *longest, options_.min_margin_s);
-    // The human works beside the robot nearly all the time, and the plan keeps it at tasks it can do
-    // meanwhile, near the robot's: the plan expects the mean sample plus the mean interference of the human
-    // tasks that interfere at all. The bound reaches below the shortest
-    // sample by the margin, and above the longest by the margin and by what the human tasks it can overlap
-    // may add: a robot task shorter than the human's overlaps two of them at most, each adding up to the
-    // worst s_ij.
+    // The human works beside the robot nearly all the time: the plan expects the mean beside the human at
+    // work. The bound reaches below the shortest idle sample by the margin, and above the longest sample by
+    // the margin: the longest idle one plus what the human tasks it can overlap may add (a robot task
+    // shorter than the human's overlaps two of them at most, each adding up to the worst s_ij), and the
+    // longest at work.
+    const double at_work = task.at_work_samples_s.empty() ? mean + (interfering == 0 ? 0.0 : interference / interfering)
+                                                          : mean_of(task.at_work_samples_s);
+    task.expected_interference_s = std::max(0.0, at_work - mean);
     task.nominal_s = mean + task.expected_interference_s;
+    const double longest_at_work = task.at_work_samples_s.empty()
+                                       ? 0.0
+                                       : *std::max_element(task.at_work_samples_s.begin(), task.at_work_samples_s.end());
     const double lowest = *shortest - margin;
-    const double highest = *longest + margin + options_.overlapped_human_tasks * task.worst_interference_s;
+    const double highest = std::max(*longest + options_.overlapped_human_tasks * task.worst_interference_s, longest_at_work) + margin;
     task.delta_s = std::min(task.nominal_s, std::max(task.nominal_s - lowest, highest - task.nominal_s));
     estimate.robot_tasks.push_back(std::move(task));
     for (Interference& entry : synergy[t]) estimate.synergy.push_back(std::move(entry.entry));
@@ -445,6 +521,10 @@ absl::Status ValidateDurationEstimateOptions(const DurationEstimateOptions& opti
   }
   if (!(options.step_s > 0.0 && options.step_s <= 1.0)) {
     return absl::InvalidArgumentError(StrCat("step_s: ", options.step_s, " is not in (0, 1] s"));
+  }
+  if (options.at_work_draws_per_sample < 1 || options.at_work_draws_per_sample > 8) {
+    return absl::InvalidArgumentError(
+        StrCat("at_work_draws_per_sample: ", options.at_work_draws_per_sample, " is not in [1, 8]"));
   }
   if (options.overlapped_human_tasks < 0 || options.overlapped_human_tasks > 8) {
     return absl::InvalidArgumentError(StrCat("overlapped_human_tasks: ", options.overlapped_human_tasks, " is not in [0, 8]"));
@@ -508,19 +588,32 @@ std::string EstimateDigest(const model::Scene& scene, const DurationEstimateOpti
   digest.Add(options.max_iterations_per_movement).Add(options.movement_budget_s);
   digest.Add(static_cast<std::int64_t>(options.seed)).Add(options.step_s).Add(options.min_synergy_s);
   digest.Add(static_cast<std::int64_t>(options.overlapped_human_tasks));
+  digest.Add(static_cast<std::int64_t>(options.at_work_draws_per_sample));
   return digest.Hex();
 }
 
 double MonitoredDuration(SeparationMonitor& monitor, const RobotTaskAction& robot, const HumanTaskMotion* human,
                          const model::HumanState& home, const HumanMotionOptions& human_options, double step_s,
                          double limit_s) {
+  std::vector<ScheduledHumanTask> work;
+  if (human) work.push_back({0.0, human});
+  return MonitoredDuration(monitor, robot, work, home, human_options, step_s, limit_s);
+}
+
+double MonitoredDuration(SeparationMonitor& monitor, const RobotTaskAction& robot,
+                         std::span<const ScheduledHumanTask> human, const model::HumanState& home,
+                         const HumanMotionOptions& human_options, double step_s, double limit_s) {
   const HumanSnapshot idle = IdleHuman(home, human_options);
   std::vector<double> q = robot.start;
   double progress = 0.0;
+  size_t current = 0;  // the first human task not ended yet
   for (double t = 0.0; t < limit_s; t += step_s) {
     if (progress + 1e-9 >= robot.playback.duration_s()) return t;
     const double human_t = t + step_s;
-    const HumanSnapshot now = human && human_t < human->duration_s() ? human->AtClearOf(human_t, monitor.checker(), q) : idle;
+    while (current < human.size() && human_t >= human[current].start_s + human[current].motion->duration_s()) ++current;
+    const bool working = current < human.size() && human_t >= human[current].start_s;
+    const HumanSnapshot now =
+        working ? human[current].motion->AtClearOf(human_t - human[current].start_s, monitor.checker(), q) : idle;
     MonitoredStep step = monitor.Step(robot.playback, progress, q, now.capsules, step_s);
     progress = step.progress_s;
     q = std::move(step.q);

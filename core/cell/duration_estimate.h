@@ -2,13 +2,15 @@
 // The robot's task durations and its interference with the human, estimated by planning, as the paper does
 // after Pellegrinelli et al. 2018 (§V-A): each robot task's action is planned by the action planner on the
 // stored scene from representative starts, played through the cell's speed-and-separation monitor beside
-// the human standing idle (its duration samples), and beside each human task the mannequin may do
-// meanwhile (the synergy s_ij: the extra time monitoring costs the robot's action). A plan built on these
-// durations promises what the cell keeps without calibration runs.
+// the human standing idle (its duration samples), beside the human at work (one task after another, as
+// the cell's human works beside the robot: the nominal duration), and beside each human task the mannequin
+// may do meanwhile (the synergy s_ij: the extra time monitoring costs the robot's action). A plan built on
+// these durations promises what the cell keeps without calibration runs.
 
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -37,6 +39,9 @@ struct DurationEstimateOptions {
   // How many human tasks one robot task may overlap in execution, each adding up to its worst s_ij to the
   // bound: two for a mosaic, whose robot tasks are shorter than the human's. In [0, 8].
   int overlapped_human_tasks = 2;
+  // Each sample is also played beside the human at work this many times: human tasks one after another,
+  // drawn from those that may overlap it (seeded), the first already under way by a drawn share. In [1, 8].
+  int at_work_draws_per_sample = 2;
   // The planner's work per movement: a cap (deterministic for a seed) within a time budget.
   std::int64_t max_iterations_per_movement = 2000;
   double movement_budget_s = 2.0;
@@ -51,17 +56,22 @@ struct DurationEstimateOptions {
 // INVALID_ARGUMENT naming the option for a value out of its range.
 absl::Status ValidateDurationEstimateOptions(const DurationEstimateOptions& options);
 
-// One robot task's estimate: what its samples took beside the idle human, and the duration the plan
-// gets, nominal +- delta: the mean sample plus the expected interference, within a bound that contains
-// every sample with the margin and the interference of the human tasks it may overlap.
+// One robot task's estimate: what its samples took beside the idle human and beside the human at work,
+// and the duration the plan gets, nominal +- delta: the mean at work, within a bound that contains every
+// sample, idle with the margin and the interference of the human tasks it may overlap, and at work with
+// the margin.
 struct RobotTaskEstimate {
   std::string task_id;
   std::vector<double> samples_s;
+  // The samples beside the human at work, at_work_draws_per_sample for each planned sample.
+  std::vector<double> at_work_samples_s;
   double nominal_s = 0.0;
   double delta_s = 0.0;
   // The most that one human task beside it adds (the largest s_ij of this task), seconds.
   double worst_interference_s = 0.0;
-  // What a human task beside it adds on average: the mean of its s_ij over the human tasks that interfere.
+  // What the human at work beside it adds on average: the mean at work less the mean idle sample. The
+  // human of a cell works beside the robot nearly all the time, and a robot task overlaps one human task
+  // or two, each partly.
   double expected_interference_s = 0.0;
   // Human tasks whose reach blocks its placing configurations: beside one of them the action cannot be
   // planned and the robot waits for it to end. Their synergy entries are that wait (the human task's
@@ -115,5 +125,17 @@ struct RobotTaskAction {
 double MonitoredDuration(SeparationMonitor& monitor, const RobotTaskAction& robot, const HumanTaskMotion* human,
                          const model::HumanState& home, const HumanMotionOptions& human_options, double step_s,
                          double limit_s);
+
+// A human task in a sequence the human works through, starting `start_s` after the robot's action (less
+// than 0: under way already).
+struct ScheduledHumanTask {
+  double start_s = 0.0;
+  const HumanTaskMotion* motion = nullptr;
+};
+// The same beside the human working through `human` (ordered by start, not overlapping), idle at `home`
+// before, between and after its tasks.
+double MonitoredDuration(SeparationMonitor& monitor, const RobotTaskAction& robot,
+                         std::span<const ScheduledHumanTask> human, const model::HumanState& home,
+                         const HumanMotionOptions& human_options, double step_s, double limit_s);
 
 }  // namespace tandem::cell

@@ -143,9 +143,13 @@ TEST_F(CliTest, PlanEstimateShowsItsProgressThenEachRobotTasksDuration) {
   EXPECT_THAT(computed.out, HasSubstr("TASK"));
   EXPECT_THAT(computed.out, HasSubstr("NOMINAL ± DELTA (s)"));
   EXPECT_THAT(computed.out, HasSubstr("WORST INTERFERENCE (s)"));
-  // A row: the task, its bound, its samples with one decimal, its worst interference and synergy entries.
+  EXPECT_THAT(computed.out, HasSubstr("SAMPLES IDLE (s)"));
+  EXPECT_THAT(computed.out, HasSubstr("SAMPLES AT WORK (s)"));
+  // A row: the task, its bound, its samples idle and at work with one decimal, its worst interference and
+  // synergy entries.
   EXPECT_THAT(computed.out, ContainsRegex("PickPlace_[A-C][1-3] +[0-9]+\\.[0-9]{2} ± [0-9]+\\.[0-9]{2} +"
-                                          "[0-9]+\\.[0-9](, [0-9]+\\.[0-9])* +[0-9]+\\.[0-9]{2} +[0-9]+\n"));
+                                          "[0-9]+\\.[0-9](, [0-9]+\\.[0-9])* +[0-9]+\\.[0-9](, [0-9]+\\.[0-9])* +"
+                                          "[0-9]+\\.[0-9]{2} +[0-9]+\n"));
   EXPECT_THAT(computed.out, ContainsRegex("[0-9]+ robot tasks, [1-9][0-9]* actions planned, computation time "
                                           "[0-9.]+ s, computed now, scene version [1-9]"));
 

@@ -263,6 +263,42 @@ TEST_F(ExecutionServiceTest, AMosaicIsExecutedByScriptedWorkersAndTheSceneFollow
   }
 }
 
+// On a fresh database the robot's bounds come from its actions planned beforehand (the duration estimate).
+// A robot with nobody near it is never slowed: it takes exactly its dispatched trajectories' time, and
+// that is inside every task's bound.
+TEST_F(ExecutionServiceTest, ARobotThatPlaysItsDispatchedTrajectoriesExactlyOverrunsNoTask) {
+  const v1::Execution started = StartMosaic();
+  ASSERT_EQ(started.state(), v1::EXECUTION_STATE_RUNNING);
+  Script script;
+  std::map<std::string, double> played;  // robot task -> its last dispatched action's duration
+  script.on_dispatch = [&](const std::string& worker, const v1::ConnectWorkerResponse& dispatch) {
+    if (worker != "robot") return;
+    double duration = 0.0;
+    for (const v1::Movement& movement : dispatch.movements()) duration += movement.duration_s();
+    played[dispatch.task_id()] = duration;
+  };
+  script.duration = [&](const std::string& worker, const std::string& task, double expected) {
+    return worker == "robot" ? played.at(task) : expected;
+  };
+  Drive(started, script);
+  const v1::Execution done = Get(started.id());
+  ASSERT_EQ(done.state(), v1::EXECUTION_STATE_SUCCEEDED) << done.failure();
+  EXPECT_EQ(done.metrics().tasks_outside_bounds(), 0);
+  for (const v1::ExecutionEvent& event : done.history()) {
+    EXPECT_NE(event.kind(), v1::EXECUTION_EVENT_KIND_OVERRUN) << event.task_id() << " on " << event.worker_id();
+  }
+  int robot_tasks = 0;
+  for (const auto& timeline : done.initial_plan().timelines()) {
+    if (timeline.worker_id() != "robot") continue;
+    for (const v1::Token& token : timeline.tokens()) {
+      ++robot_tasks;
+      ASSERT_TRUE(played.count(token.value())) << token.value() << " was never dispatched";
+      EXPECT_LE(played.at(token.value()), token.duration().upper_s()) << token.value();
+    }
+  }
+  EXPECT_GT(robot_tasks, 0);
+}
+
 TEST_F(ExecutionServiceTest, OneExecutionAtATimeAndCancelStopsTheWorkers) {
   const v1::Execution first = StartMosaic();
   grpc::Status second_status;

@@ -168,5 +168,25 @@ TEST(MonitoredDuration, AHumanWorkingNearTheRobotCostsItTimeAndOneFarAwayDoesNot
       << "past its limit the playback gives up";
 }
 
+TEST(MonitoredDuration, BesideTheHumanAtWorkOnlyTheTasksUnderWayCount) {
+  const robot::RobotModel robot = Robot();
+  auto monitor = SeparationMonitor::Create(robot, Cell(), {0.05, 1.2, 0.1});
+  ASSERT_TRUE(monitor.ok()) << monitor.status();
+  const HumanMotionOptions human;
+  const RobotTaskAction action{"PickPlace_B2", Standing(Home(), 3.0), Home()};
+  const HumanTaskMotion reaching(StandingHuman(), {0.0, 0.45, 0.8}, {0.0, 0.45, 0.8}, 3.0, human);
+  const auto beside = [&](std::vector<ScheduledHumanTask> work) {
+    return MonitoredDuration(*monitor, action, work, StandingHuman(), human, 0.05, 100.0);
+  };
+  const double alone = MonitoredDuration(*monitor, action, nullptr, StandingHuman(), human, 0.05, 100.0);
+  const double one = MonitoredDuration(*monitor, action, &reaching, StandingHuman(), human, 0.05, 100.0);
+  EXPECT_EQ(beside({}), alone);
+  EXPECT_EQ(beside({{0.0, &reaching}}), one) << "one task from the start is the single-task playback";
+  EXPECT_EQ(beside({{-3.0, &reaching}, {200.0, &reaching}}), alone) << "one ended before, one starts after";
+  // Reaching again and again: slower than one reach, which leaves the robot free once it ends.
+  const double again = beside({{-1.5, &reaching}, {1.5, &reaching}, {4.5, &reaching}, {7.5, &reaching}});
+  EXPECT_GT(again, one + 0.1);
+}
+
 }  // namespace
 }  // namespace tandem::cell

@@ -64,19 +64,28 @@ TEST(DurationEstimate, BoundsContainEverySampleWithTheMarginAndTheWorstInterfere
     robot_tasks += std::any_of(task.durations.begin(), task.durations.end(), [](const auto& d) { return d.worker_id == "robot"; });
   }
   ASSERT_EQ(static_cast<int>(estimate->robot_tasks.size()), robot_tasks);
+  int slowed_at_work = 0;  // robot tasks the human at work slows on average
   for (const RobotTaskEstimate& task : estimate->robot_tasks) {
     ASSERT_EQ(task.samples_s.size(), 3u) << task.task_id;
     const auto [shortest, longest] = std::minmax_element(task.samples_s.begin(), task.samples_s.end());
     EXPECT_GT(*shortest, 1.0) << task.task_id << ": a pick-and-place with four gripper commands takes time";
+    ASSERT_EQ(task.at_work_samples_s.size(), 3u * options.at_work_draws_per_sample) << task.task_id;
+    const double longest_at_work = *std::max_element(task.at_work_samples_s.begin(), task.at_work_samples_s.end());
     EXPECT_LE(task.nominal_s - task.delta_s, *shortest - options.min_margin_s + 1e-9) << task.task_id;
     EXPECT_GE(task.nominal_s + task.delta_s,
               *longest + options.min_margin_s + options.overlapped_human_tasks * task.worst_interference_s - 1e-9)
         << task.task_id;
+    EXPECT_GE(task.nominal_s + task.delta_s, longest_at_work + options.min_margin_s - 1e-9) << task.task_id;
     const double mean = std::accumulate(task.samples_s.begin(), task.samples_s.end(), 0.0) / 3.0;
+    const double mean_at_work = std::accumulate(task.at_work_samples_s.begin(), task.at_work_samples_s.end(), 0.0) /
+                                static_cast<double>(task.at_work_samples_s.size());
+    // The plan expects the robot beside the human at work.
+    EXPECT_NEAR(task.nominal_s, std::max(mean, mean_at_work), 1e-9) << task.task_id;
     EXPECT_NEAR(task.nominal_s, mean + task.expected_interference_s, 1e-9) << task.task_id;
-    EXPECT_LE(task.expected_interference_s, task.worst_interference_s + 1e-12) << task.task_id;
     EXPECT_GE(task.nominal_s - task.delta_s, 0.0) << task.task_id;
+    slowed_at_work += mean_at_work > mean + options.min_synergy_s;
   }
+  EXPECT_GT(slowed_at_work, 0) << "the human at work beside the robot slows none of its tasks";
   for (const model::SynergyEntry& entry : estimate->synergy) {
     EXPECT_GE(entry.extra_s, options.min_synergy_s);
     EXPECT_NE(entry.robot_task_id, entry.human_task_id);
@@ -118,6 +127,9 @@ TEST(DurationEstimate, RefusesBadOptionsAndARobotTaskThatIsNoPickAndPlaceNamingT
   auto refused = mosaic.Estimate(options);
   EXPECT_EQ(refused.status().code(), absl::StatusCode::kInvalidArgument);
   EXPECT_THAT(std::string(refused.status().message()), HasSubstr("samples_per_task: 0"));
+  options = Capped();
+  options.at_work_draws_per_sample = 9;
+  EXPECT_THAT(std::string(mosaic.Estimate(options).status().message()), HasSubstr("at_work_draws_per_sample: 9"));
   model::ProcessModel model = mosaic.model;
   model.tasks.push_back({"Weld_1", {{"robot", 3.0, 0.3}}});
   auto unknown = EstimateRobotDurations(mosaic.scene, mosaic.world, collision::testing::Robot(), mosaic.ik, model, Capped(), {});
@@ -130,7 +142,7 @@ TEST(DurationEstimate, AppliedItReplacesTheRobotsDurationsAndTheSynergyOrNamesAT
   model.workers = {{"robot", model::WorkerKind::kRobot, {}}, {"human", model::WorkerKind::kHuman, {}}};
   model.tasks = {{"PickPlace_A1", {{"robot", 4.0, 0.4}, {"human", 6.0, 1.5}}}, {"PickPlace_A2", {{"robot", 4.0, 0.4}}}};
   DurationEstimate estimate;
-  estimate.robot_tasks = {{"PickPlace_A1", {5.0, 6.0}, 5.5, 1.0, 0.2}, {"PickPlace_A2", {7.0}, 7.0, 0.5, 0.0}};
+  estimate.robot_tasks = {{"PickPlace_A1", {5.0, 6.0}, {}, 5.5, 1.0, 0.2}, {"PickPlace_A2", {7.0}, {}, 7.0, 0.5, 0.0}};
   estimate.synergy = {{"PickPlace_A1", "PickPlace_A2", 0.4}};
   ASSERT_TRUE(ApplyDurationEstimate(estimate, model).ok());
   EXPECT_EQ(model.tasks[0].durations[0].nominal_s, 5.5);
