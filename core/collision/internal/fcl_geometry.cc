@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 #include <type_traits>
 #include <utility>
 #include <variant>
@@ -119,7 +120,16 @@ double Distance(const fcl::CollisionObjectd& a, const fcl::CollisionObjectd& b, 
   // Signed: for overlapping parts FCL then gives the penetration's witness points instead of none.
   fcl::DistanceRequestd request(/*enable_nearest_points=*/true, /*enable_signed_distance=*/true);
   fcl::DistanceResultd result;
-  fcl::distance(&a, &b, request, result);
+  try {
+    fcl::distance(&a, &b, request, result);
+  } catch (const std::logic_error&) {
+    // FCL's penetration search (libccd's EPA) throws on faces that lie flush, e.g. a cube standing on the
+    // table: they touch. Their witness is the middle of the overlap of their bounding boxes.
+    const fcl::AABBd& box_a = a.getAABB();
+    const fcl::AABBd& box_b = b.getAABB();
+    point_a = point_b = 0.5 * (box_a.min_.cwiseMax(box_b.min_) + box_a.max_.cwiseMin(box_b.max_));
+    return 0.0;
+  }
   point_a = result.nearest_points[0];
   point_b = result.nearest_points[1];
   return std::max(result.min_distance, 0.0);

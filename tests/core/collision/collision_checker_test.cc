@@ -10,6 +10,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/collision/internal/fcl_geometry.h"
 #include "core/robot/kinematics.h"
 #include "tests/core/collision/test_cell.h"
 
@@ -284,6 +285,25 @@ TEST(Distance, MeasuresTheGapBelowTheFingertips) {
     EXPECT_NEAR(clearance.robot_point.z() - clearance.other_point.z(), gap, 1e-4);
     EXPECT_EQ(checker.Distance(q).human.distance, std::numeric_limits<double>::infinity());  // no human
   }
+}
+
+// A cube standing on the table, as at a place goal, in poses whose rounding makes FCL's signed distance
+// throw (seen in the duration estimate): they touch, and nobody is killed by an exception.
+TEST(Distance, FacesLyingFlushAreAContactNotAnException) {
+  fcl::CollisionObjectd cube(internal::MakeGeometry(model::Box{{0.05, 0.05, 0.05}}));
+  Eigen::Matrix3d turned;
+  turned << 0.99999999999999977796, -3.1627436020573087545e-32, -1.3527590573575720391e-17,
+      -3.1627436020573087545e-32, 1.0, -1.6808133207321076244e-16,
+      -1.3527590573575720391e-17, -1.6808133207321073778e-16, 1.0;
+  cube.setTransform(turned, Eigen::Vector3d(0.03, 0.55, 0.775));
+  cube.computeAABB();
+  fcl::CollisionObjectd table(internal::MakeGeometry(model::Box{{1.8, 0.8, 0.75}}));
+  table.setTranslation(Eigen::Vector3d(0.0, 0.55, 0.375));
+  table.computeAABB();
+  Eigen::Vector3d on_cube, on_table;
+  EXPECT_EQ(internal::Distance(cube, table, on_cube, on_table), 0.0);
+  EXPECT_NEAR(on_cube.z(), 0.75, 1e-9) << "the witness lies where they touch";
+  EXPECT_EQ(on_cube, on_table);
 }
 
 TEST(Distance, LeavesOutAllowedObjectsAndPairsBeyondTheLimit) {
