@@ -17,6 +17,7 @@ only. Writes JSON (means and standard deviations per side) and a markdown table 
 import argparse
 import json
 import os
+import re
 import shutil
 import statistics
 import subprocess
@@ -307,6 +308,17 @@ def generated_scene(work):
     return path
 
 
+def kept_rpc_s(log, start):
+    """The second PlanProcess call of a run as the server's call log times it (from offset `start`)."""
+    with open(log, "rb") as f:
+        f.seek(start)
+        text = f.read().decode("utf-8", "replace")
+    calls = re.findall(r"/tandem\.v1\.PlannerService/PlanProcess OK ([0-9.]+) ms", text)
+    if len(calls) < 2:
+        raise RuntimeError("the server's log holds " + str(len(calls)) + " PlanProcess calls of this run, not 2")
+    return float(calls[1]) / 1000.0
+
+
 def estimation(cell, runs, scenes=("mosaic-9", "mosaic-16", "mosaic-50", "generated")):
     result = {"commit": run(["git", "-C", ROOT, "rev-parse", "--short", "HEAD"]).stdout.strip(), "scenes": {},
               "generated_scene": f"bench/scene_variant.py data/scenes/{GENERATED_BASE}.json {GENERATED_SEED}"}
@@ -315,8 +327,8 @@ def estimation(cell, runs, scenes=("mosaic-9", "mosaic-16", "mosaic-50", "genera
         paths["generated"] = generated_scene(cell.work)
     rows = [f"Measured at commit {result['commit']}. Every run on a fresh database with no execution history.", "",
             "| mosaic | runs ok | first plan (s) | executed ET_P (s) | gap | replans | robot tasks in bounds | "
-            "estimate + first plan (s) | plan with the estimate kept (s) |",
-            "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+            "estimate + first plan (s) | plan with the estimate kept (s) | its PlanProcess call (ms) |",
+            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for scene in scenes:
         samples = []
         for seed in range(1, runs + 1):
@@ -324,6 +336,8 @@ def estimation(cell, runs, scenes=("mosaic-9", "mosaic-16", "mosaic-50", "genera
             for suffix in ("", "-wal", "-shm"):
                 if os.path.exists(db + suffix):
                     os.remove(db + suffix)
+            log = os.path.join(cell.work, "server.log")
+            log_start = os.path.getsize(log) if os.path.exists(log) else 0
             server = Server(db, cell.work)
             try:
                 imported = run([CLI, "--server", server.address, "scene", "import", paths[scene]])
@@ -345,22 +359,24 @@ def estimation(cell, runs, scenes=("mosaic-9", "mosaic-16", "mosaic-50", "genera
                 "gap_pct": 100.0 * (metrics.get("processTimeS", 0.0) / planned - 1.0) if planned else 0.0,
                 "replans": metrics.get("replans", 0),
                 "robot_inside_pct": 100.0 * inside / len(bounded) if bounded else 100.0,
-                "estimate_and_plan_s": first_s, "kept_plan_s": kept_s,
+                "estimate_and_plan_s": first_s, "kept_plan_s": kept_s, "kept_rpc_s": kept_rpc_s(log, log_start),
                 "durations_source": first.get("durationsSource", ""), "failure": execution.get("failure", ""),
             })
         summary_of = side(samples, ["planned_s", "etp_s", "gap_pct", "replans", "robot_inside_pct",
-                                    "estimate_and_plan_s", "kept_plan_s"])
+                                    "estimate_and_plan_s", "kept_plan_s", "kept_rpc_s"])
         summary_of["durations_sources"] = sorted({r["durations_source"] for r in samples})
         summary_of["gap_pct_per_seed"] = [round(r["gap_pct"], 2) for r in samples]
         result["scenes"][scene] = summary_of
         m = {k: (summary_of[k] or {}).get("median", float("nan")) for k in
-             ("planned_s", "etp_s", "gap_pct", "replans", "robot_inside_pct", "estimate_and_plan_s", "kept_plan_s")}
+             ("planned_s", "etp_s", "gap_pct", "replans", "robot_inside_pct", "estimate_and_plan_s", "kept_plan_s",
+              "kept_rpc_s")}
         rows.append(f"| {scene} | {summary_of['succeeded']}/{summary_of['runs']} | {m['planned_s']:.1f} | {m['etp_s']:.1f} | "
                     f"{m['gap_pct']:+.1f} % | {m['replans']:.0f} | {m['robot_inside_pct']:.0f} % | "
-                    f"{m['estimate_and_plan_s']:.2f} | {m['kept_plan_s']:.2f} |")
+                    f"{m['estimate_and_plan_s']:.2f} | {m['kept_plan_s']:.2f} | {1000 * m['kept_rpc_s']:.0f} |")
     rows += ["", "Medians over the seeded runs. Targets: gap within 5 %, at most 2 replans, at least 95 % of robot "
              "tasks inside their bounds; the estimate of mosaic-50 within 10 s, a plan with it kept within 0.1 s "
-             "(both times here are whole CLI calls, process start included); the generated mosaic (`"
+             "(whole CLI calls, process start and printing the response included; the call itself as the "
+             "server's call log times it, in the last column); the generated mosaic (`"
              + result["generated_scene"] + "`: the table moved and turned, a barrier, distractor cubes) within 10 %."]
     return result, rows
 

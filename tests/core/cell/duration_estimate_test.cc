@@ -65,18 +65,23 @@ TEST(DurationEstimate, BoundsContainEverySampleWithTheMarginAndTheWorstInterfere
   }
   ASSERT_EQ(static_cast<int>(estimate->robot_tasks.size()), robot_tasks);
   int slowed_at_work = 0;  // robot tasks the human at work slows on average
+  int planned = 0;         // samples planned
   for (const RobotTaskEstimate& task : estimate->robot_tasks) {
-    ASSERT_EQ(task.samples_s.size(), 3u) << task.task_id;
+    // A sample planned around a reaching mannequin, on a quarter of the cap, may find no path.
+    ASSERT_GE(task.samples_s.size(), 2u) << task.task_id;
+    ASSERT_LE(task.samples_s.size(), 3u) << task.task_id;
+    planned += static_cast<int>(task.samples_s.size());
     const auto [shortest, longest] = std::minmax_element(task.samples_s.begin(), task.samples_s.end());
     EXPECT_GT(*shortest, 1.0) << task.task_id << ": a pick-and-place with four gripper commands takes time";
-    ASSERT_EQ(task.at_work_samples_s.size(), 3u * options.at_work_draws_per_sample) << task.task_id;
+    ASSERT_EQ(task.at_work_samples_s.size(), task.samples_s.size() * options.at_work_draws_per_sample) << task.task_id;
     const double longest_at_work = *std::max_element(task.at_work_samples_s.begin(), task.at_work_samples_s.end());
     EXPECT_LE(task.nominal_s - task.delta_s, *shortest - options.min_margin_s + 1e-9) << task.task_id;
     EXPECT_GE(task.nominal_s + task.delta_s,
               *longest + options.min_margin_s + options.overlapped_human_tasks * task.worst_interference_s - 1e-9)
         << task.task_id;
     EXPECT_GE(task.nominal_s + task.delta_s, longest_at_work + options.min_margin_s - 1e-9) << task.task_id;
-    const double mean = std::accumulate(task.samples_s.begin(), task.samples_s.end(), 0.0) / 3.0;
+    const double mean = std::accumulate(task.samples_s.begin(), task.samples_s.end(), 0.0) /
+                        static_cast<double>(task.samples_s.size());
     const double mean_at_work = std::accumulate(task.at_work_samples_s.begin(), task.at_work_samples_s.end(), 0.0) /
                                 static_cast<double>(task.at_work_samples_s.size());
     // The plan expects the robot beside the human at work.
@@ -90,7 +95,8 @@ TEST(DurationEstimate, BoundsContainEverySampleWithTheMarginAndTheWorstInterfere
     EXPECT_GE(entry.extra_s, options.min_synergy_s);
     EXPECT_NE(entry.robot_task_id, entry.human_task_id);
   }
-  EXPECT_EQ(estimate->actions_planned, 3 * robot_tasks);
+  EXPECT_EQ(estimate->actions_planned, planned);
+  EXPECT_GT(planned, 2 * robot_tasks) << "most samples are planned";
 }
 
 TEST(DurationEstimate, RepeatsForASeedWhateverTheThreadsAndVariesWithIt) {
