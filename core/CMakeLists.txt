@@ -1,4 +1,5 @@
 # The planning library: plain C++ on Eigen/OMPL/FCL/urdfdom; no gRPC, no SQL.
+add_subdirectory(common)
 add_subdirectory(model)
 add_subdirectory(robot)
 add_subdirectory(collision)

@@ -28,10 +28,14 @@ inline Termination TerminationOf(grpc::ServerContext& context) {
 // deadline has passed; when the request's budget, the server's --max-plan-seconds or the wait for a
 // planning turn ran out first, it is RESOURCE_EXHAUSTED ("the planning budget ran out": ask for more), so
 // that a caller can tell the two apart.
+// gRPC cancels a call at its deadline a moment before the deadline (its own timer): a call cancelled, or
+// within that moment of its deadline, ran out of its own time.
 inline grpc::Status PlanningStatus(const absl::Status& status, const grpc::ServerContext& context) {
-  if (status.code() != absl::StatusCode::kDeadlineExceeded || std::chrono::system_clock::now() >= context.deadline()) {
-    return ToGrpcStatus(status);
-  }
+  const bool own_deadline =
+      context.IsCancelled() ||
+      std::chrono::system_clock::now() + std::chrono::duration_cast<std::chrono::system_clock::duration>(
+                                             Termination::kDeadlineSlack) >= context.deadline();
+  if (status.code() != absl::StatusCode::kDeadlineExceeded || own_deadline) return ToGrpcStatus(status);
   return {grpc::StatusCode::RESOURCE_EXHAUSTED, StrCat("the planning budget ran out before the call's deadline: ", status.message())};
 }
 

@@ -6,7 +6,9 @@
 #include <deque>
 #include <limits>
 #include <map>
+#include <random>
 #include <set>
+#include <string_view>
 #include <thread>
 
 #include "client/cell/action_playback.h"
@@ -46,8 +48,7 @@ class Cell {
       : robot_(robot),
         options_(options),
         executions_(v1::ExecutionService::NewStub(channel)),
-        scene_(v1::SceneService::NewStub(channel)),
-        random_(options.seed) {}
+        scene_(v1::SceneService::NewStub(channel)) {}
 
   absl::StatusOr<CellReport> Run();
 
@@ -107,8 +108,13 @@ class Cell {
   CellOptions options_;
   std::unique_ptr<v1::ExecutionService::Stub> executions_;
   std::unique_ptr<v1::SceneService::Stub> scene_;
-  std::mt19937_64 random_;
+  // One uniform draw in [0, 1) for `what` ("duration", "refusal") of the `attempt`-th dispatch of `task` to
+  // the human: keyed by the seed, the task, the worker and the attempt rather than taken from one stream,
+  // so that two runs of one seed (two strategies of an experiment) give a task the same noise whatever
+  // order they dispatch it in.
+  double Draw(std::string_view what, const std::string& task, int attempt) const;
   std::map<std::string, int> refusals_of_task_;
+  std::map<std::string, int> dispatches_of_task_;  // to the human, counted from 1
   std::unique_ptr<WorkerLink> robot_link_;
   std::unique_ptr<WorkerLink> human_link_;
   std::map<std::string, std::deque<v1::ConnectWorkerRequest>> reports_;  // per worker, to send
@@ -279,6 +285,20 @@ absl::Status Cell::TakeRobotTask(const v1::ConnectWorkerResponse& dispatch) {
   return absl::OkStatus();
 }
 
+double Cell::Draw(std::string_view what, const std::string& task, int attempt) const {
+  // FNV-1a of the key's text: the same numbers on every platform, unlike std::hash.
+  std::uint64_t hash = 0xcbf29ce484222325ULL;
+  for (const std::string_view part : {what, std::string_view(task), std::string_view(options_.human_worker)}) {
+    for (const char c : part) hash = (hash ^ static_cast<unsigned char>(c)) * 0x100000001b3ULL;
+    hash = (hash ^ 0xffU) * 0x100000001b3ULL;  // a separator: ("ab", "c") is not ("a", "bc")
+  }
+  std::seed_seq sequence{static_cast<std::uint32_t>(options_.seed), static_cast<std::uint32_t>(options_.seed >> 32),
+                         static_cast<std::uint32_t>(hash), static_cast<std::uint32_t>(hash >> 32),
+                         static_cast<std::uint32_t>(attempt)};
+  std::mt19937_64 random(sequence);
+  return std::uniform_real_distribution<double>(0.0, 1.0)(random);
+}
+
 absl::Status Cell::TakeHumanTask(const v1::ConnectWorkerResponse& dispatch) {
   auto& queue = reports_[options_.human_worker];
   if (human_task_) {
@@ -286,8 +306,9 @@ absl::Status Cell::TakeHumanTask(const v1::ConnectWorkerResponse& dispatch) {
     return absl::OkStatus();
   }
   int& refused_before = refusals_of_task_[dispatch.task_id()];
+  const int attempt = ++dispatches_of_task_[dispatch.task_id()];
   const bool may_refuse = options_.max_refusals_per_task < 0 || refused_before < options_.max_refusals_per_task;
-  if (std::uniform_real_distribution<double>(0.0, 1.0)(random_) < options_.refusal_probability && may_refuse) {
+  if (Draw("refusal", dispatch.task_id(), attempt) < options_.refusal_probability && may_refuse) {
     ++refused_before;
     ++report_.refusals;
     queue.push_back(Report(v1::TASK_EVENT_KIND_REFUSED, dispatch.task_id(), "the simulated human refused the task"));
@@ -328,7 +349,7 @@ absl::Status Cell::TakeHumanTask(const v1::ConnectWorkerResponse& dispatch) {
   const double lowest = std::max(kShortestHumanTask_s, nominal - delta), longest = std::max(lowest, nominal + delta);
   // On whole steps, so the task ends when drawn (a step later would be past a bound drawn at its edge).
   const double step = options_.step_s;
-  double duration = std::round(std::uniform_real_distribution<double>(lowest, longest)(random_) / step) * step;
+  double duration = std::round((lowest + Draw("duration", dispatch.task_id(), attempt) * (longest - lowest)) / step) * step;
   if (duration > longest) duration -= step;
   if (duration < lowest) duration += step;
   double delay = 0.0;

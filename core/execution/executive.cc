@@ -218,6 +218,7 @@ std::vector<Dispatch> Executive::Step() {
   const double now = clock_.NowS();
   if (state_ != ExecutionState::kRunning) return dispatches;
   // Overruns and late starts: the plan no longer holds.
+  std::vector<std::string> unstarted;  // dispatched past the dispatch timeout
   for (const auto& [task, record] : records_) {
     auto in_plan = network_.tasks.find(task);  // done tasks are not in a replanned network
     if (in_plan == network_.tasks.end() || record.status == TaskStatus::kDone) continue;
@@ -239,12 +240,18 @@ std::vector<Dispatch> Executive::Step() {
     // model allows (back to this worker, later, if it is the only one).
     if (record.status == TaskStatus::kDispatched && options_.dispatch_timeout_s > 0.0 &&
         now > record.dispatched_s + options_.dispatch_timeout_s + options_.tolerance_s) {
-      const std::string worker = record.worker_id;
-      const std::string why = StrCat("not started within ", options_.dispatch_timeout_s, " s of its dispatch");
-      Log(now, ExecutionEventKind::kRefused, task, worker, why);
-      TakeBack(task, now, StrCat(why, " by ", worker));
-      break;
+      unstarted.push_back(task);
     }
+  }
+  // Every one of them, not one per report: two silent workers both lose their tasks now.
+  for (const std::string& task : unstarted) {
+    const TaskRecord& record = records_.at(task);
+    // A take-back's replan before may have ended the execution or moved this task on.
+    if (state_ != ExecutionState::kRunning || record.status != TaskStatus::kDispatched) continue;
+    const std::string worker = record.worker_id;
+    const std::string why = StrCat("not started within ", options_.dispatch_timeout_s, " s of its dispatch");
+    Log(now, ExecutionEventKind::kRefused, task, worker, why);
+    TakeBack(task, now, StrCat(why, " by ", worker));
   }
   // Dispatch until nothing more is due (a replan after a failed action may make other tasks due).
   for (bool progress = true; progress && state_ == ExecutionState::kRunning;) {

@@ -6,5 +6,5 @@ add_library(tandem_model
   scene.cc
   scene_validation.cc)
 target_include_directories(tandem_model PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(tandem_model PUBLIC Eigen3::Eigen absl::status absl::statusor absl::strings)
+target_link_libraries(tandem_model PUBLIC tandem_common Eigen3::Eigen absl::status absl::statusor absl::strings)
 tandem_warnings(tandem_model)

@@ -1,6 +1,7 @@
 add_subdirectory(action)
 add_subdirectory(cell)
 add_subdirectory(collision)
+add_subdirectory(common)
 add_subdirectory(execution)
 add_subdirectory(model)
 add_subdirectory(motion)

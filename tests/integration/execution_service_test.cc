@@ -22,6 +22,7 @@
 #include "tandem/v1/planner.grpc.pb.h"
 #include "tandem/v1/robot.grpc.pb.h"
 #include "tandem/v1/scene.grpc.pb.h"
+#include "core/common/str_cat.h"
 #include "tests/integration/server_process.h"
 #include "tests/integration/worker_stream.h"
 
@@ -75,6 +76,45 @@ class ExecutionServiceTest : public ServerTest {
     return response.execution();
   }
 
+  // mosaic-9's robot tasks (its orange and blue slots) for the robot alone: no human task beside its
+  // actions, so that no action waits for one to end while a test holds the clock still.
+  v1::Execution StartRobotAlone() {
+    v1::GetSceneResponse scene;
+    EXPECT_TRUE(scenes_->GetScene(CallContext(kCallS).get(), {}, &scene).ok());
+    v1::StartExecutionRequest request;
+    v1::ProcessModel& model = *request.mutable_model();
+    model.set_name("mosaic-9, the robot alone");
+    v1::Worker& robot = *model.add_workers();
+    robot.set_id("robot");
+    robot.set_kind(v1::WORKER_KIND_ROBOT);
+    v1::Target& mosaic = *model.add_targets();
+    mosaic.set_id("mosaic");
+    for (const v1::Slot& slot : scene.scene().slots()) {
+      if (slot.required_tags().at("color") == "white") continue;  // the human's alone
+      v1::Task& task = *model.add_tasks();
+      task.set_id("PickPlace_" + slot.label());
+      v1::TaskDuration& duration = *task.add_durations();
+      duration.set_worker_id("robot");
+      duration.set_nominal_s(6.0);
+      duration.set_delta_s(3.0);
+      mosaic.add_task_ids(task.id());
+    }
+    v1::PlanProcessRequest plan_request;
+    *plan_request.mutable_model() = model;
+    plan_request.set_seed(1);
+    v1::PlanProcessResponse planned;
+    const grpc::Status plan_status = v1::PlannerService::NewStub(server_->channel())
+                                         ->PlanProcess(CallContext(kCallS).get(), plan_request, &planned);
+    EXPECT_TRUE(plan_status.ok()) << plan_status.error_message();
+    *request.mutable_plan() = planned.plan();
+    request.set_clock(v1::CLOCK_MODE_VIRTUAL);
+    request.set_seed(1);
+    v1::StartExecutionResponse response;
+    const grpc::Status started = executions_->StartExecution(CallContext(kCallS).get(), request, &response);
+    EXPECT_TRUE(started.ok()) << started.error_message();
+    return response.execution();
+  }
+
   v1::Execution Get(const std::string& id) {
     v1::GetExecutionRequest request;
     request.set_execution_id(id);
@@ -104,6 +144,15 @@ class ExecutionServiceTest : public ServerTest {
     }
     ADD_FAILURE() << task << " never reached status " << v1::TaskStatus_Name(status);
     return Get(execution);
+  }
+
+  // The execution's events, a line each, for a failure's message.
+  static std::string HistoryText(const v1::Execution& execution) {
+    std::string text;
+    for (const v1::ExecutionEvent& e : execution.history()) {
+      text += StrCat("\n  ", e.time_s(), " ", v1::ExecutionEventKind_Name(e.kind()), " ", e.task_id(), " ", e.detail());
+    }
+    return text;
   }
 
   static int Count(const v1::Execution& execution, v1::ExecutionEventKind kind) {
@@ -895,12 +944,12 @@ TEST_F(ExecutionServiceTest, ADispatchNobodyStartsIsTakenBackAfterTheDispatchTim
     return e.kind() == v1::EXECUTION_EVENT_KIND_REFUSED && e.task_id() == dispatch->task_id() &&
            e.detail().find("not started within 3 s of its dispatch") != std::string::npos;
   });
-  EXPECT_TRUE(taken_back) << dispatch->task_id() << " is still held by its silent worker";
+  EXPECT_TRUE(taken_back) << dispatch->task_id() << " is still held by its silent worker; history:" << HistoryText(after);
 }
 
 // A robot that failed its task says where it stands: that is recorded, and its next action starts there.
 TEST_F(ExecutionServiceTest, ARobotsFailedReportRecordsWhereItStandsAndItsNextActionStartsThere) {
-  const v1::Execution started = StartMosaic();
+  const v1::Execution started = StartRobotAlone();
   Worker robot(*executions_, started.id(), "robot");
   auto dispatch = robot.NextDispatch();
   ASSERT_TRUE(dispatch.has_value());
@@ -938,9 +987,12 @@ TEST_F(ExecutionServiceTest, ARobotsFailedReportRecordsWhereItStandsAndItsNextAc
   for (int j = 0; j < stands.positions_size(); ++j) {
     EXPECT_NEAR(scene.scene().robot().positions(j), stands.positions(j), 1e-9) << stands.joint_names(j);
   }
-  // Its next action (the same task given back, or another) starts where it stands.
+  // Its next action (the same task given back, or another) starts where it stands. The robot alone may
+  // do the task: given back, it waits out the retry wait first (the executive's default, 2 s).
+  robot.Send(v1::TASK_EVENT_KIND_UNSPECIFIED, "", 3.5, {}, 4);
+  ASSERT_TRUE(robot.AnswerTo(4).has_value());
   auto next = robot.NextDispatch();
-  ASSERT_TRUE(next.has_value());
+  ASSERT_TRUE(next.has_value()) << HistoryText(Get(started.id()));
   ASSERT_FALSE(next->stop());
   ASSERT_GT(next->movements_size(), 0);
   for (const auto& movement : next->movements()) {
@@ -994,7 +1046,7 @@ TEST_F(ExecutionServiceTest, AKilledServerReportsTheExecutionInterruptedWithItsH
 TEST_F(ExecutionServiceTest, AWorkerThatReconnectsResumesAndOneThatStaysAwayHasItsTaskFailed) {
   RestartWith({"--worker-timeout", "0.5"});
   if (HasFatalFailure()) return;
-  const v1::Execution started = StartMosaic();
+  const v1::Execution started = StartRobotAlone();
   std::string task;
   {
     Worker robot(*executions_, started.id(), "robot");
@@ -1010,7 +1062,7 @@ TEST_F(ExecutionServiceTest, AWorkerThatReconnectsResumesAndOneThatStaysAwayHasI
     robot.Send(v1::TASK_EVENT_KIND_FINISHED, task, 3.0);
     EXPECT_EQ(WaitFor(started.id(), task, v1::TASK_STATUS_DONE).state(), v1::EXECUTION_STATE_RUNNING);
     auto next = robot.Next();
-    ASSERT_TRUE(next.has_value());
+    ASSERT_TRUE(next.has_value()) << HistoryText(Get(started.id()));
     task = next->task_id();
     robot.Send(v1::TASK_EVENT_KIND_STARTED, task, 3.0);
     WaitFor(started.id(), task, v1::TASK_STATUS_RUNNING);

@@ -292,30 +292,36 @@ TEST_F(PlanActionTest, AHumanStandingInTheRobotIsNamedAndChangesNothing) {
   EXPECT_TRUE(status.ok()) << status.error_message();
 }
 
-TEST_F(PlanActionTest, DeadlineAndCancellationStopThePlannerWithin100MsOfTheirTime) {
+TEST_F(PlanActionTest, DeadlineAndCancellationStopThePlannerLongBeforeItsWorkIsDone) {
   // The scene's collision world (and its allowed-collision matrix, sampled once per scene version, not
   // cancellable) is built by the first call: a call that fails at its slot builds it here.
   v1::PlanActionResponse warm_up;
   ASSERT_EQ(Plan("blue", "Z9", v1::ACTION_STRATEGY_MULTI_GOAL, 1, &warm_up).error_code(), grpc::StatusCode::NOT_FOUND);
-  // This look-ahead pick-and-place takes about 0.5 s here: the deadline or the cancellation, 50 ms in,
-  // comes first on any machine within a factor of 10, and the call must fail with it.
+  // This look-ahead pick-and-place takes about 130 ms here, timed side by side below: the deadline or the
+  // cancellation, 20 ms in, comes first, the call fails with it, and the server stops planning well
+  // before the whole plan's time (a ratio, so that a loaded machine slows both alike).
   v1::PlanActionRequest request = Request("blue", "J5", v1::ACTION_STRATEGY_LOOKAHEAD, 1);
   request.set_time_budget_s(60);
   v1::PlanActionResponse plan;
   size_t call = LoggedPlanActions().size();
-  grpc::Status status = planner_->PlanAction(CallContext(0.05).get(), request, &plan);
+  grpc::Status status = planner_->PlanAction(CallContext(60).get(), request, &plan);
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  const double whole_ms = LoggedPlanAction(call).second;
+  ASSERT_GT(whole_ms, 80.0) << "the plan is too quick for a deadline 20 ms in to come first";
+  call = LoggedPlanActions().size();
+  status = planner_->PlanAction(CallContext(0.02).get(), request, &plan);
   EXPECT_EQ(status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << status.error_message();
   {
     // The server's own account of the call, once it stopped planning. It may see the expired deadline as a
-    // cancellation of the call: either way it must have stopped within 100 ms of it.
+    // cancellation of the call: either way it stopped long before the whole plan would have.
     const auto [code, ms] = LoggedPlanAction(call);
     EXPECT_TRUE(code == "DEADLINE_EXCEEDED" || code == "CANCELLED") << code;
-    EXPECT_GT(ms, 40.0);
-    EXPECT_LT(ms, 150.0);
+    EXPECT_GT(ms, 15.0);
+    EXPECT_LT(ms, 0.7 * whole_ms);
   }
   grpc::ClientContext context;
   std::thread cancel([&context] {
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
     context.TryCancel();
   });
   call = LoggedPlanActions().size();
@@ -325,8 +331,8 @@ TEST_F(PlanActionTest, DeadlineAndCancellationStopThePlannerWithin100MsOfTheirTi
   {
     const auto [code, ms] = LoggedPlanAction(call);
     EXPECT_EQ(code, "CANCELLED");
-    EXPECT_GT(ms, 40.0);
-    EXPECT_LT(ms, 150.0);
+    EXPECT_GT(ms, 15.0);
+    EXPECT_LT(ms, 0.7 * whole_ms);
   }
   // The server is still serving.
   status = Plan("blue", "B2", v1::ACTION_STRATEGY_MULTI_GOAL, 1, &plan);

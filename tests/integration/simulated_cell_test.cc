@@ -54,6 +54,15 @@ class SimulatedCellTest : public ServerTest {
   v1::Execution Start(std::uint64_t seed = 1, const std::string& scene = "mosaic-9",
                       v1::ClockMode clock = v1::CLOCK_MODE_VIRTUAL,
                       std::optional<model::SeparationMonitoring> monitoring = std::nullopt) {
+    Import(scene, monitoring);
+    v1::StartExecutionResponse response;
+    const grpc::Status status = StartMosaicExecution(server_->channel(), seed, clock, &response);
+    EXPECT_TRUE(status.ok()) << status.error_message();
+    return response.execution();
+  }
+
+  // The shipped scene `scene`, afresh; its separation monitoring as `monitoring` says, its own when unset.
+  void Import(const std::string& scene, std::optional<model::SeparationMonitoring> monitoring = std::nullopt) {
     auto stored = ValueOf(convert::ReadSceneFile(std::string(TANDEM_DATA_DIR) + "/scenes/" + scene + ".json"), scene);
     if (monitoring) stored.separation_monitoring = *monitoring;
     grpc::ClientContext context;
@@ -62,10 +71,6 @@ class SimulatedCellTest : public ServerTest {
     v1::ImportSceneResponse imported_scene;
     const grpc::Status imported = scenes_->ImportScene(&context, request, &imported_scene);
     EXPECT_TRUE(imported.ok()) << imported.error_message();
-    v1::StartExecutionResponse response;
-    const grpc::Status status = StartMosaicExecution(server_->channel(), seed, clock, &response);
-    EXPECT_TRUE(status.ok()) << status.error_message();
-    return response.execution();
   }
 
   cell::CellReport Run(cell::CellOptions options) {
@@ -227,6 +232,42 @@ TEST_F(SimulatedCellTest, TheVirtualClockGivesTheSameRunForTheSameSeed) {
   }
   EXPECT_DOUBLE_EQ(runs[0].metrics().process_time_s(), runs[1].metrics().process_time_s());
   EXPECT_DOUBLE_EQ(runs[0].metrics().robot_distance_rad(), runs[1].metrics().robot_distance_rad());
+}
+
+// The two sides of an experiment run one seed: a human task both give the human takes the same time in
+// both, however differently their plans order and allocate the tasks.
+TEST_F(SimulatedCellTest, OneSeedGivesAHumanTaskTheSameDurationWhicheverPlanDispatchesIt) {
+  std::vector<v1::Execution> runs;
+  for (const v1::ProcessStrategy strategy : {v1::PROCESS_STRATEGY_OPTIMIZED, v1::PROCESS_STRATEGY_FEASIBLE}) {
+    Import("mosaic-9");
+    v1::StartExecutionRequest request;
+    request.mutable_mosaic();
+    request.set_clock(v1::CLOCK_MODE_VIRTUAL);
+    request.set_process_strategy(strategy);
+    request.set_seed(2);
+    v1::StartExecutionResponse started;
+    const grpc::Status status = executions_->StartExecution(CallContext(kCallS).get(), request, &started);
+    ASSERT_TRUE(status.ok()) << status.error_message();
+    cell::CellOptions options;
+    options.execution_id = started.execution().id();
+    options.seed = 7;
+    options.human_delta_s = 1.0;
+    runs.push_back(Run(options).execution);
+    ASSERT_EQ(runs.back().state(), v1::EXECUTION_STATE_SUCCEEDED) << runs.back().failure();
+  }
+  std::map<std::string, const v1::TaskProgress*> first;
+  for (const v1::TaskProgress& task : runs[0].tasks()) first[task.task_id()] = &task;
+  int both_human = 0, started_elsewhen = 0;
+  for (const v1::TaskProgress& task : runs[1].tasks()) {
+    const v1::TaskProgress& other = *first.at(task.task_id());
+    if (task.worker_id() != "human" || other.worker_id() != "human") continue;
+    ++both_human;
+    started_elsewhen += std::abs(task.actual_start_s() - other.actual_start_s()) > 1e-6;
+    EXPECT_NEAR(task.actual_end_s() - task.actual_start_s(), other.actual_end_s() - other.actual_start_s(), 1e-6)
+        << task.task_id();
+  }
+  EXPECT_GE(both_human, 2) << "the two plans share too few human tasks to compare";
+  EXPECT_GT(started_elsewhen, 0) << "the two plans dispatched the human's shared tasks at the same times";
 }
 
 TEST_F(SimulatedCellTest, OnTheRealClockAMosaicTakesItsOwnTime) {

@@ -69,7 +69,7 @@ TEST(SceneValidation, ASceneOrAFilterBeyondItsCapsIsRefused) {
 TEST(SceneValidation, RejectsNonUnitQuaternionsInsteadOfNormalizing) {
   Scene scene = testing::SmallScene();
   scene.objects[2].pose.orientation = {0, 0, 0.5, 0.5};
-  ExpectInvalid(ValidateScene(scene), "objects[2].pose.orientation", "norm 0.707107");
+  ExpectInvalid(ValidateScene(scene), "objects[2].pose.orientation", "norm 0.7071067811865476");
   scene.objects[2].pose.orientation = {0, 0, 0, 0};
   ExpectInvalid(ValidateScene(scene), "objects[2].pose.orientation", "norm 0");
 }

@@ -167,12 +167,12 @@ TEST(UrGeometryTest, RejectsArmsThatAreNotUr) {
                   testing::Replace(kRosStyleUr5, R"(<axis xyz="0 1 0"/>)", R"(<axis xyz="0.1 1 0"/>)"),
                   ChainSpec{"", "ee_link"})),
               HasSubstr("joints 'shoulder_pan_joint' and 'shoulder_lift_joint': axes must be perpendicular, are "
-                        "0.0996687 rad off"));
+                        "0.09966865249116204 rad off"));
   // Shoulder lift axis still horizontal but turned about the vertical: it passes beside the pan axis.
   EXPECT_THAT(message(RobotModel::FromUrdfString(
                   testing::Replace(kRosStyleUr5, R"(<axis xyz="0 1 0"/>)", R"(<axis xyz="0 1 0.1"/>)"),
                   ChainSpec{"", "ee_link"})),
-              HasSubstr("axes must intersect, miss each other by 0.0135176 m"));
+              HasSubstr("axes must intersect, miss each other by 0.013517580229002702 m"));
   // The cell URDF with pi/2 rounded to 1.5708: the axes tilt by 4e-6 rad, which only the FK check sees.
   EXPECT_THAT(message(RobotModel::FromUrdfString(testing::CellUrdfWithRoundedAngles())),
               HasSubstr("are angles rounded, e.g. rpy=\"1.5708\""));
