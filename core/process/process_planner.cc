@@ -1,6 +1,9 @@
 #include "core/process/process_planner.h"
 
 #include <algorithm>
+#include <numeric>
+#include <random>
+#include <set>
 
 #include "core/common/str_cat.h"
 #include "core/model/process_bounds.h"
@@ -53,10 +56,73 @@ absl::Status CheckHorizonCanBeGuaranteed(const model::ProcessModel& model) {
 
 }  // namespace
 
+namespace {
+
+// The search proper, on a validated model whose allocation is as the caller wants it searched.
+absl::StatusOr<ProcessPlanningResult> Search(const model::ProcessModel& model, const ProcessPlanningOptions& options,
+                                             const Termination& termination);
+
+// `model` with each task that a human or another worker may do given to one side: how many go to the
+// humans drawn uniformly in [0, their number], which ones at random (seeded). None such: nullopt.
+std::optional<model::ProcessModel> DrawFeasibleAllocation(const model::ProcessModel& model, std::uint64_t seed) {
+  std::set<std::string> humans;
+  for (const model::Worker& worker : model.workers) {
+    if (worker.kind == model::WorkerKind::kHuman) humans.insert(worker.id);
+  }
+  std::set<std::string> running;
+  for (const model::RunningTask& task : model.running) running.insert(task.task_id);
+  // The tasks a human or another worker may do: the rest are the human's, or not, by the model alone.
+  std::vector<size_t> shared;
+  for (size_t t = 0; t < model.tasks.size(); ++t) {
+    const auto& durations = model.tasks[t].durations;
+    const auto by_human = std::count_if(durations.begin(), durations.end(), [&](const auto& d) { return humans.count(d.worker_id) > 0; });
+    if (by_human > 0 && by_human < static_cast<long>(durations.size()) && !running.count(model.tasks[t].id)) {
+      shared.push_back(t);
+    }
+  }
+  if (shared.empty()) return std::nullopt;
+  std::mt19937_64 random(seed ^ 0xfea51b1eULL);
+  const size_t to_humans = std::uniform_int_distribution<size_t>(0, shared.size())(random);
+  std::shuffle(shared.begin(), shared.end(), random);
+  model::ProcessModel drawn = model;
+  for (size_t i = 0; i < shared.size(); ++i) {
+    const bool human = i < to_humans;
+    std::erase_if(drawn.tasks[shared[i]].durations,
+                  [&](const model::TaskDuration& d) { return humans.count(d.worker_id) > 0 ? !human : human; });
+  }
+  return drawn;
+}
+
+}  // namespace
+
 absl::StatusOr<ProcessPlanningResult> PlanProcess(const model::ProcessModel& model,
                                                   const ProcessPlanningOptions& options,
                                                   const Termination& termination) {
   if (auto status = model::ValidateProcessModel(model); !status.ok()) return status;
+  // The FEASIBLE baseline's first plan: its human share drawn uniformly over what the allocation allows,
+  // then the order at random (the search's shuffled first solution). A replan repairs the plan it is
+  // given instead (warm start: its allocation kept).
+  if (options.strategy == timeline::Strategy::kFeasible && !options.fixed_durations && !options.warm_start) {
+    if (std::optional<model::ProcessModel> drawn = DrawFeasibleAllocation(model, options.seed)) {
+      auto planned = Search(*drawn, options, termination);
+      if (planned.ok()) {
+        // The bound is the model's, not the drawn allocation's (which shuts out better plans).
+        planned->lower_bound_s =
+            std::min(model::ComputeMakespanLowerBound(model).value_s(), planned->plan.makespan_s);
+        planned->search_complete = planned->lower_bound_s >= planned->plan.makespan_s - temporal::kTimeTolerance;
+        return planned;
+      }
+      // A drawn allocation that breaks the horizon: the search draws one task at a time instead.
+      if (!absl::IsFailedPrecondition(planned.status())) return planned;
+    }
+  }
+  return Search(model, options, termination);
+}
+
+namespace {
+
+absl::StatusOr<ProcessPlanningResult> Search(const model::ProcessModel& model, const ProcessPlanningOptions& options,
+                                             const Termination& termination) {
   CompileOptions compile;
   compile.fixed_durations = options.fixed_durations;
   if (!compile.fixed_durations) {
@@ -98,5 +164,7 @@ absl::StatusOr<ProcessPlanningResult> PlanProcess(const model::ProcessModel& mod
                            result.lower_bound_s >= result.plan.makespan_s - temporal::kTimeTolerance;
   return result;
 }
+
+}  // namespace
 
 }  // namespace tandem::process

@@ -6,8 +6,10 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <numeric>
 #include <set>
 #include <sstream>
 
@@ -122,6 +124,49 @@ TEST(ProcessPlanner, TheCheckerCatchesABrokenPlan) {
   const absl::Status status = CheckPlan(process, broken);
   EXPECT_EQ(status.code(), absl::StatusCode::kFailedPrecondition);
   EXPECT_THAT(std::string(status.message()), HasSubstr("done twice"));
+}
+
+// The paper's feasible baseline: its human share is drawn uniformly over what the allocation allows (on
+// mosaic-50, the 12 white tasks and none to all 27 blue ones), not one coin flip per task (whose count
+// would stay within a few tasks of the middle).
+TEST(ProcessPlanner, FeasiblePlansSpreadTheirHumanShareOverTheWholeAllowedRange) {
+  const model::ProcessModel process = MosaicModel("mosaic-50");
+  std::set<std::string> humans;
+  for (const model::Worker& worker : process.workers) {
+    if (worker.kind == model::WorkerKind::kHuman) humans.insert(worker.id);
+  }
+  int fewest = 0, most = 0;
+  for (const model::Task& task : process.tasks) {
+    const auto by_human = std::count_if(task.durations.begin(), task.durations.end(),
+                                        [&](const model::TaskDuration& d) { return humans.count(d.worker_id) > 0; });
+    fewest += by_human == static_cast<long>(task.durations.size());
+    most += by_human > 0;
+  }
+  ASSERT_GT(most - fewest, 20) << "mosaic-50 has fewer shared tasks than it should";
+  std::vector<double> counts;
+  for (std::uint64_t seed = 1; seed <= 50; ++seed) {
+    ProcessPlanningOptions options;
+    options.strategy = timeline::Strategy::kFeasible;
+    options.seed = seed;
+    auto result = PlanProcess(process, options, NodeCap());
+    ASSERT_TRUE(result.ok()) << result.status();
+    ASSERT_TRUE(CheckPlan(process, result->plan).ok()) << CheckPlan(process, result->plan);
+    int human_tasks = 0;
+    for (const model::PlannedTimeline& timeline : result->plan.timelines) {
+      if (humans.count(timeline.worker_id)) human_tasks += static_cast<int>(timeline.tokens.size());
+    }
+    EXPECT_GE(human_tasks, fewest);
+    EXPECT_LE(human_tasks, most);
+    counts.push_back(human_tasks);
+  }
+  const auto [low, high] = std::minmax_element(counts.begin(), counts.end());
+  EXPECT_LE(*low, fewest + 0.2 * (most - fewest)) << "no plan came near the fewest human tasks";
+  EXPECT_GE(*high, most - 0.2 * (most - fewest)) << "no plan came near the most human tasks";
+  const double mean = std::accumulate(counts.begin(), counts.end(), 0.0) / counts.size();
+  double variance = 0.0;
+  for (double c : counts) variance += (c - mean) * (c - mean) / counts.size();
+  // Uniform over 28 values: sd 8.1; a coin per blue task: sd 2.6.
+  EXPECT_GE(std::sqrt(variance), 6.0);
 }
 
 TEST(ProcessPlanner, APastDeadlineReturnsAtOnce) {
