@@ -62,6 +62,10 @@ class Server:
         self.log.close()
 
 
+def head_commit():
+    return subprocess.run(["git", "-C", ROOT, "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
+
+
 def run(command, **kwargs):
     result = subprocess.run(command, capture_output=True, text=True, **kwargs)
     return result
@@ -95,6 +99,7 @@ def cell_run(server, scene, seed, strategy="optimized", action="multi-goal", his
         "st_s": metrics.get("safetyStopTimeS", 0.0),
         "replans": metrics.get("replans", 0),
         "distance_rad": metrics.get("robotDistanceRad", 0.0),
+        "planned_s": metrics.get("plannedMakespanS", 0.0),
         "robot_tasks": sum(1 for t in tasks if t.get("workerId") == "robot"),
         "human_tasks": sum(1 for t in tasks if t.get("workerId") == "human"),
         "wall_s": report["cell"]["wallTimeS"],
@@ -177,7 +182,7 @@ class Cell:
 
 def tamp(cell, runs):
     cell.calibrate("mosaic-50")
-    keys = ["etp_s", "it_pct", "ct_pct", "st_s", "replans", "robot_tasks", "human_tasks", "wall_s"]
+    keys = ["etp_s", "planned_s", "it_pct", "ct_pct", "st_s", "replans", "robot_tasks", "human_tasks", "wall_s"]
     sides = {"optimized": [], "feasible": []}
     for seed in range(1, runs + 1):
         for strategy in sides:
@@ -186,17 +191,22 @@ def tamp(cell, runs):
     result = {name: side(r, keys) for name, r in sides.items()}
     o, f = result["optimized"], result["feasible"]
     result["etp_ratio"] = o["etp_s"]["mean"] / f["etp_s"]["mean"] if o["etp_s"] and f["etp_s"] else None
-    rows = ["| plan | ET_P s (paper) | IT % (paper) | CT % (paper) | ST s | replans | robot / human tasks | wall s |",
-            "|---|---|---|---|---|---|---|---|"]
+    result["commit"] = head_commit()
+    rows = [f"Measured at commit {result['commit']}; planning latency is not charged to the virtual clock.", "",
+            "| plan | ET_P s (paper) | first plan s | IT % (paper) | CT % (paper) | ST s | replans "
+            "| robot / human tasks (human sd) | wall s |",
+            "|---|---|---|---|---|---|---|---|---|"]
     for name in ("optimized", "feasible"):
         s, p = result[name], PAPER["tamp"][name]
         if not s["etp_s"]:
             rows.append(f"| {name} | no run succeeded: {s['failures']} |||||||")
             continue
         rows.append(f"| {name} ({s['succeeded']}/{s['runs']}) | {s['etp_s']['mean']:.1f} ± {s['etp_s']['std']:.1f} ({p['etp_s']}) "
+                    f"| {s['planned_s']['mean']:.1f} "
                     f"| {s['it_pct']['mean']:.2f} ± {s['it_pct']['std']:.2f} ({p['it_pct']}) "
                     f"| {s['ct_pct']['mean']:.1f} ± {s['ct_pct']['std']:.1f} ({p['ct_pct']}) | {s['st_s']['mean']:.1f} "
                     f"| {s['replans']['mean']:.1f} | {s['robot_tasks']['mean']:.1f} / {s['human_tasks']['mean']:.1f} "
+                    f"({s['human_tasks']['std']:.1f}) "
                     f"| {s['wall_s']['median']:.1f} |")
     if result["etp_ratio"]:
         rows.append(f"\nOptimized ET_P / feasible ET_P = {result['etp_ratio']:.3f} (paper 467/557 = 0.838; target <= 0.84).")
@@ -204,8 +214,11 @@ def tamp(cell, runs):
 
 
 def robustness(cell, runs, scenes=("mosaic-4", "mosaic-9", "mosaic-16")):
-    result, rows = {}, ["| mosaic | flexible exec s (paper) | flexible replans (robot / human overruns) "
-                        "| fixed-duration exec s (paper) | fixed replans (robot / human overruns) |", "|---|---|---|---|---|"]
+    result = {"commit": head_commit()}
+    rows = [f"Measured at commit {result['commit']}; the fixed-duration plan's start times are not held and "
+            "planning latency is not charged (issue 25).", "",
+            "| mosaic | flexible exec s (paper) | flexible replans (robot / human overruns) "
+            "| fixed-duration exec s (paper) | fixed replans (robot / human overruns) |", "|---|---|---|---|---|"]
     for scene in scenes:
         if os.path.exists(cell.base_db):
             os.remove(cell.base_db)
@@ -236,8 +249,10 @@ def robustness(cell, runs, scenes=("mosaic-4", "mosaic-9", "mosaic-16")):
 
 
 def online_vs_precomputed(cell, runs, scenes=("mosaic-4", "mosaic-9", "mosaic-16")):
-    result = {}
-    rows = ["| mosaic | supply | precomputed exec s / rad | multi-goal exec s / rad | exec time change (paper) | distance change |",
+    result = {"commit": head_commit()}
+    rows = [f"Measured at commit {result['commit']}; online action planning is not charged to the virtual clock, "
+            "and PRECOMPUTED is not yet the paper's movement-level baseline (issue 25).", "",
+            "| mosaic | supply | precomputed exec s / rad | multi-goal exec s / rad | exec time change (paper) | distance change |",
             "|---|---|---|---|---|---|"]
     for scene in scenes:
         result[scene] = {}
