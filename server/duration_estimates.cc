@@ -55,7 +55,7 @@ absl::StatusOr<DurationEstimates::Found> DurationEstimates::For(const model::Sce
                                                                 const model::ProcessModel& model,
                                                                 const Termination& termination,
                                                                 const cell::EstimateProgress& progress, bool recompute) {
-  const std::string digest = cell::EstimateDigest(scene, options_);
+  const std::string digest = cell::EstimateDigest(scene, robot_, options_);
   const auto kept = [&]() -> std::optional<v1::DurationEstimate> {
     std::lock_guard lock(mutex_);
     for (auto it = kept_.begin(); it != kept_.end(); ++it) {

@@ -220,13 +220,15 @@ class Estimator {
   // Whether the robot's placing configurations of its first sample collide with the mannequin reaching
   // for `human`'s slot: the action cannot be planned while that task is under way, and the robot waits.
   bool BlockedBy(const Sample& sample, const HumanTaskInput& human, collision::CollisionChecker& checker) const;
-  // Plays each planned sample of robot task `t` beside the human at work on the human tasks that may
-  // overlap it: all but its own and those that block it (the executive waits for those to end).
+  // Plays each planned sample of robot task `t` beside the human at work: the task under way when the
+  // robot starts is one that does not block it (the executive waits for those to end); those the human
+  // starts meanwhile are any but its own, blocking ones too (the robot then holds while the human reaches).
   void PlayBesideTheHumanAtWork(size_t t, const std::vector<Interference>& synergy, SeparationMonitor& monitor);
-  // One draw of the human's work: tasks of `pool` one after another from a share of the first already
-  // done, until `cover_s` past the robot's start.
-  std::vector<ScheduledHumanTask> HumanAtWork(std::mt19937_64& random, const std::vector<const HumanTaskMotion*>& pool,
-                                              double cover_s) const;
+  // One draw of the human's work: a task of `first` under way by a drawn share (none to draw from: the
+  // human starts one of `next` a drawn moment later), then tasks of `next` one after another, until
+  // `cover_s` past the robot's start. `next` is not empty.
+  std::vector<ScheduledHumanTask> HumanAtWork(std::mt19937_64& random, const std::vector<const HumanTaskMotion*>& first,
+                                              const std::vector<const HumanTaskMotion*>& next, double cover_s) const;
   double Limit(const RobotTaskAction& action) const { return 10.0 * action.playback.duration_s() + 60.0; }
 
   const model::Scene& scene_;
@@ -337,17 +339,21 @@ bool Estimator::BlockedBy(const Sample& sample, const HumanTaskInput& human, col
 }
 
 std::vector<ScheduledHumanTask> Estimator::HumanAtWork(std::mt19937_64& random,
-                                                      const std::vector<const HumanTaskMotion*>& pool,
+                                                      const std::vector<const HumanTaskMotion*>& first,
+                                                      const std::vector<const HumanTaskMotion*>& next,
                                                       double cover_s) const {
+  const auto draw = [&](const std::vector<const HumanTaskMotion*>& pool) {
+    return pool[std::uniform_int_distribution<size_t>(0, pool.size() - 1)(random)];
+  };
   std::vector<ScheduledHumanTask> work;
-  std::uniform_int_distribution<size_t> pick(0, pool.size() - 1);
-  const HumanTaskMotion* first = pool[pick(random)];
-  double start = -std::uniform_real_distribution<double>(0.0, 1.0)(random) * first->duration_s();
-  work.push_back({start, first});
-  for (start += first->duration_s(); start < cover_s;) {
-    const HumanTaskMotion* next = pool[pick(random)];
-    work.push_back({start, next});
-    start += next->duration_s();
+  const HumanTaskMotion* under_way = draw(first.empty() ? next : first);
+  const double share = std::uniform_real_distribution<double>(0.0, 1.0)(random);
+  double start = (first.empty() ? share : -share) * under_way->duration_s();
+  work.push_back({start, under_way});
+  for (start += under_way->duration_s(); start < cover_s;) {
+    const HumanTaskMotion* task = draw(next);
+    work.push_back({start, task});
+    start += task->duration_s();
   }
   return work;
 }
@@ -357,21 +363,23 @@ void Estimator::PlayBesideTheHumanAtWork(size_t t, const std::vector<Interferenc
   for (const Interference& entry : synergy) {
     if (entry.blocking) blocking.insert(entry.human);
   }
-  std::vector<const HumanTaskMotion*> pool;
+  std::vector<const HumanTaskMotion*> first, next;
   for (const HumanTaskInput& human : human_tasks_) {
-    if (human.task_id != robot_tasks_[t].task_id && !blocking.count(&human)) pool.push_back(&human.motion);
+    if (human.task_id == robot_tasks_[t].task_id) continue;  // one task is never done by both
+    next.push_back(&human.motion);
+    if (!blocking.count(&human)) first.push_back(&human.motion);
   }
   for (int s = 0; s < options_.samples_per_task; ++s) {
     Sample& sample = samples_[t][static_cast<size_t>(s)];
     if (!sample.planned) continue;
     std::mt19937_64 random = RandomFor(options_.seed ^ 0xa7f0cULL, t, s);
     for (int draw = 0; draw < options_.at_work_draws_per_sample; ++draw) {
-      if (pool.empty()) {
+      if (next.empty()) {
         sample.at_work_s.push_back(sample.duration_s);
         continue;
       }
       const double limit = Limit(*sample.action);
-      const std::vector<ScheduledHumanTask> work = HumanAtWork(random, pool, limit);
+      const std::vector<ScheduledHumanTask> work = HumanAtWork(random, first, next, limit);
       const double duration =
           MonitoredDuration(monitor, *sample.action, work, scene_.human, options_.human, options_.step_s, limit);
       // Held past the limit: a posture the monitor never lets the robot past, which the idle samples and
@@ -481,19 +489,27 @@ absl::StatusOr<DurationEstimate> Estimator::Run(const model::ProcessModel& model
     const double mean = mean_of(task.samples_s);
     const double margin = std::max(options_.margin_fraction * *longest, options_.min_margin_s);
     // The human works beside the robot nearly all the time: the plan expects the mean beside the human at
-    // work. The bound reaches below the shortest idle sample by the margin, and above the longest sample by
-    // the margin: the longest idle one plus what the human tasks it can overlap may add (a robot task
-    // shorter than the human's overlaps two of them at most, each adding up to the worst s_ij), and the
-    // longest at work.
+    // work. The bound reaches below the shortest idle sample by the margin, and above by the margin past
+    // the most of: the longest idle sample plus what the human tasks it can overlap may add (a robot task
+    // shorter than the human's overlaps two of them at most, each adding up to the worst s_ij, which a
+    // human task begun together with the robot's gives), and the durations at work, whose tail (a human
+    // task begun as the robot places beside it) a few draws seldom reach: their mean plus at_work_sigmas
+    // standard deviations, or the longest.
     const double at_work = task.at_work_samples_s.empty() ? mean + (interfering == 0 ? 0.0 : interference / interfering)
                                                           : mean_of(task.at_work_samples_s);
     task.expected_interference_s = std::max(0.0, at_work - mean);
     task.nominal_s = mean + task.expected_interference_s;
-    const double longest_at_work = task.at_work_samples_s.empty()
-                                       ? 0.0
-                                       : *std::max_element(task.at_work_samples_s.begin(), task.at_work_samples_s.end());
+    double at_work_tail = 0.0;
+    if (!task.at_work_samples_s.empty()) {
+      double variance = 0.0;
+      for (double d : task.at_work_samples_s) variance += (d - at_work) * (d - at_work);
+      variance /= static_cast<double>(task.at_work_samples_s.size());
+      at_work_tail = std::max(*std::max_element(task.at_work_samples_s.begin(), task.at_work_samples_s.end()),
+                              at_work + options_.at_work_sigmas * std::sqrt(variance));
+    }
     const double lowest = *shortest - margin;
-    const double highest = std::max(*longest + options_.overlapped_human_tasks * task.worst_interference_s, longest_at_work) + margin;
+    const double highest =
+        std::max(*longest + options_.overlapped_human_tasks * task.worst_interference_s, at_work_tail) + margin;
     task.delta_s = std::min(task.nominal_s, std::max(task.nominal_s - lowest, highest - task.nominal_s));
     estimate.robot_tasks.push_back(std::move(task));
     for (Interference& entry : synergy[t]) estimate.synergy.push_back(std::move(entry.entry));
@@ -528,6 +544,9 @@ absl::Status ValidateDurationEstimateOptions(const DurationEstimateOptions& opti
   }
   if (!(options.step_s > 0.0 && options.step_s <= 1.0)) {
     return absl::InvalidArgumentError(StrCat("step_s: ", options.step_s, " is not in (0, 1] s"));
+  }
+  if (!in(options.at_work_sigmas, 0.0, 10.0)) {
+    return absl::InvalidArgumentError(StrCat("at_work_sigmas: ", options.at_work_sigmas, " is not in [0, 10]"));
   }
   if (options.at_work_draws_per_sample < 1 || options.at_work_draws_per_sample > 8) {
     return absl::InvalidArgumentError(
@@ -576,8 +595,24 @@ class Digest {
 
 }  // namespace
 
-std::string EstimateDigest(const model::Scene& scene, const DurationEstimateOptions& options) {
+std::string EstimateDigest(const model::Scene& scene, const robot::RobotModel& robot,
+                           const DurationEstimateOptions& options) {
   Digest digest;
+  const auto add_pose = [&](const Eigen::Isometry3d& pose) { digest.Add(pose.matrix().data(), sizeof(double) * 16); };
+  for (const robot::Joint& joint : robot.joints()) {
+    digest.Add(joint.name).Add(static_cast<std::int64_t>(joint.type)).Add(joint.axis.data(), sizeof(double) * 3);
+    add_pose(joint.origin);
+    digest.Add(joint.limits.lower).Add(joint.limits.upper).Add(joint.limits.velocity);
+  }
+  for (const robot::Link& link : robot.links()) {
+    digest.Add(link.name).Add(static_cast<std::int64_t>(link.body));
+    add_pose(link.pose_in_body);
+    for (const robot::CollisionPrimitive& primitive : link.collisions) {
+      digest.Add(static_cast<std::int64_t>(primitive.shape.index()));
+      std::visit([&](const auto& shape) { digest.Add(&shape, sizeof shape); }, primitive.shape);
+      add_pose(primitive.pose);
+    }
+  }
   digest.Add(scene.robot_base).Add(scene.human.pose);
   const model::SeparationMonitoring& m = scene.separation_monitoring;
   digest.Add(m.protective_distance_m).Add(m.slowdown_distance_m).Add(m.reduced_speed_fraction);
@@ -595,7 +630,7 @@ std::string EstimateDigest(const model::Scene& scene, const DurationEstimateOpti
   digest.Add(options.max_iterations_per_movement).Add(options.movement_budget_s);
   digest.Add(static_cast<std::int64_t>(options.seed)).Add(options.step_s).Add(options.min_synergy_s);
   digest.Add(static_cast<std::int64_t>(options.overlapped_human_tasks));
-  digest.Add(static_cast<std::int64_t>(options.at_work_draws_per_sample));
+  digest.Add(static_cast<std::int64_t>(options.at_work_draws_per_sample)).Add(options.at_work_sigmas);
   return digest.Hex();
 }
 

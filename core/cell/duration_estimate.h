@@ -42,6 +42,9 @@ struct DurationEstimateOptions {
   // Each sample is also played beside the human at work this many times: human tasks one after another,
   // drawn from those that may overlap it (seeded), the first already under way by a drawn share. In [1, 8].
   int at_work_draws_per_sample = 2;
+  // The bound's top reaches the mean at work plus this many standard deviations of the durations at work
+  // (or the longest, if more): a few draws seldom see the tail. In [0, 10].
+  double at_work_sigmas = 3.0;
   // The planner's work per movement: a cap (deterministic for a seed) within a time budget.
   std::int64_t max_iterations_per_movement = 2000;
   double movement_budget_s = 2.0;
@@ -59,7 +62,7 @@ absl::Status ValidateDurationEstimateOptions(const DurationEstimateOptions& opti
 // One robot task's estimate: what its samples took beside the idle human and beside the human at work,
 // and the duration the plan gets, nominal +- delta: the mean at work, within a bound that contains every
 // sample, idle with the margin and the interference of the human tasks it may overlap, and at work with
-// the margin.
+// the margin and the tail of their spread (at_work_sigmas).
 struct RobotTaskEstimate {
   std::string task_id;
   std::vector<double> samples_s;
@@ -105,10 +108,12 @@ absl::StatusOr<DurationEstimate> EstimateRobotDurations(const model::Scene& scen
                                                         const DurationEstimateOptions& options,
                                                         const Termination& termination, const EstimateProgress& progress = {});
 
-// A digest of what an estimate depends on: the scene's fixtures, robot base, cubes, slots, the human's
-// place and the separation monitoring, and the options. The robot's stored configuration is left out:
-// the estimate stands for wherever the robot may be when a task begins. Equal digests, equal estimates.
-std::string EstimateDigest(const model::Scene& scene, const DurationEstimateOptions& options);
+// A digest of what an estimate depends on: the cell's robot (its joints, limits and collision geometry),
+// the scene's fixtures, robot base, cubes, slots, the human's place and the separation monitoring, and the
+// options. The robot's stored configuration is left out: the estimate stands for wherever the robot may
+// be when a task begins. Equal digests, equal estimates.
+std::string EstimateDigest(const model::Scene& scene, const robot::RobotModel& robot,
+                           const DurationEstimateOptions& options);
 
 // `model` with the estimate's robot durations and synergy in place of its own. A robot task the estimate
 // found unplannable loses its robot duration (left to a human if one may do it); FAILED_PRECONDITION

@@ -147,7 +147,7 @@ TEST(SeparationMonitor, HoldsTheRobotRatherThanStepWithinTheProtectiveDistance) 
   EXPECT_LT(q[0], 0.0) << "the robot went past the person";
 }
 
-TEST(MonitoredDuration, AHumanWorkingNearTheRobotCostsItTimeAndOneFarAwayDoesNot) {
+TEST(MonitoredDuration, AHumanWorkingNearTheRobotCostsItTimeWhileAtWorkAndOneFarAwayDoesNot) {
   const robot::RobotModel robot = Robot();
   // A wide slowdown zone: the human's reach decides the robot's speed.
   auto monitor = SeparationMonitor::Create(robot, Cell(), {0.05, 1.2, 0.1});
@@ -166,26 +166,15 @@ TEST(MonitoredDuration, AHumanWorkingNearTheRobotCostsItTimeAndOneFarAwayDoesNot
   EXPECT_EQ(MonitoredDuration(*monitor, action, &reaching, StandingHuman(), human, 0.05, 1.0),
             std::numeric_limits<double>::infinity())
       << "past its limit the playback gives up";
-}
-
-TEST(MonitoredDuration, BesideTheHumanAtWorkOnlyTheTasksUnderWayCount) {
-  const robot::RobotModel robot = Robot();
-  auto monitor = SeparationMonitor::Create(robot, Cell(), {0.05, 1.2, 0.1});
-  ASSERT_TRUE(monitor.ok()) << monitor.status();
-  const HumanMotionOptions human;
-  const RobotTaskAction action{"PickPlace_B2", Standing(Home(), 3.0), Home()};
-  const HumanTaskMotion reaching(StandingHuman(), {0.0, 0.45, 0.8}, {0.0, 0.45, 0.8}, 3.0, human);
+  // Beside the human at work through a sequence of tasks, only those under way count.
   const auto beside = [&](std::vector<ScheduledHumanTask> work) {
     return MonitoredDuration(*monitor, action, work, StandingHuman(), human, 0.05, 100.0);
   };
-  const double alone = MonitoredDuration(*monitor, action, nullptr, StandingHuman(), human, 0.05, 100.0);
-  const double one = MonitoredDuration(*monitor, action, &reaching, StandingHuman(), human, 0.05, 100.0);
   EXPECT_EQ(beside({}), alone);
-  EXPECT_EQ(beside({{0.0, &reaching}}), one) << "one task from the start is the single-task playback";
+  EXPECT_EQ(beside({{0.0, &reaching}}), near) << "one task from the start is the single-task playback";
   EXPECT_EQ(beside({{-3.0, &reaching}, {200.0, &reaching}}), alone) << "one ended before, one starts after";
   // Reaching again and again: slower than one reach, which leaves the robot free once it ends.
-  const double again = beside({{-1.5, &reaching}, {1.5, &reaching}, {4.5, &reaching}, {7.5, &reaching}});
-  EXPECT_GT(again, one + 0.1);
+  EXPECT_GT(beside({{-1.5, &reaching}, {1.5, &reaching}, {4.5, &reaching}, {7.5, &reaching}}), near + 0.1);
 }
 
 }  // namespace

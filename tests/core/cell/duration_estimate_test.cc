@@ -5,8 +5,11 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
+#include <fstream>
 #include <memory>
 #include <numeric>
+#include <sstream>
 
 #include "core/cell/duration_estimate.h"
 #include "core/collision/collision_world.h"
@@ -84,6 +87,11 @@ TEST(DurationEstimate, BoundsContainEverySampleWithTheMarginAndTheWorstInterfere
                         static_cast<double>(task.samples_s.size());
     const double mean_at_work = std::accumulate(task.at_work_samples_s.begin(), task.at_work_samples_s.end(), 0.0) /
                                 static_cast<double>(task.at_work_samples_s.size());
+    double variance = 0.0;
+    for (double d : task.at_work_samples_s) variance += (d - mean_at_work) * (d - mean_at_work) / task.at_work_samples_s.size();
+    EXPECT_GE(task.nominal_s + task.delta_s,
+              mean_at_work + options.at_work_sigmas * std::sqrt(variance) + options.min_margin_s - 1e-9)
+        << task.task_id << ": the tail at work";
     // The plan expects the robot beside the human at work.
     EXPECT_NEAR(task.nominal_s, std::max(mean, mean_at_work), 1e-9) << task.task_id;
     EXPECT_NEAR(task.nominal_s, mean + task.expected_interference_s, 1e-9) << task.task_id;
@@ -126,6 +134,34 @@ TEST(DurationEstimate, StopsAtTheDeadlineOrACancellationWithNothingHalfMade) {
   EXPECT_EQ(mosaic.Estimate(Capped(), Termination::After(0.0)).status().code(), absl::StatusCode::kDeadlineExceeded);
 }
 
+// What an estimate is kept under: the scene's content and the cell's robot, not the robot's stored pose.
+TEST(DurationEstimate, ItsDigestChangesWithACubeMovedOrAnotherRobotAndNotWithWhereTheRobotStands) {
+  const Mosaic& mosaic = Nine();
+  const robot::RobotModel& robot = collision::testing::Robot();
+  const DurationEstimateOptions options = Capped();
+  const std::string digest = EstimateDigest(mosaic.scene, robot, options);
+  EXPECT_EQ(EstimateDigest(mosaic.scene, robot, options), digest);
+  model::Scene stood = mosaic.scene;
+  stood.robot.positions[0] += 0.1;
+  EXPECT_EQ(EstimateDigest(stood, robot, options), digest);
+  model::Scene moved = mosaic.scene;
+  moved.objects[0].pose.position.x += 0.01;
+  EXPECT_NE(EstimateDigest(moved, robot, options), digest);
+  std::ifstream file(collision::testing::SourcePath("data/robot/ur5_track.urdf"));
+  std::stringstream urdf;
+  urdf << file.rdbuf();
+  std::string slower = urdf.str();
+  const std::string track_speed = R"(velocity="0.5")";
+  ASSERT_NE(slower.find(track_speed), std::string::npos);
+  slower.replace(slower.find(track_speed), track_speed.size(), R"(velocity="0.25")");
+  auto slower_robot = robot::RobotModel::FromUrdfString(slower, robot::ChainSpec{});
+  ASSERT_TRUE(slower_robot.ok()) << slower_robot.status();
+  EXPECT_NE(EstimateDigest(mosaic.scene, *slower_robot, options), digest) << "a slower track is another cell";
+  DurationEstimateOptions more = options;
+  more.at_work_draws_per_sample = 3;
+  EXPECT_NE(EstimateDigest(mosaic.scene, robot, more), digest);
+}
+
 TEST(DurationEstimate, RefusesBadOptionsAndARobotTaskThatIsNoPickAndPlaceNamingThem) {
   const Mosaic& mosaic = Nine();
   DurationEstimateOptions options = Capped();
@@ -136,6 +172,9 @@ TEST(DurationEstimate, RefusesBadOptionsAndARobotTaskThatIsNoPickAndPlaceNamingT
   options = Capped();
   options.at_work_draws_per_sample = 9;
   EXPECT_THAT(std::string(mosaic.Estimate(options).status().message()), HasSubstr("at_work_draws_per_sample: 9"));
+  options = Capped();
+  options.at_work_sigmas = -1.0;
+  EXPECT_THAT(std::string(mosaic.Estimate(options).status().message()), HasSubstr("at_work_sigmas: -1"));
   model::ProcessModel model = mosaic.model;
   model.tasks.push_back({"Weld_1", {{"robot", 3.0, 0.3}}});
   auto unknown = EstimateRobotDurations(mosaic.scene, mosaic.world, collision::testing::Robot(), mosaic.ik, model, Capped(), {});

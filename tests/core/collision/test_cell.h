@@ -16,6 +16,7 @@
 #include "core/model/scene.h"
 #include "core/robot/kinematics.h"
 #include "core/robot/robot_model.h"
+#include "tests/common/scene_fixtures.h"
 #include "tests/common/shipped_scenes.h"
 
 namespace tandem::collision::testing {
@@ -46,14 +47,10 @@ inline model::Scene Cell() {
   return scene;
 }
 
-// A free 5 cm cube centred at `centre`.
+// A free 5 cm blue cube centred at `centre`.
 inline model::Object Cube(const std::string& id, const model::Vector3& centre) {
-  model::Object cube;
-  cube.id = id;
-  cube.kind = model::ObjectKind::kCube;
-  cube.tags = {{"color", "blue"}};
+  model::Object cube = tandem::testing::Cube(id, "blue", centre.x, centre.y);
   cube.pose.position = centre;
-  cube.size = {0.05, 0.05, 0.05};
   return cube;
 }
 

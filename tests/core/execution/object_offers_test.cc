@@ -5,16 +5,14 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/common/scene_fixtures.h"
+
 namespace tandem::execution {
 namespace {
 
+// A cube on the slot's row, `x` along it.
 model::Object Cube(const std::string& id, const std::string& colour, double x, model::ObjectState state = model::ObjectState::kFree) {
-  model::Object cube;
-  cube.id = id;
-  cube.kind = model::ObjectKind::kCube;
-  cube.tags = {{"color", colour}};
-  cube.pose.position = {x, 0.5, 0.775};
-  cube.size = {0.05, 0.05, 0.05};
+  model::Object cube = testing::Cube(id, colour, x, 0.5);
   cube.state = state;
   return cube;
 }

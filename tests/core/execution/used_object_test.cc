@@ -6,19 +6,15 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "tests/common/scene_fixtures.h"
+
 namespace tandem::execution {
 namespace {
 
 using ::testing::HasSubstr;
 
-model::Object Cube(const std::string& id, const std::string& colour) {
-  model::Object cube;
-  cube.id = id;
-  cube.kind = model::ObjectKind::kCube;
-  cube.tags = {{"color", colour}};
-  cube.size = {0.05, 0.05, 0.05};
-  return cube;
-}
+// Where it lies does not matter here.
+model::Object Cube(const std::string& id, const std::string& colour) { return testing::Cube(id, colour, 0.0, 0.5); }
 
 class UsedObject : public ::testing::Test {
  protected:
