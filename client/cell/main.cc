@@ -264,6 +264,7 @@ int main(int argc, char** argv) {
   if (cell.robot_only && cell.execution_id.empty()) return ServeEveryExecution(global, *robot, cell);
   const bool started_here = cell.execution_id.empty();
   if (started_here) {
+    start.seed = cell.seed;  // --seed: the planners' of the execution started here too, as its help says
     if (int code = StartMosaicExecution(global, start, cell.real_time, &cell.execution_id); code != kExitOk) return code;
   }
   auto report = tandem::cell::RunSimulatedCell(tandem::client::Channel(global), *robot, cell);

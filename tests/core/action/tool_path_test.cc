@@ -37,7 +37,10 @@ TEST(ToolPath, FollowsTheTrajectoriesInTheCellFrameWithPointsSpacedAndCapped) {
   const std::vector<Eigen::Vector3d> path = ToolPath(kinematics, base, plan, {.spacing_m = 0.02, .max_points = 256});
   ASSERT_GE(path.size(), 10u);
   EXPECT_LE(path.size(), 256u);
-  const auto tool_at = [&](const std::vector<double>& at) { return (base * kinematics.TipPose(at)).translation(); };
+  // A Vector3d, not the translation() block of the temporary pose, which would dangle.
+  const auto tool_at = [&](const std::vector<double>& at) -> Eigen::Vector3d {
+    return (base * kinematics.TipPose(at)).translation();
+  };
   EXPECT_LT((path.front() - tool_at(plan.movements[0].trajectory.samples.front().positions)).norm(), 1e-12);
   EXPECT_LT((path.back() - tool_at(plan.movements[2].trajectory.samples.back().positions)).norm(), 1e-12);
   for (size_t i = 1; i + 1 < path.size(); ++i) EXPECT_GE((path[i] - path[i - 1]).norm(), 0.02 - 1e-12) << i;

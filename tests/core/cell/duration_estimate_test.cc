@@ -88,7 +88,9 @@ TEST(DurationEstimate, BoundsContainEverySampleWithTheMarginAndTheWorstInterfere
     const double mean_at_work = std::accumulate(task.at_work_samples_s.begin(), task.at_work_samples_s.end(), 0.0) /
                                 static_cast<double>(task.at_work_samples_s.size());
     double variance = 0.0;
-    for (double d : task.at_work_samples_s) variance += (d - mean_at_work) * (d - mean_at_work) / task.at_work_samples_s.size();
+    for (double d : task.at_work_samples_s) {
+      variance += (d - mean_at_work) * (d - mean_at_work) / static_cast<double>(task.at_work_samples_s.size());
+    }
     EXPECT_GE(task.nominal_s + task.delta_s,
               mean_at_work + options.at_work_sigmas * std::sqrt(variance) + options.min_margin_s - 1e-9)
         << task.task_id << ": the tail at work";

@@ -162,9 +162,9 @@ TEST(ProcessPlanner, FeasiblePlansSpreadTheirHumanShareOverTheWholeAllowedRange)
   const auto [low, high] = std::minmax_element(counts.begin(), counts.end());
   EXPECT_LE(*low, fewest + 0.2 * (most - fewest)) << "no plan came near the fewest human tasks";
   EXPECT_GE(*high, most - 0.2 * (most - fewest)) << "no plan came near the most human tasks";
-  const double mean = std::accumulate(counts.begin(), counts.end(), 0.0) / counts.size();
+  const double mean = std::accumulate(counts.begin(), counts.end(), 0.0) / static_cast<double>(counts.size());
   double variance = 0.0;
-  for (double c : counts) variance += (c - mean) * (c - mean) / counts.size();
+  for (double c : counts) variance += (c - mean) * (c - mean) / static_cast<double>(counts.size());
   // Uniform over 28 values: sd 8.1; a coin per blue task: sd 2.6.
   EXPECT_GE(std::sqrt(variance), 6.0);
 }
