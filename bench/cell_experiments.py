@@ -36,6 +36,15 @@ PAPER = {
     "robustness": {"mosaic-4": (43, 65), "mosaic-9": (85, 180), "mosaic-16": (166, 197)},
     "online_vs_precomputed": {"mosaic-4": (-14, -44), "mosaic-9": (-12, -22), "mosaic-16": (-20, -34)},
 }
+# The paper's planning latencies (its Table of planning times), charged in the sensitivity setting: per replan
+# of the fixed-duration baseline and of the flexible method, and per multi-goal action (both sides).
+PAPER_LATENCY = {"mosaic-4": {"fixed_duration": 0.26, "flexible": 0.39},
+                 "mosaic-9": {"fixed_duration": 0.95, "flexible": 2.0},
+                 "mosaic-16": {"fixed_duration": 5.1, "flexible": 8.9}}
+PAPER_ACTION_LATENCY_S = 2.65
+# The paper's human pick-and-places take about 17-20 s; ours about 5 s. Experiment 1.2 stretches the human's
+# tasks to this mean, so that its +-5 s of noise is as large a share of a task as in the paper.
+PAPER_HUMAN_TASK_S = 18.5
 
 
 class Server:
@@ -72,12 +81,12 @@ def run(command, **kwargs):
 
 
 def cell_run(server, scene, seed, strategy="optimized", action="multi-goal", history=False, human_delta=None,
-             model=None):
+             model=None, latency="measured"):
     imported = run([CLI, "--server", server.address, "scene", "import", os.path.join(ROOT, "data/scenes", scene + ".json")])
     if imported.returncode != 0:
         raise RuntimeError(imported.stderr)
     command = [CELL, "--server", server.address, "--seed", str(seed), "--strategy", strategy, "--action-strategy", action,
-               "--json"]
+               "--latency", latency, "--json"]
     if model:
         command += ["--model", model]
     elif history:
@@ -100,6 +109,8 @@ def cell_run(server, scene, seed, strategy="optimized", action="multi-goal", his
         "replans": metrics.get("replans", 0),
         "distance_rad": metrics.get("robotDistanceRad", 0.0),
         "planned_s": metrics.get("plannedMakespanS", 0.0),
+        "latency_s": metrics.get("planningLatencyS", 0.0),
+        "outside": metrics.get("tasksOutsideBounds", 0),
         "robot_tasks": sum(1 for t in tasks if t.get("workerId") == "robot"),
         "human_tasks": sum(1 for t in tasks if t.get("workerId") == "human"),
         "wall_s": report["cell"]["wallTimeS"],
@@ -141,8 +152,10 @@ class Cell:
         finally:
             server.stop()
 
-    def model(self, scene, human_delta_s):
-        """The scene's mosaic model with the calibrated durations, every human bound set to +-human_delta_s."""
+    def model(self, scene, human_delta_s, human_mean_s=None, coupled=False, name="model"):
+        """The scene's mosaic model with the calibrated durations, every human bound set to +-human_delta_s;
+        the human's nominal durations scaled to a mean of human_mean_s if given; coupled: the rows in order
+        (each DoRow target before the next, as the paper's production timeline reads)."""
         db = os.path.join(self.work, "model.db")
         shutil.copy(self.base_db, db)
         server = Server(db, self.work)
@@ -157,11 +170,19 @@ class Cell:
             server.stop()
             os.remove(db)
         workers = {w["id"]: w.get("kind") for w in model["workers"]}
-        for task in model["tasks"]:
-            for duration in task["durations"]:
-                if workers[duration["workerId"]] == "WORKER_KIND_HUMAN":
-                    duration["deltaS"] = min(human_delta_s, duration["nominalS"])
-        path = os.path.join(self.work, scene + "-model.json")
+        human = [d for task in model["tasks"] for d in task["durations"] if workers[d["workerId"]] == "WORKER_KIND_HUMAN"]
+        scale = human_mean_s / statistics.fmean(d["nominalS"] for d in human) if human_mean_s and human else 1.0
+        for duration in human:
+            duration["nominalS"] *= scale
+            duration["deltaS"] = min(human_delta_s, duration["nominalS"])
+        if coupled:
+            rows = sorted(t["id"] for t in model["targets"] if t["id"].startswith("DoRow_"))
+            model["precedences"] = model.get("precedences", []) + [
+                {"before": a, "after": b, "minGapS": 0.0} for a, b in zip(rows, rows[1:])]
+        if model.get("maxProcessTimeS"):
+            # The horizon was set for the calibrated durations; longer human tasks need a longer one.
+            model["maxProcessTimeS"] *= max(1.0, scale)
+        path = os.path.join(self.work, f"{scene}-{name}.json")
         with open(path, "w") as out:
             json.dump(model, out)
         return path
@@ -182,7 +203,8 @@ class Cell:
 
 def tamp(cell, runs):
     cell.calibrate("mosaic-50")
-    keys = ["etp_s", "planned_s", "it_pct", "ct_pct", "st_s", "replans", "robot_tasks", "human_tasks", "wall_s"]
+    keys = ["etp_s", "planned_s", "it_pct", "ct_pct", "st_s", "replans", "latency_s", "robot_tasks", "human_tasks",
+            "wall_s"]
     sides = {"optimized": [], "feasible": []}
     for seed in range(1, runs + 1):
         for strategy in sides:
@@ -192,20 +214,23 @@ def tamp(cell, runs):
     o, f = result["optimized"], result["feasible"]
     result["etp_ratio"] = o["etp_s"]["mean"] / f["etp_s"]["mean"] if o["etp_s"] and f["etp_s"] else None
     result["commit"] = head_commit()
-    rows = [f"Measured at commit {result['commit']}; planning latency is not charged to the virtual clock.", "",
-            "| plan | ET_P s (paper) | first plan s | IT % (paper) | CT % (paper) | ST s | replans "
+    rows = [f"Measured at commit {result['commit']}; each plan's measured planning time is charged to the virtual "
+            "clock (replans and online robot actions). Optimized replans warm-started and improving; feasible plans "
+            "repaired (re-timed), searched anew only after a refusal or a failure.", "",
+            "| plan | ET_P s (paper) | first plan s | IT % (paper) | CT % (paper) | ST s | replans | latency s "
             "| robot / human tasks (human sd) | wall s |",
-            "|---|---|---|---|---|---|---|---|---|"]
+            "|---|---|---|---|---|---|---|---|---|---|"]
     for name in ("optimized", "feasible"):
         s, p = result[name], PAPER["tamp"][name]
         if not s["etp_s"]:
-            rows.append(f"| {name} | no run succeeded: {s['failures']} |||||||")
+            rows.append(f"| {name} | no run succeeded: {s['failures']} ||||||||")
             continue
         rows.append(f"| {name} ({s['succeeded']}/{s['runs']}) | {s['etp_s']['mean']:.1f} ± {s['etp_s']['std']:.1f} ({p['etp_s']}) "
                     f"| {s['planned_s']['mean']:.1f} "
                     f"| {s['it_pct']['mean']:.2f} ± {s['it_pct']['std']:.2f} ({p['it_pct']}) "
                     f"| {s['ct_pct']['mean']:.1f} ± {s['ct_pct']['std']:.1f} ({p['ct_pct']}) | {s['st_s']['mean']:.1f} "
-                    f"| {s['replans']['mean']:.1f} | {s['robot_tasks']['mean']:.1f} / {s['human_tasks']['mean']:.1f} "
+                    f"| {s['replans']['mean']:.1f} | {s['latency_s']['mean']:.2f} "
+                    f"| {s['robot_tasks']['mean']:.1f} / {s['human_tasks']['mean']:.1f} "
                     f"({s['human_tasks']['std']:.1f}) "
                     f"| {s['wall_s']['median']:.1f} |")
     if result["etp_ratio"]:
@@ -214,44 +239,70 @@ def tamp(cell, runs):
 
 
 def robustness(cell, runs, scenes=("mosaic-4", "mosaic-9", "mosaic-16")):
-    result = {"commit": head_commit()}
-    rows = [f"Measured at commit {result['commit']}; the fixed-duration plan's start times are not held and "
-            "planning latency is not charged (issue 25).", "",
-            "| mosaic | flexible exec s (paper) | flexible replans (robot / human overruns) "
-            "| fixed-duration exec s (paper) | fixed replans (robot / human overruns) |", "|---|---|---|---|---|"]
+    """Experiment 1.2: each side executed as its method executes it. Flexible: OPTIMIZED, its bounds kept,
+    warm-started improving replans. Fixed-duration: its schedule held (each task at its planned start, a late
+    end a violation), replanned from scratch. Human tasks of the paper's length, +-5 s drawn the same for both
+    sides; planning latency charged, as measured and (sensitivity) as the paper's."""
+    result = {"commit": head_commit(), "human_mean_s": PAPER_HUMAN_TASK_S, "human_delta_s": 5.0,
+              "paper_latency": PAPER_LATENCY, "paper_action_latency_s": PAPER_ACTION_LATENCY_S}
+    paper_latencies = ", ".join(f"{k} {v['fixed_duration']} / {v['flexible']} s" for k, v in PAPER_LATENCY.items())
+    rows = [f"Measured at commit {result['commit']}. Human tasks stretched to a mean of {PAPER_HUMAN_TASK_S} s "
+            "(the paper's length), durations drawn in nominal +- 5 s, the same draw for both sides. The flexible plan "
+            "keeps its bounds and replans warm-started; the fixed-duration plan is held to its schedule and replanned "
+            "from scratch. Latency `measured`: each plan's wall time on the virtual clock; `paper`: the paper's "
+            f"planning times per replan (fixed / flexible: {paper_latencies})"
+            f" and {PAPER_ACTION_LATENCY_S} s per robot action, both sides.", "",
+            "| mosaic | rows | latency | flexible exec s (ok/runs) | first plan s | replans | outside bounds | latency s "
+            "| fixed exec s (ok/runs) | first plan s | replans | latency s | flexible / fixed (paper) |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    fmt = lambda s: f"{s['mean']:.1f} ± {s['std']:.1f}" if s else "n/a"
+    mean = lambda s, digits=1: f"{s['mean']:.{digits}f}" if s else "n/a"
     for scene in scenes:
         if os.path.exists(cell.base_db):
             os.remove(cell.base_db)
         cell.calibrate(scene)
-        # Both plans are made for the noise the human brings: its bounds are +-5 s (the flexible plan keeps
-        # them, the fixed-duration one plans the nominal durations only).
-        model = cell.model(scene, 5.0)
-        sides = {"flexible": [], "fixed_duration": []}
-        for seed in range(1, runs + 1):
-            for name, strategy in (("flexible", "optimized"), ("fixed_duration", "fixed-duration")):
-                sides[name].append(cell.measure(scene, seed, strategy=strategy, human_delta=5.0, model=model))
-            print(f"robustness {scene} seed {seed}: {sides['flexible'][-1]['etp_s']:.1f} vs "
-                  f"{sides['fixed_duration'][-1]['etp_s']:.1f} s", file=sys.stderr)
-        entry = {}
-        for name, r in sides.items():
-            s = side(r, ["etp_s", "replans", "overruns_robot", "overruns_human"])
-            entry[name] = {"exec_s": s["etp_s"], "replans": s["replans"], "overruns_robot": s["overruns_robot"],
-                           "overruns_human": s["overruns_human"], "runs": s["runs"], "succeeded": s["succeeded"],
-                           "failures": s["failures"]}
-        result[scene] = entry
-        fl, fx, p = entry["flexible"], entry["fixed_duration"], PAPER["robustness"][scene]
-        fmt = lambda s: f"{s['mean']:.1f} ± {s['std']:.1f}" if s else "n/a"
-        over = lambda e: (f"{e['overruns_robot']['mean']:.1f} / {e['overruns_human']['mean']:.1f}"
-                          if e["overruns_robot"] else "n/a")
-        rows.append(f"| {scene} | {fmt(fl['exec_s'])} ({p[0]}) | {fmt(fl['replans'])} ({over(fl)}) "
-                    f"| {fmt(fx['exec_s'])} ({p[1]}) | {fmt(fx['replans'])} ({over(fx)}) |")
+        result[scene] = {}
+        for rows_kind in ("uncoupled", "coupled"):
+            # Both plans are made for the noise the human brings: its bounds are +-5 s (the flexible plan keeps
+            # them, the fixed-duration one plans the nominal durations only).
+            model = cell.model(scene, 5.0, PAPER_HUMAN_TASK_S, coupled=rows_kind == "coupled", name=rows_kind)
+            result[scene][rows_kind] = {}
+            for latency in ("measured", "paper"):
+                sides = {"flexible": [], "fixed_duration": []}
+                for seed in range(1, runs + 1):
+                    for name, strategy in (("flexible", "optimized"), ("fixed_duration", "fixed-duration")):
+                        charged = latency if latency == "measured" else \
+                            f"{PAPER_LATENCY[scene][name]},{PAPER_ACTION_LATENCY_S}"
+                        sides[name].append(cell.measure(scene, seed, strategy=strategy, human_delta=5.0, model=model,
+                                                        latency=charged))
+                    print(f"robustness {scene} {rows_kind} {latency} seed {seed}: {sides['flexible'][-1]['etp_s']:.1f}"
+                          f" vs {sides['fixed_duration'][-1]['etp_s']:.1f} s", file=sys.stderr)
+                entry = {}
+                for name, r in sides.items():
+                    s_ = side(r, ["etp_s", "planned_s", "replans", "outside", "latency_s", "overruns_robot",
+                                  "overruns_human"])
+                    entry[name] = {"exec_s": s_["etp_s"], "planned_s": s_["planned_s"], "replans": s_["replans"],
+                                   "outside_bounds": s_["outside"], "latency_s": s_["latency_s"],
+                                   "overruns_robot": s_["overruns_robot"], "overruns_human": s_["overruns_human"],
+                                   "runs": s_["runs"], "succeeded": s_["succeeded"], "failures": s_["failures"]}
+                fl, fx, p = entry["flexible"], entry["fixed_duration"], PAPER["robustness"][scene]
+                entry["ratio"] = fl["exec_s"]["mean"] / fx["exec_s"]["mean"] if fl["exec_s"] and fx["exec_s"] else None
+                result[scene][rows_kind][latency] = entry
+                ratio = f"{entry['ratio']:.2f}" if entry["ratio"] else "n/a"
+                rows.append(f"| {scene} | {rows_kind} | {latency} | {fmt(fl['exec_s'])} ({fl['succeeded']}/{fl['runs']}) "
+                            f"| {mean(fl['planned_s'])} | {mean(fl['replans'], 2)} | {mean(fl['outside_bounds'], 2)} "
+                            f"| {mean(fl['latency_s'], 2)} | {fmt(fx['exec_s'])} ({fx['succeeded']}/{fx['runs']}) "
+                            f"| {mean(fx['planned_s'])} | {mean(fx['replans'], 1)} | {mean(fx['latency_s'], 2)} "
+                            f"| {ratio} ({p[0]}/{p[1]} = {p[0] / p[1]:.2f}) |")
+    rows += ["", "Means ± standard deviations over the succeeded runs; `outside bounds`: done tasks whose duration fell "
+             "outside the bounds they were dispatched with; `latency s`: planning time charged per run."]
     return result, rows
 
 
 def online_vs_precomputed(cell, runs, scenes=("mosaic-4", "mosaic-9", "mosaic-16")):
     result = {"commit": head_commit()}
-    rows = [f"Measured at commit {result['commit']}; online action planning is not charged to the virtual clock, "
-            "and PRECOMPUTED is not yet the paper's movement-level baseline (issue 25).", "",
+    rows = [f"Measured at commit {result['commit']}; each plan's measured planning time is charged to the virtual "
+            "clock (online actions, replans). PRECOMPUTED is not yet the paper's movement-level baseline (issue 25).", "",
             "| mosaic | supply | precomputed exec s / rad | multi-goal exec s / rad | exec time change (paper) | distance change |",
             "|---|---|---|---|---|---|"]
     for scene in scenes:

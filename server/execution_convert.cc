@@ -40,6 +40,22 @@ v1::ExecutionEventKind ToProto(execution::ExecutionEventKind kind) {
   return v1::EXECUTION_EVENT_KIND_UNSPECIFIED;
 }
 
+absl::StatusOr<execution::PlanningLatency> FromProto(const v1::PlanningLatency& latency) {
+  using Charge = execution::PlanningLatency::Charge;
+  execution::PlanningLatency out;
+  out.replan_s = latency.replan_s();
+  out.action_s = latency.action_s();
+  switch (latency.charge()) {
+    case v1::PlanningLatency::CHARGE_UNSPECIFIED:
+    case v1::PlanningLatency::CHARGE_NONE: out.charge = Charge::kNone; return out;
+    case v1::PlanningLatency::CHARGE_MEASURED: out.charge = Charge::kMeasured; return out;
+    case v1::PlanningLatency::CHARGE_FIXED: out.charge = Charge::kFixed; return out;
+    default: break;
+  }
+  return absl::InvalidArgumentError(
+      StrCat("planning_latency.charge: unknown enum value ", static_cast<int>(latency.charge())));
+}
+
 v1::TaskStatus ToProto(execution::TaskStatus status) {
   switch (status) {
     case execution::TaskStatus::kPending: return v1::TASK_STATUS_PENDING;
@@ -62,6 +78,7 @@ v1::ExecutionMetrics ToProto(const execution::ExecutionMetrics& metrics) {
   out.set_replans(metrics.replans);
   out.set_planned_makespan_s(metrics.planned_makespan_s);
   out.set_tasks_outside_bounds(metrics.tasks_outside_bounds);
+  out.set_planning_latency_s(metrics.planning_latency_s);
   return out;
 }
 

@@ -19,6 +19,9 @@ v1::ExecutionEvent ToProto(const execution::ExecutionEvent& event);
 // `joint_names` in the robot model's order, for a robot task's movements.
 v1::ConnectWorkerResponse ToProto(const execution::Dispatch& dispatch, const std::vector<std::string>& joint_names);
 
+// INVALID_ARGUMENT naming the field for an unknown charge; the times are the executive's to check.
+absl::StatusOr<execution::PlanningLatency> FromProto(const v1::PlanningLatency& latency);
+
 // A worker's report (STARTED, FINISHED, FAILED or REFUSED); INVALID_ARGUMENT naming the field otherwise.
 absl::StatusOr<execution::WorkerEvent> FromProto(const v1::ConnectWorkerRequest& request);
 

@@ -457,6 +457,14 @@ grpc::Status ExecutionService::StartExecution(grpc::ServerContext* context, cons
     return {grpc::StatusCode::INVALID_ARGUMENT, StrCat("clock: unknown enum value ", static_cast<int>(request->clock()))};
   }
   const std::uint64_t seed = request->seed() == 0 ? 1 : request->seed();
+  auto latency = FromProto(request->planning_latency());
+  if (!latency.ok()) return ToGrpcStatus(latency.status());
+  if (latency->charge != execution::PlanningLatency::Charge::kNone && clock_mode != v1::CLOCK_MODE_VIRTUAL) {
+    return {grpc::StatusCode::INVALID_ARGUMENT,
+            StrCat("planning_latency.charge: ", execution::ToString(latency->charge),
+                   " needs clock VIRTUAL (a real clock runs on while the server plans)")};
+  }
+  if (auto valid = execution::ValidatePlanningLatency(*latency); !valid.ok()) return ToGrpcStatus(valid);
   if (request->has_mosaic() && (request->has_model() || request->has_plan())) {
     return {grpc::StatusCode::INVALID_ARGUMENT, "mosaic: give either mosaic or model and plan, not both"};
   }
@@ -562,6 +570,7 @@ grpc::Status ExecutionService::StartExecution(grpc::ServerContext* context, cons
   executive_options.replanning.strategy = process_strategy->strategy;
   executive_options.replanning.fixed_durations = process_strategy->fixed_durations;
   executive_options.replanning.seed = seed;
+  executive_options.latency = *latency;
   Session* raw = session.get();
   executive_options.check_used_object = [this, raw](const execution::TaskProgress& done) { return CheckUsedObject(*raw, done); };
   executive_options.on_task_done = [this, raw](const execution::TaskProgress& done) { return RecordInScene(*raw, done); };

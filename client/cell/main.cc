@@ -33,7 +33,26 @@ struct StartOptions {
   std::uint64_t seed = 1;
   bool durations_from_history = false;
   std::string model_file;  // a ProcessModel (JSON) to plan and execute instead of the stored mosaic
+  std::string latency = "none";  // none, measured, or REPLAN_S,ACTION_S
 };
+
+// --latency: "none", "measured" or "REPLAN_S,ACTION_S" (fixed); false if it is none of them.
+bool ParseLatency(const std::string& text, tandem::v1::PlanningLatency& out) {
+  namespace v1 = tandem::v1;
+  if (text == "none" || text == "measured") {
+    out.set_charge(text == "none" ? v1::PlanningLatency::CHARGE_NONE : v1::PlanningLatency::CHARGE_MEASURED);
+    return true;
+  }
+  std::stringstream times(text);
+  double replan = 0.0, action = 0.0;
+  char comma = 0;
+  std::string trailing;
+  if (!(times >> replan >> comma >> action) || comma != ',' || (times >> trailing)) return false;
+  out.set_charge(v1::PlanningLatency::CHARGE_FIXED);
+  out.set_replan_s(replan);
+  out.set_action_s(action);
+  return true;
+}
 
 // "ID@T" -> (ID, T); "ID@T:x,y,z" also sets the position.
 bool ParsePerturbation(const std::string& text, bool with_position, tandem::cell::ScenePerturbation& out) {
@@ -91,6 +110,11 @@ int StartMosaicExecution(const tandem::client::GlobalOptions& global, const Star
     return kExitUsage;
   }
   v1::StartExecutionRequest request;
+  if (!ParseLatency(start.latency, *request.mutable_planning_latency())) {
+    std::cerr << "tandem-cell: --latency \"" << start.latency
+              << "\" is not none, measured or REPLAN_S,ACTION_S (e.g. 0.95,2.65)\n";
+    return kExitUsage;
+  }
   if (start.model_file.empty()) {
     request.mutable_mosaic()->set_durations_from_history(start.durations_from_history);
   } else {
@@ -195,6 +219,10 @@ int main(int argc, char** argv) {
   app.add_option("--strategy", start.strategy, "process strategy of a started execution")->capture_default_str();
   app.add_option("--action-strategy", start.action_strategy, "action strategy of a started execution")->capture_default_str();
   app.add_option("--seed", cell.seed, "seed of the cell (human durations, refusals) and of a started execution's planners")
+      ->capture_default_str();
+  app.add_option("--latency", start.latency,
+                 "planning time charged to a started execution's virtual clock: none, measured (each plan's wall "
+                 "time), or REPLAN_S,ACTION_S (these per replan and per robot action)")
       ->capture_default_str();
   app.add_option("--model", start.model_file, "plan and execute this process model (JSON) instead of the stored mosaic");
   app.add_flag("--durations-from-history", start.durations_from_history,

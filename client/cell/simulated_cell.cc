@@ -61,6 +61,8 @@ class Cell {
     double held_s = 0.0;
     std::optional<model::Vector3> object_position;  // where the cube was when the action was dispatched
     bool grasp_checked = false;
+    double start_at_s = 0.0;  // not before its start window opens (its action planned)
+    bool started = false;
   };
   struct HumanTask {
     std::string task_id;
@@ -81,6 +83,8 @@ class Cell {
   absl::Status TakeHumanTask(const v1::ConnectWorkerResponse& dispatch);
   absl::Status ApplyPerturbations();
   absl::Status StepRobot();
+  // The robot begins its dispatched task once its start window opens: reports it STARTED.
+  void StartRobotTaskWhenDue();
   // The robot's configuration as the API gives one: where it stands.
   v1::RobotConfiguration Stands() const;
   absl::Status StepHuman();
@@ -267,7 +271,8 @@ absl::Status Cell::TakeRobotTask(const v1::ConnectWorkerResponse& dispatch) {
     ++report_.misplaced_trajectories;
     return absl::OkStatus();
   }
-  RobotTask task{dispatch.task_id(), dispatch.object_id(), std::move(*playback), 0.0, 0.0, std::nullopt, false};
+  RobotTask task{dispatch.task_id(), dispatch.object_id(), std::move(*playback), 0.0, 0.0, std::nullopt, false,
+                 std::max(now_s_, dispatch.start_window().lower_s()), false};
   if (!dispatch.object_id().empty()) {
     grpc::ClientContext context;
     SetCallDeadline(context);
@@ -280,9 +285,15 @@ absl::Status Cell::TakeRobotTask(const v1::ConnectWorkerResponse& dispatch) {
   }
   robot_task_ = std::move(task);
   ++report_.robot_tasks;
-  queue.push_back(Report(v1::TASK_EVENT_KIND_STARTED, dispatch.task_id()));
-  queue.back().set_time_s(dispatch.start_window().lower_s());
+  StartRobotTaskWhenDue();
   return absl::OkStatus();
+}
+
+void Cell::StartRobotTaskWhenDue() {
+  if (robot_task_->started || now_s_ + 1e-9 < robot_task_->start_at_s) return;
+  robot_task_->started = true;
+  reports_[options_.robot_worker].push_back(Report(v1::TASK_EVENT_KIND_STARTED, robot_task_->task_id));
+  reports_[options_.robot_worker].back().set_time_s(robot_task_->start_at_s);
 }
 
 double Cell::Draw(std::string_view what, const std::string& task, int attempt) const {
@@ -439,6 +450,11 @@ v1::RobotConfiguration Cell::Stands() const {
 
 absl::Status Cell::StepRobot() {
   if (!robot_task_) {
+    report_.min_distance_m = std::min(report_.min_distance_m, monitor_->Distance(q_, human_.capsules));
+    return absl::OkStatus();
+  }
+  StartRobotTaskWhenDue();
+  if (!robot_task_->started) {
     report_.min_distance_m = std::min(report_.min_distance_m, monitor_->Distance(q_, human_.capsules));
     return absl::OkStatus();
   }

@@ -3,6 +3,7 @@
 #include "core/common/enum_names.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 
@@ -23,6 +24,11 @@ constexpr double kOverrunRemainingFraction = 0.5;
 
 model::TimeInterval Window(const temporal::TemporalNetwork& network, temporal::TimePoint point, double origin_s) {
   return {origin_s + network.Earliest(point), origin_s + network.Latest(point)};
+}
+
+// Wall time since `since`, s.
+double SecondsSince(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
 }
 
 // What is left of a task that started `elapsed_s` ago: the durations it may still take.
@@ -56,6 +62,21 @@ std::string_view ToString(ExecutionEventKind kind) {
   return EnumName(kind, kNames);
 }
 
+std::string_view ToString(PlanningLatency::Charge charge) {
+  static constexpr std::array<std::string_view, 3> kNames = {"none", "measured", "fixed"};
+  return EnumName(charge, kNames);
+}
+
+absl::Status ValidatePlanningLatency(const PlanningLatency& latency) {
+  for (const auto& [name, value] : {std::pair{"replan_s", latency.replan_s}, std::pair{"action_s", latency.action_s}}) {
+    if (!(value >= 0.0 && value <= kMaxPlanningLatency_s)) {
+      return absl::InvalidArgumentError(
+          StrCat("planning_latency.", name, ": ", value, " is not a time in [0, ", kMaxPlanningLatency_s, "] s"));
+    }
+  }
+  return absl::OkStatus();
+}
+
 std::string_view ToString(TaskStatus status) {
   static constexpr std::array<std::string_view, 4> kNames = {"pending", "dispatched", "running", "done"};
   return EnumName(status, kNames);
@@ -77,6 +98,7 @@ absl::StatusOr<std::unique_ptr<Executive>> Executive::Start(model::ProcessModel 
                                                              ExecutiveOptions options) {
   if (auto status = model::ValidateProcessModel(model); !status.ok()) return status;
   if (auto status = model::ValidateProcessPlan(plan); !status.ok()) return status;
+  if (auto status = ValidatePlanningLatency(options.latency); !status.ok()) return status;
   if (!model.running.empty()) {
     return absl::InvalidArgumentError("model.running: an execution starts with no task under way");
   }
@@ -87,11 +109,13 @@ absl::StatusOr<std::unique_ptr<Executive>> Executive::Start(model::ProcessModel 
   return executive;
 }
 
-absl::Status Executive::Adopt(const model::ProcessModel& planned_model, model::ProcessPlan plan, double origin_s) {
-  // A FIXED_DURATION plan is held to what it planned (nominal durations, no flexibility): every deviation
-  // is a contingency, as the baseline prescribes.
+absl::Status Executive::Adopt(const model::ProcessModel& planned_model, model::ProcessPlan plan, double origin_s,
+                             double release_s) {
+  // A FIXED_DURATION plan is held to its schedule (nominal durations, no flexibility): a late end is a
+  // contingency, as the baseline prescribes.
   process::PlanNetworkOptions view;
-  view.fixed_durations = options_.replanning.fixed_durations;
+  view.held_schedule = options_.replanning.fixed_durations;
+  view.release_s = release_s;
   auto network = process::BuildPlanNetwork(planned_model, plan, view);
   if (!network.ok()) return absl::FailedPreconditionError(StrCat("plan: ", network.status().message()));
   // Only a plan whose promises a dispatcher can keep is dispatched.
@@ -124,7 +148,20 @@ bool Executive::Observe(temporal::TimePoint point, double time_s) {
 double Executive::LatestEnd(const process::PlannedTask& task) const {
   // A running task's start is observed (after a replan, at the new plan's origin, with what was left of
   // its duration), so its earliest start is when it started.
-  return origin_s_ + network_.network.Earliest(task.start) + task.duration.max_s();
+  if (task.contingent) return origin_s_ + network_.network.Earliest(task.start) + task.bounds.upper_s;
+  return origin_s_ + network_.network.Latest(task.end);
+}
+
+double Executive::Latency(double measured_s, double fixed_s) const {
+  switch (options_.latency.charge) {
+    case PlanningLatency::Charge::kNone:
+      return 0.0;
+    case PlanningLatency::Charge::kMeasured:
+      return measured_s;
+    case PlanningLatency::Charge::kFixed:
+      return fixed_s;
+  }
+  return 0.0;
 }
 
 bool Executive::IsRobot(const std::string& worker) const {
@@ -183,7 +220,10 @@ std::optional<Dispatch> Executive::DispatchTask(const std::string& task, double 
       const bool under_way = other_record.status == TaskStatus::kDispatched || other_record.status == TaskStatus::kRunning;
       if (under_way && !IsRobot(other_record.worker_id)) request.concurrent_human_tasks.push_back(other);
     }
+    const auto planning_started = std::chrono::steady_clock::now();
     absl::StatusOr<action::ActionPlan> planned_action = robot_planner_.Plan(request);
+    const double latency = Latency(SecondsSince(planning_started), options_.latency.action_s);
+    action_latency_s_ += latency;
     if (!planned_action.ok()) {
       const bool beside_human = !request.concurrent_human_tasks.empty();
       int& attempts = beside_human ? record.failed_attempts_beside_human : record.failed_attempts;
@@ -191,7 +231,7 @@ std::optional<Dispatch> Executive::DispatchTask(const std::string& task, double 
       ++attempts;
       const std::string why = StrCat("its action cannot be planned: ", planned_action.status().message());
       if (attempts < allowed) {
-        record.retry_at_s = now_s + options_.retry_wait_s;
+        record.retry_at_s = now_s + latency + options_.retry_wait_s;
         Log(now_s, ExecutionEventKind::kActionRetry, task, record.worker_id,
             StrCat(why, " (attempt ", attempts, " of ", allowed, beside_human ? " beside a human task" : "", ")"));
       } else {
@@ -201,13 +241,15 @@ std::optional<Dispatch> Executive::DispatchTask(const std::string& task, double 
       return std::nullopt;
     }
     record.failed_attempts = record.failed_attempts_beside_human = 0;
+    // The robot starts once its action is planned.
+    dispatch.start_window.lower_s = std::max(dispatch.start_window.lower_s, now_s + latency);
     record.distance_rad = planned_action->cost_rad;
     record.action_object_id = planned_action->object_id;
     dispatch.action = *std::move(planned_action);
   }
   record.status = TaskStatus::kDispatched;
   record.dispatched_s = now_s;
-  record.duration_bounds = {planned.duration.min_s(), planned.duration.max_s()};
+  record.duration_bounds = planned.bounds;
   Log(now_s, ExecutionEventKind::kDispatched, task, record.worker_id,
       StrCat("start in [", dispatch.start_window.lower_s, ", ", dispatch.start_window.upper_s, "] s"));
   return dispatch;
@@ -223,9 +265,10 @@ std::vector<Dispatch> Executive::Step() {
     auto in_plan = network_.tasks.find(task);  // done tasks are not in a replanned network
     if (in_plan == network_.tasks.end() || record.status == TaskStatus::kDone) continue;
     const process::PlannedTask& planned = in_plan->second;
-    if (record.status == TaskStatus::kRunning && planned.contingent && now > LatestEnd(planned) + options_.tolerance_s) {
+    if (record.status == TaskStatus::kRunning && now > LatestEnd(planned) + options_.tolerance_s) {
       Log(now, ExecutionEventKind::kOverrun, task, record.worker_id,
-          StrCat("still running ", now - *record.start_s, " s after its start, past its longest duration"));
+          StrCat("still running ", now - *record.start_s, " s after its start, past ",
+                 planned.contingent ? "its longest duration" : "its planned end"));
       Replan(now, StrCat(task, " ran past its longest duration"));
       break;
     }
@@ -528,6 +571,7 @@ absl::StatusOr<model::ProcessModel> Executive::RemainingModel(double now_s) cons
 }
 
 void Executive::Replan(double now_s, const std::string& why) {
+  const auto planning_started = std::chrono::steady_clock::now();
   absl::StatusOr<model::ProcessModel> remaining = RemainingModel(now_s);
   if (!remaining.ok()) {
     Fail(now_s, StrCat("cannot replan after ", why, ": ", remaining.status().message()));
@@ -535,25 +579,28 @@ void Executive::Replan(double now_s, const std::string& why) {
   }
   Termination termination = Termination::After(options_.replanning_budget_s);
   termination.max_iterations = options_.replanning_max_nodes;
-  // Warm start: the search begins from the plan being replaced (its allocation and order).
+  // Warm start: the search begins from the plan being replaced (its allocation and order); FEASIBLE then
+  // keeps it as it is, re-timed. The FIXED_DURATION baseline replans from scratch, as its planner would.
   process::ProcessPlanningOptions planning = options_.replanning;
-  planning.warm_start = plan_;
+  if (!planning.fixed_durations) planning.warm_start = plan_;
   absl::StatusOr<process::ProcessPlanningResult> replanned = process::PlanProcess(*remaining, planning, termination);
   if (!replanned.ok()) {
     Fail(now_s, StrCat("cannot replan after ", why, ": ", replanned.status().message()));
     return;
   }
-  if (auto status = Adopt(*remaining, std::move(replanned->plan), now_s); !status.ok()) {
+  const double latency = Latency(SecondsSince(planning_started), options_.latency.replan_s);
+  if (auto status = Adopt(*remaining, std::move(replanned->plan), now_s, latency); !status.ok()) {
     Fail(now_s, StrCat("cannot replan after ", why, ": ", status.message()));
     return;
   }
-  replans_.push_back({now_s, replanned->planning_time_s, plan_.makespan_s, replanned->lower_bound_s});
+  replans_.push_back({now_s, replanned->planning_time_s, latency, plan_.makespan_s, replanned->lower_bound_s});
   const double gap = replanned->lower_bound_s > 0.0
                          ? 100.0 * (plan_.makespan_s - replanned->lower_bound_s) / replanned->lower_bound_s
                          : 0.0;
   Log(now_s, ExecutionEventKind::kReplanned, {}, {},
-      StrCat(why, "; ", remaining->tasks.size(), " tasks left, expected to end at ", now_s + plan_.makespan_s,
-             " s, within ", gap, " % of the lower bound (planned in ", replanned->planning_time_s * 1e3, " ms)"));
+      StrCat(why, "; ", remaining->tasks.size(), " tasks left, expected to end at ", now_s + latency + plan_.makespan_s,
+             " s, within ", gap, " % of the lower bound (planned in ", replanned->planning_time_s * 1e3, " ms",
+             latency > 0.0 ? StrCat(", ", latency, " s charged") : std::string(), ")"));
 }
 
 TaskProgress Executive::ProgressOf(const std::string& task) const {
@@ -600,6 +647,8 @@ ExecutionMetrics Executive::Metrics() const {
         100.0 * (std::min(metrics.robot_time_s, metrics.human_time_s) - metrics.safety_stop_time_s) / metrics.process_time_s;
   }
   metrics.replans = static_cast<int>(replans_.size());
+  metrics.planning_latency_s = action_latency_s_;
+  for (const ReplanRecord& replan : replans_) metrics.planning_latency_s += replan.latency_s;
   metrics.planned_makespan_s = initial_plan_.makespan_s;
   return metrics;
 }
@@ -625,7 +674,7 @@ double Executive::NextDueS() const {
         }
         break;
       case TaskStatus::kRunning:
-        if (planned.contingent) next = std::min(next, LatestEnd(planned) + 2 * options_.tolerance_s);
+        next = std::min(next, LatestEnd(planned) + 2 * options_.tolerance_s);
         break;
       case TaskStatus::kDone:
         break;

@@ -11,9 +11,10 @@
 //
 // Contingencies, each one an event of the history:
 // - a duration inside its bounds: absorbed by the flexible plan, nothing to do;
-// - a task running past its longest duration, starting after its window closed, or an observed time the
-//   network cannot take: the rest of the process is replanned from the current state (done tasks fixed,
-//   dispatched and running tasks kept first on their worker);
+// - a task running past its longest duration (a held schedule's: its planned end), starting after its
+//   window closed, or an observed time the network cannot take: the rest of the process is replanned from
+//   the current state (done tasks fixed, dispatched and running tasks kept first on their worker), as the
+//   plan's strategy replans (ExecutiveOptions::replanning);
 // - a refusal or a failure reported by a worker: the task is re-allocated to another worker the model
 //   allows (by replanning without that worker for it), else the execution fails naming the task;
 // - a robot action that cannot be planned: retried after a wait, a bounded number of times, then
@@ -137,6 +138,7 @@ struct TaskProgress {
 struct ReplanRecord {
   double time_s = 0.0;
   double planning_time_s = 0.0;
+  double latency_s = 0.0;      // charged to the execution's clock (PlanningLatency)
   double makespan_s = 0.0;     // expected, from time_s on
   double lower_bound_s = 0.0;  // of that makespan
 };
@@ -155,12 +157,43 @@ struct ExecutionMetrics {
   // Done tasks whose duration fell outside the bounds they were dispatched with (their worker's duration
   // in the plan's network, as the overrun check takes it), by more than ExecutiveOptions::tolerance_s.
   int tasks_outside_bounds = 0;
+  // Planning time charged to the execution's clock (PlanningLatency): replans and robot actions.
+  double planning_latency_s = 0.0;
 };
+
+// Whether planning costs execution time. A real clock runs on while the executive plans; a virtual one
+// stands still, so an execution on it is free of planning time unless it is charged: a replan's tasks are
+// then not dispatched before it is done, and a robot task does not start before its action is planned.
+struct PlanningLatency {
+  enum class Charge {
+    kNone,
+    kMeasured,  // the wall time each plan took
+    kFixed,     // the times below, whatever the plans take (e.g. the paper's, to read a result against it)
+  };
+  Charge charge = Charge::kNone;
+  double replan_s = 0.0;  // kFixed: per replan of the process
+  double action_s = 0.0;  // kFixed: per robot action
+};
+std::string_view ToString(PlanningLatency::Charge charge);
+// The longest latency that may be charged, s: ten minutes per plan is far past any planner a cell waits for.
+inline constexpr double kMaxPlanningLatency_s = 600.0;
+// INVALID_ARGUMENT naming the field (planning_latency.replan_s, .action_s) for a time that is not in
+// [0, kMaxPlanningLatency_s].
+absl::Status ValidatePlanningLatency(const PlanningLatency& latency);
 
 struct ExecutiveOptions {
   // How the rest of the process is replanned: strategy and seed, and the search's bounds. The cell waits
   // for a replan, so its search stops within 1 % of the lower bound or after 90 ms, whichever comes first,
   // leaving the rest of 100 ms to building the remaining model and checking the new plan.
+  //
+  // The strategy also says how the plan is held, as each method's own executive would hold it:
+  // - OPTIMIZED (and the other optimizing searches): flexible; replans warm-started from the current plan,
+  //   improving on it.
+  // - FEASIBLE: flexible; a replan repairs the current plan (its allocation and order kept, re-timed) and
+  //   searches anew only when the plan no longer fits (a refusal, a failure).
+  // - fixed_durations (FIXED_DURATION): the plan's schedule held (PlanNetworkOptions::held_schedule): each
+  //   task dispatched at its planned start, a late end a violation; a replan from scratch, the first plan
+  //   found (no warm start, no incumbent).
   process::ProcessPlanningOptions replanning = [] {
     process::ProcessPlanningOptions options;
     options.stop_gap = 0.01;
@@ -186,6 +219,8 @@ struct ExecutiveOptions {
   // one): a report that early before its task's dispatch or start is taken at that dispatch or start, one
   // that far ahead of now is taken now.
   double worker_clock_skew_s = 0.0;
+  // Planning time on the execution's clock; for a virtual clock (a real one charges it by itself).
+  PlanningLatency latency;
   // Called before a FINISHED report is taken, with the task as it would be done (its object_id the
   // worker's or the robot action's, empty if neither names one): an error refuses the report, nothing
   // changed (e.g. a cube the slot does not accept, one placed elsewhere or carried by another worker).
@@ -247,6 +282,9 @@ class Executive {
   double plan_origin_s() const { return origin_s_; }
   std::vector<TaskProgress> Progress() const;
   ExecutionMetrics Metrics() const;
+  // The process still to do at `now_s`, as a replan then would plan it (a model PlanProcess takes): done
+  // tasks gone, dispatched and running ones kept on their workers with what is left of their durations.
+  absl::StatusOr<model::ProcessModel> RemainingModel(double now_s) const;
   // The next time at which Step() may have something to do without a new report: a window opening, a
   // retry, a duration running out. +infinity when only a report can move the execution on.
   double NextDueS() const;
@@ -274,12 +312,14 @@ class Executive {
 
   Executive(model::ProcessModel model, const Clock& clock, RobotActionPlanner& robot_planner, ExecutiveOptions options);
 
-  // Makes `plan` (of `planned_model`) the current plan from `origin_s`.
-  absl::Status Adopt(const model::ProcessModel& planned_model, model::ProcessPlan plan, double origin_s);
+  // Makes `plan` (of `planned_model`) the current plan from `origin_s`, no task but those under way
+  // starting before `release_s` after it.
+  absl::Status Adopt(const model::ProcessModel& planned_model, model::ProcessPlan plan, double origin_s,
+                     double release_s = 0.0);
+  // The latency to charge for a plan that took `measured_s` of wall time, `fixed_s` under Charge::kFixed.
+  double Latency(double measured_s, double fixed_s) const;
   // Replans every task not done from `now_s`; on failure the execution fails.
   void Replan(double now_s, const std::string& why);
-  // The process still to do at `now_s`, as a model PlanProcess takes.
-  absl::StatusOr<model::ProcessModel> RemainingModel(double now_s) const;
   // The record of `task_id` to reopen or withdraw (`what`): FAILED_PRECONDITION once the execution has
   // ended, INVALID_ARGUMENT for an unknown task.
   absl::StatusOr<TaskRecord*> RecordToRedo(const std::string& task_id, std::string_view what);
@@ -303,7 +343,8 @@ class Executive {
   void Log(double time_s, ExecutionEventKind kind, const std::string& task, const std::string& worker,
            std::string detail = {});
   bool IsRobot(const std::string& worker) const;
-  // When a running task's longest duration runs out.
+  // The latest a running task may end: when its longest duration runs out (its end is observed), or the
+  // latest its network allows (its end is chosen: a held schedule's planned end).
   double LatestEnd(const process::PlannedTask& task) const;
 
   const model::ProcessModel model_;
@@ -326,6 +367,7 @@ class Executive {
   double start_s_ = 0.0;   // clock time of the execution's start
   double origin_s_ = 0.0;  // clock time of the current plan's time 0
   std::vector<ReplanRecord> replans_;
+  double action_latency_s_ = 0.0;  // charged for robot actions so far
 };
 
 }  // namespace tandem::execution

@@ -1,6 +1,7 @@
 #include "core/process/plan_network.h"
 
 #include <algorithm>
+#include <set>
 
 #include "core/common/quote.h"
 #include "core/common/str_cat.h"
@@ -22,14 +23,29 @@ absl::StatusOr<PlanNetwork> BuildPlanNetwork(const model::ProcessModel& model, c
   std::map<std::string, const model::Task*> tasks;
   for (const auto& task : model.tasks) tasks[task.id] = &task;
 
+  // A held schedule's times: the plan's schedule at nominal durations, as early as possible.
+  std::map<std::string, model::TimeInterval> held;
+  if (options.held_schedule) {
+    PlanNetworkOptions nominal;
+    nominal.fixed_durations = true;
+    nominal.tolerance = options.tolerance;
+    auto scheduled = BuildPlanNetwork(model, plan, nominal);
+    if (!scheduled.ok()) return scheduled.status();
+    for (const auto& [task, token] : scheduled->tasks) {
+      held[task] = {scheduled->network.Earliest(token.start), scheduled->network.Earliest(token.end)};
+    }
+  }
+  std::set<std::string> running;
+  for (const model::RunningTask& task : model.running) running.insert(task.task_id);
+
   PlanNetwork out;
   temporal::TemporalNetwork& network = out.network;
   for (const auto& timeline : plan.timelines) {
     if (timeline.worker_id.empty()) continue;
     auto worker = workers.find(timeline.worker_id);
     if (worker == workers.end()) return Violation(StrCat("timeline of unknown worker ", Quoted(timeline.worker_id)));
-    const bool contingent = !options.fixed_durations && model::EffectiveControllability(*worker->second) !=
-                                                            model::Controllability::kControllable;
+    const bool contingent = !options.fixed_durations && !options.held_schedule &&
+                            model::EffectiveControllability(*worker->second) != model::Controllability::kControllable;
     std::vector<std::string>& sequence = out.sequences[timeline.worker_id];
     for (const auto& token : timeline.tokens) {
       auto task = tasks.find(token.value);
@@ -45,10 +61,16 @@ absl::StatusOr<PlanNetwork> BuildPlanNetwork(const model::ProcessModel& model, c
       }
       const auto start = network.AddPoint(StrCat("start(", token.value, ")"));
       const auto end = network.AddPoint(StrCat("end(", token.value, ")"));
-      const double lb = options.fixed_durations ? duration->nominal_s : duration->min_s();
-      const double ub = options.fixed_durations ? duration->nominal_s : duration->max_s();
+      const double lb = options.held_schedule ? 0.0 : options.fixed_durations ? duration->nominal_s : duration->min_s();
+      const double ub = options.held_schedule || options.fixed_durations ? duration->nominal_s : duration->max_s();
       absl::Status status = contingent ? network.AddContingentLink(start, end, lb, ub) : network.AddConstraint(start, end, lb, ub);
-      if (status.ok()) status = network.AddConstraint(kOrigin, start, 0.0, kInfinity);
+      const double release = running.count(token.value) ? 0.0 : options.release_s;
+      if (status.ok()) status = network.AddConstraint(kOrigin, start, release, kInfinity);
+      if (status.ok() && options.held_schedule) {
+        const model::TimeInterval& times = held.at(token.value);
+        status = network.AddConstraint(kOrigin, start, times.lower_s + release, kInfinity);
+        if (status.ok()) status = network.AddConstraint(kOrigin, end, 0.0, times.upper_s + release + options.tolerance);
+      }
       if (status.ok() && options.plan_windows) {
         status = network.AddConstraint(kOrigin, start, token.start.lower_s - options.tolerance,
                                        token.start.upper_s + options.tolerance);
@@ -56,7 +78,7 @@ absl::StatusOr<PlanNetwork> BuildPlanNetwork(const model::ProcessModel& model, c
       // A timeline's tokens never overlap: each starts after the previous one ends.
       if (status.ok() && !sequence.empty()) status = network.AddConstraint(out.tasks[sequence.back()].end, start, 0.0, kInfinity);
       if (!status.ok()) return Violation(StrCat("timeline of ", Quoted(timeline.worker_id), " at task ", Quoted(token.value), ": ", status.message()));
-      out.tasks[token.value] = {start, end, timeline.worker_id, *duration, contingent};
+      out.tasks[token.value] = {start, end, timeline.worker_id, *duration, {lb, ub}, contingent};
       sequence.push_back(token.value);
     }
   }

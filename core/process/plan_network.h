@@ -20,6 +20,7 @@ struct PlannedTask {
   temporal::TimePoint end = temporal::kOrigin;
   std::string worker_id;
   model::TaskDuration duration;  // the worker's, from the model
+  model::TimeInterval bounds;    // the duration the network allows it (the view's reading of `duration`)
   bool contingent = false;       // its end is observed, not chosen
 };
 
@@ -36,6 +37,15 @@ struct PlanNetworkOptions {
   bool fixed_durations = false;
   // Also constrain each token's start to the window the plan states (the checker's reading of a plan).
   bool plan_windows = false;
+  // The schedule a fixed-duration plan states, held as a dispatcher of timed actions holds it (the
+  // FIXED_DURATION baseline in execution): each task starts no earlier than its start in the plan's
+  // schedule (every task at its nominal duration, as early as possible) and ends no later than its end
+  // there. A worker may end early, its next task still waiting for its own start; not late. Durations
+  // [0, nominal], every worker controllable.
+  bool held_schedule = false;
+  // No task but those under way (model.running) starts before this time, s: a plan made while the process
+  // runs exists only once it is planned. A held schedule moves by as much.
+  double release_s = 0.0;
   // Windows and horizons are widened by this slack, seconds.
   double tolerance = 1e-6;
 };

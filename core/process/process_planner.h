@@ -24,7 +24,9 @@ struct ProcessPlanningOptions {
   // Stop once the makespan is proven within this fraction of the lower bound (0: proven optimal).
   double stop_gap = 0.0;
   // A plan to start from (its workers' timelines; e.g. the plan being replanned): the search's first plan
-  // keeps its allocation and order wherever they are still valid, and the search improves on it.
+  // keeps its allocation and order wherever they are still valid, and the search improves on it. FEASIBLE
+  // and FIXED_DURATION do not optimize: they return that plan itself when it is still valid (a repair),
+  // and search from scratch for their first plan only when it is not.
   std::optional<model::ProcessPlan> warm_start;
 };
 

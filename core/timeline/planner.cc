@@ -217,8 +217,10 @@ class Search {
       // The root is still open: its bound is all that is known below the warm start.
       held_bound_ = root_estimate.makespan;
       FollowHint(root);
-      // The warm start alone may be good enough: the root bound proves it within the gap.
-      if (result_.best && WithinStopGap()) {
+      // The warm start alone may be good enough: the root bound proves it within the gap. A search that
+      // stops at its first plan (a baseline that does not optimize) takes it as that plan: repaired, not
+      // improved on.
+      if (result_.best && (options_.first_solution_only || WithinStopGap())) {
         Finish(/*stopped=*/false);
         return std::move(result_);
       }

@@ -53,7 +53,9 @@ enum class Strategy {
 // A plan to start from (a warm start, e.g. the plan being replanned): before its own search, the planner
 // refines the root along the hint alone (each value on its hinted timeline, at the place its hinted rank
 // gives it) and records the plan this reaches when the hint is still valid for the domain. The search then
-// has that plan as its incumbent: it can only improve on it, and stops at once if it is within the gap.
+// has that plan as its incumbent: it can only improve on it, and stops at once if it is within the gap. A
+// search that stops at its first plan (first_solution_only) returns that plan when the hint reaches one:
+// the hint is repaired (re-timed), never improved on.
 struct PlanHint {
   std::map<std::string, std::string> timeline_of_value;  // value name -> state variable name
   std::map<std::string, int> rank_of_value;               // value name -> place on its timeline

@@ -457,6 +457,50 @@ TEST_F(ExecutionServiceTest, APlanWithANaNWindowIsRefusedAtStartNamingTheField) 
   EXPECT_EQ(listed.executions_size(), 0) << "nothing stored";
 }
 
+TEST_F(ExecutionServiceTest, PlanningLatencyIsChargedOnAVirtualClockOnlyWithinItsBoundsAndDelaysTheRobotsStart) {
+  struct Case {
+    v1::ClockMode clock;
+    v1::PlanningLatency::Charge charge;
+    double replan_s, action_s;
+    std::string names;
+  };
+  const std::vector<Case> refused = {
+      {v1::CLOCK_MODE_REAL, v1::PlanningLatency::CHARGE_MEASURED, 0.0, 0.0, "planning_latency.charge: measured needs clock VIRTUAL"},
+      {v1::CLOCK_MODE_VIRTUAL, v1::PlanningLatency::CHARGE_FIXED, -1.0, 0.0, "planning_latency.replan_s: -1 is not a time"},
+      {v1::CLOCK_MODE_VIRTUAL, v1::PlanningLatency::CHARGE_FIXED, 0.0, 1e9, "planning_latency.action_s: 1e+09 is not a time in [0, 600] s"},
+      {v1::CLOCK_MODE_VIRTUAL, static_cast<v1::PlanningLatency::Charge>(9), 0.0, 0.0, "planning_latency.charge: unknown enum value 9"},
+  };
+  auto start = [&](const Case& c, v1::StartExecutionResponse* response) {
+    v1::StartExecutionRequest request;
+    request.mutable_mosaic();
+    request.set_clock(c.clock);
+    request.mutable_planning_latency()->set_charge(c.charge);
+    request.mutable_planning_latency()->set_replan_s(c.replan_s);
+    request.mutable_planning_latency()->set_action_s(c.action_s);
+    return executions_->StartExecution(CallContext(60).get(), request, response);
+  };
+  for (const Case& c : refused) {
+    v1::StartExecutionResponse response;
+    const grpc::Status status = start(c, &response);
+    EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << c.names;
+    EXPECT_THAT(status.error_message(), HasSubstr(c.names));
+  }
+  v1::ListExecutionsResponse listed;
+  ASSERT_TRUE(executions_->ListExecutions(CallContext(kCallS).get(), {}, &listed).ok());
+  EXPECT_EQ(listed.executions_size(), 0) << "nothing stored";
+
+  v1::StartExecutionResponse response;
+  const grpc::Status status = start({v1::CLOCK_MODE_VIRTUAL, v1::PlanningLatency::CHARGE_FIXED, 1.0, 2.5, ""}, &response);
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  Worker robot(*executions_, response.execution().id(), "robot");
+  std::optional<v1::ConnectWorkerResponse> dispatch = robot.Next();
+  ASSERT_TRUE(dispatch.has_value());
+  ASSERT_FALSE(dispatch->task_id().empty());
+  // Dispatched at 0 s: it may start once its action is planned, 2.5 s on.
+  EXPECT_GE(dispatch->start_window().lower_s(), 2.5);
+  EXPECT_EQ(Get(response.execution().id()).metrics().planning_latency_s(), 2.5);
+}
+
 // A start plans (the duration estimate, the plan, PRECOMPUTED's offline paths: seconds on mosaic-16)
 // without holding the service's lock: reads issued meanwhile are answered before it returns, and a second
 // start is refused at once, naming the one under way.

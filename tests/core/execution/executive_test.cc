@@ -14,6 +14,7 @@
 #include <map>
 #include <random>
 #include <set>
+#include <thread>
 
 #include "core/process/process_planner.h"
 #include "tests/common/value_of.h"
@@ -61,8 +62,10 @@ class ScriptedActionPlanner : public RobotActionPlanner {
   std::set<std::string> failing;
   std::set<std::string> failing_beside_human;  // only while a human task is under way
   std::vector<RobotActionRequest> requests;
+  std::chrono::milliseconds takes{0};  // wall time each plan takes
   absl::StatusOr<action::ActionPlan> Plan(const RobotActionRequest& request) override {
     requests.push_back(request);
+    std::this_thread::sleep_for(takes);
     const bool blocked = failing_beside_human.count(request.task_id) && !request.concurrent_human_tasks.empty();
     if (failing.count(request.task_id) || blocked) return absl::FailedPreconditionError("no path: the human is in the way");
     action::ActionPlan plan;
@@ -90,21 +93,37 @@ struct ExecutionRun {
   std::string failure;
   model::ProcessPlan initial_plan;
   model::ProcessPlan plan;  // the last one
+  std::vector<std::pair<double, Dispatch>> dispatches;  // with when they were sent
+  std::vector<ReplanRecord> replans;
 };
 
+// Called after each replan with the executive, the time and the plan the replan replaced.
+using ReplanHook = std::function<void(const Executive&, double now_s, const model::ProcessPlan& replaced)>;
+
 ExecutionRun Execute(const model::ProcessModel& m, ScriptedWorkers workers, ScriptedActionPlanner& planner,
-            ExecutiveOptions options = {}) {
+                     ExecutiveOptions options = {}, std::optional<model::ProcessPlan> initial_plan = std::nullopt,
+                     const ReplanHook& on_replan = {}) {
   VirtualClock clock;
   std::map<std::string, std::string> done_by;
   options.on_task_done = [&](const TaskProgress& p) {
     done_by[p.task_id] = p.worker_id;
     return p.object_id;
   };
-  auto executive = Executive::Start(m, PlanOf(m, options.replanning), clock, planner, options);
+  auto executive = Executive::Start(m, initial_plan ? *initial_plan : PlanOf(m, options.replanning), clock, planner, options);
   EXPECT_TRUE(executive.ok()) << executive.status();
+  model::ProcessPlan replaced = (*executive)->plan();
+  size_t replans_seen = 0;
+  auto after_call = [&] {
+    if (on_replan && (*executive)->replans().size() != replans_seen) on_replan(**executive, clock.NowS(), replaced);
+    replans_seen = (*executive)->replans().size();
+    replaced = (*executive)->plan();
+  };
   std::multimap<double, WorkerEvent> pending;  // worker reports by time
+  std::vector<std::pair<double, Dispatch>> dispatches;
   for (int step = 0; step < 10000 && (*executive)->state() == ExecutionState::kRunning; ++step) {
-    for (const Dispatch& dispatch : (*executive)->Step()) {
+    const std::vector<Dispatch> sent = (*executive)->Step();
+    after_call();
+    for (const Dispatch& dispatch : sent) {
       const double now = clock.NowS();
       if (workers.refusing.count(dispatch.task_id) && dispatch.worker_id == "human") {
         pending.insert({now, {WorkerEventKind::kRefused, dispatch.worker_id, dispatch.task_id, now, {}, 0.0, "busy"}});
@@ -113,8 +132,11 @@ ExecutionRun Execute(const model::ProcessModel& m, ScriptedWorkers workers, Scri
       const model::Task& task = *std::find_if(m.tasks.begin(), m.tasks.end(), [&](const auto& t) { return t.id == dispatch.task_id; });
       const auto duration = *std::find_if(task.durations.begin(), task.durations.end(),
                                           [&](const auto& d) { return d.worker_id == dispatch.worker_id; });
-      const double end = now + workers.duration(duration, task.id);
-      pending.insert({now, {WorkerEventKind::kStarted, dispatch.worker_id, dispatch.task_id, now, {}, 0.0, {}}});
+      // A worker starts when its dispatch says it may (a robot once its action is planned).
+      const double start = std::max(now, dispatch.start_window.lower_s);
+      const double end = start + workers.duration(duration, task.id);
+      dispatches.push_back({now, dispatch});
+      pending.insert({start, {WorkerEventKind::kStarted, dispatch.worker_id, dispatch.task_id, start, {}, 0.0, {}}});
       const bool robot = dispatch.action.has_value();
       pending.insert({end, {WorkerEventKind::kFinished, dispatch.worker_id, dispatch.task_id, end,
                             robot ? dispatch.action->object_id : "", robot ? workers.safety_hold_s : 0.0, {}}});
@@ -126,12 +148,14 @@ ExecutionRun Execute(const model::ProcessModel& m, ScriptedWorkers workers, Scri
       const WorkerEvent event = pending.begin()->second;
       pending.erase(pending.begin());
       const absl::Status status = (*executive)->Report(event);
+      after_call();
       // A worker's report about a task that a replan has since moved elsewhere is refused, and said so.
       EXPECT_TRUE(status.ok() || (*executive)->state() != ExecutionState::kRunning) << status;
     }
   }
   return {(*executive)->state(), (*executive)->history(), (*executive)->Metrics(), done_by, (*executive)->Progress(),
-          (*executive)->failure(), (*executive)->initial_plan(), (*executive)->plan()};
+          (*executive)->failure(), (*executive)->initial_plan(), (*executive)->plan(), dispatches,
+          (*executive)->replans()};
 }
 
 int Count(const ExecutionRun& run, ExecutionEventKind kind) {
@@ -188,6 +212,183 @@ TEST(Executive, AFixedDurationPlanIsHeldToItsNominalDurationsAndReplansAtEveryDe
   const ExecutionRun flexible = Execute(m, late, planner);
   ASSERT_EQ(flexible.state, ExecutionState::kSucceeded) << flexible.failure;
   EXPECT_EQ(flexible.metrics.replans, 0);
+}
+
+// The workers' task sequences of a plan, without the tasks `model` no longer has.
+std::map<std::string, std::vector<std::string>> Sequences(const model::ProcessPlan& plan,
+                                                         const model::ProcessModel* model = nullptr) {
+  std::set<std::string> kept;
+  if (model) {
+    for (const model::Task& task : model->tasks) kept.insert(task.id);
+  }
+  std::map<std::string, std::vector<std::string>> sequences;
+  for (const auto& timeline : plan.timelines) {
+    if (timeline.worker_id.empty()) continue;
+    for (const auto& token : timeline.tokens) {
+      if (!model || kept.count(token.value)) sequences[timeline.worker_id].push_back(token.value);
+    }
+  }
+  return sequences;
+}
+
+// The human ends every task early, inside the flexible plan's bounds; the robot takes its nominal time.
+ScriptedWorkers HumanEndingEarly() {
+  ScriptedWorkers workers;
+  workers.duration = [](const model::TaskDuration& d, const std::string&) {
+    return d.worker_id == "human" ? std::max(d.min_s(), d.nominal_s - 1.5) : d.nominal_s;
+  };
+  return workers;
+}
+
+// The human's first task ends 1.5 s past its longest duration; the rest take their nominal time.
+ScriptedWorkers FirstHumanTaskLate(const model::ProcessModel& m) {
+  ScriptedWorkers workers;
+  auto late = std::make_shared<std::set<std::string>>();
+  workers.duration = [late](const model::TaskDuration& d, const std::string& task) {
+    if (d.worker_id != "human" || !late->empty()) return d.nominal_s;
+    late->insert(task);
+    return d.max_s() + 1.5;
+  };
+  (void)m;
+  return workers;
+}
+
+TEST(Executive, AFixedDurationPlanStartsEveryTaskAtItsPlannedStartWhenWorkersEndEarly) {
+  const model::ProcessModel m = CellModel();
+  ExecutiveOptions options;
+  options.replanning.fixed_durations = true;
+  ScriptedActionPlanner planner;
+  const ExecutionRun fixed = Execute(m, HumanEndingEarly(), planner, options);
+  ASSERT_EQ(fixed.state, ExecutionState::kSucceeded) << fixed.failure;
+  ExpectEveryTaskDoneOnceByAnAllowedWorker(m, fixed);
+  EXPECT_EQ(fixed.metrics.replans, 0);
+  EXPECT_EQ(Count(fixed, ExecutionEventKind::kOverrun), 0);
+  std::map<std::string, double> planned_start;
+  for (const auto& timeline : fixed.initial_plan.timelines) {
+    for (const auto& token : timeline.tokens) planned_start[token.value] = token.expected_start_s;
+  }
+  for (const TaskProgress& task : fixed.progress) {
+    ASSERT_TRUE(task.actual_start_s.has_value()) << task.task_id;
+    EXPECT_NEAR(*task.actual_start_s, planned_start.at(task.task_id), 1e-6) << task.task_id;
+  }
+  EXPECT_EQ(fixed.metrics.tasks_outside_bounds, 0) << "an early end is inside a held schedule's bounds";
+  // The flexible plan starts a task once the one before it ends: the human's early ends gain it time.
+  const ExecutionRun flexible = Execute(m, HumanEndingEarly(), planner);
+  ASSERT_EQ(flexible.state, ExecutionState::kSucceeded) << flexible.failure;
+  EXPECT_EQ(flexible.metrics.replans, 0);
+  EXPECT_LT(flexible.metrics.process_time_s, fixed.metrics.process_time_s - 1.0);
+}
+
+TEST(Executive, AFixedDurationReplanIsItsPlannersFirstPlanFromScratch) {
+  const model::ProcessModel m = CellModel();
+  ExecutiveOptions options;
+  options.replanning.fixed_durations = true;
+  ScriptedActionPlanner planner;
+  Termination cap;
+  cap.max_iterations = 20000;
+  int replans = 0, a_warm_start_would_differ = 0;
+  // Started from the optimized plan, which the fixed-duration planner's own first plan is not.
+  const ExecutionRun run = Execute(m, FirstHumanTaskLate(m), planner, options, PlanOf(m),
+                                   [&](const Executive& executive, double now_s, const model::ProcessPlan& replaced) {
+    ++replans;
+    auto remaining = executive.RemainingModel(now_s);
+    ASSERT_TRUE(remaining.ok()) << remaining.status();
+    process::ProcessPlanningOptions scratch;
+    scratch.fixed_durations = true;
+    auto expected = process::PlanProcess(*remaining, scratch, cap);
+    ASSERT_TRUE(expected.ok()) << expected.status();
+    EXPECT_EQ(Sequences(executive.plan()), Sequences(expected->plan));
+    scratch.warm_start = replaced;
+    auto warm = process::PlanProcess(*remaining, scratch, cap);
+    ASSERT_TRUE(warm.ok()) << warm.status();
+    a_warm_start_would_differ += Sequences(warm->plan) != Sequences(expected->plan);
+  });
+  ASSERT_EQ(run.state, ExecutionState::kSucceeded) << run.failure;
+  ExpectEveryTaskDoneOnceByAnAllowedWorker(m, run);
+  EXPECT_GE(replans, 1);
+  EXPECT_GE(a_warm_start_would_differ, 1) << "the case must tell a replan from scratch from a warm-started one";
+}
+
+TEST(Executive, AFeasiblePlanIsRepairedNotReoptimizedAfterAnOverrun) {
+  const model::ProcessModel m = CellModel();
+  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+    SCOPED_TRACE(seed);
+    ExecutiveOptions options;
+    options.replanning.strategy = timeline::Strategy::kFeasible;
+    options.replanning.seed = seed;
+    process::ProcessPlanningOptions feasible;
+    feasible.strategy = timeline::Strategy::kFeasible;
+    feasible.seed = seed;
+    Termination cap;
+    cap.max_iterations = 20000;
+    const model::ProcessPlan first = ValueOf(process::PlanProcess(m, feasible, cap), "PlanProcess").plan;
+    ScriptedActionPlanner planner;
+    int replans = 0;
+    const ExecutionRun run = Execute(m, FirstHumanTaskLate(m), planner, options, first,
+                                     [&](const Executive& executive, double now_s, const model::ProcessPlan& replaced) {
+      ++replans;
+      auto remaining = executive.RemainingModel(now_s);
+      ASSERT_TRUE(remaining.ok()) << remaining.status();
+      // Each worker keeps its tasks, in their order: re-timed only.
+      EXPECT_EQ(Sequences(executive.plan()), Sequences(replaced, &*remaining));
+    });
+    ASSERT_EQ(run.state, ExecutionState::kSucceeded) << run.failure;
+    ExpectEveryTaskDoneOnceByAnAllowedWorker(m, run);
+    EXPECT_GE(replans, 1);
+    model::ProcessModel last_planned;
+    for (const auto& [worker, tasks] : Sequences(run.plan)) {
+      for (const std::string& task : tasks) last_planned.tasks.push_back({task, {}});
+    }
+    EXPECT_EQ(Sequences(run.plan), Sequences(first, &last_planned)) << "the first plan's allocation is kept throughout";
+  }
+}
+
+TEST(Executive, ChargedPlanningLatencyDelaysTheDispatchesThatWaitForIt) {
+  const model::ProcessModel m = CellModel();
+  ExecutiveOptions options;
+  options.latency = {PlanningLatency::Charge::kFixed, 3.0, 2.0};
+  ScriptedActionPlanner planner;
+  const ExecutionRun run = Execute(m, FirstHumanTaskLate(m), planner, options);
+  ASSERT_EQ(run.state, ExecutionState::kSucceeded) << run.failure;
+  ExpectEveryTaskDoneOnceByAnAllowedWorker(m, run);
+  ASSERT_GE(run.replans.size(), 1u);
+  int robot_dispatches = 0;
+  for (const auto& [sent_s, dispatch] : run.dispatches) {
+    if (dispatch.worker_id == "robot") {
+      ++robot_dispatches;
+      EXPECT_GE(dispatch.start_window.lower_s, sent_s + 2.0 - 1e-9) << dispatch.task_id << ": its action takes 2 s";
+    }
+    for (const ReplanRecord& replan : run.replans) {
+      EXPECT_FALSE(sent_s >= replan.time_s && sent_s < replan.time_s + 3.0 - 1e-9)
+          << dispatch.task_id << " sent at " << sent_s << ", during the replan of " << replan.time_s << " s";
+    }
+  }
+  for (const ReplanRecord& replan : run.replans) EXPECT_EQ(replan.latency_s, 3.0);
+  EXPECT_NEAR(run.metrics.planning_latency_s, 3.0 * static_cast<double>(run.replans.size()) + 2.0 * robot_dispatches, 1e-9);
+  // Nothing charged by default: the same run is shorter.
+  ScriptedActionPlanner free_planner;
+  const ExecutionRun free = Execute(m, FirstHumanTaskLate(m), free_planner);
+  ASSERT_EQ(free.state, ExecutionState::kSucceeded) << free.failure;
+  EXPECT_EQ(free.metrics.planning_latency_s, 0.0);
+  EXPECT_LT(free.metrics.process_time_s, run.metrics.process_time_s);
+}
+
+TEST(Executive, MeasuredLatencyDelaysARobotTaskByItsActionsPlanningTime) {
+  const model::ProcessModel m = CellModel();
+  ExecutiveOptions options;
+  options.latency.charge = PlanningLatency::Charge::kMeasured;
+  ScriptedActionPlanner planner;
+  planner.takes = std::chrono::milliseconds(20);
+  const ExecutionRun run = Execute(m, {}, planner, options);
+  ASSERT_EQ(run.state, ExecutionState::kSucceeded) << run.failure;
+  int robot_dispatches = 0;
+  for (const auto& [sent_s, dispatch] : run.dispatches) {
+    if (dispatch.worker_id != "robot") continue;
+    ++robot_dispatches;
+    EXPECT_GE(dispatch.start_window.lower_s, sent_s + 0.020) << dispatch.task_id;
+  }
+  EXPECT_GT(robot_dispatches, 0);
+  EXPECT_GE(run.metrics.planning_latency_s, 0.020 * robot_dispatches);
 }
 
 TEST(Executive, MetricsAddUp) {

@@ -284,5 +284,27 @@ TEST(WarmStart, TheSearchStartsFromTheHintAndNeverEndsWorse) {
   EXPECT_GT(differ_without_hint, 10) << "the hint must be what makes the difference";
 }
 
+TEST(WarmStart, ABaselineThatStopsAtItsFirstPlanReturnsTheWarmStartItselfNotABetterPlan) {
+  int a_better_plan_existed = 0;
+  for (std::uint64_t seed = 1; seed <= 40; ++seed) {
+    model::ProcessModel m = RandomModel(seed);
+    SCOPED_TRACE(m.name);
+    ProcessPlanningOptions feasible;
+    feasible.strategy = timeline::Strategy::kFeasible;
+    feasible.seed = seed;
+    auto first = PlanProcess(m, feasible, NodeCap());
+    ASSERT_TRUE(first.ok()) << first.status();
+    // Replanned as FEASIBLE replans in execution: from the plan it is executing, with another seed.
+    feasible.seed = seed + 1000;
+    feasible.warm_start = first->plan;
+    auto repaired = PlanProcess(m, feasible, NodeCap());
+    ASSERT_TRUE(repaired.ok()) << repaired.status();
+    EXPECT_EQ(Sequences(repaired->plan), Sequences(first->plan));
+    EXPECT_NEAR(repaired->plan.makespan_s, first->plan.makespan_s, kTolerance);
+    a_better_plan_existed += *model::ExhaustiveMakespanOptimum(m) < first->plan.makespan_s - kTolerance;
+  }
+  EXPECT_GT(a_better_plan_existed, 10) << "the warm starts must leave room to improve, or the test shows nothing";
+}
+
 }  // namespace
 }  // namespace tandem::process
