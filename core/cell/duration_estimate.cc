@@ -322,12 +322,11 @@ bool Estimator::BlockedBy(const Sample& sample, const HumanTaskInput& human, col
   // The robot with the cube it carries, as the planner checks its placing goals; against the human alone:
   // a place pose touches the table and its neighbours by design (the planner exempts it).
   if (!sample.carried.id.empty() && !checker.Attach(sample.carried).ok()) return false;
-  // The fixtures and cubes left out of the measure altogether: the cube on the slot touches the table
-  // face to face, a contact FCL's distance cannot resolve.
-  std::vector<std::string> statics;
-  for (const model::Obstacle& o : scene_.obstacles) statics.push_back(o.id);
-  for (const model::Object& o : scene_.objects) statics.push_back(o.id);
-  if (!checker.SetAllowedObjects(statics).ok()) return false;
+  // The cubes left out of the measure (only the human's distance is read). Obstacles cannot be left out:
+  // the carried cube touching the table face to face measures 0 to it (collision::internal::Distance).
+  std::vector<std::string> cubes;
+  for (const model::Object& o : scene_.objects) cubes.push_back(o.id);
+  if (!checker.SetAllowedObjects(cubes).ok()) return false;
   // What the planner's validity check keeps from the human: the margin and the sweep allowance.
   const double margin = action::PickAndPlaceRequest{}.safety.padding_m();
   const bool blocked = std::any_of(sample.place_goals.begin(), sample.place_goals.end(), [&](const std::vector<double>& q) {

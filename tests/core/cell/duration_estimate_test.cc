@@ -11,6 +11,7 @@
 #include <numeric>
 #include <sstream>
 
+#include "core/action/pick_and_place.h"
 #include "core/cell/duration_estimate.h"
 #include "core/collision/collision_world.h"
 #include "core/process/mosaic_model.h"
@@ -107,6 +108,51 @@ TEST(DurationEstimate, BoundsContainEverySampleWithTheMarginAndTheWorstInterfere
   }
   EXPECT_EQ(estimate->actions_planned, planned);
   EXPECT_GT(planned, 2 * robot_tasks) << "most samples are planned";
+}
+
+// Every human task beside which the executive's online planner finds no action for a robot task is found
+// blocking it: its synergy entry is then the human task's whole duration (the robot's wait). The judgement
+// errs on the side of blocking (it checks the placing goals of one sample); a block it missed once kept a
+// robot waiting a whole human task that its plan had put beside it. (Blocking was never found while the
+// obstacles were among the checker's allowed objects, which refuses them: every scene has a table.)
+TEST(DurationEstimate, EveryHumanTaskBesideWhichTheActionCannotBePlannedIsFoundBlocking) {
+  static const Mosaic* four = new Mosaic("mosaic-4");
+  const Mosaic& mosaic = *four;
+  auto estimate = mosaic.Estimate(Capped());
+  ASSERT_TRUE(estimate.ok()) << estimate.status();
+  std::map<std::string, double> human_nominal;
+  for (const model::Task& task : mosaic.model.tasks) {
+    for (const model::TaskDuration& d : task.durations) {
+      if (d.worker_id == "human") human_nominal[task.id] = d.nominal_s;
+    }
+  }
+  const auto slot_of = [](const std::string& task) { return task.substr(std::string("PickPlace_").size()); };
+  int cannot_plan = 0;
+  for (const RobotTaskEstimate& task : estimate->robot_tasks) {
+    int waits = 0;
+    for (const model::SynergyEntry& entry : estimate->synergy) {
+      waits += entry.robot_task_id == task.task_id && entry.extra_s >= human_nominal.at(entry.human_task_id) - 1e-6;
+    }
+    EXPECT_EQ(waits, task.blocking_human_tasks) << task.task_id << ": a blocking entry is the human task's duration";
+    for (const auto& [human_task, nominal] : human_nominal) {
+      if (human_task == task.task_id) continue;
+      action::PickAndPlaceRequest request;
+      for (const model::Slot& slot : mosaic.scene.slots) {
+        if (slot.label == slot_of(task.task_id)) request.object.tags = slot.required_tags;
+      }
+      request.slot_label = slot_of(task.task_id);
+      request.human = {false, slot_of(human_task)};
+      request.max_iterations = 300;
+      request.movement_budget_s = 60.0;
+      if (action::PlanPickAndPlace(mosaic.scene, mosaic.world, mosaic.ik, request, nullptr, {}).ok()) continue;
+      ++cannot_plan;
+      const bool found = std::any_of(estimate->synergy.begin(), estimate->synergy.end(), [&](const model::SynergyEntry& e) {
+        return e.robot_task_id == task.task_id && e.human_task_id == human_task && e.extra_s >= nominal - 1e-6;
+      });
+      EXPECT_TRUE(found) << task.task_id << " cannot be planned beside " << human_task << ", which is not found blocking";
+    }
+  }
+  EXPECT_GT(cannot_plan, 0) << "mosaic-4 has robot places that a human reach blocks";
 }
 
 TEST(DurationEstimate, RepeatsForASeedWhateverTheThreadsAndVariesWithIt) {
