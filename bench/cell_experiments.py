@@ -3,7 +3,9 @@
 
   tamp                   Experiment 3: optimized vs feasible plans on mosaic-50 (ET_P, IT, CT, ST, replans).
   robustness             Experiment 1.2: flexible vs FIXED_DURATION plans, human durations +-5 s, mosaic-4/9/16.
-  online_vs_precomputed  Experiment 1.1: PRECOMPUTED vs MULTI_GOAL actions, needed cubes and all 50 in supply.
+  online_vs_precomputed  Experiment 1.1: the proposed method (task-level plan, multi-goal actions online) vs the
+                         movement-level baseline (Pellegrinelli 2017: the plan fixes the cubes, actions planned
+                         offline and replayed), needed cubes and all 50 in supply.
   estimation             A plan that knows the cell: on a fresh database (no history), the first plan's
                          makespan against the executed time, replans, and robot tasks inside their planned
                          bounds, for mosaic-9/16/50; the duration estimate's time and a plan's with it kept.
@@ -81,12 +83,14 @@ def run(command, **kwargs):
 
 
 def cell_run(server, scene, seed, strategy="optimized", action="multi-goal", history=False, human_delta=None,
-             model=None, latency="measured"):
+             model=None, latency="measured", level="task"):
     imported = run([CLI, "--server", server.address, "scene", "import", os.path.join(ROOT, "data/scenes", scene + ".json")])
     if imported.returncode != 0:
         raise RuntimeError(imported.stderr)
-    command = [CELL, "--server", server.address, "--seed", str(seed), "--strategy", strategy, "--action-strategy", action,
-               "--latency", latency, "--json"]
+    command = [CELL, "--server", server.address, "--seed", str(seed), "--strategy", strategy, "--latency", latency,
+               "--level", level, "--json"]
+    if level == "task":
+        command += ["--action-strategy", action]
     if model:
         command += ["--model", model]
     elif history:
@@ -300,36 +304,53 @@ def robustness(cell, runs, scenes=("mosaic-4", "mosaic-9", "mosaic-16")):
 
 
 def online_vs_precomputed(cell, runs, scenes=("mosaic-4", "mosaic-9", "mosaic-16")):
+    """Experiment 1.1: the proposed method (task-level plan, each robot action planned online to all its goals)
+    against the paper's baseline, the movement-level plan of Pellegrinelli et al. 2017 (its plan chooses each
+    slot's cube; the robot's actions are planned offline with them and replayed). Fresh databases; each plan's
+    measured planning time charged to the virtual clock."""
     result = {"commit": head_commit()}
-    rows = [f"Measured at commit {result['commit']}; each plan's measured planning time is charged to the virtual "
-            "clock (online actions, replans). PRECOMPUTED is not yet the paper's movement-level baseline (issue 25).", "",
-            "| mosaic | supply | precomputed exec s / rad | multi-goal exec s / rad | exec time change (paper) | distance change |",
-            "|---|---|---|---|---|---|"]
+    rows = [f"Measured at commit {result['commit']} on fresh databases (no history). Multi-goal: the task-level plan "
+            "with its duration estimate, each robot action planned online to every goal (its planning time charged to "
+            "the virtual clock). Movement level: the baseline of Pellegrinelli et al. 2017, its plan choosing each "
+            "slot's cube (movement durations from the geometry, the robot's re-timed by its offline paths), every "
+            "robot action planned offline and replayed, re-checked against the human and the cubes placed since.", "",
+            "| mosaic | supply | movement level exec s (ok/runs) | first plan s | replans | rad "
+            "| multi-goal exec s (ok/runs) | first plan s | replans | latency s | rad "
+            "| exec time change (paper) | distance change |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    fmt = lambda s: f"{s['mean']:.1f} ± {s['std']:.1f}" if s else "n/a"
+    mean = lambda s, digits=1: f"{s['mean']:.{digits}f}" if s else "n/a"
     for scene in scenes:
         result[scene] = {}
         for supply, file in (("needed", scene), ("all_cubes", scene + "-all-cubes")):
-            sides = {"precomputed": [], "multi_goal": []}
+            sides = {"movement_level": [], "multi_goal": []}
             for seed in range(1, runs + 1):
-                for name, action in (("precomputed", "precomputed"), ("multi_goal", "multi-goal")):
-                    sides[name].append(cell.measure(file, seed, calibrated=False, action=action))
+                sides["movement_level"].append(cell.measure(file, seed, calibrated=False, level="movement"))
+                sides["multi_goal"].append(cell.measure(file, seed, calibrated=False, action="multi-goal"))
             entry = {}
             for name, r in sides.items():
-                s = side(r, ["etp_s", "distance_rad"])
-                entry[name] = {"exec_s": s["etp_s"], "distance_rad": s["distance_rad"], "runs": s["runs"],
-                               "succeeded": s["succeeded"], "failures": s["failures"]}
-            pre, mg = entry["precomputed"], entry["multi_goal"]
-            if pre["exec_s"] and mg["exec_s"]:
-                entry["exec_change_pct"] = 100.0 * (mg["exec_s"]["mean"] / pre["exec_s"]["mean"] - 1.0)
-                entry["distance_change_pct"] = 100.0 * (mg["distance_rad"]["mean"] / pre["distance_rad"]["mean"] - 1.0)
+                s_ = side(r, ["etp_s", "planned_s", "replans", "latency_s", "distance_rad"])
+                entry[name] = {"exec_s": s_["etp_s"], "planned_s": s_["planned_s"], "replans": s_["replans"],
+                               "latency_s": s_["latency_s"], "distance_rad": s_["distance_rad"], "runs": s_["runs"],
+                               "succeeded": s_["succeeded"], "failures": s_["failures"]}
+            base, mg = entry["movement_level"], entry["multi_goal"]
+            if base["exec_s"] and mg["exec_s"]:
+                entry["exec_change_pct"] = 100.0 * (mg["exec_s"]["mean"] / base["exec_s"]["mean"] - 1.0)
+                entry["distance_change_pct"] = 100.0 * (mg["distance_rad"]["mean"] / base["distance_rad"]["mean"] - 1.0)
             result[scene][supply] = entry
             paper = PAPER["online_vs_precomputed"][scene][0 if supply == "needed" else 1]
-            if "exec_change_pct" in entry:
-                rows.append(f"| {scene} | {supply} | {pre['exec_s']['mean']:.1f} / {pre['distance_rad']['mean']:.1f} "
-                            f"| {mg['exec_s']['mean']:.1f} / {mg['distance_rad']['mean']:.1f} "
-                            f"| {entry['exec_change_pct']:+.1f} % ({paper:+d} %) | {entry['distance_change_pct']:+.1f} % |")
-            else:
-                rows.append(f"| {scene} | {supply} | failed: {pre['failures'] + mg['failures']} |||||")
+            change = (f"{entry['exec_change_pct']:+.1f} % ({paper:+d} %) | {entry['distance_change_pct']:+.1f} %"
+                      if "exec_change_pct" in entry else f"n/a ({paper:+d} %) | n/a")
+            rows.append(f"| {scene} | {supply} | {fmt(base['exec_s'])} ({base['succeeded']}/{base['runs']}) "
+                        f"| {mean(base['planned_s'])} | {mean(base['replans'])} | {mean(base['distance_rad'])} "
+                        f"| {fmt(mg['exec_s'])} ({mg['succeeded']}/{mg['runs']}) | {mean(mg['planned_s'])} "
+                        f"| {mean(mg['replans'])} | {mean(mg['latency_s'], 2)} | {mean(mg['distance_rad'])} | {change} |")
+            failures = base["failures"] + mg["failures"]
+            if failures:
+                rows.append(f"|  | failures: {'; '.join(failures)[:300]} |||||||||||")
             print(f"online_vs_precomputed {scene} {supply}: {rows[-1]}", file=sys.stderr)
+    rows += ["", "Means ± standard deviations over the succeeded runs; `exec time change`: multi-goal against the movement "
+             "level (negative: the proposed method is faster)."]
     return result, rows
 
 
@@ -455,7 +476,7 @@ def main():
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--runs", type=int, default=0)
     args = parser.parse_args()
-    runs = args.runs or (3 if args.quick else {"tamp": 20, "robustness": 20, "online_vs_precomputed": 5,
+    runs = args.runs or (3 if args.quick else {"tamp": 20, "robustness": 20, "online_vs_precomputed": 20,
                                                "estimation": 10}[args.name])
     work = tempfile.mkdtemp(prefix="tandem-bench-")
     started = time.time()

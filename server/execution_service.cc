@@ -18,6 +18,7 @@
 #include "core/execution/used_object.h"
 #include "core/model/eigen_pose.h"
 #include "core/process/mosaic_model.h"
+#include "core/process/movement_level.h"
 #include "core/robot/joint_vector.h"
 #include "server/call_termination.h"
 #include "server/execution_convert.h"
@@ -128,6 +129,8 @@ struct ExecutionService::Session {
   std::map<std::string, action::ActionPlan> actions;  // robot tasks' dispatched actions
   std::map<std::string, std::vector<Eigen::Vector3d>> tool_paths;  // and where their tool goes (cell frame)
   std::map<std::string, std::vector<std::string>> offers;  // human tasks' offered cubes, as last dispatched
+  // A movement-level execution's cubes: the one its plan chose for each task (the human is offered it).
+  std::map<std::string, std::string> planned_cubes;
   // Each task's last dispatch and its order, to send again to a worker that reconnects before starting it.
   std::map<std::string, std::pair<std::uint64_t, v1::ConnectWorkerResponse>> dispatched;
   std::uint64_t dispatch_count = 0;
@@ -256,6 +259,12 @@ std::vector<std::string> ExecutionService::ObjectChoices(const Session& session,
   if (!scene.ok()) return {};
   const model::Slot* slot = model::FindSlot(*scene, *slot_label);
   if (slot == nullptr) return {};
+  // The movement level's plan chose the cube: it is offered while it is free.
+  if (auto planned = session.planned_cubes.find(task_id); planned != session.planned_cubes.end() && !taken.count(planned->second)) {
+    const auto cube = std::find_if(scene->objects.begin(), scene->objects.end(),
+                                   [&](const model::Object& o) { return o.id == planned->second; });
+    if (cube != scene->objects.end() && cube->state == model::ObjectState::kFree) return {planned->second};
+  }
   return execution::OfferedObjects(*scene, *slot, taken);
 }
 
@@ -468,6 +477,28 @@ grpc::Status ExecutionService::StartExecution(grpc::ServerContext* context, cons
   if (request->has_mosaic() && (request->has_model() || request->has_plan())) {
     return {grpc::StatusCode::INVALID_ARGUMENT, "mosaic: give either mosaic or model and plan, not both"};
   }
+  if (!v1::MosaicLevel_IsValid(request->mosaic().level())) {
+    return {grpc::StatusCode::INVALID_ARGUMENT,
+            StrCat("mosaic.level: unknown enum value ", static_cast<int>(request->mosaic().level()))};
+  }
+  // The movement-level baseline (Pellegrinelli et al. 2017): its plan chooses each slot's cube, and the
+  // robot's actions are planned offline with them and replayed (execution::OfflineActions).
+  const bool movement_level = request->has_mosaic() && request->mosaic().level() == v1::MOSAIC_LEVEL_MOVEMENT;
+  if (movement_level && request->action_strategy() != v1::ACTION_STRATEGY_UNSPECIFIED) {
+    return {grpc::StatusCode::INVALID_ARGUMENT,
+            "action_strategy: a movement-level execution replays the actions its offline phase planned with the "
+            "plan's cubes; leave it unset"};
+  }
+  if (movement_level && process_strategy->fixed_durations) {
+    return {grpc::StatusCode::INVALID_ARGUMENT,
+            "process_strategy: PROCESS_STRATEGY_FIXED_DURATION is a task-level baseline; the movement level is "
+            "searched as planned"};
+  }
+  if (movement_level && request->mosaic().durations_from_history()) {
+    return {grpc::StatusCode::INVALID_ARGUMENT,
+            "mosaic.durations_from_history: the movement-level model times each (cube, slot) movement from the "
+            "geometry; plan the task level for durations from history"};
+  }
   if (!request->has_mosaic() && (!request->has_model() || !request->has_plan())) {
     return {grpc::StatusCode::INVALID_ARGUMENT, "model, plan: give both (e.g. PlanProcess's model and plan), or mosaic"};
   }
@@ -503,7 +534,21 @@ grpc::Status ExecutionService::StartExecution(grpc::ServerContext* context, cons
   auto session = std::make_shared<Session>();
   session->clock_mode = clock_mode;
   model::ProcessPlan plan;
-  if (request->has_mosaic()) {
+  std::optional<model::Scene> offline_scene;  // a movement-level execution's, for its offline actions
+  if (movement_level) {
+    auto scene = store_.GetScene();
+    if (!scene.ok()) return ToGrpcStatus(scene.status());
+    process::ProcessPlanningOptions planning;
+    planning.strategy = process_strategy->strategy;
+    planning.seed = seed;
+    auto planned = process::PlanMovementLevel(*scene, MosaicOptionsFor(*scene, durations_.geometric), planning,
+                                              termination.Within(options_.planning_budget_s));
+    if (!planned.ok()) return PlanningStatus(planned.status(), *context);
+    session->model = std::move(planned->realized_model);
+    session->planned_cubes = std::move(planned->cube_of_task);
+    plan = std::move(planned->planning.plan);
+    offline_scene = *std::move(scene);
+  } else if (request->has_mosaic()) {
     auto mosaic = MosaicModelFor(request->mosaic(), store_, executions_, durations_, termination);
     if (!mosaic.ok()) return ToGrpcStatus(mosaic.status());
     session->model = std::move(mosaic->model);
@@ -535,6 +580,7 @@ grpc::Status ExecutionService::StartExecution(grpc::ServerContext* context, cons
   action_policy.movement_budget_s = options_.action_budget_s;
   action_policy.safety = options_.safety;
   action_policy.seed = seed;
+  std::optional<execution::OfflineActions> offline_actions;
   if (*action_strategy == action::ActionStrategy::kPrecomputed) {
     // The baseline's paths are computed for the cell as it stands at the start, then replayed blind.
     auto scene = store_.GetScene();
@@ -554,6 +600,44 @@ grpc::Status ExecutionService::StartExecution(grpc::ServerContext* context, cons
                                          termination);
     if (!phase.ok()) return PlanningStatus(phase.status(), *context);
   }
+  if (movement_level) {
+    // The baseline's offline phase: each robot task's action with the plan's cube, in the robot's order.
+    action_policy.strategy = action::ActionStrategy::kSingleGoal;  // for the actions that no longer apply
+    std::vector<std::string> robot_tasks;
+    for (const model::PlannedTimeline& timeline : plan.timelines) {
+      const auto worker = std::find_if(session->model.workers.begin(), session->model.workers.end(),
+                                       [&](const model::Worker& w) { return w.id == timeline.worker_id; });
+      if (worker == session->model.workers.end() || worker->kind != model::WorkerKind::kRobot) continue;
+      for (const model::PlannedToken& token : timeline.tokens) robot_tasks.push_back(token.value);
+    }
+    auto offline = execution::PlanOfflineActions(
+        *offline_scene, [this](const model::Scene& scene) { return worlds_.World(scene); }, *ik_, action_policy,
+        robot_tasks, session->planned_cubes, termination);
+    if (!offline.ok()) return PlanningStatus(offline.status(), *context);
+    // Its paths are known now, and with them how long its robot tasks take: the plan is re-timed with
+    // them, its allocation, order and cubes kept (a FEASIBLE search from it stops at it).
+    for (model::Task& task : session->model.tasks) {
+      const auto action = offline->actions.find(task.id);
+      if (action == offline->actions.end()) continue;
+      for (model::TaskDuration& duration : task.durations) {
+        if (std::any_of(robot_tasks.begin(), robot_tasks.end(), [&](const std::string& t) { return t == task.id; }) &&
+            duration.worker_id != "" &&
+            std::any_of(session->model.workers.begin(), session->model.workers.end(), [&](const model::Worker& w) {
+              return w.id == duration.worker_id && w.kind == model::WorkerKind::kRobot;
+            })) {
+          duration.nominal_s = action->second.duration_s;
+        }
+      }
+    }
+    process::ProcessPlanningOptions retime;
+    retime.strategy = timeline::Strategy::kFeasible;
+    retime.seed = seed;
+    retime.warm_start = plan;
+    auto retimed = process::PlanProcess(session->model, retime, termination.Within(options_.planning_budget_s));
+    if (!retimed.ok()) return PlanningStatus(retimed.status(), *context);
+    plan = std::move(retimed->plan);
+    offline_actions = *std::move(offline);
+  }
   // Read while the executive steps, under the session's mutex like every change to the offers.
   auto offers = [session = session.get()](const std::string& human_task) {
     const auto offered = session->offers.find(human_task);
@@ -562,6 +646,7 @@ grpc::Status ExecutionService::StartExecution(grpc::ServerContext* context, cons
   session->action_planner = std::make_unique<execution::SceneActionPlanner>(
       [this] { return store_.GetScene(); }, [this](const model::Scene& scene) { return worlds_.World(scene); }, *ik_,
       action_policy, session->path_cache.get(), std::move(offers));
+  if (offline_actions) session->action_planner->ReplayOffline(*std::move(offline_actions));
 
   execution::ExecutiveOptions executive_options;
   // Real workers' clocks are their own: a report stamped a little before its dispatch is no error.

@@ -34,6 +34,7 @@ struct StartOptions {
   bool durations_from_history = false;
   std::string model_file;  // a ProcessModel (JSON) to plan and execute instead of the stored mosaic
   std::string latency = "none";  // none, measured, or REPLAN_S,ACTION_S
+  std::string level = "task";    // the stored mosaic's model: task, or movement (the baseline)
 };
 
 // --latency: "none", "measured" or "REPLAN_S,ACTION_S" (fixed); false if it is none of them.
@@ -115,8 +116,18 @@ int StartMosaicExecution(const tandem::client::GlobalOptions& global, const Star
               << "\" is not none, measured or REPLAN_S,ACTION_S (e.g. 0.95,2.65)\n";
     return kExitUsage;
   }
+  if (start.level != "task" && start.level != "movement") {
+    std::cerr << "tandem-cell: --level is task or movement, not \"" << start.level << "\"\n";
+    return kExitUsage;
+  }
+  const bool movement_level = start.level == "movement";
+  if (movement_level && !start.model_file.empty()) {
+    std::cerr << "tandem-cell: --level movement plans the stored mosaic; it takes no --model\n";
+    return kExitUsage;
+  }
   if (start.model_file.empty()) {
     request.mutable_mosaic()->set_durations_from_history(start.durations_from_history);
+    if (movement_level) request.mutable_mosaic()->set_level(v1::MOSAIC_LEVEL_MOVEMENT);
   } else {
     // The given model: planned here (PlanProcess), then executed with its plan.
     const absl::StatusOr<std::string> content = tandem::convert::ReadTextFile(start.model_file);
@@ -138,7 +149,8 @@ int StartMosaicExecution(const tandem::client::GlobalOptions& global, const Star
     *request.mutable_plan() = planned.plan();
   }
   request.set_process_strategy(process->second);
-  request.set_action_strategy(action->second);
+  // The movement level replays the actions its offline phase planned: no action strategy of its own.
+  if (!movement_level) request.set_action_strategy(action->second);
   request.set_clock(real_time ? v1::CLOCK_MODE_REAL : v1::CLOCK_MODE_VIRTUAL);
   request.set_seed(start.seed);
   v1::StartExecutionResponse response;
@@ -223,6 +235,10 @@ int main(int argc, char** argv) {
   app.add_option("--latency", start.latency,
                  "planning time charged to a started execution's virtual clock: none, measured (each plan's wall "
                  "time), or REPLAN_S,ACTION_S (these per replan and per robot action)")
+      ->capture_default_str();
+  app.add_option("--level", start.level,
+                 "model of the stored mosaic: task, or movement (the baseline of Pellegrinelli et al. 2017: the plan "
+                 "chooses each slot's cube, the robot's actions are planned offline and replayed)")
       ->capture_default_str();
   app.add_option("--model", start.model_file, "plan and execute this process model (JSON) instead of the stored mosaic");
   app.add_flag("--durations-from-history", start.durations_from_history,

@@ -4,6 +4,7 @@ add_library(tandem_execution
   clock.cc
   executive.cc
   object_offers.cc
+  offline_actions.cc
   scene_action_planner.cc
   planned_pick.cc
   used_object.cc)

@@ -1,6 +1,8 @@
 #include "core/execution/scene_action_planner.h"
 
+#include "core/action/human_posture.h"
 #include "core/common/str_cat.h"
+#include "core/robot/joint_vector.h"
 #include "core/process/mosaic_model.h"
 
 namespace tandem::execution {
@@ -44,6 +46,9 @@ absl::StatusOr<action::ActionPlan> SceneActionPlanner::Plan(const RobotActionReq
   }
   task.slot_label = *slot_label;
   task.start.reset();
+  if (offline_) {
+    if (auto replayed = Replay(request.task_id, *scene, *world, task)) return *std::move(replayed);
+  }
   auto planned = action::PlanPickAndPlace(*scene, *world, ik_, task, path_cache_, {});
   if (planned.ok()) {
     for (const model::Object& object : scene->objects) {
@@ -51,6 +56,46 @@ absl::StatusOr<action::ActionPlan> SceneActionPlanner::Plan(const RobotActionReq
     }
   }
   return planned;
+}
+
+std::optional<absl::StatusOr<action::ActionPlan>> SceneActionPlanner::Replay(
+    const std::string& task_id, const model::Scene& scene, const std::shared_ptr<const collision::CollisionWorld>& world,
+    action::PickAndPlaceRequest& task) {
+  const auto cube = offline_->cube_of_task.find(task_id);
+  const auto stored = offline_->actions.find(task_id);
+  if (cube != offline_->cube_of_task.end()) {
+    // The plan's cube while it is free; otherwise the slot's tags alone.
+    const auto object = std::find_if(scene.objects.begin(), scene.objects.end(),
+                                     [&](const model::Object& o) { return o.id == cube->second; });
+    if (object != scene.objects.end() && object->state == model::ObjectState::kFree) task.object.object_id = cube->second;
+  }
+  auto start = robot::JointVector(world->robot(), scene.robot, "stored robot configuration");
+  if (!start.ok()) return absl::StatusOr<action::ActionPlan>(start.status());
+  if (stored != offline_->actions.end()) {
+    // One that no longer applies (the plan moved on: another order, its cube gone) is planned online.
+    if (!ReplayApplies(offline_->scene, scene, stored->second, *start).ok()) {
+      ++replay_counts_.planned_online;
+      return std::nullopt;
+    }
+    auto human = action::HumanForPlanning(task.human, scene, world, *start, task.safety);
+    if (!human.ok()) return absl::StatusOr<action::ActionPlan>(human.status());
+    const absl::Status replayable =
+        CheckReplay(offline_->scene, scene, world, ik_, stored->second, *start, *human, task.safety);
+    if (replayable.ok()) {
+      ++replay_counts_.replayed;
+      action::ActionPlan replay = stored->second;
+      replay.planning_time_s = 0.0;  // planned offline
+      for (action::PlannedMovement& movement : replay.movements) movement.source = action::PathSource::kCacheHit;
+      for (const model::Object& object : scene.objects) {
+        if (object.id == replay.object_id) picks_[task_id] = {object.id, object.pose.position};
+      }
+      return absl::StatusOr<action::ActionPlan>(std::move(replay));
+    }
+    ++replay_counts_.collided;
+    return absl::StatusOr<action::ActionPlan>(absl::Status(replayable.code(), StrCat("task ", task_id, ": ", replayable.message())));
+  }
+  ++replay_counts_.planned_online;
+  return std::nullopt;
 }
 
 std::optional<PlannedPick> SceneActionPlanner::PickOf(const std::string& task_id) const {

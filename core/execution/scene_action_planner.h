@@ -16,6 +16,7 @@
 #include "core/action/pick_and_place.h"
 #include "core/collision/collision_world.h"
 #include "core/execution/executive.h"
+#include "core/execution/offline_actions.h"
 #include "core/execution/planned_pick.h"
 #include "core/model/scene.h"
 #include "core/robot/inverse_kinematics.h"
@@ -43,6 +44,18 @@ class SceneActionPlanner final : public RobotActionPlanner {
   // The cube the last action planned for `task_id` picks, where the scene it was planned on had it.
   std::optional<PlannedPick> PickOf(const std::string& task_id) const;
 
+  // The movement-level baseline: its tasks' actions replayed from `offline` (CheckReplay: a collision is
+  // an error, as an action that cannot be planned). A task whose action no longer applies (a replan moved
+  // the robot's order, its cube moved or was taken) is planned online with its cube if still free, else
+  // with any the slot accepts.
+  void ReplayOffline(OfflineActions offline) { offline_ = std::move(offline); }
+  struct ReplayCounts {
+    int replayed = 0;
+    int collided = 0;        // refused: the replayed action would collide now
+    int planned_online = 0;  // no longer applied
+  };
+  ReplayCounts replay_counts() const { return replay_counts_; }
+
  private:
   SceneSource scene_;
   WorldSource world_;
@@ -50,7 +63,15 @@ class SceneActionPlanner final : public RobotActionPlanner {
   action::PickAndPlaceRequest policy_;
   action::PathCache* path_cache_;
   OfferSource offers_;
+  // The replay of `task_id`'s offline action, or its refusal; nullopt when it no longer applies (`task` then
+  // names the plan's cube if it is still free).
+  std::optional<absl::StatusOr<action::ActionPlan>> Replay(const std::string& task_id, const model::Scene& scene,
+                                                           const std::shared_ptr<const collision::CollisionWorld>& world,
+                                                           action::PickAndPlaceRequest& task);
+
   std::map<std::string, PlannedPick> picks_;  // by task
+  std::optional<OfflineActions> offline_;
+  ReplayCounts replay_counts_;
 };
 
 }  // namespace tandem::execution

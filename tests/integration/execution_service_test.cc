@@ -457,6 +457,49 @@ TEST_F(ExecutionServiceTest, APlanWithANaNWindowIsRefusedAtStartNamingTheField) 
   EXPECT_EQ(listed.executions_size(), 0) << "nothing stored";
 }
 
+TEST_F(ExecutionServiceTest, TheMovementLevelBaselineReplaysItsOfflineActionsAndFillsTheMosaic) {
+  v1::StartExecutionRequest request;
+  request.mutable_mosaic()->set_level(v1::MOSAIC_LEVEL_MOVEMENT);
+  request.set_clock(v1::CLOCK_MODE_VIRTUAL);
+  v1::StartExecutionResponse response;
+  // Its actions are its own: an action strategy is refused, as are the task-level baseline and history.
+  for (auto spoil : std::vector<std::function<void(v1::StartExecutionRequest&)>>{
+           [](v1::StartExecutionRequest& r) { r.set_action_strategy(v1::ACTION_STRATEGY_MULTI_GOAL); },
+           [](v1::StartExecutionRequest& r) { r.set_process_strategy(v1::PROCESS_STRATEGY_FIXED_DURATION); },
+           [](v1::StartExecutionRequest& r) { r.mutable_mosaic()->set_durations_from_history(true); },
+           [](v1::StartExecutionRequest& r) { r.mutable_mosaic()->set_level(static_cast<v1::MosaicLevel>(7)); }}) {
+    v1::StartExecutionRequest spoilt = request;
+    spoil(spoilt);
+    const grpc::Status status = executions_->StartExecution(CallContext(60).get(), spoilt, &response);
+    EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << status.error_message();
+    EXPECT_THAT(status.error_message(), ::testing::AnyOf(HasSubstr("action_strategy:"), HasSubstr("process_strategy:"),
+                                                         HasSubstr("mosaic.durations_from_history:"),
+                                                         HasSubstr("mosaic.level: unknown enum value 7")));
+  }
+  const grpc::Status started = executions_->StartExecution(CallContext(60).get(), request, &response);
+  ASSERT_TRUE(started.ok()) << started.error_message();
+  std::map<std::string, std::string> robot_cubes;  // task -> the cube its first dispatch picks
+  int replayed = 0;  // robot dispatches whose every path is the offline one
+  Script script;
+  script.on_dispatch = [&](const std::string& worker, const v1::ConnectWorkerResponse& dispatch) {
+    if (worker != "robot") return;
+    robot_cubes.insert({dispatch.task_id(), dispatch.object_id()});
+    replayed += std::all_of(dispatch.movements().begin(), dispatch.movements().end(), [](const v1::Movement& m) {
+      return m.path_source() == v1::PATH_SOURCE_CACHE_HIT;
+    });
+  };
+  Drive(response.execution(), script);
+  const v1::Execution done = Get(response.execution().id());
+  ASSERT_EQ(done.state(), v1::EXECUTION_STATE_SUCCEEDED) << done.failure();
+  ExpectEverySlotFilledRight();
+  EXPECT_GT(script.robot_actions, 0);
+  EXPECT_GT(replayed, 0) << "the first robot action, from where the offline phase started, is replayed";
+  for (const auto& task : done.tasks()) {
+    if (task.worker_id() != "robot") continue;
+    EXPECT_EQ(task.object_id(), robot_cubes.at(task.task_id())) << task.task_id() << " placed the cube it was dispatched with";
+  }
+}
+
 TEST_F(ExecutionServiceTest, PlanningLatencyIsChargedOnAVirtualClockOnlyWithinItsBoundsAndDelaysTheRobotsStart) {
   struct Case {
     v1::ClockMode clock;
