@@ -412,7 +412,7 @@ def estimation(cell, runs, scenes=("mosaic-9", "mosaic-16", "mosaic-50", "genera
     paths = {scene: os.path.join(ROOT, "data/scenes", scene + ".json") for scene in scenes if scene != "generated"}
     if "generated" in scenes:
         paths["generated"] = generated_scene(cell.work)
-    rows = [f"Measured at commit {result['commit']}. Every run on a fresh database with no execution history.", "",
+    rows = [f"Measured at commit {result['commit']}. Every run on a fresh database with no execution history; each plan's measured planning time charged to the virtual clock.", "",
             "| mosaic | runs ok | first plan (s) | executed ET_P (s) | gap | replans | robot tasks in bounds | "
             "estimate + first plan (s) | plan with the estimate kept (s) | its PlanProcess call (ms) |",
             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
@@ -432,7 +432,8 @@ def estimation(cell, runs, scenes=("mosaic-9", "mosaic-16", "mosaic-50", "genera
                     raise RuntimeError(f"{scene}: " + imported.stderr)
                 first_s, first = timed_plan(server)
                 kept_s, _ = timed_plan(server)
-                measured = run([CELL, "--server", server.address, "--seed", str(seed), "--json"], timeout=900)
+                measured = run([CELL, "--server", server.address, "--seed", str(seed), "--latency", "measured", "--json"],
+                               timeout=900)
                 execution = json.loads(measured.stdout)["execution"]
             finally:
                 server.stop()

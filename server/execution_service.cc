@@ -655,6 +655,10 @@ grpc::Status ExecutionService::StartExecution(grpc::ServerContext* context, cons
   executive_options.replanning.strategy = process_strategy->strategy;
   executive_options.replanning.fixed_durations = process_strategy->fixed_durations;
   executive_options.replanning.seed = seed;
+  // The movement level's plan is its commitments (the cubes, each action's path): a replan repairs it
+  // (re-timed, its allocation and order kept) and searches anew only after a refusal or a failure, never
+  // re-optimizes it with the task level's freedom.
+  if (movement_level) executive_options.replanning.strategy = timeline::Strategy::kFeasible;
   executive_options.latency = *latency;
   Session* raw = session.get();
   executive_options.check_used_object = [this, raw](const execution::TaskProgress& done) { return CheckUsedObject(*raw, done); };
