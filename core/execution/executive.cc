@@ -234,6 +234,14 @@ std::optional<Dispatch> Executive::DispatchTask(const std::string& task, double 
         record.retry_at_s = now_s + latency + options_.retry_wait_s;
         Log(now_s, ExecutionEventKind::kActionRetry, task, record.worker_id,
             StrCat(why, " (attempt ", attempts, " of ", allowed, beside_human ? " beside a human task" : "", ")"));
+        if (beside_human) {
+          // The human's reach may be what blocks it: it waits for the human tasks under way, and the rest
+          // is replanned so that the robot does meanwhile what else the plan allows.
+          std::set<std::string>& waits = waits_for_[task];
+          const size_t before = waits.size();
+          waits.insert(request.concurrent_human_tasks.begin(), request.concurrent_human_tasks.end());
+          if (waits.size() != before) Replan(now_s, StrCat(task, " waits for the human tasks under way"));
+        }
       } else {
         record.failed_attempts = record.failed_attempts_beside_human = 0;
         Reallocate(task, now_s, why);
@@ -241,6 +249,7 @@ std::optional<Dispatch> Executive::DispatchTask(const std::string& task, double 
       return std::nullopt;
     }
     record.failed_attempts = record.failed_attempts_beside_human = 0;
+    waits_for_.erase(task);
     // The robot starts once its action is planned.
     dispatch.start_window.lower_s = std::max(dispatch.start_window.lower_s, now_s + latency);
     record.distance_rad = planned_action->cost_rad;
@@ -560,6 +569,13 @@ absl::StatusOr<model::ProcessModel> Executive::RemainingModel(double now_s) cons
   for (const model::Precedence& precedence : task_precedences_) {
     if (records_.at(precedence.after).status != TaskStatus::kPending) continue;
     if (records_.at(precedence.before).status != TaskStatus::kDone) remaining.precedences.push_back(precedence);
+  }
+  // A robot task whose action was blocked beside human tasks starts after those still to end.
+  for (const auto& [task, humans] : waits_for_) {
+    if (records_.at(task).status != TaskStatus::kPending) continue;
+    for (const std::string& human : humans) {
+      if (records_.at(human).status != TaskStatus::kDone) remaining.precedences.push_back({human, task, 0.0});
+    }
   }
   for (const model::SynergyEntry& entry : model_.synergy) {
     if (records_.at(entry.robot_task_id).status != TaskStatus::kDone &&

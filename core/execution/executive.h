@@ -18,7 +18,9 @@
 // - a refusal or a failure reported by a worker: the task is re-allocated to another worker the model
 //   allows (by replanning without that worker for it), else the execution fails naming the task;
 // - a robot action that cannot be planned: retried after a wait, a bounded number of times, then
-//   re-allocated as above.
+//   re-allocated as above. One that cannot be planned beside human tasks under way (their reach may block
+//   it) waits for them: the rest is replanned with it after them, so the robot does something else
+//   meanwhile if the plan has it.
 //
 // Not thread-safe: one caller at a time (the service serializes its calls). Times are seconds on the
 // executive's Clock, 0 at the start of the execution.
@@ -361,6 +363,8 @@ class Executive {
   std::map<std::string, TaskRecord> records_;
   std::map<std::string, std::set<std::string>> excluded_workers_;  // task -> workers that refused or failed it
   std::map<std::string, int> given_back_;  // task -> times given back to its only worker
+  // Robot task -> the human tasks beside which its action could not be planned: it waits for them.
+  std::map<std::string, std::set<std::string>> waits_for_;
   model::ProcessPlan initial_plan_;
   model::ProcessPlan plan_;
   process::PlanNetwork network_;

@@ -567,7 +567,47 @@ TEST(Executive, AnUnplannableRobotActionIsRetriedThenMovedToTheHuman) {
     }
   }
   ASSERT_GE(attempts.size(), 3u);
-  for (size_t i = 1; i < attempts.size(); ++i) EXPECT_NEAR(attempts[i] - attempts[i - 1], 1.5, 1e-9);
+  // The retries were a wait apart at least (one beside a human waits for the human's task instead).
+  for (size_t i = 1; i < attempts.size(); ++i) EXPECT_GE(attempts[i] - attempts[i - 1], 1.5 - 1e-9);
+}
+
+TEST(Executive, ARobotTaskBlockedBesideAHumanWaitsForItWhileTheRobotDoesAnotherTask) {
+  const model::ProcessModel m = CellModel();
+  const model::ProcessPlan plan = PlanOf(m);
+  std::string first_robot_task;
+  for (const auto& timeline : plan.timelines) {
+    if (timeline.worker_id == "robot" && !timeline.tokens.empty()) first_robot_task = timeline.tokens.front().value;
+  }
+  ASSERT_FALSE(first_robot_task.empty());
+  ScriptedActionPlanner planner;
+  planner.failing_beside_human = {first_robot_task};
+  const ExecutionRun run = Execute(m, {}, planner);
+  ASSERT_EQ(run.state, ExecutionState::kSucceeded) << run.failure;
+  ExpectEveryTaskDoneOnceByAnAllowedWorker(m, run);
+  // When it was blocked, and the human tasks under way then.
+  const auto blocked = std::find_if(run.history.begin(), run.history.end(), [&](const ExecutionEvent& e) {
+    return e.kind == ExecutionEventKind::kActionRetry && e.task_id == first_robot_task;
+  });
+  ASSERT_NE(blocked, run.history.end()) << first_robot_task << " was never planned beside a human task";
+  double humans_end = 0.0;
+  for (const TaskProgress& task : run.progress) {
+    if (task.worker_id == "human" && *task.actual_start_s <= blocked->time_s && *task.actual_end_s > blocked->time_s) {
+      humans_end = std::max(humans_end, *task.actual_end_s);
+    }
+  }
+  ASSERT_GT(humans_end, blocked->time_s);
+  double dispatched_s = -1.0;
+  bool another_meanwhile = false;
+  for (const auto& [sent_s, dispatch] : run.dispatches) {
+    if (dispatch.task_id == first_robot_task) dispatched_s = sent_s;
+    if (dispatch.worker_id == "robot" && dispatch.task_id != first_robot_task && sent_s >= blocked->time_s &&
+        sent_s < humans_end && dispatched_s < 0.0) {
+      another_meanwhile = true;
+    }
+  }
+  EXPECT_GE(dispatched_s, humans_end - 1e-9) << "dispatched before the human task beside it ended";
+  EXPECT_TRUE(another_meanwhile) << "the robot idled while its task waited";
+  EXPECT_EQ(Count(run, ExecutionEventKind::kReallocated), 0);
 }
 
 TEST(Executive, AnActionBlockedBesideAHumanWaitsForTheHumanInsteadOfGivingUp) {
