@@ -40,6 +40,21 @@ drivers="task_planning action_planning execution"
 if grep -qw "$name" <<<"$drivers"; then
   "build/bench/${name}_bench" --data data --out "bench/results/$name.json" --markdown "bench/results/$name.md" \
     $( ((quick)) && echo --quick)
+  # The commit the figures were measured at, in both files.
+  /usr/bin/python3 - "bench/results/$name.json" "bench/results/$name.md" "$(git rev-parse --short HEAD)" <<'PY'
+import json, sys
+out, markdown, commit = sys.argv[1:]
+with open(out) as f:
+    result = json.load(f)
+result["commit"] = commit
+with open(out, "w") as f:
+    json.dump(result, f, indent=2)
+    f.write("\n")
+with open(markdown) as f:
+    text = f.read()
+with open(markdown, "w") as f:
+    f.write(f"Measured at commit {commit}.\n\n" + text)
+PY
   cat "bench/results/$name.md"
   exit 0
 fi
