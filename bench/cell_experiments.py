@@ -111,6 +111,9 @@ def cell_run(server, scene, seed, strategy="optimized", action="multi-goal", his
         "ct_pct": metrics.get("concurrentTimePercent", 0.0),
         "st_s": metrics.get("safetyStopTimeS", 0.0),
         "replans": metrics.get("replans", 0),
+        # Replans that let a robot task blocked beside a human wait for it (no plan broke).
+        "wait_replans": sum(1 for h in execution.get("history", []) if h.get("kind") == "EXECUTION_EVENT_KIND_REPLANNED"
+                            and "waits for the human tasks under way" in h.get("detail", "")),
         "distance_rad": metrics.get("robotDistanceRad", 0.0),
         "planned_s": metrics.get("plannedMakespanS", 0.0),
         "latency_s": metrics.get("planningLatencyS", 0.0),
@@ -256,8 +259,8 @@ def robustness(cell, runs, scenes=("mosaic-4", "mosaic-9", "mosaic-16")):
             "from scratch. Latency `measured`: each plan's wall time on the virtual clock; `paper`: the paper's "
             f"planning times per replan (fixed / flexible: {paper_latencies})"
             f" and {PAPER_ACTION_LATENCY_S} s per robot action, both sides.", "",
-            "| mosaic | rows | latency | flexible exec s (ok/runs) | first plan s | replans | outside bounds | latency s "
-            "| fixed exec s (ok/runs) | first plan s | replans | latency s | flexible / fixed (paper) |",
+            "| mosaic | rows | latency | flexible exec s (ok/runs) | first plan s | replans (waits) | outside bounds "
+            "| latency s | fixed exec s (ok/runs) | first plan s | replans (waits) | latency s | flexible / fixed (paper) |",
             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     fmt = lambda s: f"{s['mean']:.1f} ± {s['std']:.1f}" if s else "n/a"
     mean = lambda s, digits=1: f"{s['mean']:.{digits}f}" if s else "n/a"
@@ -283,9 +286,10 @@ def robustness(cell, runs, scenes=("mosaic-4", "mosaic-9", "mosaic-16")):
                           f" vs {sides['fixed_duration'][-1]['etp_s']:.1f} s", file=sys.stderr)
                 entry = {}
                 for name, r in sides.items():
-                    s_ = side(r, ["etp_s", "planned_s", "replans", "outside", "latency_s", "overruns_robot",
-                                  "overruns_human"])
+                    s_ = side(r, ["etp_s", "planned_s", "replans", "wait_replans", "outside", "latency_s",
+                                  "overruns_robot", "overruns_human"])
                     entry[name] = {"exec_s": s_["etp_s"], "planned_s": s_["planned_s"], "replans": s_["replans"],
+                                   "wait_replans": s_["wait_replans"],
                                    "outside_bounds": s_["outside"], "latency_s": s_["latency_s"],
                                    "overruns_robot": s_["overruns_robot"], "overruns_human": s_["overruns_human"],
                                    "runs": s_["runs"], "succeeded": s_["succeeded"], "failures": s_["failures"]}
@@ -294,12 +298,17 @@ def robustness(cell, runs, scenes=("mosaic-4", "mosaic-9", "mosaic-16")):
                 result[scene][rows_kind][latency] = entry
                 ratio = f"{entry['ratio']:.2f}" if entry["ratio"] else "n/a"
                 rows.append(f"| {scene} | {rows_kind} | {latency} | {fmt(fl['exec_s'])} ({fl['succeeded']}/{fl['runs']}) "
-                            f"| {mean(fl['planned_s'])} | {mean(fl['replans'], 2)} | {mean(fl['outside_bounds'], 2)} "
+                            f"| {mean(fl['planned_s'])} | {mean(fl['replans'], 2)} ({mean(fl['wait_replans'], 2)}) "
+                            f"| {mean(fl['outside_bounds'], 2)} "
                             f"| {mean(fl['latency_s'], 2)} | {fmt(fx['exec_s'])} ({fx['succeeded']}/{fx['runs']}) "
-                            f"| {mean(fx['planned_s'])} | {mean(fx['replans'], 1)} | {mean(fx['latency_s'], 2)} "
+                            f"| {mean(fx['planned_s'])} | {mean(fx['replans'], 1)} ({mean(fx['wait_replans'], 1)}) "
+                            f"| {mean(fx['latency_s'], 2)} "
                             f"| {ratio} ({p[0]}/{p[1]} = {p[0] / p[1]:.2f}) |")
-    rows += ["", "Means ± standard deviations over the succeeded runs; `outside bounds`: done tasks whose duration fell "
-             "outside the bounds they were dispatched with; `latency s`: planning time charged per run."]
+    rows += ["", "Means ± standard deviations over the succeeded runs; `replans (waits)`: all replans, and in brackets "
+             "those that let a robot task blocked beside a human wait for it (no plan broke); `outside bounds`: done "
+             "tasks whose duration fell outside the bounds they were dispatched with; `latency s`: planning time "
+             "charged per run. The robot's durations come from calibration runs beside the "
+             "usual 5-s human tasks."]
     return result, rows
 
 
