@@ -261,9 +261,8 @@ std::vector<std::string> ExecutionService::ObjectChoices(const Session& session,
   if (slot == nullptr) return {};
   // The movement level's plan chose the cube: it is offered while it is free.
   if (auto planned = session.planned_cubes.find(task_id); planned != session.planned_cubes.end() && !taken.count(planned->second)) {
-    const auto cube = std::find_if(scene->objects.begin(), scene->objects.end(),
-                                   [&](const model::Object& o) { return o.id == planned->second; });
-    if (cube != scene->objects.end() && cube->state == model::ObjectState::kFree) return {planned->second};
+    const model::Object* cube = model::FindObject(*scene, planned->second);
+    if (cube != nullptr && cube->state == model::ObjectState::kFree) return {planned->second};
   }
   return execution::OfferedObjects(*scene, *slot, taken);
 }
@@ -603,39 +602,14 @@ grpc::Status ExecutionService::StartExecution(grpc::ServerContext* context, cons
   if (movement_level) {
     // The baseline's offline phase: each robot task's action with the plan's cube, in the robot's order.
     action_policy.strategy = action::ActionStrategy::kSingleGoal;  // for the actions that no longer apply
-    std::vector<std::string> robot_tasks;
-    for (const model::PlannedTimeline& timeline : plan.timelines) {
-      const auto worker = std::find_if(session->model.workers.begin(), session->model.workers.end(),
-                                       [&](const model::Worker& w) { return w.id == timeline.worker_id; });
-      if (worker == session->model.workers.end() || worker->kind != model::WorkerKind::kRobot) continue;
-      for (const model::PlannedToken& token : timeline.tokens) robot_tasks.push_back(token.value);
-    }
     auto offline = execution::PlanOfflineActions(
         *offline_scene, [this](const model::Scene& scene) { return worlds_.World(scene); }, *ik_, action_policy,
-        robot_tasks, session->planned_cubes, termination);
+        execution::RobotTasksInOrder(session->model, plan), session->planned_cubes, termination);
     if (!offline.ok()) return PlanningStatus(offline.status(), *context);
-    // Its paths are known now, and with them how long its robot tasks take: the plan is re-timed with
-    // them, its allocation, order and cubes kept (a FEASIBLE search from it stops at it).
-    for (model::Task& task : session->model.tasks) {
-      const auto action = offline->actions.find(task.id);
-      if (action == offline->actions.end()) continue;
-      for (model::TaskDuration& duration : task.durations) {
-        if (std::any_of(robot_tasks.begin(), robot_tasks.end(), [&](const std::string& t) { return t == task.id; }) &&
-            duration.worker_id != "" &&
-            std::any_of(session->model.workers.begin(), session->model.workers.end(), [&](const model::Worker& w) {
-              return w.id == duration.worker_id && w.kind == model::WorkerKind::kRobot;
-            })) {
-          duration.nominal_s = action->second.duration_s;
-        }
-      }
-    }
-    process::ProcessPlanningOptions retime;
-    retime.strategy = timeline::Strategy::kFeasible;
-    retime.seed = seed;
-    retime.warm_start = plan;
-    auto retimed = process::PlanProcess(session->model, retime, termination.Within(options_.planning_budget_s));
+    auto retimed = execution::RetimeWithOfflineActions(session->model, plan, *offline, seed,
+                                                       termination.Within(options_.planning_budget_s));
     if (!retimed.ok()) return PlanningStatus(retimed.status(), *context);
-    plan = std::move(retimed->plan);
+    plan = *std::move(retimed);
     offline_actions = *std::move(offline);
   }
   // Read while the executive steps, under the session's mutex like every change to the offers.

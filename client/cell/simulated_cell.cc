@@ -449,12 +449,8 @@ v1::RobotConfiguration Cell::Stands() const {
 }
 
 absl::Status Cell::StepRobot() {
-  if (!robot_task_) {
-    report_.min_distance_m = std::min(report_.min_distance_m, monitor_->Distance(q_, human_.capsules));
-    return absl::OkStatus();
-  }
-  StartRobotTaskWhenDue();
-  if (!robot_task_->started) {
+  if (robot_task_) StartRobotTaskWhenDue();
+  if (!robot_task_ || !robot_task_->started) {  // standing still
     report_.min_distance_m = std::min(report_.min_distance_m, monitor_->Distance(q_, human_.capsules));
     return absl::OkStatus();
   }

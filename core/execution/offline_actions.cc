@@ -2,26 +2,23 @@
 
 #include <algorithm>
 #include <cmath>
+#include <set>
 
 #include "core/collision/collision_checker.h"
 #include "core/collision/motion_validator.h"
 #include "core/model/eigen_pose.h"
 #include "core/common/str_cat.h"
 #include "core/process/mosaic_model.h"
+#include "core/process/process_planner.h"
 
 namespace tandem::execution {
 namespace {
-
-const model::Object* FindObject(const model::Scene& scene, const std::string& id) {
-  const auto found = std::find_if(scene.objects.begin(), scene.objects.end(), [&](const model::Object& o) { return o.id == id; });
-  return found == scene.objects.end() ? nullptr : &*found;
-}
 
 // The objects of `now` that the offline phase saw as they are: where it planned around them, they still are.
 std::vector<std::string> UnchangedSince(const model::Scene& offline, const model::Scene& now) {
   std::vector<std::string> unchanged;
   for (const model::Object& object : now.objects) {
-    const model::Object* before = FindObject(offline, object.id);
+    const model::Object* before = model::FindObject(offline, object.id);
     if (before != nullptr && *before == object) unchanged.push_back(object.id);
   }
   return unchanged;
@@ -62,6 +59,40 @@ absl::StatusOr<OfflineActions> PlanOfflineActions(const model::Scene& scene, con
   return offline;
 }
 
+std::vector<std::string> RobotTasksInOrder(const model::ProcessModel& model, const model::ProcessPlan& plan) {
+  std::vector<std::string> tasks;
+  for (const model::PlannedTimeline& timeline : plan.timelines) {
+    const auto worker = std::find_if(model.workers.begin(), model.workers.end(),
+                                     [&](const model::Worker& w) { return w.id == timeline.worker_id; });
+    if (worker == model.workers.end() || worker->kind != model::WorkerKind::kRobot) continue;
+    for (const model::PlannedToken& token : timeline.tokens) tasks.push_back(token.value);
+  }
+  return tasks;
+}
+
+absl::StatusOr<model::ProcessPlan> RetimeWithOfflineActions(model::ProcessModel& model, const model::ProcessPlan& plan,
+                                                            const OfflineActions& offline, std::uint64_t seed,
+                                                            const Termination& termination) {
+  std::set<std::string> robots;
+  for (const model::Worker& worker : model.workers) {
+    if (worker.kind == model::WorkerKind::kRobot) robots.insert(worker.id);
+  }
+  for (model::Task& task : model.tasks) {
+    const auto action = offline.actions.find(task.id);
+    if (action == offline.actions.end()) continue;
+    for (model::TaskDuration& duration : task.durations) {
+      if (robots.count(duration.worker_id)) duration.nominal_s = action->second.duration_s;
+    }
+  }
+  process::ProcessPlanningOptions retime;
+  retime.strategy = timeline::Strategy::kFeasible;
+  retime.seed = seed;
+  retime.warm_start = plan;
+  auto retimed = process::PlanProcess(model, retime, termination);
+  if (!retimed.ok()) return retimed.status();
+  return std::move(retimed->plan);
+}
+
 absl::Status ReplayApplies(const model::Scene& offline, const model::Scene& now, const action::ActionPlan& action,
                            const std::vector<double>& start) {
   constexpr double kStartTolerance = 1e-3;  // rad, m: a configuration stored and read back
@@ -75,8 +106,8 @@ absl::Status ReplayApplies(const model::Scene& offline, const model::Scene& now,
                                                   " from where the robot stands (joint ", j, ")"));
     }
   }
-  const model::Object* cube = FindObject(now, action.object_id);
-  const model::Object* cube_before = FindObject(offline, action.object_id);
+  const model::Object* cube = model::FindObject(now, action.object_id);
+  const model::Object* cube_before = model::FindObject(offline, action.object_id);
   if (cube == nullptr || cube_before == nullptr || cube->state != model::ObjectState::kFree ||
       !(cube->pose == cube_before->pose)) {
     return absl::FailedPreconditionError(StrCat("its cube ", action.object_id, " is no longer free where it was planned"));
@@ -89,7 +120,7 @@ absl::Status CheckReplay(const model::Scene& offline, const model::Scene& now,
                          const action::ActionPlan& action, const std::vector<double>& start,
                          const std::vector<collision::HumanCapsule>& human, const collision::SafetyMargin& safety) {
   if (auto applies = ReplayApplies(offline, now, action, start); !applies.ok()) return applies;
-  const model::Object* cube = FindObject(now, action.object_id);
+  const model::Object* cube = model::FindObject(now, action.object_id);
   collision::CollisionChecker checker(std::move(world), safety);
   // The objects the offline phase checked, as they were then, are not checked again; the fixtures and the
   // objects moved or placed since are checked for contact (the place pose comes closer than the margin to

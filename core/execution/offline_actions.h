@@ -18,6 +18,7 @@
 #include "core/action/pick_and_place.h"
 #include "core/collision/collision_world.h"
 #include "core/common/termination.h"
+#include "core/model/process_model.h"
 #include "core/model/scene.h"
 #include "core/robot/inverse_kinematics.h"
 
@@ -41,6 +42,17 @@ absl::StatusOr<OfflineActions> PlanOfflineActions(const model::Scene& scene, con
                                                   const std::vector<std::string>& robot_tasks,
                                                   std::map<std::string, std::string> cube_of_task,
                                                   const Termination& termination);
+
+// The robot workers' tasks in `plan`, each robot's in its timeline's order: the order the offline phase
+// plans them in.
+std::vector<std::string> RobotTasksInOrder(const model::ProcessModel& model, const model::ProcessPlan& plan);
+
+// Once the offline actions are planned, how long the robot's tasks take is known: `model`'s robot durations
+// become theirs (nominal), and `plan` is re-timed with them, its allocation, order and cubes kept (a
+// FEASIBLE search from it stops at it). The re-timed plan, or PlanProcess's error.
+absl::StatusOr<model::ProcessPlan> RetimeWithOfflineActions(model::ProcessModel& model, const model::ProcessPlan& plan,
+                                                            const OfflineActions& offline, std::uint64_t seed,
+                                                            const Termination& termination);
 
 // Whether `action` (planned offline on `offline`) still applies in `now` with the robot at `start`: it
 // starts there and its cube is free where it was. OK, or FAILED_PRECONDITION saying which is not so.

@@ -50,12 +50,15 @@ absl::StatusOr<action::ActionPlan> SceneActionPlanner::Plan(const RobotActionReq
     if (auto replayed = Replay(request.task_id, *scene, *world, task)) return *std::move(replayed);
   }
   auto planned = action::PlanPickAndPlace(*scene, *world, ik_, task, path_cache_, {});
-  if (planned.ok()) {
-    for (const model::Object& object : scene->objects) {
-      if (object.id == planned->object_id) picks_[request.task_id] = {object.id, object.pose.position};
-    }
-  }
+  if (planned.ok()) RememberPick(request.task_id, *scene, *planned);
   return planned;
+}
+
+void SceneActionPlanner::RememberPick(const std::string& task_id, const model::Scene& scene,
+                                      const action::ActionPlan& action) {
+  if (const model::Object* object = model::FindObject(scene, action.object_id)) {
+    picks_[task_id] = {object->id, object->pose.position};
+  }
 }
 
 std::optional<absl::StatusOr<action::ActionPlan>> SceneActionPlanner::Replay(
@@ -65,36 +68,27 @@ std::optional<absl::StatusOr<action::ActionPlan>> SceneActionPlanner::Replay(
   const auto stored = offline_->actions.find(task_id);
   if (cube != offline_->cube_of_task.end()) {
     // The plan's cube while it is free; otherwise the slot's tags alone.
-    const auto object = std::find_if(scene.objects.begin(), scene.objects.end(),
-                                     [&](const model::Object& o) { return o.id == cube->second; });
-    if (object != scene.objects.end() && object->state == model::ObjectState::kFree) task.object.object_id = cube->second;
+    const model::Object* object = model::FindObject(scene, cube->second);
+    if (object != nullptr && object->state == model::ObjectState::kFree) task.object.object_id = cube->second;
   }
   auto start = robot::JointVector(world->robot(), scene.robot, "stored robot configuration");
   if (!start.ok()) return absl::StatusOr<action::ActionPlan>(start.status());
   if (stored != offline_->actions.end()) {
     // One that no longer applies (the plan moved on: another order, its cube gone) is planned online.
-    if (!ReplayApplies(offline_->scene, scene, stored->second, *start).ok()) {
-      ++replay_counts_.planned_online;
-      return std::nullopt;
-    }
+    if (!ReplayApplies(offline_->scene, scene, stored->second, *start).ok()) return std::nullopt;
     auto human = action::HumanForPlanning(task.human, scene, world, *start, task.safety);
     if (!human.ok()) return absl::StatusOr<action::ActionPlan>(human.status());
     const absl::Status replayable =
         CheckReplay(offline_->scene, scene, world, ik_, stored->second, *start, *human, task.safety);
     if (replayable.ok()) {
-      ++replay_counts_.replayed;
       action::ActionPlan replay = stored->second;
       replay.planning_time_s = 0.0;  // planned offline
       for (action::PlannedMovement& movement : replay.movements) movement.source = action::PathSource::kCacheHit;
-      for (const model::Object& object : scene.objects) {
-        if (object.id == replay.object_id) picks_[task_id] = {object.id, object.pose.position};
-      }
+      RememberPick(task_id, scene, replay);
       return absl::StatusOr<action::ActionPlan>(std::move(replay));
     }
-    ++replay_counts_.collided;
     return absl::StatusOr<action::ActionPlan>(absl::Status(replayable.code(), StrCat("task ", task_id, ": ", replayable.message())));
   }
-  ++replay_counts_.planned_online;
   return std::nullopt;
 }
 

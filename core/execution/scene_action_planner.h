@@ -49,12 +49,6 @@ class SceneActionPlanner final : public RobotActionPlanner {
   // the robot's order, its cube moved or was taken) is planned online with its cube if still free, else
   // with any the slot accepts.
   void ReplayOffline(OfflineActions offline) { offline_ = std::move(offline); }
-  struct ReplayCounts {
-    int replayed = 0;
-    int collided = 0;        // refused: the replayed action would collide now
-    int planned_online = 0;  // no longer applied
-  };
-  ReplayCounts replay_counts() const { return replay_counts_; }
 
  private:
   SceneSource scene_;
@@ -68,10 +62,11 @@ class SceneActionPlanner final : public RobotActionPlanner {
   std::optional<absl::StatusOr<action::ActionPlan>> Replay(const std::string& task_id, const model::Scene& scene,
                                                            const std::shared_ptr<const collision::CollisionWorld>& world,
                                                            action::PickAndPlaceRequest& task);
+  // Remembers the cube `action` of `task_id` picks, where `scene` has it.
+  void RememberPick(const std::string& task_id, const model::Scene& scene, const action::ActionPlan& action);
 
   std::map<std::string, PlannedPick> picks_;  // by task
   std::optional<OfflineActions> offline_;
-  ReplayCounts replay_counts_;
 };
 
 }  // namespace tandem::execution

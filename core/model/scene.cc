@@ -40,6 +40,13 @@ const Slot* FindSlot(const Scene& scene, std::string_view label) {
   return nullptr;
 }
 
+const Object* FindObject(const Scene& scene, std::string_view id) {
+  for (const Object& object : scene.objects) {
+    if (object.id == id) return &object;
+  }
+  return nullptr;
+}
+
 bool PlaceObjectInSlot(Scene& scene, std::string_view object_id, std::string_view slot_label) {
   const Slot* slot = FindSlot(scene, slot_label);
   if (slot == nullptr) return false;

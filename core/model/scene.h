@@ -158,6 +158,8 @@ bool HasAllTags(const Tags& tags, const Tags& required);
 
 // The slot labelled `label`, or nullptr.
 const Slot* FindSlot(const Scene& scene, std::string_view label);
+// The object `id`, or nullptr.
+const Object* FindObject(const Scene& scene, std::string_view id);
 
 // Puts the object `object_id` into the slot `slot_label`, as it is once released there: the slot's pose,
 // state placed. False (the scene unchanged) when either is unknown.
