@@ -53,30 +53,36 @@ absl::Status ExecutionStore::Create(const StoredExecution& execution) {
   }
 }
 
+absl::Status ExecutionStore::WriteUpdate(SQLite::Database& database, const StoredExecution& execution,
+                                         std::int64_t first_index, const std::vector<StoredExecutionEvent>& events) {
+  SQLite::Statement update(database, "UPDATE executions SET state = ?, snapshot = ? WHERE id = ?");
+  update.bind(1, execution.state);
+  update.bind(2, execution.snapshot);
+  update.bind(3, execution.id);
+  if (update.exec() == 0) return absl::NotFoundError(StrCat("execution ", execution.id, " not found"));
+  SQLite::Statement insert(database,
+                           "INSERT INTO execution_events (execution_id, event_index, time_s, kind, task_id, worker_id, "
+                           "detail) VALUES (?, ?, ?, ?, ?, ?, ?)");
+  for (size_t i = 0; i < events.size(); ++i) {
+    insert.bind(1, execution.id);
+    insert.bind(2, static_cast<std::int64_t>(first_index + static_cast<std::int64_t>(i)));
+    insert.bind(3, events[i].time_s);
+    insert.bind(4, events[i].kind);
+    insert.bind(5, events[i].task_id);
+    insert.bind(6, events[i].worker_id);
+    insert.bind(7, events[i].detail);
+    insert.exec();
+    insert.reset();
+  }
+  return absl::OkStatus();
+}
+
 absl::Status ExecutionStore::Update(const StoredExecution& execution, std::int64_t first_index,
                                     const std::vector<StoredExecutionEvent>& events) {
   std::lock_guard lock(mutex_);
   try {
     SQLite::Transaction transaction(*database_);
-    SQLite::Statement update(*database_, "UPDATE executions SET state = ?, snapshot = ? WHERE id = ?");
-    update.bind(1, execution.state);
-    update.bind(2, execution.snapshot);
-    update.bind(3, execution.id);
-    if (update.exec() == 0) return absl::NotFoundError(StrCat("execution ", execution.id, " not found"));
-    SQLite::Statement insert(*database_,
-                             "INSERT INTO execution_events (execution_id, event_index, time_s, kind, task_id, worker_id, "
-                             "detail) VALUES (?, ?, ?, ?, ?, ?, ?)");
-    for (size_t i = 0; i < events.size(); ++i) {
-      insert.bind(1, execution.id);
-      insert.bind(2, static_cast<std::int64_t>(first_index + static_cast<std::int64_t>(i)));
-      insert.bind(3, events[i].time_s);
-      insert.bind(4, events[i].kind);
-      insert.bind(5, events[i].task_id);
-      insert.bind(6, events[i].worker_id);
-      insert.bind(7, events[i].detail);
-      insert.exec();
-      insert.reset();
-    }
+    if (auto written = WriteUpdate(*database_, execution, first_index, events); !written.ok()) return written;
     transaction.commit();
     return absl::OkStatus();
   } catch (const SQLite::Exception& e) {

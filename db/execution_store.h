@@ -44,6 +44,10 @@ class ExecutionStore {
   // transaction. NOT_FOUND for an unknown id.
   absl::Status Update(const StoredExecution& execution, std::int64_t first_index,
                       const std::vector<StoredExecutionEvent>& events);
+  // Update's writes on `database` inside a transaction the caller holds (SceneStore::RecordTasksDone, so
+  // that an event and its scene effect commit together). Throws SQLite::Exception as SQLiteCpp does.
+  static absl::Status WriteUpdate(SQLite::Database& database, const StoredExecution& execution,
+                                  std::int64_t first_index, const std::vector<StoredExecutionEvent>& events);
   // Every execution still stored as running becomes interrupted (a server that stopped while they ran);
   // returns their ids.
   absl::StatusOr<std::vector<std::string>> MarkRunningInterrupted();

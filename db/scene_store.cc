@@ -653,6 +653,36 @@ absl::StatusOr<std::int64_t> SceneStore::SetRobotConfiguration(const RobotConfig
   });
 }
 
+absl::StatusOr<std::pair<std::vector<Object>, std::int64_t>> SceneStore::RecordTasksDone(
+    const std::vector<TaskDoneInScene>& done, const std::function<absl::Status(SQLite::Database&)>& also) {
+  for (const TaskDoneInScene& task : done) {
+    if (!task.robot) continue;
+    if (auto status = model::ValidateRobotConfiguration(*task.robot, "configuration"); !status.ok()) return status;
+  }
+  std::vector<Object> placed;
+  auto version = Write([&]() -> absl::Status {
+    placed.clear();
+    for (const TaskDoneInScene& task : done) {
+      auto object = FindObject(*database_, task.object_id);
+      if (!object) return NotFound("object", task.object_id);
+      const auto slot = FindSlot(*database_, task.slot_label);
+      if (!slot) return NotFound("slot", task.slot_label);
+      object->pose = slot->pose;
+      object->state = model::ObjectState::kPlaced;
+      object->slot_label = task.slot_label;
+      if (auto status = model::ValidateObject(*object, "object"); !status.ok()) return status;
+      if (auto status = CheckSlotAvailable(*database_, *object, "object"); !status.ok()) return status;
+      DeleteObjectRows(*database_, object->id);
+      InsertObject(*database_, *object);
+      if (task.robot) WriteRobot(*database_, *task.robot);
+      placed.push_back(*std::move(object));
+    }
+    return also(*database_);
+  });
+  if (!version.ok()) return version.status();
+  return std::pair{std::move(placed), *version};
+}
+
 absl::StatusOr<std::int64_t> SceneStore::SetHumanState(const HumanState& human) {
   if (auto status = model::ValidateHumanState(human, "human"); !status.ok()) return status;
   return Write([&]() -> absl::Status {

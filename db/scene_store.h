@@ -34,6 +34,14 @@ struct SlotQuery {
 };
 
 // One page of a listing; `more` is true when further rows follow the last one.
+// The scene's share of a finished mosaic task: its cube placed in its slot (at the slot's pose), and where
+// the robot's action left it, when a robot did the task.
+struct TaskDoneInScene {
+  std::string object_id;
+  std::string slot_label;
+  std::optional<model::RobotConfiguration> robot;
+};
+
 template <typename T>
 struct Page {
   std::vector<T> items;
@@ -90,6 +98,13 @@ class SceneStore {
   absl::StatusOr<std::int64_t> DeleteSlot(const std::string& label);
 
   absl::StatusOr<std::int64_t> SetRobotConfiguration(const model::RobotConfiguration& robot);
+
+  // Records `done` in the scene and runs `also` on the same connection, in one transaction: both are
+  // committed or neither (an execution's event and its scene effect, ExecutionStore::WriteUpdate). Returns
+  // the objects as placed and the new version. Validates as UpdateObject does: the slot must exist and be
+  // free, the object must exist.
+  absl::StatusOr<std::pair<std::vector<model::Object>, std::int64_t>> RecordTasksDone(
+      const std::vector<TaskDoneInScene>& done, const std::function<absl::Status(SQLite::Database&)>& also);
   absl::StatusOr<std::int64_t> SetHumanState(const model::HumanState& human);
 
  private:

@@ -131,6 +131,8 @@ struct ExecutionService::Session {
   std::map<std::string, std::vector<std::string>> offers;  // human tasks' offered cubes, as last dispatched
   // A movement-level execution's cubes: the one its plan chose for each task (the human is offered it).
   std::map<std::string, std::string> planned_cubes;
+  // Finished tasks' scene effects taken but not stored yet: stored with their events (Persist).
+  std::vector<db::TaskDoneInScene> scene_effects;
   // Each task's last dispatch and its order, to send again to a worker that reconnects before starting it.
   std::map<std::string, std::pair<std::uint64_t, v1::ConnectWorkerResponse>> dispatched;
   std::uint64_t dispatch_count = 0;
@@ -268,6 +270,11 @@ std::vector<std::string> ExecutionService::ObjectChoices(const Session& session,
 }
 
 absl::Status ExecutionService::StepAndPublish(Session& session, const std::string& cause) {
+  // Nothing is dispatched on a scene that lacks a finished task's effect: the next robot action would be
+  // planned around a cube already placed.
+  if (!session.scene_effects.empty()) {
+    if (auto stored = Persist(session); !stored.ok()) return stored;
+  }
   const std::vector<execution::Dispatch> dispatches = session.executive->Step();
   // Robot actions first: the cubes they take are no human's choice.
   for (const execution::Dispatch& dispatch : dispatches) {
@@ -340,10 +347,28 @@ absl::Status ExecutionService::Persist(Session& session) {
     const execution::ExecutionEvent& e = history[i];
     events.push_back({e.time_s, std::string(execution::ToString(e.kind)), e.task_id, e.worker_id, e.detail});
   }
-  if (auto s = executions_.Update(stored, static_cast<std::int64_t>(session.stored_history), events); !s.ok()) {
-    spdlog::error("execution {}: {}", session.id, s.ToString());
-    return absl::UnavailableError(StrCat("execution ", session.id, ": its progress cannot be stored (", s.message(),
-                                         "); the report was taken: send it again"));
+  const auto first = static_cast<std::int64_t>(session.stored_history);
+  absl::Status written = absl::UnknownError("not written");
+  if (!session.scene_effects.empty()) {
+    // The finished tasks' scene effects commit with their events, or neither does.
+    written = scene_.RecordTasksDone(session.scene_effects, [&](SQLite::Database& database) {
+      return db::ExecutionStore::WriteUpdate(database, stored, first, events);
+    });
+    if (written.ok() || written.code() != absl::StatusCode::kUnavailable) session.scene_effects.clear();
+    if (!written.ok() && written.code() != absl::StatusCode::kUnavailable) {
+      // The scene changed under a finished task since it was checked (an operator took the cube or the
+      // slot): the scene's change stands, the progress is stored without the effect, and the slot left
+      // empty reopens its task at the next look (ReopenEmptiedSlots).
+      spdlog::error("execution {}: the scene cannot record what its tasks did: {}", session.id, written.ToString());
+      written = executions_.Update(stored, first, events);
+    }
+  } else {
+    written = executions_.Update(stored, first, events);
+  }
+  if (!written.ok()) {
+    spdlog::error("execution {}: {}", session.id, written.ToString());
+    return absl::UnavailableError(StrCat("execution ", session.id, ": its progress cannot be stored (",
+                                         written.message(), "); the report was taken: send it again"));
   }
   session.stored_history = history.size();
   session.snapshot_stored = true;
@@ -385,6 +410,10 @@ absl::StatusOr<v1::Execution> ExecutionService::FromStored(const db::StoredExecu
 }
 
 absl::StatusOr<std::string> ExecutionService::RecordInScene(Session& session, const execution::TaskProgress& done) {
+  // Chosen on the scene as stored (HandleReport stores an earlier task's effect before it takes a report).
+  if (!session.scene_effects.empty()) {
+    return absl::UnavailableError(StrCat("execution ", session.id, ": an earlier task's effect is not stored yet"));
+  }
   if (done.actual_start_s && done.actual_end_s) {
     const double took = *done.actual_end_s - *done.actual_start_s;
     if (auto s = executions_.RecordTaskDuration(done.worker_id, done.task_id, took, session.id); !s.ok()) {
@@ -394,13 +423,11 @@ absl::StatusOr<std::string> ExecutionService::RecordInScene(Session& session, co
   const std::optional<std::string> slot = process::SlotOfMosaicTask(done.task_id);
   if (!slot) return done.object_id;  // not a mosaic task: nothing in the scene to record
   std::string object = done.object_id;
+  std::optional<model::RobotConfiguration> at_end;
   if (auto action = session.actions.find(done.task_id); action != session.actions.end()) {
     if (object.empty()) object = action->second.object_id;
     if (!action->second.movements.empty()) {
-      const model::RobotConfiguration at_end{robot_.joint_names(), action->second.movements.back().goal};
-      if (auto s = scene_.RecordRobotConfiguration(at_end); !s.ok()) {
-        spdlog::warn("execution {}: cannot record the robot's configuration after {}: {}", session.id, done.task_id, s.ToString());
-      }
+      at_end = model::RobotConfiguration{robot_.joint_names(), action->second.movements.back().goal};
     }
   }
   if (object.empty()) {
@@ -427,15 +454,23 @@ absl::StatusOr<std::string> ExecutionService::RecordInScene(Session& session, co
   }
   if (object.empty()) {
     spdlog::warn("execution {}: {} done, but no free object for slot {} is in the scene", session.id, done.task_id, *slot);
+    if (at_end) {
+      if (auto s = scene_.RecordRobotConfiguration(*at_end); !s.ok()) {
+        spdlog::warn("execution {}: cannot record the robot's configuration after {}: {}", session.id, done.task_id,
+                     s.ToString());
+      }
+    }
     return std::string();
   }
-  if (auto s = scene_.PlaceObject(object, *slot); !s.ok()) {
-    spdlog::warn("execution {}: cannot record {} in slot {}: {}", session.id, object, *slot, s.ToString());
-    // Not done until the scene holds it: a store that cannot write is the worker's to retry; anything
-    // else (the cube moved meanwhile) is a refusal that names it.
+  // Checked as the write will check it; the write itself comes with the task's event (Persist), so that
+  // the scene never holds a cube whose task the history does not have, nor the other way round.
+  execution::TaskProgress recorded = done;
+  recorded.object_id = object;
+  if (auto s = CheckUsedObject(session, recorded); !s.ok()) {
     if (s.code() == absl::StatusCode::kUnavailable) return s;
     return absl::Status(s.code(), StrCat("the scene cannot record ", Quoted(object), " in slot ", *slot, ": ", s.message()));
   }
+  session.scene_effects.push_back({object, *slot, at_end});
   return object;
 }
 
@@ -710,6 +745,11 @@ grpc::Status ExecutionService::HandleReport(Session& session, const std::string&
     if (auto s = RecordWhereTheRobotStands(session, worker_id, *event, request.robot_configuration()); !s.ok()) {
       return ToGrpcStatus(s);
     }
+  }
+  // A report is taken on the scene as stored: a finished task's effect that could not be written yet is
+  // written first.
+  if (!session.scene_effects.empty()) {
+    if (auto s = Persist(session); !s.ok()) return ToGrpcStatus(s);
   }
   if (auto s = session.executive->Report(*event); !s.ok()) return ToGrpcStatus(s);
   if (!content.empty()) {

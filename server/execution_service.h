@@ -106,8 +106,9 @@ class ExecutionService final : public v1::ExecutionService::Service {
   // Whether a finished mosaic task may have used the cube its report names (execution::CheckUsedObject
   // against the stored scene and the cubes the tasks in flight take).
   absl::Status CheckUsedObject(const Session& session, const execution::TaskProgress& done);
-  // Records a finished task in the scene (its cube in its slot, the robot's configuration); returns the
-  // object recorded, empty if none; an error when the cube could not be recorded in its slot.
+  // Takes a finished task's scene effect (its cube in its slot, the robot's configuration), checked
+  // against the stored scene, to be stored with its event (Persist); returns the object recorded, empty if
+  // none; an error when the cube cannot be recorded in its slot.
   absl::StatusOr<std::string> RecordInScene(Session& session, const execution::TaskProgress& done);
   // Handles one message of a worker's stream (a report or a heartbeat): OK once it is taken and stored.
   // Holds session.mutex.
@@ -128,7 +129,8 @@ class ExecutionService final : public v1::ExecutionService::Service {
   // The cubes a human's mosaic task is offered (execution::OfferedObjects): free, accepted by its slot,
   // none that the robot's dispatched or running actions are about to take.
   std::vector<std::string> ObjectChoices(const Session& session, const std::string& task_id);
-  // Stores the session's state and the history entries not stored yet; UNAVAILABLE when the store cannot
+  // Stores the session's state and the history entries not stored yet, with the finished tasks' scene
+  // effects in the same transaction; UNAVAILABLE when the store cannot
   // (what is not stored is tried again at the next change). Holds session.mutex.
   absl::Status Persist(Session& session);
   // An execution of an earlier server run, as stored (with its history); NOT_FOUND if there is none.

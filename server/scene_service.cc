@@ -467,29 +467,24 @@ grpc::Status SceneService::BackupDatabase(grpc::ServerContext* context, const v1
   return grpc::Status::OK;
 }
 
-absl::Status SceneService::PlaceObject(const std::string& object_id, const std::string& slot_label) {
-  // The update validates the slot again inside its transaction (it must exist and be free).
-  auto slot = store_.GetSlot(slot_label);
-  if (!slot.ok()) return slot.status();
-  model::Object placed;
-  const grpc::Status status = WriteAndPublish(
-      [&]() -> absl::StatusOr<std::int64_t> {
-        auto result = store_.UpdateObject(object_id, [&](model::Object& object) -> absl::Status {
-          object.pose = slot->pose;
-          object.state = model::ObjectState::kPlaced;
-          object.slot_label = slot_label;
-          return absl::OkStatus();
-        });
-        if (!result.ok()) return result.status();
-        placed = result->first;
-        return result->second;
-      },
-      [&](std::int64_t) {
-        auto change = Change(v1::SCENE_CHANGE_KIND_OBJECT_UPDATED, object_id);
-        *change.mutable_object() = ToProto(placed);
-        return change;
-      });
-  return absl::Status(static_cast<absl::StatusCode>(status.error_code()), status.error_message());
+absl::Status SceneService::RecordTasksDone(const std::vector<db::TaskDoneInScene>& done,
+                                          const std::function<absl::Status(SQLite::Database&)>& also) {
+  std::lock_guard lock(write_mutex_);
+  auto recorded = store_.RecordTasksDone(done, also);
+  if (!recorded.ok()) return recorded.status();
+  const auto& [placed, version] = *recorded;
+  for (size_t i = 0; i < placed.size(); ++i) {
+    auto change = Change(v1::SCENE_CHANGE_KIND_OBJECT_UPDATED, placed[i].id);
+    *change.mutable_object() = ToProto(placed[i]);
+    change.set_version(version);
+    changes_.Publish(change);
+    if (!done[i].robot) continue;
+    auto moved = Change(v1::SCENE_CHANGE_KIND_ROBOT_MOVED);
+    *moved.mutable_robot() = ToProto(*done[i].robot);
+    moved.set_version(version);
+    changes_.Publish(moved);
+  }
+  return absl::OkStatus();
 }
 
 absl::Status SceneService::RecordRobotConfiguration(const model::RobotConfiguration& robot) {

@@ -71,9 +71,12 @@ class SceneService final : public v1::SceneService::WithCallbackMethod_WatchScen
   // Open WatchScene streams (for the metrics).
   int open_watchers() const { return watchers_.open(); }
 
- // Writes of the executive, published to WatchScene like the RPCs' own: `object_id` placed in the slot
-  // `slot_label` (the slot's pose, state placed); the robot's configuration. The store's errors as they come.
-  absl::Status PlaceObject(const std::string& object_id, const std::string& slot_label);
+  // Writes of the executive, published to WatchScene like the RPCs' own. Finished tasks' cubes placed in
+  // their slots (the slot's pose, state placed) and the robot's configuration after them, committed with
+  // `also` (the execution's progress) in one transaction (db::SceneStore::RecordTasksDone); the robot's
+  // configuration alone. The store's errors as they come.
+  absl::Status RecordTasksDone(const std::vector<db::TaskDoneInScene>& done,
+                               const std::function<absl::Status(SQLite::Database&)>& also);
   absl::Status RecordRobotConfiguration(const model::RobotConfiguration& robot);
 
  private:
