@@ -564,12 +564,20 @@ absl::StatusOr<model::ProcessModel> Executive::RemainingModel(double now_s) cons
     if (!left.task_ids.empty()) remaining.targets.push_back(std::move(left));
   }
   // The model's precedences between the tasks still to start (a target's hold for each of its tasks). One
-  // whose earlier side is done holds already; its gap after that task's end is not carried over (the
-  // model has no release times).
+  // whose earlier side is done leaves what is left of its gap after that task's end: a release time, from
+  // the remaining model's start (now).
+  std::map<std::string, double> releases;
   for (const model::Precedence& precedence : task_precedences_) {
     if (records_.at(precedence.after).status != TaskStatus::kPending) continue;
-    if (records_.at(precedence.before).status != TaskStatus::kDone) remaining.precedences.push_back(precedence);
+    const TaskRecord& before = records_.at(precedence.before);
+    if (before.status != TaskStatus::kDone) {
+      remaining.precedences.push_back(precedence);
+      continue;
+    }
+    const double left = *before.end_s + precedence.min_gap_s - now_s;
+    if (left > 0.0) releases[precedence.after] = std::max(releases[precedence.after], left);
   }
+  for (const auto& [task, earliest_start_s] : releases) remaining.releases.push_back({task, earliest_start_s});
   // A robot task whose action was blocked beside human tasks starts after those still to end.
   for (const auto& [task, humans] : waits_for_) {
     if (records_.at(task).status != TaskStatus::kPending) continue;

@@ -68,6 +68,13 @@ struct RunningTask {
   std::string worker_id;
 };
 
+// A task that may start no earlier than this, seconds from the process's start: what a precedence's gap
+// after a task already done leaves of it when the process is replanned.
+struct Release {
+  std::string task_id;
+  double earliest_start_s = 0.0;
+};
+
 struct ProcessModel {
   std::string name;
   std::vector<Worker> workers;
@@ -77,6 +84,7 @@ struct ProcessModel {
   std::vector<SynergyEntry> synergy;
   double max_process_time_s = 0.0;  // 0: no bound
   std::vector<RunningTask> running;
+  std::vector<Release> releases;  // at most one per task
 };
 
 // The precedences between tasks: a precedence of a target holds for each of its tasks. Assumes known ids.

@@ -155,6 +155,18 @@ absl::Status ValidateProcessModel(const ProcessModel& model) {
     }
     if (auto s = CheckSeconds(precedence.min_gap_s, field + ".min_gap_s", true); !s.ok()) return s;
   }
+  std::set<std::string> released;
+  for (size_t r = 0; r < model.releases.size(); ++r) {
+    const Release& release = model.releases[r];
+    const std::string field = StrCat("releases[", r, "]");
+    if (!allowed_workers.count(release.task_id)) {
+      return Invalid(field + ".task_id", StrCat(Quoted(release.task_id), " names no task"));
+    }
+    if (!released.insert(release.task_id).second) {
+      return Invalid(field + ".task_id", StrCat(Quoted(release.task_id), " is released twice"));
+    }
+    if (auto s = CheckSeconds(release.earliest_start_s, field + ".earliest_start_s", true); !s.ok()) return s;
+  }
   for (size_t e = 0; e < model.synergy.size(); ++e) {
     const SynergyEntry& entry = model.synergy[e];
     const std::string field = StrCat("synergy[", e, "]");

@@ -85,6 +85,13 @@ absl::StatusOr<PlanNetwork> BuildPlanNetwork(const model::ProcessModel& model, c
   for (const auto& task : model.tasks) {
     if (!out.tasks.count(task.id)) return Violation(StrCat("task ", Quoted(task.id), " is done by nobody"));
   }
+  for (const model::Release& release : model.releases) {
+    const absl::Status status = network.AddConstraint(kOrigin, out.tasks[release.task_id].start,
+                                                      release.earliest_start_s, kInfinity);
+    if (!status.ok()) {
+      return Violation(StrCat("release of ", Quoted(release.task_id), " at ", release.earliest_start_s, " s: ", status.message()));
+    }
+  }
   for (const model::Precedence& precedence : model::TaskPrecedences(model)) {
     const absl::Status status = network.AddConstraint(out.tasks[precedence.before].end, out.tasks[precedence.after].start,
                                                       precedence.min_gap_s, kInfinity);

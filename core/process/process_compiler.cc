@@ -86,6 +86,13 @@ CompiledProcess CompileProcess(const model::ProcessModel& model, const CompileOp
     domain.rules.push_back(std::move(rule));
   }
 
+  for (const model::Release& release : model.releases) {
+    for (size_t w = 0; w < model.workers.size(); ++w) {
+      auto value = worker_value[w].find(release.task_id);
+      if (value == worker_value[w].end()) continue;
+      domain.state_variables[out.worker_variables[w]].values[value->second].earliest_start = release.earliest_start_s;
+    }
+  }
   // A running task comes first on its worker's timeline: before every other value of that worker.
   for (const model::RunningTask& running : model.running) {
     const size_t w = worker_index.at(running.worker_id);

@@ -29,6 +29,8 @@ struct Value {
   // The duration the objectives count (the nominal one).
   double expected_duration = 0.0;
   Controllability controllability = Controllability::kControllable;
+  // A token of this value starts no earlier than this (a release time).
+  double earliest_start = 0.0;
 };
 
 struct StateVariable {

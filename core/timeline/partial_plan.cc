@@ -173,6 +173,9 @@ absl::StatusOr<int> PartialPlan::AddToken(ValueRef ref, const Token* shared) {
       contingent ? network_.AddContingentLink(token.start, token.end, value.duration.lb, value.duration.ub)
                  : network_.AddConstraint(token.start, token.end, value.duration.lb, value.duration.ub);
   if (!duration.ok()) return duration;
+  if (value.earliest_start > 0.0) {
+    if (auto s = network_.AddConstraint(kOrigin, token.start, value.earliest_start, kInfinity); !s.ok()) return s;
+  }
   for (const auto& edge : index_->orderings_of[ref.state_variable][ref.value]) {
     for (int other : tokens_of_value_[value_offset_[edge.other.state_variable] + edge.other.value]) {
       const Token& o = tokens_[other];

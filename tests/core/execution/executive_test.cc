@@ -887,6 +887,42 @@ TEST(Executive, ADispatchNotStartedWithinTheTimeoutIsTakenBackAndReallocated) {
 
 // A clock that ran before the start (an offline phase) does not eat into the model's horizon: a replan
 // counts it from the execution's start.
+// A precedence's gap outlives its earlier task: replanned after row0 is done, row2 still starts no
+// earlier than the gap after row0's last end (a release time of the remaining model).
+TEST(Executive, APrecedenceGapAfterADoneTaskIsKeptThroughAReplan) {
+  model::ProcessModel m = CellModel();
+  m.precedences = {{"row0", "row2", 30.0}};
+  ScriptedWorkers workers;
+  // Every row1 task overruns: replans while row0 is done and row2 waits for its gap.
+  workers.duration = [](const model::TaskDuration& d, const std::string& task) {
+    const int t = std::stoi(task.substr(4));
+    return t >= 3 && t < 6 ? d.max_s() + 3.0 : d.nominal_s;
+  };
+  ScriptedActionPlanner planner;
+  int replans_in_the_gap = 0;
+  const ReplanHook hook = [&](const Executive& executive, double, const model::ProcessPlan&) {
+    bool row0_done = true;
+    bool row2_waiting = false;
+    for (const TaskProgress& task : executive.Progress()) {
+      const int t = std::stoi(task.task_id.substr(4));
+      if (t < 3) row0_done = row0_done && task.status == TaskStatus::kDone;
+      if (t >= 6) row2_waiting = row2_waiting || task.status == TaskStatus::kPending;
+    }
+    if (row0_done && row2_waiting) ++replans_in_the_gap;
+  };
+  const ExecutionRun run = Execute(m, workers, planner, {}, std::nullopt, hook);
+  ASSERT_EQ(run.state, ExecutionState::kSucceeded) << run.failure;
+  ASSERT_GE(replans_in_the_gap, 1);
+  double row0_end = 0.0;
+  double row2_start = temporal::kInfinity;
+  for (const TaskProgress& task : run.progress) {
+    const int t = std::stoi(task.task_id.substr(4));
+    if (t < 3) row0_end = std::max(row0_end, *task.actual_end_s);
+    if (t >= 6) row2_start = std::min(row2_start, *task.actual_start_s);
+  }
+  EXPECT_GE(row2_start, row0_end + 30.0 - 1e-6);
+}
+
 TEST(Executive, AReplanCountsTheHorizonFromTheExecutionsStart) {
   model::ProcessModel m = CellModel();
   m.max_process_time_s = 200.0;

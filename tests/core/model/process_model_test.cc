@@ -54,6 +54,14 @@ TEST(ProcessValidation, MalformedFieldsAreNamed) {
   model = TwoRows();
   model.max_process_time_s = 1e9;
   EXPECT_THAT(std::string(ValidateProcessModel(model).message()), HasSubstr("max_process_time_s: 1e+09"));
+
+  model = TwoRows();
+  model.releases = {{"A1", 5.0}, {"Zed", 1.0}};
+  EXPECT_THAT(std::string(ValidateProcessModel(model).message()), HasSubstr("releases[1].task_id: \"Zed\" names no task"));
+  model.releases = {{"A1", 5.0}, {"A1", 6.0}};
+  EXPECT_THAT(std::string(ValidateProcessModel(model).message()), HasSubstr("releases[1].task_id: \"A1\" is released twice"));
+  model.releases = {{"A1", -1.0}};
+  EXPECT_THAT(std::string(ValidateProcessModel(model).message()), HasSubstr("releases[0].earliest_start_s: -1"));
 }
 
 TEST(ProcessValidation, AModelBeyondItsCapsIsRefusedBeforeAnyWork) {

@@ -113,6 +113,34 @@ TEST(ProcessPlanner, PrecedencesAndHorizonAreRespected) {
   EXPECT_EQ(infeasible.status().code(), absl::StatusCode::kFailedPrecondition);
 }
 
+// A released task starts no earlier than its release, whoever does it, and the plan's expected times and
+// makespan count the wait.
+TEST(ProcessPlanner, AReleasedTaskStartsNoEarlierThanItsRelease) {
+  model::ProcessModel process = MosaicModel("mosaic-4");
+  auto unreleased = PlanProcess(process, {}, NodeCap());
+  ASSERT_TRUE(unreleased.ok()) << unreleased.status();
+  const std::string task = process.tasks.front().id;
+  process.releases = {{task, unreleased->plan.makespan_s + 10.0}};
+  auto result = PlanProcess(process, {}, NodeCap());
+  ASSERT_TRUE(result.ok()) << result.status();
+  EXPECT_TRUE(CheckPlan(process, result->plan).ok()) << CheckPlan(process, result->plan);
+  int found = 0;
+  for (const auto& timeline : result->plan.timelines) {
+    if (timeline.worker_id.empty()) continue;
+    for (const auto& token : timeline.tokens) {
+      if (token.value != task) continue;
+      ++found;
+      EXPECT_GE(token.start.lower_s, process.releases[0].earliest_start_s - 1e-6);
+      EXPECT_GE(token.expected_start_s, process.releases[0].earliest_start_s - 1e-6);
+    }
+  }
+  EXPECT_EQ(found, 1);
+  EXPECT_GT(result->plan.makespan_s, process.releases[0].earliest_start_s);
+  // The checker holds a plan to its model's releases.
+  process.releases[0].earliest_start_s += 1000.0;
+  EXPECT_FALSE(CheckPlan(process, result->plan).ok());
+}
+
 TEST(ProcessPlanner, TheCheckerCatchesABrokenPlan) {
   const model::ProcessModel process = MosaicModel("mosaic-4");
   auto result = PlanProcess(process, {}, NodeCap());
