@@ -10,9 +10,12 @@
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
+#include <fstream>
 #include <string>
 #include <thread>
 #include <vector>
+
+#include <unistd.h>
 
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "tandem/v1/scene.grpc.pb.h"
@@ -130,6 +133,71 @@ TEST(Readiness, AFullVolumeMakesTheServerNotReadyUntilItHasRoomAgain) {
   v1::SetHumanStateResponse written;
   EXPECT_TRUE(scenes->SetHumanState(CallContext(10).get(), move, &written).ok());
   EXPECT_EQ(server->Stop(), 0);
+}
+
+// A volume that turns read-only under the running server, as a file system does after an error (ext4's
+// errors=remount-ro, on a loop device of the test's own, its error triggered through sysfs): health is
+// NOT_SERVING within two readiness intervals, writes answer UNAVAILABLE, reads still work, and what was
+// acknowledged before the fault is in the file afterwards. Such a volume stays read-only until it is
+// unmounted, so its recovery is the restart's (the full-volume and lock tests show recovery in place).
+TEST(Readiness, AVolumeTurnedReadOnlyMakesTheServerNotReadyAndKeepsWhatItAcknowledged) {
+  if (::geteuid() != 0 || !std::filesystem::exists("/dev/loop-control") ||
+      !std::filesystem::exists("/usr/sbin/mkfs.ext4")) {
+    GTEST_SKIP() << "needs root, loop devices and mkfs.ext4 to make a volume that turns read-only";
+  }
+  TemporaryDirectory directory;
+  const auto image = directory.path() / "volume.img";
+  const auto volume = directory.path() / "volume";
+  std::filesystem::create_directories(volume);
+  std::filesystem::resize_file((std::ofstream(image), image), 32 << 20);
+  ASSERT_EQ(testing::Run("/usr/sbin/mkfs.ext4", {"-q", "-F", image.string()}).exit_code, 0);
+  const CommandResult mounted = testing::Run("/usr/bin/mount", {"-o", "loop,errors=remount-ro", image.string(), volume.string()});
+  if (mounted.exit_code != 0) GTEST_SKIP() << "cannot mount a loop device here: " << mounted.err;
+  struct Unmount {
+    std::filesystem::path at;
+    ~Unmount() { testing::Run("/usr/bin/umount", {at.string()}); }
+  } unmount{volume};
+  const std::string device = testing::Run("/usr/bin/findmnt", {"-n", "-o", "SOURCE", volume.string()}).out;
+  const std::string name = std::filesystem::path(device.substr(0, device.find_last_not_of("\n") + 1)).filename();
+  const auto trigger = std::filesystem::path("/sys/fs/ext4") / name / "trigger_fs_error";
+  if (!std::filesystem::exists(trigger)) GTEST_SKIP() << "this kernel has no " << trigger;
+
+  const auto database = volume / "tandem.db";
+  auto server = ServerProcess::Start(database, directory.path() / "server.log", {"--readiness-interval", "0.2"});
+  ASSERT_NE(server, nullptr);
+  ASSERT_TRUE(ImportDataScene(server->channel(), "scenes/mosaic-4.json").ok());
+  ASSERT_TRUE(Becomes(*server, "", HealthCheckResponse::SERVING));
+  auto scenes = v1::SceneService::NewStub(server->channel());
+  v1::GetSceneResponse stored;
+  ASSERT_TRUE(scenes->GetScene(CallContext(10).get(), {}, &stored).ok());
+  v1::SetHumanStateRequest acknowledged;
+  *acknowledged.mutable_human() = stored.scene().human();
+  acknowledged.mutable_human()->mutable_pose()->mutable_position()->set_x(0.125);
+  v1::SetHumanStateResponse written;
+  ASSERT_TRUE(scenes->SetHumanState(CallContext(10).get(), acknowledged, &written).ok());
+
+  std::ofstream(trigger) << "tandem readiness test";
+  const auto fault = std::chrono::steady_clock::now();
+  ASSERT_TRUE(Becomes(*server, "", HealthCheckResponse::NOT_SERVING)) << server->Log();
+  EXPECT_LE(std::chrono::steady_clock::now() - fault, std::chrono::milliseconds(2 * 200 + 500))
+      << "not ready within two readiness intervals (and one health call)";
+  EXPECT_THAT(testing::Run("/usr/bin/findmnt", {"-n", "-o", "OPTIONS", volume.string()}).out, 
+              ::testing::AnyOf(::testing::StartsWith("ro,"), ::testing::HasSubstr("emergency_ro")));
+  EXPECT_EQ(Health(*server, "liveness"), HealthCheckResponse::SERVING);
+  ASSERT_TRUE(scenes->GetScene(CallContext(10).get(), {}, &stored).ok()) << "reads still work";
+  v1::SetHumanStateRequest refused = acknowledged;
+  refused.mutable_human()->mutable_pose()->mutable_position()->set_x(0.375);
+  v1::SetHumanStateResponse not_written;
+  const grpc::Status status = scenes->SetHumanState(CallContext(20).get(), refused, &not_written);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::UNAVAILABLE) << status.error_message();
+  EXPECT_EQ(server->Stop(), 0);
+
+  // The file as the volume holds it, mounted again after a check: the acknowledged write, not the refused one.
+  ASSERT_EQ(testing::Run("/usr/bin/umount", {volume.string()}).exit_code, 0);
+  testing::Run("/usr/sbin/e2fsck", {"-f", "-y", image.string()});
+  ASSERT_EQ(testing::Run("/usr/bin/mount", {"-o", "loop", image.string(), volume.string()}).exit_code, 0);
+  SQLite::Database file(database.string(), SQLite::OPEN_READONLY);
+  EXPECT_DOUBLE_EQ(file.execAndGet("SELECT human_px FROM cell WHERE id = 1").getDouble(), 0.125);
 }
 
 }  // namespace
