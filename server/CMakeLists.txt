@@ -10,6 +10,7 @@ add_library(tandem_server_lib
   joint_vector.cc
   metrics.cc
   metrics_endpoint.cc
+  method_roles.cc
   planner_service.cc
   planning_limits.cc
   readiness.cc

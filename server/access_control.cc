@@ -9,6 +9,7 @@
 
 #include "core/common/quote.h"
 #include "core/common/str_cat.h"
+#include "server/method_roles.h"
 
 namespace tandem::server {
 namespace {
@@ -176,7 +177,13 @@ grpc::Status AccessControl::Recognize(const grpc::ServerContextBase& context, Ca
   return grpc::Status::OK;
 }
 
-grpc::Status AccessControl::Require(const grpc::ServerContextBase& context, Role needed) const {
+grpc::Status AccessControl::Require(const grpc::ServerContextBase& context, std::string_view method) const {
+  const std::optional<Role> required = RequiredRole(method);
+  if (!required) {
+    // A handler whose method the table forgot: refused to everyone, access control on or off.
+    return {grpc::StatusCode::PERMISSION_DENIED, StrCat(Escaped(method, 128, false), " is in no role table")};
+  }
+  const Role needed = *required;
   if (!enabled_) return grpc::Status::OK;
   Caller caller;
   if (grpc::Status throttled = Recognize(context, &caller); !throttled.ok()) return throttled;

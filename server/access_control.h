@@ -3,8 +3,8 @@
 // plans, runs executions, connects workers and reports what moves in the cell (the human, the robot, the
 // objects it handles), `admin` also edits the scene (import, create, delete, slots). A caller's role comes
 // from its bearer token (metadata `authorization: Bearer <token>`, looked up by its SHA-256 in the tokens
-// file) or from its client certificate's common name (mTLS). Every RPC handler asks Require() for its
-// method's role first.
+// file) or from its client certificate's common name (mTLS). Every RPC handler asks Require() first, with
+// its method's name: the roles are in one table, server/method_roles.h.
 //
 // The tokens file, one entry per line ('#' starts a comment):
 //   sha256:<64 hex digits of the token's SHA-256> <viewer|operator|admin> [name] [workers=<id>,<id>...]
@@ -63,10 +63,11 @@ class AccessControl {
   Role RoleOf(const grpc::ServerContextBase& context) const { return Identify(context).role; }
   // The caller's entry: role, name and the workers it may be.
   Caller Identify(const grpc::ServerContextBase& context) const;
-  // OK when the caller's role is at least `needed`; UNAUTHENTICATED without a known token or certificate,
-  // PERMISSION_DENIED naming the method's role and the caller's otherwise; RESOURCE_EXHAUSTED while its
-  // peer address has presented too many unknown tokens.
-  grpc::Status Require(const grpc::ServerContextBase& context, Role needed) const;
+  // OK when the caller's role is at least what `method` (gRPC's full name) needs in the one table
+  // (server/method_roles.h); UNAUTHENTICATED without a known token or certificate, PERMISSION_DENIED naming
+  // the method's role and the caller's otherwise, or for a method the table does not name;
+  // RESOURCE_EXHAUSTED while its peer address has presented too many unknown tokens.
+  grpc::Status Require(const grpc::ServerContextBase& context, std::string_view method) const;
   // OK when `caller` (Identify's) may connect as `worker_id` (its entry's workers= list, if any);
   // PERMISSION_DENIED naming the entry and the workers it may be otherwise.
   static grpc::Status RequireWorker(const Caller& caller, const std::string& worker_id);

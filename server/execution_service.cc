@@ -486,7 +486,7 @@ absl::Status ExecutionService::CheckUsedObject(const Session& session, const exe
 
 grpc::Status ExecutionService::StartExecution(grpc::ServerContext* context, const v1::StartExecutionRequest* request,
                                               v1::StartExecutionResponse* response) {
-  if (grpc::Status denied = access_.Require(*context, Role::kOperator); !denied.ok()) return denied;
+  if (grpc::Status denied = access_.Require(*context, "/tandem.v1.ExecutionService/StartExecution"); !denied.ok()) return denied;
   auto process_strategy = PlanningOptionsFromProto(request->process_strategy());
   if (!process_strategy.ok()) {
     return {grpc::StatusCode::INVALID_ARGUMENT, StrCat("process_", process_strategy.status().message())};
@@ -808,7 +808,7 @@ void ExecutionService::Resend(Session& session, const std::string& worker_id) {
 
 grpc::Status ExecutionService::ConnectWorker(
     grpc::ServerContext* context, grpc::ServerReaderWriter<v1::ConnectWorkerResponse, v1::ConnectWorkerRequest>* stream) {
-  if (grpc::Status denied = access_.Require(*context, Role::kOperator); !denied.ok()) return denied;
+  if (grpc::Status denied = access_.Require(*context, "/tandem.v1.ExecutionService/ConnectWorker"); !denied.ok()) return denied;
   const std::optional<StreamPlace> place = StreamPlace::Take(open_worker_streams_, options_.max_worker_streams);
   if (!place) {
     return {grpc::StatusCode::RESOURCE_EXHAUSTED,
@@ -922,7 +922,7 @@ grpc::Status ExecutionService::ConnectWorker(
 
 grpc::Status ExecutionService::WatchExecution(grpc::ServerContext* context, const v1::WatchExecutionRequest* request,
                                               grpc::ServerWriter<v1::WatchExecutionResponse>* writer) {
-  if (grpc::Status denied = access_.Require(*context, Role::kViewer); !denied.ok()) return denied;
+  if (grpc::Status denied = access_.Require(*context, "/tandem.v1.ExecutionService/WatchExecution"); !denied.ok()) return denied;
   const std::shared_ptr<Session> session = Find(request->execution_id());
   if (!session) {
     // An execution of an earlier run has ended: its state is all there is to watch.
@@ -965,7 +965,7 @@ grpc::Status ExecutionService::WatchExecution(grpc::ServerContext* context, cons
 
 grpc::Status ExecutionService::GetExecution(grpc::ServerContext* context, const v1::GetExecutionRequest* request,
                                             v1::GetExecutionResponse* response) {
-  if (grpc::Status denied = access_.Require(*context, Role::kViewer); !denied.ok()) return denied;
+  if (grpc::Status denied = access_.Require(*context, "/tandem.v1.ExecutionService/GetExecution"); !denied.ok()) return denied;
   const std::shared_ptr<Session> session = Find(request->execution_id());
   if (!session) {
     auto stored = Stored(request->execution_id(), /*details=*/true);
@@ -980,7 +980,7 @@ grpc::Status ExecutionService::GetExecution(grpc::ServerContext* context, const 
 
 grpc::Status ExecutionService::ListExecutions(grpc::ServerContext* context, const v1::ListExecutionsRequest* request,
                                               v1::ListExecutionsResponse* response) {
-  if (grpc::Status denied = access_.Require(*context, Role::kViewer); !denied.ok()) return denied;
+  if (grpc::Status denied = access_.Require(*context, "/tandem.v1.ExecutionService/ListExecutions"); !denied.ok()) return denied;
   if (request->page_size() < 0 || request->page_size() > kMaxPageSize) {
     return {grpc::StatusCode::INVALID_ARGUMENT, StrCat("page_size: ", request->page_size(), " must be in [0, ", kMaxPageSize, "]")};
   }
@@ -1008,7 +1008,7 @@ grpc::Status ExecutionService::ListExecutions(grpc::ServerContext* context, cons
 
 grpc::Status ExecutionService::CancelExecution(grpc::ServerContext* context, const v1::CancelExecutionRequest* request,
                                                v1::CancelExecutionResponse* response) {
-  if (grpc::Status denied = access_.Require(*context, Role::kOperator); !denied.ok()) return denied;
+  if (grpc::Status denied = access_.Require(*context, "/tandem.v1.ExecutionService/CancelExecution"); !denied.ok()) return denied;
   const std::shared_ptr<Session> session = Find(request->execution_id());
   if (!session) {
     auto stored = Stored(request->execution_id(), /*details=*/false);

@@ -154,7 +154,7 @@ absl::StatusOr<MosaicModel> PlannerService::ModelOf(const v1::PlanProcessRequest
 
 grpc::Status PlannerService::PlanProcess(grpc::ServerContext* context, const v1::PlanProcessRequest* request,
                                          v1::PlanProcessResponse* response) {
-  if (grpc::Status denied = access_.Require(*context, Role::kOperator); !denied.ok()) return denied;
+  if (grpc::Status denied = access_.Require(*context, "/tandem.v1.PlannerService/PlanProcess"); !denied.ok()) return denied;
   auto options = PlanningOptionsFromProto(request->strategy());
   if (!options.ok()) return ToGrpcStatus(options.status());
   const double budget = request->time_budget_s() == 0.0 ? kDefaultBudgetS : request->time_budget_s();
@@ -242,7 +242,7 @@ grpc::Status PlannerService::PlanProcess(grpc::ServerContext* context, const v1:
 
 grpc::Status PlannerService::PlanAction(grpc::ServerContext* context, const v1::PlanActionRequest* request,
                                         v1::PlanActionResponse* response) {
-  if (grpc::Status denied = access_.Require(*context, Role::kOperator); !denied.ok()) return denied;
+  if (grpc::Status denied = access_.Require(*context, "/tandem.v1.PlannerService/PlanAction"); !denied.ok()) return denied;
   auto strategy = ActionStrategyFromProto(request->strategy());
   if (!strategy.ok()) return ToGrpcStatus(strategy.status());
   action::PickAndPlaceRequest task;
@@ -279,7 +279,7 @@ grpc::Status PlannerService::PlanAction(grpc::ServerContext* context, const v1::
 
 grpc::Status PlannerService::EstimateDurations(grpc::ServerContext* context, const v1::EstimateDurationsRequest* request,
                                                grpc::ServerWriter<v1::EstimateDurationsResponse>* writer) {
-  if (grpc::Status denied = access_.Require(*context, Role::kOperator); !denied.ok()) return denied;
+  if (grpc::Status denied = access_.Require(*context, "/tandem.v1.PlannerService/EstimateDurations"); !denied.ok()) return denied;
   auto draft = GeometricMosaicDraft(store_, durations_.geometric);
   if (!draft.ok()) return ToGrpcStatus(draft.status());
   // The estimator reports one call at a time and none after it returns (cell::EstimateProgress), so the

@@ -53,7 +53,7 @@ void AddContacts(const std::vector<collision::Contact>& contacts, google::protob
 
 grpc::Status RobotService::GetRobotModel(grpc::ServerContext* context, const v1::GetRobotModelRequest*,
                                          v1::GetRobotModelResponse* response) {
-  if (grpc::Status denied = access_.Require(*context, Role::kViewer); !denied.ok()) return denied;
+  if (grpc::Status denied = access_.Require(*context, "/tandem.v1.RobotService/GetRobotModel"); !denied.ok()) return denied;
   response->set_name(robot_.name());
   for (const auto& joint : robot_.joints()) {
     auto* j = response->add_joints();
@@ -70,7 +70,7 @@ grpc::Status RobotService::GetRobotModel(grpc::ServerContext* context, const v1:
 
 grpc::Status RobotService::ComputeFk(grpc::ServerContext* context, const v1::ComputeFkRequest* request,
                                      v1::ComputeFkResponse* response) {
-  if (grpc::Status denied = access_.Require(*context, Role::kViewer); !denied.ok()) return denied;
+  if (grpc::Status denied = access_.Require(*context, "/tandem.v1.RobotService/ComputeFk"); !denied.ok()) return denied;
   auto q = JointVectorFromProto(robot_, request->configuration(), "configuration");
   if (!q.ok()) return ToGrpcStatus(q.status());
   auto scene = store_.GetScene();
@@ -93,7 +93,7 @@ grpc::Status RobotService::ComputeFk(grpc::ServerContext* context, const v1::Com
 
 grpc::Status RobotService::ComputeIk(grpc::ServerContext* context, const v1::ComputeIkRequest* request,
                                      v1::ComputeIkResponse* response) {
-  if (grpc::Status denied = access_.Require(*context, Role::kViewer); !denied.ok()) return denied;
+  if (grpc::Status denied = access_.Require(*context, "/tandem.v1.RobotService/ComputeIk"); !denied.ok()) return denied;
   auto scene = store_.GetScene();
   if (!scene.ok()) return ToGrpcStatus(scene.status());
   if (!std::isfinite(request->yaw_rad())) {
@@ -169,7 +169,7 @@ grpc::Status RobotService::ComputeIk(grpc::ServerContext* context, const v1::Com
 
 grpc::Status RobotService::CheckCollision(grpc::ServerContext* context, const v1::CheckCollisionRequest* request,
                                           v1::CheckCollisionResponse* response) {
-  if (grpc::Status denied = access_.Require(*context, Role::kViewer); !denied.ok()) return denied;
+  if (grpc::Status denied = access_.Require(*context, "/tandem.v1.RobotService/CheckCollision"); !denied.ok()) return denied;
   auto scene = store_.GetScene();
   if (!scene.ok()) return ToGrpcStatus(scene.status());
   v1::RobotConfiguration configuration = request->configuration();

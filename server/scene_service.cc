@@ -127,7 +127,7 @@ grpc::Status SceneService::UpdateAndPublish(UpdateFn&& update, DescribeFn&& desc
 
 grpc::Status SceneService::ImportScene(grpc::ServerContext* context, const v1::ImportSceneRequest* request,
                                        v1::ImportSceneResponse* response) {
-  if (grpc::Status denied = access_.Require(*context, Role::kAdmin); !denied.ok()) return denied;
+  if (grpc::Status denied = access_.Require(*context, "/tandem.v1.SceneService/ImportScene"); !denied.ok()) return denied;
   absl::StatusOr<model::Scene> converted;
   switch (request->source_case()) {
     case v1::ImportSceneRequest::kScene:
@@ -163,7 +163,7 @@ grpc::Status SceneService::ImportScene(grpc::ServerContext* context, const v1::I
 
 grpc::Status SceneService::GetScene(grpc::ServerContext* context, const v1::GetSceneRequest*,
                                     v1::GetSceneResponse* response) {
-  if (grpc::Status denied = access_.Require(*context, Role::kViewer); !denied.ok()) return denied;
+  if (grpc::Status denied = access_.Require(*context, "/tandem.v1.SceneService/GetScene"); !denied.ok()) return denied;
   auto scene = store_.GetScene();
   if (!scene.ok()) return ToGrpcStatus(scene.status());
   *response->mutable_scene() = ToProto(*scene);
@@ -172,7 +172,7 @@ grpc::Status SceneService::GetScene(grpc::ServerContext* context, const v1::GetS
 
 grpc::Status SceneService::ListObjects(grpc::ServerContext* context, const v1::ListObjectsRequest* request,
                                        v1::ListObjectsResponse* response) {
-  if (grpc::Status denied = access_.Require(*context, Role::kViewer); !denied.ok()) return denied;
+  if (grpc::Status denied = access_.Require(*context, "/tandem.v1.SceneService/ListObjects"); !denied.ok()) return denied;
   db::ObjectQuery query;
   query.tags = FromProto(request->tags());
   if (auto s = model::ValidateTagFilter(query.tags, "tags"); !s.ok()) return ToGrpcStatus(s);
@@ -193,7 +193,7 @@ grpc::Status SceneService::ListObjects(grpc::ServerContext* context, const v1::L
 
 grpc::Status SceneService::GetObject(grpc::ServerContext* context, const v1::GetObjectRequest* request,
                                      v1::GetObjectResponse* response) {
-  if (grpc::Status denied = access_.Require(*context, Role::kViewer); !denied.ok()) return denied;
+  if (grpc::Status denied = access_.Require(*context, "/tandem.v1.SceneService/GetObject"); !denied.ok()) return denied;
   if (auto s = model::ValidateId(request->id(), "id"); !s.ok()) return ToGrpcStatus(s);
   auto object = store_.GetObject(request->id());
   if (!object.ok()) return ToGrpcStatus(object.status());
@@ -203,7 +203,7 @@ grpc::Status SceneService::GetObject(grpc::ServerContext* context, const v1::Get
 
 grpc::Status SceneService::CreateObject(grpc::ServerContext* context, const v1::CreateObjectRequest* request,
                                         v1::CreateObjectResponse* response) {
-  if (grpc::Status denied = access_.Require(*context, Role::kAdmin); !denied.ok()) return denied;
+  if (grpc::Status denied = access_.Require(*context, "/tandem.v1.SceneService/CreateObject"); !denied.ok()) return denied;
   auto object = FromProto(request->object(), "object");
   if (!object.ok()) return ToGrpcStatus(object.status());
   {
@@ -228,7 +228,7 @@ grpc::Status SceneService::CreateObject(grpc::ServerContext* context, const v1::
 
 grpc::Status SceneService::UpdateObject(grpc::ServerContext* context, const v1::UpdateObjectRequest* request,
                                         v1::UpdateObjectResponse* response) {
-  if (grpc::Status denied = access_.Require(*context, Role::kOperator); !denied.ok()) return denied;
+  if (grpc::Status denied = access_.Require(*context, "/tandem.v1.SceneService/UpdateObject"); !denied.ok()) return denied;
   const std::string& id = request->object().id();
   if (auto s = model::ValidateId(id, "object.id"); !s.ok()) return ToGrpcStatus(s);
   auto paths = MaskPaths(request->update_mask(), {"kind", "tags", "pose", "size", "state", "slot_label"}, "Object");
@@ -269,7 +269,7 @@ grpc::Status SceneService::UpdateObject(grpc::ServerContext* context, const v1::
 
 grpc::Status SceneService::DeleteObject(grpc::ServerContext* context, const v1::DeleteObjectRequest* request,
                                         v1::DeleteObjectResponse* response) {
-  if (grpc::Status denied = access_.Require(*context, Role::kAdmin); !denied.ok()) return denied;
+  if (grpc::Status denied = access_.Require(*context, "/tandem.v1.SceneService/DeleteObject"); !denied.ok()) return denied;
   if (auto s = model::ValidateId(request->id(), "id"); !s.ok()) return ToGrpcStatus(s);
   return WriteAndPublish([&] { return store_.DeleteObject(request->id()); },
                          [&](std::int64_t version) {
@@ -280,7 +280,7 @@ grpc::Status SceneService::DeleteObject(grpc::ServerContext* context, const v1::
 
 grpc::Status SceneService::ListSlots(grpc::ServerContext* context, const v1::ListSlotsRequest* request,
                                      v1::ListSlotsResponse* response) {
-  if (grpc::Status denied = access_.Require(*context, Role::kViewer); !denied.ok()) return denied;
+  if (grpc::Status denied = access_.Require(*context, "/tandem.v1.SceneService/ListSlots"); !denied.ok()) return denied;
   db::SlotQuery query;
   query.required_tags = FromProto(request->required_tags());
   if (auto s = model::ValidateTagFilter(query.required_tags, "required_tags"); !s.ok()) return ToGrpcStatus(s);
@@ -298,7 +298,7 @@ grpc::Status SceneService::ListSlots(grpc::ServerContext* context, const v1::Lis
 
 grpc::Status SceneService::GetSlot(grpc::ServerContext* context, const v1::GetSlotRequest* request,
                                    v1::GetSlotResponse* response) {
-  if (grpc::Status denied = access_.Require(*context, Role::kViewer); !denied.ok()) return denied;
+  if (grpc::Status denied = access_.Require(*context, "/tandem.v1.SceneService/GetSlot"); !denied.ok()) return denied;
   if (auto s = model::ValidateSlotLabel(request->label(), "label"); !s.ok()) return ToGrpcStatus(s);
   auto slot = store_.GetSlot(request->label());
   if (!slot.ok()) return ToGrpcStatus(slot.status());
@@ -308,7 +308,7 @@ grpc::Status SceneService::GetSlot(grpc::ServerContext* context, const v1::GetSl
 
 grpc::Status SceneService::CreateSlot(grpc::ServerContext* context, const v1::CreateSlotRequest* request,
                                       v1::CreateSlotResponse* response) {
-  if (grpc::Status denied = access_.Require(*context, Role::kAdmin); !denied.ok()) return denied;
+  if (grpc::Status denied = access_.Require(*context, "/tandem.v1.SceneService/CreateSlot"); !denied.ok()) return denied;
   const model::Slot slot = FromProto(request->slot());
   if (grpc::Status fits = CheckSceneGrowth(request->slot().ByteSizeLong()); !fits.ok()) return fits;
   return WriteAndPublish([&] { return store_.CreateSlot(slot); },
@@ -323,7 +323,7 @@ grpc::Status SceneService::CreateSlot(grpc::ServerContext* context, const v1::Cr
 
 grpc::Status SceneService::UpdateSlot(grpc::ServerContext* context, const v1::UpdateSlotRequest* request,
                                       v1::UpdateSlotResponse* response) {
-  if (grpc::Status denied = access_.Require(*context, Role::kAdmin); !denied.ok()) return denied;
+  if (grpc::Status denied = access_.Require(*context, "/tandem.v1.SceneService/UpdateSlot"); !denied.ok()) return denied;
   const std::string& label = request->slot().label();
   if (auto s = model::ValidateSlotLabel(label, "slot.label"); !s.ok()) return ToGrpcStatus(s);
   auto paths = MaskPaths(request->update_mask(), {"pose", "required_tags"}, "Slot");
@@ -348,7 +348,7 @@ grpc::Status SceneService::UpdateSlot(grpc::ServerContext* context, const v1::Up
 
 grpc::Status SceneService::DeleteSlot(grpc::ServerContext* context, const v1::DeleteSlotRequest* request,
                                       v1::DeleteSlotResponse* response) {
-  if (grpc::Status denied = access_.Require(*context, Role::kAdmin); !denied.ok()) return denied;
+  if (grpc::Status denied = access_.Require(*context, "/tandem.v1.SceneService/DeleteSlot"); !denied.ok()) return denied;
   if (auto s = model::ValidateSlotLabel(request->label(), "label"); !s.ok()) return ToGrpcStatus(s);
   return WriteAndPublish([&] { return store_.DeleteSlot(request->label()); },
                          [&](std::int64_t version) {
@@ -360,7 +360,7 @@ grpc::Status SceneService::DeleteSlot(grpc::ServerContext* context, const v1::De
 grpc::Status SceneService::SetRobotConfiguration(grpc::ServerContext* context,
                                                  const v1::SetRobotConfigurationRequest* request,
                                                  v1::SetRobotConfigurationResponse* response) {
-  if (grpc::Status denied = access_.Require(*context, Role::kOperator); !denied.ok()) return denied;
+  if (grpc::Status denied = access_.Require(*context, "/tandem.v1.SceneService/SetRobotConfiguration"); !denied.ok()) return denied;
   const model::RobotConfiguration robot = FromProto(request->configuration());
   if (auto valid = model::ValidateRobotConfiguration(robot, "configuration"); !valid.ok()) return ToGrpcStatus(valid);
   if (auto q = robot::JointVector(robot_, robot, "configuration"); !q.ok()) return ToGrpcStatus(q.status());
@@ -375,7 +375,7 @@ grpc::Status SceneService::SetRobotConfiguration(grpc::ServerContext* context,
 
 grpc::Status SceneService::SetHumanState(grpc::ServerContext* context, const v1::SetHumanStateRequest* request,
                                          v1::SetHumanStateResponse* response) {
-  if (grpc::Status denied = access_.Require(*context, Role::kOperator); !denied.ok()) return denied;
+  if (grpc::Status denied = access_.Require(*context, "/tandem.v1.SceneService/SetHumanState"); !denied.ok()) return denied;
   const model::HumanState human = FromProto(request->human());
   return WriteAndPublish([&] { return store_.SetHumanState(human); },
                          [&](std::int64_t version) {
@@ -394,7 +394,7 @@ grpc::ServerWriteReactor<v1::WatchSceneResponse>* SceneService::WatchScene(grpc:
     explicit Refused(grpc::Status status) { Finish(std::move(status)); }
     void OnDone() override { delete this; }
   };
-  if (grpc::Status denied = access_.Require(*context, Role::kViewer); !denied.ok()) return new Refused(denied);
+  if (grpc::Status denied = access_.Require(*context, "/tandem.v1.SceneService/WatchScene"); !denied.ok()) return new Refused(denied);
   if (!watchers_.TryAdd()) {
     return new Refused({grpc::StatusCode::RESOURCE_EXHAUSTED,
                         StrCat("at most ", watchers_.max(),
@@ -420,7 +420,7 @@ grpc::Status SceneService::CheckSceneGrowth(const model::Scene& scene, std::size
 
 grpc::Status SceneService::BackupDatabase(grpc::ServerContext* context, const v1::BackupDatabaseRequest*,
                                           grpc::ServerWriter<v1::BackupDatabaseResponse>* writer) {
-  if (grpc::Status denied = access_.Require(*context, Role::kAdmin); !denied.ok()) return denied;
+  if (grpc::Status denied = access_.Require(*context, "/tandem.v1.SceneService/BackupDatabase"); !denied.ok()) return denied;
   std::unique_lock one_at_a_time(backup_mutex_, std::try_to_lock);
   if (!one_at_a_time.owns_lock()) {
     return {grpc::StatusCode::RESOURCE_EXHAUSTED, "a backup is already being taken; retry when it is done"};

@@ -5,3 +5,4 @@ tandem_test(services_concurrency_test SOURCES services_concurrency_test.cc LIBS 
 tandem_test(world_cache_test SOURCES world_cache_test.cc LIBS tandem_server_lib)
 tandem_test(latest_update_test SOURCES latest_update_test.cc LIBS tandem_server_lib)
 tandem_test(execution_convert_test SOURCES execution_convert_test.cc LIBS tandem_server_lib)
+tandem_test(method_roles_test SOURCES method_roles_test.cc LIBS tandem_server_lib)
