@@ -112,6 +112,26 @@ int Cancel(const GlobalOptions& options, const std::string& id) {
   return kExitOk;
 }
 
+int Resume(const GlobalOptions& options, const std::string& id) {
+  v1::ResumeExecutionRequest request;
+  request.set_execution_id(id);
+  v1::ResumeExecutionResponse response;
+  // Resuming plans the rest of the process: the call gets the start's time.
+  const grpc::Status status = v1::ExecutionService::NewStub(Channel(options))->ResumeExecution(CallContext(options).get(), request, &response);
+  if (!status.ok()) return ReportFailure("exec resume", status, options);
+  if (options.json) {
+    PrintJson(response);
+    return kExitOk;
+  }
+  const v1::Execution& execution = response.execution();
+  int done = 0;
+  for (const v1::TaskProgress& task : execution.tasks()) done += task.status() == v1::TASK_STATUS_DONE ? 1 : 0;
+  std::cout << "execution " << execution.id() << ": " << StateName(execution.state()) << " again at "
+            << FormatNumber(execution.now_s(), 1) << " s, " << execution.tasks_size() - done
+            << " tasks to do; its workers connect to it as before\n";
+  return kExitOk;
+}
+
 int Watch(const GlobalOptions& options, const ShowArguments& arguments) {
   grpc::ClientContext context;  // no deadline: a watch lasts as long as the execution
   v1::WatchExecutionRequest request;
@@ -148,7 +168,7 @@ int Watch(const GlobalOptions& options, const ShowArguments& arguments) {
 }  // namespace
 
 void AddExecCommands(CLI::App& app, const GlobalOptions& options, int& exit_code) {
-  CLI::App* exec = app.add_subcommand("exec", "run the process plan in the cell: start, watch, get, list, cancel");
+  CLI::App* exec = app.add_subcommand("exec", "run the process plan in the cell: start, watch, get, list, cancel, resume");
   exec->require_subcommand(1);
 
   static StartArguments start;
@@ -178,6 +198,11 @@ void AddExecCommands(CLI::App& app, const GlobalOptions& options, int& exit_code
   CLI::App* cancel = exec->add_subcommand("cancel", "stop an execution (its workers are told to stop)");
   cancel->add_option("id", cancel_id, "execution id")->required();
   cancel->callback([&] { exit_code = Cancel(options, cancel_id); });
+  static std::string resume_id;
+  CLI::App* resume = exec->add_subcommand(
+      "resume", "continue an execution the server's stop interrupted: its done tasks kept, the rest planned anew");
+  resume->add_option("id", resume_id, "execution id")->required();
+  resume->callback([&] { exit_code = Resume(options, resume_id); });
 }
 
 }  // namespace tandem::client

@@ -19,7 +19,8 @@ absl::Status Unavailable(const char* what, const SQLite::Exception& e) {
 }
 
 StoredExecution Row(SQLite::Statement& query) {
-  return {query.getColumn(0).getString(), query.getColumn(1).getString(), query.getColumn(2).getString()};
+  return {query.getColumn(0).getString(), query.getColumn(1).getString(), query.getColumn(2).getString(),
+          query.getColumn(3).getString()};
 }
 
 }  // namespace
@@ -42,10 +43,11 @@ absl::Status ExecutionStore::Create(const StoredExecution& execution) {
     SQLite::Statement exists(*database_, "SELECT 1 FROM executions WHERE id = ?");
     exists.bind(1, execution.id);
     if (exists.executeStep()) return absl::AlreadyExistsError(StrCat("execution ", execution.id, " already exists"));
-    SQLite::Statement insert(*database_, "INSERT INTO executions (id, state, snapshot) VALUES (?, ?, ?)");
+    SQLite::Statement insert(*database_, "INSERT INTO executions (id, state, snapshot, request) VALUES (?, ?, ?, ?)");
     insert.bind(1, execution.id);
     insert.bind(2, execution.state);
     insert.bind(3, execution.snapshot);
+    insert.bind(4, execution.request);
     insert.exec();
     return absl::OkStatus();
   } catch (const SQLite::Exception& e) {
@@ -109,7 +111,7 @@ absl::StatusOr<std::vector<StoredExecution>> ExecutionStore::List() const {
   std::lock_guard lock(mutex_);
   try {
     std::vector<StoredExecution> executions;
-    SQLite::Statement query(*database_, "SELECT id, state, snapshot FROM executions ORDER BY seq DESC");
+    SQLite::Statement query(*database_, "SELECT id, state, snapshot, request FROM executions ORDER BY seq DESC");
     while (query.executeStep()) executions.push_back(Row(query));
     return executions;
   } catch (const SQLite::Exception& e) {
@@ -120,7 +122,7 @@ absl::StatusOr<std::vector<StoredExecution>> ExecutionStore::List() const {
 absl::StatusOr<StoredExecution> ExecutionStore::Get(const std::string& id) const {
   std::lock_guard lock(mutex_);
   try {
-    SQLite::Statement query(*database_, "SELECT id, state, snapshot FROM executions WHERE id = ?");
+    SQLite::Statement query(*database_, "SELECT id, state, snapshot, request FROM executions WHERE id = ?");
     query.bind(1, id);
     if (!query.executeStep()) return absl::NotFoundError(StrCat("execution ", Quoted(id), " not found"));
     return Row(query);

@@ -24,6 +24,9 @@ struct StoredExecution {
   std::string id;
   std::string state;
   std::string snapshot;
+  // What started it (the server's serialization of the request), for a resume; empty for one stored before
+  // migration 8. Written by Create only.
+  std::string request;
 };
 
 struct StoredExecutionEvent {

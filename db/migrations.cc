@@ -144,6 +144,11 @@ CREATE TABLE readiness_probe (
   payload BLOB NOT NULL
 );
 )sql",
+      // 8: the request that started an execution (the server's serialization, opaque here), so that an
+      // interrupted one can be resumed; empty for executions stored before.
+      R"sql(
+ALTER TABLE executions ADD COLUMN request TEXT NOT NULL DEFAULT '';
+)sql",
   };
   return migrations;
 }

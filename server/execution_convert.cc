@@ -36,6 +36,7 @@ v1::ExecutionEventKind ToProto(execution::ExecutionEventKind kind) {
     case Kind::kCancelled: return v1::EXECUTION_EVENT_KIND_CANCELLED;
     case Kind::kReopened: return v1::EXECUTION_EVENT_KIND_REOPENED;
     case Kind::kWithdrawn: return v1::EXECUTION_EVENT_KIND_WITHDRAWN;
+    case Kind::kResumed: return v1::EXECUTION_EVENT_KIND_RESUMED;
   }
   return v1::EXECUTION_EVENT_KIND_UNSPECIFIED;
 }

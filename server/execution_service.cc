@@ -15,6 +15,7 @@
 #include "core/common/str_cat.h"
 #include "core/execution/object_offers.h"
 #include "core/execution/planned_pick.h"
+#include "core/execution/resumption.h"
 #include "core/execution/used_object.h"
 #include "core/model/eigen_pose.h"
 #include "core/process/mosaic_model.h"
@@ -85,7 +86,7 @@ std::string StoredState(execution::ExecutionState state) {
 }
 
 v1::ExecutionEventKind EventKindFromStored(const std::string& name) {
-  for (int k = 0; k <= static_cast<int>(execution::ExecutionEventKind::kWithdrawn); ++k) {
+  for (int k = 0; k <= static_cast<int>(execution::ExecutionEventKind::kResumed); ++k) {
     const auto kind = static_cast<execution::ExecutionEventKind>(k);
     if (execution::ToString(kind) == name) return ToProto(kind);
   }
@@ -131,6 +132,8 @@ struct ExecutionService::Session {
   std::map<std::string, std::vector<std::string>> offers;  // human tasks' offered cubes, as last dispatched
   // A movement-level execution's cubes: the one its plan chose for each task (the human is offered it).
   std::map<std::string, std::string> planned_cubes;
+  // A resumed execution's history before its resume, as stored: its executive's events follow it.
+  std::vector<v1::ExecutionEvent> earlier_history;
   // Finished tasks' scene effects taken but not stored yet: stored with their events (Persist).
   std::vector<db::TaskDoneInScene> scene_effects;
   // Each task's last dispatch and its order, to send again to a worker that reconnects before starting it.
@@ -236,6 +239,7 @@ v1::Execution ExecutionService::Snapshot(const Session& session, bool details) c
         at.set_z(point.z());
       }
     }
+    for (const v1::ExecutionEvent& event : session.earlier_history) *out.add_history() = event;
     for (const auto& event : executive.history()) *out.add_history() = ToProto(event);
   }
   return out;
@@ -333,7 +337,7 @@ absl::Status ExecutionService::Persist(Session& session) {
   // Every change of state is an event of the history: without a new one (a heartbeat, a real-time tick)
   // there is nothing new to store, and no reason for a synchronous write.
   if (session.snapshot_stored && history.size() == session.stored_history) return absl::OkStatus();
-  db::StoredExecution stored{session.id, StoredState(session.executive->state()), {}};
+  db::StoredExecution stored{session.id, StoredState(session.executive->state()), {}, {}};
   v1::Execution snapshot = Snapshot(session, /*details=*/true);
   snapshot.clear_history();  // stored as rows
   // A tool path is for live viewers, derived from the action in flight: not written with every report.
@@ -347,7 +351,7 @@ absl::Status ExecutionService::Persist(Session& session) {
     const execution::ExecutionEvent& e = history[i];
     events.push_back({e.time_s, std::string(execution::ToString(e.kind)), e.task_id, e.worker_id, e.detail});
   }
-  const auto first = static_cast<std::int64_t>(session.stored_history);
+  const auto first = static_cast<std::int64_t>(session.earlier_history.size() + session.stored_history);
   absl::Status written = absl::UnknownError("not written");
   if (!session.scene_effects.empty()) {
     // The finished tasks' scene effects commit with their events, or neither does.
@@ -487,20 +491,25 @@ absl::Status ExecutionService::CheckUsedObject(const Session& session, const exe
 grpc::Status ExecutionService::StartExecution(grpc::ServerContext* context, const v1::StartExecutionRequest* request,
                                               v1::StartExecutionResponse* response) {
   if (grpc::Status denied = access_.Require(*context, "/tandem.v1.ExecutionService/StartExecution"); !denied.ok()) return denied;
-  auto process_strategy = PlanningOptionsFromProto(request->process_strategy());
+  return Begin(context, *request, nullptr, response->mutable_execution());
+}
+
+grpc::Status ExecutionService::Begin(grpc::ServerContext* context, const v1::StartExecutionRequest& request,
+                                     const Resumption* resumed, v1::Execution* started) {
+  auto process_strategy = PlanningOptionsFromProto(request.process_strategy());
   if (!process_strategy.ok()) {
     return {grpc::StatusCode::INVALID_ARGUMENT, StrCat("process_", process_strategy.status().message())};
   }
-  auto action_strategy = ActionStrategyFromProto(request->action_strategy());
+  auto action_strategy = ActionStrategyFromProto(request.action_strategy());
   if (!action_strategy.ok()) {
     return {grpc::StatusCode::INVALID_ARGUMENT, StrCat("action_", action_strategy.status().message())};
   }
-  const v1::ClockMode clock_mode = request->clock() == v1::CLOCK_MODE_UNSPECIFIED ? v1::CLOCK_MODE_REAL : request->clock();
+  const v1::ClockMode clock_mode = request.clock() == v1::CLOCK_MODE_UNSPECIFIED ? v1::CLOCK_MODE_REAL : request.clock();
   if (!v1::ClockMode_IsValid(clock_mode)) {
-    return {grpc::StatusCode::INVALID_ARGUMENT, StrCat("clock: unknown enum value ", static_cast<int>(request->clock()))};
+    return {grpc::StatusCode::INVALID_ARGUMENT, StrCat("clock: unknown enum value ", static_cast<int>(request.clock()))};
   }
-  const std::uint64_t seed = request->seed() == 0 ? 1 : request->seed();
-  auto latency = FromProto(request->planning_latency());
+  const std::uint64_t seed = request.seed() == 0 ? 1 : request.seed();
+  auto latency = FromProto(request.planning_latency());
   if (!latency.ok()) return ToGrpcStatus(latency.status());
   if (latency->charge != execution::PlanningLatency::Charge::kNone && clock_mode != v1::CLOCK_MODE_VIRTUAL) {
     return {grpc::StatusCode::INVALID_ARGUMENT,
@@ -508,17 +517,17 @@ grpc::Status ExecutionService::StartExecution(grpc::ServerContext* context, cons
                    " needs clock VIRTUAL (a real clock runs on while the server plans)")};
   }
   if (auto valid = execution::ValidatePlanningLatency(*latency); !valid.ok()) return ToGrpcStatus(valid);
-  if (request->has_mosaic() && (request->has_model() || request->has_plan())) {
+  if (request.has_mosaic() && (request.has_model() || request.has_plan())) {
     return {grpc::StatusCode::INVALID_ARGUMENT, "mosaic: give either mosaic or model and plan, not both"};
   }
-  if (!v1::MosaicLevel_IsValid(request->mosaic().level())) {
+  if (!v1::MosaicLevel_IsValid(request.mosaic().level())) {
     return {grpc::StatusCode::INVALID_ARGUMENT,
-            StrCat("mosaic.level: unknown enum value ", static_cast<int>(request->mosaic().level()))};
+            StrCat("mosaic.level: unknown enum value ", static_cast<int>(request.mosaic().level()))};
   }
   // The movement-level baseline (Pellegrinelli et al. 2017): its plan chooses each slot's cube, and the
   // robot's actions are planned offline with them and replayed (execution::OfflineActions).
-  const bool movement_level = request->has_mosaic() && request->mosaic().level() == v1::MOSAIC_LEVEL_MOVEMENT;
-  if (movement_level && request->action_strategy() != v1::ACTION_STRATEGY_UNSPECIFIED) {
+  const bool movement_level = request.has_mosaic() && request.mosaic().level() == v1::MOSAIC_LEVEL_MOVEMENT;
+  if (movement_level && request.action_strategy() != v1::ACTION_STRATEGY_UNSPECIFIED) {
     return {grpc::StatusCode::INVALID_ARGUMENT,
             "action_strategy: a movement-level execution replays the actions its offline phase planned with the "
             "plan's cubes; leave it unset"};
@@ -528,12 +537,12 @@ grpc::Status ExecutionService::StartExecution(grpc::ServerContext* context, cons
             "process_strategy: PROCESS_STRATEGY_FIXED_DURATION is a task-level baseline; the movement level is "
             "searched as planned"};
   }
-  if (movement_level && request->mosaic().durations_from_history()) {
+  if (movement_level && request.mosaic().durations_from_history()) {
     return {grpc::StatusCode::INVALID_ARGUMENT,
             "mosaic.durations_from_history: the movement-level model times each (cube, slot) movement from the "
             "geometry; plan the task level for durations from history"};
   }
-  if (!request->has_mosaic() && (!request->has_model() || !request->has_plan())) {
+  if (!request.has_mosaic() && (!request.has_model() || !request.has_plan())) {
     return {grpc::StatusCode::INVALID_ARGUMENT, "model, plan: give both (e.g. PlanProcess's model and plan), or mosaic"};
   }
 
@@ -582,8 +591,8 @@ grpc::Status ExecutionService::StartExecution(grpc::ServerContext* context, cons
     session->planned_cubes = std::move(planned->cube_of_task);
     plan = std::move(planned->planning.plan);
     offline_scene = *std::move(scene);
-  } else if (request->has_mosaic()) {
-    auto mosaic = MosaicModelFor(request->mosaic(), store_, executions_, durations_, termination);
+  } else if (request.has_mosaic()) {
+    auto mosaic = MosaicModelFor(request.mosaic(), store_, executions_, durations_, termination);
     if (!mosaic.ok()) return ToGrpcStatus(mosaic.status());
     session->model = std::move(mosaic->model);
     process::ProcessPlanningOptions planning;
@@ -593,21 +602,38 @@ grpc::Status ExecutionService::StartExecution(grpc::ServerContext* context, cons
     auto planned = process::PlanProcess(session->model, planning, termination.Within(options_.planning_budget_s));
     if (!planned.ok()) return PlanningStatus(planned.status(), *context);
     plan = std::move(planned->plan);
+  } else if (resumed != nullptr) {
+    // The given plan is the interrupted run's: the rest of its model is planned anew, as its replans are.
+    auto model = FromProto(request.model());
+    if (!model.ok()) return ToGrpcStatus(model.status());
+    auto rest = execution::ResumedModel(*model, resumed->done, resumed->now_s);
+    if (!rest.ok()) return ToGrpcStatus(rest.status());
+    session->model = *std::move(rest);
+    process::ProcessPlanningOptions planning;
+    planning.strategy = process_strategy->strategy;
+    planning.fixed_durations = process_strategy->fixed_durations;
+    planning.seed = seed;
+    auto planned = process::PlanProcess(session->model, planning, termination.Within(options_.planning_budget_s));
+    if (!planned.ok()) return PlanningStatus(planned.status(), *context);
+    plan = std::move(planned->plan);
   } else {
-    auto model = FromProto(request->model());
+    auto model = FromProto(request.model());
     if (!model.ok()) return ToGrpcStatus(model.status());
     session->model = *std::move(model);
-    auto converted = FromProto(request->plan());
+    auto converted = FromProto(request.plan());
     if (!converted.ok()) return ToGrpcStatus(converted.status());
     plan = *std::move(converted);
   }
 
+  // A resumed execution's time goes on from where it stopped.
+  const double start_s = resumed != nullptr ? resumed->now_s : 0.0;
   if (clock_mode == v1::CLOCK_MODE_VIRTUAL) {
     auto clock = std::make_unique<execution::VirtualClock>();
+    if (auto s = clock->AdvanceTo(start_s); !s.ok()) return ToGrpcStatus(s);
     session->virtual_clock = clock.get();
     session->clock = std::move(clock);
   } else {
-    session->clock = std::make_unique<execution::SteadyClock>();
+    session->clock = std::make_unique<execution::SteadyClock>(start_s);
   }
   action::PickAndPlaceRequest action_policy;
   action_policy.strategy = *action_strategy;
@@ -672,6 +698,10 @@ grpc::Status ExecutionService::StartExecution(grpc::ServerContext* context, cons
   Session* raw = session.get();
   executive_options.check_used_object = [this, raw](const execution::TaskProgress& done) { return CheckUsedObject(*raw, done); };
   executive_options.on_task_done = [this, raw](const execution::TaskProgress& done) { return RecordInScene(*raw, done); };
+  if (resumed != nullptr) {
+    executive_options.resumed = StrCat("after the server stopped at ", resumed->now_s, " s: ", resumed->done.size(),
+                                       " tasks were done, ", session->model.tasks.size(), " are planned anew");
+  }
   auto executive = execution::Executive::Start(session->model, std::move(plan), *session->clock, *session->action_planner,
                                                std::move(executive_options));
   if (!executive.ok()) return ToGrpcStatus(executive.status());
@@ -679,24 +709,77 @@ grpc::Status ExecutionService::StartExecution(grpc::ServerContext* context, cons
 
   // Its id under the service's lock; its first write and its first step (the first robot action planned)
   // without it: nobody can call for the execution before this call returns its id.
-  {
-    std::lock_guard lock(mutex_);
-    session->id = StrCat(kIdPrefix, next_id_++);
-  }
-  if (auto s = executions_.Create({session->id, StoredState(session->executive->state()), "{}"}); !s.ok()) {
-    return ToGrpcStatus(s);
+  if (resumed != nullptr) {
+    session->id = resumed->id;
+    session->earlier_history = resumed->history;
+  } else {
+    std::string stored_request;
+    if (auto printed = google::protobuf::util::MessageToJsonString(request, &stored_request); !printed.ok()) {
+      return {grpc::StatusCode::INTERNAL, StrCat("the request cannot be written as JSON: ", printed.message())};
+    }
+    {
+      std::lock_guard lock(mutex_);
+      session->id = StrCat(kIdPrefix, next_id_++);
+    }
+    if (auto s = executions_.Create({session->id, StoredState(session->executive->state()), "{}", stored_request});
+        !s.ok()) {
+      return ToGrpcStatus(s);
+    }
   }
   {
     std::lock_guard session_lock(session->mutex);
     if (auto stored = StepAndPublish(*session, "started"); !stored.ok()) return ToGrpcStatus(stored);
-    *response->mutable_execution() = Snapshot(*session, /*details=*/true);
+    *started = Snapshot(*session, /*details=*/true);
   }
   std::lock_guard lock(mutex_);
   sessions_.push_back(session);
   EvictEnded();
-  spdlog::info("execution {} started: {} tasks, {} clock", session->id, session->model.tasks.size(),
+  spdlog::info("execution {} {}: {} tasks, {} clock", session->id, resumed != nullptr ? "resumed" : "started", session->model.tasks.size(),
                v1::ClockMode_Name(clock_mode));
   return grpc::Status::OK;
+}
+
+grpc::Status ExecutionService::ResumeExecution(grpc::ServerContext* context, const v1::ResumeExecutionRequest* request,
+                                               v1::ResumeExecutionResponse* response) {
+  if (grpc::Status denied = access_.Require(*context, "/tandem.v1.ExecutionService/ResumeExecution"); !denied.ok()) return denied;
+  const std::string& id = request->execution_id();
+  if (id.empty()) return {grpc::StatusCode::INVALID_ARGUMENT, "execution_id: empty; give the id of an interrupted execution"};
+  if (Find(id) != nullptr) {
+    return {grpc::StatusCode::FAILED_PRECONDITION,
+            StrCat("execution ", Quoted(id), " ran on this server; only an INTERRUPTED execution can be resumed")};
+  }
+  auto stored = executions_.Get(id);
+  if (!stored.ok()) return ToGrpcStatus(stored.status());
+  if (stored->state != kInterrupted) {
+    return {grpc::StatusCode::FAILED_PRECONDITION,
+            StrCat("execution ", Quoted(id), " is ", stored->state, "; only an INTERRUPTED execution can be resumed")};
+  }
+  v1::StartExecutionRequest started_with;
+  if (stored->request.empty() || !google::protobuf::util::JsonStringToMessage(stored->request, &started_with).ok()) {
+    return {grpc::StatusCode::FAILED_PRECONDITION,
+            StrCat("execution ", Quoted(id), " was stored without its start request (before this server's version): "
+                   "start a new one")};
+  }
+  auto execution = FromStored(*stored, /*details=*/true);
+  if (!execution.ok()) return ToGrpcStatus(execution.status());
+  // A cube held when the server stopped may be anywhere now: a person puts it down and records where first.
+  auto scene = store_.GetScene();
+  if (!scene.ok()) return ToGrpcStatus(scene.status());
+  for (const model::Object& object : scene->objects) {
+    if (object.state == model::ObjectState::kGrasped) {
+      return {grpc::StatusCode::FAILED_PRECONDITION,
+              StrCat("object ", Quoted(object.id), " is GRASPED: nobody knows where it is since the server stopped; put "
+                     "it down and record where (UpdateObject: pose and state FREE, or its slot), then resume")};
+    }
+  }
+  Resumption resumption;
+  resumption.id = id;
+  resumption.now_s = std::max(0.0, execution->now_s());
+  for (const v1::TaskProgress& task : execution->tasks()) {
+    if (task.status() == v1::TASK_STATUS_DONE) resumption.done[task.task_id()] = task.actual_end_s();
+  }
+  resumption.history.assign(execution->history().begin(), execution->history().end());
+  return Begin(context, started_with, &resumption, response->mutable_execution());
 }
 
 grpc::Status ExecutionService::HandleReport(Session& session, const std::string& worker_id,

@@ -86,6 +86,8 @@ class ExecutionService final : public v1::ExecutionService::Service {
                               v1::ListExecutionsResponse* response) override;
   grpc::Status CancelExecution(grpc::ServerContext* context, const v1::CancelExecutionRequest* request,
                                v1::CancelExecutionResponse* response) override;
+  grpc::Status ResumeExecution(grpc::ServerContext* context, const v1::ResumeExecutionRequest* request,
+                               v1::ResumeExecutionResponse* response) override;
 
   // Ends every stream (server shutdown): workers and watchers are told to stop.
   void Close();
@@ -97,6 +99,20 @@ class ExecutionService final : public v1::ExecutionService::Service {
 
  private:
   struct Session;
+  // What an interrupted execution resumes from (ResumeExecution): its id, its stored history, its done tasks
+  // (id -> when each ended) and the execution time it had reached.
+  struct Resumption {
+    std::string id;
+    std::vector<v1::ExecutionEvent> history;
+    std::map<std::string, double> done;
+    double now_s = 0.0;
+  };
+
+  // StartExecution's work after its access check, and ResumeExecution's with `resumed`: validates the
+  // request, claims the cell, plans, starts the executive and stores the execution; `started` is its first
+  // snapshot.
+  grpc::Status Begin(grpc::ServerContext* context, const v1::StartExecutionRequest& request,
+                     const Resumption* resumed, v1::Execution* started);
 
   std::shared_ptr<Session> Find(const std::string& id);
   // Steps the session's executive and hands out what changed: dispatches to the workers' outboxes, a

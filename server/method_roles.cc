@@ -36,6 +36,7 @@ const std::map<std::string, Role, std::less<>>& MethodRoles() {
       {"/tandem.v1.ExecutionService/GetExecution", Role::kViewer},
       {"/tandem.v1.ExecutionService/ListExecutions", Role::kViewer},
       {"/tandem.v1.ExecutionService/CancelExecution", Role::kOperator},
+      {"/tandem.v1.ExecutionService/ResumeExecution", Role::kOperator},
       // Anyone may ask who they are (a front end offers only what its caller may do).
       {"/tandem.v1.AccessService/GetCaller", Role::kNone},
   };

@@ -7,6 +7,7 @@ add_library(tandem_execution
   offline_actions.cc
   scene_action_planner.cc
   planned_pick.cc
+  resumption.cc
   used_object.cc)
 target_include_directories(tandem_execution PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(tandem_execution PUBLIC tandem_process tandem_action tandem_temporal tandem_model absl::status absl::statusor)

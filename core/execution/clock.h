@@ -23,13 +23,15 @@ class Clock {
 // Real time (std::chrono::steady_clock) from construction.
 class SteadyClock final : public Clock {
  public:
-  SteadyClock() : start_(std::chrono::steady_clock::now()) {}
+  // Starts at `start_s` (an execution resumed where its time had reached).
+  explicit SteadyClock(double start_s = 0.0) : start_(std::chrono::steady_clock::now()), start_s_(start_s) {}
   double NowS() const override {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    return start_s_ + std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
   }
 
  private:
   std::chrono::steady_clock::time_point start_;
+  double start_s_;
 };
 
 // Time that moves only when told to. Not thread-safe: its owner advances it between executive calls.

@@ -55,10 +55,10 @@ std::string_view ToString(ExecutionState state) {
 }
 
 std::string_view ToString(ExecutionEventKind kind) {
-  static constexpr std::array<std::string_view, 14> kNames = {"dispatched", "started",   "finished",     "failed",
+  static constexpr std::array<std::string_view, 15> kNames = {"dispatched", "started",   "finished",     "failed",
                                                               "refused",    "overrun",   "action retry", "reallocated",
                                                               "replanned",  "succeeded", "aborted",      "cancelled",
-                                                              "reopened",   "withdrawn"};
+                                                              "reopened",   "withdrawn", "resumed"};
   return EnumName(kind, kNames);
 }
 
@@ -106,6 +106,9 @@ absl::StatusOr<std::unique_ptr<Executive>> Executive::Start(model::ProcessModel 
   executive->start_s_ = clock.NowS();
   executive->initial_plan_ = plan;
   if (auto status = executive->Adopt(executive->model_, std::move(plan), executive->start_s_); !status.ok()) return status;
+  if (executive->options_.resumed) {
+    executive->Log(executive->start_s_, ExecutionEventKind::kResumed, {}, {}, *executive->options_.resumed);
+  }
   return executive;
 }
 

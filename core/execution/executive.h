@@ -108,6 +108,7 @@ enum class ExecutionEventKind {
   kCancelled,
   kReopened,     // a done task's result was undone (e.g. its cube taken out of its slot)
   kWithdrawn,    // a dispatched or running task's plan no longer held (its cube moved): stopped, to be redone
+  kResumed,      // an interrupted execution goes on (ExecutiveOptions::resumed)
 };
 std::string_view ToString(ExecutionEventKind kind);
 
@@ -231,6 +232,9 @@ struct ExecutiveOptions {
   // task used as recorded (the worker's, the robot action's, or one the callee chose), empty if none. An
   // error (the record could not be stored) refuses the report: the task stays running.
   std::function<absl::StatusOr<std::string>(const TaskProgress&)> on_task_done;
+  // Set when this executive continues an interrupted execution (ResumedModel's model): what it goes on
+  // with, logged as the first event (kResumed).
+  std::optional<std::string> resumed;
 };
 
 class Executive {

@@ -29,12 +29,12 @@ class ExecutionStoreTest : public ::testing::Test {
     ASSERT_TRUE(executions.ok()) << executions.status();
     executions_ = *std::move(executions);
     ASSERT_TRUE(scene_->ImportScene(testing::SmallScene()).ok());
-    ASSERT_TRUE(executions_->Create({"exec-1", "running", "{}"}).ok());
+    ASSERT_TRUE(executions_->Create({"exec-1", "running", "{}", "{\"seed\":\"7\"}"}).ok());
   }
   void TearDown() override { std::filesystem::remove_all(directory_); }
 
   // The writes of one report that finished a task: its event, and its cube placed in its slot.
-  static StoredExecution Progress() { return {"exec-1", "running", "{\"progress\":1}"}; }
+  static StoredExecution Progress() { return {"exec-1", "running", "{\"progress\":1}", {}}; }
   static std::vector<StoredExecutionEvent> Finished() { return {{12.5, "FINISHED", "PickPlace_A1", "ur5", "cube-blue-01"}}; }
 
   std::filesystem::path directory_;
@@ -44,13 +44,14 @@ class ExecutionStoreTest : public ::testing::Test {
 
 TEST_F(ExecutionStoreTest, UpdateAppendsTheHistoryAndReplacesTheSnapshot) {
   ASSERT_TRUE(executions_->Update(Progress(), 0, Finished()).ok());
-  ASSERT_TRUE(executions_->Update({"exec-1", "succeeded", "{}"}, 1, {{13.0, "SUCCEEDED", "", "", ""}}).ok());
+  ASSERT_TRUE(executions_->Update({"exec-1", "succeeded", "{}", {}}, 1, {{13.0, "SUCCEEDED", "", "", ""}}).ok());
   EXPECT_EQ(executions_->Get("exec-1")->state, "succeeded");
+  EXPECT_EQ(executions_->Get("exec-1")->request, "{\"seed\":\"7\"}") << "the start request stays as created";
   const auto events = *executions_->Events("exec-1");
   ASSERT_EQ(events.size(), 2u);
   EXPECT_EQ(events[0].task_id, "PickPlace_A1");
   EXPECT_EQ(events[1].kind, "SUCCEEDED");
-  EXPECT_EQ(executions_->Update({"exec-9", "running", "{}"}, 0, {}).code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(executions_->Update({"exec-9", "running", "{}", {}}, 0, {}).code(), absl::StatusCode::kNotFound);
 }
 
 TEST_F(ExecutionStoreTest, AnEventAndItsSceneEffectAreCommittedTogether) {
@@ -71,7 +72,7 @@ TEST_F(ExecutionStoreTest, AnEventThatCannotBeStoredLeavesTheSceneAsItWas) {
   const model::Scene before = *scene_->GetScene();
   // The event's write fails after the cube was placed in the same transaction: neither is kept.
   auto recorded = scene_->RecordTasksDone({{"cube-blue-01", "A1", std::nullopt}}, [](SQLite::Database& database) {
-    return ExecutionStore::WriteUpdate(database, {"exec-unknown", "running", "{}"}, 0, Finished());
+    return ExecutionStore::WriteUpdate(database, {"exec-unknown", "running", "{}", {}}, 0, Finished());
   });
   EXPECT_EQ(recorded.status().code(), absl::StatusCode::kNotFound);
   EXPECT_EQ(*scene_->GetScene(), before);

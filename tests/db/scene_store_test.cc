@@ -221,7 +221,7 @@ TEST_F(SceneStoreTest, InvalidSeparationMonitoringIsRefusedAndNothingIsStored) {
 }
 
 // A database written before migration 5: the tables of migrations 1 to 4, the cell row without the
-// separation-monitoring columns.
+// separation-monitoring columns, the executions without their start request.
 TEST_F(SceneStoreTest, ASchema4DatabaseMigratesAndReadsTheDefaultSeparationMonitoring) {
   Scene scene = testing::SmallScene();
   scene.guarded = true;
@@ -240,6 +240,7 @@ TEST_F(SceneStoreTest, ASchema4DatabaseMigratesAndReadsTheDefaultSeparationMonit
     while (tables.executeStep()) later_tables.push_back(tables.getColumn(0).getString());
     for (const std::string& table : later_tables) raw.exec("DROP TABLE " + table);
     // In reverse order: slowdown's CHECK refers to protective_distance_m.
+    raw.exec("ALTER TABLE executions DROP COLUMN request");  // migration 8's
     raw.exec("ALTER TABLE cell DROP COLUMN reduced_speed_fraction; "
              "ALTER TABLE cell DROP COLUMN slowdown_distance_m; "
              "ALTER TABLE cell DROP COLUMN protective_distance_m; PRAGMA user_version = 4");

@@ -140,6 +140,7 @@ std::vector<Rpc> EveryRpc() {
       UNARY(ExecutionService, GetExecution, Role::kViewer),
       UNARY(ExecutionService, ListExecutions, Role::kViewer),
       UNARY(ExecutionService, CancelExecution, Role::kOperator),
+      UNARY(ExecutionService, ResumeExecution, Role::kOperator),
       UNARY(AccessService, GetCaller, Role::kNone),
   };
 }

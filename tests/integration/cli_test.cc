@@ -227,6 +227,10 @@ TEST_F(CliTest, TheSimulatedCellRunsAVirtualExecutionAndTheCliShowsWhatHappened)
   EXPECT_THAT(run.out, ContainsRegex("process time ET_P [0-9.]+ s, planned [0-9.]+ s \\(robot"));
   EXPECT_THAT(run.out, ContainsRegex("tasks outside their duration bounds [0-9]+"));
   EXPECT_TRUE(std::filesystem::exists(svg));
+  // Only an execution a server's stop interrupted can be resumed.
+  const auto ended = Cli({"exec", "resume", "exec-1"});
+  EXPECT_NE(ended.exit_code, 0);
+  EXPECT_THAT(ended.err, HasSubstr("only an INTERRUPTED execution can be resumed"));
   const auto bad = testing::Run(TANDEM_CELL_BIN, {"--server", server_->address(), "--move-cube", "cube-blue-01@soon"});
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_THAT(bad.err, HasSubstr("--move-cube \"cube-blue-01@soon\" is not ID@T:x,y,z"));

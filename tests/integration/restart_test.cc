@@ -7,14 +7,18 @@
 
 #include <chrono>
 #include <fstream>
+#include <set>
 #include <thread>
 
 #include "server/access_control.h"
 #include "tandem/v1/scene.grpc.pb.h"
 #include "tests/integration/server_process.h"
+#include "tests/integration/worker_stream.h"
 
 namespace tandem::testing {
 namespace {
+
+using ::testing::HasSubstr;
 
 // Calls of this suite get 10 s unless they say otherwise.
 constexpr double kCallS = 10;
@@ -118,6 +122,106 @@ TEST_F(RestartTest, AnExecutionsInitialPlanSurvivesARestart) {
   for (int i = 0; i < plan.timelines_size(); ++i) {
     EXPECT_EQ(execution.initial_plan().timelines(i).tokens_size(), plan.timelines(i).tokens_size()) << i;
   }
+  EXPECT_EQ(restarted->Stop(), 0);
+}
+
+// kill -9 during a mosaic execution, after the robot finished one task: the restarted server reports it
+// INTERRUPTED, and ResumeExecution continues it under its id. Its done task stays done (its cube in its
+// slot), the rest is planned anew from where its time stood, and the simulated cell joining it fills the
+// mosaic, each slot once. A cube left GRASPED holds the resume back, and a resumed execution cannot be
+// resumed again.
+TEST_F(RestartTest, AnExecutionInterruptedByKillDashNineIsResumedAndFillsTheMosaic) {
+  auto server = Start();
+  ASSERT_NE(server, nullptr);
+  ASSERT_EQ(ImportFile(*server, "scenes/mosaic-4.json"), 4);
+  v1::StartExecutionResponse started;
+  ASSERT_TRUE(StartMosaicExecution(server->channel(), 1, v1::CLOCK_MODE_VIRTUAL, &started).ok());
+  const std::string id = started.execution().id();
+  std::string done_task;
+  double done_at = 0.0;
+  {
+    auto executions = v1::ExecutionService::NewStub(server->channel());
+    Worker robot(*executions, id, "robot");
+    auto dispatch = robot.NextDispatch();
+    ASSERT_TRUE(dispatch.has_value());
+    ASSERT_FALSE(dispatch->stop());
+    const double start = std::max(0.0, dispatch->start_window().lower_s());
+    done_at = std::max(start, dispatch->end_window().lower_s());
+    robot.Send(v1::TASK_EVENT_KIND_STARTED, dispatch->task_id(), start, {}, 1);
+    ASSERT_EQ(robot.AnswerTo(1)->acknowledged_sequence(), 1u);
+    robot.Send(v1::TASK_EVENT_KIND_FINISHED, dispatch->task_id(), done_at, {}, 2);
+    auto answer = robot.AnswerTo(2);
+    ASSERT_TRUE(answer.has_value());
+    ASSERT_EQ(answer->acknowledged_sequence(), 2u) << answer->rejected().message();
+    done_task = dispatch->task_id();
+    server->Kill();  // no shutdown: what was acknowledged is all that is stored
+  }
+
+  auto restarted = Start();
+  ASSERT_NE(restarted, nullptr);
+  auto executions = v1::ExecutionService::NewStub(restarted->channel());
+  v1::GetExecutionRequest get;
+  get.set_execution_id(id);
+  v1::GetExecutionResponse interrupted;
+  ASSERT_TRUE(executions->GetExecution(CallContext(kCallS).get(), get, &interrupted).ok());
+  ASSERT_EQ(interrupted.execution().state(), v1::EXECUTION_STATE_INTERRUPTED);
+  const int stored_events = interrupted.execution().history_size();
+
+  v1::ResumeExecutionRequest resume;
+  resume.set_execution_id("exec-404");
+  v1::ResumeExecutionResponse resumed;
+  EXPECT_EQ(executions->ResumeExecution(CallContext(kCallS).get(), resume, &resumed).error_code(), grpc::StatusCode::NOT_FOUND);
+  // A cube held when the server stopped: nobody knows where it is, so the resume waits for a person.
+  auto scenes = v1::SceneService::NewStub(restarted->channel());
+  std::string free_cube;
+  const v1::Scene before_resume = StoredScene(*restarted);
+  for (const v1::Object& object : before_resume.objects()) {
+    if (object.state() == v1::OBJECT_STATE_FREE) free_cube = object.id();
+  }
+  ASSERT_FALSE(free_cube.empty());
+  v1::UpdateObjectRequest grasp;
+  grasp.mutable_object()->set_id(free_cube);
+  grasp.mutable_object()->set_state(v1::OBJECT_STATE_GRASPED);
+  grasp.mutable_update_mask()->add_paths("state");
+  v1::UpdateObjectResponse updated;
+  ASSERT_TRUE(scenes->UpdateObject(CallContext(kCallS).get(), grasp, &updated).ok());
+  resume.set_execution_id(id);
+  grpc::Status refused = executions->ResumeExecution(CallContext(kCallS).get(), resume, &resumed);
+  EXPECT_EQ(refused.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_THAT(refused.error_message(), HasSubstr(free_cube + "\" is GRASPED"));
+  grasp.mutable_object()->set_state(v1::OBJECT_STATE_FREE);
+  ASSERT_TRUE(scenes->UpdateObject(CallContext(kCallS).get(), grasp, &updated).ok());
+
+  const grpc::Status status = executions->ResumeExecution(CallContext(kCallS).get(), resume, &resumed);
+  ASSERT_TRUE(status.ok()) << status.error_message() << restarted->Log();
+  const v1::Execution& running = resumed.execution();
+  EXPECT_EQ(running.id(), id);
+  EXPECT_EQ(running.state(), v1::EXECUTION_STATE_RUNNING);
+  EXPECT_GE(running.now_s(), done_at - 1e-9) << "its time goes on from where it stopped";
+  ASSERT_GT(running.history_size(), stored_events);
+  EXPECT_EQ(running.history(stored_events).kind(), v1::EXECUTION_EVENT_KIND_RESUMED);
+  EXPECT_EQ(running.tasks_size(), 3) << "the done task is not planned again";
+  for (const v1::TaskProgress& task : running.tasks()) EXPECT_NE(task.task_id(), done_task);
+  EXPECT_EQ(executions->ResumeExecution(CallContext(kCallS).get(), resume, &resumed).error_code(),
+            grpc::StatusCode::FAILED_PRECONDITION);
+
+  const auto cell = testing::Run(TANDEM_CELL_BIN, {"--server", restarted->address(), "--execution", id});
+  EXPECT_EQ(cell.exit_code, 0) << cell.err << cell.out;
+  v1::GetExecutionResponse ended;
+  ASSERT_TRUE(executions->GetExecution(CallContext(kCallS).get(), get, &ended).ok());
+  EXPECT_EQ(ended.execution().state(), v1::EXECUTION_STATE_SUCCEEDED) << ended.execution().failure();
+  // Its whole history, before and after the stop, is one sequence.
+  EXPECT_GT(ended.execution().history_size(), running.history_size());
+  for (int i = 0; i < stored_events; ++i) {
+    EXPECT_EQ(ended.execution().history(i).kind(), interrupted.execution().history(i).kind()) << i;
+  }
+  const v1::Scene scene = StoredScene(*restarted);
+  std::set<std::string> fillers;
+  for (const v1::Slot& slot : scene.slots()) {
+    EXPECT_FALSE(slot.filled_by().empty()) << slot.label();
+    fillers.insert(slot.filled_by());
+  }
+  EXPECT_EQ(fillers.size(), static_cast<size_t>(scene.slots_size())) << "a cube in two slots";
   EXPECT_EQ(restarted->Stop(), 0);
 }
 

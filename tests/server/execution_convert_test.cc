@@ -21,7 +21,7 @@ std::string ApiName(std::string_view prefix, std::string_view core_name) {
 
 TEST(ExecutionConvert, EveryEventKindMapsToTheApiKindOfItsName) {
   std::set<int> seen;
-  for (int k = 0; k <= static_cast<int>(execution::ExecutionEventKind::kWithdrawn); ++k) {
+  for (int k = 0; k <= static_cast<int>(execution::ExecutionEventKind::kResumed); ++k) {
     const auto kind = static_cast<execution::ExecutionEventKind>(k);
     const v1::ExecutionEventKind api = ToProto(kind);
     EXPECT_EQ(v1::ExecutionEventKind_Name(api), ApiName("EXECUTION_EVENT_KIND_", execution::ToString(kind)));

@@ -3,3 +3,4 @@ tandem_test(object_offers_test SOURCES object_offers_test.cc LIBS tandem_executi
 tandem_test(used_object_test SOURCES used_object_test.cc LIBS tandem_execution)
 tandem_test(planned_pick_test SOURCES planned_pick_test.cc LIBS tandem_execution)
 tandem_test(offline_actions_test SOURCES offline_actions_test.cc LIBS tandem_execution tandem_convert)
+tandem_test(resumption_test SOURCES resumption_test.cc LIBS tandem_execution)
