@@ -7,8 +7,10 @@
                     waits > 100 ms.
   slow_clients      20 metrics connections held open by idle or slow clients (half of them sent half a
                     request line); then 20 scrapes, one after another. Target: each <= 100 ms.
-  watchers          200 WatchExecution streams on a mosaic-50 run of the simulated cell (virtual clock):
-                    the run succeeds, the server's resident memory before, at its peak during, and after.
+  watchers          200 WatchExecution streams on a mosaic-50 run of the simulated cell (virtual clock),
+                    whose worker streams are replaced every 100 messages, every other old one left open
+                    and silent (tandem-cell --reconnect-every): the run succeeds, the server's resident
+                    memory before, at its peak during, and after. Target: >= 50 reconnects, SUCCEEDED.
 
 Stubs are generated with protoc and Debian's grpc_python_plugin (python3-grpcio, python3-protobuf), as the
 cross-language client check does. Writes JSON and a markdown table with the commit measured.
@@ -176,7 +178,8 @@ def watchers(server, execution_pb2, execution_grpc, channel, count):
     sampler = threading.Thread(target=sample)
     sampler.start()
     began = time.perf_counter()
-    report = json.loads(subprocess.run([CELL, "--server", server.address, "--execution", started, "--seed", "1", "--json"],
+    report = json.loads(subprocess.run([CELL, "--server", server.address, "--execution", started, "--seed", "1",
+                                        "--reconnect-every", "100", "--json"],
                                        capture_output=True, text=True, timeout=900).stdout)
     wall = time.perf_counter() - began
     for thread in threads:
@@ -184,6 +187,7 @@ def watchers(server, execution_pb2, execution_grpc, channel, count):
     sampling.set()
     sampler.join()
     return {"watchers": count, "state": report["execution"]["state"], "cell_wall_s": wall,
+            "reconnects": report["reconnects"],
             "rss_before_mb": before, "rss_peak_mb": max(peak), "rss_after_mb": server.rss_mb(),
             "updates_per_watcher": {"min": min(updates), "median": statistics.median(updates), "max": max(updates)}}
 
@@ -229,7 +233,8 @@ def main():
     rows += ["", f"Metrics scrapes with 20 slow clients holding connections (target <= 100 ms): {slow['calls']} scrapes, "
                  f"median {slow['median_ms']:.1f} ms, max {slow['max_ms']:.1f} ms.", ""]
     watched = result["watchers"]
-    rows += [f"{watched['watchers']} WatchExecution streams on a simulated mosaic-50 run: {watched['state']} in "
+    rows += [f"{watched['watchers']} WatchExecution streams on a simulated mosaic-50 run whose workers replaced their "
+             f"streams {watched['reconnects']} times (half of the old ones left open): {watched['state']} in "
              f"{watched['cell_wall_s']:.1f} s; server RSS {watched['rss_before_mb']:.0f} MB before, "
              f"{watched['rss_peak_mb']:.0f} MB at its peak, {watched['rss_after_mb']:.0f} MB after; updates per watcher "
              f"{watched['updates_per_watcher']['min']}..{watched['updates_per_watcher']['max']}."]

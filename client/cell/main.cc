@@ -92,7 +92,7 @@ std::string CellJson(const tandem::cell::CellReport& report) {
   std::ostringstream out;
   out << "{\"execution\": " << execution << ", \"cell\": {\"robotTasks\": " << report.robot_tasks
       << ", \"humanTasks\": " << report.human_tasks << ", \"refusals\": " << report.refusals
-      << ", \"graspFailures\": " << report.grasp_failures << ", \"withdrawnTasks\": " << report.withdrawn_tasks << ", \"robotHeldS\": " << number(report.robot_held_s)
+      << ", \"graspFailures\": " << report.grasp_failures << ", \"withdrawnTasks\": " << report.withdrawn_tasks << ", \"reconnects\": " << report.reconnects << ", \"robotHeldS\": " << number(report.robot_held_s)
       << ", \"robotSlowedS\": " << number(report.robot_slowed_s)
       << ", \"minDistanceMovingM\": " << number(report.min_distance_moving_m)
       << ", \"minDistanceM\": " << number(report.min_distance_m) << ", \"wallTimeS\": " << number(report.wall_time_s)
@@ -249,6 +249,11 @@ int main(int argc, char** argv) {
                "screen, tandem hmi). Without --execution it waits for each running execution and joins it, until "
                "stopped");
   app.add_option("--step", cell.step_s, "simulation step, seconds")->capture_default_str();
+  app.add_option("--reconnect-every", cell.reconnect_every,
+                 "replace each worker's stream after every N of its messages, alternately closed and left open and "
+                 "silent (a test of the server's takeover); 0: never")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   app.add_option("--human-delta", human_delta, "human durations drawn in nominal +- this, seconds (default: the plan's bound)");
   app.add_option("--refusal-probability", cell.refusal_probability, "probability the human refuses a task")->capture_default_str();
   app.add_option("--move-cube", moves, "move a cube at an execution time: ID@T:x,y,z");
@@ -329,7 +334,9 @@ int main(int argc, char** argv) {
     tandem::client::PrintExecution(report->execution, svg_file);
     std::cout << "cell: " << report->robot_tasks << " robot and " << report->human_tasks << " human tasks taken, "
               << report->refusals << " refused, " << report->grasp_failures << " grasps failed, " << report->withdrawn_tasks
-              << " robot tasks withdrawn; robot held "
+              << " robot tasks withdrawn"
+              << (report->reconnects > 0 ? ", " + std::to_string(report->reconnects) + " streams replaced" : std::string())
+              << "; robot held "
               << tandem::client::FormatNumber(report->robot_held_s, 1) << " s, slowed "
               << tandem::client::FormatNumber(report->robot_slowed_s, 1) << " s; least distance to the human "
               << tandem::client::FormatNumber(report->min_distance_m, 3) << " m, while moving "

@@ -103,6 +103,8 @@ class Cell {
   }
   bool Stopped() const { return robot_link_->stopped() && (!human_link_ || human_link_->stopped()); }
   // The links of the workers this cell plays, robot first.
+  // `link`, or the stream that replaces it when CellOptions::reconnect_every says so.
+  WorkerLink* MaybeReconnect(WorkerLink& link);
   std::vector<WorkerLink*> Links() const {
     if (!human_link_) return {robot_link_.get()};
     return {robot_link_.get(), human_link_.get()};
@@ -122,6 +124,8 @@ class Cell {
   std::unique_ptr<WorkerLink> robot_link_;
   std::unique_ptr<WorkerLink> human_link_;
   std::map<std::string, std::deque<v1::ConnectWorkerRequest>> reports_;  // per worker, to send
+  std::map<std::string, int> exchanges_;                                   // per worker, for reconnect_every
+  std::vector<std::unique_ptr<WorkerLink>> abandoned_links_;               // replaced, left open
   std::optional<SeparationMonitor> monitor_;
   model::HumanState home_;
   std::vector<double> q_;
@@ -206,6 +210,7 @@ absl::Status Cell::Flush(bool heartbeat) {
       std::deque<v1::ConnectWorkerRequest>& queue = reports_[link->worker_id()];
       if (queue.empty() && heartbeat && round == 0) queue.push_back(v1::ConnectWorkerRequest{});
       while (!queue.empty() && !link->stopped()) {
+        link = MaybeReconnect(*link);
         v1::ConnectWorkerRequest request = std::move(queue.front());
         queue.pop_front();
         // A report may carry the earliest time it can have (a start not before its dispatch, which on the
@@ -223,6 +228,17 @@ absl::Status Cell::Flush(bool heartbeat) {
     if (!sent) return absl::OkStatus();
   }
   return absl::OkStatus();
+}
+
+WorkerLink* Cell::MaybeReconnect(WorkerLink& link) {
+  if (options_.reconnect_every <= 0 || ++exchanges_[link.worker_id()] % options_.reconnect_every != 0) return &link;
+  std::unique_ptr<WorkerLink>& held = link.worker_id() == options_.robot_worker ? robot_link_ : human_link_;
+  auto replacement = std::make_unique<WorkerLink>(*executions_, options_.execution_id, link.worker_id());
+  // Every other one is left open and silent until the run ends: the server must not wait for it.
+  if (report_.reconnects % 2 == 1) abandoned_links_.push_back(std::move(held));
+  held = std::move(replacement);
+  ++report_.reconnects;
+  return held.get();
 }
 
 absl::Status Cell::Handle(const std::string& worker, const v1::ConnectWorkerResponse& message) {
@@ -250,6 +266,8 @@ absl::Status Cell::Handle(const std::string& worker, const v1::ConnectWorkerResp
 
 absl::Status Cell::TakeRobotTask(const v1::ConnectWorkerResponse& dispatch) {
   auto& queue = reports_[options_.robot_worker];
+  // Sent again after a reconnect: the task is already the robot's.
+  if (robot_task_ && robot_task_->task_id == dispatch.task_id()) return absl::OkStatus();
   if (robot_task_) {
     queue.push_back(Report(v1::TASK_EVENT_KIND_REFUSED, dispatch.task_id(), StrCat("busy with ", robot_task_->task_id)));
     return absl::OkStatus();
@@ -312,6 +330,7 @@ double Cell::Draw(std::string_view what, const std::string& task, int attempt) c
 
 absl::Status Cell::TakeHumanTask(const v1::ConnectWorkerResponse& dispatch) {
   auto& queue = reports_[options_.human_worker];
+  if (human_task_ && human_task_->task_id == dispatch.task_id()) return absl::OkStatus();  // sent again
   if (human_task_) {
     queue.push_back(Report(v1::TASK_EVENT_KIND_REFUSED, dispatch.task_id(), StrCat("busy with ", human_task_->task_id)));
     return absl::OkStatus();
@@ -592,6 +611,9 @@ absl::Status ValidateCellOptions(const CellOptions& options) {
         StrCat("publish_period_s: ", options.publish_period_s, " is not in (0, 0.1] s (10 Hz at least)"));
   }
   if (!positive(options.max_time_s)) return absl::InvalidArgumentError(StrCat("max_time_s: ", options.max_time_s, " is not > 0"));
+  if (options.reconnect_every < 0) {
+    return absl::InvalidArgumentError(StrCat("reconnect_every: ", options.reconnect_every, " is not >= 0"));
+  }
   if (options.robot_only && !options.real_time) {
     return absl::InvalidArgumentError("robot_only: a person does the human's tasks, so the cell runs on the real clock");
   }

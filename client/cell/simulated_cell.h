@@ -69,6 +69,10 @@ struct CellOptions {
   std::vector<ScenePerturbation> perturbations;
   std::vector<LateStart> late_starts;
   double max_time_s = 7200.0;  // execution time after which the cell gives up
+  // Each worker's stream is replaced after every this many of its exchanges (0: never), alternately closed
+  // and left open and silent (as a worker whose connection died without a FIN): the server must give the
+  // worker's id to the new stream and send its outstanding dispatches again.
+  int reconnect_every = 0;
 };
 
 // INVALID_ARGUMENT naming the option for a bad value.
@@ -82,8 +86,9 @@ struct CellReport {
   int human_tasks = 0;
   int refusals = 0;
   int grasp_failures = 0;
-  int withdrawn_tasks = 0;
-  int misplaced_trajectories = 0;  // dispatches refused: their trajectory did not start where the robot stood  // robot tasks the server withdrew (their cube moved) and the robot retraced
+  int withdrawn_tasks = 0;  // robot tasks the server withdrew (their cube moved) and the robot retraced
+  int reconnects = 0;       // streams replaced (CellOptions::reconnect_every)
+  int misplaced_trajectories = 0;  // dispatches refused: their trajectory did not start where the robot stood
   double robot_held_s = 0.0;     // speed 0 while it had a task
   double robot_slowed_s = 0.0;   // 0 < speed < 1
   // The least robot-human distance over the steps in which the robot moved (+infinity if none).

@@ -142,6 +142,29 @@ TEST_F(SimulatedCellTest, AWholeMosaicRunFillsEverySlotAndItsMetricsAddUp) {
   EXPECT_NEAR(scene.human().pose().position().x(), 0.0, 1e-9);
 }
 
+// Worker streams replaced again and again mid-run, every other old one left open and silent: the server
+// gives each worker id to its newest stream, sends the dispatches not yet started again, and frees the old
+// streams (more are left open than the server's 64 worker streams, so it must), and the run is the one
+// the same seed gives without them.
+TEST_F(SimulatedCellTest, WorkersThatReconnectAllTheTimeGetTheSameRun) {
+  cell::CellOptions options;
+  options.execution_id = Start().id();
+  const cell::CellReport steady = Run(options);
+  ASSERT_EQ(steady.execution.state(), v1::EXECUTION_STATE_SUCCEEDED) << steady.execution.failure();
+  options.execution_id = Start().id();
+  options.reconnect_every = 3;
+  const cell::CellReport reconnecting = Run(options);
+  ASSERT_EQ(reconnecting.execution.state(), v1::EXECUTION_STATE_SUCCEEDED) << reconnecting.execution.failure();
+  EXPECT_GT(reconnecting.reconnects / 2, 64) << "fewer streams left open than the server's cap";
+  ExpectEverySlotFilledOnceWithTheRightColour();
+  EXPECT_DOUBLE_EQ(reconnecting.execution.metrics().process_time_s(), steady.execution.metrics().process_time_s());
+  EXPECT_EQ(reconnecting.execution.metrics().replans(), steady.execution.metrics().replans());
+  ASSERT_EQ(reconnecting.execution.tasks_size(), steady.execution.tasks_size());
+  for (int t = 0; t < steady.execution.tasks_size(); ++t) {
+    EXPECT_EQ(reconnecting.execution.tasks(t).worker_id(), steady.execution.tasks(t).worker_id()) << t;
+  }
+}
+
 // A fresh database: the plan's robot durations are estimated by planning (no calibration run), and the
 // robot, playing what it was dispatched under the scene's monitoring beside the human, keeps every bound.
 TEST_F(SimulatedCellTest, OnAFreshDatabaseTheRobotKeepsThePlannedBoundsOfEveryTask) {
