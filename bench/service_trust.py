@@ -187,7 +187,7 @@ def watchers(server, execution_pb2, execution_grpc, channel, count):
     sampling.set()
     sampler.join()
     return {"watchers": count, "state": report["execution"]["state"], "cell_wall_s": wall,
-            "reconnects": report["reconnects"],
+            "reconnects": report["cell"]["reconnects"],
             "rss_before_mb": before, "rss_peak_mb": max(peak), "rss_after_mb": server.rss_mb(),
             "updates_per_watcher": {"min": min(updates), "median": statistics.median(updates), "max": max(updates)}}
 

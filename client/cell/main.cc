@@ -92,7 +92,8 @@ std::string CellJson(const tandem::cell::CellReport& report) {
   std::ostringstream out;
   out << "{\"execution\": " << execution << ", \"cell\": {\"robotTasks\": " << report.robot_tasks
       << ", \"humanTasks\": " << report.human_tasks << ", \"refusals\": " << report.refusals
-      << ", \"graspFailures\": " << report.grasp_failures << ", \"withdrawnTasks\": " << report.withdrawn_tasks << ", \"reconnects\": " << report.reconnects << ", \"robotHeldS\": " << number(report.robot_held_s)
+      << ", \"graspFailures\": " << report.grasp_failures << ", \"withdrawnTasks\": " << report.withdrawn_tasks
+      << ", \"reconnects\": " << report.reconnects << ", \"robotHeldS\": " << number(report.robot_held_s)
       << ", \"robotSlowedS\": " << number(report.robot_slowed_s)
       << ", \"minDistanceMovingM\": " << number(report.min_distance_moving_m)
       << ", \"minDistanceM\": " << number(report.min_distance_m) << ", \"wallTimeS\": " << number(report.wall_time_s)

@@ -8,6 +8,9 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <chrono>
+#include <mutex>
+#include <string>
 #include <filesystem>
 #include <memory>
 #include <thread>
@@ -18,6 +21,7 @@
 #include "db/execution_store.h"
 #include "db/scene_store.h"
 #include "server/access_control.h"
+#include "server/execution_service.h"
 #include "server/planner_service.h"
 #include "server/planning_limits.h"
 #include "server/scene_change_hub.h"
@@ -122,6 +126,132 @@ TEST(ServicesConcurrency, PlanActionsWritesReadsAndASubscriberAtOnce) {
   EXPECT_EQ(failures.load(), 0);
   ASSERT_EQ(static_cast<int>(seen.size()), kWrites);
   for (std::size_t i = 1; i < seen.size(); ++i) EXPECT_EQ(seen[i], seen[i - 1] + 1) << "changes out of order";
+  std::filesystem::remove_all(directory);
+}
+
+// ExecutionService in process: executions started (each claims the cell, plans and dispatches on the real
+// clock its ticker steps), read and listed while they run, their cubes moved under them (the scene
+// follower withdraws the robot's action and reopens what it must), cancelled, and evicted from memory once
+// ended. Its sessions, ticker, scene follower and eviction under TSan; ConnectWorker and WatchExecution,
+// streams of gRPC's own, are the integration tests'.
+TEST(ServicesConcurrency, ExecutionsStartedReadMovedUnderAndCancelledAtOnce) {
+  const std::filesystem::path directory =
+      std::filesystem::temp_directory_path() / ("tandem-executions-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(directory);
+  const std::string path = (directory / "tandem.db").string();
+  auto store = db::SceneStore::Open(path);
+  ASSERT_TRUE(store.ok()) << store.status();
+  auto executions = db::ExecutionStore::Open(path);
+  ASSERT_TRUE(executions.ok()) << executions.status();
+  ASSERT_TRUE((*store)->ImportScene(testing::ShippedScene("mosaic-4")).ok());
+  auto robot = robot::RobotModel::FromUrdfFile(testing::SourcePath("data/robot/ur5_track.urdf"));
+  ASSERT_TRUE(robot.ok()) << robot.status();
+  auto ik = std::make_shared<const robot::InverseKinematics>(*robot);
+  const AccessControl access;
+  SceneChangeHub changes;
+  SceneService scenes(**store, changes, *robot, access);
+  WorldCache worlds(*robot);
+  PlanningLimits limits(PlanningLimitsOptions{});
+  const RobotDurationFactory geometric = [ik](const model::Scene& scene) {
+    return process::RobotJointMotionDuration(ik, scene);
+  };
+  DurationEstimates estimates(**executions, *robot, ik, worlds);
+  ExecutionServiceOptions options;
+  options.tick_s = 0.005;
+  options.kept_ended_executions = 1;
+  options.kept_ended_s = 0.05;
+  ExecutionService service(**store, **executions, scenes, changes, MosaicDurations{geometric, estimates}, *robot, ik,
+                           worlds, limits, access, options);
+
+  constexpr int kExecutions = 3;
+  std::atomic<bool> done{false};
+  std::atomic<int> failures{0};
+  std::mutex ids_mutex;
+  std::vector<std::string> ids;
+  std::vector<std::thread> threads;
+  threads.emplace_back([&] {
+    for (int i = 0; i < kExecutions; ++i) {
+      grpc::ServerContext start_context;
+      v1::StartExecutionRequest start;
+      start.mutable_mosaic()->set_durations_source(v1::DURATIONS_SOURCE_GEOMETRIC);
+      start.set_clock(v1::CLOCK_MODE_REAL);
+      start.set_seed(static_cast<std::uint64_t>(1 + i));
+      v1::StartExecutionResponse started;
+      const grpc::Status status = service.StartExecution(&start_context, &start, &started);
+      if (!status.ok()) {
+        ++failures;
+        ADD_FAILURE() << "StartExecution " << i << ": " << status.error_message();
+        continue;
+      }
+      {
+        std::lock_guard lock(ids_mutex);
+        ids.push_back(started.execution().id());
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));  // ticks, reads and moves meanwhile
+      grpc::ServerContext cancel_context;
+      v1::CancelExecutionRequest cancel;
+      cancel.set_execution_id(started.execution().id());
+      v1::CancelExecutionResponse cancelled;
+      if (!service.CancelExecution(&cancel_context, &cancel, &cancelled).ok()) ++failures;
+    }
+    done = true;
+  });
+  for (int reader = 0; reader < 2; ++reader) {
+    threads.emplace_back([&] {
+      while (!done) {
+        std::string latest;
+        {
+          std::lock_guard lock(ids_mutex);
+          if (!ids.empty()) latest = ids.back();
+        }
+        grpc::ServerContext list_context;
+        v1::ListExecutionsRequest list;
+        v1::ListExecutionsResponse listed;
+        if (!service.ListExecutions(&list_context, &list, &listed).ok()) ++failures;
+        if (latest.empty()) continue;
+        grpc::ServerContext get_context;
+        v1::GetExecutionRequest get;
+        get.set_execution_id(latest);
+        v1::GetExecutionResponse got;
+        if (!service.GetExecution(&get_context, &get, &got).ok()) ++failures;
+        (void)service.running_executions();
+      }
+    });
+  }
+  threads.emplace_back([&] {
+    // A cube the robot may be about to take, moved back and forth on the table.
+    for (int i = 0; !done; ++i) {
+      grpc::ServerContext context;
+      v1::UpdateObjectRequest move;
+      move.mutable_object()->set_id("cube-blue-01");
+      auto* position = move.mutable_object()->mutable_pose()->mutable_position();
+      const model::Object cube = *(*store)->GetObject("cube-blue-01");
+      position->set_x(cube.pose.position.x + (i % 2 == 0 ? 0.01 : -0.01));
+      position->set_y(cube.pose.position.y);
+      position->set_z(cube.pose.position.z);
+      move.mutable_object()->mutable_pose()->mutable_orientation()->set_w(1);
+      move.mutable_update_mask()->add_paths("pose");
+      v1::UpdateObjectResponse moved;
+      if (!scenes.UpdateObject(&context, &move, &moved).ok()) ++failures;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  });
+  for (auto& thread : threads) thread.join();
+  EXPECT_EQ(failures.load(), 0);
+  ASSERT_EQ(static_cast<int>(ids.size()), kExecutions);
+  for (const std::string& id : ids) {
+    grpc::ServerContext context;
+    v1::GetExecutionRequest get;
+    get.set_execution_id(id);
+    v1::GetExecutionResponse got;
+    ASSERT_TRUE(service.GetExecution(&context, &get, &got).ok()) << id;
+    EXPECT_EQ(got.execution().state(), v1::EXECUTION_STATE_CANCELLED) << id;
+  }
+  EXPECT_EQ(service.running_executions(), 0);
+  // Ended ones leave memory past the cap and the age, on the next start or tick.
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  EXPECT_LE(service.sessions_in_memory(), options.kept_ended_executions + 1);
+  service.Close();
   std::filesystem::remove_all(directory);
 }
 
