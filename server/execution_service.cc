@@ -435,25 +435,14 @@ absl::StatusOr<std::string> ExecutionService::RecordInScene(Session& session, co
     }
   }
   if (object.empty()) {
-    // The worker did not say which cube it used: the first offered one still free, or any the slot accepts.
-    if (auto offered = session.offers.find(done.task_id); offered != session.offers.end()) {
-      for (const std::string& id : offered->second) {
-        auto candidate = store_.GetObject(id);
-        if (candidate.ok() && candidate->state == model::ObjectState::kFree) {
-          object = id;
-          break;
-        }
-      }
-    }
-  }
-  if (object.empty()) {
-    auto required = store_.GetSlot(*slot);
-    if (required.ok()) {
-      db::ObjectQuery query;
-      query.tags = required->required_tags;
-      query.state = model::ObjectState::kFree;
-      query.limit = 1;
-      if (auto free = store_.ListObjects(query); free.ok() && !free->items.empty()) object = free->items.front().id;
+    // The worker did not say which cube it used.
+    auto scene = store_.GetScene();
+    if (!scene.ok()) return scene.status();
+    const model::Slot* filled = model::FindSlot(*scene, *slot);
+    const auto offered = session.offers.find(done.task_id);
+    if (filled != nullptr) {
+      object = execution::CubeThatFilled(*scene, *filled,
+                                         offered != session.offers.end() ? offered->second : std::vector<std::string>{});
     }
   }
   if (object.empty()) {

@@ -18,10 +18,9 @@ std::string TagsText(const model::Tags& tags) {
 
 absl::Status CheckUsedObject(const model::Scene& scene, const model::Slot& slot, const std::string& task_id,
                              const std::string& object_id, const std::map<std::string, std::string>& held) {
-  const auto object = std::find_if(scene.objects.begin(), scene.objects.end(),
-                                   [&](const model::Object& o) { return o.id == object_id; });
+  const model::Object* object = model::FindObject(scene, object_id);
   const std::string named = StrCat("object_id: ", Quoted(object_id));
-  if (object == scene.objects.end()) return absl::InvalidArgumentError(StrCat(named, " is no object of the scene"));
+  if (object == nullptr) return absl::InvalidArgumentError(StrCat(named, " is no object of the scene"));
   if (!model::HasAllTags(object->tags, slot.required_tags)) {
     return absl::InvalidArgumentError(StrCat(named, " has tags ", TagsText(object->tags), "; slot ", slot.label,
                                              " requires ", TagsText(slot.required_tags)));
@@ -37,6 +36,19 @@ absl::Status CheckUsedObject(const model::Scene& scene, const model::Slot& slot,
     return absl::FailedPreconditionError(StrCat(named, " is taken by task ", holder->second, ", which is under way"));
   }
   return absl::OkStatus();
+}
+
+std::string CubeThatFilled(const model::Scene& scene, const model::Slot& slot, const std::vector<std::string>& offered) {
+  for (const std::string& id : offered) {
+    const model::Object* cube = model::FindObject(scene, id);
+    if (cube != nullptr && cube->state == model::ObjectState::kFree) return id;
+  }
+  const model::Object* first = nullptr;
+  for (const model::Object& cube : scene.objects) {
+    if (cube.state != model::ObjectState::kFree || !model::HasAllTags(cube.tags, slot.required_tags)) continue;
+    if (first == nullptr || cube.id < first->id) first = &cube;
+  }
+  return first != nullptr ? first->id : std::string();
 }
 
 }  // namespace tandem::execution

@@ -6,6 +6,7 @@
 
 #include <map>
 #include <string>
+#include <vector>
 
 #include "absl/status/status.h"
 #include "core/model/scene.h"
@@ -19,5 +20,10 @@ namespace tandem::execution {
 // message names the object, the slot and why.
 absl::Status CheckUsedObject(const model::Scene& scene, const model::Slot& slot, const std::string& task_id,
                              const std::string& object_id, const std::map<std::string, std::string>& held);
+
+// The cube a finished mosaic task put in `slot` when its worker named none: the first of `offered` (the
+// cubes its dispatch offered, in order) still free, else the first free cube (by id) the slot accepts;
+// empty when there is none.
+std::string CubeThatFilled(const model::Scene& scene, const model::Slot& slot, const std::vector<std::string>& offered);
 
 }  // namespace tandem::execution

@@ -73,5 +73,16 @@ TEST_F(UsedObject, ASlotThatHoldsAnotherCubeTakesNoSecond) {
   EXPECT_THAT(s.message(), HasSubstr("slot B3 already holds \"blue-2\""));
 }
 
+// A finished task whose worker named no cube: the first offered one still free, else the first free cube
+// (by id) the slot accepts, never a placed one or one of another colour.
+TEST_F(UsedObject, TheCubeThatFilledASlotIsTheFirstOfferedStillFreeElseTheFirstAccepted) {
+  EXPECT_EQ(CubeThatFilled(scene_, slot_, {"blue-placed", "blue-2", "blue-1"}), "blue-2");
+  EXPECT_EQ(CubeThatFilled(scene_, slot_, {}), "blue-1");
+  EXPECT_EQ(CubeThatFilled(scene_, slot_, {"ghost"}), "blue-1");
+  model::Scene no_blue = scene_;
+  std::erase_if(no_blue.objects, [](const model::Object& o) { return o.id == "blue-1" || o.id == "blue-2"; });
+  EXPECT_EQ(CubeThatFilled(no_blue, slot_, {}), "");
+}
+
 }  // namespace
 }  // namespace tandem::execution
