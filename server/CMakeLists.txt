@@ -6,7 +6,9 @@ add_library(tandem_server_lib
   call_log.cc
   duration_estimates.cc
   execution_convert.cc
+  execution_records.cc
   execution_service.cc
+  execution_streams.cc
   joint_vector.cc
   metrics.cc
   metrics_endpoint.cc

@@ -4,6 +4,7 @@
 
 #include "core/common/quote.h"
 #include "core/common/str_cat.h"
+#include "core/process/mosaic_model.h"
 
 namespace tandem::execution {
 namespace {
@@ -49,6 +50,19 @@ std::string CubeThatFilled(const model::Scene& scene, const model::Slot& slot, c
     if (first == nullptr || cube.id < first->id) first = &cube;
   }
   return first != nullptr ? first->id : std::string();
+}
+
+std::vector<std::string> TasksWhoseSlotEmptied(const std::vector<TaskProgress>& tasks, const model::Scene& scene,
+                                               const std::set<std::string>& recording) {
+  std::vector<std::string> emptied;
+  for (const TaskProgress& task : tasks) {
+    if (task.status != TaskStatus::kDone) continue;
+    const std::optional<std::string> label = process::SlotOfMosaicTask(task.task_id);
+    if (!label || recording.count(*label)) continue;
+    const model::Slot* slot = model::FindSlot(scene, *label);
+    if (slot != nullptr && slot->filled_by.empty()) emptied.push_back(task.task_id);
+  }
+  return emptied;
 }
 
 }  // namespace tandem::execution

@@ -5,10 +5,12 @@
 // task in flight holds (the robot's cube, named by the human).
 
 #include <map>
+#include <set>
 #include <string>
 #include <vector>
 
 #include "absl/status/status.h"
+#include "core/execution/executive.h"
 #include "core/model/scene.h"
 
 namespace tandem::execution {
@@ -25,5 +27,11 @@ absl::Status CheckUsedObject(const model::Scene& scene, const model::Slot& slot,
 // cubes its dispatch offered, in order) still free, else the first free cube (by id) the slot accepts;
 // empty when there is none.
 std::string CubeThatFilled(const model::Scene& scene, const model::Slot& slot, const std::vector<std::string>& offered);
+
+// The done mosaic tasks among `tasks` whose slot `scene` shows empty again (its cube taken out): each is to
+// be done again. A slot in `recording` (its task's cube taken but not stored yet) is not empty for this;
+// a slot the scene no longer has reopens nothing.
+std::vector<std::string> TasksWhoseSlotEmptied(const std::vector<TaskProgress>& tasks, const model::Scene& scene,
+                                               const std::set<std::string>& recording);
 
 }  // namespace tandem::execution

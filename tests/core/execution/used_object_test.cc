@@ -84,5 +84,20 @@ TEST_F(UsedObject, TheCubeThatFilledASlotIsTheFirstOfferedStillFreeElseTheFirstA
   EXPECT_EQ(CubeThatFilled(no_blue, slot_, {}), "");
 }
 
+// A done mosaic task is done again once its slot is empty, unless its own cube is still being recorded.
+TEST_F(UsedObject, DoneTasksWhoseSlotIsEmptyAgainAreTheOnesToReopen) {
+  auto task = [](const std::string& id, TaskStatus status) {
+    TaskProgress progress;
+    progress.task_id = id;
+    progress.status = status;
+    return progress;
+  };
+  const std::vector<TaskProgress> tasks = {task("PickPlace_B3", TaskStatus::kDone), task("PickPlace_A1", TaskStatus::kDone),
+                                           task("PickPlace_Z9", TaskStatus::kDone), task("Inspect", TaskStatus::kDone)};
+  EXPECT_EQ(TasksWhoseSlotEmptied(tasks, scene_, {}), std::vector<std::string>{"PickPlace_B3"});
+  EXPECT_TRUE(TasksWhoseSlotEmptied(tasks, scene_, {"B3"}).empty()) << "B3's cube is being recorded";
+  EXPECT_TRUE(TasksWhoseSlotEmptied({task("PickPlace_B3", TaskStatus::kRunning)}, scene_, {}).empty());
+}
+
 }  // namespace
 }  // namespace tandem::execution
