@@ -1,5 +1,7 @@
 #include "db/scene_store.h"
 
+#include <sys/statvfs.h>
+
 #include <filesystem>
 #include <utility>
 
@@ -323,6 +325,14 @@ absl::StatusOr<std::unique_ptr<SceneStore>> SceneStore::Open(const std::string& 
     const std::filesystem::path parent = std::filesystem::path(path).parent_path();
     std::error_code ignored;
     if (!parent.empty()) std::filesystem::create_directories(parent, ignored);
+    // SQLite says only "unable to open database file" on a read-only volume (its WAL needs files beside
+    // the database): the cause is named instead.
+    struct statvfs volume {};
+    if (::statvfs(parent.empty() ? "." : parent.c_str(), &volume) == 0 && (volume.f_flag & ST_RDONLY) != 0) {
+      return absl::FailedPreconditionError(StrCat("--db ", path, ": its volume is read-only (", parent.string(),
+                                                  "); the server writes its scene database there: mount it "
+                                                  "read-write, or give --db a file on a writable volume"));
+    }
     auto database =
         std::make_unique<SQLite::Database>(path, SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE | SQLite::OPEN_FULLMUTEX);
     database->setBusyTimeout(kBusyTimeoutMs);

@@ -200,5 +200,32 @@ TEST(Readiness, AVolumeTurnedReadOnlyMakesTheServerNotReadyAndKeepsWhatItAcknowl
   EXPECT_DOUBLE_EQ(file.execAndGet("SELECT human_px FROM cell WHERE id = 1").getDouble(), 0.125);
 }
 
+// A volume mounted read-only (here a tmpfs of the test's own, remounted read-only once the database is on
+// it): the server does not start, and says that the volume is read-only, not that SQLite cannot open a file.
+TEST(Readiness, AServerOnAReadOnlyVolumeRefusesToStartNamingIt) {
+  if (::geteuid() != 0) GTEST_SKIP() << "needs root to mount a volume";
+  TemporaryDirectory directory;
+  const auto volume = directory.path() / "volume";
+  std::filesystem::create_directories(volume);
+  const CommandResult mounted = testing::Run("/usr/bin/mount", {"-t", "tmpfs", "-o", "size=16m", "tmpfs", volume.string()});
+  if (mounted.exit_code != 0) GTEST_SKIP() << "cannot mount a tmpfs here: " << mounted.err;
+  struct Unmount {
+    std::filesystem::path at;
+    ~Unmount() { testing::Run("/usr/bin/umount", {at.string()}); }
+  } unmount{volume};
+  const auto database = volume / "tandem.db";
+  {
+    auto server = ServerProcess::Start(database, directory.path() / "server.log");
+    ASSERT_NE(server, nullptr);
+    ASSERT_TRUE(ImportDataScene(server->channel(), "scenes/mosaic-4.json").ok());
+    EXPECT_EQ(server->Stop(), 0);
+  }
+  ASSERT_EQ(testing::Run("/usr/bin/mount", {"-o", "remount,ro", volume.string()}).exit_code, 0);
+  const CommandResult refused = testing::Run(TANDEM_SERVER_BIN, {"--listen", "127.0.0.1:0", "--db", database.string()});
+  EXPECT_EQ(refused.exit_code, 1);
+  EXPECT_THAT(refused.out + refused.err, ::testing::HasSubstr("its volume is read-only"));
+  EXPECT_THAT(refused.out + refused.err, ::testing::HasSubstr(database.string()));
+}
+
 }  // namespace
 }  // namespace tandem::testing
