@@ -203,6 +203,8 @@ ApiBridge::ApiBridge(std::shared_ptr<grpc::Channel> channel, BridgeOptions optio
       BindUnary(executions, &v1::ExecutionService::Stub::ListExecutions);
   unary["tandem.v1.ExecutionService/CancelExecution"] =
       BindUnary(executions, &v1::ExecutionService::Stub::CancelExecution);
+  unary["tandem.v1.ExecutionService/ResumeExecution"] =
+      BindUnary(executions, &v1::ExecutionService::Stub::ResumeExecution);
   routes_->streams["tandem.v1.SceneService/WatchScene"] = BindStream(scenes, &v1::SceneService::Stub::WatchScene);
   routes_->streams["tandem.v1.ExecutionService/WatchExecution"] =
       BindStream(executions, &v1::ExecutionService::Stub::WatchExecution);

@@ -746,6 +746,20 @@ test("tandem-web in headless Chromium", { timeout: 900000 }, async (t) => {
     await consolePage.waitForSelector(`#event-log li[data-kind="EXECUTION_EVENT_KIND_REFUSED"]`, { timeout: 15000 });
     assert.match(await text(consolePage, '#event-log li[data-kind="EXECUTION_EVENT_KIND_REFUSED"]'), new RegExp(`refused.*${refused.replace("PickPlace_", "")}`));
 
+    // The server stops mid-run: the console shows the execution INTERRUPTED and offers Resume; resumed, it
+    // runs again under its id and the worker screen joins it.
+    const running = await consolePage.locator("#execution-summary").getAttribute("data-execution-id");
+    assert.equal(await consolePage.locator("#resume-execution").isVisible(), false, "Resume only for an interrupted execution");
+    await processes.server.stop();
+    processes.server = await startServer();
+    await consolePage.waitForSelector('#execution-state[data-state="EXECUTION_STATE_INTERRUPTED"]', { timeout: 60000 });
+    await consolePage.waitForFunction(() => !document.querySelector("#resume-execution")?.disabled, null, { timeout: 15000 });
+    await consolePage.locator("#resume-execution").click();
+    await consolePage.waitForSelector('#execution-state[data-state="EXECUTION_STATE_RUNNING"]', { timeout: 60000 });
+    assert.equal(await consolePage.locator("#execution-summary").getAttribute("data-execution-id"), running);
+    await consolePage.waitForSelector('#event-log li[data-kind="EXECUTION_EVENT_KIND_RESUMED"]', { timeout: 15000 });
+    await workerPage.waitForSelector("#current:not([hidden])", { timeout: 60000 });
+
     // Cancel: the console shows it cancelled, the worker screen is told to stop and waits for the next.
     assert.equal(await consolePage.locator("#cancel-execution").isEnabled(), true);
     await consolePage.locator("#cancel-execution").click();

@@ -1,6 +1,7 @@
 // The console (page "/"): the cell live from WatchScene, the newest execution live from WatchExecution (its
 // metrics, Gantt chart and event log), and the operator's controls: plan the stored mosaic, start an
-// execution, cancel it. A viewer sees everything and can press nothing.
+// execution, cancel it, resume one a server's stop interrupted. A viewer sees everything and can press
+// nothing.
 
 import { call, canOperate, describe, liveExecution, LiveStream, onUnauthenticated, setToken, type LinkState } from "./api";
 import { askForToken, resolveCaller } from "./auth";
@@ -334,6 +335,9 @@ function updateControls(): void {
   plan.disabled = !operate || busy !== "";
   start.disabled = !operate || busy !== "" || running();
   cancel.disabled = !operate || busy !== "" || !running();
+  const resume = byId<HTMLButtonElement>("resume-execution");
+  resume.hidden = execution?.state !== "EXECUTION_STATE_INTERRUPTED";
+  resume.disabled = !operate || busy !== "" || resume.hidden;
   byId<HTMLSelectElement>("strategy").disabled = !operate;
   byId<HTMLSelectElement>("clock").disabled = !operate;
   start.title = running() ? "an execution is running" : "";
@@ -438,6 +442,24 @@ async function cancelExecution(): Promise<void> {
   }
 }
 
+// An execution the server's stop interrupted goes on under its id: its done tasks kept, the rest planned
+// anew (ResumeExecution); the worker screens join it as they join any running execution.
+async function resumeExecution(): Promise<void> {
+  if (!execution?.id) return;
+  const id = execution.id;
+  setBusy("resuming (planning the rest)");
+  try {
+    const response = await call<ExecutionResponse>("tandem.v1.ExecutionService/ResumeExecution", { executionId: id });
+    setBusy("");
+    report(`resumed ${id}`);
+    if (response.execution) showExecution(response.execution);
+    watch(id);
+  } catch (error) {
+    setBusy("");
+    report(describe(error), true);
+  }
+}
+
 function setUpControls(): void {
   const strategy = byId<HTMLSelectElement>("strategy");
   fill(strategy, ...PROCESS_STRATEGIES.map((name) => h("option", { value: name }, enumWords(name, "PROCESS_STRATEGY_"))));
@@ -446,6 +468,7 @@ function setUpControls(): void {
   byId("plan-mosaic").addEventListener("click", () => void planMosaic());
   byId("start-execution").addEventListener("click", () => void startExecution());
   byId("cancel-execution").addEventListener("click", () => void cancelExecution());
+  byId("resume-execution").addEventListener("click", () => void resumeExecution());
   byId("change-token").addEventListener("click", () => {
     void askForToken("Type another token for this browser.").then((token) => {
       setToken(token);
