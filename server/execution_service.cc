@@ -59,7 +59,7 @@ void ExecutionService::Close() {
   for (const auto& session : sessions) {
     std::lock_guard lock(session->mutex);
     session->closed = true;
-    session->changed.notify_all();
+    session->Changed();
   }
 }
 
@@ -154,7 +154,7 @@ absl::Status ExecutionService::StepAndPublish(Session& session, const std::strin
       session.workers[worker.id].outbox.push_back(std::move(stop));
     }
   }
-  session.changed.notify_all();
+  session.Changed();
   return stored;
 }
 

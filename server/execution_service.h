@@ -16,6 +16,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <deque>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -53,7 +54,7 @@ struct ExecutionServiceOptions {
   double planning_budget_s = 1.0;
   // The clearance every robot action keeps (--safety-margin).
   collision::SafetyMargin safety = action::ActionPlanningOptions{}.safety;
-  // Streams open at once (each holds a thread): WatchExecution (--max-execution-watchers), and
+  // Streams open at once: WatchExecution (--max-execution-watchers), and
   // ConnectWorker (a worker id has one stream; these are streams not yet or no longer a worker's, too).
   int max_execution_watchers = 256;
   int max_worker_streams = 64;
@@ -63,7 +64,30 @@ struct ExecutionServiceOptions {
   double kept_ended_s = 600.0;
 };
 
-class ExecutionService final : public v1::ExecutionService::Service {
+// Runs tasks one after another on a thread of its own: the workers' reports, whose handling may plan a
+// robot action (up to the action budget), off gRPC's callback threads.
+class SerialExecutor {
+ public:
+  SerialExecutor();
+  // Runs what is queued, then ends its thread.
+  ~SerialExecutor();
+  SerialExecutor(const SerialExecutor&) = delete;
+  SerialExecutor& operator=(const SerialExecutor&) = delete;
+  void Post(std::function<void()> task);
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable ready_;
+  std::deque<std::function<void()>> tasks_;
+  bool stopping_ = false;
+  std::thread thread_;
+};
+
+// ConnectWorker and WatchExecution on gRPC's callback API: a stream is a reactor that the session wakes
+// when it has something to write (Session::Changed), not a thread.
+class ExecutionService final
+    : public v1::ExecutionService::WithCallbackMethod_ConnectWorker<
+          v1::ExecutionService::WithCallbackMethod_WatchExecution<v1::ExecutionService::Service>> {
  public:
   // Marks the executions stored as running interrupted (this server did not run them).
   ExecutionService(db::SceneStore& store, db::ExecutionStore& executions, SceneService& scene,
@@ -75,11 +99,10 @@ class ExecutionService final : public v1::ExecutionService::Service {
 
   grpc::Status StartExecution(grpc::ServerContext* context, const v1::StartExecutionRequest* request,
                               v1::StartExecutionResponse* response) override;
-  grpc::Status ConnectWorker(
-      grpc::ServerContext* context,
-      grpc::ServerReaderWriter<v1::ConnectWorkerResponse, v1::ConnectWorkerRequest>* stream) override;
-  grpc::Status WatchExecution(grpc::ServerContext* context, const v1::WatchExecutionRequest* request,
-                              grpc::ServerWriter<v1::WatchExecutionResponse>* writer) override;
+  grpc::ServerBidiReactor<v1::ConnectWorkerRequest, v1::ConnectWorkerResponse>* ConnectWorker(
+      grpc::CallbackServerContext* context) override;
+  grpc::ServerWriteReactor<v1::WatchExecutionResponse>* WatchExecution(grpc::CallbackServerContext* context,
+                                                                       const v1::WatchExecutionRequest* request) override;
   grpc::Status GetExecution(grpc::ServerContext* context, const v1::GetExecutionRequest* request,
                             v1::GetExecutionResponse* response) override;
   grpc::Status ListExecutions(grpc::ServerContext* context, const v1::ListExecutionsRequest* request,
@@ -99,6 +122,8 @@ class ExecutionService final : public v1::ExecutionService::Service {
 
  private:
   struct Session;
+  class WorkerReactor;
+  class WatchReactor;
   // What an interrupted execution resumes from (ResumeExecution): its id, its stored history, its done tasks
   // (id -> when each ended) and the execution time it had reached.
   struct Resumption {
@@ -187,6 +212,8 @@ class ExecutionService final : public v1::ExecutionService::Service {
   std::condition_variable ticker_wake_;
   std::thread ticker_;
   std::thread scene_follower_;
+  // Last member: destroyed first, it runs the reports still queued while everything else is there.
+  SerialExecutor reports_;
 };
 
 }  // namespace tandem::server

@@ -42,7 +42,7 @@ constexpr std::string_view kIdPrefix = "exec-";
 constexpr int kDefaultPageSize = 50;
 constexpr double kRealClockSkew_s = 0.5;
 constexpr int kMaxPageSize = 500;
-// How often a stream's writer looks at its call's cancellation while nothing is queued.
+// How often the scene follower looks at the server's shutdown while no change comes.
 constexpr auto kWriterPoll = std::chrono::milliseconds(100);
 
 constexpr const char* kInterrupted = "interrupted";
@@ -100,7 +100,9 @@ struct ExecutionService::Session {
     bool connected = false;
     // Counts the streams this worker has connected on; only the latest one writes or disconnects it.
     std::uint64_t stream = 0;
-    grpc::ServerContext* context = nullptr;        // the latest stream's, while connected
+    // The latest stream's: called (with the session's mutex held) when its outbox has something to write,
+    // when a newer stream replaces it, when the session ends or closes. Empty while disconnected.
+    std::function<void()> wake;
     std::deque<v1::ConnectWorkerResponse> outbox;  // dispatches not yet written, kept while disconnected
     std::string bound_to;  // the credentials (tokens file entry) that first connected it
     std::optional<SteadyTime> disconnected_at;     // mid-execution drop, until it reconnects or times out
@@ -112,6 +114,7 @@ struct ExecutionService::Session {
   // A watcher gets the latest snapshot, not every one: one that reads slowly skips to the newest.
   struct Watcher {
     LatestUpdate<v1::WatchExecutionResponse> updates{kMaxSkippedDescription};
+    std::function<void()> wake;  // its stream's: an update to write, or the end
   };
 
   std::string id;
@@ -119,7 +122,6 @@ struct ExecutionService::Session {
   model::ProcessModel model;
 
   std::mutex mutex;
-  std::condition_variable changed;  // an outbox, a watcher's queue or the state changed
   std::unique_ptr<execution::Clock> clock;
   execution::VirtualClock* virtual_clock = nullptr;  // clock, when virtual
   std::unique_ptr<action::PathCache> path_cache;     // PRECOMPUTED only
@@ -149,6 +151,16 @@ struct ExecutionService::Session {
   bool closed = false;  // server shutdown
 
   bool Running() const { return executive->state() == execution::ExecutionState::kRunning; }
+  // An outbox, a watcher's queue or the state changed: every stream is woken to look. Holds mutex.
+  void Changed() {
+    for (auto& entry : workers) {
+      Worker& worker = entry.second;
+      if (worker.wake) worker.wake();
+    }
+    for (const auto& watcher : watchers) {
+      if (watcher->wake) watcher->wake();
+    }
+  }
 };
 
 }  // namespace tandem::server

@@ -91,7 +91,7 @@ void ExecutionService::Answer(Session& session, const std::string& worker_id, v1
   const auto stop = std::find_if(worker.outbox.begin(), worker.outbox.end(),
                                  [](const v1::ConnectWorkerResponse& m) { return m.stop(); });
   worker.outbox.insert(stop, std::move(answer));
-  session.changed.notify_all();
+  session.Changed();
 }
 
 void ExecutionService::Resend(Session& session, const std::string& worker_id) {
@@ -111,164 +111,436 @@ void ExecutionService::Resend(Session& session, const std::string& worker_id) {
   worker.outbox.clear();
   for (const auto* dispatch : pending) worker.outbox.push_back(dispatch->second);
   for (v1::ConnectWorkerResponse& message : kept) worker.outbox.push_back(std::move(message));
-  session.changed.notify_all();
+  session.Changed();
 }
 
-grpc::Status ExecutionService::ConnectWorker(
-    grpc::ServerContext* context, grpc::ServerReaderWriter<v1::ConnectWorkerResponse, v1::ConnectWorkerRequest>* stream) {
-  if (grpc::Status denied = access_.Require(*context, "/tandem.v1.ExecutionService/ConnectWorker"); !denied.ok()) return denied;
-  const std::optional<StreamPlace> place = StreamPlace::Take(open_worker_streams_, options_.max_worker_streams);
-  if (!place) {
-    return {grpc::StatusCode::RESOURCE_EXHAUSTED,
-            StrCat(options_.max_worker_streams, " ConnectWorker streams are open, the most this server takes")};
-  }
-  stream->SendInitialMetadata();  // the stream is taken: the worker may wait for this before it reports
-  v1::ConnectWorkerRequest first;
-  if (!stream->Read(&first)) return {grpc::StatusCode::INVALID_ARGUMENT, "the stream closed before its first message"};
-  if (first.worker_id().empty()) {
-    return {grpc::StatusCode::INVALID_ARGUMENT, "worker_id: the first message must name the worker"};
-  }
-  const std::shared_ptr<Session> session = Find(first.execution_id());
-  if (!session) return {grpc::StatusCode::NOT_FOUND, StrCat("execution ", Quoted(first.execution_id()), " not found")};
-  const std::string worker_id = first.worker_id();
-  Session::Worker* worker = nullptr;
-  std::uint64_t my_stream = 0;
+SerialExecutor::SerialExecutor() {
+  thread_ = std::thread([this] {
+    std::unique_lock lock(mutex_);
+    while (true) {
+      ready_.wait(lock, [&] { return stopping_ || !tasks_.empty(); });
+      if (tasks_.empty()) return;  // stopping, and everything queued has run
+      std::function<void()> task = std::move(tasks_.front());
+      tasks_.pop_front();
+      lock.unlock();
+      task();
+      lock.lock();
+    }
+  });
+}
+
+SerialExecutor::~SerialExecutor() {
   {
-    std::lock_guard lock(session->mutex);
+    std::lock_guard lock(mutex_);
+    stopping_ = true;
+  }
+  ready_.notify_all();
+  thread_.join();
+}
+
+void SerialExecutor::Post(std::function<void()> task) {
+  {
+    std::lock_guard lock(mutex_);
+    tasks_.push_back(std::move(task));
+  }
+  ready_.notify_all();
+}
+
+namespace {
+
+// A refused stream is a reactor that finishes at once.
+template <typename Reactor>
+class Refused final : public Reactor {
+ public:
+  explicit Refused(grpc::Status status) { this->Finish(std::move(status)); }
+  void OnDone() override { delete this; }
+};
+
+}  // namespace
+
+// One worker's stream. Its messages are handled in order on the service's report executor (a report may
+// plan a robot action); what the session queues for the worker is written as the session wakes the stream.
+// Locks: the session's mutex before the reactor's own. It deletes itself once gRPC is done with it and no
+// handling of its messages is queued.
+class ExecutionService::WorkerReactor final
+    : public grpc::ServerBidiReactor<v1::ConnectWorkerRequest, v1::ConnectWorkerResponse> {
+ public:
+  WorkerReactor(ExecutionService& service, grpc::CallbackServerContext* context, StreamPlace place)
+      : service_(service), context_(context), place_(std::move(place)) {
+    StartSendInitialMetadata();  // the stream is taken: the worker may wait for this before it reports
+    StartRead(&reading_);
+  }
+
+  void OnReadDone(bool ok) override {
+    if (!ok) {
+      Queue([this] { ReadEnded(); });
+      return;
+    }
+    Queue([this, message = reading_] { Take(message); });
+  }
+
+  void OnWriteDone(bool ok) override {
+    const std::shared_ptr<Session> session = Attached();
+    std::lock_guard session_lock(session->mutex);
+    std::lock_guard lock(mutex_);
+    write_in_flight_ = false;
+    if (!ok) {
+      FinishLocked(grpc::Status::CANCELLED);  // the stream broke: the worker is gone
+    } else if (finish_after_write_) {
+      FinishLocked(*std::move(finish_after_write_));
+    } else {
+      WriteNextHeld(*session);
+    }
+  }
+
+  void OnCancel() override {
+    const std::shared_ptr<Session> session = Attached();
+    std::unique_lock<std::mutex> session_lock;
+    if (session) session_lock = std::unique_lock(session->mutex);
+    std::lock_guard lock(mutex_);
+    FinishLocked(grpc::Status::CANCELLED);
+  }
+
+  void OnDone() override {
+    bool idle = false;
+    {
+      std::lock_guard lock(mutex_);
+      done_ = true;
+      idle = queued_ == 0;
+    }
+    if (idle) Release();
+  }
+
+ private:
+  // Runs `task` on the report executor, keeping this reactor until it has run.
+  void Queue(std::function<void()> task) {
+    {
+      std::lock_guard lock(mutex_);
+      ++queued_;
+    }
+    service_.reports_.Post([this, task = std::move(task)] {
+      task();
+      bool last = false;
+      {
+        std::lock_guard lock(mutex_);
+        last = --queued_ == 0 && done_;
+      }
+      if (last) Release();
+    });
+  }
+
+  // gRPC is done with the stream and no handling is queued: the session forgets it (a handling may have
+  // attached it after gRPC ended it), then it is deleted.
+  void Release() {
+    if (const std::shared_ptr<Session> session = Attached()) {
+      std::lock_guard session_lock(session->mutex);
+      Disconnect(*session);
+    }
+    delete this;
+  }
+
+  std::shared_ptr<Session> Attached() {
+    std::lock_guard lock(mutex_);
+    return session_;
+  }
+
+  bool Replaced(const Session& session) const {
+    const auto worker = session.workers.find(worker_id_);
+    return worker == session.workers.end() || worker->second.stream != stream_;
+  }
+
+  // The first message names the execution and the worker: this stream becomes that worker's, replacing
+  // an earlier one (half-open, or about to close), and gets the dispatches it has not started.
+  grpc::Status Attach(const v1::ConnectWorkerRequest& first) {
+    if (first.worker_id().empty()) return {grpc::StatusCode::INVALID_ARGUMENT, "worker_id: the first message must name the worker"};
+    const std::shared_ptr<Session> session = service_.Find(first.execution_id());
+    if (!session) return {grpc::StatusCode::NOT_FOUND, StrCat("execution ", Quoted(first.execution_id()), " not found")};
+    const std::string worker_id = first.worker_id();
+    std::lock_guard session_lock(session->mutex);
     const bool in_model = std::any_of(session->model.workers.begin(), session->model.workers.end(),
                                       [&](const model::Worker& w) { return w.id == worker_id; });
     if (!in_model) {
       return {grpc::StatusCode::INVALID_ARGUMENT,
               StrCat("worker_id: ", Quoted(worker_id), " is not a worker of execution ", session->id, "'s model")};
     }
-    const Caller caller = access_.Identify(*context);
+    const Caller caller = service_.access_.Identify(*context_);
     if (grpc::Status denied = AccessControl::RequireWorker(caller, worker_id); !denied.ok()) return denied;
-    worker = &session->workers[worker_id];
+    Session::Worker& worker = session->workers[worker_id];
     // A worker id is bound to the credentials that first connected it: another caller's stream (an HMI's
     // token) cannot take over the robot, or report its tasks; an admin can.
-    if (!worker->bound_to.empty() && worker->bound_to != caller.name && caller.role < Role::kAdmin) {
+    if (!worker.bound_to.empty() && worker.bound_to != caller.name && caller.role < Role::kAdmin) {
       return {grpc::StatusCode::PERMISSION_DENIED,
-              StrCat("worker_id: ", Quoted(worker_id), " is bound to the credentials of ", Escaped(worker->bound_to, 64, false),
+              StrCat("worker_id: ", Quoted(worker_id), " is bound to the credentials of ", Escaped(worker.bound_to, 64, false),
                      " for execution ", session->id)};
     }
-    if (worker->bound_to.empty()) worker->bound_to = caller.name;
-    if (worker->connected) {
-      // The worker is back on a new stream: the old one is half-open (its peer gone without a FIN) or about
-      // to close. It is ended, and this one takes over.
+    if (worker.bound_to.empty()) worker.bound_to = caller.name;
+    if (worker.connected) {
       spdlog::warn("execution {}: worker {} reconnected; its earlier stream is closed", session->id, worker_id);
-      worker->context->TryCancel();
     }
-    worker->connected = true;
-    worker->context = context;
-    my_stream = ++worker->stream;
-    worker->disconnected_at.reset();
-    Resend(*session, worker_id);
+    std::function<void()> earlier = std::move(worker.wake);
+    {
+      std::lock_guard lock(mutex_);
+      session_ = session;
+      worker_id_ = worker_id;
+      stream_ = ++worker.stream;
+    }
+    worker.connected = true;
+    worker.disconnected_at.reset();
+    worker.wake = [this, raw = session.get()] { WriteNextLocked(*raw); };
+    if (earlier) earlier();  // the replaced stream sees it is replaced and ends
+    service_.Resend(*session, worker_id);
+    return grpc::Status::OK;
   }
 
-  bool reading_done = false;  // guarded by session->mutex
-  const auto replaced = [&] { return worker->stream != my_stream; };
-  std::thread writer([&] {
-    std::unique_lock lock(session->mutex);
-    while (true) {
-      session->changed.wait_for(lock, kWriterPoll, [&] {
-        return !worker->outbox.empty() || reading_done || session->closed || replaced();
-      });
-      if (replaced()) break;
-      if (!worker->outbox.empty()) {
-        const v1::ConnectWorkerResponse message = std::move(worker->outbox.front());
-        worker->outbox.pop_front();
-        lock.unlock();
-        const bool written = stream->Write(message);
-        lock.lock();
-        if (!written || message.stop()) break;
-        continue;
-      }
-      if (reading_done || session->closed || context->IsCancelled()) break;
-    }
-  });
   // Handles a message and answers it after everything it caused is queued: an acknowledgement when it
-  // asks for one, a rejection whenever it was not taken (the stream stays open). False once a newer
-  // stream has replaced this one.
-  const auto handle = [&](const v1::ConnectWorkerRequest& request) {
-    // One lock from the report to its answer: the writer cannot send a stop the report caused before it.
-    std::lock_guard lock(session->mutex);
-    if (replaced()) return false;
-    const grpc::Status handled = HandleReport(*session, worker_id, request);
-    v1::ConnectWorkerResponse answer;
-    if (!handled.ok()) {
-      answer.mutable_rejected()->set_sequence(request.sequence());
-      answer.mutable_rejected()->set_code(static_cast<int>(handled.error_code()));
-      answer.mutable_rejected()->set_message(handled.error_message());
-    } else if (request.sequence() > 0) {
-      answer.set_acknowledged_sequence(request.sequence());
-    } else {
-      return true;
+  // asks for one, a rejection whenever it was not taken (the stream stays open). Then reads the next.
+  void Take(const v1::ConnectWorkerRequest& request) {
+    if (!Attached()) {
+      if (grpc::Status attached = Attach(request); !attached.ok()) {
+        std::lock_guard lock(mutex_);
+        FinishLocked(attached);
+        return;
+      }
     }
-    Answer(*session, worker_id, std::move(answer));
-    return true;
-  };
-  handle(first);
-  v1::ConnectWorkerRequest message;
-  while (stream->Read(&message) && handle(message)) {
+    const std::shared_ptr<Session> session = Attached();
+    {
+      std::lock_guard session_lock(session->mutex);
+      if (Replaced(*session)) return;
+      {
+        // Nothing is written while the message is handled: the answer goes before any stop it causes.
+        std::lock_guard lock(mutex_);
+        handling_ = true;
+      }
+      const grpc::Status handled = service_.HandleReport(*session, worker_id_, request);
+      v1::ConnectWorkerResponse answer;
+      if (!handled.ok()) {
+        answer.mutable_rejected()->set_sequence(request.sequence());
+        answer.mutable_rejected()->set_code(static_cast<int>(handled.error_code()));
+        answer.mutable_rejected()->set_message(handled.error_message());
+        service_.Answer(*session, worker_id_, std::move(answer));
+      } else if (request.sequence() > 0) {
+        answer.set_acknowledged_sequence(request.sequence());
+        service_.Answer(*session, worker_id_, std::move(answer));
+      }
+      std::lock_guard lock(mutex_);
+      handling_ = false;
+      WriteNextHeld(*session);
+    }
+    std::lock_guard lock(mutex_);
+    if (!finished_) StartRead(&reading_);
   }
-  {
-    std::lock_guard lock(session->mutex);
-    reading_done = true;
-    session->changed.notify_all();
+
+  // The worker closed its side, or the stream broke: what is queued for it waits for its next stream.
+  void ReadEnded() {
+    const std::shared_ptr<Session> session = Attached();
+    std::unique_lock<std::mutex> session_lock;
+    if (session) {
+      session_lock = std::unique_lock(session->mutex);
+      Disconnect(*session);
+    }
+    std::lock_guard lock(mutex_);
+    reading_done_ = true;
+    FinishLocked(session && Replaced(*session)
+                     ? grpc::Status(grpc::StatusCode::ABORTED, StrCat("worker ", worker_id_, " connected to execution ",
+                                                                      session->id, " on a newer stream, which replaces this one"))
+                     : grpc::Status::OK);
   }
-  writer.join();
-  std::lock_guard lock(session->mutex);
-  if (replaced()) {
-    return {grpc::StatusCode::ABORTED, StrCat("worker ", worker_id, " connected to execution ", session->id,
-                                              " on a newer stream, which replaces this one")};
+
+  // The worker's stream is no longer this one: a drop mid-execution starts its reconnect timeout. Holds the
+  // session's mutex.
+  void Disconnect(Session& session) {
+    if (disconnected_ || Replaced(session)) return;
+    disconnected_ = true;
+    Session::Worker& worker = session.workers[worker_id_];
+    worker.connected = false;
+    worker.wake = nullptr;
+    if (session.Running()) worker.disconnected_at = std::chrono::steady_clock::now();
   }
-  worker->connected = false;
-  worker->context = nullptr;
-  if (session->Running()) worker->disconnected_at = std::chrono::steady_clock::now();
-  return grpc::Status::OK;
+
+  // Writes the next message of the worker's outbox, or ends the stream (replaced, the server closing, the
+  // stop written). Holds the session's mutex; takes the reactor's.
+  void WriteNextLocked(Session& session) {
+    std::lock_guard lock(mutex_);
+    WriteNextHeld(session);
+  }
+  // WriteNextLocked with the reactor's mutex held too.
+  void WriteNextHeld(Session& session) {
+    if (finished_ || write_in_flight_ || handling_) return;
+    if (stop_written_) {
+      // Nothing follows a stop; the stream stays open until the worker closes its side (a message it sends
+      // meanwhile finds the stream open), or the server closes.
+      if (session.closed || reading_done_) FinishLocked(grpc::Status::OK);
+      return;
+    }
+    if (Replaced(session)) {
+      FinishLocked({grpc::StatusCode::ABORTED, StrCat("worker ", worker_id_, " connected to execution ", session.id,
+                                                      " on a newer stream, which replaces this one")});
+      return;
+    }
+    Session::Worker& worker = session.workers[worker_id_];
+    if (!worker.outbox.empty()) {
+      writing_ = std::move(worker.outbox.front());
+      worker.outbox.pop_front();
+      write_in_flight_ = true;
+      stop_written_ = writing_.stop();
+      StartWrite(&writing_);
+      return;
+    }
+    if (session.closed || reading_done_) FinishLocked(grpc::Status::OK);
+  }
+
+  // Holds mutex_.
+  void FinishLocked(grpc::Status status) {
+    if (finished_) return;
+    if (write_in_flight_) {
+      if (!finish_after_write_) finish_after_write_ = std::move(status);
+      return;
+    }
+    finished_ = true;
+    Finish(std::move(status));
+  }
+
+  ExecutionService& service_;
+  grpc::CallbackServerContext* const context_;
+  const StreamPlace place_;
+  v1::ConnectWorkerRequest reading_;  // the read in flight's; copied out before the next read
+  std::mutex mutex_;
+  std::shared_ptr<Session> session_;  // once attached
+  std::string worker_id_;
+  std::uint64_t stream_ = 0;  // this stream's number among the worker's
+  v1::ConnectWorkerResponse writing_;
+  bool write_in_flight_ = false;
+  bool finished_ = false;
+  bool reading_done_ = false;
+  bool disconnected_ = false;
+  bool handling_ = false;  // a message of it is being handled
+  bool stop_written_ = false;
+  std::optional<grpc::Status> finish_after_write_;
+  int queued_ = 0;     // handlings queued on the report executor
+  bool done_ = false;  // gRPC is done with it
+};
+
+// One WatchExecution stream: the current state, then the latest update each time the session wakes it
+// (a slow reader skips to the newest), until the execution has ended and its last update is written.
+// Everything it holds is guarded by the session's mutex, which its wake is called under.
+class ExecutionService::WatchReactor final : public grpc::ServerWriteReactor<v1::WatchExecutionResponse> {
+ public:
+  WatchReactor(const ExecutionService& service, std::shared_ptr<Session> session, StreamPlace place)
+      : session_(std::move(session)), place_(std::move(place)), watcher_(std::make_shared<Session::Watcher>()) {
+    std::lock_guard lock(session_->mutex);
+    v1::WatchExecutionResponse current;
+    *current.mutable_execution() = service.Snapshot(*session_, /*details=*/true);
+    current.set_description("current state");
+    watcher_->updates.Offer(std::move(current));
+    watcher_->wake = [this] { WriteNextLocked(); };
+    session_->watchers.push_back(watcher_);
+    WriteNextLocked();
+  }
+
+  void OnWriteDone(bool ok) override {
+    std::lock_guard lock(session_->mutex);
+    write_in_flight_ = false;
+    if (!ok) {
+      FinishLocked(grpc::Status::CANCELLED);
+    } else if (finish_pending_) {
+      FinishLocked(*std::move(finish_pending_));
+    } else {
+      WriteNextLocked();
+    }
+  }
+
+  void OnCancel() override {
+    std::lock_guard lock(session_->mutex);
+    FinishLocked(grpc::Status::CANCELLED);
+  }
+
+  void OnDone() override {
+    {
+      std::lock_guard lock(session_->mutex);
+      auto& watchers = session_->watchers;
+      watchers.erase(std::remove(watchers.begin(), watchers.end(), watcher_), watchers.end());
+    }
+    delete this;
+  }
+
+ private:
+  void WriteNextLocked() {
+    if (finished_ || write_in_flight_) return;
+    if (std::optional<v1::WatchExecutionResponse> next = watcher_->updates.Take()) {
+      writing_ = *std::move(next);
+      write_in_flight_ = true;
+      StartWrite(&writing_);
+      return;
+    }
+    // Everything up to the end has been written, or the server is closing.
+    if (!session_->Running() || session_->closed) FinishLocked(grpc::Status::OK);
+  }
+
+  void FinishLocked(grpc::Status status) {
+    if (finished_ || write_in_flight_) {
+      if (!finished_) finish_pending_ = std::move(status);
+      return;
+    }
+    finished_ = true;
+    Finish(std::move(status));
+  }
+
+  const std::shared_ptr<Session> session_;
+  const StreamPlace place_;
+  const std::shared_ptr<Session::Watcher> watcher_;
+  v1::WatchExecutionResponse writing_;
+  bool write_in_flight_ = false;
+  bool finished_ = false;
+  std::optional<grpc::Status> finish_pending_;
+};
+
+grpc::ServerBidiReactor<v1::ConnectWorkerRequest, v1::ConnectWorkerResponse>* ExecutionService::ConnectWorker(
+    grpc::CallbackServerContext* context) {
+  using Bidi = grpc::ServerBidiReactor<v1::ConnectWorkerRequest, v1::ConnectWorkerResponse>;
+  if (grpc::Status denied = access_.Require(*context, "/tandem.v1.ExecutionService/ConnectWorker"); !denied.ok()) {
+    return new Refused<Bidi>(denied);
+  }
+  std::optional<StreamPlace> place = StreamPlace::Take(open_worker_streams_, options_.max_worker_streams);
+  if (!place) {
+    return new Refused<Bidi>({grpc::StatusCode::RESOURCE_EXHAUSTED,
+                              StrCat(options_.max_worker_streams, " ConnectWorker streams are open, the most this server takes")});
+  }
+  return new WorkerReactor(*this, context, *std::move(place));
 }
 
-grpc::Status ExecutionService::WatchExecution(grpc::ServerContext* context, const v1::WatchExecutionRequest* request,
-                                              grpc::ServerWriter<v1::WatchExecutionResponse>* writer) {
-  if (grpc::Status denied = access_.Require(*context, "/tandem.v1.ExecutionService/WatchExecution"); !denied.ok()) return denied;
+grpc::ServerWriteReactor<v1::WatchExecutionResponse>* ExecutionService::WatchExecution(
+    grpc::CallbackServerContext* context, const v1::WatchExecutionRequest* request) {
+  using Writer = grpc::ServerWriteReactor<v1::WatchExecutionResponse>;
+  if (grpc::Status denied = access_.Require(*context, "/tandem.v1.ExecutionService/WatchExecution"); !denied.ok()) {
+    return new Refused<Writer>(denied);
+  }
   const std::shared_ptr<Session> session = Find(request->execution_id());
   if (!session) {
     // An execution of an earlier run has ended: its state is all there is to watch.
     auto stored = Stored(request->execution_id(), /*details=*/true);
-    if (!stored.ok()) return ToGrpcStatus(stored.status());
+    if (!stored.ok()) return new Refused<Writer>(ToGrpcStatus(stored.status()));
+    class Once final : public Writer {
+     public:
+      explicit Once(v1::WatchExecutionResponse update) : update_(std::move(update)) {
+        StartWriteAndFinish(&update_, grpc::WriteOptions(), grpc::Status::OK);
+      }
+      void OnDone() override { delete this; }
+
+     private:
+      v1::WatchExecutionResponse update_;
+    };
     v1::WatchExecutionResponse update;
     *update.mutable_execution() = *std::move(stored);
     update.set_description("stored state");
-    writer->Write(update);
-    return grpc::Status::OK;
+    return new Once(std::move(update));
   }
-  const std::optional<StreamPlace> place = StreamPlace::Take(open_watchers_, options_.max_execution_watchers);
+  std::optional<StreamPlace> place = StreamPlace::Take(open_watchers_, options_.max_execution_watchers);
   if (!place) {
-    return {grpc::StatusCode::RESOURCE_EXHAUSTED,
-            StrCat(options_.max_execution_watchers, " WatchExecution streams are open, the most this server takes")};
+    return new Refused<Writer>({grpc::StatusCode::RESOURCE_EXHAUSTED,
+                                StrCat(options_.max_execution_watchers,
+                                       " WatchExecution streams are open, the most this server takes")});
   }
-  auto watcher = std::make_shared<Session::Watcher>();
-  std::unique_lock lock(session->mutex);
-  v1::WatchExecutionResponse current;
-  *current.mutable_execution() = Snapshot(*session, /*details=*/true);
-  current.set_description("current state");
-  watcher->updates.Offer(std::move(current));
-  session->watchers.push_back(watcher);
-  while (!context->IsCancelled() && !session->closed) {
-    std::optional<v1::WatchExecutionResponse> next = watcher->updates.Take();
-    if (!next) {
-      if (!session->Running()) break;  // the last update, the end, has been written
-      session->changed.wait_for(lock, kWriterPoll);
-      continue;
-    }
-    const v1::WatchExecutionResponse update = *std::move(next);
-    lock.unlock();
-    const bool written = writer->Write(update);
-    lock.lock();
-    if (!written) break;
-  }
-  session->watchers.erase(std::find(session->watchers.begin(), session->watchers.end(), watcher));
-  return grpc::Status::OK;
+  return new WatchReactor(*this, session, *std::move(place));
 }
 
 }  // namespace tandem::server

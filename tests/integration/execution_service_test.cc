@@ -751,8 +751,10 @@ TEST_F(ExecutionServiceTest, AReconnectingWorkerTakesOverItsIdAndGetsItsDispatch
   EXPECT_EQ(again->task_id(), dispatch->task_id());
   EXPECT_EQ(again->object_id(), dispatch->object_id());
   EXPECT_EQ(again->movements_size(), dispatch->movements_size());
-  // The old stream is cancelled by the server (it may be a peer that is gone).
-  EXPECT_EQ(first.Close().error_code(), grpc::StatusCode::CANCELLED);
+  // The server ends the old stream (it may be a peer that is gone), saying why.
+  const grpc::Status ended = first.Close();
+  EXPECT_EQ(ended.error_code(), grpc::StatusCode::ABORTED);
+  EXPECT_THAT(ended.error_message(), HasSubstr("on a newer stream, which replaces this one"));
 
   second.Send(v1::TASK_EVENT_KIND_STARTED, dispatch->task_id(), 0.0, {}, 1);
   ASSERT_EQ(second.AnswerTo(1)->acknowledged_sequence(), 1u);
