@@ -8,6 +8,7 @@
   slow_clients      20 metrics connections held open by idle or slow clients (half of them sent half a
                     request line); then 20 scrapes, one after another. Target: each <= 100 ms.
   watchers          200 WatchExecution streams on a mosaic-50 run of the simulated cell (virtual clock),
+                    the server's threads counted (streams are reactors, not threads),
                     whose worker streams are replaced every 100 messages, every other old one left open
                     and silent (tandem-cell --reconnect-every): the run succeeds, the server's resident
                     memory before, at its peak during, and after. Target: >= 50 reconnects, SUCCEEDED.
@@ -62,6 +63,13 @@ class Server:
             time.sleep(0.05)
         self.address = "127.0.0.1:" + open(self.port_file).read().strip()
         self.metrics_port = int(open(self.metrics_file).read().strip())
+
+    def threads(self):
+        with open(f"/proc/{self.process.pid}/status") as status:
+            for line in status:
+                if line.startswith("Threads:"):
+                    return int(line.split()[1])
+        return 0
 
     def rss_mb(self):
         with open(f"/proc/{self.process.pid}/status") as status:
@@ -154,6 +162,7 @@ def slow_clients(server, scrapes):
 def watchers(server, execution_pb2, execution_grpc, channel, count):
     stub = execution_grpc.ExecutionServiceStub(channel)
     before = server.rss_mb()
+    threads_before = server.threads()
     started = stub.StartExecution(execution_pb2.StartExecutionRequest(mosaic={}, clock=2, seed=1), timeout=300).execution.id
     updates = [0] * count
     streams = []
@@ -169,11 +178,13 @@ def watchers(server, execution_pb2, execution_grpc, channel, count):
         thread.start()
     time.sleep(1.0)
     peak = [server.rss_mb()]
+    threads_peak = [server.threads()]
     sampling = threading.Event()
 
     def sample():
         while not sampling.wait(0.05):
             peak.append(server.rss_mb())
+            threads_peak.append(server.threads())
 
     sampler = threading.Thread(target=sample)
     sampler.start()
@@ -188,6 +199,7 @@ def watchers(server, execution_pb2, execution_grpc, channel, count):
     sampler.join()
     return {"watchers": count, "state": report["execution"]["state"], "cell_wall_s": wall,
             "reconnects": report["cell"]["reconnects"],
+            "server_threads_before": threads_before, "server_threads_peak": max(threads_peak),
             "rss_before_mb": before, "rss_peak_mb": max(peak), "rss_after_mb": server.rss_mb(),
             "updates_per_watcher": {"min": min(updates), "median": statistics.median(updates), "max": max(updates)}}
 
@@ -236,7 +248,8 @@ def main():
     rows += [f"{watched['watchers']} WatchExecution streams on a simulated mosaic-50 run whose workers replaced their "
              f"streams {watched['reconnects']} times (half of the old ones left open): {watched['state']} in "
              f"{watched['cell_wall_s']:.1f} s; server RSS {watched['rss_before_mb']:.0f} MB before, "
-             f"{watched['rss_peak_mb']:.0f} MB at its peak, {watched['rss_after_mb']:.0f} MB after; updates per watcher "
+             f"{watched['rss_peak_mb']:.0f} MB at its peak, {watched['rss_after_mb']:.0f} MB after; server threads "
+             f"{watched['server_threads_before']} before, {watched['server_threads_peak']} at the peak; updates per watcher "
              f"{watched['updates_per_watcher']['min']}..{watched['updates_per_watcher']['max']}."]
     with open(args.markdown, "w") as out:
         out.write("\n".join(rows) + "\n")

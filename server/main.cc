@@ -173,7 +173,7 @@ void AddServerOptions(CLI::App& app, ServerOptions& options) {
       ->check(CLI::Range(1.0, 1e6))
       ->capture_default_str();
   app.add_option("--max-execution-watchers", options.max_execution_watchers,
-                 "WatchExecution streams open at once (a thread each); more get RESOURCE_EXHAUSTED")
+                 "WatchExecution streams open at once; more get RESOURCE_EXHAUSTED")
       ->check(CLI::Range(1, 4096))
       ->capture_default_str();
   app.add_option("--kept-ended-executions", options.kept_ended_executions,
