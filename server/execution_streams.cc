@@ -340,10 +340,14 @@ class ExecutionService::WorkerReactor final
     }
     std::lock_guard lock(mutex_);
     reading_done_ = true;
-    FinishLocked(session && Replaced(*session)
-                     ? grpc::Status(grpc::StatusCode::ABORTED, StrCat("worker ", worker_id_, " connected to execution ",
-                                                                      session->id, " on a newer stream, which replaces this one"))
-                     : grpc::Status::OK);
+    if (!session) {
+      FinishLocked({grpc::StatusCode::INVALID_ARGUMENT, "the stream closed before its first message"});
+    } else if (Replaced(*session)) {
+      FinishLocked({grpc::StatusCode::ABORTED, StrCat("worker ", worker_id_, " connected to execution ", session->id,
+                                                      " on a newer stream, which replaces this one")});
+    } else {
+      FinishLocked(grpc::Status::OK);
+    }
   }
 
   // The worker's stream is no longer this one: a drop mid-execution starts its reconnect timeout. Holds the
