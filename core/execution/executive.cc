@@ -174,6 +174,10 @@ bool Executive::IsRobot(const std::string& worker) const {
 
 void Executive::Log(double time_s, ExecutionEventKind kind, const std::string& task, const std::string& worker,
                     std::string detail) {
+  // The history is in the order things were taken. A report stamped a little before the latest event (its
+  // worker's clock behind the server's, within worker_clock_skew_s) is logged at that event's time, so that
+  // the history's times never go back; the task keeps the time its worker gave.
+  if (!history_.empty()) time_s = std::max(time_s, history_.back().time_s);
   history_.push_back({time_s, kind, task, worker, std::move(detail)});
 }
 
@@ -569,18 +573,17 @@ absl::StatusOr<model::ProcessModel> Executive::RemainingModel(double now_s) cons
   // The model's precedences between the tasks still to start (a target's hold for each of its tasks). One
   // whose earlier side is done leaves what is left of its gap after that task's end: a release time, from
   // the remaining model's start (now).
-  std::map<std::string, double> releases;
+  auto pending = [&](const std::string& task) { return records_.at(task).status == TaskStatus::kPending; };
+  std::map<std::string, double> ended_at;
   for (const model::Precedence& precedence : task_precedences_) {
-    if (records_.at(precedence.after).status != TaskStatus::kPending) continue;
     const TaskRecord& before = records_.at(precedence.before);
-    if (before.status != TaskStatus::kDone) {
+    if (before.status == TaskStatus::kDone) {
+      ended_at[precedence.before] = *before.end_s;
+    } else if (pending(precedence.after)) {
       remaining.precedences.push_back(precedence);
-      continue;
     }
-    const double left = *before.end_s + precedence.min_gap_s - now_s;
-    if (left > 0.0) releases[precedence.after] = std::max(releases[precedence.after], left);
   }
-  for (const auto& [task, earliest_start_s] : releases) remaining.releases.push_back({task, earliest_start_s});
+  remaining.releases = model::ReleasesAfterDoneTasks(task_precedences_, ended_at, pending, now_s);
   // A robot task whose action was blocked beside human tasks starts after those still to end.
   for (const auto& [task, humans] : waits_for_) {
     if (records_.at(task).status != TaskStatus::kPending) continue;

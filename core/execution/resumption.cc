@@ -32,17 +32,11 @@ absl::StatusOr<model::ProcessModel> ResumedModel(const model::ProcessModel& mode
     return std::any_of(resumed.tasks.begin(), resumed.tasks.end(), [&](const model::Task& t) { return t.id == id; }) ||
            std::any_of(resumed.targets.begin(), resumed.targets.end(), [&](const model::Target& t) { return t.id == id; });
   };
-  std::map<std::string, double> releases;
-  for (const model::Precedence& precedence : model::TaskPrecedences(model)) {
-    const auto before = done.find(precedence.before);
-    if (done.count(precedence.after) || before == done.end()) continue;
-    const double left = before->second + precedence.min_gap_s - now_s;
-    if (left > 0.0) releases[precedence.after] = std::max(releases[precedence.after], left);
-  }
   for (const model::Precedence& precedence : model.precedences) {
     if (kept(precedence.before) && kept(precedence.after)) resumed.precedences.push_back(precedence);
   }
-  for (const auto& [task, earliest_start_s] : releases) resumed.releases.push_back({task, earliest_start_s});
+  resumed.releases = model::ReleasesAfterDoneTasks(
+      model::TaskPrecedences(model), done, [&](const std::string& task) { return !done.count(task); }, now_s);
   for (const model::SynergyEntry& entry : model.synergy) {
     if (!done.count(entry.robot_task_id) && !done.count(entry.human_task_id)) resumed.synergy.push_back(entry);
   }

@@ -1,5 +1,7 @@
 #include "core/model/process_model.h"
 
+#include <algorithm>
+
 #include "core/common/enum_names.h"
 
 #include <map>
@@ -33,6 +35,22 @@ std::vector<Precedence> TaskPrecedences(const ProcessModel& model) {
       for (const std::string& after : tasks_of(precedence.after)) out.push_back({before, after, precedence.min_gap_s});
     }
   }
+  return out;
+}
+
+std::vector<Release> ReleasesAfterDoneTasks(const std::vector<Precedence>& task_precedences,
+                                            const std::map<std::string, double>& ended_at,
+                                            const std::function<bool(const std::string&)>& still_to_start,
+                                            double now_s) {
+  std::map<std::string, double> releases;
+  for (const Precedence& precedence : task_precedences) {
+    const auto before = ended_at.find(precedence.before);
+    if (before == ended_at.end() || !still_to_start(precedence.after)) continue;
+    const double left = before->second + precedence.min_gap_s - now_s;
+    if (left > 0.0) releases[precedence.after] = std::max(releases[precedence.after], left);
+  }
+  std::vector<Release> out;
+  for (const auto& [task, earliest_start_s] : releases) out.push_back({task, earliest_start_s});
   return out;
 }
 

@@ -4,6 +4,8 @@
 // seconds from the start of the process. The timeline planner compiles this into state variables and
 // synchronization rules; nothing here knows about the search.
 
+#include <functional>
+#include <map>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -89,6 +91,15 @@ struct ProcessModel {
 
 // The precedences between tasks: a precedence of a target holds for each of its tasks. Assumes known ids.
 std::vector<Precedence> TaskPrecedences(const ProcessModel& model);
+
+// What the precedences' gaps after tasks already done leave when the rest of a process is planned from
+// `now_s`: for each later task still to start, a release at the latest end of its gaps (after `ended_at`,
+// task id -> its end), counted from now; gaps that have passed leave none. `still_to_start` says which
+// later tasks count.
+std::vector<Release> ReleasesAfterDoneTasks(const std::vector<Precedence>& task_precedences,
+                                            const std::map<std::string, double>& ended_at,
+                                            const std::function<bool(const std::string&)>& still_to_start,
+                                            double now_s);
 
 // A closed interval of times, seconds.
 struct TimeInterval {

@@ -732,6 +732,37 @@ TEST(Executive, AWorkerClockALittleOffIsTakenAtTheDispatchOrNowAndOneFarOffIsRef
   EXPECT_EQ(ActualStart(**executive, dispatches[1].task_id), 10.0);
 }
 
+// Two workers' clocks a little apart: the later report stamped earlier keeps its worker's start, and the
+// history, in the order the reports were taken, never goes back in time.
+TEST(Executive, TheHistoryNeverGoesBackWhenAWorkersClockIsALittleBehind) {
+  const model::ProcessModel m = CellModel();
+  VirtualClock clock;
+  ASSERT_TRUE(clock.AdvanceTo(10.0).ok());
+  ScriptedActionPlanner planner;
+  ExecutiveOptions options;
+  options.worker_clock_skew_s = 0.5;
+  auto executive = Executive::Start(m, PlanOf(m), clock, planner, options);
+  ASSERT_TRUE(executive.ok()) << executive.status();
+  const std::vector<Dispatch> dispatches = (*executive)->Step();
+  ASSERT_GE(dispatches.size(), 2u);
+  ASSERT_NE(dispatches[0].worker_id, dispatches[1].worker_id);
+  ASSERT_TRUE(clock.AdvanceTo(10.4).ok());
+  ASSERT_TRUE((*executive)
+                  ->Report(Event(WorkerEventKind::kStarted, dispatches[0].worker_id, dispatches[0].task_id, 10.4))
+                  .ok());
+  ASSERT_TRUE((*executive)
+                  ->Report(Event(WorkerEventKind::kStarted, dispatches[1].worker_id, dispatches[1].task_id, 10.1))
+                  .ok());
+  EXPECT_EQ(ActualStart(**executive, dispatches[1].task_id), 10.1);
+  const std::vector<ExecutionEvent>& history = (*executive)->history();
+  ASSERT_GE(history.size(), 2u);
+  for (std::size_t i = 1; i < history.size(); ++i) {
+    EXPECT_GE(history[i].time_s, history[i - 1].time_s) << "event " << i << " of " << history.size();
+  }
+  EXPECT_EQ(history.back().task_id, dispatches[1].task_id);
+  EXPECT_EQ(history.back().time_s, 10.4);
+}
+
 class BadReports : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -885,8 +916,6 @@ TEST(Executive, ADispatchNotStartedWithinTheTimeoutIsTakenBackAndReallocated) {
   EXPECT_TRUE(reallocated) << ignored.task_id << " was taken back but not re-allocated";
 }
 
-// A clock that ran before the start (an offline phase) does not eat into the model's horizon: a replan
-// counts it from the execution's start.
 // A precedence's gap outlives its earlier task: replanned after row0 is done, row2 still starts no
 // earlier than the gap after row0's last end (a release time of the remaining model).
 TEST(Executive, APrecedenceGapAfterADoneTaskIsKeptThroughAReplan) {
@@ -923,6 +952,8 @@ TEST(Executive, APrecedenceGapAfterADoneTaskIsKeptThroughAReplan) {
   EXPECT_GE(row2_start, row0_end + 30.0 - 1e-6);
 }
 
+// A clock that ran before the start (an offline phase) does not eat into the model's horizon: a replan
+// counts it from the execution's start.
 TEST(Executive, AReplanCountsTheHorizonFromTheExecutionsStart) {
   model::ProcessModel m = CellModel();
   m.max_process_time_s = 200.0;

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "core/model/process_bounds.h"
+#include "core/model/process_model.h"
 #include "core/model/process_validation.h"
 
 namespace tandem::model {
@@ -116,6 +117,19 @@ TEST(ProcessBounds, CriticalPathFollowsPrecedencesThroughTargets) {
   model.precedences = {{"Row1", "Row2", 2.0}};
   // Row1 ends at max(A1 10, A2 10) = 10, Row2 tasks start at 12: B1 ends at 24.
   EXPECT_NEAR(ComputeMakespanLowerBound(model).critical_path_s, 24.0, 1e-9);
+}
+
+TEST(ReleasesAfterDoneTasks, KeepsTheLatestGapLeftFromNowForTasksStillToStart) {
+  const std::vector<Precedence> precedences = {
+      {"A1", "B1", 30.0}, {"A2", "B1", 5.0}, {"A1", "B2", 2.0}, {"A2", "C1", 50.0}, {"X", "B1", 99.0}};
+  const std::map<std::string, double> ended_at = {{"A1", 10.0}, {"A2", 20.0}};
+  const auto still_to_start = [](const std::string& task) { return task != "C1"; };
+  const std::vector<Release> releases = ReleasesAfterDoneTasks(precedences, ended_at, still_to_start, 15.0);
+  // B1: A1's gap ends at 40, A2's at 25 (X has not ended: no release from it): 25 s from now. B2's gap
+  // (12) has passed. C1 has started.
+  ASSERT_EQ(releases.size(), 1u);
+  EXPECT_EQ(releases[0].task_id, "B1");
+  EXPECT_NEAR(releases[0].earliest_start_s, 25.0, 1e-12);
 }
 
 }  // namespace
