@@ -140,16 +140,10 @@ grpc::Status SceneService::ImportScene(grpc::ServerContext* context, const v1::I
       return InvalidArgument("source: set either scene or scene_json");
   }
   if (!converted.ok()) return ToGrpcStatus(converted.status());
-  // The scene's own checks first (their messages name the file's fields), then the robot's.
-  if (auto valid = model::ValidateScene(*converted); !valid.ok()) return ToGrpcStatus(valid);
-  // Every stored scene must make a collision world: no obstacle or object takes a robot link's name.
-  if (auto ids = collision::CheckEntityIds(robot_, *converted); !ids.ok()) return ToGrpcStatus(ids);
+  if (auto valid = collision::ValidateStorableScene(robot_, *converted); !valid.ok()) return ToGrpcStatus(valid);
   if (const std::size_t bytes = ToProto(*converted).ByteSizeLong(); bytes > max_scene_bytes_) {
     return {grpc::StatusCode::RESOURCE_EXHAUSTED, StrCat("scene: ", bytes, " bytes; a stored scene holds at most ",
                                                          max_scene_bytes_, " (half of --max-message-bytes)")};
-  }
-  if (!converted->robot.positions.empty()) {
-    if (auto q = robot::JointVector(robot_, converted->robot, "scene.robot"); !q.ok()) return ToGrpcStatus(q.status());
   }
   return WriteAndPublish([&] { return store_.ImportScene(*converted); },
                          [&](std::int64_t version) {
@@ -485,6 +479,26 @@ absl::Status SceneService::RecordTasksDone(const std::vector<db::TaskDoneInScene
     changes_.Publish(moved);
   }
   return absl::OkStatus();
+}
+
+absl::Status SceneService::RecordObjectState(const std::string& object_id, model::ObjectState from,
+                                             model::ObjectState to) {
+  auto change_state = [&](model::Object& object) {
+    if (object.state != from) {
+      return absl::FailedPreconditionError(
+          StrCat("object ", Quoted(object_id), " is ", model::ToString(object.state), ", not ", model::ToString(from)));
+    }
+    object.state = to;
+    return absl::OkStatus();
+  };
+  const grpc::Status status =
+      UpdateAndPublish<model::Object>([&] { return store_.UpdateObject(object_id, change_state); },
+                                      [&](const model::Object& updated, std::int64_t) {
+                                        auto change = Change(v1::SCENE_CHANGE_KIND_OBJECT_UPDATED, object_id);
+                                        *change.mutable_object() = ToProto(updated);
+                                        return change;
+                                      });
+  return absl::Status(static_cast<absl::StatusCode>(status.error_code()), status.error_message());
 }
 
 absl::Status SceneService::RecordRobotConfiguration(const model::RobotConfiguration& robot) {

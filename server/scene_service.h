@@ -78,6 +78,9 @@ class SceneService final : public v1::SceneService::WithCallbackMethod_WatchScen
   absl::Status RecordTasksDone(const std::vector<db::TaskDoneInScene>& done,
                                const std::function<absl::Status(SQLite::Database&)>& also);
   absl::Status RecordRobotConfiguration(const model::RobotConfiguration& robot);
+  // An object's state changed from `from` to `to` (a robot's cube GRASPED when its action starts, FREE
+  // again when the action stops short); FAILED_PRECONDITION when it is not in state `from`.
+  absl::Status RecordObjectState(const std::string& object_id, model::ObjectState from, model::ObjectState to);
 
  private:
   // Runs a store write and publishes its change while holding write_mutex_, so that watchers see changes

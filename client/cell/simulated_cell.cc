@@ -13,12 +13,13 @@
 
 #include "client/cell/action_playback.h"
 #include "client/cell/grpc_call.h"
-#include "core/cell/trajectory_playback.h"
 #include "client/cell/worker_link.h"
+#include "core/cell/trajectory_playback.h"
+#include "core/common/fnv1a.h"
 #include "core/common/str_cat.h"
 #include "core/execution/planned_pick.h"
-#include "core/robot/joint_vector.h"
 #include "core/process/mosaic_model.h"
+#include "core/robot/joint_vector.h"
 #include "proto/convert/scene_convert.h"
 #include "tandem/v1/execution.grpc.pb.h"
 #include "tandem/v1/scene.grpc.pb.h"
@@ -315,12 +316,12 @@ void Cell::StartRobotTaskWhenDue() {
 }
 
 double Cell::Draw(std::string_view what, const std::string& task, int attempt) const {
-  // FNV-1a of the key's text: the same numbers on every platform, unlike std::hash.
-  std::uint64_t hash = 0xcbf29ce484222325ULL;
+  // The key's text: the same numbers on every platform.
+  Fnv1a key;
   for (const std::string_view part : {what, std::string_view(task), std::string_view(options_.human_worker)}) {
-    for (const char c : part) hash = (hash ^ static_cast<unsigned char>(c)) * 0x100000001b3ULL;
-    hash = (hash ^ 0xffU) * 0x100000001b3ULL;  // a separator: ("ab", "c") is not ("a", "bc")
+    key.Add(part).AddByte(0xff);  // a separator: ("ab", "c") is not ("a", "bc")
   }
+  const std::uint64_t hash = key.value();
   std::seed_seq sequence{static_cast<std::uint32_t>(options_.seed), static_cast<std::uint32_t>(options_.seed >> 32),
                          static_cast<std::uint32_t>(hash), static_cast<std::uint32_t>(hash >> 32),
                          static_cast<std::uint32_t>(attempt)};

@@ -581,9 +581,8 @@ absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr
         break;
       }
       const Goal& end = movement_goals[choice->goal];
-      const auto object = std::find_if(scene.objects.begin(), scene.objects.end(),
-                                       [&](const model::Object& o) { return o.id == end.object_id; });
-      if (object == scene.objects.end()) break;
+      const model::Object* object = model::FindObject(scene, end.object_id);
+      if (object == nullptr) break;
       const Movement& down = *std::find_if(action.movements.begin(), action.movements.end(), [&](const Movement& m) {
         return m.kind == MovementKind::kMove && m.target == goals->movements[movement_index + 1].target;
       });
@@ -606,9 +605,7 @@ absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr
       plan.object_id = reached.object_id;
       plan.grasp_index = reached.grasp_index;
       chosen = true;
-      const auto object = std::find_if(scene.objects.begin(), scene.objects.end(),
-                                       [&](const model::Object& o) { return o.id == plan.object_id; });
-      if (object != scene.objects.end()) chosen_object = &*object;
+      chosen_object = model::FindObject(scene, plan.object_id);
     }
     // Every trajectory is checked at half the planner's resolution; a path that fails it is planned again
     // to the same goal at that resolution.

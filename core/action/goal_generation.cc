@@ -31,9 +31,8 @@ absl::StatusOr<std::vector<const model::Object*>> SelectObjects(const model::Sce
                                                                 const ObjectSelector& selector) {
   std::vector<const model::Object*> selected;
   if (!selector.object_id.empty()) {
-    const auto it = std::find_if(scene.objects.begin(), scene.objects.end(),
-                                 [&](const model::Object& o) { return o.id == selector.object_id; });
-    if (it == scene.objects.end()) return absl::NotFoundError(StrCat("object ", selector.object_id, " unknown"));
+    const model::Object* it = model::FindObject(scene, selector.object_id);
+    if (it == nullptr) return absl::NotFoundError(StrCat("object ", selector.object_id, " unknown"));
     if (selector.excluded_ids.count(it->id)) {
       return absl::FailedPreconditionError(StrCat("object ", it->id, " is excluded (a human may be reaching for it)"));
     }
@@ -41,7 +40,7 @@ absl::StatusOr<std::vector<const model::Object*>> SelectObjects(const model::Sce
       return absl::FailedPreconditionError(
           StrCat("object ", it->id, " is not free (", model::ToString(it->state), ")"));
     }
-    selected.push_back(&*it);
+    selected.push_back(it);
     return selected;
   }
   int excluded = 0;

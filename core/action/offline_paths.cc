@@ -132,8 +132,7 @@ absl::StatusOr<OfflinePhaseReport> PrecomputePaths(PathCache& cache, const model
       auto [it, added] = cubes.try_emplace(object.object_id);
       Cube& cube = it->second;
       if (added) {
-        cube.object = &*std::find_if(scene.objects.begin(), scene.objects.end(),
-                                     [&](const model::Object& o) { return o.id == object.object_id; });
+        cube.object = model::FindObject(scene, object.object_id);
         std::vector<double> previous = home;
         for (const TargetKind target : kPickSide) {
           const std::vector<Goal>* target_goals = GoalsOf(*goals, target);

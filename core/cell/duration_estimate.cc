@@ -16,8 +16,9 @@
 
 #include "core/action/human_posture.h"
 #include "core/action/pick_and_place.h"
-#include "core/collision/collision_checker.h"
 #include "core/cell/plan_playback.h"
+#include "core/collision/collision_checker.h"
+#include "core/common/fnv1a.h"
 #include "core/common/str_cat.h"
 #include "core/model/eigen_pose.h"
 #include "core/process/mosaic_model.h"
@@ -562,12 +563,11 @@ absl::Status ValidateDurationEstimateOptions(const DurationEstimateOptions& opti
 
 namespace {
 
-// FNV-1a, 64 bits, over the bytes of each value in turn.
+// FNV-1a over the bytes of each value in turn.
 class Digest {
  public:
   Digest& Add(const void* data, size_t size) {
-    const auto* bytes = static_cast<const unsigned char*>(data);
-    for (size_t i = 0; i < size; ++i) hash_ = (hash_ ^ bytes[i]) * 0x100000001b3ULL;
+    hash_.Add(data, size);
     return *this;
   }
   Digest& Add(double v) { return Add(&v, sizeof v); }
@@ -584,12 +584,12 @@ class Digest {
   std::string Hex() const {
     static constexpr char kDigits[] = "0123456789abcdef";
     std::string out(16, '0');
-    for (int i = 0; i < 16; ++i) out[static_cast<size_t>(15 - i)] = kDigits[(hash_ >> (4 * i)) & 0xf];
+    for (int i = 0; i < 16; ++i) out[static_cast<size_t>(15 - i)] = kDigits[(hash_.value() >> (4 * i)) & 0xf];
     return out;
   }
 
  private:
-  std::uint64_t hash_ = 0xcbf29ce484222325ULL;
+  Fnv1a hash_;
 };
 
 }  // namespace

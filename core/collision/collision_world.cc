@@ -12,6 +12,7 @@
 #include "core/common/str_cat.h"
 #include "core/model/eigen_pose.h"
 #include "core/model/scene_validation.h"
+#include "core/robot/joint_vector.h"
 
 namespace tandem::collision {
 namespace {
@@ -73,6 +74,13 @@ void BuildBroadPhase(WorldData& data) {
 }
 
 }  // namespace
+
+absl::Status ValidateStorableScene(const robot::RobotModel& robot, const model::Scene& scene) {
+  if (absl::Status valid = model::ValidateScene(scene); !valid.ok()) return valid;
+  if (absl::Status ids = CheckEntityIds(robot, scene); !ids.ok()) return ids;
+  if (scene.robot.positions.empty()) return absl::OkStatus();
+  return robot::JointVector(robot, scene.robot, "scene.robot").status();
+}
 
 absl::Status CheckEntityIds(const robot::RobotModel& robot, const model::Scene& scene) {
   std::map<std::string, std::string> users;  // id -> what uses it

@@ -32,6 +32,11 @@ struct WorldData;
 // The server checks it before a scene or an object is stored, so that every stored scene makes a world.
 absl::Status CheckEntityIds(const robot::RobotModel& robot, const model::Scene& scene);
 
+// What a scene must be to be stored for `robot` (ImportScene, and the fuzzers that play it): valid on its
+// own (model::ValidateScene, whose messages name the file's fields), with ids that make a world
+// (CheckEntityIds), and a robot configuration, when it gives one, that the robot can have.
+absl::Status ValidateStorableScene(const robot::RobotModel& robot, const model::Scene& scene);
+
 class CollisionWorld {
  public:
   // Builds the world of `robot` placed at scene.robot_base, with the scene's obstacles and objects (objects

@@ -40,10 +40,9 @@ JsonOutcome ConsumeSceneJson(const std::string& json, const robot::RobotModel& r
                              const collision::AllowedCollisionMatrix& acm) {
   const absl::StatusOr<model::Scene> scene = convert::SceneFromJson(json, "scene_json");
   if (!scene.ok()) return Refused(scene.status());
-  if (absl::Status valid = model::ValidateScene(*scene); !valid.ok()) return Refused(std::move(valid));
-  absl::StatusOr<std::vector<double>> q = robot::JointVector(robot, scene->robot, "scene.robot");
-  if (!q.ok()) return Refused(q.status());
-  if (absl::Status ids = collision::CheckEntityIds(robot, *scene); !ids.ok()) return Refused(std::move(ids));
+  if (absl::Status valid = collision::ValidateStorableScene(robot, *scene); !valid.ok()) {
+    return Refused(std::move(valid));
+  }
   JsonOutcome outcome;
   outcome.accepted = true;
   // What the service then does with a stored scene: its world, a check and a distance with the human.
@@ -57,8 +56,11 @@ JsonOutcome ConsumeSceneJson(const std::string& json, const robot::RobotModel& r
     outcome.violation = "a validated scene's human must make a mannequin";
     return outcome;
   }
-  (void)checker.IsValid(*q);
-  const collision::DistanceResult distance = checker.Distance(*q, 1.0);
+  // A scene without a robot configuration is checked with every joint at 0.
+  std::vector<double> q(static_cast<std::size_t>(robot.num_joints()), 0.0);
+  if (!scene->robot.positions.empty()) q = *robot::JointVector(robot, scene->robot, "scene.robot");
+  (void)checker.IsValid(q);
+  const collision::DistanceResult distance = checker.Distance(q, 1.0);
   if (std::isnan(distance.environment.distance) || std::isnan(distance.human.distance)) {
     outcome.violation = "a distance of a validated scene is NaN";
   }

@@ -168,6 +168,27 @@ TEST(CollisionWorld, RejectsAmbiguousIdsAndInvalidGeometry) {
   EXPECT_THAT(std::string(status.message()), HasSubstr("obstacles[0].shape.box.size.y"));
 }
 
+// What ImportScene stores and the fuzzers accept: the scene's own checks, the ids, and a robot
+// configuration the robot can have when one is given.
+TEST(CollisionWorld, AStorableSceneIsValidMakesAWorldAndGivesAConfigurationTheRobotCanHave) {
+  model::Scene scene = testing::ShippedScene("mosaic-4");
+  EXPECT_TRUE(ValidateStorableScene(testing::Robot(), scene).ok());
+  model::Scene unplaced = scene;
+  unplaced.robot.positions.clear();
+  unplaced.robot.joint_names.clear();
+  EXPECT_TRUE(ValidateStorableScene(testing::Robot(), unplaced).ok()) << "no configuration: nothing to check";
+  model::Scene far = scene;
+  ASSERT_FALSE(far.robot.positions.empty());
+  far.robot.positions[0] = 1e6;
+  EXPECT_THAT(std::string(ValidateStorableScene(testing::Robot(), far).message()), HasSubstr("scene.robot"));
+  model::Scene named = scene;
+  named.objects[0].id = "gripper";
+  EXPECT_THAT(std::string(ValidateStorableScene(testing::Robot(), named).message()), HasSubstr("robot link gripper"));
+  model::Scene invalid = scene;
+  invalid.objects[0].size.x = -1.0;
+  EXPECT_EQ(ValidateStorableScene(testing::Robot(), invalid).code(), absl::StatusCode::kInvalidArgument);
+}
+
 TEST(CollisionWorld, AWorldWithAnObjectMovedEqualsOneBuiltWithItThere) {
   const model::Scene scene = testing::ShippedScene("mosaic-50");
   const std::shared_ptr<const CollisionWorld> world = MakeWorld(scene);
