@@ -105,6 +105,8 @@ absl::Status ExecutionService::StepAndPublish(Session& session, const std::strin
   if (!session.scene_effects.empty()) {
     if (auto stored = Persist(session); !stored.ok() && session.Running()) return stored;
   }
+  ForgetEndedActions(session);
+  ReleaseStoppedGrasps(session);  // before the step: a task dispatched again may take its cube again
   const std::vector<execution::Dispatch> dispatches = session.executive->Step();
   // Robot actions first: the cubes they take are no human's choice.
   for (const execution::Dispatch& dispatch : dispatches) {
@@ -228,219 +230,219 @@ grpc::Status ExecutionService::StartExecution(grpc::ServerContext* context, cons
   return Begin(context, *request, nullptr, response->mutable_execution());
 }
 
-grpc::Status ExecutionService::Begin(grpc::ServerContext* context, const v1::StartExecutionRequest& request,
-                                     const Resumption* resumed, v1::Execution* started) {
+absl::StatusOr<ExecutionService::StartSettings> ExecutionService::ValidateStart(
+    const v1::StartExecutionRequest& request) {
+  StartSettings settings;
   auto process_strategy = PlanningOptionsFromProto(request.process_strategy());
-  if (!process_strategy.ok()) {
-    return {grpc::StatusCode::INVALID_ARGUMENT, StrCat("process_", process_strategy.status().message())};
-  }
+  if (!process_strategy.ok())
+    return absl::InvalidArgumentError(StrCat("process_", process_strategy.status().message()));
+  settings.process = *process_strategy;
   auto action_strategy = ActionStrategyFromProto(request.action_strategy());
-  if (!action_strategy.ok()) {
-    return {grpc::StatusCode::INVALID_ARGUMENT, StrCat("action_", action_strategy.status().message())};
+  if (!action_strategy.ok()) return absl::InvalidArgumentError(StrCat("action_", action_strategy.status().message()));
+  settings.action = *action_strategy;
+  settings.clock_mode = request.clock() == v1::CLOCK_MODE_UNSPECIFIED ? v1::CLOCK_MODE_REAL : request.clock();
+  if (!v1::ClockMode_IsValid(settings.clock_mode)) {
+    return absl::InvalidArgumentError(StrCat("clock: unknown enum value ", static_cast<int>(request.clock())));
   }
-  const v1::ClockMode clock_mode = request.clock() == v1::CLOCK_MODE_UNSPECIFIED ? v1::CLOCK_MODE_REAL : request.clock();
-  if (!v1::ClockMode_IsValid(clock_mode)) {
-    return {grpc::StatusCode::INVALID_ARGUMENT, StrCat("clock: unknown enum value ", static_cast<int>(request.clock()))};
-  }
-  const std::uint64_t seed = request.seed() == 0 ? 1 : request.seed();
+  settings.seed = request.seed() == 0 ? 1 : request.seed();
   auto latency = FromProto(request.planning_latency());
-  if (!latency.ok()) return ToGrpcStatus(latency.status());
-  if (latency->charge != execution::PlanningLatency::Charge::kNone && clock_mode != v1::CLOCK_MODE_VIRTUAL) {
-    return {grpc::StatusCode::INVALID_ARGUMENT,
-            StrCat("planning_latency.charge: ", execution::ToString(latency->charge),
-                   " needs clock VIRTUAL (a real clock runs on while the server plans)")};
+  if (!latency.ok()) return latency.status();
+  if (latency->charge != execution::PlanningLatency::Charge::kNone && settings.clock_mode != v1::CLOCK_MODE_VIRTUAL) {
+    return absl::InvalidArgumentError(StrCat("planning_latency.charge: ", execution::ToString(latency->charge),
+                                             " needs clock VIRTUAL (a real clock runs on while the server plans)"));
   }
-  if (auto valid = execution::ValidatePlanningLatency(*latency); !valid.ok()) return ToGrpcStatus(valid);
+  if (auto valid = execution::ValidatePlanningLatency(*latency); !valid.ok()) return valid;
+  settings.latency = *latency;
   if (request.has_mosaic() && (request.has_model() || request.has_plan())) {
-    return {grpc::StatusCode::INVALID_ARGUMENT, "mosaic: give either mosaic or model and plan, not both"};
+    return absl::InvalidArgumentError("mosaic: give either mosaic or model and plan, not both");
+  }
+  if (!request.has_mosaic() && (!request.has_model() || !request.has_plan())) {
+    return absl::InvalidArgumentError("model, plan: give both (e.g. PlanProcess's model and plan), or mosaic");
   }
   if (!v1::MosaicLevel_IsValid(request.mosaic().level())) {
-    return {grpc::StatusCode::INVALID_ARGUMENT,
-            StrCat("mosaic.level: unknown enum value ", static_cast<int>(request.mosaic().level()))};
+    return absl::InvalidArgumentError(
+        StrCat("mosaic.level: unknown enum value ", static_cast<int>(request.mosaic().level())));
   }
   // The movement-level baseline (Pellegrinelli et al. 2017): its plan chooses each slot's cube, and the
   // robot's actions are planned offline with them and replayed (execution::OfflineActions).
-  const bool movement_level = request.has_mosaic() && request.mosaic().level() == v1::MOSAIC_LEVEL_MOVEMENT;
-  if (movement_level && request.action_strategy() != v1::ACTION_STRATEGY_UNSPECIFIED) {
-    return {grpc::StatusCode::INVALID_ARGUMENT,
-            "action_strategy: a movement-level execution replays the actions its offline phase planned with the "
-            "plan's cubes; leave it unset"};
+  settings.movement_level = request.has_mosaic() && request.mosaic().level() == v1::MOSAIC_LEVEL_MOVEMENT;
+  if (!settings.movement_level) return settings;
+  if (request.action_strategy() != v1::ACTION_STRATEGY_UNSPECIFIED) {
+    return absl::InvalidArgumentError(
+        "action_strategy: a movement-level execution replays the actions its offline phase planned with the "
+        "plan's cubes; leave it unset");
   }
-  if (movement_level && process_strategy->fixed_durations) {
-    return {grpc::StatusCode::INVALID_ARGUMENT,
-            "process_strategy: PROCESS_STRATEGY_FIXED_DURATION is a task-level baseline; the movement level is "
-            "searched as planned"};
+  if (settings.process.fixed_durations) {
+    return absl::InvalidArgumentError(
+        "process_strategy: PROCESS_STRATEGY_FIXED_DURATION is a task-level baseline; the movement level is "
+        "searched as planned");
   }
-  if (movement_level && request.mosaic().durations_from_history()) {
-    return {grpc::StatusCode::INVALID_ARGUMENT,
-            "mosaic.durations_from_history: the movement-level model times each (cube, slot) movement from the "
-            "geometry; plan the task level for durations from history"};
+  if (request.mosaic().durations_from_history()) {
+    return absl::InvalidArgumentError(
+        "mosaic.durations_from_history: the movement-level model times each (cube, slot) movement from the "
+        "geometry; plan the task level for durations from history");
   }
-  if (!request.has_mosaic() && (!request.has_model() || !request.has_plan())) {
-    return {grpc::StatusCode::INVALID_ARGUMENT, "model, plan: give both (e.g. PlanProcess's model and plan), or mosaic"};
-  }
+  return settings;
+}
 
-  // One execution at a time in the cell. The cell is claimed here, under the service's lock, and the
-  // planning below (the estimate, the plan, PRECOMPUTED's offline paths: seconds) runs without it, so that
-  // no other call waits for it.
-  {
-    std::lock_guard lock(mutex_);
-    if (starting_) {
-      return {grpc::StatusCode::FAILED_PRECONDITION, "another execution is being started in the cell; wait for it"};
+absl::Status ExecutionService::ClaimCell() {
+  std::lock_guard lock(mutex_);
+  if (starting_) return absl::FailedPreconditionError("another execution is being started in the cell; wait for it");
+  for (const auto& session : sessions_) {
+    if (session->ended_at_ns.load() == 0) {
+      return absl::FailedPreconditionError(
+          StrCat("execution ", session->id, " is running in the cell; cancel it or wait for it to end"));
     }
-    for (const auto& session : sessions_) {
-      if (session->ended_at_ns.load() == 0) {
-        return {grpc::StatusCode::FAILED_PRECONDITION,
-                StrCat("execution ", session->id, " is running in the cell; cancel it or wait for it to end")};
-      }
-    }
-    starting_ = true;
   }
-  struct Unclaim {
-    ExecutionService* service;
-    ~Unclaim() {
-      std::lock_guard lock(service->mutex_);
-      service->starting_ = false;
-    }
-  } unclaim{this};
-  // Its planning takes a turn like any other call's.
-  const Termination termination = limits_.Bounded(TerminationOf(*context));
-  auto turn = limits_.Acquire(termination);
-  if (!turn.ok()) return PlanningStatus(turn.status(), *context);
+  starting_ = true;
+  return absl::OkStatus();
+}
 
-  auto session = std::make_shared<Session>();
-  session->clock_mode = clock_mode;
-  model::ProcessPlan plan;
-  std::optional<model::Scene> offline_scene;  // a movement-level execution's, for its offline actions
-  if (movement_level) {
+void ExecutionService::UnclaimCell() {
+  std::lock_guard lock(mutex_);
+  starting_ = false;
+}
+
+grpc::Status ExecutionService::PlanStart(const grpc::ServerContext& context, const v1::StartExecutionRequest& request,
+                                         const StartSettings& settings, const Resumption* resumed,
+                                         const Termination& termination, Session& session, StartPlan& start) {
+  process::ProcessPlanningOptions planning;
+  planning.strategy = settings.process.strategy;
+  planning.fixed_durations = settings.process.fixed_durations;
+  planning.seed = settings.seed;
+  if (settings.movement_level) {
     auto scene = store_.GetScene();
     if (!scene.ok()) return ToGrpcStatus(scene.status());
-    process::ProcessPlanningOptions planning;
-    planning.strategy = process_strategy->strategy;
-    planning.seed = seed;
     auto planned = process::PlanMovementLevel(*scene, MosaicOptionsFor(*scene, durations_.geometric), planning,
                                               termination.Within(options_.planning_budget_s));
-    if (!planned.ok()) return PlanningStatus(planned.status(), *context);
-    session->model = std::move(planned->realized_model);
-    session->planned_cubes = std::move(planned->cube_of_task);
-    plan = std::move(planned->planning.plan);
-    offline_scene = *std::move(scene);
-  } else if (request.has_mosaic()) {
+    if (!planned.ok()) return PlanningStatus(planned.status(), context);
+    session.model = std::move(planned->realized_model);
+    session.planned_cubes = std::move(planned->cube_of_task);
+    start.plan = std::move(planned->planning.plan);
+    start.offline_scene = *std::move(scene);
+    return grpc::Status::OK;
+  }
+  if (request.has_mosaic()) {
+    // A resumed mosaic's model is rebuilt from the scene, where its done tasks' cubes are placed.
     auto mosaic = MosaicModelFor(request.mosaic(), store_, executions_, durations_, termination);
     if (!mosaic.ok()) return ToGrpcStatus(mosaic.status());
-    session->model = std::move(mosaic->model);
-    process::ProcessPlanningOptions planning;
-    planning.strategy = process_strategy->strategy;
-    planning.fixed_durations = process_strategy->fixed_durations;
-    planning.seed = seed;
-    auto planned = process::PlanProcess(session->model, planning, termination.Within(options_.planning_budget_s));
-    if (!planned.ok()) return PlanningStatus(planned.status(), *context);
-    plan = std::move(planned->plan);
-  } else if (resumed != nullptr) {
-    // The given plan is the interrupted run's: the rest of its model is planned anew, as its replans are.
+    session.model = std::move(mosaic->model);
+  } else {
     auto model = FromProto(request.model());
     if (!model.ok()) return ToGrpcStatus(model.status());
+    if (resumed == nullptr) {
+      auto converted = FromProto(request.plan());
+      if (!converted.ok()) return ToGrpcStatus(converted.status());
+      session.model = *std::move(model);
+      start.plan = *std::move(converted);
+      return grpc::Status::OK;
+    }
+    // The given plan is the interrupted run's: the rest of its model is planned anew, as its replans are.
     auto rest = execution::ResumedModel(*model, resumed->done, resumed->now_s);
     if (!rest.ok()) return ToGrpcStatus(rest.status());
-    session->model = *std::move(rest);
-    process::ProcessPlanningOptions planning;
-    planning.strategy = process_strategy->strategy;
-    planning.fixed_durations = process_strategy->fixed_durations;
-    planning.seed = seed;
-    auto planned = process::PlanProcess(session->model, planning, termination.Within(options_.planning_budget_s));
-    if (!planned.ok()) return PlanningStatus(planned.status(), *context);
-    plan = std::move(planned->plan);
-  } else {
-    auto model = FromProto(request.model());
-    if (!model.ok()) return ToGrpcStatus(model.status());
-    session->model = *std::move(model);
-    auto converted = FromProto(request.plan());
-    if (!converted.ok()) return ToGrpcStatus(converted.status());
-    plan = *std::move(converted);
+    session.model = *std::move(rest);
   }
+  // The budget is the search's, from here: building the model (an estimate of the robot's durations) had
+  // the call's own.
+  auto planned = process::PlanProcess(session.model, planning, termination.Within(options_.planning_budget_s));
+  if (!planned.ok()) return PlanningStatus(planned.status(), context);
+  start.plan = std::move(planned->plan);
+  return grpc::Status::OK;
+}
 
-  // A resumed execution's time goes on from where it stopped.
-  const double start_s = resumed != nullptr ? resumed->now_s : 0.0;
+absl::Status ExecutionService::StartClock(Session& session, v1::ClockMode clock_mode, double start_s) {
+  session.clock_mode = clock_mode;
   if (clock_mode == v1::CLOCK_MODE_VIRTUAL) {
     auto clock = std::make_unique<execution::VirtualClock>();
-    if (auto s = clock->AdvanceTo(start_s); !s.ok()) return ToGrpcStatus(s);
-    session->virtual_clock = clock.get();
-    session->clock = std::move(clock);
+    if (auto s = clock->AdvanceTo(start_s); !s.ok()) return s;
+    session.virtual_clock = clock.get();
+    session.clock = std::move(clock);
   } else {
-    session->clock = std::make_unique<execution::SteadyClock>(start_s);
+    session.clock = std::make_unique<execution::SteadyClock>(start_s);
   }
+  return absl::OkStatus();
+}
+
+grpc::Status ExecutionService::PrepareRobotActions(const grpc::ServerContext& context, const StartSettings& settings,
+                                                   const Termination& termination, Session& session, StartPlan& start) {
   action::PickAndPlaceRequest action_policy;
-  action_policy.strategy = *action_strategy;
+  action_policy.strategy = settings.action;
   action_policy.movement_budget_s = options_.action_budget_s;
   action_policy.safety = options_.safety;
-  action_policy.seed = seed;
-  std::optional<execution::OfflineActions> offline_actions;
-  if (*action_strategy == action::ActionStrategy::kPrecomputed) {
+  action_policy.seed = settings.seed;
+  if (settings.action == action::ActionStrategy::kPrecomputed) {
     // The baseline's paths are computed for the cell as it stands at the start, then replayed blind.
     auto scene = store_.GetScene();
     if (!scene.ok()) return ToGrpcStatus(scene.status());
     auto world = worlds_.World(*scene);
     if (!world.ok()) return ToGrpcStatus(world.status());
-    session->path_cache = std::make_unique<action::PathCache>(*world);
+    session.path_cache = std::make_unique<action::PathCache>(*world);
     // Offline, before the execution starts: the paths between the key points, from the stored
     // configuration (within this call's deadline; the execution is not started when it runs out).
     auto home = robot::JointVector(robot_, scene->robot, "stored robot configuration");
     if (!home.ok()) return ToGrpcStatus(home.status());
     action::OfflinePhaseOptions offline;
-    offline.movement.seed = seed;
+    offline.movement.seed = settings.seed;
     offline.movement_budget_s = options_.action_budget_s;
     offline.safety = options_.safety;
-    auto phase = action::PrecomputePaths(*session->path_cache, *scene, *ik_, action::PickAndPlace(), *home, offline,
-                                         termination);
-    if (!phase.ok()) return PlanningStatus(phase.status(), *context);
+    auto phase =
+        action::PrecomputePaths(*session.path_cache, *scene, *ik_, action::PickAndPlace(), *home, offline, termination);
+    if (!phase.ok()) return PlanningStatus(phase.status(), context);
   }
-  if (movement_level) {
+  std::optional<execution::OfflineActions> offline_actions;
+  if (settings.movement_level) {
     // The baseline's offline phase: each robot task's action with the plan's cube, in the robot's order.
     action_policy.strategy = action::ActionStrategy::kSingleGoal;  // for the actions that no longer apply
     auto offline = execution::PlanOfflineActions(
-        *offline_scene, [this](const model::Scene& scene) { return worlds_.World(scene); }, *ik_, action_policy,
-        execution::RobotTasksInOrder(session->model, plan), session->planned_cubes, termination);
-    if (!offline.ok()) return PlanningStatus(offline.status(), *context);
-    auto retimed = execution::RetimeWithOfflineActions(session->model, plan, *offline, seed,
+        *start.offline_scene, [this](const model::Scene& scene) { return worlds_.World(scene); }, *ik_, action_policy,
+        execution::RobotTasksInOrder(session.model, start.plan), session.planned_cubes, termination);
+    if (!offline.ok()) return PlanningStatus(offline.status(), context);
+    auto retimed = execution::RetimeWithOfflineActions(session.model, start.plan, *offline, settings.seed,
                                                        termination.Within(options_.planning_budget_s));
-    if (!retimed.ok()) return PlanningStatus(retimed.status(), *context);
-    plan = *std::move(retimed);
+    if (!retimed.ok()) return PlanningStatus(retimed.status(), context);
+    start.plan = *std::move(retimed);
     offline_actions = *std::move(offline);
   }
   // Read while the executive steps, under the session's mutex like every change to the offers.
-  auto offers = [session = session.get()](const std::string& human_task) {
+  auto offers = [session = &session](const std::string& human_task) {
     const auto offered = session->offers.find(human_task);
     return offered != session->offers.end() ? offered->second : std::vector<std::string>{};
   };
-  session->action_planner = std::make_unique<execution::SceneActionPlanner>(
+  session.action_planner = std::make_unique<execution::SceneActionPlanner>(
       [this] { return store_.GetScene(); }, [this](const model::Scene& scene) { return worlds_.World(scene); }, *ik_,
-      action_policy, session->path_cache.get(), std::move(offers));
-  if (offline_actions) session->action_planner->ReplayOffline(*std::move(offline_actions));
+      action_policy, session.path_cache.get(), std::move(offers));
+  if (offline_actions) session.action_planner->ReplayOffline(*std::move(offline_actions));
+  return grpc::Status::OK;
+}
 
+execution::ExecutiveOptions ExecutionService::ExecutiveOptionsFor(const StartSettings& settings,
+                                                                  const Resumption* resumed, Session& session) {
   execution::ExecutiveOptions executive_options;
   // Real workers' clocks are their own: a report stamped a little before its dispatch is no error.
-  if (clock_mode == v1::CLOCK_MODE_REAL) executive_options.worker_clock_skew_s = kRealClockSkew_s;
+  if (settings.clock_mode == v1::CLOCK_MODE_REAL) executive_options.worker_clock_skew_s = kRealClockSkew_s;
   executive_options.dispatch_timeout_s = options_.dispatch_timeout_s;
-  executive_options.replanning.strategy = process_strategy->strategy;
-  executive_options.replanning.fixed_durations = process_strategy->fixed_durations;
-  executive_options.replanning.seed = seed;
+  executive_options.replanning.strategy = settings.process.strategy;
+  executive_options.replanning.fixed_durations = settings.process.fixed_durations;
+  executive_options.replanning.seed = settings.seed;
   // The movement level's plan is its commitments (the cubes, each action's path): a replan repairs it
   // (re-timed, its allocation and order kept) and searches anew only after a refusal or a failure, never
   // re-optimizes it with the task level's freedom.
-  if (movement_level) executive_options.replanning.strategy = timeline::Strategy::kFeasible;
-  executive_options.latency = *latency;
-  Session* raw = session.get();
-  executive_options.check_used_object = [this, raw](const execution::TaskProgress& done) { return CheckUsedObject(*raw, done); };
+  if (settings.movement_level) executive_options.replanning.strategy = timeline::Strategy::kFeasible;
+  executive_options.latency = settings.latency;
+  Session* raw = &session;
+  executive_options.check_used_object = [this, raw](const execution::TaskProgress& done) {
+    return CheckUsedObject(*raw, done);
+  };
   executive_options.on_task_done = [this, raw](const execution::TaskProgress& done) { return RecordInScene(*raw, done); };
   if (resumed != nullptr) {
     executive_options.resumed = StrCat("after the server stopped at ", resumed->now_s, " s: ", resumed->done.size(),
-                                       " tasks were done, ", session->model.tasks.size(), " are planned anew");
+                                       " tasks were done, ", session.model.tasks.size(), " are planned anew");
   }
-  auto executive = execution::Executive::Start(session->model, std::move(plan), *session->clock, *session->action_planner,
-                                               std::move(executive_options));
-  if (!executive.ok()) return ToGrpcStatus(executive.status());
-  session->executive = *std::move(executive);
+  return executive_options;
+}
 
+grpc::Status ExecutionService::Register(const v1::StartExecutionRequest& request, const Resumption* resumed,
+                                        const std::shared_ptr<Session>& session, v1::Execution* started) {
   // Its id under the service's lock; its first write and its first step (the first robot action planned)
   // without it: nobody can call for the execution before this call returns its id.
   if (resumed != nullptr) {
@@ -468,8 +470,43 @@ grpc::Status ExecutionService::Begin(grpc::ServerContext* context, const v1::Sta
   std::lock_guard lock(mutex_);
   sessions_.push_back(session);
   EvictEnded();
-  spdlog::info("execution {} {}: {} tasks, {} clock", session->id, resumed != nullptr ? "resumed" : "started", session->model.tasks.size(),
-               v1::ClockMode_Name(clock_mode));
+  return grpc::Status::OK;
+}
+
+grpc::Status ExecutionService::Begin(grpc::ServerContext* context, const v1::StartExecutionRequest& request,
+                                     const Resumption* resumed, v1::Execution* started) {
+  auto settings = ValidateStart(request);
+  if (!settings.ok()) return ToGrpcStatus(settings.status());
+  // One execution at a time in the cell. The cell is claimed under the service's lock, and the planning
+  // below (the estimate, the plan, PRECOMPUTED's offline paths: seconds) runs without it, so that no other
+  // call waits for it.
+  if (auto claimed = ClaimCell(); !claimed.ok()) return ToGrpcStatus(claimed);
+  struct Unclaim {
+    ExecutionService* service;
+    ~Unclaim() { service->UnclaimCell(); }
+  } unclaim{this};
+  // Its planning takes a turn like any other call's.
+  const Termination termination = limits_.Bounded(TerminationOf(*context));
+  auto turn = limits_.Acquire(termination);
+  if (!turn.ok()) return PlanningStatus(turn.status(), *context);
+
+  auto session = std::make_shared<Session>();
+  StartPlan start;
+  if (grpc::Status s = PlanStart(*context, request, *settings, resumed, termination, *session, start); !s.ok())
+    return s;
+  // A resumed execution's time goes on from where it stopped.
+  if (auto s = StartClock(*session, settings->clock_mode, resumed != nullptr ? resumed->now_s : 0.0); !s.ok()) {
+    return ToGrpcStatus(s);
+  }
+  if (grpc::Status s = PrepareRobotActions(*context, *settings, termination, *session, start); !s.ok()) return s;
+  auto executive =
+      execution::Executive::Start(session->model, std::move(start.plan), *session->clock, *session->action_planner,
+                                  ExecutiveOptionsFor(*settings, resumed, *session));
+  if (!executive.ok()) return ToGrpcStatus(executive.status());
+  session->executive = *std::move(executive);
+  if (grpc::Status s = Register(request, resumed, session, started); !s.ok()) return s;
+  spdlog::info("execution {} {}: {} tasks, {} clock", session->id, resumed != nullptr ? "resumed" : "started",
+               session->model.tasks.size(), v1::ClockMode_Name(settings->clock_mode));
   return grpc::Status::OK;
 }
 
@@ -554,7 +591,8 @@ void ExecutionService::WithdrawStaleActions(Session& session) {
   if (!scene.ok()) return;
   bool withdrew = false;
   for (const auto& [task, pick] : picks) {
-    const std::optional<std::string> why = execution::WhyPickNoLongerHolds(*scene, pick);
+    const std::optional<std::string> why =
+        execution::WhyPickNoLongerHolds(*scene, pick, /*grasped_by_it=*/session.grasped.count(task.task_id) > 0);
     if (!why) continue;
     if (auto s = session.executive->Withdraw(task.task_id, *why); !s.ok()) {
       spdlog::warn("execution {}: {}", session.id, s.ToString());
@@ -573,6 +611,22 @@ void ExecutionService::WithdrawStaleActions(Session& session) {
     withdrew = true;
   }
   if (withdrew) (void)StepAndPublish(session, {});  // a failed store is logged and tried again at the next change
+}
+
+void ExecutionService::ForgetEndedActions(Session& session) {
+  if (session.actions.empty()) return;
+  std::set<std::string> in_flight;
+  for (const execution::TaskProgress& task : session.executive->Progress()) {
+    if (InFlight(task)) in_flight.insert(task.task_id);
+  }
+  for (auto it = session.actions.begin(); it != session.actions.end();) {
+    if (in_flight.count(it->first)) {
+      ++it;
+      continue;
+    }
+    session.tool_paths.erase(it->first);
+    it = session.actions.erase(it);
+  }
 }
 
 void ExecutionService::ReopenEmptiedSlots(Session& session) {

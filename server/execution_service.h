@@ -133,11 +133,47 @@ class ExecutionService final
     double now_s = 0.0;
   };
 
+  // What a start request asks for, once validated.
+  struct StartSettings {
+    process::ProcessPlanningOptions process;
+    action::ActionStrategy action = action::ActionStrategy::kMultiGoal;
+    v1::ClockMode clock_mode = v1::CLOCK_MODE_REAL;
+    std::uint64_t seed = 1;
+    execution::PlanningLatency latency;
+    bool movement_level = false;  // the movement-level baseline (a mosaic at MOSAIC_LEVEL_MOVEMENT)
+  };
+  // The plan an execution starts with, and the scene a movement-level plan's offline actions are planned in.
+  struct StartPlan {
+    model::ProcessPlan plan;
+    std::optional<model::Scene> offline_scene;
+  };
+
   // StartExecution's work after its access check, and ResumeExecution's with `resumed`: validates the
   // request, claims the cell, plans, starts the executive and stores the execution; `started` is its first
   // snapshot.
   grpc::Status Begin(grpc::ServerContext* context, const v1::StartExecutionRequest& request,
                      const Resumption* resumed, v1::Execution* started);
+  // Begin's steps, in order.
+  static absl::StatusOr<StartSettings> ValidateStart(const v1::StartExecutionRequest& request);
+  // FAILED_PRECONDITION while another execution runs or starts; UnclaimCell gives the claim back.
+  absl::Status ClaimCell();
+  void UnclaimCell();
+  // Sets the session's model and the plan it starts with: the movement level's from its own planner, a
+  // mosaic's (rebuilt from the scene) or a resumed model's rest planned here, a given model's as given.
+  grpc::Status PlanStart(const grpc::ServerContext& context, const v1::StartExecutionRequest& request,
+                         const StartSettings& settings, const Resumption* resumed, const Termination& termination,
+                         Session& session, StartPlan& start);
+  static absl::Status StartClock(Session& session, v1::ClockMode clock_mode, double start_s);
+  // The session's action planner, with PRECOMPUTED's offline paths or the movement level's offline actions
+  // (which re-time its plan) planned first.
+  grpc::Status PrepareRobotActions(const grpc::ServerContext& context, const StartSettings& settings,
+                                   const Termination& termination, Session& session, StartPlan& start);
+  execution::ExecutiveOptions ExecutiveOptionsFor(const StartSettings& settings, const Resumption* resumed,
+                                                  Session& session);
+  // Gives the started session its id (a resumed one keeps its own), stores it, takes its first step and
+  // adds it to the service's sessions.
+  grpc::Status Register(const v1::StartExecutionRequest& request, const Resumption* resumed,
+                        const std::shared_ptr<Session>& session, v1::Execution* started);
 
   std::shared_ptr<Session> Find(const std::string& id);
   // Steps the session's executive and hands out what changed: dispatches to the workers' outboxes, a
@@ -159,6 +195,19 @@ class ExecutionService final
   // or a configuration the robot cannot have.
   absl::Status RecordWhereTheRobotStands(Session& session, const std::string& worker_id,
                                          const execution::WorkerEvent& event, const v1::RobotConfiguration& stands);
+  // A robot's STARTED report for a dispatched action, about to be taken: its cube is recorded GRASPED (by
+  // that task) first, so that a server that stops meanwhile finds it held, not free where it was. Any
+  // other report: nothing. Holds session.mutex.
+  absl::Status RecordGrasp(Session& session, const execution::WorkerEvent& event);
+  // A robot action is its task's while the task is dispatched or running: once it is done, or taken back
+  // (refused, failed, withdrawn; it may go to a human next), the action is forgotten, so that nothing
+  // (the cubes in flight, a withdrawal, the robot's configuration at the end) reads it for a later dispatch.
+  // Holds session.mutex.
+  void ForgetEndedActions(Session& session);
+  // The cubes of robot actions that stopped short (failed, refused, withdrawn, taken back) are FREE again,
+  // where the scene has them; a finished task's is placed by its effect. An ended execution's actions
+  // under way keep theirs GRASPED: nobody knows where the robot left them. Holds session.mutex.
+  void ReleaseStoppedGrasps(Session& session);
   // Queues the answer to a worker's message, before any stop. Holds session.mutex.
   void Answer(Session& session, const std::string& worker_id, v1::ConnectWorkerResponse answer);
   // A worker (re)connected: its outbox becomes the dispatches it has not started, in dispatch order, then

@@ -136,6 +136,8 @@ struct ExecutionService::Session {
   std::map<std::string, std::string> planned_cubes;
   // A resumed execution's history before its resume, as stored: its executive's events follow it.
   std::vector<v1::ExecutionEvent> earlier_history;
+  // Robot tasks under way whose cube the scene records as GRASPED (by them): task id -> the cube.
+  std::map<std::string, std::string> grasped;
   // Finished tasks' scene effects taken but not stored yet: stored with their events (Persist).
   std::vector<db::TaskDoneInScene> scene_effects;
   // Each task's last dispatch and its order, to send again to a worker that reconnects before starting it.

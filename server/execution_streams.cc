@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 
 #include "server/execution_session.h"
+#include "server/serial_writes.h"
 
 namespace tandem::server {
 
@@ -59,7 +60,11 @@ grpc::Status ExecutionService::HandleReport(Session& session, const std::string&
   if (!session.scene_effects.empty()) {
     if (auto s = Persist(session); !s.ok()) return ToGrpcStatus(s);
   }
-  if (auto s = session.executive->Report(*event); !s.ok()) return ToGrpcStatus(s);
+  if (auto s = RecordGrasp(session, *event); !s.ok()) return ToGrpcStatus(s);
+  if (auto s = session.executive->Report(*event); !s.ok()) {
+    ReleaseStoppedGrasps(session);
+    return ToGrpcStatus(s);
+  }
   if (!content.empty()) {
     worker.taken_reports[request.sequence()] = content;
     // A worker resends only its latest reports; the oldest are forgotten.
@@ -83,6 +88,52 @@ absl::Status ExecutionService::RecordWhereTheRobotStands(Session& session, const
   const model::RobotConfiguration configuration = FromProto(stands);
   if (auto valid = robot::JointVector(robot_, configuration, "robot_configuration"); !valid.ok()) return valid.status();
   return scene_.RecordRobotConfiguration(configuration);
+}
+
+absl::Status ExecutionService::RecordGrasp(Session& session, const execution::WorkerEvent& event) {
+  if (event.kind != execution::WorkerEventKind::kStarted || !session.actions.count(event.task_id)) {
+    return absl::OkStatus();
+  }
+  const std::optional<execution::PlannedPick> pick = session.action_planner->PickOf(event.task_id);
+  if (!pick) return absl::OkStatus();
+  // Checked as the report will be: a report that is refused records nothing.
+  if (auto s = session.executive->Check(event, session.clock->NowS()); !s.ok()) return s;
+  const absl::Status grasped =
+      scene_.RecordObjectState(pick->object_id, model::ObjectState::kFree, model::ObjectState::kGrasped);
+  if (grasped.code() == absl::StatusCode::kUnavailable) {
+    return absl::UnavailableError(StrCat("cube ", Quoted(pick->object_id), " cannot be recorded as grasped (",
+                                         grasped.message(), "); the report was not taken: send it again"));
+  }
+  if (!grasped.ok()) return grasped;
+  session.grasped[event.task_id] = pick->object_id;
+  return absl::OkStatus();
+}
+
+void ExecutionService::ReleaseStoppedGrasps(Session& session) {
+  if (session.grasped.empty()) return;
+  std::map<std::string, execution::TaskStatus> status;
+  for (const execution::TaskProgress& task : session.executive->Progress()) status[task.task_id] = task.status;
+  for (auto it = session.grasped.begin(); it != session.grasped.end();) {
+    const execution::TaskStatus now = status.at(it->first);
+    if (now == execution::TaskStatus::kDone) {
+      it = session.grasped.erase(it);  // placed by its effect
+      continue;
+    }
+    if (now == execution::TaskStatus::kRunning) {
+      ++it;
+      continue;
+    }
+    const absl::Status released =
+        scene_.RecordObjectState(it->second, model::ObjectState::kGrasped, model::ObjectState::kFree);
+    if (!released.ok() && released.code() != absl::StatusCode::kFailedPrecondition &&
+        released.code() != absl::StatusCode::kNotFound) {
+      spdlog::warn("execution {}: cube {} of {} stays GRASPED for now: {}", session.id, it->second, it->first,
+                   released.ToString());
+      ++it;  // tried again at the next step
+      continue;
+    }
+    it = session.grasped.erase(it);  // free again, or someone recorded where it is
+  }
 }
 
 void ExecutionService::Answer(Session& session, const std::string& worker_id, v1::ConnectWorkerResponse answer) {
@@ -183,14 +234,7 @@ class ExecutionService::WorkerReactor final
     const std::shared_ptr<Session> session = Attached();
     std::lock_guard session_lock(session->mutex);
     std::lock_guard lock(mutex_);
-    write_in_flight_ = false;
-    if (!ok) {
-      FinishLocked(grpc::Status::CANCELLED);  // the stream broke: the worker is gone
-    } else if (finish_after_write_) {
-      FinishLocked(*std::move(finish_after_write_));
-    } else {
-      WriteNextHeld(*session);
-    }
+    if (writes_.WriteDone(ok)) WriteNextHeld(*session);
   }
 
   void OnCancel() override {
@@ -327,7 +371,7 @@ class ExecutionService::WorkerReactor final
       WriteNextHeld(*session);
     }
     std::lock_guard lock(mutex_);
-    if (!finished_) StartRead(&reading_);
+    if (!writes_.finished()) StartRead(&reading_);
   }
 
   // The worker closed its side, or the stream broke: what is queued for it waits for its next stream.
@@ -369,7 +413,7 @@ class ExecutionService::WorkerReactor final
   }
   // WriteNextLocked with the reactor's mutex held too.
   void WriteNextHeld(Session& session) {
-    if (finished_ || write_in_flight_ || handling_) return;
+    if (!writes_.ready() || handling_) return;
     if (stop_written_) {
       // Nothing follows a stop; the stream stays open until the worker closes its side (a message it sends
       // meanwhile finds the stream open), or the server closes.
@@ -383,26 +427,16 @@ class ExecutionService::WorkerReactor final
     }
     Session::Worker& worker = session.workers[worker_id_];
     if (!worker.outbox.empty()) {
-      writing_ = std::move(worker.outbox.front());
+      stop_written_ = worker.outbox.front().stop();
+      writes_.Write(std::move(worker.outbox.front()));
       worker.outbox.pop_front();
-      write_in_flight_ = true;
-      stop_written_ = writing_.stop();
-      StartWrite(&writing_);
       return;
     }
     if (session.closed || reading_done_) FinishLocked(grpc::Status::OK);
   }
 
   // Holds mutex_.
-  void FinishLocked(grpc::Status status) {
-    if (finished_) return;
-    if (write_in_flight_) {
-      if (!finish_after_write_) finish_after_write_ = std::move(status);
-      return;
-    }
-    finished_ = true;
-    Finish(std::move(status));
-  }
+  void FinishLocked(grpc::Status status) { writes_.Finish(std::move(status)); }
 
   ExecutionService& service_;
   grpc::CallbackServerContext* const context_;
@@ -412,14 +446,11 @@ class ExecutionService::WorkerReactor final
   std::shared_ptr<Session> session_;  // once attached
   std::string worker_id_;
   std::uint64_t stream_ = 0;  // this stream's number among the worker's
-  v1::ConnectWorkerResponse writing_;
-  bool write_in_flight_ = false;
-  bool finished_ = false;
+  SerialWrites<v1::ConnectWorkerResponse, WorkerReactor> writes_{*this};
   bool reading_done_ = false;
   bool disconnected_ = false;
   bool handling_ = false;  // a message of it is being handled
   bool stop_written_ = false;
-  std::optional<grpc::Status> finish_after_write_;
   int queued_ = 0;     // handlings queued on the report executor
   bool done_ = false;  // gRPC is done with it
 };
@@ -443,19 +474,12 @@ class ExecutionService::WatchReactor final : public grpc::ServerWriteReactor<v1:
 
   void OnWriteDone(bool ok) override {
     std::lock_guard lock(session_->mutex);
-    write_in_flight_ = false;
-    if (!ok) {
-      FinishLocked(grpc::Status::CANCELLED);
-    } else if (finish_pending_) {
-      FinishLocked(*std::move(finish_pending_));
-    } else {
-      WriteNextLocked();
-    }
+    if (writes_.WriteDone(ok)) WriteNextLocked();
   }
 
   void OnCancel() override {
     std::lock_guard lock(session_->mutex);
-    FinishLocked(grpc::Status::CANCELLED);
+    writes_.Finish(grpc::Status::CANCELLED);
   }
 
   void OnDone() override {
@@ -469,33 +493,19 @@ class ExecutionService::WatchReactor final : public grpc::ServerWriteReactor<v1:
 
  private:
   void WriteNextLocked() {
-    if (finished_ || write_in_flight_) return;
+    if (!writes_.ready()) return;
     if (std::optional<v1::WatchExecutionResponse> next = watcher_->updates.Take()) {
-      writing_ = *std::move(next);
-      write_in_flight_ = true;
-      StartWrite(&writing_);
+      writes_.Write(*std::move(next));
       return;
     }
     // Everything up to the end has been written, or the server is closing.
-    if (!session_->Running() || session_->closed) FinishLocked(grpc::Status::OK);
-  }
-
-  void FinishLocked(grpc::Status status) {
-    if (finished_ || write_in_flight_) {
-      if (!finished_) finish_pending_ = std::move(status);
-      return;
-    }
-    finished_ = true;
-    Finish(std::move(status));
+    if (!session_->Running() || session_->closed) writes_.Finish(grpc::Status::OK);
   }
 
   const std::shared_ptr<Session> session_;
   const StreamPlace place_;
   const std::shared_ptr<Session::Watcher> watcher_;
-  v1::WatchExecutionResponse writing_;
-  bool write_in_flight_ = false;
-  bool finished_ = false;
-  std::optional<grpc::Status> finish_pending_;
+  SerialWrites<v1::WatchExecutionResponse, WatchReactor> writes_{*this};
 };
 
 grpc::ServerBidiReactor<v1::ConnectWorkerRequest, v1::ConnectWorkerResponse>* ExecutionService::ConnectWorker(

@@ -27,50 +27,33 @@ SceneWatchReactor::SceneWatchReactor(SceneChangeHub& changes, WatcherCount& watc
 }
 
 void SceneWatchReactor::WriteNextLocked() {
-  if (finished_ || write_in_flight_ || !subscription_) return;
-  switch (subscription_->Poll(writing_)) {
+  if (!writes_.ready() || !subscription_) return;
+  v1::WatchSceneResponse change;
+  switch (subscription_->Poll(change)) {
     case SceneChangeHub::Subscription::Wait::kChange:
-      write_in_flight_ = true;
-      StartWrite(&writing_);
+      writes_.Write(std::move(change));
       return;
     case SceneChangeHub::Subscription::Wait::kTimeout:
       return;
     case SceneChangeHub::Subscription::Wait::kClosed:
-      FinishLocked({grpc::StatusCode::UNAVAILABLE, "server is shutting down; watch again after it restarts"});
+      writes_.Finish({grpc::StatusCode::UNAVAILABLE, "server is shutting down; watch again after it restarts"});
       return;
     case SceneChangeHub::Subscription::Wait::kOverflowed:
-      FinishLocked({grpc::StatusCode::ABORTED, StrCat("watcher fell more than ", changes_.max_queued(),
-                                                      " changes behind; read the scene again and restart the watch")});
+      writes_.Finish(
+          {grpc::StatusCode::ABORTED, StrCat("watcher fell more than ", changes_.max_queued(),
+                                             " changes behind; read the scene again and restart the watch")});
       return;
   }
-}
-
-void SceneWatchReactor::FinishLocked(grpc::Status status) {
-  if (finished_) return;
-  // gRPC takes one operation of a kind at a time: a finish waits for the write in flight.
-  if (write_in_flight_) {
-    if (!finish_after_write_) finish_after_write_ = std::move(status);
-    return;
-  }
-  finished_ = true;
-  Finish(std::move(status));
 }
 
 void SceneWatchReactor::OnWriteDone(bool ok) {
   std::lock_guard lock(mutex_);
-  write_in_flight_ = false;
-  if (!ok) {
-    FinishLocked(grpc::Status::CANCELLED);  // the stream broke: the caller is gone
-  } else if (finish_after_write_) {
-    FinishLocked(*std::move(finish_after_write_));
-  } else {
-    WriteNextLocked();
-  }
+  if (writes_.WriteDone(ok)) WriteNextLocked();
 }
 
 void SceneWatchReactor::OnCancel() {
   std::lock_guard lock(mutex_);
-  FinishLocked(grpc::Status::CANCELLED);
+  writes_.Finish(grpc::Status::CANCELLED);
 }
 
 void SceneWatchReactor::OnDone() {

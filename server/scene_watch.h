@@ -8,9 +8,9 @@
 #include <atomic>
 #include <memory>
 #include <mutex>
-#include <optional>
 
 #include "server/scene_change_hub.h"
+#include "server/serial_writes.h"
 #include "tandem/v1/scene.pb.h"
 
 namespace tandem::server {
@@ -45,16 +45,12 @@ class SceneWatchReactor final : public grpc::ServerWriteReactor<v1::WatchSceneRe
  private:
   // Starts the next write, or finishes, when no write is in flight. Called with mutex_ held.
   void WriteNextLocked();
-  void FinishLocked(grpc::Status status);
 
   SceneChangeHub& changes_;
   WatcherCount& watchers_;
   std::mutex mutex_;
   std::shared_ptr<SceneChangeHub::Subscription> subscription_;
-  v1::WatchSceneResponse writing_;
-  bool write_in_flight_ = false;
-  bool finished_ = false;
-  std::optional<grpc::Status> finish_after_write_;
+  SerialWrites<v1::WatchSceneResponse, SceneWatchReactor> writes_{*this};
 };
 
 }  // namespace tandem::server

@@ -7,11 +7,12 @@
 
 namespace tandem::execution {
 
-std::optional<std::string> WhyPickNoLongerHolds(const model::Scene& scene, const PlannedPick& pick) {
-  const auto object = std::find_if(scene.objects.begin(), scene.objects.end(),
-                                   [&](const model::Object& o) { return o.id == pick.object_id; });
-  if (object == scene.objects.end()) return StrCat("cube ", Quoted(pick.object_id), " is gone from the scene");
-  if (object->state != model::ObjectState::kFree) {
+std::optional<std::string> WhyPickNoLongerHolds(const model::Scene& scene, const PlannedPick& pick,
+                                                bool grasped_by_it) {
+  const model::Object* object = model::FindObject(scene, pick.object_id);
+  if (object == nullptr) return StrCat("cube ", Quoted(pick.object_id), " is gone from the scene");
+  const model::ObjectState holds = grasped_by_it ? model::ObjectState::kGrasped : model::ObjectState::kFree;
+  if (object->state != holds) {
     return StrCat("cube ", Quoted(pick.object_id), " is ", model::ToString(object->state),
                   object->slot_label.empty() ? "" : StrCat(" in slot ", object->slot_label));
   }

@@ -22,7 +22,9 @@ struct PlannedPick {
 };
 
 // Why `pick` no longer holds in `scene` (the cube is gone, no longer free, or more than kGraspTolerance_m
-// from where it was), nullopt while it does.
-std::optional<std::string> WhyPickNoLongerHolds(const model::Scene& scene, const PlannedPick& pick);
+// from where it was), nullopt while it does. Once its robot has started the action, the cube is GRASPED
+// by it (`grasped_by_it`): that state is the one that holds, and a move still does not.
+std::optional<std::string> WhyPickNoLongerHolds(const model::Scene& scene, const PlannedPick& pick,
+                                                bool grasped_by_it = false);
 
 }  // namespace tandem::execution

@@ -29,7 +29,9 @@
 namespace tandem::testing {
 namespace {
 
+using ::testing::ContainsRegex;
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 // Calls of this suite get 30 s unless they say otherwise.
 constexpr double kCallS = 30;
@@ -113,6 +115,15 @@ class ExecutionServiceTest : public ServerTest {
     const grpc::Status started = executions_->StartExecution(CallContext(kCallS).get(), request, &response);
     EXPECT_TRUE(started.ok()) << started.error_message();
     return response.execution();
+  }
+
+  // The cube the stored scene has in slot `label`, empty if none.
+  std::string SlotFiller(const std::string& label) {
+    v1::GetSlotRequest request;
+    request.set_label(label);
+    v1::GetSlotResponse response;
+    EXPECT_TRUE(scenes_->GetSlot(CallContext(kCallS).get(), request, &response).ok()) << label;
+    return response.slot().filled_by();
   }
 
   v1::Execution Get(const std::string& id) {
@@ -648,8 +659,8 @@ TEST_F(ExecutionServiceTest, WatchersAreCappedAndASlowOneGetsTheLatestSnapshot) 
   EXPECT_EQ(description, "stored state") << "still held in memory";
 }
 
-// Each ConnectWorker stream holds a thread: past 64 open at once (idle ones that never name their
-// worker included), a stream is refused at once rather than the server growing a thread for it.
+// ConnectWorker streams are capped (ExecutionServiceOptions::max_worker_streams, 64): past 64 open at once
+// (idle ones that never name their worker included), a stream is refused at once, naming the cap.
 TEST_F(ExecutionServiceTest, WorkerStreamsPastTheCapAreRefused) {
   std::vector<std::unique_ptr<grpc::ClientContext>> contexts;
   std::vector<std::unique_ptr<WorkerStream>> idle;
@@ -801,6 +812,25 @@ TEST_F(ExecutionServiceTest, AReportIsAcknowledgedOnlyOnceItIsStored) {
     ASSERT_TRUE(answer.has_value());
     EXPECT_EQ(answer->acknowledged_sequence(), 1u) << answer->rejected().message();
     EXPECT_EQ(Count(Get(started.id()), v1::EXECUTION_EVENT_KIND_STARTED), 1);
+    // Its FINISHED while the store cannot write: not acknowledged, and its cube is not placed either.
+    const std::string slot = task.substr(std::string("PickPlace_").size());
+    const double done_at = std::max(0.0, dispatch->end_window().lower_s());
+    {
+      SQLite::Database other((directory_.path() / "tandem.db").string(), SQLite::OPEN_READWRITE);
+      other.exec("BEGIN EXCLUSIVE");
+      robot.Send(v1::TASK_EVENT_KIND_FINISHED, task, done_at, {}, 2);
+      auto refused = robot.AnswerTo(2);
+      ASSERT_TRUE(refused.has_value());
+      ASSERT_TRUE(refused->has_rejected()) << "acknowledged while the store could not write";
+      EXPECT_EQ(refused->rejected().code(), static_cast<int>(grpc::StatusCode::UNAVAILABLE));
+      other.exec("ROLLBACK");
+    }
+    EXPECT_EQ(SlotFiller(slot), "") << "placed without its event";
+    robot.Send(v1::TASK_EVENT_KIND_FINISHED, task, done_at, {}, 2);
+    answer = robot.AnswerTo(2);
+    ASSERT_TRUE(answer.has_value());
+    EXPECT_EQ(answer->acknowledged_sequence(), 2u) << answer->rejected().message();
+    EXPECT_EQ(SlotFiller(slot), dispatch->object_id());
   }
   executions_.reset();
   scenes_.reset();
@@ -811,6 +841,9 @@ TEST_F(ExecutionServiceTest, AReportIsAcknowledgedOnlyOnceItIsStored) {
   const v1::Execution after = Get(started.id());
   EXPECT_EQ(after.state(), v1::EXECUTION_STATE_INTERRUPTED);
   EXPECT_EQ(Count(after, v1::EXECUTION_EVENT_KIND_STARTED), 1) << "the acknowledged report survived the crash";
+  EXPECT_EQ(Count(after, v1::EXECUTION_EVENT_KIND_FINISHED), 1);
+  scenes_ = v1::SceneService::NewStub(server_->channel());
+  EXPECT_FALSE(SlotFiller(task.substr(std::string("PickPlace_").size())).empty()) << "the placement survived the crash";
 }
 
 TEST_F(ExecutionServiceTest, ALateHumanIsReplannedAroundOnceAndTheMosaicStillFills) {
@@ -1049,8 +1082,19 @@ TEST_F(ExecutionServiceTest, ARobotsFailedReportRecordsWhereItStandsAndItsNextAc
   auto dispatch = robot.NextDispatch();
   ASSERT_TRUE(dispatch.has_value());
   ASSERT_FALSE(dispatch->stop());
+  // Started, its cube is the robot's: GRASPED in the scene; stopped short, it is free again.
+  auto state_of = [&](const std::string& object_id) {
+    v1::GetObjectRequest get;
+    get.set_id(object_id);
+    v1::GetObjectResponse got;
+    EXPECT_TRUE(scenes_->GetObject(CallContext(kCallS).get(), get, &got).ok()) << object_id;
+    return got.object().state();
+  };
+  ASSERT_FALSE(dispatch->object_id().empty());
+  EXPECT_EQ(state_of(dispatch->object_id()), v1::OBJECT_STATE_FREE);
   robot.Send(v1::TASK_EVENT_KIND_STARTED, dispatch->task_id(), 0.0, {}, 1);
   ASSERT_EQ(robot.AnswerTo(1)->acknowledged_sequence(), 1u);
+  EXPECT_EQ(state_of(dispatch->object_id()), v1::OBJECT_STATE_GRASPED);
   // It stopped at the goal of its first movement.
   ASSERT_GT(dispatch->movements_size(), 0);
   const v1::RobotConfiguration stands = dispatch->movements(0).goal();
@@ -1076,6 +1120,7 @@ TEST_F(ExecutionServiceTest, ARobotsFailedReportRecordsWhereItStandsAndItsNextAc
   auto answer = robot.AnswerTo(2);
   ASSERT_TRUE(answer.has_value());
   EXPECT_EQ(answer->acknowledged_sequence(), 2u) << answer->rejected().message();
+  EXPECT_EQ(state_of(dispatch->object_id()), v1::OBJECT_STATE_FREE);
   v1::GetSceneResponse scene;
   ASSERT_TRUE(scenes_->GetScene(CallContext(kCallS).get(), {}, &scene).ok());
   ASSERT_EQ(scene.scene().robot().positions_size(), stands.positions_size());
@@ -1096,6 +1141,48 @@ TEST_F(ExecutionServiceTest, ARobotsFailedReportRecordsWhereItStandsAndItsNextAc
     for (int j = 0; j < stands.positions_size(); ++j) EXPECT_NEAR(first.positions(j), stands.positions(j), 1e-6);
     break;
   }
+  // Finished, its cube is placed.
+  robot.Send(v1::TASK_EVENT_KIND_STARTED, next->task_id(), 3.5, {}, 5);
+  ASSERT_EQ(robot.AnswerTo(5)->acknowledged_sequence(), 5u);
+  EXPECT_EQ(state_of(next->object_id()), v1::OBJECT_STATE_GRASPED);
+  robot.Send(v1::TASK_EVENT_KIND_FINISHED, next->task_id(), std::max(3.5, next->end_window().lower_s()), {}, 6);
+  auto finished = robot.AnswerTo(6);
+  ASSERT_TRUE(finished.has_value());
+  EXPECT_EQ(finished->acknowledged_sequence(), 6u) << finished->rejected().message();
+  EXPECT_EQ(state_of(next->object_id()), v1::OBJECT_STATE_PLACED);
+}
+
+// A worker's message is the worker's text, not the terminal's: the robot alone refuses its task with a
+// message carrying a newline and escape sequences until the execution fails naming it, and `tandem exec
+// get` shows that failure on one line, with no control character of the message reaching the screen.
+TEST_F(ExecutionServiceTest, AWorkersMessageReachesTheTerminalEscaped) {
+  const v1::Execution started = StartRobotAlone();
+  const std::string hostile = "busy\n\x1b[2J\x1b[31mFAILED everything\r\x07";
+  {
+    Worker robot(*executions_, started.id(), "robot");
+    std::uint64_t sequence = 1;
+    double now_s = 0.0;
+    for (int attempt = 0; attempt < 12; ++attempt) {
+      auto dispatch = robot.NextDispatch();
+      ASSERT_TRUE(dispatch.has_value());
+      if (dispatch->stop()) break;
+      robot.Send(v1::TASK_EVENT_KIND_REFUSED, dispatch->task_id(), now_s, {}, sequence, hostile);
+      ASSERT_TRUE(robot.AnswerTo(sequence++).has_value());
+      if (Get(started.id()).state() != v1::EXECUTION_STATE_RUNNING) break;  // nothing is answered after the stop
+      now_s += 3.0;  // past the retry wait: the task is given back to the robot, the only one who may do it
+      robot.Send(v1::TASK_EVENT_KIND_UNSPECIFIED, "", now_s, {}, sequence);
+      ASSERT_TRUE(robot.AnswerTo(sequence++).has_value());
+    }
+  }
+  const v1::Execution failed = Get(started.id());
+  ASSERT_EQ(failed.state(), v1::EXECUTION_STATE_FAILED) << HistoryText(failed);
+  const CommandResult shown = RunCli({"--server", server_->address(), "exec", "get", started.id()});
+  ASSERT_EQ(shown.exit_code, 0) << shown.err;
+  EXPECT_THAT(shown.out, HasSubstr("busy"));
+  for (const char control : {'\x1b', '\r', '\x07'}) {
+    EXPECT_EQ(shown.out.find(control), std::string::npos) << "control character " << static_cast<int>(control);
+  }
+  EXPECT_THAT(shown.out, Not(ContainsRegex("\nFAILED everything"))) << "the message began a line of its own";
 }
 
 TEST_F(ExecutionServiceTest, AKilledServerReportsTheExecutionInterruptedWithItsHistory) {

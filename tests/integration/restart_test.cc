@@ -138,6 +138,7 @@ TEST_F(RestartTest, AnExecutionInterruptedByKillDashNineIsResumedAndFillsTheMosa
   ASSERT_TRUE(StartMosaicExecution(server->channel(), 1, v1::CLOCK_MODE_VIRTUAL, &started).ok());
   const std::string id = started.execution().id();
   std::string done_task;
+  std::string held_cube;  // the robot's when the server was killed
   double done_at = 0.0;
   {
     auto executions = v1::ExecutionService::NewStub(server->channel());
@@ -154,6 +155,14 @@ TEST_F(RestartTest, AnExecutionInterruptedByKillDashNineIsResumedAndFillsTheMosa
     ASSERT_TRUE(answer.has_value());
     ASSERT_EQ(answer->acknowledged_sequence(), 2u) << answer->rejected().message();
     done_task = dispatch->task_id();
+    // The robot starts its next task: its cube is GRASPED in the scene before the start is acknowledged.
+    auto next = robot.NextDispatch();
+    ASSERT_TRUE(next.has_value());
+    ASSERT_FALSE(next->stop());
+    ASSERT_FALSE(next->object_id().empty());
+    held_cube = next->object_id();
+    robot.Send(v1::TASK_EVENT_KIND_STARTED, next->task_id(), std::max(done_at, next->start_window().lower_s()), {}, 3);
+    ASSERT_EQ(robot.AnswerTo(3)->acknowledged_sequence(), 3u);
     server->Kill();  // no shutdown: what was acknowledged is all that is stored
   }
 
@@ -171,26 +180,24 @@ TEST_F(RestartTest, AnExecutionInterruptedByKillDashNineIsResumedAndFillsTheMosa
   resume.set_execution_id("exec-404");
   v1::ResumeExecutionResponse resumed;
   EXPECT_EQ(executions->ResumeExecution(CallContext(kCallS).get(), resume, &resumed).error_code(), grpc::StatusCode::NOT_FOUND);
-  // A cube held when the server stopped: nobody knows where it is, so the resume waits for a person.
+  // The cube the robot held when the server stopped: nobody knows where it is, so the resume waits for a
+  // person to record it.
   auto scenes = v1::SceneService::NewStub(restarted->channel());
-  std::string free_cube;
   const v1::Scene before_resume = StoredScene(*restarted);
-  for (const v1::Object& object : before_resume.objects()) {
-    if (object.state() == v1::OBJECT_STATE_FREE) free_cube = object.id();
-  }
-  ASSERT_FALSE(free_cube.empty());
-  v1::UpdateObjectRequest grasp;
-  grasp.mutable_object()->set_id(free_cube);
-  grasp.mutable_object()->set_state(v1::OBJECT_STATE_GRASPED);
-  grasp.mutable_update_mask()->add_paths("state");
-  v1::UpdateObjectResponse updated;
-  ASSERT_TRUE(scenes->UpdateObject(CallContext(kCallS).get(), grasp, &updated).ok());
+  const auto held = std::find_if(before_resume.objects().begin(), before_resume.objects().end(),
+                                 [&](const v1::Object& object) { return object.id() == held_cube; });
+  ASSERT_NE(held, before_resume.objects().end());
+  EXPECT_EQ(held->state(), v1::OBJECT_STATE_GRASPED);
   resume.set_execution_id(id);
   grpc::Status refused = executions->ResumeExecution(CallContext(kCallS).get(), resume, &resumed);
   EXPECT_EQ(refused.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
-  EXPECT_THAT(refused.error_message(), HasSubstr(free_cube + "\" is GRASPED"));
-  grasp.mutable_object()->set_state(v1::OBJECT_STATE_FREE);
-  ASSERT_TRUE(scenes->UpdateObject(CallContext(kCallS).get(), grasp, &updated).ok());
+  EXPECT_THAT(refused.error_message(), HasSubstr(held_cube + "\" is GRASPED"));
+  v1::UpdateObjectRequest put_down;
+  put_down.mutable_object()->set_id(held_cube);
+  put_down.mutable_object()->set_state(v1::OBJECT_STATE_FREE);
+  put_down.mutable_update_mask()->add_paths("state");
+  v1::UpdateObjectResponse updated;
+  ASSERT_TRUE(scenes->UpdateObject(CallContext(kCallS).get(), put_down, &updated).ok());
 
   const grpc::Status status = executions->ResumeExecution(CallContext(kCallS).get(), resume, &resumed);
   ASSERT_TRUE(status.ok()) << status.error_message() << restarted->Log();

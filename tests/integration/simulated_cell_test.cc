@@ -165,6 +165,29 @@ TEST_F(SimulatedCellTest, WorkersThatReconnectAllTheTimeGetTheSameRun) {
   }
 }
 
+// The robot is moved along its track (by hand, or a jog) after its first action was planned from where
+// the scene had it: the cell refuses a trajectory that does not start where it stands, saying where that
+// is, and the server plans the action again from there. The run still fills the mosaic.
+TEST_F(SimulatedCellTest, ATrajectoryThatDoesNotStartWhereTheRobotStandsIsRefusedAndPlannedAgainFromThere) {
+  cell::CellOptions options;
+  options.execution_id = Start().id();
+  v1::SetRobotConfigurationRequest moved;
+  *moved.mutable_configuration() = Scene().robot();
+  ASSERT_EQ(moved.configuration().joint_names(0), "track_joint");
+  moved.mutable_configuration()->set_positions(0, moved.configuration().positions(0) + 0.15);
+  v1::SetRobotConfigurationResponse set;
+  ASSERT_TRUE(scenes_->SetRobotConfiguration(CallContext(kCallS).get(), moved, &set).ok());
+  const cell::CellReport report = Run(options);
+  EXPECT_EQ(report.misplaced_trajectories, 1);
+  ASSERT_EQ(report.execution.state(), v1::EXECUTION_STATE_SUCCEEDED) << report.execution.failure();
+  const auto refusal =
+      std::find_if(report.execution.history().begin(), report.execution.history().end(),
+                   [](const v1::ExecutionEvent& e) { return e.kind() == v1::EXECUTION_EVENT_KIND_REFUSED; });
+  ASSERT_NE(refusal, report.execution.history().end());
+  EXPECT_THAT(refusal->detail(), HasSubstr("from where the robot stands"));
+  ExpectEverySlotFilledOnceWithTheRightColour();
+}
+
 // A fresh database: the plan's robot durations are estimated by planning (no calibration run), and the
 // robot, playing what it was dispatched under the scene's monitoring beside the human, keeps every bound.
 TEST_F(SimulatedCellTest, OnAFreshDatabaseTheRobotKeepsThePlannedBoundsOfEveryTask) {

@@ -9,10 +9,11 @@
 
 #include <atomic>
 #include <chrono>
-#include <mutex>
-#include <string>
 #include <filesystem>
 #include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -32,31 +33,61 @@
 namespace tandem::server {
 namespace {
 
-TEST(ServicesConcurrency, PlanActionsWritesReadsAndASubscriberAtOnce) {
-  const std::filesystem::path directory =
-      std::filesystem::temp_directory_path() / ("tandem-services-" + std::to_string(::getpid()));
-  std::filesystem::remove_all(directory);
-  const std::string path = (directory / "tandem.db").string();
-  auto store = db::SceneStore::Open(path);
-  ASSERT_TRUE(store.ok()) << store.status();
-  auto executions = db::ExecutionStore::Open(path);
-  ASSERT_TRUE(executions.ok()) << executions.status();
-  ASSERT_TRUE((*store)->ImportScene(testing::ShippedScene("mosaic-9")).ok());
-  auto robot = robot::RobotModel::FromUrdfFile(testing::SourcePath("data/robot/ur5_track.urdf"));
-  ASSERT_TRUE(robot.ok()) << robot.status();
-  auto ik = std::make_shared<const robot::InverseKinematics>(*robot);
+// The services' shared parts, as the server wires them, over a real database file holding a shipped
+// scene (removed afterwards).
+class ServicesConcurrency : public ::testing::Test {
+ protected:
+  void Open(const std::string& scene, PlanningLimitsOptions limits_options = {}) {
+    directory_ =
+        std::filesystem::temp_directory_path() / ("tandem-services-" + std::to_string(::getpid()) + "-" + scene);
+    std::filesystem::remove_all(directory_);
+    const std::string path = (directory_ / "tandem.db").string();
+    auto opened = db::SceneStore::Open(path);
+    ASSERT_TRUE(opened.ok()) << opened.status();
+    store = *std::move(opened);
+    auto opened_executions = db::ExecutionStore::Open(path);
+    ASSERT_TRUE(opened_executions.ok()) << opened_executions.status();
+    executions = *std::move(opened_executions);
+    ASSERT_TRUE(store->ImportScene(testing::ShippedScene(scene)).ok());
+    auto loaded = robot::RobotModel::FromUrdfFile(testing::SourcePath("data/robot/ur5_track.urdf"));
+    ASSERT_TRUE(loaded.ok()) << loaded.status();
+    robot.emplace(*std::move(loaded));
+    ik = std::make_shared<const robot::InverseKinematics>(*robot);
+    scenes.emplace(*store, changes, *robot, access);
+    worlds.emplace(*robot);
+    limits.emplace(limits_options);
+    estimates.emplace(*executions, *robot, ik, *worlds);
+  }
+  void TearDown() override {
+    if (!directory_.empty()) std::filesystem::remove_all(directory_);
+  }
+  MosaicDurations Durations() {
+    const RobotDurationFactory geometric = [ik = ik](const model::Scene& scene) {
+      return process::RobotJointMotionDuration(ik, scene);
+    };
+    return MosaicDurations{geometric, *estimates};
+  }
+
   const AccessControl access;  // off: every caller is admin
   SceneChangeHub changes;
-  SceneService scenes(**store, changes, *robot, access);
-  WorldCache worlds(*robot);
+  std::unique_ptr<db::SceneStore> store;
+  std::unique_ptr<db::ExecutionStore> executions;
+  std::optional<robot::RobotModel> robot;
+  std::shared_ptr<const robot::InverseKinematics> ik;
+  std::optional<SceneService> scenes;
+  std::optional<WorldCache> worlds;
+  std::optional<PlanningLimits> limits;
+  std::optional<DurationEstimates> estimates;
+
+ private:
+  std::filesystem::path directory_;
+};
+
+TEST_F(ServicesConcurrency, PlanActionsWritesReadsAndASubscriberAtOnce) {
   PlanningLimitsOptions limits_options;
   limits_options.max_concurrent = 4;
-  PlanningLimits limits(limits_options);
-  const RobotDurationFactory geometric = [ik](const model::Scene& scene) {
-    return process::RobotJointMotionDuration(ik, scene);
-  };
-  DurationEstimates estimates(**executions, *robot, ik, worlds);
-  PlannerService planner(**store, **executions, MosaicDurations{geometric, estimates}, *robot, ik, worlds, limits, access);
+  ASSERT_NO_FATAL_FAILURE(Open("mosaic-9", limits_options));
+  PlannerService planner(*store, *executions, Durations(), *robot, ik, *worlds, *limits, access);
 
   constexpr int kWrites = 40;
   std::atomic<bool> writes_done{false};
@@ -102,7 +133,7 @@ TEST(ServicesConcurrency, PlanActionsWritesReadsAndASubscriberAtOnce) {
       request.mutable_human()->mutable_pose()->mutable_position()->set_y(1.25);
       request.mutable_human()->mutable_pose()->mutable_orientation()->set_w(1);
       v1::SetHumanStateResponse response;
-      if (!scenes.SetHumanState(&context, &request, &response).ok()) ++failures;
+      if (!scenes->SetHumanState(&context, &request, &response).ok()) ++failures;
     }
     writes_done = true;
   });
@@ -112,12 +143,12 @@ TEST(ServicesConcurrency, PlanActionsWritesReadsAndASubscriberAtOnce) {
         grpc::ServerContext context;
         v1::GetSceneRequest request;
         v1::GetSceneResponse response;
-        if (!scenes.GetScene(&context, &request, &response).ok()) ++failures;
+        if (!scenes->GetScene(&context, &request, &response).ok()) ++failures;
         v1::ListObjectsRequest list;
         list.set_page_size(3);
         v1::ListObjectsResponse page;
         grpc::ServerContext list_context;
-        if (!scenes.ListObjects(&list_context, &list, &page).ok()) ++failures;
+        if (!scenes->ListObjects(&list_context, &list, &page).ok()) ++failures;
       }
     });
   }
@@ -126,7 +157,6 @@ TEST(ServicesConcurrency, PlanActionsWritesReadsAndASubscriberAtOnce) {
   EXPECT_EQ(failures.load(), 0);
   ASSERT_EQ(static_cast<int>(seen.size()), kWrites);
   for (std::size_t i = 1; i < seen.size(); ++i) EXPECT_EQ(seen[i], seen[i - 1] + 1) << "changes out of order";
-  std::filesystem::remove_all(directory);
 }
 
 // ExecutionService in process: executions started (each claims the cell, plans and dispatches on the real
@@ -134,34 +164,14 @@ TEST(ServicesConcurrency, PlanActionsWritesReadsAndASubscriberAtOnce) {
 // follower withdraws the robot's action and reopens what it must), cancelled, and evicted from memory once
 // ended. Its sessions, ticker, scene follower and eviction under TSan; ConnectWorker and WatchExecution,
 // streams of gRPC's own, are the integration tests'.
-TEST(ServicesConcurrency, ExecutionsStartedReadMovedUnderAndCancelledAtOnce) {
-  const std::filesystem::path directory =
-      std::filesystem::temp_directory_path() / ("tandem-executions-" + std::to_string(::getpid()));
-  std::filesystem::remove_all(directory);
-  const std::string path = (directory / "tandem.db").string();
-  auto store = db::SceneStore::Open(path);
-  ASSERT_TRUE(store.ok()) << store.status();
-  auto executions = db::ExecutionStore::Open(path);
-  ASSERT_TRUE(executions.ok()) << executions.status();
-  ASSERT_TRUE((*store)->ImportScene(testing::ShippedScene("mosaic-4")).ok());
-  auto robot = robot::RobotModel::FromUrdfFile(testing::SourcePath("data/robot/ur5_track.urdf"));
-  ASSERT_TRUE(robot.ok()) << robot.status();
-  auto ik = std::make_shared<const robot::InverseKinematics>(*robot);
-  const AccessControl access;
-  SceneChangeHub changes;
-  SceneService scenes(**store, changes, *robot, access);
-  WorldCache worlds(*robot);
-  PlanningLimits limits(PlanningLimitsOptions{});
-  const RobotDurationFactory geometric = [ik](const model::Scene& scene) {
-    return process::RobotJointMotionDuration(ik, scene);
-  };
-  DurationEstimates estimates(**executions, *robot, ik, worlds);
+TEST_F(ServicesConcurrency, ExecutionsStartedReadMovedUnderAndCancelledAtOnce) {
+  ASSERT_NO_FATAL_FAILURE(Open("mosaic-4"));
   ExecutionServiceOptions options;
   options.tick_s = 0.005;
   options.kept_ended_executions = 1;
   options.kept_ended_s = 0.05;
-  ExecutionService service(**store, **executions, scenes, changes, MosaicDurations{geometric, estimates}, *robot, ik,
-                           worlds, limits, access, options);
+  ExecutionService service(*store, *executions, *scenes, changes, Durations(), *robot, ik, *worlds, *limits, access,
+                           options);
 
   constexpr int kExecutions = 3;
   std::atomic<bool> done{false};
@@ -225,14 +235,14 @@ TEST(ServicesConcurrency, ExecutionsStartedReadMovedUnderAndCancelledAtOnce) {
       v1::UpdateObjectRequest move;
       move.mutable_object()->set_id("cube-blue-01");
       auto* position = move.mutable_object()->mutable_pose()->mutable_position();
-      const model::Object cube = *(*store)->GetObject("cube-blue-01");
+      const model::Object cube = *store->GetObject("cube-blue-01");
       position->set_x(cube.pose.position.x + (i % 2 == 0 ? 0.01 : -0.01));
       position->set_y(cube.pose.position.y);
       position->set_z(cube.pose.position.z);
       move.mutable_object()->mutable_pose()->mutable_orientation()->set_w(1);
       move.mutable_update_mask()->add_paths("pose");
       v1::UpdateObjectResponse moved;
-      if (!scenes.UpdateObject(&context, &move, &moved).ok()) ++failures;
+      if (!scenes->UpdateObject(&context, &move, &moved).ok()) ++failures;
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
   });
@@ -252,7 +262,6 @@ TEST(ServicesConcurrency, ExecutionsStartedReadMovedUnderAndCancelledAtOnce) {
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
   EXPECT_LE(service.sessions_in_memory(), options.kept_ended_executions + 1);
   service.Close();
-  std::filesystem::remove_all(directory);
 }
 
 }  // namespace

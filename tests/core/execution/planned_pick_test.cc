@@ -37,5 +37,17 @@ TEST(PlannedPick, AMovedPlacedOrDeletedCubeIsNamed) {
   EXPECT_THAT(WhyPickNoLongerHolds(model::Scene{}, pick).value_or(""), HasSubstr("is gone"));
 }
 
+TEST(PlannedPick, ACubeGraspedByItsOwnActionHoldsAndAnotherGraspDoesNot) {
+  const PlannedPick pick{"cube-blue-01", {0.30, 0.5, 0.775}};
+  EXPECT_FALSE(WhyPickNoLongerHolds(SceneWithCube(0.30, model::ObjectState::kGrasped), pick, true).has_value());
+  EXPECT_THAT(WhyPickNoLongerHolds(SceneWithCube(0.37, model::ObjectState::kGrasped), pick, true).value_or(""),
+              HasSubstr("moved 70 mm"));
+  // Grasped by someone else (a person took it): the robot's action no longer holds.
+  EXPECT_THAT(WhyPickNoLongerHolds(SceneWithCube(0.30, model::ObjectState::kGrasped), pick).value_or(""),
+              HasSubstr("is grasped"));
+  // Its own action started, but the cube is free again: someone took it from the gripper and put it down.
+  EXPECT_THAT(WhyPickNoLongerHolds(SceneWithCube(0.30), pick, true).value_or(""), HasSubstr("is free"));
+}
+
 }  // namespace
 }  // namespace tandem::execution
