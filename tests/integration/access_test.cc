@@ -4,9 +4,11 @@
 // and a server that refuses to listen beyond loopback without TLS and tokens.
 
 #include <gmock/gmock.h>
-#include <gtest/gtest.h>
+#include <google/protobuf/struct.pb.h>
+#include <google/protobuf/util/json_util.h>
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/security/credentials.h>
+#include <gtest/gtest.h>
 
 #include <fstream>
 #include <functional>
@@ -407,6 +409,37 @@ TEST(TransportSecurity, TlsWithTokensAndAClientCertificateAsARole) {
             grpc::StatusCode::UNAVAILABLE);
   EXPECT_EQ(GetScene(grpc::CreateChannel(server->address(), grpc::InsecureChannelCredentials()), kAdminToken).error_code(),
             grpc::StatusCode::UNAVAILABLE);
+}
+
+// Under --log-format json, gRPC's own lines (a failed TLS handshake: a plaintext caller, one without a
+// client certificate) are JSON records like the server's, not plain text in between.
+TEST(TransportSecurity, HandshakeFailuresAreLoggedAsJsonRecords) {
+  TemporaryDirectory directory;
+  const auto& d = directory.path();
+  ASSERT_TRUE(MakeCertificates(d));
+  auto server = ServerProcess::Start(
+      d / "tandem.db", d / "server.log",
+      {"--log-format", "json", "--tls-cert", (d / "server.pem").string(), "--tls-key", (d / "server.key").string(),
+       "--tls-client-ca", (d / "ca.pem").string(), "--tokens", WriteTokensFile(d, "subject:cell-driver operator\n")});
+  ASSERT_NE(server, nullptr);
+  grpc::SslCredentialsOptions server_only;
+  server_only.pem_root_certs = Read(d / "ca.pem");
+  EXPECT_EQ(
+      GetScene(grpc::CreateChannel(server->address(), grpc::SslCredentials(server_only)), kAdminToken).error_code(),
+      grpc::StatusCode::UNAVAILABLE);
+  EXPECT_EQ(
+      GetScene(grpc::CreateChannel(server->address(), grpc::InsecureChannelCredentials()), kAdminToken).error_code(),
+      grpc::StatusCode::UNAVAILABLE);
+  ASSERT_EQ(server->Stop(), 0);
+  bool saw_handshake = false;
+  std::istringstream log(server->Log());
+  for (std::string line; std::getline(log, line);) {
+    if (line.empty()) continue;
+    google::protobuf::Struct record;
+    ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(line, &record).ok()) << "not a JSON object: " << line;
+    if (line.find("andshake") != std::string::npos) saw_handshake = true;
+  }
+  EXPECT_TRUE(saw_handshake) << "gRPC's handshake error did not reach the log:\n" << server->Log();
 }
 
 TEST(TransportSecurity, NoPlaintextOrAnonymousServerBeyondLoopback) {

@@ -9,9 +9,11 @@
 #include <fstream>
 #include <sstream>
 
+#include "tandem/v1/execution.grpc.pb.h"
 #include "tandem/v1/planner.pb.h"
 #include "tandem/v1/scene.pb.h"
 #include "tests/integration/server_process.h"
+#include "tests/integration/worker_stream.h"
 
 namespace tandem::testing {
 namespace {
@@ -108,7 +110,9 @@ TEST_F(CliTest, ServerAddressComesFromTheEnvironment) {
 TEST_F(CliTest, PlanProcessPrintsTimelinesAndAGanttChart) {
   Cli({"scene", "import", DataPath("scenes/mosaic-16.json")});
   const auto svg = directory_.path() / "gantt.svg";
-  const auto result = Cli({"plan", "process", "--mosaic", "mosaic-16", "--budget", "300ms", "--svg", svg.string()});
+  // The model's robot durations are estimated first on a fresh database: room for a slow (sanitized) build.
+  const auto result =
+      Cli({"--timeout", "120", "plan", "process", "--mosaic", "mosaic-16", "--budget", "300ms", "--svg", svg.string()});
   EXPECT_EQ(result.exit_code, 0) << result.err;
   EXPECT_THAT(result.out, HasSubstr("plan of mosaic-16 (optimized): makespan"));
   EXPECT_THAT(result.out, HasSubstr("robot: "));

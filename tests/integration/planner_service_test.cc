@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <mutex>
 #include <optional>
 #include <set>
 #include <string>
@@ -130,7 +131,8 @@ TEST_F(PlannerServiceTest, PlansTheStoredMosaicAndThePlanPassesTheChecker) {
     request.set_stop_gap(0.05);
     request.set_seed(3);
     v1::PlanProcessResponse response;
-    const grpc::Status status = Plan(request, &response);
+    // On a fresh database the robot's durations are estimated before the search: room for a sanitized build.
+    const grpc::Status status = Plan(request, &response, 120);
     ASSERT_TRUE(status.ok()) << status.error_message();
     EXPECT_EQ(response.model().tasks_size(), 16);
     EXPECT_GE(response.plan().objectives().makespan_s(), response.lower_bound_s() - 1e-9);
@@ -435,6 +437,47 @@ TEST(PlanningLimits, ACallPastTheConcurrencyCapAndItsQueueIsRefusedNamingTheCap)
   v1::PlanProcessResponse after;
   const grpc::Status third = planner->PlanProcess(CallContext(60).get(), FullBudgetHardModel(3.0), &after);
   EXPECT_TRUE(third.ok()) << third.error_message();
+}
+
+// The shipped pod (deploy/kubernetes/tandem.yaml: 2 GiB, no --max-concurrent-plans) runs on the default:
+// two calls plan at once (each may take ~450 MB at the synergy cap), whatever the node's core count.
+// With no queue, of three calls at once one is refused naming that default; the other two are cancelled.
+TEST(PlanningLimits, TwoCallsPlanAtOnceByDefault) {
+  TemporaryDirectory directory;
+  auto server = LimitedServer(directory, {"--max-queued-plans", "0"});
+  ASSERT_NE(server, nullptr);
+  auto planner = v1::PlannerService::NewStub(server->channel());
+  constexpr int kCalls = 3;
+  std::vector<std::unique_ptr<grpc::ClientContext>> contexts;
+  for (int i = 0; i < kCalls; ++i) contexts.push_back(CallContext(120));
+  std::vector<grpc::Status> statuses(kCalls);
+  std::mutex mutex;
+  std::vector<std::thread> calls;
+  for (int i = 0; i < kCalls; ++i) {
+    calls.emplace_back([&, i] {
+      v1::PlanProcessResponse response;
+      const grpc::Status status = planner->PlanProcess(contexts[i].get(), FullBudgetHardModel(60.0), &response);
+      std::lock_guard lock(mutex);
+      statuses[i] = status;
+      // Refused: the others have their turns, and need not plan on.
+      if (status.error_code() == grpc::StatusCode::RESOURCE_EXHAUSTED) {
+        for (int j = 0; j < kCalls; ++j) {
+          if (j != i) contexts[j]->TryCancel();
+        }
+      }
+    });
+  }
+  for (auto& call : calls) call.join();
+  int refused = 0;
+  for (const grpc::Status& status : statuses) {
+    if (status.error_code() != grpc::StatusCode::RESOURCE_EXHAUSTED) {
+      EXPECT_EQ(status.error_code(), grpc::StatusCode::CANCELLED) << status.error_message();
+      continue;
+    }
+    ++refused;
+    EXPECT_THAT(status.error_message(), HasSubstr("--max-concurrent-plans 2"));
+  }
+  EXPECT_EQ(refused, 1);
 }
 
 // A queued call whose budget runs out while it waits for a turn is told RESOURCE_EXHAUSTED, not

@@ -19,6 +19,7 @@
 
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "tandem/v1/scene.grpc.pb.h"
+#include "tests/integration/loopback_http.h"
 #include "tests/integration/server_process.h"
 
 namespace tandem::testing {
@@ -104,10 +105,16 @@ TEST(Readiness, AServerWhoseDatabaseCannotBeWrittenIsNotReadyButAlive) {
 TEST(Readiness, AFullVolumeMakesTheServerNotReadyUntilItHasRoomAgain) {
   TemporaryDirectory directory;
   const auto database = directory.path() / "tandem.db";
-  auto server = ServerProcess::Start(database, directory.path() / "server.log", {"--readiness-interval", "0.2"});
+  const auto port_file = directory.path() / "metrics.port";
+  auto server = ServerProcess::Start(
+      database, directory.path() / "server.log",
+      {"--readiness-interval", "0.2", "--metrics-listen", "127.0.0.1:0", "--metrics-port-file", port_file.string()});
   ASSERT_NE(server, nullptr);
+  const int metrics_port = ReadPort(port_file);
+  ASSERT_GT(metrics_port, 0);
   ASSERT_TRUE(ImportDataScene(server->channel(), "scenes/mosaic-4.json").ok());
   ASSERT_TRUE(Becomes(*server, "", HealthCheckResponse::SERVING));
+  EXPECT_THAT(HttpGet(metrics_port, "/metrics"), ::testing::HasSubstr("\ntandem_database_writable 1\n"));
   std::uintmax_t largest = 0;
   for (const char* suffix : {"", "-wal", "-shm"}) {
     std::error_code ignored;
@@ -118,6 +125,7 @@ TEST(Readiness, AFullVolumeMakesTheServerNotReadyUntilItHasRoomAgain) {
   ASSERT_EQ(testing::Run("/usr/bin/prlimit", {"--pid", pid, "--fsize=" + std::to_string(largest) + ":unlimited"}).exit_code, 0);
   ASSERT_TRUE(Becomes(*server, "", HealthCheckResponse::NOT_SERVING)) << server->Log();
   EXPECT_EQ(Health(*server, "liveness"), HealthCheckResponse::SERVING);
+  EXPECT_THAT(HttpGet(metrics_port, "/metrics"), ::testing::HasSubstr("\ntandem_database_writable 0\n"));
   auto scenes = v1::SceneService::NewStub(server->channel());
   v1::GetSceneResponse stored;
   ASSERT_TRUE(scenes->GetScene(CallContext(10).get(), {}, &stored).ok()) << "reads still work";
@@ -130,6 +138,7 @@ TEST(Readiness, AFullVolumeMakesTheServerNotReadyUntilItHasRoomAgain) {
 
   ASSERT_EQ(testing::Run("/usr/bin/prlimit", {"--pid", pid, "--fsize=unlimited:unlimited"}).exit_code, 0);
   ASSERT_TRUE(Becomes(*server, "", HealthCheckResponse::SERVING)) << server->Log();
+  EXPECT_THAT(HttpGet(metrics_port, "/metrics"), ::testing::HasSubstr("\ntandem_database_writable 1\n"));
   v1::SetHumanStateResponse written;
   EXPECT_TRUE(scenes->SetHumanState(CallContext(10).get(), move, &written).ok());
   EXPECT_EQ(server->Stop(), 0);

@@ -15,6 +15,7 @@
 #include <algorithm>
 #include <atomic>
 #include <fstream>
+#include <iostream>
 #include <limits>
 #include <memory>
 #include <random>
@@ -530,8 +531,14 @@ TEST_F(ReliabilityTest, FourClientsOfMixedCallsSeeNoErrorsAndFlatMemory) {
     trace += std::to_string(resident[i]) + " KiB ";
     if (i > 0) least_growth = std::min(least_growth, resident[i] - resident[i - 1]);
   }
+#if defined(__SANITIZE_ADDRESS__)
+  // Under ASan the server holds freed memory in its quarantine (256 MiB by default) and a shadow beside
+  // it: resident memory says nothing of leaks there, and LeakSanitizer checks them at exit instead.
+  std::cout << "resident memory not bounded under ASan: " << trace << "\n";
+#else
   EXPECT_LT(least_growth, 8 * 1024) << "every batch grew resident memory: " << trace;
   EXPECT_LT(resident.back() - resident.front(), 48 * 1024) << "resident memory grew too much: " << trace;
+#endif
 }
 
 }  // namespace

@@ -3,7 +3,12 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <condition_variable>
+#include <future>
+#include <mutex>
 #include <string>
+#include <thread>
 
 namespace tandem::server {
 namespace {
@@ -55,6 +60,41 @@ TEST(Metrics, ReadsOwnedValuesAtEveryScrape) {
   watchers = 1;
   EXPECT_THAT(metrics.Exposition(), HasSubstr("tandem_scene_watchers 1\n"));
   EXPECT_THAT(metrics.Exposition(), HasSubstr("# TYPE tandem_hits_total counter\ntandem_hits_total 7\n"));
+}
+
+TEST(Metrics, AGaugeThatBlocksBlocksNoCallBeingRecorded) {
+  Metrics metrics;
+  std::mutex mutex;
+  std::condition_variable changed;
+  bool reading = false;
+  bool released = false;
+  // A gauge that waits, as one that takes a busy execution's lock does.
+  metrics.AddGauge("tandem_slow", "a gauge that waits", [&] {
+    std::unique_lock lock(mutex);
+    reading = true;
+    changed.notify_all();
+    changed.wait(lock, [&] { return released; });
+    return 1.0;
+  });
+  std::thread scrape([&] { (void)metrics.Exposition(); });
+  {
+    std::unique_lock lock(mutex);
+    changed.wait(lock, [&] { return reading; });
+  }
+  // While the scrape waits in the gauge, a call's completion is recorded. (A generous bound only tells a
+  // deadlock from a pass: it is not a timing target.)
+  auto recorded =
+      std::async(std::launch::async, [&] { metrics.RecordCall("/tandem.v1.SceneService/GetScene", "OK", 0.001); });
+  const bool done = recorded.wait_for(std::chrono::seconds(30)) == std::future_status::ready;
+  EXPECT_TRUE(done) << "RecordCall waited for the scrape's gauge";
+  {
+    std::lock_guard lock(mutex);
+    released = true;
+  }
+  changed.notify_all();
+  scrape.join();
+  recorded.wait();
+  EXPECT_THAT(metrics.Exposition(), HasSubstr("tandem_slow 1\n"));
 }
 
 TEST(Metrics, HistogramsSharingANameAreDescribedOnce) {
