@@ -21,6 +21,11 @@ endfunction()
 
 # Dependencies point one way (DESIGN.md, "Layout"): an include against them fails here.
 add_test(NAME layering COMMAND ${PROJECT_SOURCE_DIR}/scripts/check_layering ${PROJECT_SOURCE_DIR})
+# The style (.clang-format) of what changed since .clang-format-base. Not in sanitizer builds: the check
+# is of the source, and the plain build runs it.
+if(NOT TANDEM_SANITIZE)
+  add_test(NAME format COMMAND ${PROJECT_SOURCE_DIR}/scripts/check_format ${PROJECT_SOURCE_DIR})
+endif()
 
 add_subdirectory(core)
 add_subdirectory(fuzz)
