@@ -823,14 +823,19 @@ TEST_F(ExecutionServiceTest, AReportIsAcknowledgedOnlyOnceItIsStored) {
       ASSERT_TRUE(refused.has_value());
       ASSERT_TRUE(refused->has_rejected()) << "acknowledged while the store could not write";
       EXPECT_EQ(refused->rejected().code(), static_cast<int>(grpc::StatusCode::UNAVAILABLE));
+      // Reads go on under the held lock: the placement is not stored (nor its event, as the restart below
+      // shows: one FINISHED).
+      EXPECT_EQ(SlotFiller(slot), "") << "placed without its event";
       other.exec("ROLLBACK");
     }
-    EXPECT_EQ(SlotFiller(slot), "") << "placed without its event";
+    // The lock gone, the taken report is stored with its effect at the next step (the server's own retry)
+    // or at its resend, which is acknowledged either way.
     robot.Send(v1::TASK_EVENT_KIND_FINISHED, task, done_at, {}, 2);
     answer = robot.AnswerTo(2);
     ASSERT_TRUE(answer.has_value());
     EXPECT_EQ(answer->acknowledged_sequence(), 2u) << answer->rejected().message();
     EXPECT_EQ(SlotFiller(slot), dispatch->object_id());
+    EXPECT_EQ(Count(Get(started.id()), v1::EXECUTION_EVENT_KIND_FINISHED), 1);
   }
   executions_.reset();
   scenes_.reset();
