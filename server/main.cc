@@ -10,6 +10,7 @@
 #include <csignal>
 #include <cstdlib>
 #include <memory>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -243,21 +244,165 @@ std::string RefusedTransport(const ServerOptions& options, bool access_control) 
   return {};
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  // Block the stop signals before anything can start a thread (gRPC starts its own as soon as credentials
-  // are made), so that only sigwait below receives them: a thread with them unblocked would take SIGTERM
-  // and end the process without its graceful shutdown.
+// The stop signals, blocked before anything can start a thread (gRPC starts its own as soon as credentials
+// are made), so that only the sigwait in main receives them: a thread with them unblocked would take
+// SIGTERM and end the process without its graceful shutdown. A file-size limit reached (a quota) is a
+// write that fails, reported UNAVAILABLE and NOT_SERVING, not a server killed by SIGXFSZ.
+sigset_t BlockStopSignals() {
   sigset_t stop_signals;
   sigemptyset(&stop_signals);
   sigaddset(&stop_signals, SIGINT);
   sigaddset(&stop_signals, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
-  // A file-size limit reached (a quota) is a write that fails, reported UNAVAILABLE and NOT_SERVING, not a
-  // server killed by SIGXFSZ.
   std::signal(SIGXFSZ, SIG_IGN);
+  return stop_signals;
+}
 
+// What the server needs before it opens anything: its callers' roles and its transport. The exit code
+// (2) and the reason when they cannot be had.
+struct Admission {
+  std::optional<tandem::server::AccessControl> access;
+  std::shared_ptr<grpc::ServerCredentials> credentials;
+};
+absl::StatusOr<Admission> AdmissionFor(const ServerOptions& options) {
+  Admission admission;
+  if (options.tokens_file.empty()) {
+    admission.access.emplace();
+  } else {
+    auto access = tandem::server::AccessControl::FromTokensFile(options.tokens_file, {options.auth_failure_burst, 2.0});
+    if (!access.ok()) return access.status();
+    admission.access.emplace(*std::move(access));
+  }
+  if (const std::string refused = RefusedTransport(options, admission.access->enabled()); !refused.empty()) {
+    return absl::InvalidArgumentError(refused);
+  }
+  auto credentials = tandem::server::ServerCredentialsFor(options.tls_cert, options.tls_key, options.tls_client_ca);
+  if (!credentials.ok()) return credentials.status();
+  admission.credentials = *std::move(credentials);
+  return admission;
+}
+
+// The cell's stores and robot: the server's state, opened before any service.
+struct CellState {
+  std::unique_ptr<tandem::db::SceneStore> store;
+  std::unique_ptr<tandem::db::ExecutionStore> executions;
+  std::optional<tandem::robot::RobotModel> robot;
+  std::shared_ptr<const tandem::robot::InverseKinematics> ik;
+};
+absl::StatusOr<CellState> OpenCellState(const ServerOptions& options) {
+  CellState state;
+  auto store = tandem::db::SceneStore::Open(options.db_path);
+  if (!store.ok()) return store.status();
+  state.store = *std::move(store);
+  auto executions = tandem::db::ExecutionStore::Open(options.db_path);
+  if (!executions.ok()) return executions.status();
+  state.executions = *std::move(executions);
+  auto robot = tandem::robot::RobotModel::FromUrdfFile(options.robot_urdf);
+  if (!robot.ok())
+    return absl::Status(robot.status().code(), "cannot load the robot model: " + robot.status().ToString());
+  state.robot.emplace(*std::move(robot));
+  state.ik = std::make_shared<const tandem::robot::InverseKinematics>(*state.robot);
+  spdlog::info("robot {} from {}: {} joints, {} IK", state.robot->name(), options.robot_urdf, state.robot->num_joints(),
+               tandem::robot::ToString(state.ik->method()));
+  return state;
+}
+
+// The tandem.v1 services over the cell's state, built in the order they use each other.
+class Services {
+ public:
+  Services(const ServerOptions& options, CellState& state, const tandem::server::AccessControl& access)
+      : scene(*state.store, changes, *state.robot, access, options.max_watchers,
+              static_cast<std::size_t>(options.max_message_bytes) / 2),
+        worlds(*state.robot),
+        estimates(*state.executions, *state.robot, state.ik, worlds),
+        durations{
+            [ik = state.ik](const tandem::model::Scene& s) { return tandem::process::RobotJointMotionDuration(ik, s); },
+            estimates},
+        limits(options.planning),
+        safety{.margin_m = options.safety_margin_m, .sweep_allowance_m = tandem::action::kDefaultSweepAllowance},
+        planner(*state.store, *state.executions, durations, *state.robot, state.ik, worlds, limits, access,
+                static_cast<std::size_t>(options.path_cache_paths), safety),
+        robot(*state.robot, state.ik, *state.store, worlds, access),
+        execution(*state.store, *state.executions, scene, changes, durations, *state.robot, state.ik, worlds, limits,
+                  access, ExecutionOptionsFor(options, safety)),
+        access_service(access) {}
+
+  void RegisterOn(grpc::ServerBuilder& builder) {
+    builder.RegisterService(&scene);
+    builder.RegisterService(&planner);
+    builder.RegisterService(&robot);
+    builder.RegisterService(&execution);
+    builder.RegisterService(&access_service);
+  }
+
+  // Ends the streams that would otherwise hold a shutdown to its deadline: WatchScene, then the workers'
+  // and WatchExecution's.
+  void CloseStreams() {
+    changes.Close();
+    execution.Close();
+  }
+
+  tandem::server::SceneChangeHub changes;
+  tandem::server::SceneService scene;
+  tandem::server::WorldCache worlds;
+  tandem::server::DurationEstimates estimates;
+  const tandem::server::MosaicDurations durations;
+  tandem::server::PlanningLimits limits;
+  const tandem::collision::SafetyMargin safety;
+  tandem::server::PlannerService planner;
+  tandem::server::RobotService robot;
+  tandem::server::ExecutionService execution;
+  tandem::server::AccessService access_service;
+
+ private:
+  static tandem::server::ExecutionServiceOptions ExecutionOptionsFor(const ServerOptions& options,
+                                                                     const tandem::collision::SafetyMargin& safety) {
+    tandem::server::ExecutionServiceOptions execution_options;
+    execution_options.worker_timeout_s = options.worker_timeout_s;
+    execution_options.dispatch_timeout_s = options.dispatch_timeout_s;
+    execution_options.max_execution_watchers = options.max_execution_watchers;
+    execution_options.kept_ended_executions = options.kept_ended_executions;
+    execution_options.safety = safety;
+    return execution_options;
+  }
+};
+
+// The gRPC server: the services, health checking, reflection, and the call log and metrics of every call.
+// Null when it cannot listen; `bound_port` is the port it took.
+std::unique_ptr<grpc::Server> BuildServer(const ServerOptions& options, const Admission& admission, Services& services,
+                                          tandem::server::Metrics& metrics, int& bound_port) {
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  grpc::ServerBuilder builder;
+  builder.AddListeningPort(options.listen, admission.credentials, &bound_port);
+  builder.SetMaxReceiveMessageSize(options.max_message_bytes);
+  builder.SetMaxSendMessageSize(options.max_message_bytes);
+  services.RegisterOn(builder);
+  std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> interceptors;
+  interceptors.push_back(std::make_unique<tandem::server::RequestLoggingFactory>(*admission.access, &metrics));
+  builder.experimental().SetInterceptorCreators(std::move(interceptors));
+  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+  if (!server || bound_port == 0) return nullptr;
+  return server;
+}
+
+// The metrics endpoint (--metrics-listen) and its port file, or none when not asked for.
+absl::StatusOr<std::unique_ptr<tandem::server::MetricsEndpoint>> StartMetrics(const ServerOptions& options,
+                                                                              tandem::server::Metrics& metrics) {
+  if (options.metrics_listen.empty()) return nullptr;
+  auto endpoint = tandem::server::MetricsEndpoint::Start(options.metrics_listen, metrics);
+  if (!endpoint.ok()) return endpoint.status();
+  spdlog::info("metrics on http://{}/metrics (port {})", options.metrics_listen, (*endpoint)->port());
+  if (!options.metrics_port_file.empty() && !tandem::WritePortFile(options.metrics_port_file, (*endpoint)->port())) {
+    return absl::UnavailableError("cannot write port file " + options.metrics_port_file);
+  }
+  return endpoint;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  sigset_t stop_signals = BlockStopSignals();
   ServerOptions options;
   options.db_path = DefaultDatabasePath();
   options.robot_urdf = DefaultRobotUrdf();
@@ -268,115 +413,39 @@ int main(int argc, char** argv) {
   tandem::server::ParseLogFormat(options.log_format, &log_format);
   tandem::server::ConfigureLogging(log_format, options.log_level);
 
-  auto access = options.tokens_file.empty() ? absl::StatusOr<tandem::server::AccessControl>(tandem::server::AccessControl())
-                                            : tandem::server::AccessControl::FromTokensFile(
-                                                  options.tokens_file, {options.auth_failure_burst, 2.0});
-  if (!access.ok()) {
-    spdlog::critical("{}", std::string(access.status().message()));
+  auto admission = AdmissionFor(options);
+  if (!admission.ok()) {
+    spdlog::critical("{}", std::string(admission.status().message()));
     return 2;
   }
-  if (const std::string refused = RefusedTransport(options, access->enabled()); !refused.empty()) {
-    spdlog::critical("{}", refused);
-    return 2;
-  }
-  const bool tls = !options.tls_cert.empty();
-  auto credentials = tandem::server::ServerCredentialsFor(options.tls_cert, options.tls_key, options.tls_client_ca);
-  if (!credentials.ok()) {
-    spdlog::critical("{}", std::string(credentials.status().message()));
-    return 2;
-  }
-
-  auto store = tandem::db::SceneStore::Open(options.db_path);
-  if (!store.ok()) {
-    spdlog::critical("{}", store.status().ToString());
+  auto state = OpenCellState(options);
+  if (!state.ok()) {
+    spdlog::critical("{}", state.status().ToString());
     return 1;
   }
-  auto execution_store = tandem::db::ExecutionStore::Open(options.db_path);
-  if (!execution_store.ok()) {
-    spdlog::critical("{}", execution_store.status().ToString());
-    return 1;
-  }
-  auto robot = tandem::robot::RobotModel::FromUrdfFile(options.robot_urdf);
-  if (!robot.ok()) {
-    spdlog::critical("cannot load the robot model: {}", robot.status().ToString());
-    return 1;
-  }
-  auto inverse_kinematics = std::make_shared<const tandem::robot::InverseKinematics>(*robot);
-  spdlog::info("robot {} from {}: {} joints, {} IK", robot->name(), options.robot_urdf, robot->num_joints(),
-               tandem::robot::ToString(inverse_kinematics->method()));
-
-  tandem::server::SceneChangeHub changes;
-  tandem::server::SceneService scene_service(**store, changes, *robot, *access, options.max_watchers,
-                                             static_cast<std::size_t>(options.max_message_bytes) / 2);
-  tandem::server::WorldCache worlds(*robot);
-  const tandem::server::RobotDurationFactory robot_durations = [inverse_kinematics](const tandem::model::Scene& scene) {
-    return tandem::process::RobotJointMotionDuration(inverse_kinematics, scene);
-  };
-  tandem::server::DurationEstimates duration_estimates(**execution_store, *robot, inverse_kinematics, worlds);
-  const tandem::server::MosaicDurations mosaic_durations{robot_durations, duration_estimates};
-  tandem::server::PlanningLimits planning_limits(options.planning);
-  const tandem::collision::SafetyMargin safety{.margin_m = options.safety_margin_m,
-                                               .sweep_allowance_m = tandem::action::kDefaultSweepAllowance};
-  tandem::server::PlannerService planner_service(**store, **execution_store, mosaic_durations, *robot, inverse_kinematics,
-                                                 worlds, planning_limits, *access,
-                                                 static_cast<std::size_t>(options.path_cache_paths), safety);
-  tandem::server::RobotService robot_service(*robot, inverse_kinematics, **store, worlds, *access);
-  tandem::server::ExecutionServiceOptions execution_options;
-  execution_options.worker_timeout_s = options.worker_timeout_s;
-  execution_options.dispatch_timeout_s = options.dispatch_timeout_s;
-  execution_options.max_execution_watchers = options.max_execution_watchers;
-  execution_options.kept_ended_executions = options.kept_ended_executions;
-  execution_options.safety = safety;
-  tandem::server::ExecutionService execution_service(**store, **execution_store, scene_service, changes, mosaic_durations,
-                                                     *robot, inverse_kinematics, worlds, planning_limits, *access,
-                                                     execution_options);
-
-  grpc::EnableDefaultHealthCheckService(true);
-  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
-  grpc::ServerBuilder builder;
-  int bound_port = 0;
-  builder.AddListeningPort(options.listen, *credentials, &bound_port);
-  builder.SetMaxReceiveMessageSize(options.max_message_bytes);
-  builder.SetMaxSendMessageSize(options.max_message_bytes);
-  builder.RegisterService(&scene_service);
-  builder.RegisterService(&planner_service);
-  builder.RegisterService(&robot_service);
-  builder.RegisterService(&execution_service);
-  tandem::server::AccessService access_service(*access);
-  builder.RegisterService(&access_service);
-  std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> interceptors;
+  Services services(options, *state, *admission->access);
   tandem::server::Metrics metrics;
-  interceptors.push_back(std::make_unique<tandem::server::RequestLoggingFactory>(*access, &metrics));
-  builder.experimental().SetInterceptorCreators(std::move(interceptors));
-  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
-  if (!server || bound_port == 0) {
+  int bound_port = 0;
+  std::unique_ptr<grpc::Server> server = BuildServer(options, *admission, services, metrics, bound_port);
+  if (!server) {
     spdlog::critical("cannot listen on {} (address in use or invalid?)", options.listen);
     return 1;
   }
   auto readiness = std::make_unique<tandem::server::ReadinessMonitor>(
-      **store, *server->GetHealthCheckService(), kServiceNames,
+      *state->store, *server->GetHealthCheckService(), kServiceNames,
       std::chrono::milliseconds(static_cast<int64_t>(options.readiness_interval_s * 1000)));
-  AddServiceMetrics(metrics, planner_service, worlds, scene_service, execution_service, planning_limits, *readiness,
-                    options.max_watchers);
-  std::unique_ptr<tandem::server::MetricsEndpoint> metrics_endpoint;
-  if (!options.metrics_listen.empty()) {
-    auto endpoint = tandem::server::MetricsEndpoint::Start(options.metrics_listen, metrics);
-    if (!endpoint.ok()) {
-      spdlog::critical("{}", std::string(endpoint.status().message()));
-      server->Shutdown();
-      return 1;
-    }
-    metrics_endpoint = *std::move(endpoint);
-    spdlog::info("metrics on http://{}/metrics (port {})", options.metrics_listen, metrics_endpoint->port());
-    if (!options.metrics_port_file.empty() && !tandem::WritePortFile(options.metrics_port_file, metrics_endpoint->port())) {
-      spdlog::critical("cannot write port file {}", options.metrics_port_file);
-      server->Shutdown();
-      return 1;
-    }
+  AddServiceMetrics(metrics, services.planner, services.worlds, services.scene, services.execution, services.limits,
+                    *readiness, options.max_watchers);
+  auto metrics_endpoint = StartMetrics(options, metrics);
+  if (!metrics_endpoint.ok()) {
+    spdlog::critical("{}", std::string(metrics_endpoint.status().message()));
+    server->Shutdown();
+    return 1;
   }
+  const bool tls = !options.tls_cert.empty();
   spdlog::info("tandem-server listening on port {} ({}, {}, {}), scene database {}", bound_port, options.listen,
                tls ? (options.tls_client_ca.empty() ? "TLS" : "mutual TLS") : "plaintext",
-               access->enabled() ? "callers need a role" : "every caller is admin", options.db_path);
+               admission->access->enabled() ? "callers need a role" : "every caller is admin", options.db_path);
   if (!options.port_file.empty() && !tandem::WritePortFile(options.port_file, bound_port)) {
     spdlog::critical("cannot write port file {}", options.port_file);
     server->Shutdown();
@@ -387,11 +456,10 @@ int main(int argc, char** argv) {
   sigwait(&stop_signals, &received);
   spdlog::info("received {}, shutting down (grace {} s)", received == SIGTERM ? "SIGTERM" : "SIGINT",
                options.shutdown_grace_s);
-  metrics_endpoint.reset();
+  metrics_endpoint->reset();
   readiness.reset();
   server->GetHealthCheckService()->Shutdown();
-  changes.Close();  // ends WatchScene streams, which would otherwise hold the shutdown to its deadline
-  execution_service.Close();  // likewise worker and WatchExecution streams
+  services.CloseStreams();
   server->Shutdown(std::chrono::system_clock::now() +
                    std::chrono::milliseconds(static_cast<int64_t>(options.shutdown_grace_s * 1000)));
   server->Wait();

@@ -214,9 +214,8 @@ int ServeEveryExecution(const tandem::client::GlobalOptions& global, const tande
   }
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+// What the command line sets.
+struct CommandLine {
   tandem::client::GlobalOptions global;
   tandem::cell::CellOptions cell;
   StartOptions start;
@@ -224,8 +223,12 @@ int main(int argc, char** argv) {
   std::string svg_file;
   std::vector<std::string> moves, removals, late_humans;
   double human_delta = -1.0;
+};
 
-  CLI::App app{"tandem-cell: the simulated cell (robot driver + human) executing a plan over tandem-server's API"};
+void AddCellOptions(CLI::App& app, CommandLine& line) {
+  tandem::client::GlobalOptions& global = line.global;
+  tandem::cell::CellOptions& cell = line.cell;
+  StartOptions& start = line.start;
   app.add_option("--server", global.server, "tandem-server address, host:port")->envname("TANDEM_SERVER")->capture_default_str();
   tandem::client::AddConnectionOptions(app, global);
   app.add_option("--execution", cell.execution_id, "join this execution (default: start one on the stored mosaic)");
@@ -255,69 +258,76 @@ int main(int argc, char** argv) {
                  "silent (a test of the server's takeover); 0: never")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
-  app.add_option("--human-delta", human_delta, "human durations drawn in nominal +- this, seconds (default: the plan's bound)");
+  app.add_option("--human-delta", line.human_delta,
+                 "human durations drawn in nominal +- this, seconds (default: the plan's bound)");
   app.add_option("--refusal-probability", cell.refusal_probability, "probability the human refuses a task")->capture_default_str();
-  app.add_option("--move-cube", moves, "move a cube at an execution time: ID@T:x,y,z");
-  app.add_option("--remove-cube", removals, "take a cube out of the cell at an execution time: ID@T");
-  app.add_option("--late-human", late_humans, "the human starts TASK this many seconds after its dispatch: TASK@S");
+  app.add_option("--move-cube", line.moves, "move a cube at an execution time: ID@T:x,y,z");
+  app.add_option("--remove-cube", line.removals, "take a cube out of the cell at an execution time: ID@T");
+  app.add_option("--late-human", line.late_humans,
+                 "the human starts TASK this many seconds after its dispatch: TASK@S");
   app.add_option("--robot-worker", cell.robot_worker, "the robot's worker id")->capture_default_str();
   app.add_option("--human-worker", cell.human_worker, "the human's worker id")->capture_default_str();
-  app.add_option("--robot-urdf", robot_urdf, "URDF of the cell's robot (the server's)")->capture_default_str();
-  app.add_option("--svg", svg_file, "also write the Gantt chart of what happened as SVG");
+  app.add_option("--robot-urdf", line.robot_urdf, "URDF of the cell's robot (the server's)")->capture_default_str();
+  app.add_option("--svg", line.svg_file, "also write the Gantt chart of what happened as SVG");
   app.add_flag("--json", global.json, "print the execution and the cell's figures as JSON");
-  app.require_subcommand(0, 1);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& error) {
-    return app.exit(error) == 0 ? kExitOk : kExitUsage;
-  }
-  if (human_delta >= 0.0) cell.human_delta_s = human_delta;
-  if (cell.robot_only) cell.real_time = true;
-  for (const std::string& text : moves) {
+}
+
+// The perturbations and late starts the command line gives, into line.cell; false (having said why) for
+// one that does not parse.
+bool ParseEvents(CommandLine& line) {
+  for (const std::string& text : line.moves) {
     tandem::cell::ScenePerturbation p;
     if (!ParsePerturbation(text, true, p)) {
       std::cerr << "tandem-cell: --move-cube \"" << text << "\" is not ID@T:x,y,z (e.g. cube-blue-01@20:0.3,0.3,0.775)\n";
-      return kExitUsage;
+      return false;
     }
-    cell.perturbations.push_back(p);
+    line.cell.perturbations.push_back(p);
   }
-  for (const std::string& text : removals) {
+  for (const std::string& text : line.removals) {
     tandem::cell::ScenePerturbation p;
     p.kind = tandem::cell::ScenePerturbation::Kind::kRemoveCube;
     if (!ParsePerturbation(text, false, p)) {
       std::cerr << "tandem-cell: --remove-cube \"" << text << "\" is not ID@T (e.g. cube-blue-01@20)\n";
-      return kExitUsage;
+      return false;
     }
-    cell.perturbations.push_back(p);
+    line.cell.perturbations.push_back(p);
   }
-  for (const std::string& text : late_humans) {
+  for (const std::string& text : line.late_humans) {
     tandem::cell::ScenePerturbation p;  // same ID@T shape
     if (!ParsePerturbation(text, false, p)) {
       std::cerr << "tandem-cell: --late-human \"" << text << "\" is not TASK@S (e.g. PickPlace_A1@8)\n";
-      return kExitUsage;
+      return false;
     }
-    cell.late_starts.push_back({p.object_id, p.at_s});
+    line.cell.late_starts.push_back({p.object_id, p.at_s});
   }
-  auto robot = tandem::robot::RobotModel::FromUrdfFile(robot_urdf);
-  if (!robot.ok()) {
-    std::cerr << "tandem-cell: " << robot.status().message() << "\n";
-    return tandem::client::kExitInputError;
-  }
-  {
-    tandem::cell::CellOptions check = cell;
-    if (check.execution_id.empty()) check.execution_id = "-";
-    if (auto s = tandem::cell::ValidateCellOptions(check); !s.ok()) {
-      std::cerr << "tandem-cell: " << s.message() << "\n";
-      return kExitUsage;
-    }
-  }
-  if (cell.robot_only && cell.execution_id.empty()) return ServeEveryExecution(global, *robot, cell);
+  return true;
+}
+
+void PrintCellReport(const tandem::cell::CellReport& report, const std::string& svg_file) {
+  tandem::client::PrintExecution(report.execution, svg_file);
+  std::cout << "cell: " << report.robot_tasks << " robot and " << report.human_tasks << " human tasks taken, "
+            << report.refusals << " refused, " << report.grasp_failures << " grasps failed, " << report.withdrawn_tasks
+            << " robot tasks withdrawn"
+            << (report.reconnects > 0 ? ", " + std::to_string(report.reconnects) + " streams replaced" : std::string())
+            << "; robot held " << tandem::client::FormatNumber(report.robot_held_s, 1) << " s, slowed "
+            << tandem::client::FormatNumber(report.robot_slowed_s, 1) << " s; least distance to the human "
+            << tandem::client::FormatNumber(report.min_distance_m, 3) << " m, while moving "
+            << tandem::client::FormatNumber(report.min_distance_moving_m, 3) << " m; "
+            << tandem::client::FormatNumber(report.wall_time_s, 1) << " s wall time\n";
+}
+
+// Runs the cell on its execution (started here when none was given) and prints what happened.
+int RunCell(CommandLine& line, const tandem::robot::RobotModel& robot) {
+  const tandem::client::GlobalOptions& global = line.global;
+  tandem::cell::CellOptions& cell = line.cell;
   const bool started_here = cell.execution_id.empty();
   if (started_here) {
-    start.seed = cell.seed;  // --seed: the planners' of the execution started here too, as its help says
-    if (int code = StartMosaicExecution(global, start, cell.real_time, &cell.execution_id); code != kExitOk) return code;
+    line.start.seed = cell.seed;  // --seed: the planners' of the execution started here too, as its help says
+    if (int code = StartMosaicExecution(global, line.start, cell.real_time, &cell.execution_id); code != kExitOk) {
+      return code;
+    }
   }
-  auto report = tandem::cell::RunSimulatedCell(tandem::client::Channel(global), *robot, cell);
+  auto report = tandem::cell::RunSimulatedCell(tandem::client::Channel(global), robot, cell);
   if (!report.ok()) {
     std::cerr << "tandem-cell: execution " << cell.execution_id << ": " << report.status().ToString() << "\n";
     if (started_here) {  // nobody else drives it: do not leave the cell blocked by it
@@ -332,17 +342,38 @@ int main(int argc, char** argv) {
   if (global.json) {
     std::cout << CellJson(*report);
   } else {
-    tandem::client::PrintExecution(report->execution, svg_file);
-    std::cout << "cell: " << report->robot_tasks << " robot and " << report->human_tasks << " human tasks taken, "
-              << report->refusals << " refused, " << report->grasp_failures << " grasps failed, " << report->withdrawn_tasks
-              << " robot tasks withdrawn"
-              << (report->reconnects > 0 ? ", " + std::to_string(report->reconnects) + " streams replaced" : std::string())
-              << "; robot held "
-              << tandem::client::FormatNumber(report->robot_held_s, 1) << " s, slowed "
-              << tandem::client::FormatNumber(report->robot_slowed_s, 1) << " s; least distance to the human "
-              << tandem::client::FormatNumber(report->min_distance_m, 3) << " m, while moving "
-              << tandem::client::FormatNumber(report->min_distance_moving_m, 3) << " m; "
-              << tandem::client::FormatNumber(report->wall_time_s, 1) << " s wall time\n";
+    PrintCellReport(*report, line.svg_file);
   }
   return report->execution.state() == tandem::v1::EXECUTION_STATE_SUCCEEDED ? kExitOk : kExitCallFailed;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CommandLine line;
+  CLI::App app{"tandem-cell: the simulated cell (robot driver + human) executing a plan over tandem-server's API"};
+  AddCellOptions(app, line);
+  app.require_subcommand(0, 1);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& error) {
+    return app.exit(error) == 0 ? kExitOk : kExitUsage;
+  }
+  tandem::cell::CellOptions& cell = line.cell;
+  if (line.human_delta >= 0.0) cell.human_delta_s = line.human_delta;
+  if (cell.robot_only) cell.real_time = true;
+  if (!ParseEvents(line)) return kExitUsage;
+  auto robot = tandem::robot::RobotModel::FromUrdfFile(line.robot_urdf);
+  if (!robot.ok()) {
+    std::cerr << "tandem-cell: " << robot.status().message() << "\n";
+    return tandem::client::kExitInputError;
+  }
+  tandem::cell::CellOptions check = cell;
+  if (check.execution_id.empty()) check.execution_id = "-";
+  if (auto s = tandem::cell::ValidateCellOptions(check); !s.ok()) {
+    std::cerr << "tandem-cell: " << s.message() << "\n";
+    return kExitUsage;
+  }
+  if (cell.robot_only && cell.execution_id.empty()) return ServeEveryExecution(line.global, *robot, cell);
+  return RunCell(line, *robot);
 }
