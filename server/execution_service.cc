@@ -143,7 +143,7 @@ absl::Status ExecutionService::StepAndPublish(Session& session, const std::strin
     update.set_description(description);
     for (const auto& watcher : session.watchers) watcher->updates.Offer(update);
   }
-  const absl::Status stored = Persist(session);
+  absl::Status stored = Persist(session);
   if (!session.Running() && !session.stop_sent) {
     session.stop_sent = true;
     session.ended_at_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
@@ -590,7 +590,9 @@ void ExecutionService::WithdrawStaleActions(Session& session) {
   auto scene = store_.GetScene();  // cached by version: a read of one row while nothing changed
   if (!scene.ok()) return;
   bool withdrew = false;
-  for (const auto& [task, pick] : picks) {
+  for (const auto& entry : picks) {
+    const execution::TaskProgress& task = entry.first;
+    const execution::PlannedPick& pick = entry.second;
     const std::optional<std::string> why =
         execution::WhyPickNoLongerHolds(*scene, pick, /*grasped_by_it=*/session.grasped.count(task.task_id) > 0);
     if (!why) continue;

@@ -98,7 +98,7 @@ absl::Status ExecutionService::RecordGrasp(Session& session, const execution::Wo
   if (!pick) return absl::OkStatus();
   // Checked as the report will be: a report that is refused records nothing.
   if (auto s = session.executive->Check(event, session.clock->NowS()); !s.ok()) return s;
-  const absl::Status grasped =
+  absl::Status grasped =
       scene_.RecordObjectState(pick->object_id, model::ObjectState::kFree, model::ObjectState::kGrasped);
   if (grasped.code() == absl::StatusCode::kUnavailable) {
     return absl::UnavailableError(StrCat("cube ", Quoted(pick->object_id), " cannot be recorded as grasped (",

@@ -416,7 +416,8 @@ std::string_view ToString(PathSource source) {
   return EnumName(source, kNames);
 }
 
-absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr<const collision::CollisionWorld> world,
+absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene,
+                                      const std::shared_ptr<const collision::CollisionWorld>& world,
                                       const robot::InverseKinematics& ik, const ActionModel& action,
                                       const ObjectSelector& selector, const std::string& slot_label,
                                       const std::vector<double>& start, const ActionPlanningOptions& options,

@@ -123,7 +123,8 @@ struct ActionPlan {
 // deadline's, Termination::CancelledByDeadline), CANCELLED; INVALID_ARGUMENT for kPrecomputed without a
 // path_cache, lookahead_goals < 1 or a budget out of range; goal generation's errors as they come. Nothing in
 // the scene changes.
-absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene, std::shared_ptr<const collision::CollisionWorld> world,
+absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene,
+                                      const std::shared_ptr<const collision::CollisionWorld>& world,
                                       const robot::InverseKinematics& ik, const ActionModel& action,
                                       const ObjectSelector& selector, const std::string& slot_label,
                                       const std::vector<double>& start, const ActionPlanningOptions& options,

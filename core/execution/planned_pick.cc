@@ -1,6 +1,7 @@
 #include "core/execution/planned_pick.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "core/common/quote.h"
 #include "core/common/str_cat.h"
@@ -18,7 +19,7 @@ std::optional<std::string> WhyPickNoLongerHolds(const model::Scene& scene, const
   }
   const double moved = model::Distance(object->pose.position, pick.position);
   if (moved > kGraspTolerance_m) {
-    return StrCat("cube ", Quoted(pick.object_id), " moved ", static_cast<int>(moved * 1000.0 + 0.5),
+    return StrCat("cube ", Quoted(pick.object_id), " moved ", std::lround(moved * 1000.0),
                   " mm from where its grasp was planned");
   }
   return std::nullopt;

@@ -9,7 +9,8 @@ namespace tandem::execution {
 
 absl::StatusOr<model::ProcessModel> ResumedModel(const model::ProcessModel& model,
                                                  const std::map<std::string, double>& done, double now_s) {
-  for (const auto& [task, end_s] : done) {
+  for (const auto& entry : done) {
+    const std::string& task = entry.first;
     const bool known = std::any_of(model.tasks.begin(), model.tasks.end(), [&](const model::Task& t) { return t.id == task; });
     if (!known) return absl::NotFoundError(StrCat("done task ", Quoted(task), " is not a task of the execution's model"));
   }
