@@ -299,7 +299,7 @@ class ExecutionService::WorkerReactor final
     if (first.worker_id().empty()) return {grpc::StatusCode::INVALID_ARGUMENT, "worker_id: the first message must name the worker"};
     const std::shared_ptr<Session> session = service_.Find(first.execution_id());
     if (!session) return {grpc::StatusCode::NOT_FOUND, StrCat("execution ", Quoted(first.execution_id()), " not found")};
-    const std::string worker_id = first.worker_id();
+    const std::string& worker_id = first.worker_id();
     std::lock_guard session_lock(session->mutex);
     const bool in_model = std::any_of(session->model.workers.begin(), session->model.workers.end(),
                                       [&](const model::Worker& w) { return w.id == worker_id; });

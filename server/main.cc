@@ -79,14 +79,19 @@ std::string DefaultRobotUrdf() { return tandem::ShippedDataFile(TANDEM_DATA_DIR_
 const std::vector<std::string> kServiceNames = {"tandem.v1.SceneService", "tandem.v1.PlannerService", "tandem.v1.RobotService",
                                                 "tandem.v1.ExecutionService", "tandem.v1.AccessService"};
 
-// Every command-line option of the server, into `options`.
-void AddServerOptions(CLI::App& app, ServerOptions& options) {
+// The server's command-line options, into `options`, in four groups (AddServerOptions adds them all).
+// Where it listens, its database and robot, its logs and metrics, its limits as a process.
+void AddServingOptions(CLI::App& app, ServerOptions& options) {
   app.add_option("--listen", options.listen, "address to listen on (host:port; port 0 picks a free one)")
       ->envname("TANDEM_LISTEN")
       ->capture_default_str();
   app.add_option("--db", options.db_path, "SQLite scene database file (created when missing)")
       ->envname("TANDEM_DB")
       ->capture_default_str();
+  app.add_option("--robot-urdf", options.robot_urdf, "URDF of the cell's robot")
+      ->envname("TANDEM_ROBOT_URDF")
+      ->capture_default_str();
+  app.add_option("--port-file", options.port_file, "write the bound port to this file once serving");
   app.add_option("--log-level", options.log_level, "trace, debug, info, warn, error or off")
       ->envname("TANDEM_LOG_LEVEL")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
@@ -101,45 +106,20 @@ void AddServerOptions(CLI::App& app, ServerOptions& options) {
                  "serve Prometheus metrics on http://ADDRESS/metrics (host:port; off when empty)")
       ->envname("TANDEM_METRICS_LISTEN");
   app.add_option("--metrics-port-file", options.metrics_port_file, "write the metrics port to this file once serving");
-  app.add_option("--max-watchers", options.max_watchers, "WatchScene streams open at once; more get RESOURCE_EXHAUSTED")
-      ->check(CLI::Range(1, 100000))
-      ->capture_default_str();
-  app.add_option("--path-cache-paths", options.path_cache_paths,
-                 "paths PRECOMPUTED's cache keeps; past that the least recently used go")
-      ->check(CLI::Range(1, 10000000))
-      ->capture_default_str();
-  app.add_option("--safety-margin", options.safety_margin_m,
-                 "metres every planned robot trajectory keeps from obstacles, cubes and the human (not from the table "
-                 "and the neighbouring cubes where it reaches down to a grasp or a place)")
-      ->envname("TANDEM_SAFETY_MARGIN")
-      ->check(CLI::Range(0.0, tandem::collision::kMaxSafetyMargin))
-      ->capture_default_str();
-  app.add_option("--robot-urdf", options.robot_urdf, "URDF of the cell's robot")
-      ->envname("TANDEM_ROBOT_URDF")
-      ->capture_default_str();
-  app.add_option("--port-file", options.port_file, "write the bound port to this file once serving");
   app.add_option("--max-message-bytes", options.max_message_bytes, "largest request or response accepted")
       ->check(CLI::Range(1024, 1 << 30))
       ->capture_default_str();
   app.add_option("--shutdown-grace", options.shutdown_grace_s, "seconds in-flight calls get at shutdown")
       ->check(CLI::Range(0.0, 300.0))
       ->capture_default_str();
-  app.add_option("--max-concurrent-plans", options.planning.max_concurrent,
-                 "PlanProcess, PlanAction and StartExecution calls planning at once (each may take ~450 MB); "
-                 "more wait in a short queue, then get RESOURCE_EXHAUSTED")
-      ->check(CLI::Range(1, 256))
+  app.add_option("--readiness-interval", options.readiness_interval_s,
+                 "seconds between probes of the database; health is NOT_SERVING while it cannot be written")
+      ->check(CLI::Range(0.05, 60.0))
       ->capture_default_str();
-  app.add_option("--max-queued-plans", options.planning.max_waiting,
-                 "planning calls that wait for a turn (at most --plan-queue-wait s) before RESOURCE_EXHAUSTED")
-      ->check(CLI::Range(0, 1024))
-      ->capture_default_str();
-  app.add_option("--plan-queue-wait", options.planning.max_wait_s, "seconds a queued planning call waits for a turn")
-      ->check(CLI::Range(0.0, 600.0))
-      ->capture_default_str();
-  app.add_option("--max-plan-seconds", options.planning.max_plan_seconds,
-                 "the longest any planning call plans, whatever its budget or deadline")
-      ->check(CLI::Range(0.1, 3600.0))
-      ->capture_default_str();
+}
+
+// Who may call it, and over what transport.
+void AddAccessOptions(CLI::App& app, ServerOptions& options) {
   app.add_option("--tokens", options.tokens_file,
                  "file of callers' token hashes (and client certificate names) and their roles; see README")
       ->envname("TANDEM_TOKENS")
@@ -156,9 +136,50 @@ void AddServerOptions(CLI::App& app, ServerOptions& options) {
       ->check(CLI::ExistingFile);
   app.add_flag("--insecure", options.insecure,
                "allow a non-loopback address without TLS and tokens (a trusted, isolated network only)");
-  app.add_option("--readiness-interval", options.readiness_interval_s,
-                 "seconds between probes of the database; health is NOT_SERVING while it cannot be written")
-      ->check(CLI::Range(0.05, 60.0))
+  app.add_option("--auth-failure-burst", options.auth_failure_burst,
+                 "unknown tokens a peer address may present at once before its calls are refused (refilled at 2/s)")
+      ->check(CLI::Range(1.0, 1e6))
+      ->capture_default_str();
+}
+
+// The planners' bounds and the robot's safety margin.
+void AddPlanningOptions(CLI::App& app, ServerOptions& options) {
+  app.add_option("--max-concurrent-plans", options.planning.max_concurrent,
+                 "PlanProcess, PlanAction and StartExecution calls planning at once (each may take ~450 MB); "
+                 "more wait in a short queue, then get RESOURCE_EXHAUSTED")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
+  app.add_option("--max-queued-plans", options.planning.max_waiting,
+                 "planning calls that wait for a turn (at most --plan-queue-wait s) before RESOURCE_EXHAUSTED")
+      ->check(CLI::Range(0, 1024))
+      ->capture_default_str();
+  app.add_option("--plan-queue-wait", options.planning.max_wait_s, "seconds a queued planning call waits for a turn")
+      ->check(CLI::Range(0.0, 600.0))
+      ->capture_default_str();
+  app.add_option("--max-plan-seconds", options.planning.max_plan_seconds,
+                 "the longest any planning call plans, whatever its budget or deadline")
+      ->check(CLI::Range(0.1, 3600.0))
+      ->capture_default_str();
+  app.add_option("--path-cache-paths", options.path_cache_paths,
+                 "paths PRECOMPUTED's cache keeps; past that the least recently used go")
+      ->check(CLI::Range(1, 10000000))
+      ->capture_default_str();
+  app.add_option("--safety-margin", options.safety_margin_m,
+                 "metres every planned robot trajectory keeps from obstacles, cubes and the human (not from the table "
+                 "and the neighbouring cubes where it reaches down to a grasp or a place)")
+      ->envname("TANDEM_SAFETY_MARGIN")
+      ->check(CLI::Range(0.0, tandem::collision::kMaxSafetyMargin))
+      ->capture_default_str();
+}
+
+// The streams it keeps open and the executions' workers.
+void AddStreamOptions(CLI::App& app, ServerOptions& options) {
+  app.add_option("--max-watchers", options.max_watchers, "WatchScene streams open at once; more get RESOURCE_EXHAUSTED")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  app.add_option("--max-execution-watchers", options.max_execution_watchers,
+                 "WatchExecution streams open at once; more get RESOURCE_EXHAUSTED")
+      ->check(CLI::Range(1, 4096))
       ->capture_default_str();
   app.add_option("--worker-timeout", options.worker_timeout_s,
                  "seconds a worker whose stream dropped mid-task has to reconnect before its task fails")
@@ -169,18 +190,18 @@ void AddServerOptions(CLI::App& app, ServerOptions& options) {
                  "back and re-allocated; 0: never")
       ->check(CLI::Range(0.0, 86400.0))
       ->capture_default_str();
-  app.add_option("--auth-failure-burst", options.auth_failure_burst,
-                 "unknown tokens a peer address may present at once before its calls are refused (refilled at 2/s)")
-      ->check(CLI::Range(1.0, 1e6))
-      ->capture_default_str();
-  app.add_option("--max-execution-watchers", options.max_execution_watchers,
-                 "WatchExecution streams open at once; more get RESOURCE_EXHAUSTED")
-      ->check(CLI::Range(1, 4096))
-      ->capture_default_str();
   app.add_option("--kept-ended-executions", options.kept_ended_executions,
                  "ended executions kept in memory (at most 10 min); older ones are read from the database")
       ->check(CLI::Range(0, 1000))
       ->capture_default_str();
+}
+
+// Every command-line option of the server.
+void AddServerOptions(CLI::App& app, ServerOptions& options) {
+  AddServingOptions(app, options);
+  AddAccessOptions(app, options);
+  AddPlanningOptions(app, options);
+  AddStreamOptions(app, options);
 }
 
 // The services' counters and gauges, read at each scrape.
