@@ -374,14 +374,23 @@ TEST(AccessLimits, UnknownTokensFromOnePeerAreSlowed) {
   EXPECT_EQ(server->Stop(), 0);
 }
 
+// A server in `d` (with MakeCertificates' files) on mutual TLS: the client certificate's common name
+// cell-driver is an operator, the tokens file's admin token an admin. `flags` are added.
+std::unique_ptr<ServerProcess> StartMutualTlsServer(const std::filesystem::path& d,
+                                                    std::vector<std::string> flags = {}) {
+  const std::vector<std::string> tls = {"--tls-cert",      (d / "server.pem").string(),
+                                        "--tls-key",       (d / "server.key").string(),
+                                        "--tls-client-ca", (d / "ca.pem").string(),
+                                        "--tokens",        WriteTokensFile(d, "subject:cell-driver operator\n")};
+  flags.insert(flags.end(), tls.begin(), tls.end());
+  return ServerProcess::Start(d / "tandem.db", d / "server.log", flags);
+}
+
 TEST(TransportSecurity, TlsWithTokensAndAClientCertificateAsARole) {
   TemporaryDirectory directory;
   const auto& d = directory.path();
   ASSERT_TRUE(MakeCertificates(d));
-  auto server = ServerProcess::Start(
-      d / "tandem.db", d / "server.log",
-      {"--tls-cert", (d / "server.pem").string(), "--tls-key", (d / "server.key").string(), "--tls-client-ca",
-       (d / "ca.pem").string(), "--tokens", WriteTokensFile(d, "subject:cell-driver operator\n")});
+  auto server = StartMutualTlsServer(d);
   ASSERT_NE(server, nullptr);
   // With the client's certificate: TLS verified both ways; its common name is an operator.
   grpc::SslCredentialsOptions mutual;
@@ -417,10 +426,7 @@ TEST(TransportSecurity, HandshakeFailuresAreLoggedAsJsonRecords) {
   TemporaryDirectory directory;
   const auto& d = directory.path();
   ASSERT_TRUE(MakeCertificates(d));
-  auto server = ServerProcess::Start(
-      d / "tandem.db", d / "server.log",
-      {"--log-format", "json", "--tls-cert", (d / "server.pem").string(), "--tls-key", (d / "server.key").string(),
-       "--tls-client-ca", (d / "ca.pem").string(), "--tokens", WriteTokensFile(d, "subject:cell-driver operator\n")});
+  auto server = StartMutualTlsServer(d, {"--log-format", "json"});
   ASSERT_NE(server, nullptr);
   grpc::SslCredentialsOptions server_only;
   server_only.pem_root_certs = Read(d / "ca.pem");

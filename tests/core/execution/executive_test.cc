@@ -708,28 +708,42 @@ std::optional<double> ActualStart(const Executive& executive, const std::string&
   return std::nullopt;
 }
 
-TEST(Executive, AWorkerClockALittleOffIsTakenAtTheDispatchOrNowAndOneFarOffIsRefused) {
-  const model::ProcessModel m = CellModel();
-  VirtualClock clock;
-  ASSERT_TRUE(clock.AdvanceTo(10.0).ok());
-  ScriptedActionPlanner planner;
+// The cell's model started at 10 s on `clock`, workers' clocks allowed 0.5 s off; its first dispatches.
+std::unique_ptr<Executive> StartWithSkewedWorkers(const model::ProcessModel& m, VirtualClock& clock,
+                                                  ScriptedActionPlanner& planner, std::vector<Dispatch>& dispatches) {
+  EXPECT_TRUE(clock.AdvanceTo(10.0).ok());
   ExecutiveOptions options;
   options.worker_clock_skew_s = 0.5;
   auto executive = Executive::Start(m, PlanOf(m), clock, planner, options);
-  ASSERT_TRUE(executive.ok()) << executive.status();
-  const std::vector<Dispatch> dispatches = (*executive)->Step();
+  EXPECT_TRUE(executive.ok()) << executive.status();
+  if (!executive.ok()) return nullptr;
+  dispatches = (*executive)->Step();
+  return *std::move(executive);
+}
+
+TEST(Executive, AWorkerClockALittleOffIsTakenAtTheDispatchOrNowAndOneFarOffIsRefused) {
+  const model::ProcessModel m = CellModel();
+  VirtualClock clock;
+  ScriptedActionPlanner planner;
+  std::vector<Dispatch> dispatches;
+  auto executive = StartWithSkewedWorkers(m, clock, planner, dispatches);
+  ASSERT_NE(executive, nullptr);
   ASSERT_GE(dispatches.size(), 2u);
-  const absl::Status far = (*executive)->Report(Event(WorkerEventKind::kStarted, dispatches[0].worker_id, dispatches[0].task_id, 9.0));
+  const absl::Status far =
+      executive->Report(Event(WorkerEventKind::kStarted, dispatches[0].worker_id, dispatches[0].task_id, 9.0));
   EXPECT_EQ(far.code(), absl::StatusCode::kInvalidArgument) << far;
   EXPECT_THAT(std::string(far.message()), HasSubstr("before the task was dispatched (10 s)"));
-  ASSERT_TRUE((*executive)->Report(Event(WorkerEventKind::kStarted, dispatches[0].worker_id, dispatches[0].task_id, 9.7)).ok());
-  EXPECT_EQ(ActualStart(**executive, dispatches[0].task_id), 10.0);
+  ASSERT_TRUE(
+      executive->Report(Event(WorkerEventKind::kStarted, dispatches[0].worker_id, dispatches[0].task_id, 9.7)).ok());
+  EXPECT_EQ(ActualStart(*executive, dispatches[0].task_id), 10.0);
   // Ahead: a little is taken now, far is refused.
-  const absl::Status early = (*executive)->Report(Event(WorkerEventKind::kStarted, dispatches[1].worker_id, dispatches[1].task_id, 11.0));
+  const absl::Status early =
+      executive->Report(Event(WorkerEventKind::kStarted, dispatches[1].worker_id, dispatches[1].task_id, 11.0));
   EXPECT_EQ(early.code(), absl::StatusCode::kInvalidArgument) << early;
   EXPECT_THAT(std::string(early.message()), HasSubstr("is not a time up to now (10 s)"));
-  ASSERT_TRUE((*executive)->Report(Event(WorkerEventKind::kStarted, dispatches[1].worker_id, dispatches[1].task_id, 10.3)).ok());
-  EXPECT_EQ(ActualStart(**executive, dispatches[1].task_id), 10.0);
+  ASSERT_TRUE(
+      executive->Report(Event(WorkerEventKind::kStarted, dispatches[1].worker_id, dispatches[1].task_id, 10.3)).ok());
+  EXPECT_EQ(ActualStart(*executive, dispatches[1].task_id), 10.0);
 }
 
 // Two workers' clocks a little apart: the later report stamped earlier keeps its worker's start, and the
@@ -737,24 +751,19 @@ TEST(Executive, AWorkerClockALittleOffIsTakenAtTheDispatchOrNowAndOneFarOffIsRef
 TEST(Executive, TheHistoryNeverGoesBackWhenAWorkersClockIsALittleBehind) {
   const model::ProcessModel m = CellModel();
   VirtualClock clock;
-  ASSERT_TRUE(clock.AdvanceTo(10.0).ok());
   ScriptedActionPlanner planner;
-  ExecutiveOptions options;
-  options.worker_clock_skew_s = 0.5;
-  auto executive = Executive::Start(m, PlanOf(m), clock, planner, options);
-  ASSERT_TRUE(executive.ok()) << executive.status();
-  const std::vector<Dispatch> dispatches = (*executive)->Step();
+  std::vector<Dispatch> dispatches;
+  auto executive = StartWithSkewedWorkers(m, clock, planner, dispatches);
+  ASSERT_NE(executive, nullptr);
   ASSERT_GE(dispatches.size(), 2u);
   ASSERT_NE(dispatches[0].worker_id, dispatches[1].worker_id);
   ASSERT_TRUE(clock.AdvanceTo(10.4).ok());
-  ASSERT_TRUE((*executive)
-                  ->Report(Event(WorkerEventKind::kStarted, dispatches[0].worker_id, dispatches[0].task_id, 10.4))
-                  .ok());
-  ASSERT_TRUE((*executive)
-                  ->Report(Event(WorkerEventKind::kStarted, dispatches[1].worker_id, dispatches[1].task_id, 10.1))
-                  .ok());
-  EXPECT_EQ(ActualStart(**executive, dispatches[1].task_id), 10.1);
-  const std::vector<ExecutionEvent>& history = (*executive)->history();
+  ASSERT_TRUE(
+      executive->Report(Event(WorkerEventKind::kStarted, dispatches[0].worker_id, dispatches[0].task_id, 10.4)).ok());
+  ASSERT_TRUE(
+      executive->Report(Event(WorkerEventKind::kStarted, dispatches[1].worker_id, dispatches[1].task_id, 10.1)).ok());
+  EXPECT_EQ(ActualStart(*executive, dispatches[1].task_id), 10.1);
+  const std::vector<ExecutionEvent>& history = executive->history();
   ASSERT_GE(history.size(), 2u);
   for (std::size_t i = 1; i < history.size(); ++i) {
     EXPECT_GE(history[i].time_s, history[i - 1].time_s) << "event " << i << " of " << history.size();
