@@ -27,6 +27,7 @@ v1::DurationEstimate ToProto(const cell::DurationEstimate& estimate) {
     e->set_robot_task_id(entry.robot_task_id);
     e->set_human_task_id(entry.human_task_id);
     e->set_extra_s(entry.extra_s);
+    e->set_blocking(entry.blocking);
   }
   for (const std::string& task : estimate.unplannable_tasks) out.add_unplannable_task_ids(task);
   out.set_actions_planned(estimate.actions_planned);
@@ -43,7 +44,7 @@ cell::DurationEstimate FromProto(const v1::DurationEstimate& estimate) {
                                task.blocking_human_tasks()});
   }
   for (const v1::SynergyEntry& entry : estimate.synergy()) {
-    out.synergy.push_back({entry.robot_task_id(), entry.human_task_id(), entry.extra_s()});
+    out.synergy.push_back({entry.robot_task_id(), entry.human_task_id(), entry.extra_s(), entry.blocking()});
   }
   out.unplannable_tasks = {estimate.unplannable_task_ids().begin(), estimate.unplannable_task_ids().end()};
   out.actions_planned = estimate.actions_planned();

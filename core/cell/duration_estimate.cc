@@ -46,11 +46,10 @@ struct HumanTaskInput {
   HumanTaskMotion motion;
 };
 
-// A human task's synergy entry for a robot task, and whether its reach blocks the robot's task (the entry
-// is then the wait before the start, not a slowdown).
+// A human task's synergy entry for a robot task; a blocking one's extra_s is the wait before the start,
+// not a slowdown.
 struct Interference {
   model::SynergyEntry entry;
-  bool blocking = false;
   const HumanTaskInput* human = nullptr;
 };
 
@@ -361,7 +360,7 @@ std::vector<ScheduledHumanTask> Estimator::HumanAtWork(std::mt19937_64& random,
 void Estimator::PlayBesideTheHumanAtWork(size_t t, const std::vector<Interference>& synergy, SeparationMonitor& monitor) {
   std::set<const HumanTaskInput*> blocking;
   for (const Interference& entry : synergy) {
-    if (entry.blocking) blocking.insert(entry.human);
+    if (entry.entry.blocking) blocking.insert(entry.human);
   }
   std::vector<const HumanTaskMotion*> first, next;
   for (const HumanTaskInput& human : human_tasks_) {
@@ -405,13 +404,13 @@ std::vector<Interference> Estimator::SynergyOf(size_t t, SeparationMonitor& moni
     if (BlockedBy(first, human, checker)) {
       // The robot waits for the human's task to end before it can start: what the overlap costs, though
       // not part of the robot's duration once it starts.
-      entries.push_back({{action.task_id, human.task_id, human.motion.duration_s()}, true, &human});
+      entries.push_back({{action.task_id, human.task_id, human.motion.duration_s(), /*blocking=*/true}, &human});
       continue;
     }
     const double together =
         MonitoredDuration(monitor, action, &human.motion, scene_.human, options_.human, options_.step_s, Limit(action));
     const double extra = std::isfinite(together) ? together - first.duration_s : Limit(action);
-    if (extra >= options_.min_synergy_s) entries.push_back({{action.task_id, human.task_id, extra}, false, &human});
+    if (extra >= options_.min_synergy_s) entries.push_back({{action.task_id, human.task_id, extra}, &human});
   }
   return entries;
 }
@@ -446,7 +445,7 @@ absl::StatusOr<DurationEstimate> Estimator::Run(const model::ProcessModel& model
     synergy[t] = SynergyOf(t, monitors[worker], human_boxes);
     std::vector<std::string> interfering;  // the slots of the human tasks that slow this one
     for (const Interference& interference : synergy[t]) {
-      if (!interference.blocking) interfering.push_back(interference.human->slot_label);
+      if (!interference.entry.blocking) interfering.push_back(interference.human->slot_label);
     }
     for (int s = 1; s < options_.samples_per_task; ++s) {
       samples_[t][s] = PlanLaterSample(t, s, interfering, monitors[worker]);
@@ -474,7 +473,7 @@ absl::StatusOr<DurationEstimate> Estimator::Run(const model::ProcessModel& model
     double interference = 0.0;
     int interfering = 0;
     for (const Interference& entry : synergy[t]) {
-      if (entry.blocking) {
+      if (entry.entry.blocking) {
         ++task.blocking_human_tasks;
         continue;
       }
@@ -597,6 +596,9 @@ class Digest {
 std::string EstimateDigest(const model::Scene& scene, const robot::RobotModel& robot,
                            const DurationEstimateOptions& options) {
   Digest digest;
+  // What an estimate holds: a stored one of an older form (one without its blocking pairs) is computed anew.
+  constexpr std::int64_t kEstimateForm = 2;
+  digest.Add(kEstimateForm);
   const auto add_pose = [&](const Eigen::Isometry3d& pose) { digest.Add(pose.matrix().data(), sizeof(double) * 16); };
   for (const robot::Joint& joint : robot.joints()) {
     digest.Add(joint.name).Add(static_cast<std::int64_t>(joint.type)).Add(joint.axis.data(), sizeof(double) * 3);

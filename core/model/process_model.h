@@ -56,11 +56,15 @@ struct Precedence {
   double min_gap_s = 0.0;
 };
 
-// Extra duration when a robot task and a human task run at the same time (s_ij of the paper).
+// Extra duration when a robot task and a human task run at the same time (s_ij of the paper). A blocking
+// entry is a pair that cannot run at the same time at all (the human's reach leaves the robot no way to its
+// goals): a plan orders the two, one ending before the other starts, and extra_s is only what an overlap
+// would have cost in waiting.
 struct SynergyEntry {
   std::string robot_task_id;
   std::string human_task_id;
   double extra_s = 0.0;
+  bool blocking = false;
 };
 
 // A task already under way when the process is (re)planned, e.g. by the executive: it stays with its

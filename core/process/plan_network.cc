@@ -40,6 +40,8 @@ absl::StatusOr<PlanNetwork> BuildPlanNetwork(const model::ProcessModel& model, c
 
   PlanNetwork out;
   temporal::TemporalNetwork& network = out.network;
+  // Task id -> its earliest start in the plan, then its start in the plan's expected schedule.
+  std::map<std::string, std::pair<double, double>> planned_start;
   for (const auto& timeline : plan.timelines) {
     if (timeline.worker_id.empty()) continue;
     auto worker = workers.find(timeline.worker_id);
@@ -79,6 +81,7 @@ absl::StatusOr<PlanNetwork> BuildPlanNetwork(const model::ProcessModel& model, c
       if (status.ok() && !sequence.empty()) status = network.AddConstraint(out.tasks[sequence.back()].end, start, 0.0, kInfinity);
       if (!status.ok()) return Violation(StrCat("timeline of ", Quoted(timeline.worker_id), " at task ", Quoted(token.value), ": ", status.message()));
       out.tasks[token.value] = {start, end, timeline.worker_id, *duration, {lb, ub}, contingent};
+      planned_start[token.value] = {token.start.lower_s, token.expected_start_s};
       sequence.push_back(token.value);
     }
   }
@@ -99,6 +102,26 @@ absl::StatusOr<PlanNetwork> BuildPlanNetwork(const model::ProcessModel& model, c
       return Violation(StrCat("precedence ", Quoted(precedence.before), " before ", Quoted(precedence.after), ": ", status.message()));
     }
     out.predecessors[precedence.after].emplace_back(precedence.before, precedence.min_gap_s);
+  }
+  // A blocking pair, robot's task and human's, never overlaps: the one the plan starts first (by its
+  // earliest start, then its expected one) ends before the other starts.
+  for (const model::SynergyEntry& entry : model.synergy) {
+    if (!entry.blocking || (running.count(entry.robot_task_id) && running.count(entry.human_task_id))) continue;
+    auto robot = out.tasks.find(entry.robot_task_id);
+    auto human = out.tasks.find(entry.human_task_id);
+    if (robot == out.tasks.end() || human == out.tasks.end()) continue;  // unknown ids: validation names them
+    if (workers.at(robot->second.worker_id)->kind != model::WorkerKind::kRobot ||
+        workers.at(human->second.worker_id)->kind != model::WorkerKind::kHuman) {
+      continue;  // allocated otherwise: the pair's geometry does not arise
+    }
+    const bool robot_first = planned_start[robot->first] <= planned_start[human->first];
+    const auto& [before, after] = robot_first ? std::pair(robot, human) : std::pair(human, robot);
+    const absl::Status status = network.AddConstraint(before->second.end, after->second.start, 0.0, kInfinity);
+    if (!status.ok()) {
+      return Violation(
+          StrCat("blocking pair ", Quoted(before->first), " before ", Quoted(after->first), ": ", status.message()));
+    }
+    out.predecessors[after->first].emplace_back(before->first, 0.0);
   }
   if (model.max_process_time_s > 0.0) {
     for (const auto& [task, token] : out.tasks) {

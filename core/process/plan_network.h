@@ -2,7 +2,8 @@
 // The temporal network of a process plan, rebuilt from the plan's worker timelines and the model alone:
 // each worker's tokens in timeline order, every task's duration from the model (a contingent link unless
 // its worker is controllable), the precedences between tasks (a target's precedence holds for each of its
-// tasks) and the horizon. The plan checker judges a plan on it; the executive dispatches on it.
+// tasks), each blocking pair of the synergy ordered as the plan's expected schedule orders it, and the
+// horizon. The plan checker judges a plan on it; the executive dispatches on it.
 
 #include <map>
 #include <string>
@@ -28,7 +29,7 @@ struct PlanNetwork {
   temporal::TemporalNetwork network;
   std::map<std::string, PlannedTask> tasks;             // by task id
   std::map<std::string, std::vector<std::string>> sequences;  // worker id -> its task ids, in order
-  // Task-level precedences: after task id -> (before task id, min gap).
+  // Task-level precedences, blocking pairs' orders among them: after task id -> (before task id, min gap).
   std::map<std::string, std::vector<std::pair<std::string, double>>> predecessors;
 };
 

@@ -1,6 +1,7 @@
 #include "core/process/process_compiler.h"
 
 #include <algorithm>
+#include <set>
 
 namespace tandem::process {
 namespace {
@@ -109,7 +110,11 @@ CompiledProcess CompileProcess(const model::ProcessModel& model, const CompileOp
     };
     domain.orderings.push_back({ref(precedence.before), ref(precedence.after), precedence.min_gap_s});
   }
+  std::set<std::string> running;
+  for (const model::RunningTask& task : model.running) running.insert(task.task_id);
   for (const model::SynergyEntry& entry : model.synergy) {
+    // Two tasks under way together already overlap: nothing is left to order.
+    if (entry.blocking && running.count(entry.robot_task_id) && running.count(entry.human_task_id)) continue;
     for (size_t r = 0; r < model.workers.size(); ++r) {
       if (model.workers[r].kind != model::WorkerKind::kRobot) continue;
       auto robot_value = worker_value[r].find(entry.robot_task_id);
@@ -118,9 +123,13 @@ CompiledProcess CompileProcess(const model::ProcessModel& model, const CompileOp
         if (model.workers[h].kind != model::WorkerKind::kHuman) continue;
         auto human_value = worker_value[h].find(entry.human_task_id);
         if (human_value == worker_value[h].end()) continue;
-        domain.overlap_costs.push_back({{out.worker_variables[r], robot_value->second},
-                                        {out.worker_variables[h], human_value->second},
-                                        entry.extra_s});
+        const timeline::ValueRef robot{out.worker_variables[r], robot_value->second};
+        const timeline::ValueRef human{out.worker_variables[h], human_value->second};
+        if (entry.blocking) {
+          domain.exclusions.push_back({robot, human});
+        } else {
+          domain.overlap_costs.push_back({robot, human, entry.extra_s});
+        }
       }
     }
   }

@@ -8,8 +8,8 @@
 //     worker's duration interval and controllability: a task's token requires, as alternatives, a token
 //     of the same task on one allowed worker's timeline at the same time (equals);
 //   - a running task before every other task of its worker (value orderings on that worker's variable);
-//   - precedences as orderings, the synergy matrix as overlap costs between robot and human values, the
-//     maximum process time as the horizon.
+//   - precedences as orderings, the synergy matrix as overlap costs between robot and human values (a
+//     blocking entry as an exclusion of the two values instead), the maximum process time as the horizon.
 
 #include <map>
 #include <string>

@@ -25,6 +25,7 @@ timeline::PlannerOptions SearchOptions(const ProcessPlanningOptions& options) {
       for (size_t k = 0; k < timeline.tokens.size(); ++k) {
         hint.timeline_of_value[timeline.tokens[k].value] = timeline.worker_id;
         hint.rank_of_value[timeline.tokens[k].value] = static_cast<int>(k);
+        hint.start_of_value[timeline.tokens[k].value] = timeline.tokens[k].expected_start_s;
       }
     }
     search.hint = std::move(hint);

@@ -1,7 +1,8 @@
 #pragma once
 // A timeline-based planning domain, independent of any application: state variables whose values have
 // uncertain durations and controllability tags, synchronization rules that make a value require tokens of
-// other values (with alternatives), orderings between values, and costs of concurrent values. The process
+// other values (with alternatives), orderings between values, costs of concurrent values and values that
+// may not run concurrently. The process
 // compiler turns a process model into one of these; the planner knows nothing else.
 
 #include <string>
@@ -83,12 +84,20 @@ struct OverlapCost {
   double cost = 0.0;
 };
 
+// Tokens of the two values (of two exclusive variables) never run at the same time: one ends before the
+// other starts, in the order the planner chooses (a separation flaw).
+struct Exclusion {
+  ValueRef first;
+  ValueRef second;
+};
+
 struct Domain {
   std::vector<StateVariable> state_variables;
   std::vector<SynchronizationRule> rules;
   std::vector<ValueRef> goals;  // tokens the plan must contain
   std::vector<Ordering> orderings;
   std::vector<OverlapCost> overlap_costs;
+  std::vector<Exclusion> exclusions;
   double horizon = temporal::kInfinity;  // every token lies in [0, horizon]
 
   const Value& value(ValueRef ref) const { return state_variables[ref.state_variable].values[ref.value]; }

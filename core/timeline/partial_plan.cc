@@ -79,11 +79,13 @@ DomainIndex::DomainIndex(const Domain& d) : domain(d) {
   const int variables = static_cast<int>(d.state_variables.size());
   rule_of.resize(variables);
   orderings_of.resize(variables);
+  exclusions_of.resize(variables);
   overlap_cost.resize(variables);
   for (int sv = 0; sv < variables; ++sv) {
     const size_t values = d.state_variables[sv].values.size();
     rule_of[sv].assign(values, -1);
     orderings_of[sv].resize(values);
+    exclusions_of[sv].resize(values);
     overlap_cost[sv].resize(values);
     if (d.state_variables[sv].exclusive) exclusive_variables.push_back(sv);
   }
@@ -93,6 +95,10 @@ DomainIndex::DomainIndex(const Domain& d) : domain(d) {
   for (const Ordering& ordering : d.orderings) {
     orderings_of[ordering.after.state_variable][ordering.after.value].push_back({ordering.before, ordering.min_gap, true});
     orderings_of[ordering.before.state_variable][ordering.before.value].push_back({ordering.after, ordering.min_gap, false});
+  }
+  for (const Exclusion& exclusion : d.exclusions) {
+    exclusions_of[exclusion.first.state_variable][exclusion.first.value].push_back(exclusion.second);
+    exclusions_of[exclusion.second.state_variable][exclusion.second.value].push_back(exclusion.first);
   }
   for (const OverlapCost& cost : d.overlap_costs) {
     overlap_cost[cost.first.state_variable][cost.first.value].push_back({cost.second, cost.cost});
@@ -252,6 +258,31 @@ absl::Status PartialPlan::Sequence(int token_index, int position) {
   sequence.insert(sequence.begin() + position, token_index);
   tokens_[token_index].sequenced = true;
   Note({token_index, position});
+  UpdateExpectedTimes();
+  return absl::OkStatus();
+}
+
+std::optional<std::pair<int, int>> PartialPlan::UnseparatedPair() const {
+  const auto ordered = [&](const Token& first, const Token& second) {
+    return network_.Distance(first.end, second.start).lb >= -kOverlapTolerance;
+  };
+  for (int t = 0; t < static_cast<int>(tokens_.size()); ++t) {
+    const Token& token = tokens_[t];
+    if (!token.sequenced) continue;
+    for (const ValueRef& excluded : index_->exclusions_of[token.value.state_variable][token.value.value]) {
+      for (int other : tokens_of_value_[value_offset_[excluded.state_variable] + excluded.value]) {
+        const Token& second = tokens_[other];
+        if (other > t && second.sequenced && !ordered(token, second) && !ordered(second, token)) {
+          return std::pair<int, int>{t, other};
+        }
+      }
+    }
+  }
+  return std::nullopt;
+}
+
+absl::Status PartialPlan::Separate(int before, int after) {
+  if (auto s = network_.AddConstraint(tokens_[before].end, tokens_[after].start, 0.0, kInfinity); !s.ok()) return s;
   UpdateExpectedTimes();
   return absl::OkStatus();
 }

@@ -6,6 +6,7 @@
 
 #include <cstddef>
 #include <memory>
+#include <optional>
 #include <utility>
 #include <vector>
 
@@ -41,6 +42,8 @@ struct DomainIndex {
     bool this_after;
   };
   std::vector<std::vector<std::vector<OrderingEdge>>> orderings_of;
+  // exclusions_of[sv][value]: the values its tokens may not overlap (both directions of each exclusion).
+  std::vector<std::vector<std::vector<ValueRef>>> exclusions_of;
   std::vector<int> exclusive_variables;
   // Weights of the exclusive timelines (summing to 1) for the makespan bound of three or more: the
   // makespan is at least any weighted mean of the loads, and these weights make that mean largest on the
@@ -81,6 +84,11 @@ class PartialPlan {
   absl::Status Expand(int token, int alternative);
   // Places unsequenced token `token` of an exclusive variable at `position` of its sequence (0 = first).
   absl::Status Sequence(int token, int position);
+  // Two sequenced tokens of excluded values whose times may still overlap, neither ordered before the
+  // other by the network (the lowest first token index first); nullopt when every such pair is ordered.
+  std::optional<std::pair<int, int>> UnseparatedPair() const;
+  // Orders token `before` to end no later than token `after` starts, as their exclusion asks.
+  absl::Status Separate(int before, int after);
 
   // Whether a refused refinement's status explains the conflict (TemporalNetwork::set_explains_conflicts).
   void set_explains_conflicts(bool explains) { network_.set_explains_conflicts(explains); }

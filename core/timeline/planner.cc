@@ -29,14 +29,15 @@ constexpr size_t kMaxRetainedBytes = size_t{512} << 20;
 // costs about what evaluating a child does, a copy about n^2 distances.
 constexpr size_t kMaxReplay = 8;
 
-enum class FlawKind { kPlanning, kScheduling };
+enum class FlawKind { kPlanning, kScheduling, kSeparation };
 struct Flaw {
   FlawKind kind;
   int token;
+  int other = -1;  // a separation's second token
 };
 struct Resolver {
   Flaw flaw;
-  int choice;  // alternative of the rule, or position in the sequence
+  int choice;  // alternative of the rule, position in the sequence, or 0: token first, 1: other first
 };
 
 // Which open token's rule to apply first, by rule: forced rules (one alternative) before choices, and
@@ -79,7 +80,10 @@ std::vector<RulePriority> RulePriorities(const Domain& domain) {
 // each token placed in its sequence as soon as its rule has chosen its timeline, and the rules taken in
 // the order in which their tokens can start. Without orderings the choices of timeline come first (the
 // bound then rises with every choice, and placing tokens adds no branching until all are chosen).
+// Two placed tokens that may not overlap are ordered before anything else is decided: their order changes
+// every later choice's schedule.
 std::optional<Flaw> SelectFlaw(const PartialPlan& plan, const std::vector<RulePriority>& priorities, bool coupled) {
+  if (const auto pair = plan.UnseparatedPair()) return Flaw{FlawKind::kSeparation, pair->first, pair->second};
   const DomainIndex& index = plan.index();
   const auto& tokens = plan.tokens();
   int planning_level = std::numeric_limits<int>::max();
@@ -132,11 +136,17 @@ std::optional<Flaw> SelectFlaw(const PartialPlan& plan, const std::vector<RulePr
 }
 
 // The resolvers of a flaw in their natural order: alternatives as the rule lists them; positions from the
-// end of the sequence backwards (appending first).
+// end of the sequence backwards (appending first); for a separation, the token expected to start first
+// goes first.
 std::vector<Resolver> Resolvers(const PartialPlan& plan, const Flaw& flaw) {
   std::vector<Resolver> resolvers;
   const Token& token = plan.tokens()[flaw.token];
-  if (flaw.kind == FlawKind::kPlanning) {
+  if (flaw.kind == FlawKind::kSeparation) {
+    const auto& times = plan.ExpectedTimes();
+    const bool other_first = times[plan.tokens()[flaw.other].start] < times[token.start] - kEpsilon;
+    resolvers.push_back({flaw, other_first ? 1 : 0});
+    resolvers.push_back({flaw, other_first ? 0 : 1});
+  } else if (flaw.kind == FlawKind::kPlanning) {
     const int rule = plan.index().rule_of[token.value.state_variable][token.value.value];
     const int alternatives = static_cast<int>(plan.index().domain.rules[rule].alternatives.size());
     for (int a = 0; a < alternatives; ++a) resolvers.push_back({flaw, a});
@@ -148,8 +158,16 @@ std::vector<Resolver> Resolvers(const PartialPlan& plan, const Flaw& flaw) {
 }
 
 absl::Status Apply(PartialPlan& plan, const Resolver& resolver) {
-  return resolver.flaw.kind == FlawKind::kPlanning ? plan.Expand(resolver.flaw.token, resolver.choice)
-                                                   : plan.Sequence(resolver.flaw.token, resolver.choice);
+  const Flaw& flaw = resolver.flaw;
+  switch (flaw.kind) {
+    case FlawKind::kPlanning:
+      return plan.Expand(flaw.token, resolver.choice);
+    case FlawKind::kScheduling:
+      return plan.Sequence(flaw.token, resolver.choice);
+    case FlawKind::kSeparation:
+      return resolver.choice == 0 ? plan.Separate(flaw.token, flaw.other) : plan.Separate(flaw.other, flaw.token);
+  }
+  return absl::InternalError("unknown flaw kind");
 }
 
 bool WeaklyDominates(const Estimate& a, const Estimate& b) {
@@ -499,6 +517,13 @@ class Search {
     const Domain& domain = plan.index().domain;
     const Token& token = plan.tokens()[flaw.token];
     const std::string& name = domain.value(token.value).name;
+    if (flaw.kind == FlawKind::kSeparation) {
+      const auto& starts = options_.hint->start_of_value;
+      auto start = starts.find(name);
+      auto other_start = starts.find(domain.value(plan.tokens()[flaw.other].value).name);
+      if (start == starts.end() || other_start == starts.end()) return std::nullopt;
+      return start->second <= other_start->second ? 0 : 1;
+    }
     if (flaw.kind == FlawKind::kPlanning) {
       const int rule = plan.index().rule_of[token.value.state_variable][token.value.value];
       const auto& alternatives = domain.rules[rule].alternatives;

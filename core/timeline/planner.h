@@ -2,10 +2,11 @@
 // The timeline planner: plan-space refinement search over partial plans. Flaws are open tokens (planning
 // flaws: apply one alternative of the token's rule) and unplaced tokens of exclusive timelines
 // (scheduling flaws: choose the token's place in its timeline's sequence, which orders it against every
-// token it could overlap). The flaw to resolve next comes from the hierarchy of the rules: variables in
-// rule triggers before variables in rule bodies, planning before scheduling on the same level; among
-// planning flaws, forced rules (one alternative) first, then the strongest preference between timelines
-// (fail first). Where tokens of different timelines are ordered, the domain is planned as list scheduling
+// token it could overlap), and placed tokens of two values that may not overlap, not yet ordered
+// (separation flaws: choose which goes first; these come before any other). The flaw to resolve next comes from the
+// hierarchy of the rules: variables in rule triggers before variables in rule bodies, planning before scheduling on the
+// same level; among planning flaws, forced rules (one alternative) first, then the strongest preference between
+// timelines (fail first). Where tokens of different timelines are ordered, the domain is planned as list scheduling
 // does instead: the rules in the order their tokens can start, each new token placed at once.
 //
 // Only controllable plans are kept: a child whose temporal network squeezes a contingent link (a duration
@@ -59,6 +60,7 @@ enum class Strategy {
 struct PlanHint {
   std::map<std::string, std::string> timeline_of_value;  // value name -> state variable name
   std::map<std::string, int> rank_of_value;               // value name -> place on its timeline
+  std::map<std::string, double> start_of_value;           // value name -> its start (orders exclusions)
 };
 
 struct PlannerOptions {

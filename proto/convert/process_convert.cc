@@ -89,7 +89,9 @@ absl::StatusOr<model::ProcessModel> FromProto(const v1::ProcessModel& process) {
     out.tasks.push_back(std::move(t));
   }
   for (const auto& p : process.precedences()) out.precedences.push_back({p.before(), p.after(), p.min_gap_s()});
-  for (const auto& s : process.synergy()) out.synergy.push_back({s.robot_task_id(), s.human_task_id(), s.extra_s()});
+  for (const auto& s : process.synergy()) {
+    out.synergy.push_back({s.robot_task_id(), s.human_task_id(), s.extra_s(), s.blocking()});
+  }
   out.max_process_time_s = process.max_process_time_s();
   return out;
 }
@@ -129,6 +131,7 @@ v1::ProcessModel ToProto(const model::ProcessModel& process) {
     entry->set_robot_task_id(s.robot_task_id);
     entry->set_human_task_id(s.human_task_id);
     entry->set_extra_s(s.extra_s);
+    entry->set_blocking(s.blocking);
   }
   out.set_max_process_time_s(process.max_process_time_s);
   return out;

@@ -111,7 +111,8 @@ TEST(DurationEstimate, BoundsContainEverySampleWithTheMarginAndTheWorstInterfere
 }
 
 // Every human task beside which the executive's online planner finds no action for a robot task is found
-// blocking it: its synergy entry is then the human task's whole duration (the robot's wait). The judgement
+// blocking it: its synergy entry is marked blocking (plans never overlap the two), at the cost of the
+// human task's whole duration (the robot's wait). The judgement
 // errs on the side of blocking (it checks the placing goals of one sample); a block it missed once kept a
 // robot waiting a whole human task that its plan had put beside it. (Blocking was never found while the
 // obstacles were among the checker's allowed objects, which refuses them: every scene has a table.)
@@ -131,9 +132,12 @@ TEST(DurationEstimate, EveryHumanTaskBesideWhichTheActionCannotBePlannedIsFoundB
   for (const RobotTaskEstimate& task : estimate->robot_tasks) {
     int waits = 0;
     for (const model::SynergyEntry& entry : estimate->synergy) {
-      waits += entry.robot_task_id == task.task_id && entry.extra_s >= human_nominal.at(entry.human_task_id) - 1e-6;
+      if (entry.robot_task_id != task.task_id || !entry.blocking) continue;
+      ++waits;
+      EXPECT_GE(entry.extra_s, human_nominal.at(entry.human_task_id) - 1e-6)
+          << task.task_id << ": a blocking entry's cost is the human task's duration";
     }
-    EXPECT_EQ(waits, task.blocking_human_tasks) << task.task_id << ": a blocking entry is the human task's duration";
+    EXPECT_EQ(waits, task.blocking_human_tasks) << task.task_id;
     for (const auto& [human_task, nominal] : human_nominal) {
       if (human_task == task.task_id) continue;
       action::PickAndPlaceRequest request;
@@ -146,9 +150,10 @@ TEST(DurationEstimate, EveryHumanTaskBesideWhichTheActionCannotBePlannedIsFoundB
       request.movement_budget_s = 60.0;
       if (action::PlanPickAndPlace(mosaic.scene, mosaic.world, mosaic.ik, request, nullptr, {}).ok()) continue;
       ++cannot_plan;
-      const bool found = std::any_of(estimate->synergy.begin(), estimate->synergy.end(), [&](const model::SynergyEntry& e) {
-        return e.robot_task_id == task.task_id && e.human_task_id == human_task && e.extra_s >= nominal - 1e-6;
-      });
+      const bool found =
+          std::any_of(estimate->synergy.begin(), estimate->synergy.end(), [&](const model::SynergyEntry& e) {
+            return e.robot_task_id == task.task_id && e.human_task_id == human_task && e.blocking;
+          });
       EXPECT_TRUE(found) << task.task_id << " cannot be planned beside " << human_task << ", which is not found blocking";
     }
   }

@@ -12,6 +12,7 @@
 #include <cmath>
 #include <functional>
 #include <map>
+#include <memory>
 #include <random>
 #include <set>
 #include <thread>
@@ -61,12 +62,17 @@ class ScriptedActionPlanner : public RobotActionPlanner {
  public:
   std::set<std::string> failing;
   std::set<std::string> failing_beside_human;  // only while a human task is under way
+  std::map<std::string, std::set<std::string>> blocked_by;  // only while one of these human tasks is
   std::vector<RobotActionRequest> requests;
   std::chrono::milliseconds takes{0};  // wall time each plan takes
   absl::StatusOr<action::ActionPlan> Plan(const RobotActionRequest& request) override {
     requests.push_back(request);
     std::this_thread::sleep_for(takes);
-    const bool blocked = failing_beside_human.count(request.task_id) && !request.concurrent_human_tasks.empty();
+    bool blocked = failing_beside_human.count(request.task_id) && !request.concurrent_human_tasks.empty();
+    if (auto blocking = blocked_by.find(request.task_id); blocking != blocked_by.end()) {
+      for (const std::string& human : request.concurrent_human_tasks)
+        blocked = blocked || blocking->second.count(human);
+    }
     if (failing.count(request.task_id) || blocked) return absl::FailedPreconditionError("no path: the human is in the way");
     action::ActionPlan plan;
     plan.object_id = "cube-for-" + request.task_id;
@@ -608,6 +614,73 @@ TEST(Executive, ARobotTaskBlockedBesideAHumanWaitsForItWhileTheRobotDoesAnotherT
   EXPECT_GE(dispatched_s, humans_end - 1e-9) << "dispatched before the human task beside it ended";
   EXPECT_TRUE(another_meanwhile) << "the robot idled while its task waited";
   EXPECT_EQ(Count(run, ExecutionEventKind::kReallocated), 0);
+}
+
+// The pairs of a plan that overlap in its expected schedule, robot's task first.
+std::vector<std::pair<std::string, std::string>> OverlappingPairs(const model::ProcessPlan& plan) {
+  std::vector<std::pair<std::string, std::string>> pairs;
+  for (const auto& robot : plan.timelines) {
+    if (robot.worker_id != "robot") continue;
+    for (const auto& human : plan.timelines) {
+      if (human.worker_id != "human") continue;
+      for (const auto& r : robot.tokens) {
+        for (const auto& h : human.tokens) {
+          if (r.expected_start_s < h.expected_end_s - 1e-6 && h.expected_start_s < r.expected_end_s - 1e-6) {
+            pairs.emplace_back(r.value, h.value);
+          }
+        }
+      }
+    }
+  }
+  return pairs;
+}
+
+// Pairs the model knows to block (the robot's action cannot be planned beside the human's task) are
+// ordered by the plan, and the executive dispatches the later one only once the earlier has ended: with
+// every duration inside its bounds there is no blocked action and no replan. Without the flag, the same
+// pairs are planned side by side and the robot's action is blocked.
+TEST(Executive, APlanThatKnowsItsBlockingPairsRunsWithoutBlockedActionsOrReplans) {
+  model::ProcessModel m = CellModel();
+  const std::vector<std::pair<std::string, std::string>> overlapping = OverlappingPairs(PlanOf(m));
+  ASSERT_FALSE(overlapping.empty());
+  ScriptedActionPlanner planner;
+  for (const auto& [robot, human] : overlapping) {
+    m.synergy.push_back({robot, human, 5.0, /*blocking=*/false});
+    planner.blocked_by[robot].insert(human);
+  }
+  const auto in_bounds = [](std::uint64_t seed) {
+    ScriptedWorkers workers;
+    workers.duration = [random = std::make_shared<std::mt19937_64>(seed)](const model::TaskDuration& d,
+                                                                          const std::string&) {
+      return std::uniform_real_distribution<double>(d.min_s(), d.max_s())(*random);
+    };
+    return workers;
+  };
+  int blocked_unflagged = 0;
+  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+    const ExecutionRun run = Execute(m, in_bounds(seed), planner);
+    blocked_unflagged += Count(run, ExecutionEventKind::kActionRetry);
+  }
+  EXPECT_GT(blocked_unflagged, 0) << "the case needs actions that the pairs block when planned side by side";
+
+  for (model::SynergyEntry& entry : m.synergy) entry.blocking = true;
+  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+    SCOPED_TRACE(seed);
+    const ExecutionRun run = Execute(m, in_bounds(seed), planner);
+    ASSERT_EQ(run.state, ExecutionState::kSucceeded) << run.failure;
+    ExpectEveryTaskDoneOnceByAnAllowedWorker(m, run);
+    EXPECT_EQ(Count(run, ExecutionEventKind::kActionRetry), 0);
+    EXPECT_EQ(run.metrics.replans, 0);
+    for (const TaskProgress& robot : run.progress) {
+      if (robot.worker_id != "robot" || !planner.blocked_by.count(robot.task_id)) continue;
+      for (const TaskProgress& human : run.progress) {
+        if (human.worker_id != "human" || !planner.blocked_by.at(robot.task_id).count(human.task_id)) continue;
+        EXPECT_TRUE(*robot.actual_end_s <= *human.actual_start_s + 1e-9 ||
+                    *human.actual_end_s <= *robot.actual_start_s + 1e-9)
+            << robot.task_id << " ran beside " << human.task_id;
+      }
+    }
+  }
 }
 
 TEST(Executive, AnActionBlockedBesideAHumanWaitsForTheHumanInsteadOfGivingUp) {

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <numeric>
 #include <set>
 #include <sstream>
@@ -17,6 +18,7 @@
 #include "core/process/mosaic_model.h"
 #include "core/process/movement_level.h"
 #include "core/process/plan_checker.h"
+#include "core/process/plan_network.h"
 #include "tests/common/shipped_scenes.h"
 #include "tests/common/strategies.h"
 #include "tests/common/value_of.h"
@@ -86,6 +88,134 @@ INSTANTIATE_TEST_SUITE_P(Strategies, EveryStrategy,
                                            Searching(timeline::Strategy::kWeightedAStar),
                                            Searching(timeline::Strategy::kFeasible),
                                            Searching(timeline::Strategy::kDepthFirst, /*fixed_durations=*/true)));
+
+// Neighbouring tasks block each other both ways, as a human reaching beside the robot's slot does.
+std::vector<model::SynergyEntry> NeighbourBlocks(const model::ProcessModel& process, bool blocking) {
+  std::vector<model::SynergyEntry> entries;
+  for (size_t t = 0; t + 1 < process.tasks.size(); ++t) {
+    entries.push_back({process.tasks[t].id, process.tasks[t + 1].id, 5.0, blocking});
+    entries.push_back({process.tasks[t + 1].id, process.tasks[t].id, 5.0, blocking});
+  }
+  return entries;
+}
+
+// The blocking pairs a plan allocated robot / human, with the one it orders first.
+struct BlockedPair {
+  std::string first;
+  std::string second;
+  double first_expected_end_s = 0.0;
+  double second_expected_start_s = 0.0;
+};
+std::vector<BlockedPair> PairsAsPlanned(const model::ProcessModel& process, const model::ProcessPlan& plan) {
+  std::map<std::string, std::pair<std::string, const model::PlannedToken*>> placed;
+  for (const auto& timeline : plan.timelines) {
+    for (const auto& token : timeline.tokens) {
+      if (!timeline.worker_id.empty()) placed[token.value] = {timeline.worker_id, &token};
+    }
+  }
+  std::vector<BlockedPair> pairs;
+  for (const model::SynergyEntry& entry : process.synergy) {
+    const auto& [robot_worker, robot] = placed.at(entry.robot_task_id);
+    const auto& [human_worker, human] = placed.at(entry.human_task_id);
+    if (robot_worker != "robot" || human_worker != "human") continue;
+    const bool robot_first = robot->expected_start_s <= human->expected_start_s;
+    const model::PlannedToken* first = robot_first ? robot : human;
+    const model::PlannedToken* second = robot_first ? human : robot;
+    pairs.push_back({first->value, second->value, first->expected_end_s, second->expected_start_s});
+  }
+  return pairs;
+}
+
+// A blocking pair never runs at the same time, in any strategy's plan: not in its expected schedule, and
+// not in any execution its network allows (the later one starts after the earlier one ends, and the
+// executive waits for that end). Without the blocking flag the same pairs do overlap.
+TEST_P(EveryStrategy, ABlockingPairNeverOverlaps) {
+  model::ProcessModel process = MosaicModel("mosaic-9");
+  ProcessPlanningOptions options = GetParam();
+  options.seed = 7;
+  process.synergy = NeighbourBlocks(process, /*blocking=*/false);
+  auto unblocked = PlanProcess(process, options, NodeCap());
+  ASSERT_TRUE(unblocked.ok()) << unblocked.status();
+  int overlapping = 0;
+  for (const BlockedPair& pair : PairsAsPlanned(process, unblocked->plan)) {
+    overlapping += pair.second_expected_start_s < pair.first_expected_end_s - 1e-6;
+  }
+  EXPECT_GT(overlapping, 0) << "the case needs pairs that overlap when nothing forbids it";
+
+  process.synergy = NeighbourBlocks(process, /*blocking=*/true);
+  auto result = PlanProcess(process, options, NodeCap());
+  ASSERT_TRUE(result.ok()) << result.status();
+  EXPECT_TRUE(CheckPlan(process, result->plan, GetParam().fixed_durations).ok())
+      << CheckPlan(process, result->plan, GetParam().fixed_durations);
+  PlanNetworkOptions view;
+  view.fixed_durations = GetParam().fixed_durations;
+  const PlanNetwork network = ValueOf(BuildPlanNetwork(process, result->plan, view), "BuildPlanNetwork");
+  const std::vector<BlockedPair> pairs = PairsAsPlanned(process, result->plan);
+  EXPECT_FALSE(pairs.empty());
+  for (const BlockedPair& pair : pairs) {
+    SCOPED_TRACE(pair.first + " before " + pair.second);
+    EXPECT_LE(pair.first_expected_end_s, pair.second_expected_start_s + 1e-6);
+    const PlannedTask& first = network.tasks.at(pair.first);
+    const PlannedTask& second = network.tasks.at(pair.second);
+    EXPECT_GE(network.network.Distance(first.end, second.start).lb, -1e-6) << "an execution may overlap them";
+    const auto& before = network.predecessors.at(pair.second);
+    EXPECT_TRUE(std::any_of(before.begin(), before.end(), [&](const auto& p) { return p.first == pair.first; }))
+        << "the executive would not wait for the earlier one's end";
+  }
+}
+
+// A replan made while both tasks of a blocking pair are under way (they already overlap) still plans.
+TEST(ProcessPlanner, ABlockingPairAlreadyUnderWayTogetherStillPlans) {
+  model::ProcessModel process = MosaicModel("mosaic-4");
+  model::Task* robot_task = nullptr;
+  model::Task* human_task = nullptr;
+  for (model::Task& task : process.tasks) {
+    const auto may = [&](const std::string& worker) {
+      return std::any_of(task.durations.begin(), task.durations.end(),
+                         [&](const auto& d) { return d.worker_id == worker; });
+    };
+    if (!robot_task && may("robot")) {
+      robot_task = &task;
+    } else if (!human_task && may("human")) {
+      human_task = &task;
+    }
+  }
+  ASSERT_NE(robot_task, nullptr);
+  ASSERT_NE(human_task, nullptr);
+  for (auto [task, worker] : {std::pair{robot_task, "robot"}, std::pair{human_task, "human"}}) {
+    std::erase_if(task->durations, [&](const model::TaskDuration& d) { return d.worker_id != worker; });
+    process.running.push_back({task->id, worker});
+  }
+  process.synergy = {{robot_task->id, human_task->id, 5.0, /*blocking=*/true}};
+  auto result = PlanProcess(process, {}, NodeCap());
+  ASSERT_TRUE(result.ok()) << result.status();
+  EXPECT_TRUE(CheckPlan(process, result->plan).ok()) << CheckPlan(process, result->plan);
+}
+
+// A warm start keeps the order of the blocking pairs it planned: FEASIBLE, which stops at its first plan,
+// returns the warm start itself.
+TEST(ProcessPlanner, AWarmStartKeepsTheOrderOfItsBlockingPairs) {
+  model::ProcessModel process = MosaicModel("mosaic-9");
+  process.synergy = NeighbourBlocks(process, /*blocking=*/true);
+  ProcessPlanningOptions feasible;
+  feasible.strategy = timeline::Strategy::kFeasible;
+  feasible.seed = 11;
+  auto first = PlanProcess(process, feasible, NodeCap());
+  ASSERT_TRUE(first.ok()) << first.status();
+  feasible.seed = 12;
+  feasible.warm_start = first->plan;
+  auto again = PlanProcess(process, feasible, NodeCap());
+  ASSERT_TRUE(again.ok()) << again.status();
+  const std::vector<BlockedPair> before = PairsAsPlanned(process, first->plan);
+  const std::vector<BlockedPair> after = PairsAsPlanned(process, again->plan);
+  ASSERT_EQ(before.size(), after.size());
+  ASSERT_FALSE(before.empty());
+  for (size_t p = 0; p < before.size(); ++p) {
+    EXPECT_EQ(before[p].first, after[p].first);
+    EXPECT_EQ(before[p].second, after[p].second);
+  }
+  EXPECT_NEAR(again->plan.makespan_s, first->plan.makespan_s, 1e-6);
+}
 
 TEST(ProcessPlanner, OptimizedMatchesTheExhaustiveOptimumOnSmallMosaics) {
   for (const char* scene : {"mosaic-4", "mosaic-9"}) {

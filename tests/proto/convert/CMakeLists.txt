@@ -1,1 +1,2 @@
 tandem_test(scene_convert_test SOURCES scene_convert_test.cc LIBS tandem_convert)
+tandem_test(process_convert_test SOURCES process_convert_test.cc LIBS tandem_convert)
