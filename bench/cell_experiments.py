@@ -150,12 +150,19 @@ class Cell:
         self.work = work
         self.base_db = os.path.join(work, "base.db")
 
-    def calibrate(self, scene, runs=3):
-        """Executions whose measured durations (mean and spread per task) the measured runs plan with."""
+    def calibrate(self, scene, runs=3, model=None, strategies=("optimized",)):
+        """Executions whose measured durations (mean and spread per task) the measured runs plan with, on a
+        fresh base database; with `model`, executions of that model (e.g. beside a slower human); the runs
+        take the strategies in turn (a feasible plan's random allocations sample the robot on other tasks,
+        beside other human tasks)."""
+        for suffix in ("", "-wal", "-shm"):
+            if os.path.exists(self.base_db + suffix):
+                os.remove(self.base_db + suffix)
         server = Server(self.base_db, self.work)
         try:
             for seed in range(1000, 1000 + runs):
-                cell_run(server, scene, seed, history=seed > 1000)
+                cell_run(server, scene, seed, history=seed > 1000 and not model, model=model,
+                         strategy=strategies[(seed - 1000) % len(strategies)])
         finally:
             server.stop()
 
@@ -265,9 +272,11 @@ def robustness(cell, runs, scenes=("mosaic-4", "mosaic-9", "mosaic-16")):
     fmt = lambda s: f"{s['mean']:.1f} ± {s['std']:.1f}" if s else "n/a"
     mean = lambda s, digits=1: f"{s['mean']:.{digits}f}" if s else "n/a"
     for scene in scenes:
-        if os.path.exists(cell.base_db):
-            os.remove(cell.base_db)
         cell.calibrate(scene)
+        # The robot's durations are measured beside the human it will work beside: the paper-length human slows
+        # it for longer than the usual one does.
+        cell.calibrate(scene, runs=6, model=cell.model(scene, 5.0, PAPER_HUMAN_TASK_S, name="calibration"),
+                       strategies=("optimized", "feasible"))
         result[scene] = {}
         for rows_kind in ("uncoupled", "coupled"):
             # Both plans are made for the noise the human brings: its bounds are +-5 s (the flexible plan keeps
@@ -308,7 +317,7 @@ def robustness(cell, runs, scenes=("mosaic-4", "mosaic-9", "mosaic-16")):
              "those that let a robot task blocked beside a human wait for it (no plan broke); `outside bounds`: done "
              "tasks whose duration fell outside the bounds they were dispatched with; `latency s`: planning time "
              "charged per run. The robot's durations come from calibration runs beside the "
-             "usual 5-s human tasks."]
+             "paper-length human tasks."]
     return result, rows
 
 
