@@ -125,27 +125,30 @@ absl::Status Executive::Adopt(const model::ProcessModel& planned_model, model::P
   if (auto status = temporal::CheckDynamicControllability(network->network); !status.ok()) {
     return absl::FailedPreconditionError(StrCat("plan: ", status.message()));
   }
+  // Tasks already under way started before this plan's origin: their remaining durations start at it. A
+  // plan that refuses one is not adopted: the plan being dispatched stays whole.
+  for (const model::RunningTask& running : planned_model.running) {
+    if (records_[running.task_id].status != TaskStatus::kRunning) continue;
+    if (!ObserveAt(network->network, network->tasks.at(running.task_id).start, 0.0)) {
+      return absl::InternalError(StrCat("replanned network refused the start of running task ", running.task_id));
+    }
+  }
   for (const auto& [task, planned] : network->tasks) records_[task].worker_id = planned.worker_id;
   network_ = *std::move(network);
   plan_ = std::move(plan);
   origin_s_ = origin_s;
-  // Tasks already under way started before this plan's origin: their remaining durations start at it.
-  for (const model::RunningTask& running : planned_model.running) {
-    if (records_[running.task_id].status == TaskStatus::kRunning) {
-      if (!Observe(network_.tasks.at(running.task_id).start, origin_s)) {
-        return absl::InternalError(StrCat("replanned network refused the start of running task ", running.task_id));
-      }
-    }
-  }
   return absl::OkStatus();
 }
 
-bool Executive::Observe(temporal::TimePoint point, double time_s) {
-  const double t = time_s - origin_s_;
-  const temporal::Interval window = network_.network.Distance(kOrigin, point);
+bool Executive::ObserveAt(temporal::TemporalNetwork& network, temporal::TimePoint point, double t) const {
+  const temporal::Interval window = network.Distance(kOrigin, point);
   // Within the tolerance of the window, the observation is taken at the window's edge.
   const double clamped = std::clamp(t, std::min(window.lb, t + options_.tolerance_s), std::max(window.ub, t - options_.tolerance_s));
-  return network_.network.AddConstraint(kOrigin, point, clamped, clamped).ok();
+  return network.AddConstraint(kOrigin, point, clamped, clamped).ok();
+}
+
+bool Executive::Observe(temporal::TimePoint point, double time_s) {
+  return ObserveAt(network_.network, point, time_s - origin_s_);
 }
 
 double Executive::LatestEnd(const process::PlannedTask& task) const {

@@ -341,6 +341,8 @@ class Executive {
   void Fail(double now_s, const std::string& why);
   // Adds the observation `point` at `time_s`; false if the network cannot take it.
   bool Observe(temporal::TimePoint point, double time_s);
+  // Adds the observation `point` at `t`, seconds from `network`'s origin, within the tolerance of its window.
+  bool ObserveAt(temporal::TemporalNetwork& network, temporal::TimePoint point, double t) const;
   bool IsDue(const std::string& task, double now_s) const;
   // The tasks before `task` on its worker's timeline and by precedence have ended.
   bool PredecessorsDone(const std::string& task) const;

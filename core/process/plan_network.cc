@@ -103,8 +103,8 @@ absl::StatusOr<PlanNetwork> BuildPlanNetwork(const model::ProcessModel& model, c
     }
     out.predecessors[precedence.after].emplace_back(precedence.before, precedence.min_gap_s);
   }
-  // A blocking pair, robot's task and human's, never overlaps: the one the plan starts first (by its
-  // earliest start, then its expected one) ends before the other starts.
+  // A blocking pair, robot's task and human's, never overlaps: the one under way, or else the one the plan
+  // starts first (by its earliest start, then its expected one), ends before the other starts.
   for (const model::SynergyEntry& entry : model.synergy) {
     if (!entry.blocking || (running.count(entry.robot_task_id) && running.count(entry.human_task_id))) continue;
     auto robot = out.tasks.find(entry.robot_task_id);
@@ -114,7 +114,10 @@ absl::StatusOr<PlanNetwork> BuildPlanNetwork(const model::ProcessModel& model, c
         workers.at(human->second.worker_id)->kind != model::WorkerKind::kHuman) {
       continue;  // allocated otherwise: the pair's geometry does not arise
     }
-    const bool robot_first = planned_start[robot->first] <= planned_start[human->first];
+    // A task under way goes first: it cannot wait.
+    const bool robot_first =
+        running.count(robot->first) ||
+        (!running.count(human->first) && planned_start[robot->first] <= planned_start[human->first]);
     const auto& [before, after] = robot_first ? std::pair(robot, human) : std::pair(human, robot);
     const absl::Status status = network.AddConstraint(before->second.end, after->second.start, 0.0, kInfinity);
     if (!status.ok()) {

@@ -125,7 +125,12 @@ CompiledProcess CompileProcess(const model::ProcessModel& model, const CompileOp
         if (human_value == worker_value[h].end()) continue;
         const timeline::ValueRef robot{out.worker_variables[r], robot_value->second};
         const timeline::ValueRef human{out.worker_variables[h], human_value->second};
-        if (entry.blocking) {
+        const bool robot_running = running.count(entry.robot_task_id) > 0;
+        if (entry.blocking && (robot_running || running.count(entry.human_task_id))) {
+          // A task under way cannot wait: it goes first.
+          domain.orderings.push_back(robot_running ? timeline::Ordering{robot, human, 0.0}
+                                                   : timeline::Ordering{human, robot, 0.0});
+        } else if (entry.blocking) {
           domain.exclusions.push_back({robot, human});
         } else {
           domain.overlap_costs.push_back({robot, human, entry.extra_s});

@@ -9,7 +9,8 @@
 //     of the same task on one allowed worker's timeline at the same time (equals);
 //   - a running task before every other task of its worker (value orderings on that worker's variable);
 //   - precedences as orderings, the synergy matrix as overlap costs between robot and human values (a
-//     blocking entry as an exclusion of the two values instead), the maximum process time as the horizon.
+//     blocking entry as an exclusion of the two values instead, or as an ordering after the one of them
+//     under way), the maximum process time as the horizon.
 
 #include <map>
 #include <string>

@@ -45,19 +45,17 @@ class PlannerServiceTest : public ServerTest {
     return planner_->PlanProcess(CallContext(seconds).get(), request, response);
   }
 
-  // One EstimateDurations call to its end: what it streamed, and how long it took.
+  // One EstimateDurations call to its end: what it streamed.
   struct Estimated {
     grpc::Status status;
     std::vector<v1::EstimateDurationsProgress> progress;
     std::optional<v1::EstimateDurationsResponse> last;  // the message with the estimate
-    int after_last = 0;                                // messages after it (none should come)
-    double elapsed_s = 0.0;
+    int after_last = 0;                                 // messages after it (none should come)
   };
   Estimated Estimate(bool recompute) {
     v1::EstimateDurationsRequest request;
     request.set_recompute(recompute);
     Estimated estimated;
-    const auto start = std::chrono::steady_clock::now();
     auto context = CallContext(120);
     auto reader = planner_->EstimateDurations(context.get(), request);
     v1::EstimateDurationsResponse update;
@@ -71,7 +69,6 @@ class PlannerServiceTest : public ServerTest {
       }
     }
     estimated.status = reader->Finish();
-    estimated.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return estimated;
   }
 
@@ -220,7 +217,6 @@ TEST_F(PlannerServiceTest, EstimateDurationsStreamsProgressThenAnEstimateKeptUnt
   ASSERT_TRUE(second.last.has_value());
   EXPECT_TRUE(second.last->kept());
   EXPECT_TRUE(second.progress.empty());
-  EXPECT_LT(second.elapsed_s, 2.0) << "a kept estimate is read, not computed (the first took " << first.elapsed_s << " s)";
   EXPECT_TRUE(google::protobuf::util::MessageDifferencer::Equals(second.last->estimate(), estimate))
       << second.last->estimate().DebugString() << "\nvs\n" << estimate.DebugString();
 

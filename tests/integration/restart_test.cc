@@ -267,11 +267,13 @@ TEST_F(RestartTest, CommittedImportSurvivesKillDashNine) {
   EXPECT_EQ(scene.objects_size(), 16);
 }
 
-// In-flight streams end at once; the process exits within its grace period (connected clients that stay
-// idle can hold it that long: gRPC waits for them to leave).
+// In-flight streams end at once: the watch stream is ended by the server before the process exits, and
+// nothing holds the shutdown to its grace (gRPC would wait the whole grace for a stream left open). The
+// grace is long, so that only a held shutdown reaches it, however loaded the machine.
 TEST_F(RestartTest, SigtermEndsOpenWatchStreamsAndExitsWithinTheGrace) {
+  constexpr double kGraceS = 30.0;
   auto server = ServerProcess::Start(directory_.path() / "tandem.db", directory_.path() / "server.log",
-                                     {"--shutdown-grace", "2"});
+                                     {"--shutdown-grace", std::to_string(kGraceS)});
   ASSERT_NE(server, nullptr);
   auto stub = v1::SceneService::NewStub(server->channel());
   grpc::ClientContext watch_context;
@@ -290,12 +292,12 @@ TEST_F(RestartTest, SigtermEndsOpenWatchStreamsAndExitsWithinTheGrace) {
   int exit_code = -1;
   std::thread stopper([&] { exit_code = server->Stop(); });
   watcher.join();
-  const double watch_ended_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   stopper.join();
   const double exited_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   EXPECT_EQ(exit_code, 0);
-  EXPECT_LT(watch_ended_s, 2.0) << "the watch stream was not ended at shutdown; log:\n" << server->Log();
-  EXPECT_LT(exited_s, 3.5) << "shutdown overran its 2 s grace; log:\n" << server->Log();
+  // The server's own ending, not a connection dropped with the process.
+  EXPECT_THAT(watch_status.error_message(), HasSubstr("server is shutting down")) << server->Log();
+  EXPECT_LT(exited_s, kGraceS) << "the shutdown was held to its grace; log:\n" << server->Log();
   EXPECT_EQ(watch_status.error_code(), grpc::StatusCode::UNAVAILABLE);
 }
 

@@ -683,6 +683,36 @@ TEST(Executive, APlanThatKnowsItsBlockingPairsRunsWithoutBlockedActionsOrReplans
   }
 }
 
+// Human tasks that overrun make the executive replan while a task of a blocking pair is under way: each
+// replan keeps it first, the pairs still never run side by side, and the process finishes.
+TEST(Executive, ReplansWhileATaskOfABlockingPairIsUnderWayKeepItFirst) {
+  model::ProcessModel m = CellModel();
+  const std::vector<std::pair<std::string, std::string>> overlapping = OverlappingPairs(PlanOf(m));
+  ASSERT_FALSE(overlapping.empty());
+  ScriptedActionPlanner planner;
+  for (const auto& [robot, human] : overlapping) {
+    m.synergy.push_back({robot, human, 5.0, /*blocking=*/true});
+    planner.blocked_by[robot].insert(human);
+  }
+  ScriptedWorkers late;
+  late.duration = [](const model::TaskDuration& d, const std::string&) {
+    return d.worker_id == "human" ? d.max_s() + 1.5 : d.nominal_s;
+  };
+  const ExecutionRun run = Execute(m, late, planner);
+  ASSERT_EQ(run.state, ExecutionState::kSucceeded) << run.failure;
+  ExpectEveryTaskDoneOnceByAnAllowedWorker(m, run);
+  EXPECT_GT(run.metrics.replans, 0) << "the case needs replans while tasks are under way";
+  for (const TaskProgress& robot : run.progress) {
+    if (robot.worker_id != "robot" || !planner.blocked_by.count(robot.task_id)) continue;
+    for (const TaskProgress& human : run.progress) {
+      if (human.worker_id != "human" || !planner.blocked_by.at(robot.task_id).count(human.task_id)) continue;
+      EXPECT_TRUE(*robot.actual_end_s <= *human.actual_start_s + 1e-9 ||
+                  *human.actual_end_s <= *robot.actual_start_s + 1e-9)
+          << robot.task_id << " ran beside " << human.task_id;
+    }
+  }
+}
+
 TEST(Executive, AnActionBlockedBesideAHumanWaitsForTheHumanInsteadOfGivingUp) {
   const model::ProcessModel m = CellModel();
   ScriptedActionPlanner planner;

@@ -192,6 +192,55 @@ TEST(ProcessPlanner, ABlockingPairAlreadyUnderWayTogetherStillPlans) {
   EXPECT_TRUE(CheckPlan(process, result->plan).ok()) << CheckPlan(process, result->plan);
 }
 
+// A task under way cannot wait: every task it blocks, or that blocks it, comes after it, whichever order
+// the search would choose otherwise (FEASIBLE's random choices take both).
+TEST(ProcessPlanner, ATaskUnderWayComesBeforeEveryTaskItsBlockingPairsJoinItTo) {
+  for (std::uint64_t seed = 1; seed <= 10; ++seed)
+    for (const std::string running_worker : {"robot", "human"}) {
+      SCOPED_TRACE(running_worker + " seed " + std::to_string(seed));
+      model::ProcessModel process = MosaicModel("mosaic-4");
+      model::Task* running = nullptr;
+      for (model::Task& task : process.tasks) {
+        if (std::any_of(task.durations.begin(), task.durations.end(),
+                        [&](const auto& d) { return d.worker_id == running_worker; })) {
+          running = &task;
+          break;
+        }
+      }
+      ASSERT_NE(running, nullptr);
+      std::erase_if(running->durations, [&](const model::TaskDuration& d) { return d.worker_id != running_worker; });
+      process.running = {{running->id, running_worker}};
+      for (const model::Task& other : process.tasks) {
+        if (other.id == running->id) continue;
+        if (running_worker == "robot") process.synergy.push_back({running->id, other.id, 5.0, /*blocking=*/true});
+        if (running_worker == "human") process.synergy.push_back({other.id, running->id, 5.0, /*blocking=*/true});
+      }
+      ProcessPlanningOptions feasible;
+      feasible.strategy = timeline::Strategy::kFeasible;
+      feasible.seed = seed;
+      auto result = PlanProcess(process, feasible, NodeCap());
+      ASSERT_TRUE(result.ok()) << result.status();
+      EXPECT_TRUE(CheckPlan(process, result->plan).ok()) << CheckPlan(process, result->plan);
+      const model::PlannedToken* under_way = nullptr;
+      std::vector<const model::PlannedToken*> others;
+      for (const auto& timeline : result->plan.timelines) {
+        if (timeline.worker_id.empty()) continue;
+        for (const auto& token : timeline.tokens) {
+          if (token.value == running->id) under_way = &token;
+          if (timeline.worker_id != running_worker) others.push_back(&token);
+        }
+      }
+      ASSERT_NE(under_way, nullptr);
+      ASSERT_FALSE(others.empty());
+      EXPECT_NEAR(under_way->start.lower_s, 0.0, 1e-6) << "the task under way was put off";
+      EXPECT_NEAR(under_way->expected_start_s, 0.0, 1e-6);
+      for (const model::PlannedToken* other : others) {
+        EXPECT_GE(other->expected_start_s, under_way->expected_end_s - 1e-6) << other->value;
+        EXPECT_GE(other->start.lower_s, under_way->end.lower_s - 1e-6) << other->value;
+      }
+    }
+}
+
 // A warm start keeps the order of the blocking pairs it planned: FEASIBLE, which stops at its first plan,
 // returns the warm start itself.
 TEST(ProcessPlanner, AWarmStartKeepsTheOrderOfItsBlockingPairs) {
