@@ -75,6 +75,33 @@ CLUTTER_BARS = (
 )
 CLUTTER_MIN_GAP = 0.02  # horizontal gap from clutter to any cube or slot footprint
 
+# The two-sided cell (mosaic-50-two-sided), laid out as a ShareWork-style cell is: the shared table in
+# front, where the human works, and the robot's own supply behind its track and at both ends of it, in
+# bins. The robot's cubes (orange) then lie on three sides of it, so that the cube nearest the tool is
+# often not the one nearest in joint space: behind the robot is a half turn of the arm away, the end of the
+# track a slide and a quarter turn. Tables as (id, x range, y range); every one is TABLE_TOP_Z high.
+TWO_SIDED_TABLES = (
+    ("rear-table", (-0.9, 0.9), (-0.60, -0.18)),
+    ("end-table-left", (-1.30, -0.95), (-0.25, 0.25)),
+    ("end-table-right", (0.95, 1.30), (-0.25, 0.25)),
+)
+# Bins: walls BIN_WALL_HEIGHT high, BIN_WALL_THICKNESS thick, standing BIN_CLEARANCE from the centre of
+# every cube they hold in x and y: the open gripper's palm (0.11 x 0.075 m, 7.5 cm above the table at a
+# grasp) then fits inside in any of its four yaws, with the 1 cm safety margin and the sweep allowance.
+# The walls are twice a cube's height: a cube carried out of the retreat pose (7 cm up) must rise over
+# them. Each bin as (id, centre x, centre y, axis of its row of cubes, count).
+BIN_WALL_HEIGHT = 0.10
+BIN_WALL_THICKNESS = 0.01
+BIN_CLEARANCE = 0.08
+BIN_PITCH = 0.07
+TWO_SIDED_BINS = (
+    ("bin-rear-left", -0.45, -0.36, "x", 3),
+    ("bin-rear-right", 0.45, -0.36, "x", 3),
+    ("bin-end-left", -1.125, 0.0, "y", 3),
+    ("bin-end-right", 1.125, 0.0, "y", 2),
+)
+TWO_SIDED_BIN_COLOUR = "orange"  # the robot-only colour: its supply is the robot's side of the cell
+
 SQRT_HALF = math.sqrt(0.5)  # written at full precision so the quaternion's norm is 1 within 1e-9
 
 
@@ -142,6 +169,86 @@ def cluttered_layout():
         z = (TABLE_TOP_Z + z_range[0], TABLE_TOP_Z + z_range[1])
         layout["obstacles"].append(box_obstacle(obstacle_id, x_range, y_range, z))
     return layout
+
+
+def bin_cube_positions(bin_spec):
+    """Centres (x, y) of the cubes of one bin, in a row along its axis, centred on the bin."""
+    _, cx, cy, axis, count = bin_spec
+    offsets = [BIN_PITCH * (i - (count - 1) / 2) for i in range(count)]
+    return [(cx + o, cy) if axis == "x" else (cx, cy + o) for o in offsets]
+
+
+def bin_walls(bin_spec):
+    """The four walls of a bin as (id, x range, y range, z range above the table top)."""
+    bin_id = bin_spec[0]
+    xs, ys = zip(*bin_cube_positions(bin_spec))
+    x_lo, x_hi = min(xs) - BIN_CLEARANCE, max(xs) + BIN_CLEARANCE
+    y_lo, y_hi = min(ys) - BIN_CLEARANCE, max(ys) + BIN_CLEARANCE
+    t, z = BIN_WALL_THICKNESS, (0.0, BIN_WALL_HEIGHT)
+    return [
+        (f"{bin_id}-wall-x-lo", (x_lo - t, x_lo), (y_lo - t, y_hi + t), z),
+        (f"{bin_id}-wall-x-hi", (x_hi, x_hi + t), (y_lo - t, y_hi + t), z),
+        (f"{bin_id}-wall-y-lo", (x_lo, x_hi), (y_lo - t, y_lo), z),
+        (f"{bin_id}-wall-y-hi", (x_lo, x_hi), (y_hi, y_hi + t), z),
+    ]
+
+
+def two_sided_layout():
+    """cell_layout() with the rear and end tables and the robot's bins on them."""
+    layout = cell_layout()
+    for table_id, x_range, y_range in TWO_SIDED_TABLES:
+        layout["obstacles"].append(box_obstacle(table_id, x_range, y_range, (0.0, TABLE_TOP_Z)))
+    for bin_spec in TWO_SIDED_BINS:
+        for wall_id, x_range, y_range, z_range in bin_walls(bin_spec):
+            z = (TABLE_TOP_Z + z_range[0], TABLE_TOP_Z + z_range[1])
+            layout["obstacles"].append(box_obstacle(wall_id, x_range, y_range, z))
+    return layout
+
+
+def two_sided_scene(name, mosaic_name, mosaic, counts, allocation):
+    """mosaic_scene() on the two-sided cell: the robot-only colour in the bins, the others as in the open
+    cell."""
+    layout = two_sided_layout()
+    bin_positions = [xy for bin_spec in TWO_SIDED_BINS for xy in bin_cube_positions(bin_spec)]
+    require(tuple(allocation.get(TWO_SIDED_BIN_COLOUR, ())) == ("robot",),
+            f"{name}: the bins hold {TWO_SIDED_BIN_COLOUR}, which is not robot-only")
+    require(len(bin_positions) == counts[TWO_SIDED_BIN_COLOUR],
+            f"{name}: {len(bin_positions)} bin places for {counts[TWO_SIDED_BIN_COLOUR]} {TWO_SIDED_BIN_COLOUR} cubes")
+    objects = [o for o in supply_objects(counts, allocation) if o["tags"]["color"] != TWO_SIDED_BIN_COLOUR]
+    for number, (x, y) in enumerate(bin_positions, start=1):
+        objects.append({
+            "id": f"cube-{TWO_SIDED_BIN_COLOUR}-{number:02d}",
+            "kind": "OBJECT_KIND_CUBE",
+            "tags": {"color": TWO_SIDED_BIN_COLOUR},
+            "pose": pose((x, y, CUBE_CENTRE_Z)),
+            "size": vector3(CUBE_SIDE, CUBE_SIDE, CUBE_SIDE),
+            "state": "OBJECT_STATE_FREE",
+        })
+    objects.sort(key=lambda o: o["id"])
+    slots = mosaic_slots(mosaic_name, mosaic)
+    tables = [("table", TABLE_X, TABLE_Y)] + list(TWO_SIDED_TABLES)
+    check_cubes(name, objects)
+    check_clearances(name, objects, slots, tables)
+    check_supply_covers(name, objects, slots)
+    check_bins(name, objects)
+    return scene(name, layout, objects, slots)
+
+
+def check_bins(name, objects):
+    """Every cube of the bins' colour lies in a bin, BIN_CLEARANCE from its walls, and no other cube does."""
+    for o in objects:
+        x, y = footprint_xy(o)
+        inside = []
+        for bin_spec in TWO_SIDED_BINS:
+            xs, ys = zip(*bin_cube_positions(bin_spec))
+            if (min(xs) - BIN_CLEARANCE + EPS < x < max(xs) + BIN_CLEARANCE - EPS and
+                    min(ys) - BIN_CLEARANCE + EPS < y < max(ys) + BIN_CLEARANCE - EPS):
+                inside.append(bin_spec[0])
+                require(min(x - min(xs), max(xs) - x, y - min(ys), max(ys) - y) >= -EPS,
+                        f"{name}: {o['id']} lies outside the rows of {bin_spec[0]}")
+        in_bin = o["tags"]["color"] == TWO_SIDED_BIN_COLOUR
+        require(len(inside) == (1 if in_bin else 0),
+                f"{name}: {o['id']} lies in bins {inside}")
 
 
 def check_clutter(name, layout, objects, slots):
@@ -271,19 +378,22 @@ def gap(a, b):
     return max(abs(a[0] - b[0]), abs(a[1] - b[1])) - CUBE_SIDE
 
 
-def check_on_table(name, what, xy):
+def check_on_table(name, what, xy, tables):
+    """The footprint at xy lies fully on one of `tables`, (id, x range, y range)."""
     half = CUBE_SIDE / 2
-    inside = (TABLE_X[0] - EPS <= xy[0] - half and xy[0] + half <= TABLE_X[1] + EPS and
-              TABLE_Y[0] - EPS <= xy[1] - half and xy[1] + half <= TABLE_Y[1] + EPS)
-    require(inside, f"{name}: {what} at {xy} is not fully on the table x {TABLE_X}, y {TABLE_Y}")
+    for _, table_x, table_y in tables:
+        if (table_x[0] - EPS <= xy[0] - half and xy[0] + half <= table_x[1] + EPS and
+                table_y[0] - EPS <= xy[1] - half and xy[1] + half <= table_y[1] + EPS):
+            return
+    require(False, f"{name}: {what} at {xy} is not fully on a table: {tables}")
 
 
-def check_clearances(name, objects, slots):
-    """No two cubes, and no cube and slot, closer than MIN_GAP; no two slots overlapping; all on the table."""
+def check_clearances(name, objects, slots, tables=(("table", TABLE_X, TABLE_Y),)):
+    """No two cubes, and no cube and slot, closer than MIN_GAP; no two slots overlapping; all on a table."""
     cubes = [(o["id"], footprint_xy(o)) for o in objects]
     targets = [(s["label"], footprint_xy(s)) for s in slots]
     for what, xy in cubes + targets:
-        check_on_table(name, what, xy)
+        check_on_table(name, what, xy, tables)
     for i, (a_id, a) in enumerate(cubes):
         for b_id, b in cubes[i + 1:] + targets:
             require(gap(a, b) >= MIN_GAP - EPS,
@@ -368,6 +478,10 @@ def build_scenes(reference):
         name, cluttered, FULL_MOSAIC, mosaics[FULL_MOSAIC], all_counts, allocation)
     check_clutter(name, cluttered, files[pathlib.PurePosixPath(f"scenes/{name}.json")]["objects"],
                   files[pathlib.PurePosixPath(f"scenes/{name}.json")]["slots"])
+    files[pathlib.PurePosixPath("cell/two-sided.json")] = scene("two-sided", two_sided_layout())
+    name = f"{FULL_MOSAIC}-two-sided"
+    files[pathlib.PurePosixPath(f"scenes/{name}.json")] = two_sided_scene(
+        name, FULL_MOSAIC, mosaics[FULL_MOSAIC], all_counts, allocation)
     for mosaic_name in ALL_CUBES_VARIANTS:
         require(mosaic_name in mosaics, f"{mosaic_name} missing from mosaics.json")
         name = f"{mosaic_name}-all-cubes"

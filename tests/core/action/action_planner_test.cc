@@ -48,78 +48,10 @@ ObjectSelector Blue() {
   return selector;
 }
 
-// Everything a plan must satisfy whatever its strategy: it starts at `start`, each movement continues where
-// the previous one ended and ends at its goal, every sample is within the joint and velocity limits, every
-// step between samples is collision-free at 5 mrad with what the gripper holds, the human, and after the
-// release the cube in its slot; the tool ends at the slot, and the object has the requested tags.
+// Everything a plan must satisfy whatever its strategy, for a blue cube.
 void ExpectValidPlan(const Cell& cell, const ActionPlan& plan, const std::vector<double>& start,
                      const std::string& slot_label, const std::vector<collision::HumanCapsule>& human) {
-  ASSERT_EQ(plan.movements.size(), 9u);
-  const auto object = std::find_if(cell.scene.objects.begin(), cell.scene.objects.end(),
-                                   [&](const model::Object& o) { return o.id == plan.object_id; });
-  ASSERT_NE(object, cell.scene.objects.end()) << plan.object_id;
-  EXPECT_EQ(object->tags.at("color"), "blue");
-  EXPECT_EQ(object->state, model::ObjectState::kFree);
-
-  auto checker = std::make_unique<collision::CollisionChecker>(cell.world);
-  ASSERT_TRUE(checker->SetHumanCapsules(human).ok());
-  auto validator = std::make_unique<collision::MotionValidator>(*checker, collision::MotionValidatorOptions{.resolution = 0.005});
-  bool carrying = false;
-  const auto& joints = Robot().joints();
-  std::vector<double> previous = start;
-  for (const PlannedMovement& movement : plan.movements) {
-    SCOPED_TRACE(movement.name);
-    if (movement.name == "close_gripper") {
-      // Re-derive the grasp from the pick configuration: the object, seen from the tool, stays put.
-      const Eigen::Isometry3d tool = cell.world->robot_base() * robot::Kinematics(Robot()).TipPose(previous);
-      collision::AttachedObject carried;
-      carried.id = object->id;
-      carried.shape = model::Box{{0.048, 0.048, 0.048}};
-      carried.pose_in_link = tool.inverse() * model::ToIsometry(object->pose);
-      ASSERT_TRUE(checker->Attach(carried).ok());
-      carrying = true;
-    }
-    if (movement.name == "open_gripper" && carrying) {
-      // From here on the cube sits in the slot.
-      model::Scene placed = cell.scene;
-      for (model::Object& o : placed.objects) {
-        if (o.id == object->id) o.pose = SlotOf(cell.scene, slot_label).pose;
-      }
-      checker = std::make_unique<collision::CollisionChecker>(WorldOf(placed));
-      ASSERT_TRUE(checker->SetHumanCapsules(human).ok());
-      validator = std::make_unique<collision::MotionValidator>(*checker, collision::MotionValidatorOptions{.resolution = 0.005});
-      carrying = false;
-    }
-    const std::vector<std::string> allowed =
-        movement.name == "pick" ? std::vector<std::string>{object->id} : std::vector<std::string>{};
-    ASSERT_TRUE(checker->SetAllowedObjects(allowed).ok());
-    if (movement.trajectory.samples.empty()) {
-      for (size_t j = 0; j < previous.size(); ++j) EXPECT_NEAR(movement.goal[j], previous[j], 1e-9);
-      continue;
-    }
-    const auto& samples = movement.trajectory.samples;
-    for (size_t j = 0; j < previous.size(); ++j) {
-      EXPECT_NEAR(samples.front().positions[j], previous[j], 1e-9) << "jump at the start";
-      EXPECT_NEAR(samples.back().positions[j], movement.goal[j], 1e-9) << "does not end at its goal";
-    }
-    for (size_t k = 0; k < samples.size(); ++k) {
-      for (size_t j = 0; j < joints.size(); ++j) {
-        EXPECT_GE(samples[k].positions[j], joints[j].limits.lower - 1e-9);
-        EXPECT_LE(samples[k].positions[j], joints[j].limits.upper + 1e-9);
-        EXPECT_LE(std::abs(samples[k].velocities[j]), joints[j].limits.velocity * (1 + 1e-3));
-      }
-      if (k > 0) {
-        EXPECT_TRUE(validator->Check(samples[k - 1].positions, samples[k].positions).valid)
-            << "collision between t = " << samples[k - 1].time_s << " and " << samples[k].time_s << " s";
-      }
-    }
-    previous = movement.goal;
-  }
-  const Eigen::Isometry3d tool = cell.world->robot_base() * robot::Kinematics(Robot()).TipPose(plan.movements[6].goal);
-  ASSERT_EQ(plan.movements[6].name, "place");
-  const Eigen::Vector3d slot = model::ToIsometry(SlotOf(cell.scene, slot_label).pose).translation();
-  EXPECT_LT((tool.translation() - slot).norm(), 1e-3);
-  EXPECT_NEAR(tool.linear().col(2).z(), -1.0, 1e-6) << "the tool points down";
+  testing::ExpectValidPickAndPlace(cell.scene, cell.world, plan, start, slot_label, human, {{"color", "blue"}});
 }
 
 std::vector<double> Home() { return collision::testing::kHome; }
