@@ -1,5 +1,6 @@
-// action_planning: the paper's Experiment 2 on our cell, in two cells: the open one (mosaic-50) and the
-// cluttered one (mosaic-50-cluttered: posts and a low bar between the supply and the mosaic). The robot's
+// action_planning: the paper's Experiment 2 on our cell, in three cells: the open one (mosaic-50), the
+// cluttered one (mosaic-50-cluttered: posts and a low bar between the supply and the mosaic) and the
+// two-sided one (mosaic-50-two-sided: the robot's cubes in bins behind its track and at both ends). The robot's
 // 25 pick-and-place tasks of one fixed feasible task plan of the 50-cube mosaic, executed in the plan's
 // order, each planned online against the scene as it is by then, with the human present.
 //
@@ -13,7 +14,8 @@
 //   the arm on that side toward the slot of the human task running when the robot task starts (else the
 //   next one to start).
 // - Each robot task starts where the previous one ended (home for the first).
-// - Strategies: multi_goal, single_goal, precomputed and lookahead, each `runs` runs with seeds 1..runs and
+// - Strategies: multi_goal, single_goal (the paper's: the cube nearest the tool), precomputed, lookahead and
+//   joint_nearest_goal (the goal nearest in joint space over all cubes), each `runs` runs with seeds 1..runs and
 //   the server's settings (1 s budget per movement, goals at the nearest turn copy, the 1 cm safety
 //   margin). A task a strategy fails (after waiting for the human) counts as failed and is planned again
 //   with 10 s per movement, as an executive would retry it; its distance counts, so that every sum covers
@@ -30,7 +32,7 @@
 //
 // Usage: action_planning_bench --data DIR --out FILE.json --markdown FILE.md [--quick]
 // TANDEM_BENCH_DEBUG=1 also prints every plan's movements and the contacts behind a failed start;
-// TANDEM_BENCH_CELL=open|cluttered runs one cell alone.
+// TANDEM_BENCH_CELL=open|cluttered|two_sided runs one cell alone.
 
 #include <algorithm>
 #include <chrono>
@@ -416,7 +418,8 @@ absl::StatusOr<CellResult> RunCell(const robot::RobotModel& robot_model, const m
   const std::vector<Setting> settings = {{"multi_goal", action::ActionStrategy::kMultiGoal},
                                          {"single_goal", action::ActionStrategy::kSingleGoal},
                                          {"precomputed", action::ActionStrategy::kPrecomputed},
-                                         {"lookahead", action::ActionStrategy::kLookahead}};
+                                         {"lookahead", action::ActionStrategy::kLookahead},
+                                         {"joint_nearest_goal", action::ActionStrategy::kJointNearestGoal}};
   std::map<std::string, StrategySummary> summaries;
   Paired paired;
   action::OfflinePhaseReport offline;
@@ -570,6 +573,13 @@ absl::StatusOr<CellResult> RunCell(const robot::RobotModel& robot_model, const m
      << change("precomputed") << " (paper: -48 %); against the reference "
      << Number(100.0 * (multi / reference.distance_rad - 1.0), 1) << " %. Look-ahead against greedy multi-goal: "
      << Number(100.0 * (Mean(summaries["lookahead"].distance) / multi - 1.0), 1) << " %.\n\n";
+  const auto per_task = [&](const std::string& name) {
+    return Number(Mean(summaries[name].distance) / static_cast<double>(robot_tasks.size()), 2);
+  };
+  md << "Distance per task: multi-goal " << per_task("multi_goal") << " rad, single-goal " << per_task("single_goal")
+     << " rad, joint-nearest goal " << per_task("joint_nearest_goal")
+     << " rad (paper: " << Number(kPaper.at("multi_goal").distance_rad / kRobotTasks, 2) << " and "
+     << Number(kPaper.at("single_goal").distance_rad / kRobotTasks, 2) << ").\n\n";
   md << "Paired, on " << compared << " identical problems: multi/single cost ratio " << Number(Mean(single_ratio), 3)
      << " (multi worse by > 5 % on " << single_better << "), look-ahead/multi " << Number(Mean(lookahead_ratio), 3)
      << " (look-ahead worse by > 5 % on " << lookahead_worse << ").\n\n";
@@ -598,12 +608,14 @@ int main(int argc, char** argv) {
   }
   // The open cell of the earlier runs, 20 runs per strategy; the cluttered one, where the choice of goal
   // matters, 5: its orange transfers are searched by RRT* for their whole budget, about a minute of
-  // planning per run.
+  // planning per run; the two-sided one (the robot's supply in bins behind it and at the ends of its track),
+  // 5 likewise.
   struct CellSetting {
     std::string name, scene;
     int runs;
   };
-  const std::vector<CellSetting> cells = {{"open", "mosaic-50", 20}, {"cluttered", "mosaic-50-cluttered", 5}};
+  const std::vector<CellSetting> cells = {
+      {"open", "mosaic-50", 20}, {"cluttered", "mosaic-50-cluttered", 5}, {"two_sided", "mosaic-50-two-sided", 5}};
   std::map<std::string, CellResult> results;
   for (const auto& [cell_name, scene_name, full_runs] : cells) {
     // TANDEM_BENCH_CELL=NAME runs that cell alone, for debugging; the results then lack the other.

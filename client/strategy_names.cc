@@ -15,7 +15,8 @@ const std::map<std::string, v1::ActionStrategy>& ActionStrategyNames() {
       {"multi-goal", v1::ACTION_STRATEGY_MULTI_GOAL},
       {"single-goal", v1::ACTION_STRATEGY_SINGLE_GOAL},
       {"precomputed", v1::ACTION_STRATEGY_PRECOMPUTED},
-      {"lookahead", v1::ACTION_STRATEGY_LOOKAHEAD}};
+      {"lookahead", v1::ACTION_STRATEGY_LOOKAHEAD},
+      {"joint-nearest-goal", v1::ACTION_STRATEGY_JOINT_NEAREST_GOAL}};
   return names;
 }
 

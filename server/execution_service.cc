@@ -392,7 +392,7 @@ grpc::Status ExecutionService::PrepareRobotActions(const grpc::ServerContext& co
   std::optional<execution::OfflineActions> offline_actions;
   if (settings.movement_level) {
     // The baseline's offline phase: each robot task's action with the plan's cube, in the robot's order.
-    action_policy.strategy = action::ActionStrategy::kSingleGoal;  // for the actions that no longer apply
+    action_policy.strategy = action::ActionStrategy::kJointNearestGoal;  // for the actions that no longer apply
     auto offline = execution::PlanOfflineActions(
         *start.offline_scene, [this](const model::Scene& scene) { return worlds_.World(scene); }, *ik_, action_policy,
         execution::RobotTasksInOrder(session.model, start.plan), session.planned_cubes, termination);

@@ -86,6 +86,8 @@ absl::StatusOr<action::ActionStrategy> ActionStrategyFromProto(v1::ActionStrateg
       return action::ActionStrategy::kPrecomputed;
     case v1::ACTION_STRATEGY_LOOKAHEAD:
       return action::ActionStrategy::kLookahead;
+    case v1::ACTION_STRATEGY_JOINT_NEAREST_GOAL:
+      return action::ActionStrategy::kJointNearestGoal;
     default:
       return absl::InvalidArgumentError(StrCat("strategy: unknown enum value ", static_cast<int>(strategy)));
   }

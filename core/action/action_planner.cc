@@ -6,14 +6,17 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <optional>
 #include <set>
+#include <tuple>
 #include <utility>
 
 #include "core/action/cost_to_go.h"
 #include "core/collision/collision_checker.h"
 #include "core/collision/motion_validator.h"
 #include "core/common/str_cat.h"
+#include "core/model/eigen_pose.h"
 #include "core/motion/joint_metric.h"
 
 namespace tandem::action {
@@ -119,13 +122,62 @@ motion::MovementPlanningOptions AttemptOptions(const ActionPlanningOptions& opti
   return movement;
 }
 
-// The candidates, closest to the current configuration first: the single-goal baseline's order of choice.
+// The candidates, closest to the current configuration first: kJointNearestGoal's order of choice.
 std::vector<size_t> NearestFirst(const MovementContext& c) { return ByDistance(c.metric, c.current, c.goals, c.candidates); }
 
-// kSingleGoal: the nearest candidate; when the planner fails on it (no path within the budget), the next
-// nearest, up to attempts_per_movement goals, each with the full budget, as a user of a single-goal planner
-// would retry rather than give up the task.
-// `order`: the candidates as NearestFirst gives them.
+// `candidates` in the paper's single-goal order, "the closest goal to the current robot position": by the
+// Cartesian distance of their object's centre from the tool at `current` (the cube a user points the robot
+// at), then by the angle between the grasp's tool orientation and the tool's (of grasps that differ in yaw
+// only, the one a user would give), then closest to `current` in joint space (the IK solution a solver
+// seeded at `current` converges to). Ties in their order.
+std::vector<size_t> CartesianNearestFirst(const model::Scene& scene, const ActionGoals& action_goals,
+                                          const robot::Kinematics& kinematics, const motion::JointMetric& metric,
+                                          const std::vector<double>& current, const std::vector<Goal>& goals,
+                                          const std::vector<size_t>& candidates) {
+  const Eigen::Isometry3d tool = model::ToIsometry(scene.robot_base) * kinematics.TipPose(current);
+  std::map<std::string, double> object_distance;
+  std::map<std::pair<std::string, int>, double> grasp_angle;
+  for (size_t i : candidates) {
+    const Goal& goal = goals[i];
+    if (!object_distance.count(goal.object_id)) {
+      const model::Object* object = model::FindObject(scene, goal.object_id);
+      object_distance[goal.object_id] =
+          object == nullptr ? kInfinity : (model::ToIsometry(object->pose).translation() - tool.translation()).norm();
+    }
+    const auto key = std::pair{goal.object_id, goal.grasp_index};
+    if (grasp_angle.count(key)) continue;
+    double angle = kInfinity;
+    for (const ObjectGrasps& object : action_goals.objects) {
+      if (object.object_id != goal.object_id || goal.grasp_index >= static_cast<int>(object.grasps.size())) continue;
+      const Eigen::Matrix3d grasp = object.grasps[goal.grasp_index].tcp_pose.linear();
+      angle = Eigen::AngleAxisd(tool.linear().transpose() * grasp).angle();
+    }
+    grasp_angle[key] = angle;
+  }
+  struct Ranked {
+    double object_distance;
+    double grasp_angle;
+    double joint_distance;
+    size_t index;
+  };
+  std::vector<Ranked> ranked;
+  for (size_t i : candidates) {
+    const Goal& goal = goals[i];
+    ranked.push_back({object_distance[goal.object_id], grasp_angle[{goal.object_id, goal.grasp_index}],
+                      metric.Distance(current, goal.q), i});
+  }
+  std::stable_sort(ranked.begin(), ranked.end(), [](const Ranked& a, const Ranked& b) {
+    return std::tie(a.object_distance, a.grasp_angle, a.joint_distance) <
+           std::tie(b.object_distance, b.grasp_angle, b.joint_distance);
+  });
+  std::vector<size_t> order;
+  for (const Ranked& r : ranked) order.push_back(r.index);
+  return order;
+}
+
+// kSingleGoal and kJointNearestGoal: the first candidate of `order`; when the planner fails on it (no path
+// within the budget), the next, up to attempts_per_movement goals, each with the full budget, as a user of
+// a single-goal planner would retry rather than give up the task.
 absl::StatusOr<MovementChoice> PlanSingleGoal(const MovementContext& c, const std::vector<size_t>& order) {
   double total_time = 0.0;
   absl::StatusOr<MovementChoice> choice;
@@ -210,8 +262,8 @@ std::vector<Goal> KeyGoals(const MovementContext& c, const PathCache& cache, Tar
 
 // kPrecomputed: the nearest key point, and the path stored to it from here, re-checked in the current world.
 // Planned online instead when none was stored (a miss: this is no key point, or the offline phase found no
-// path), when the stored one now collides (a fallback), and as single-goal over the current goals when the
-// key point itself is now blocked.
+// path), when the stored one now collides (a fallback), and as kJointNearestGoal over the current goals
+// when the key point itself is now blocked.
 absl::StatusOr<MovementChoice> PlanPrecomputed(const MovementContext& c, const PathQuery& query_base, TargetKind target,
                                                const std::string& slot_label, int chosen_grasp) {
   PathCache& cache = *c.options.path_cache;
@@ -332,21 +384,21 @@ absl::StatusOr<std::optional<motion::Trajectory>> ParametrizeCollisionFree(
   return std::nullopt;
 }
 
-// The goals among `candidates` (indices into `goals`) that a movement may end at: every checked one, and the
-// unchecked ones (GoalChecks::kWitness) checked nearest to `current` first until `limit` valid goals are
-// found (0: no limit), as many as the movement planner keeps; farther unchecked goals are dropped. In the
-// goals' order.
+// The goals among `preferred` (indices into `goals`, in the strategy's order of preference) that a movement
+// may end at: every checked one, and the unchecked ones (GoalChecks::kWitness) checked in that order until
+// `limit` valid goals are found (0: no limit), as many as the movement planner keeps; later unchecked goals
+// are dropped. In the goals' order.
 absl::StatusOr<std::vector<size_t>> CheckedCandidates(const model::Scene& scene, const model::Slot& slot,
                                                       const ActionGoals& action_goals, const Movement& movement,
-                                                      const std::vector<Goal>& goals, const std::vector<size_t>& candidates,
-                                                      collision::CollisionChecker& checker, const std::vector<double>& current,
-                                                      const motion::JointMetric& metric, int limit,
+                                                      const std::vector<Goal>& goals,
+                                                      const std::vector<size_t>& preferred,
+                                                      collision::CollisionChecker& checker, int limit,
                                                       const Termination& termination) {
   GoalChecker goal_checker(scene, slot, action_goals, checker);
   std::vector<size_t> kept;
   int valid = 0;
   int checks = 0;
-  for (size_t i : ByDistance(metric, current, goals, candidates)) {
+  for (size_t i : preferred) {
     if (!goals[i].checked) {
       if (limit > 0 && valid >= limit) continue;
       // A few milliseconds per 64 checks: polled as often as goal generation polls.
@@ -407,7 +459,8 @@ std::vector<std::string> MarginExemptAlong(const Movement& movement, const model
 }  // namespace
 
 std::string_view ToString(ActionStrategy strategy) {
-  static constexpr std::array<std::string_view, 4> kNames = {"multi_goal", "single_goal", "precomputed", "lookahead"};
+  static constexpr std::array<std::string_view, 5> kNames = {"multi_goal", "single_goal", "precomputed", "lookahead",
+                                                             "joint_nearest_goal"};
   return EnumName(strategy, kNames);
 }
 
@@ -479,6 +532,13 @@ absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene,
   PathQuery carried;  // what the gripper holds, for the path cache
   carried.safety = options.safety;
   std::vector<double> current = start;
+  // The order in which a movement's goals are checked (as many as it plans to) and, for the single-goal
+  // strategies, tried.
+  const auto preference = [&](const std::vector<Goal>& movement_goals, const std::vector<size_t>& among) {
+    return options.strategy == ActionStrategy::kSingleGoal
+               ? CartesianNearestFirst(scene, *goals, ik.kinematics(), metric, current, movement_goals, among)
+               : ByDistance(metric, current, movement_goals, among);
+  };
   size_t next_goals = 0;  // goals->movements follow the action's kMove movements in order
   for (const Movement& movement : action.movements) {
     PlannedMovement planned;
@@ -522,8 +582,9 @@ absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene,
     }
     {
       const Clock::time_point checks_started = Clock::now();
-      auto checked = CheckedCandidates(scene, *slot, *goals, movement, movement_goals, candidates, *checker, current,
-                                       metric, options.movement.max_goals, termination);
+      auto checked =
+          CheckedCandidates(scene, *slot, *goals, movement, movement_goals, preference(movement_goals, candidates),
+                            *checker, options.movement.max_goals, termination);
       // The goal checks set their own conditions: back to what the gripper holds.
       if (carried.carried) {
         if (auto s = checker->Attach(*carried.carried); !s.ok()) return s;
@@ -567,6 +628,9 @@ absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene,
           choice = PlanMultiGoal(context);
           break;
         case ActionStrategy::kSingleGoal:
+          choice = PlanSingleGoal(context, preference(movement_goals, remaining));
+          break;
+        case ActionStrategy::kJointNearestGoal:
           choice = PlanSingleGoal(context, NearestFirst(context));
           break;
         case ActionStrategy::kPrecomputed:

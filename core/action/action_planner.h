@@ -23,9 +23,11 @@
 namespace tandem::action {
 
 enum class ActionStrategy {
-  kMultiGoal,    // plan to the whole goal set of each movement (the paper's method)
-  // The paper's baseline: the one goal closest in joint space, same planner and budget; the next closest
-  // when no path to it is found (attempts_per_movement).
+  kMultiGoal,  // plan to the whole goal set of each movement (the paper's method)
+  // The paper's baseline, "the closest goal to the current robot position": the object nearest to the tool
+  // in Cartesian space, in the grasp whose orientation is nearest the tool's, at the IK solution nearest to
+  // the current configuration (where a solver seeded there converges); same planner and budget. When no
+  // path to it is found, the next goal in that order (attempts_per_movement).
   kSingleGoal,
   // The paper's offline baseline: the nearest key point of the cell as set up, its path replayed from the
   // PathCache its offline phase filled (offline_paths.h); a replayed path that collides in the current
@@ -34,6 +36,10 @@ enum class ActionStrategy {
   // Beyond the paper: per movement, the goal with the least planned cost plus the lower bound of the cost
   // still ahead (cost_to_go.h), among the multi-goal choice and the lookahead_goals best by that bound.
   kLookahead,
+  // The one goal closest in joint space over every object, grasp and IK solution, the next closest when no
+  // path to it is found. Not the paper's baseline: choosing it weighs every goal, as multi-goal does. The
+  // movement-level baseline replays its paths for the objects it was given.
+  kJointNearestGoal,
 };
 
 std::string_view ToString(ActionStrategy strategy);
@@ -63,10 +69,10 @@ struct ActionPlanningOptions {
   // kLookahead: candidate goals planned per movement besides the multi-goal choice, each with
   // movement_budget_s / lookahead_goals (and the termination's iteration cap likewise shared); > 0.
   int lookahead_goals = 8;
-  // Searches per movement, each with the full budget, while none finds a path: kSingleGoal (and
-  // kPrecomputed's online fallback) tries the goals nearest first; kMultiGoal the goal set without its
-  // nearest goal of the search before, whose box that search sampled first (motion::PlanToGoalSet). The
-  // last of two or more is a feasibility search (motion::SearchKind::kFeasible); > 0.
+  // Searches per movement, each with the full budget, while none finds a path: kSingleGoal and
+  // kJointNearestGoal (and kPrecomputed's online fallback, as kJointNearestGoal) try their goals in order; kMultiGoal
+  // the goal set without its nearest goal of the search before, whose box that search sampled first
+  // (motion::PlanToGoalSet). The last of two or more is a feasibility search (motion::SearchKind::kFeasible); > 0.
   int attempts_per_movement = 3;
   // kPrecomputed: the cache to replay from, filled by its offline phase; required for it, unused by the
   // others.
