@@ -27,8 +27,10 @@
 //   very same state (not executed), so that costs compare on identical problems.
 // - goal_set_size: the first robot tasks planned multi-goal with the planner keeping only the N goals
 //   nearest by straight-line bound per movement (N = 1 is the single-goal choice).
-// Distances are joint-space path lengths (rad, a metre of track counted as a radian); execution times are
-// the time-parametrized trajectories plus gripper times; planning time per action includes goal generation.
+// Distances are joint-space path lengths (rad, a metre of track counted as a radian); motion times are the
+// time-parametrized trajectories plus gripper times, execution times those plus the planning of every
+// action, during which the robot waits (as the paper's Experiment 2 counts it; the reference's is its motion
+// time); planning time per action includes goal generation.
 //
 // Usage: action_planning_bench --data DIR --out FILE.json --markdown FILE.md [--quick]
 // TANDEM_BENCH_DEBUG=1 also prints every plan's movements and the contacts behind a failed start;
@@ -193,6 +195,9 @@ struct Paired {
 struct RunResult {
   std::vector<TaskResult> tasks;
   double distance_rad = 0.0;
+  double motion_time_s = 0.0;  // the trajectories and the gripper
+  // motion_time_s plus the planning of every action: the robot waits while it plans online (the paper's
+  // Experiment 2 counts it); an offline phase is not counted, a replayed path costs nothing.
   double exec_time_s = 0.0;
   int failures = 0;   // tasks not planned within the strategy's budget
   int unplanned = 0;  // of those, tasks not planned with kRetryBudgetS either; left out of the sums
@@ -293,8 +298,10 @@ RunResult Execute(const Cell& cell, const std::vector<TaskRef>& robot_tasks, con
       std::cerr << " total " << Number(plan->cost_rad, 2) << " plan " << Number(plan->planning_time_s, 2) << " s\n";
     }
     result.planning_s += failed_attempt_s;  // the attempt before the wait was planning time too
+    run.exec_time_s += result.planning_s;
     if (plan.ok()) {
       run.distance_rad += plan->cost_rad;
+      run.motion_time_s += plan->duration_s;
       run.exec_time_s += plan->duration_s;
       q = plan->movements.back().goal;
       Place(scene, plan->object_id, task.slot);
@@ -313,7 +320,7 @@ RunResult Execute(const Cell& cell, const std::vector<TaskRef>& robot_tasks, con
 }
 
 struct StrategySummary {
-  std::vector<double> distance, exec_time, planning_per_action;
+  std::vector<double> distance, motion_time, exec_time, planning_per_action;
   // Per action, s: goal generation, its IK and collision checks, movement planning, parametrization.
   std::vector<double> goal_generation, ik, collision, planner, parametrization;
   int failures = 0;
@@ -331,6 +338,7 @@ StrategySummary Summarize(const std::vector<RunResult>& runs) {
   for (const RunResult& run : runs) {
     ++summary.runs;
     summary.distance.push_back(run.distance_rad);
+    summary.motion_time.push_back(run.motion_time_s);
     summary.exec_time.push_back(run.exec_time_s);
     summary.failures += run.failures;
     summary.unplanned += run.unplanned;
@@ -502,10 +510,10 @@ absl::StatusOr<CellResult> RunCell(const robot::RobotModel& robot_model, const m
   for (const Setting& setting : settings) {
     const StrategySummary& s = summaries[setting.name];
     json << (first ? "" : ",") << "\n    \"" << setting.name << "\": {\"distance_rad\": " << StatJson(s.distance)
-         << ", \"exec_time_s\": " << StatJson(s.exec_time) << ", \"planning_time_s_per_action\": {\"median\": "
-         << Number(Median(s.planning_per_action), 4) << ", \"mean\": " << Number(Mean(s.planning_per_action), 4)
-         << "}, \"failed_tasks\": " << s.failures << ", \"unplanned_tasks\": " << s.unplanned
-         << ", \"waits_for_human\": " << s.waits
+         << ", \"motion_time_s\": " << StatJson(s.motion_time) << ", \"exec_time_s\": " << StatJson(s.exec_time)
+         << ", \"planning_time_s_per_action\": {\"median\": " << Number(Median(s.planning_per_action), 4)
+         << ", \"mean\": " << Number(Mean(s.planning_per_action), 4) << "}, \"failed_tasks\": " << s.failures
+         << ", \"unplanned_tasks\": " << s.unplanned << ", \"waits_for_human\": " << s.waits
          << ", \"straight_segment_movements\": " << Number(s.moves ? double(s.straight_moves) / s.moves : 0.0, 4)
          << ", \"path_sources\": {";
     bool first_source = true;
@@ -526,11 +534,12 @@ absl::StatusOr<CellResult> RunCell(const robot::RobotModel& robot_model, const m
     first = false;
   }
   json << ",\n    \"reference\": {\"distance_rad\": {\"mean\": " << Number(reference.distance_rad, 4)
-       << ", \"std\": 0}, \"exec_time_s\": {\"mean\": " << Number(reference.exec_time_s, 4)
-       << ", \"std\": 0}, \"budget_per_movement_s\": " << reference_budget_s << ", \"failed_tasks\": " << reference.failures
-       << ", \"unplanned_tasks\": " << reference.unplanned
-       << "}\n  },\n  \"paired\": {\"tasks\": " << compared << ", \"multi_over_single_cost_ratio_mean\": "
-       << Number(Mean(single_ratio), 4) << ", \"tasks_multi_worse_than_single_by_5pct\": " << single_better
+       << ", \"std\": 0}, \"motion_time_s\": {\"mean\": " << Number(reference.motion_time_s, 4)
+       << ", \"std\": 0}, \"budget_per_movement_s\": " << reference_budget_s
+       << ", \"failed_tasks\": " << reference.failures << ", \"unplanned_tasks\": " << reference.unplanned
+       << "}\n  },\n  \"paired\": {\"tasks\": " << compared
+       << ", \"multi_over_single_cost_ratio_mean\": " << Number(Mean(single_ratio), 4)
+       << ", \"tasks_multi_worse_than_single_by_5pct\": " << single_better
        << ", \"lookahead_over_multi_cost_ratio_mean\": " << Number(Mean(lookahead_ratio), 4)
        << ", \"tasks_lookahead_worse_than_multi_by_5pct\": " << lookahead_worse << "},\n  \"goal_set_size\": [";
   for (size_t i = 0; i < sizes.size(); ++i) {
@@ -542,12 +551,15 @@ absl::StatusOr<CellResult> RunCell(const robot::RobotModel& robot_model, const m
   std::ostringstream md;
   md << "### " << cell_name << " (" << scene.name << ")\n\nExperiment 2: " << robot_tasks.size() << " robot tasks of the FEASIBLE plan (seed " << plan_seed
      << "), " << runs << " runs per strategy, 1 s budget per movement, human reaching for its concurrent task.\n\n";
-  md << "| strategy | distance (rad) | exec time (s) | planning / action, median (s) | mean (s) | tasks planned in the budget | waits for the human | straight-segment movements | paper distance | paper exec | paper planning |\n";
-  md << "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  md << "| strategy | distance (rad) | motion time (s) | exec time, planning included (s) | planning / action, median "
+        "(s) | mean (s) | tasks planned in the budget | waits for the human | straight-segment movements | paper "
+        "distance | paper exec | paper planning |\n";
+  md << "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   for (const Setting& setting : settings) {
     const StrategySummary& s = summaries[setting.name];
     const auto paper = kPaper.find(setting.name);
     md << "| " << setting.name << " | " << Number(Mean(s.distance), 1) << " ± " << Number(Stdev(s.distance), 1) << " | "
+       << Number(Mean(s.motion_time), 1) << " ± " << Number(Stdev(s.motion_time), 1) << " | "
        << Number(Mean(s.exec_time), 1) << " ± " << Number(Stdev(s.exec_time), 1) << " | "
        << Number(Median(s.planning_per_action), 3) << " | " << Number(Mean(s.planning_per_action), 3) << " | "
        << s.attempts - s.failures << " / " << s.attempts;
@@ -561,10 +573,9 @@ absl::StatusOr<CellResult> RunCell(const robot::RobotModel& robot_model, const m
       md << "- | - | - |\n";
     }
   }
-  md << "| reference (" << reference_budget_s << " s / movement, 1 run) | " << Number(reference.distance_rad, 1) << " | "
-     << Number(reference.exec_time_s, 1) << " | - | - | " << reference.tasks.size() - reference.failures << " / "
-     << reference.tasks.size() << " | " << reference.waits
-     << " | - | - | - | - |\n\n";
+  md << "| reference (" << reference_budget_s << " s / movement, 1 run) | " << Number(reference.distance_rad, 1)
+     << " | " << Number(reference.motion_time_s, 1) << " | - | - | - | " << reference.tasks.size() - reference.failures
+     << " / " << reference.tasks.size() << " | " << reference.waits << " | - | - | - | - |\n\n";
   const double multi = Mean(summaries["multi_goal"].distance);
   const auto change = [&](const std::string& name) {
     return Number(100.0 * (multi / Mean(summaries[name].distance) - 1.0), 1) + " %";
