@@ -174,8 +174,10 @@ void AddExecCommands(CLI::App& app, const GlobalOptions& options, int& exit_code
   static StartArguments start;
   CLI::App* start_command = exec->add_subcommand("start", "plan the stored mosaic and start executing it");
   start_command->add_option("--strategy", start.strategy, "process strategy of the plan and of every replan")->capture_default_str();
-  start_command->add_option("--action-strategy", start.action_strategy,
-                            "how robot actions are planned at dispatch: multi-goal, single-goal, precomputed, lookahead")
+  start_command
+      ->add_option("--action-strategy", start.action_strategy,
+                   "how robot actions are planned at dispatch: multi-goal, single-goal, joint-nearest-goal, "
+                   "precomputed, lookahead")
       ->capture_default_str();
   start_command->add_flag("--virtual", start.virtual_clock, "virtual clock: time moves with the workers' reports");
   start_command->add_option("--seed", start.seed, "planners' seed")->capture_default_str();

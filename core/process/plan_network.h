@@ -2,8 +2,9 @@
 // The temporal network of a process plan, rebuilt from the plan's worker timelines and the model alone:
 // each worker's tokens in timeline order, every task's duration from the model (a contingent link unless
 // its worker is controllable), the precedences between tasks (a target's precedence holds for each of its
-// tasks), each blocking pair of the synergy ordered as the plan's expected schedule orders it, and the
-// horizon. The plan checker judges a plan on it; the executive dispatches on it.
+// tasks), each blocking pair of the synergy ordered (the task already running first, else the one whose
+// start's lower bound is earlier, then the one expected earlier), and the horizon. The plan checker judges a plan on
+// it; the executive dispatches on it.
 
 #include <map>
 #include <string>

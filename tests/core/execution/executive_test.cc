@@ -635,19 +635,38 @@ std::vector<std::pair<std::string, std::string>> OverlappingPairs(const model::P
   return pairs;
 }
 
+// Makes each pair that overlaps in the plan of `m` block: `planner` cannot plan the robot's action beside the
+// human's task, and `m` has a synergy entry for it, `flagged` blocking or not. False when no pair overlaps.
+bool BlockOverlappingPairs(model::ProcessModel& m, ScriptedActionPlanner& planner, bool flagged) {
+  const std::vector<std::pair<std::string, std::string>> overlapping = OverlappingPairs(PlanOf(m));
+  for (const auto& [robot, human] : overlapping) {
+    m.synergy.push_back({robot, human, 5.0, flagged});
+    planner.blocked_by[robot].insert(human);
+  }
+  return !overlapping.empty();
+}
+
+// No pair that `planner` blocks ran side by side in `run`.
+void ExpectNoBlockingPairSideBySide(const ExecutionRun& run, const ScriptedActionPlanner& planner) {
+  for (const TaskProgress& robot : run.progress) {
+    if (robot.worker_id != "robot" || !planner.blocked_by.count(robot.task_id)) continue;
+    for (const TaskProgress& human : run.progress) {
+      if (human.worker_id != "human" || !planner.blocked_by.at(robot.task_id).count(human.task_id)) continue;
+      EXPECT_TRUE(*robot.actual_end_s <= *human.actual_start_s + 1e-9 ||
+                  *human.actual_end_s <= *robot.actual_start_s + 1e-9)
+          << robot.task_id << " ran beside " << human.task_id;
+    }
+  }
+}
+
 // Pairs the model knows to block (the robot's action cannot be planned beside the human's task) are
 // ordered by the plan, and the executive dispatches the later one only once the earlier has ended: with
 // every duration inside its bounds there is no blocked action and no replan. Without the flag, the same
 // pairs are planned side by side and the robot's action is blocked.
 TEST(Executive, APlanThatKnowsItsBlockingPairsRunsWithoutBlockedActionsOrReplans) {
   model::ProcessModel m = CellModel();
-  const std::vector<std::pair<std::string, std::string>> overlapping = OverlappingPairs(PlanOf(m));
-  ASSERT_FALSE(overlapping.empty());
   ScriptedActionPlanner planner;
-  for (const auto& [robot, human] : overlapping) {
-    m.synergy.push_back({robot, human, 5.0, /*blocking=*/false});
-    planner.blocked_by[robot].insert(human);
-  }
+  ASSERT_TRUE(BlockOverlappingPairs(m, planner, /*flagged=*/false));
   const auto in_bounds = [](std::uint64_t seed) {
     ScriptedWorkers workers;
     workers.duration = [random = std::make_shared<std::mt19937_64>(seed)](const model::TaskDuration& d,
@@ -671,15 +690,7 @@ TEST(Executive, APlanThatKnowsItsBlockingPairsRunsWithoutBlockedActionsOrReplans
     ExpectEveryTaskDoneOnceByAnAllowedWorker(m, run);
     EXPECT_EQ(Count(run, ExecutionEventKind::kActionRetry), 0);
     EXPECT_EQ(run.metrics.replans, 0);
-    for (const TaskProgress& robot : run.progress) {
-      if (robot.worker_id != "robot" || !planner.blocked_by.count(robot.task_id)) continue;
-      for (const TaskProgress& human : run.progress) {
-        if (human.worker_id != "human" || !planner.blocked_by.at(robot.task_id).count(human.task_id)) continue;
-        EXPECT_TRUE(*robot.actual_end_s <= *human.actual_start_s + 1e-9 ||
-                    *human.actual_end_s <= *robot.actual_start_s + 1e-9)
-            << robot.task_id << " ran beside " << human.task_id;
-      }
-    }
+    ExpectNoBlockingPairSideBySide(run, planner);
   }
 }
 
@@ -687,13 +698,8 @@ TEST(Executive, APlanThatKnowsItsBlockingPairsRunsWithoutBlockedActionsOrReplans
 // replan keeps it first, the pairs still never run side by side, and the process finishes.
 TEST(Executive, ReplansWhileATaskOfABlockingPairIsUnderWayKeepItFirst) {
   model::ProcessModel m = CellModel();
-  const std::vector<std::pair<std::string, std::string>> overlapping = OverlappingPairs(PlanOf(m));
-  ASSERT_FALSE(overlapping.empty());
   ScriptedActionPlanner planner;
-  for (const auto& [robot, human] : overlapping) {
-    m.synergy.push_back({robot, human, 5.0, /*blocking=*/true});
-    planner.blocked_by[robot].insert(human);
-  }
+  ASSERT_TRUE(BlockOverlappingPairs(m, planner, /*flagged=*/true));
   ScriptedWorkers late;
   late.duration = [](const model::TaskDuration& d, const std::string&) {
     return d.worker_id == "human" ? d.max_s() + 1.5 : d.nominal_s;
@@ -702,15 +708,7 @@ TEST(Executive, ReplansWhileATaskOfABlockingPairIsUnderWayKeepItFirst) {
   ASSERT_EQ(run.state, ExecutionState::kSucceeded) << run.failure;
   ExpectEveryTaskDoneOnceByAnAllowedWorker(m, run);
   EXPECT_GT(run.metrics.replans, 0) << "the case needs replans while tasks are under way";
-  for (const TaskProgress& robot : run.progress) {
-    if (robot.worker_id != "robot" || !planner.blocked_by.count(robot.task_id)) continue;
-    for (const TaskProgress& human : run.progress) {
-      if (human.worker_id != "human" || !planner.blocked_by.at(robot.task_id).count(human.task_id)) continue;
-      EXPECT_TRUE(*robot.actual_end_s <= *human.actual_start_s + 1e-9 ||
-                  *human.actual_end_s <= *robot.actual_start_s + 1e-9)
-          << robot.task_id << " ran beside " << human.task_id;
-    }
-  }
+  ExpectNoBlockingPairSideBySide(run, planner);
 }
 
 TEST(Executive, AnActionBlockedBesideAHumanWaitsForTheHumanInsteadOfGivingUp) {
