@@ -215,15 +215,8 @@ def two_sided_scene(name, mosaic_name, mosaic, counts, allocation):
     require(len(bin_positions) == counts[TWO_SIDED_BIN_COLOUR],
             f"{name}: {len(bin_positions)} bin places for {counts[TWO_SIDED_BIN_COLOUR]} {TWO_SIDED_BIN_COLOUR} cubes")
     objects = [o for o in supply_objects(counts, allocation) if o["tags"]["color"] != TWO_SIDED_BIN_COLOUR]
-    for number, (x, y) in enumerate(bin_positions, start=1):
-        objects.append({
-            "id": f"cube-{TWO_SIDED_BIN_COLOUR}-{number:02d}",
-            "kind": "OBJECT_KIND_CUBE",
-            "tags": {"color": TWO_SIDED_BIN_COLOUR},
-            "pose": pose((x, y, CUBE_CENTRE_Z)),
-            "size": vector3(CUBE_SIDE, CUBE_SIDE, CUBE_SIDE),
-            "state": "OBJECT_STATE_FREE",
-        })
+    for number, xy in enumerate(bin_positions, start=1):
+        objects.append(free_cube(TWO_SIDED_BIN_COLOUR, number, xy))
     objects.sort(key=lambda o: o["id"])
     slots = mosaic_slots(mosaic_name, mosaic)
     tables = [("table", TABLE_X, TABLE_Y)] + list(TWO_SIDED_TABLES)
@@ -346,6 +339,18 @@ def zone_for(colour, workers):
     return key, zones[key]
 
 
+def free_cube(colour, number, xy):
+    """The free cube `number` of `colour`, resting on the table at xy."""
+    return {
+        "id": f"cube-{colour}-{number:02d}",
+        "kind": "OBJECT_KIND_CUBE",
+        "tags": {"color": colour},
+        "pose": pose((xy[0], xy[1], CUBE_CENTRE_Z)),
+        "size": vector3(CUBE_SIDE, CUBE_SIDE, CUBE_SIDE),
+        "state": "OBJECT_STATE_FREE",
+    }
+
+
 def supply_objects(counts, allocation):
     """Free cubes, `counts[colour]` of each colour, placed in their colour's zone; sorted by id."""
     used_zones = {}
@@ -356,15 +361,8 @@ def supply_objects(counts, allocation):
         require(zone not in used_zones,
                 f"colours {used_zones.get(zone)} and {colour} would share the supply zone {zone}")
         used_zones[zone] = colour
-        for number, (x, y) in enumerate(place(counts[colour]), start=1):
-            objects.append({
-                "id": f"cube-{colour}-{number:02d}",
-                "kind": "OBJECT_KIND_CUBE",
-                "tags": {"color": colour},
-                "pose": pose((x, y, CUBE_CENTRE_Z)),
-                "size": vector3(CUBE_SIDE, CUBE_SIDE, CUBE_SIDE),
-                "state": "OBJECT_STATE_FREE",
-            })
+        for number, xy in enumerate(place(counts[colour]), start=1):
+            objects.append(free_cube(colour, number, xy))
     return sorted(objects, key=lambda o: o["id"])
 
 
