@@ -313,10 +313,11 @@ TEST_F(PlanActionTest, DeadlineAndCancellationStopThePlannerLongBeforeItsWorkIsD
   EXPECT_EQ(status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << status.error_message();
   {
     // The server's own account of the call, once it stopped planning. It may see the expired deadline as a
-    // cancellation of the call: either way it stopped long before the whole plan would have.
+    // cancellation of the call: either way it stopped long before the whole plan would have. No lower bound:
+    // how much of the 20 ms the server sees depends on the transport (10 ms of it under ASan on a loaded
+    // machine).
     const auto [code, ms] = LoggedPlanAction(call);
     EXPECT_TRUE(code == "DEADLINE_EXCEEDED" || code == "CANCELLED") << code;
-    EXPECT_GT(ms, 15.0);
     EXPECT_LT(ms, 0.7 * whole_ms);
   }
   grpc::ClientContext context;
@@ -331,7 +332,6 @@ TEST_F(PlanActionTest, DeadlineAndCancellationStopThePlannerLongBeforeItsWorkIsD
   {
     const auto [code, ms] = LoggedPlanAction(call);
     EXPECT_EQ(code, "CANCELLED");
-    EXPECT_GT(ms, 15.0);
     EXPECT_LT(ms, 0.7 * whole_ms);
   }
   // The server is still serving.
