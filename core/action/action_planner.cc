@@ -122,7 +122,7 @@ motion::MovementPlanningOptions AttemptOptions(const ActionPlanningOptions& opti
   return movement;
 }
 
-// The candidates, closest to the current configuration first: kJointNearestGoal's order of choice.
+// The candidates, closest to the current configuration first: kPrecomputed's fallback order.
 std::vector<size_t> NearestFirst(const MovementContext& c) { return ByDistance(c.metric, c.current, c.goals, c.candidates); }
 
 // `candidates` in the paper's single-goal order, "the closest goal to the current robot position": by the
@@ -628,10 +628,8 @@ absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene,
           choice = PlanMultiGoal(context);
           break;
         case ActionStrategy::kSingleGoal:
-          choice = PlanSingleGoal(context, preference(movement_goals, remaining));
-          break;
         case ActionStrategy::kJointNearestGoal:
-          choice = PlanSingleGoal(context, NearestFirst(context));
+          choice = PlanSingleGoal(context, preference(movement_goals, remaining));
           break;
         case ActionStrategy::kPrecomputed:
           choice = PlanPrecomputed(context, carried, movement.target, slot_label, plan.grasp_index);
