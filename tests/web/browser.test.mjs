@@ -11,7 +11,7 @@
 //      shows the scene;
 //   3. with a tokens file, a viewer's token cannot press Start (the button is disabled, the console says
 //      "viewer: read only") and a StartExecution posted with it anyway gets 403;
-//   4. neither page logs a console error;
+//   4. neither page logs a console error, but for calls that failed while the server was stopped on purpose;
 //   5. screenshots of both pages (the worker's at 768x1024 and 1920x1080) are saved and not empty;
 //   6. the targets, measured: a scene change shown <= 200 ms after the write (another caller's SetHumanState
 //      and UpdateObject over gRPC, timed in the page from just before the call to the frame after the DOM
@@ -266,6 +266,23 @@ async function startWeb() {
 // The browser
 
 const consoleErrors = [];
+// The test stops the server on purpose three times. A call in flight as it goes down fails (the bridge
+// answers CANCELLED 499 or UNAVAILABLE 503), and Chromium logs any such response as a console error: only
+// those, inside those windows, are expected. Any other console error, or one of them at another time, fails.
+const serverAway = [];
+const EXPECTED_WHILE_AWAY = /^Failed to load resource: the server responded with a status of (499|502|503|504) /;
+
+/** Marks the server as going away from now until the returned window's end() (the pages are back). */
+function serverGoesAway() {
+  const span = { from: Date.now(), until: Infinity, end: () => (span.until = Date.now()) };
+  serverAway.push(span);
+  return span;
+}
+
+function expectedWhileAway(error) {
+  return EXPECTED_WHILE_AWAY.test(error.text) && serverAway.some((w) => error.at >= w.from && error.at <= w.until);
+}
+
 let browserContext = null;
 let profile = "";
 
@@ -699,6 +716,7 @@ test("tandem-web in headless Chromium", { timeout: 900000 }, async (t) => {
   });
 
   await t.test("the pages survive a server restart", async () => {
+    const away = serverGoesAway();
     const wentDown = Date.now();
     await processes.server.stop();
     await consolePage.waitForSelector('#connection:not([data-state="connected"])', { timeout: 30000 });
@@ -706,6 +724,7 @@ test("tandem-web in headless Chromium", { timeout: 900000 }, async (t) => {
     processes.server = await startServer();
     const serving = Date.now();
     await consolePage.waitForSelector('#connection[data-state="connected"]', { timeout: 30000 });
+    away.end();
     measured.restart = { serverStopMs: stopped - wentDown, serverStartMs: serving - stopped, consoleConnectedAfterServingMs: Date.now() - serving };
     // The scene again, as stored: four slots, all filled.
     await consolePage.waitForFunction(() => document.querySelectorAll('.scene-mosaic g.slot[data-filled="true"]').length === 4, null, { timeout: 10000 });
@@ -750,9 +769,11 @@ test("tandem-web in headless Chromium", { timeout: 900000 }, async (t) => {
     // runs again under its id and the worker screen joins it.
     const running = await consolePage.locator("#execution-summary").getAttribute("data-execution-id");
     assert.equal(await consolePage.locator("#resume-execution").isVisible(), false, "Resume only for an interrupted execution");
+    const away = serverGoesAway();
     await processes.server.stop();
     processes.server = await startServer();
     await consolePage.waitForSelector('#execution-state[data-state="EXECUTION_STATE_INTERRUPTED"]', { timeout: 60000 });
+    away.end();
     await consolePage.waitForFunction(() => !document.querySelector("#resume-execution")?.disabled, null, { timeout: 15000 });
     await consolePage.locator("#resume-execution").click();
     await consolePage.waitForSelector('#execution-state[data-state="EXECUTION_STATE_RUNNING"]', { timeout: 60000 });
@@ -776,6 +797,7 @@ test("tandem-web in headless Chromium", { timeout: 900000 }, async (t) => {
     const sha = (token) => createHash("sha256").update(token).digest("hex");
     const tokens = join(work, "tokens.txt");
     writeFileSync(tokens, `# test tokens\nsha256:${sha(viewerToken)} viewer test-viewer\nsha256:${sha(operatorToken)} operator test-operator\n`);
+    const away = serverGoesAway();
     await processes.server.stop();
     processes.server = await startServer(["--tokens", tokens]);
     // The open console finds out that the server now wants a token, and asks for one.
@@ -784,6 +806,7 @@ test("tandem-web in headless Chromium", { timeout: 900000 }, async (t) => {
     await consolePage.getByRole("button", { name: "Use token" }).click();
     await consolePage.waitForSelector('#caller[data-role="viewer"]', { timeout: 15000 });
     await consolePage.waitForSelector('#connection[data-state="connected"]', { timeout: 30000 });
+    away.end();
     assert.equal(await consolePage.locator("#read-only-note").isVisible(), true);
     assert.equal(await text(consolePage, "#read-only-note"), "viewer: read only");
     for (const id of ["#start-execution", "#plan-mosaic", "#cancel-execution"]) {
@@ -806,8 +829,10 @@ test("tandem-web in headless Chromium", { timeout: 900000 }, async (t) => {
     screenshots.push(await screenshot(consolePage, "console-viewer.png"));
   });
 
-  await t.test("no console errors on either page", () => {
-    assert.deepEqual(consoleErrors, [], `console errors:\n${consoleErrors.map((e) => `${e.page}: ${e.text} ${e.url}`).join("\n")}`);
+  await t.test("no console errors on either page (but failed calls while the server was stopped on purpose)", () => {
+    const unexpected = consoleErrors.filter((e) => !expectedWhileAway(e));
+    measured.failedCallsWhileServerAway = consoleErrors.length - unexpected.length;
+    assert.deepEqual(unexpected, [], `console errors:\n${unexpected.map((e) => `${e.page}: ${e.text} ${e.url}`).join("\n")}`);
   });
 
   await t.test("screenshots of both pages are saved and not empty", () => {
