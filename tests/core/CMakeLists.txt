@@ -1,3 +1,6 @@
+# Core's unit tests: labelled, so that a run that has already had them under a sanitizer (CI's build-core)
+# can leave them out of the next one.
+set(TANDEM_TEST_LABELS core)
 add_subdirectory(action)
 add_subdirectory(cell)
 add_subdirectory(collision)
