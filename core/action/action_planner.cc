@@ -456,6 +456,328 @@ std::vector<std::string> MarginExemptAlong(const Movement& movement, const model
   return at_pick ? PickExempt(scene, object) : PlaceExempt(scene, slot, object);
 }
 
+absl::Status ValidateActionOptions(const ActionPlanningOptions& options) {
+  if (!(options.movement_budget_s > 0.0) || !std::isfinite(options.movement_budget_s)) {
+    return absl::InvalidArgumentError(StrCat("movement_budget_s: ", options.movement_budget_s, " must be > 0 s"));
+  }
+  if (options.strategy == ActionStrategy::kPrecomputed && options.path_cache == nullptr) {
+    return absl::InvalidArgumentError("strategy precomputed needs a path cache");
+  }
+  if (options.attempts_per_movement < 1) {
+    return absl::InvalidArgumentError(StrCat("attempts_per_movement: ", options.attempts_per_movement, " must be >= 1"));
+  }
+  if (options.lookahead_goals < 1) {
+    return absl::InvalidArgumentError(StrCat("lookahead_goals: ", options.lookahead_goals, " must be >= 1"));
+  }
+  return collision::ValidateSafetyMargin(options.safety);
+}
+
+// A start already within the margin of an obstacle or a cube (the robot stopped there, or was moved there
+// by hand) must be able to leave: its first movement keeps only clear of those, not the margin.
+std::vector<std::string> StartExempt(collision::CollisionChecker& checker, const std::vector<double>& start) {
+  std::vector<std::string> exempt;
+  if (checker.IsValid(start)) return exempt;
+  for (const collision::Contact& contact : checker.Contacts(start)) {
+    if (contact.other.kind == collision::EntityKind::kObstacle ||
+        contact.other.kind == collision::EntityKind::kObject) {
+      exempt.push_back(contact.other.name);
+    }
+  }
+  return exempt;
+}
+
+using Clock = std::chrono::steady_clock;
+
+double SecondsSince(Clock::time_point since) {
+  return std::chrono::duration<double>(Clock::now() - since).count();
+}
+
+// What one PlanAction call is given, and what it derived before its movements are planned.
+struct ActionCall {
+  const model::Scene& scene;
+  const std::shared_ptr<const collision::CollisionWorld>& world;
+  const robot::InverseKinematics& ik;
+  const ActionModel& action;
+  const model::Slot& slot;
+  const std::string& slot_label;
+  const ActionPlanningOptions& options;
+  const Termination& termination;
+  const motion::JointMetric& metric;
+  const ActionGoals& goals;
+  const CostToGo& cost_to_go;  // for kLookahead only
+  motion::TimeParametrizationOptions timing;
+};
+
+// The action's movements, in order, planned one after the other: the state they share is the checker and
+// what the gripper holds, the object and grasp the first movement chose, and the configuration reached.
+class MovementSequence {
+ public:
+  MovementSequence(const ActionCall& call, std::unique_ptr<collision::CollisionChecker> checker,
+                   std::vector<std::string> start_exempt, const std::vector<double>& start, ActionProfile profile)
+      : call_(call), checker_(std::move(checker)), start_exempt_(std::move(start_exempt)), current_(start) {
+    plan_.profile = profile;
+    carried_.safety = call.options.safety;
+  }
+
+  // The plan of every movement, or the first movement's failure.
+  absl::StatusOr<ActionPlan> Plan() && {
+    for (const Movement& movement : call_.action.movements) {
+      if (auto s = movement.kind == MovementKind::kGripper ? ActGripper(movement) : Move(movement); !s.ok()) return s;
+    }
+    return std::move(plan_);
+  }
+
+ private:
+  // The gripper acts in place; closing it attaches the chosen object in its grasp, opening releases it.
+  absl::Status ActGripper(const Movement& movement) {
+    if (movement.gripper == GripperCommand::kClose && chosen_object_ != nullptr) {
+      const ObjectGrasps* object = nullptr;
+      for (const auto& candidate : call_.goals.objects) {
+        if (candidate.object_id == plan_.object_id) object = &candidate;
+      }
+      if (object != nullptr) {
+        carried_.carried = CarriedObject(*chosen_object_, object->grasps[plan_.grasp_index]);
+        carried_.carried_grasp = plan_.grasp_index;
+        if (auto s = checker_->Attach(*carried_.carried); !s.ok()) return s;
+      }
+    } else if (movement.gripper == GripperCommand::kOpen && checker_->has_attached_object()) {
+      // Released, the object stays in the slot: what follows is checked against it there.
+      checker_->Detach();
+      carried_.carried.reset();
+      carried_.carried_grasp = -1;
+      auto placed = call_.world->WithObjectAt(plan_.object_id, call_.slot.pose);
+      if (!placed.ok()) return placed.status();
+      checker_ = std::make_unique<collision::CollisionChecker>(*placed, call_.options.safety);
+      if (auto s = checker_->SetHumanCapsules(call_.options.human); !s.ok()) return s;
+    }
+    PlannedMovement planned;
+    planned.name = movement.name;
+    planned.goal = current_;
+    planned.duration_s = movement.duration_s;
+    plan_.duration_s += planned.duration_s;
+    plan_.movements.push_back(std::move(planned));
+    return absl::OkStatus();
+  }
+
+  // The order in which a movement's goals are checked (as many as it plans to) and, for the single-goal
+  // strategies, tried.
+  std::vector<size_t> Preference(const std::vector<Goal>& movement_goals, const std::vector<size_t>& among) const {
+    return call_.options.strategy == ActionStrategy::kSingleGoal
+               ? CartesianNearestFirst(call_.scene, call_.goals, call_.ik.kinematics(), call_.metric, current_,
+                                       movement_goals, among)
+               : ByDistance(call_.metric, current_, movement_goals, among);
+  }
+
+  // The goals the movement may end at, checked: once the first movement has chosen, only those of that
+  // object and grasp.
+  absl::StatusOr<std::vector<size_t>> Candidates(const Movement& movement, const std::vector<Goal>& movement_goals) {
+    std::vector<size_t> candidates;
+    for (size_t i = 0; i < movement_goals.size(); ++i) {
+      const Goal& goal = movement_goals[i];
+      if (!chosen() || (goal.object_id == plan_.object_id && goal.grasp_index == plan_.grasp_index)) {
+        candidates.push_back(i);
+      }
+    }
+    const Clock::time_point checks_started = Clock::now();
+    auto checked = CheckedCandidates(call_.scene, call_.slot, call_.goals, movement, movement_goals,
+                                     Preference(movement_goals, candidates), *checker_,
+                                     call_.options.movement.max_goals, call_.termination);
+    // The goal checks set their own conditions: back to what the gripper holds.
+    if (carried_.carried) {
+      if (auto s = checker_->Attach(*carried_.carried); !s.ok()) return s;
+    } else {
+      checker_->Detach();
+    }
+    if (!checked.ok()) return ByDeadline(checked.status(), call_.termination);
+    // Deferred from goal generation, and counted there.
+    const double checks_s = SecondsSince(checks_started);
+    plan_.profile.collision_s += checks_s;
+    plan_.profile.goal_generation_s += checks_s;
+    if (checked->empty()) {
+      return absl::FailedPreconditionError(StrCat("movement ", movement.name, ": no goal left for object \"",
+                                                  plan_.object_id, "\" in grasp ", plan_.grasp_index));
+    }
+    return checked;
+  }
+
+  // What the movement may touch (at the pick the gripper closes around the object) and what the margin does
+  // not hold against along it.
+  absl::Status SetConditions(const Movement& movement, size_t movement_index) {
+    carried_.allowed_objects = chosen() && movement.target == TargetKind::kPick
+                                   ? std::vector<std::string>{plan_.object_id}
+                                   : std::vector<std::string>{};
+    if (auto s = checker_->SetAllowedObjects(carried_.allowed_objects); !s.ok()) return s;
+    carried_.margin_exempt.clear();
+    if (chosen_object_ != nullptr) {
+      carried_.margin_exempt = MarginExemptAlong(movement, call_.scene, call_.slot, *chosen_object_);
+    }
+    if (movement_index == 0) {
+      carried_.margin_exempt.insert(carried_.margin_exempt.end(), start_exempt_.begin(), start_exempt_.end());
+    }
+    return checker_->SetMarginExempt(carried_.margin_exempt);
+  }
+
+  absl::StatusOr<MovementChoice> PlanByStrategy(const MovementContext& context, const Movement& movement,
+                                                size_t movement_index) const {
+    switch (call_.options.strategy) {
+      case ActionStrategy::kMultiGoal:
+        return PlanMultiGoal(context);
+      case ActionStrategy::kSingleGoal:
+      case ActionStrategy::kJointNearestGoal:
+        return PlanSingleGoal(context, Preference(context.goals, context.candidates));
+      case ActionStrategy::kPrecomputed:
+        return PlanPrecomputed(context, carried_, movement.target, call_.slot_label, plan_.grasp_index);
+      case ActionStrategy::kLookahead:
+        return PlanLookahead(context, call_.cost_to_go.cost[movement_index]);
+    }
+    return absl::InternalError("unknown action strategy");
+  }
+
+  // Whether the way down from `end`, an approach pose of movement `movement_index`, to its grasp or place is
+  // a straight segment. Leaves the checker in this movement's conditions.
+  absl::StatusOr<bool> WayDownClear(const Goal& end, size_t movement_index) {
+    const model::Object* object = model::FindObject(call_.scene, end.object_id);
+    if (object == nullptr) return true;
+    const MovementGoals& next = call_.goals.movements[movement_index + 1];
+    const Movement& down =
+        *std::find_if(call_.action.movements.begin(), call_.action.movements.end(),
+                      [&](const Movement& m) { return m.kind == MovementKind::kMove && m.target == next.target; });
+    auto clear = ApproachClear(*checker_, call_.options, end, next.goals, down,
+                               MarginExemptAlong(down, call_.scene, call_.slot, *object), call_.metric);
+    if (auto s = checker_->SetAllowedObjects(carried_.allowed_objects); !s.ok()) return s;
+    if (auto s = checker_->SetMarginExempt(carried_.margin_exempt); !s.ok()) return s;
+    return clear;
+  }
+
+  // The strategy's plan for the movement. The way down from an approach pose to its grasp or place is a
+  // straight segment when it is clear; a pose whose way down is blocked (the bow of a joint-space line into
+  // a post or a neighbour) would leave the next movement a blind search of a narrow passage. Online
+  // strategies drop such a goal from `remaining` (the context's candidates) and plan again; the
+  // pre-computed baseline keeps its key points, blind as it is.
+  absl::StatusOr<MovementChoice> PlanClearOfDeadEnds(const MovementContext& context, std::vector<size_t>& remaining,
+                                                     const Movement& movement, size_t movement_index) {
+    const auto& goal_sets = call_.goals.movements;
+    const bool approach_follows = call_.options.strategy != ActionStrategy::kPrecomputed &&
+                                  movement_index + 1 < goal_sets.size() &&
+                                  (goal_sets[movement_index + 1].target == TargetKind::kPick ||
+                                   goal_sets[movement_index + 1].target == TargetKind::kPlace);
+    for (int attempt = 1;; ++attempt) {
+      auto choice = PlanByStrategy(context, movement, movement_index);
+      if (!choice.ok() || !approach_follows || choice->result.status != motion::MovementStatus::kExactSolution ||
+          attempt == kApproachAttempts) {
+        return choice;
+      }
+      auto clear = WayDownClear(context.goals[choice->goal], movement_index);
+      if (!clear.ok()) return clear.status();
+      if (*clear) return choice;
+      std::erase(remaining, choice->goal);
+      if (remaining.empty()) return choice;
+    }
+  }
+
+  // The time-optimal trajectory of `choice`, checked at half the planner's resolution; a path that fails
+  // that check is planned again to the same goal at that resolution, and `choice` becomes that plan.
+  absl::StatusOr<motion::Trajectory> TrajectoryOf(const Movement& movement, const MovementContext& context,
+                                                  MovementChoice& choice, const Goal& reached) {
+    const double fine = call_.options.movement.resolution / 2;
+    const double weight = call_.options.movement.prismatic_weight;
+    Clock::time_point parametrization_started = Clock::now();
+    auto trajectory = ParametrizeCollisionFree(choice.result.waypoints, call_.timing, *checker_, fine, weight);
+    plan_.profile.parametrization_s += SecondsSince(parametrization_started);
+    if (trajectory.ok() && !trajectory->has_value()) {
+      motion::MovementPlanningOptions finer = call_.options.movement;
+      finer.resolution = fine;
+      const Clock::time_point replanning_started = Clock::now();
+      absl::StatusOr<MovementChoice> again;
+      if (choice.key_goal) {
+        auto result = PlanToConfigurations(context, {reached.q}, finer, call_.options.movement_budget_s);
+        if (result.ok()) again = MovementChoice{*std::move(result), 0, 1, PathSource::kPlanned, reached};
+        else again = result.status();
+      } else {
+        again = PlanTo(context, {choice.goal}, finer, call_.options.movement_budget_s);
+      }
+      plan_.profile.planner_s += SecondsSince(replanning_started);
+      if (!again.ok()) return again.status();
+      if (again->result.status != motion::MovementStatus::kExactSolution) {
+        return ByDeadline(MovementFailed(movement.name, again->result), call_.termination);
+      }
+      again->result.planning_time_s += choice.result.planning_time_s;
+      again->source = choice.source == PathSource::kPlanned ? PathSource::kPlanned : PathSource::kCacheFallback;
+      again->goal_count = choice.goal_count;
+      choice = *std::move(again);
+      parametrization_started = Clock::now();
+      trajectory = ParametrizeCollisionFree(choice.result.waypoints, call_.timing, *checker_, fine, weight);
+      plan_.profile.parametrization_s += SecondsSince(parametrization_started);
+    }
+    if (!trajectory.ok()) return trajectory.status();
+    if (!trajectory->has_value()) {
+      return absl::FailedPreconditionError(
+          StrCat("movement ", movement.name, ": no trajectory clear of contact at ", fine, " rad resolution"));
+    }
+    return **std::move(trajectory);
+  }
+
+  // A movement of the arm: planned by the strategy to the goals left to it, then parametrized in time.
+  absl::Status Move(const Movement& movement) {
+    if (next_goals_ >= call_.goals.movements.size()) return absl::InternalError("goal generation skipped a movement");
+    const size_t movement_index = next_goals_++;  // goals.movements follow the action's kMove movements in order
+    const std::vector<Goal>& movement_goals = call_.goals.movements[movement_index].goals;
+    auto candidates = Candidates(movement, movement_goals);
+    if (!candidates.ok()) return candidates.status();
+    if (auto s = SetConditions(movement, movement_index); !s.ok()) return s;
+    std::vector<size_t> remaining = *std::move(candidates);  // less the dead-end approach poses
+    const MovementContext context{*checker_,      call_.metric, call_.options,    current_,
+                                  movement_goals, remaining,    call_.termination};
+    const Clock::time_point planning_started = Clock::now();
+    auto choice = PlanClearOfDeadEnds(context, remaining, movement, movement_index);
+    if (!choice.ok()) return choice.status();
+    plan_.profile.planner_s += SecondsSince(planning_started);
+    if (choice->result.status != motion::MovementStatus::kExactSolution) {
+      return ByDeadline(MovementFailed(movement.name, choice->result), call_.termination);
+    }
+    const Goal reached = choice->key_goal ? *choice->key_goal : movement_goals[choice->goal];
+    if (!chosen()) {
+      plan_.object_id = reached.object_id;
+      plan_.grasp_index = reached.grasp_index;
+      chosen_object_ = model::FindObject(call_.scene, plan_.object_id);
+      chosen_ = true;
+    }
+    auto trajectory = TrajectoryOf(movement, context, *choice, reached);
+    if (!trajectory.ok()) return trajectory.status();
+    PlannedMovement planned;
+    planned.name = movement.name;
+    planned.goal = reached.q;
+    planned.cost_rad = choice->result.cost;
+    planned.duration_s = trajectory->duration_s;
+    planned.trajectory = *std::move(trajectory);
+    planned.goal_count = choice->goal_count;
+    planned.source = choice->source;
+    planned.waypoints = static_cast<int>(choice->result.waypoints.size());
+    plan_.cost_rad += planned.cost_rad;
+    plan_.duration_s += planned.duration_s;
+    current_ = reached.q;
+    plan_.movements.push_back(std::move(planned));
+    // A movement whose last steps (a free straight segment, the time parametrization) ran past a
+    // cancellation still ends the call: the caller asked for no plan.
+    if (call_.termination.Cancelled()) {
+      return ByDeadline(absl::CancelledError(StrCat("cancelled after movement ", movement.name)), call_.termination);
+    }
+    return absl::OkStatus();
+  }
+
+  bool chosen() const { return chosen_; }
+
+  const ActionCall& call_;
+  std::unique_ptr<collision::CollisionChecker> checker_;  // replaced once the object is placed
+  const std::vector<std::string> start_exempt_;
+  ActionPlan plan_;
+  bool chosen_ = false;                           // the first movement chose the object and grasp
+  const model::Object* chosen_object_ = nullptr;  // the scene's, once chosen
+  PathQuery carried_;                             // what the gripper holds, for the path cache
+  std::vector<double> current_;
+  size_t next_goals_ = 0;
+};
+
 }  // namespace
 
 std::string_view ToString(ActionStrategy strategy) {
@@ -475,256 +797,35 @@ absl::StatusOr<ActionPlan> PlanAction(const model::Scene& scene,
                                       const ObjectSelector& selector, const std::string& slot_label,
                                       const std::vector<double>& start, const ActionPlanningOptions& options,
                                       const Termination& termination) {
-  const auto started = std::chrono::steady_clock::now();
-  if (!(options.movement_budget_s > 0.0) || !std::isfinite(options.movement_budget_s)) {
-    return absl::InvalidArgumentError(StrCat("movement_budget_s: ", options.movement_budget_s, " must be > 0 s"));
-  }
-  if (options.strategy == ActionStrategy::kPrecomputed && options.path_cache == nullptr) {
-    return absl::InvalidArgumentError("strategy precomputed needs a path cache");
-  }
-  if (options.attempts_per_movement < 1) {
-    return absl::InvalidArgumentError(StrCat("attempts_per_movement: ", options.attempts_per_movement, " must be >= 1"));
-  }
-  if (options.lookahead_goals < 1) {
-    return absl::InvalidArgumentError(StrCat("lookahead_goals: ", options.lookahead_goals, " must be >= 1"));
-  }
+  const Clock::time_point started = Clock::now();
+  if (auto s = ValidateActionOptions(options); !s.ok()) return s;
   const auto& joints = ik.kinematics().joints();
   const motion::JointMetric metric(joints, options.movement.prismatic_weight);
-  if (auto s = collision::ValidateSafetyMargin(options.safety); !s.ok()) return s;
   const model::Slot* slot = model::FindSlot(scene, slot_label);
   if (slot == nullptr) return absl::NotFoundError(StrCat("slot ", slot_label, " unknown"));
   auto checker = std::make_unique<collision::CollisionChecker>(world, options.safety);
   if (auto s = checker->SetHumanCapsules(options.human); !s.ok()) return s;
-  // A start already within the margin of an obstacle or a cube (the robot stopped there, or was moved
-  // there by hand) must be able to leave: its first movement keeps only clear of those, not the margin.
-  std::vector<std::string> start_exempt;
-  if (!checker->IsValid(start)) {
-    for (const collision::Contact& contact : checker->Contacts(start)) {
-      if (contact.other.kind == collision::EntityKind::kObstacle || contact.other.kind == collision::EntityKind::kObject) {
-        start_exempt.push_back(contact.other.name);
-      }
-    }
-  }
+  std::vector<std::string> start_exempt = StartExempt(*checker, start);
   GoalGenerationOptions goal_options = options.goals;
   if (goal_options.seed.empty()) goal_options.seed = start;
   // Of thousands of goals a movement plans to the max_goals nearest: only those are checked
   // (CheckedCandidates). The pre-computed baseline picks its key points among all objects and grasps and
   // falls back to the nearest goals, so it gets every goal checked.
   goal_options.checks = options.strategy == ActionStrategy::kPrecomputed ? GoalChecks::kEvery : GoalChecks::kWitness;
-  using Clock = std::chrono::steady_clock;
-  const auto seconds_since = [](Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); };
   ActionProfile profile;
   const Clock::time_point goals_started = Clock::now();
   auto goals = GenerateGoals(scene, action, selector, slot_label, ik, *checker, goal_options, termination);
-  profile.goal_generation_s = seconds_since(goals_started);
+  profile.goal_generation_s = SecondsSince(goals_started);
   if (!goals.ok()) return ByDeadline(goals.status(), termination);
   profile.ik_s = goals->ik_s;
   profile.collision_s = goals->collision_s;
-  const CostToGo cost_to_go = options.strategy == ActionStrategy::kLookahead ? ComputeCostToGo(*goals, metric) : CostToGo{};
-
-  motion::TimeParametrizationOptions timing;
-  for (const auto& joint : joints) timing.max_velocity.push_back(joint.limits.velocity);
-  timing.max_acceleration = AccelerationLimits(joints, options.max_acceleration);
-
-  ActionPlan plan;
-  bool chosen = false;
-  const model::Object* chosen_object = nullptr;  // the scene's, once chosen
-  PathQuery carried;  // what the gripper holds, for the path cache
-  carried.safety = options.safety;
-  std::vector<double> current = start;
-  // The order in which a movement's goals are checked (as many as it plans to) and, for the single-goal
-  // strategies, tried.
-  const auto preference = [&](const std::vector<Goal>& movement_goals, const std::vector<size_t>& among) {
-    return options.strategy == ActionStrategy::kSingleGoal
-               ? CartesianNearestFirst(scene, *goals, ik.kinematics(), metric, current, movement_goals, among)
-               : ByDistance(metric, current, movement_goals, among);
-  };
-  size_t next_goals = 0;  // goals->movements follow the action's kMove movements in order
-  for (const Movement& movement : action.movements) {
-    PlannedMovement planned;
-    planned.name = movement.name;
-    if (movement.kind == MovementKind::kGripper) {
-      // The gripper acts in place; closing it attaches the chosen object in its grasp, opening releases it.
-      if (movement.gripper == GripperCommand::kClose && chosen) {
-        const ObjectGrasps* object = nullptr;
-        for (const auto& candidate : goals->objects) {
-          if (candidate.object_id == plan.object_id) object = &candidate;
-        }
-        if (object && chosen_object != nullptr) {
-          carried.carried = CarriedObject(*chosen_object, object->grasps[plan.grasp_index]);
-          carried.carried_grasp = plan.grasp_index;
-          if (auto s = checker->Attach(*carried.carried); !s.ok()) return s;
-        }
-      } else if (movement.gripper == GripperCommand::kOpen && checker->has_attached_object()) {
-        // Released, the object stays in the slot: what follows is checked against it there.
-        checker->Detach();
-        carried.carried.reset();
-        carried.carried_grasp = -1;
-        auto placed = world->WithObjectAt(plan.object_id, slot->pose);
-        if (!placed.ok()) return placed.status();
-        checker = std::make_unique<collision::CollisionChecker>(*placed, options.safety);
-        if (auto s = checker->SetHumanCapsules(options.human); !s.ok()) return s;
-      }
-      planned.goal = current;
-      planned.duration_s = movement.duration_s;
-      plan.duration_s += planned.duration_s;
-      plan.movements.push_back(std::move(planned));
-      continue;
-    }
-    if (next_goals >= goals->movements.size()) return absl::InternalError("goal generation skipped a movement");
-    const size_t movement_index = next_goals++;
-    const std::vector<Goal>& movement_goals = goals->movements[movement_index].goals;
-    // Once the first movement has chosen, only goals of that object and grasp remain.
-    std::vector<size_t> candidates;
-    for (size_t i = 0; i < movement_goals.size(); ++i) {
-      const Goal& goal = movement_goals[i];
-      if (!chosen || (goal.object_id == plan.object_id && goal.grasp_index == plan.grasp_index)) candidates.push_back(i);
-    }
-    {
-      const Clock::time_point checks_started = Clock::now();
-      auto checked =
-          CheckedCandidates(scene, *slot, *goals, movement, movement_goals, preference(movement_goals, candidates),
-                            *checker, options.movement.max_goals, termination);
-      // The goal checks set their own conditions: back to what the gripper holds.
-      if (carried.carried) {
-        if (auto s = checker->Attach(*carried.carried); !s.ok()) return s;
-      } else {
-        checker->Detach();
-      }
-      if (!checked.ok()) return ByDeadline(checked.status(), termination);
-      candidates = *std::move(checked);
-      // Deferred from goal generation, and counted there.
-      const double checks_s = seconds_since(checks_started);
-      profile.collision_s += checks_s;
-      profile.goal_generation_s += checks_s;
-    }
-    if (candidates.empty()) {
-      return absl::FailedPreconditionError(StrCat("movement ", movement.name, ": no goal left for object \"",
-                                                  plan.object_id, "\" in grasp ", plan.grasp_index));
-    }
-    // At the pick the gripper closes around the object: it may touch it.
-    carried.allowed_objects = chosen && movement.target == TargetKind::kPick ? std::vector<std::string>{plan.object_id}
-                                                                            : std::vector<std::string>{};
-    if (auto s = checker->SetAllowedObjects(carried.allowed_objects); !s.ok()) return s;
-    carried.margin_exempt.clear();
-    if (chosen_object != nullptr) carried.margin_exempt = MarginExemptAlong(movement, scene, *slot, *chosen_object);
-    if (movement_index == 0) carried.margin_exempt.insert(carried.margin_exempt.end(), start_exempt.begin(), start_exempt.end());
-    if (auto s = checker->SetMarginExempt(carried.margin_exempt); !s.ok()) return s;
-    std::vector<size_t> remaining = candidates;  // the context's candidates, less the dead-end approach poses
-    const MovementContext context{*checker, metric, options, current, movement_goals, remaining, termination};
-    // The way down from an approach pose to its grasp or place is a straight segment when it is clear; a
-    // pose whose way down is blocked (the bow of a joint-space line into a post or a neighbour) would
-    // leave the next movement a blind search of a narrow passage. Online strategies drop such a goal and
-    // plan again; the pre-computed baseline keeps its key points, blind as it is.
-    const bool approach_follows = options.strategy != ActionStrategy::kPrecomputed &&
-                                  movement_index + 1 < goals->movements.size() &&
-                                  (goals->movements[movement_index + 1].target == TargetKind::kPick ||
-                                   goals->movements[movement_index + 1].target == TargetKind::kPlace);
-    const Clock::time_point planning_started = Clock::now();
-    absl::StatusOr<MovementChoice> choice;
-    for (int attempt = 1;; ++attempt) {
-      switch (options.strategy) {
-        case ActionStrategy::kMultiGoal:
-          choice = PlanMultiGoal(context);
-          break;
-        case ActionStrategy::kSingleGoal:
-        case ActionStrategy::kJointNearestGoal:
-          choice = PlanSingleGoal(context, preference(movement_goals, remaining));
-          break;
-        case ActionStrategy::kPrecomputed:
-          choice = PlanPrecomputed(context, carried, movement.target, slot_label, plan.grasp_index);
-          break;
-        case ActionStrategy::kLookahead:
-          choice = PlanLookahead(context, cost_to_go.cost[movement_index]);
-          break;
-      }
-      if (!choice.ok()) return choice.status();
-      if (!approach_follows || choice->result.status != motion::MovementStatus::kExactSolution ||
-          attempt == kApproachAttempts) {
-        break;
-      }
-      const Goal& end = movement_goals[choice->goal];
-      const model::Object* object = model::FindObject(scene, end.object_id);
-      if (object == nullptr) break;
-      const Movement& down = *std::find_if(action.movements.begin(), action.movements.end(), [&](const Movement& m) {
-        return m.kind == MovementKind::kMove && m.target == goals->movements[movement_index + 1].target;
-      });
-      auto clear = ApproachClear(*checker, options, end, goals->movements[movement_index + 1].goals, down,
-                                 MarginExemptAlong(down, scene, *slot, *object), metric);
-      // Back to this movement's conditions, for its parametrization.
-      if (auto s = checker->SetAllowedObjects(carried.allowed_objects); !s.ok()) return s;
-      if (auto s = checker->SetMarginExempt(carried.margin_exempt); !s.ok()) return s;
-      if (!clear.ok()) return clear.status();
-      if (*clear) break;
-      std::erase(remaining, choice->goal);
-      if (remaining.empty()) break;
-    }
-    profile.planner_s += seconds_since(planning_started);
-    if (choice->result.status != motion::MovementStatus::kExactSolution) {
-      return ByDeadline(MovementFailed(movement.name, choice->result), termination);
-    }
-    const Goal reached = choice->key_goal ? *choice->key_goal : movement_goals[choice->goal];
-    if (!chosen) {
-      plan.object_id = reached.object_id;
-      plan.grasp_index = reached.grasp_index;
-      chosen = true;
-      chosen_object = model::FindObject(scene, plan.object_id);
-    }
-    // Every trajectory is checked at half the planner's resolution; a path that fails it is planned again
-    // to the same goal at that resolution.
-    const double fine = options.movement.resolution / 2;
-    Clock::time_point parametrization_started = Clock::now();
-    auto trajectory = ParametrizeCollisionFree(choice->result.waypoints, timing, *checker, fine, options.movement.prismatic_weight);
-    profile.parametrization_s += seconds_since(parametrization_started);
-    if (trajectory.ok() && !trajectory->has_value()) {
-      motion::MovementPlanningOptions finer = options.movement;
-      finer.resolution = fine;
-      const Clock::time_point replanning_started = Clock::now();
-      absl::StatusOr<MovementChoice> again;
-      if (choice->key_goal) {
-        auto result = PlanToConfigurations(context, {reached.q}, finer, options.movement_budget_s);
-        if (result.ok()) again = MovementChoice{*std::move(result), 0, 1, PathSource::kPlanned, reached};
-        else again = result.status();
-      } else {
-        again = PlanTo(context, {choice->goal}, finer, options.movement_budget_s);
-      }
-      profile.planner_s += seconds_since(replanning_started);
-      if (!again.ok()) return again.status();
-      if (again->result.status != motion::MovementStatus::kExactSolution) {
-        return ByDeadline(MovementFailed(movement.name, again->result), termination);
-      }
-      again->result.planning_time_s += choice->result.planning_time_s;
-      again->source = choice->source == PathSource::kPlanned ? PathSource::kPlanned : PathSource::kCacheFallback;
-      again->goal_count = choice->goal_count;
-      choice = std::move(again);
-      parametrization_started = Clock::now();
-      trajectory = ParametrizeCollisionFree(choice->result.waypoints, timing, *checker, fine, options.movement.prismatic_weight);
-      profile.parametrization_s += seconds_since(parametrization_started);
-    }
-    if (!trajectory.ok()) return trajectory.status();
-    if (!trajectory->has_value()) {
-      return absl::FailedPreconditionError(StrCat("movement ", movement.name, ": no trajectory clear of contact at ", fine,
-                                                  " rad resolution"));
-    }
-    planned.goal = reached.q;
-    planned.cost_rad = choice->result.cost;
-    planned.duration_s = (*trajectory)->duration_s;
-    planned.trajectory = **std::move(trajectory);
-    planned.goal_count = choice->goal_count;
-    planned.source = choice->source;
-    planned.waypoints = static_cast<int>(choice->result.waypoints.size());
-    plan.cost_rad += planned.cost_rad;
-    plan.duration_s += planned.duration_s;
-    current = reached.q;
-    plan.movements.push_back(std::move(planned));
-    // A movement whose last steps (a free straight segment, the time parametrization) ran past a
-    // cancellation still ends the call: the caller asked for no plan.
-    if (termination.Cancelled()) {
-      return ByDeadline(absl::CancelledError(StrCat("cancelled after movement ", movement.name)), termination);
-    }
-  }
-  plan.planning_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  plan.profile = profile;
+  const CostToGo cost_to_go =
+      options.strategy == ActionStrategy::kLookahead ? ComputeCostToGo(*goals, metric) : CostToGo{};
+  ActionCall call{scene, world, ik, action, *slot, slot_label, options, termination, metric, *goals, cost_to_go, {}};
+  for (const auto& joint : joints) call.timing.max_velocity.push_back(joint.limits.velocity);
+  call.timing.max_acceleration = AccelerationLimits(joints, options.max_acceleration);
+  auto plan = MovementSequence(call, std::move(checker), std::move(start_exempt), start, profile).Plan();
+  if (plan.ok()) plan->planning_time_s = SecondsSince(started);
   return plan;
 }
 
