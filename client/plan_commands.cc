@@ -237,15 +237,22 @@ void PrintEstimate(const v1::DurationEstimate& estimate, bool kept) {
     for (const auto& task : estimate.unplannable_task_ids()) std::cout << " " << task;
     std::cout << "\n";
   }
-  std::cout << "\n" << estimate.robot_tasks_size() << " robot tasks, " << estimate.actions_planned()
+  std::cout << "\n"
+            << estimate.robot_tasks_size() << " robot tasks, " << estimate.actions_planned()
             << " actions planned, computation time " << FormatNumber(estimate.computation_s(), 1) << " s, "
             << (kept ? "kept (computed before)" : "computed now") << ", scene version " << estimate.scene_version()
-            << "\n";
+            << ", beside a person at pace " << FormatNumber(estimate.human_pace(), 2) << "\n";
 }
 
-int PlanEstimate(const GlobalOptions& options, bool recompute) {
+struct EstimateArguments {
+  bool recompute = false;
+  bool human_pace_from_history = false;
+};
+
+int PlanEstimate(const GlobalOptions& options, const EstimateArguments& arguments) {
   v1::EstimateDurationsRequest request;
-  request.set_recompute(recompute);
+  request.set_recompute(arguments.recompute);
+  request.set_human_pace_from_history(arguments.human_pace_from_history);
   GlobalOptions call = options;
   call.timeout_s = std::max(options.timeout_s, kEstimateTimeoutS);
   auto context = CallContext(call);
@@ -302,11 +309,15 @@ void AddPlanCommands(CLI::App& app, const GlobalOptions& options, int& exit_code
   process->add_option("--svg", arguments->svg_file, "also write the Gantt chart as SVG to this file");
   process->callback([&options, &exit_code, arguments] { exit_code = PlanProcess(options, *arguments); });
 
-  auto recompute = std::make_shared<bool>(false);
+  auto estimated = std::make_shared<EstimateArguments>();
   CLI::App* estimate = plan->add_subcommand(
       "estimate", "estimate the stored mosaic's robot durations by planning, as plan process uses them");
-  estimate->add_flag("--recompute", *recompute, "compute the estimate anew even when one is kept for the scene");
-  estimate->callback([&options, &exit_code, recompute] { exit_code = PlanEstimate(options, *recompute); });
+  estimate->add_flag("--recompute", estimated->recompute,
+                     "compute the estimate anew even when one is kept for the scene");
+  estimate->add_flag("--human-pace-from-history", estimated->human_pace_from_history,
+                     "play the person at the pace executions measured of them (as plan process "
+                     "--durations-from-history does)");
+  estimate->callback([&options, &exit_code, estimated] { exit_code = PlanEstimate(options, *estimated); });
 
   auto action = std::make_shared<ActionArguments>();
   CLI::App* action_command = plan->add_subcommand("action", "plan one robot pick-and-place against the stored scene");

@@ -53,10 +53,14 @@ cell::DurationEstimate FromProto(const v1::DurationEstimate& estimate) {
 }
 
 absl::StatusOr<DurationEstimates::Found> DurationEstimates::For(const model::Scene& scene,
-                                                                const model::ProcessModel& model,
+                                                                const model::ProcessModel& model, double human_pace,
                                                                 const Termination& termination,
-                                                                const cell::EstimateProgress& progress, bool recompute) {
-  const std::string digest = cell::EstimateDigest(scene, robot_, options_);
+                                                                const cell::EstimateProgress& progress,
+                                                                bool recompute) {
+  cell::DurationEstimateOptions options = options_;
+  options.human_pace = human_pace;
+  if (auto s = cell::ValidateDurationEstimateOptions(options); !s.ok()) return s;
+  const std::string digest = cell::EstimateDigest(scene, robot_, options);
   const auto kept = [&]() -> std::optional<v1::DurationEstimate> {
     std::lock_guard lock(mutex_);
     for (auto it = kept_.begin(); it != kept_.end(); ++it) {
@@ -98,11 +102,12 @@ absl::StatusOr<DurationEstimates::Found> DurationEstimates::For(const model::Sce
   }
   auto world = worlds_.World(scene, termination);
   if (!world.ok()) return world.status();
-  auto computed = cell::EstimateRobotDurations(scene, *world, robot_, *ik_, model, options_, termination, progress);
+  auto computed = cell::EstimateRobotDurations(scene, *world, robot_, *ik_, model, options, termination, progress);
   if (!computed.ok()) return computed.status();
   v1::DurationEstimate estimate = ToProto(*computed);
   estimate.set_scene_version(scene.version);
   estimate.set_scene_digest(digest);
+  estimate.set_human_pace(human_pace);
   keep(estimate);
   std::string json;
   if (!google::protobuf::util::MessageToJsonString(estimate, &json).ok()) {

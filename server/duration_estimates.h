@@ -38,12 +38,14 @@ class DurationEstimates {
     v1::DurationEstimate estimate;  // with the scene version and digest it was computed on
     bool kept = false;              // found kept (memory or store), not computed by this call
   };
-  // The estimate of `model`'s robot tasks in `scene`: the kept one for the scene's digest, or computed
-  // within `termination` (then kept; `recompute` computes it anyway). A caller that waits for another's
-  // estimate waits within `termination` too. The estimator's errors as they come;
-  // a store that cannot keep it is logged and the estimate still returned.
-  absl::StatusOr<Found> For(const model::Scene& scene, const model::ProcessModel& model, const Termination& termination,
-                            const cell::EstimateProgress& progress = {}, bool recompute = false);
+  // The estimate of `model`'s robot tasks in `scene`, beside a person at `human_pace`
+  // (cell::DurationEstimateOptions::human_pace): the kept one for the digest of both, or computed within
+  // `termination` (then kept; `recompute` computes it anyway). A caller that waits for another's estimate
+  // waits within `termination` too. The estimator's errors as they come; a store that cannot keep it is
+  // logged and the estimate still returned.
+  absl::StatusOr<Found> For(const model::Scene& scene, const model::ProcessModel& model, double human_pace,
+                            const Termination& termination, const cell::EstimateProgress& progress = {},
+                            bool recompute = false);
 
  private:
   static constexpr size_t kKeptInMemory = 4;

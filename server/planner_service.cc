@@ -121,15 +121,21 @@ absl::StatusOr<MosaicModel> MosaicModelFor(const v1::MosaicGoal& goal, db::Scene
   MosaicModel built;
   built.model = std::move(draft->model);
   built.durations_source = v1::DURATIONS_SOURCE_GEOMETRIC;
+  std::optional<process::DurationHistory> observed;
+  if (goal.durations_from_history()) {
+    auto history = executions.TaskDurations();
+    if (!history.ok()) return history.status();
+    observed = *std::move(history);
+  }
   if (goal.durations_source() != v1::DURATIONS_SOURCE_GEOMETRIC) {
-    auto estimate = durations.planned.For(draft->scene, built.model, estimate_termination);
+    auto pace = observed ? process::HumanPace(*observed, built.model) : absl::StatusOr<double>(1.0);
+    if (!pace.ok()) return pace.status();
+    auto estimate = durations.planned.For(draft->scene, built.model, *pace, estimate_termination);
     if (!estimate.ok()) return estimate.status();
     if (auto s = cell::ApplyDurationEstimate(FromProto(estimate->estimate), built.model); !s.ok()) return s;
     built.durations_source = v1::DURATIONS_SOURCE_PLANNED;
   }
-  if (goal.durations_from_history()) {
-    auto observed = executions.TaskDurations();
-    if (!observed.ok()) return observed.status();
+  if (observed) {
     if (auto s = process::ApplyDurationHistory(*observed, built.model); !s.ok()) return s;
   }
   return built;
@@ -294,8 +300,17 @@ grpc::Status PlannerService::EstimateDurations(grpc::ServerContext* context, con
     update->set_task_id(task_id);
     writer->Write(message);  // a caller gone cancels the call, and the termination ends the estimate
   };
+  double pace = 1.0;
+  if (request->human_pace_from_history()) {
+    auto observed = executions_.TaskDurations();
+    if (!observed.ok()) return ToGrpcStatus(observed.status());
+    auto measured = process::HumanPace(*observed, draft->model);
+    if (!measured.ok()) return ToGrpcStatus(measured.status());
+    pace = *measured;
+  }
   // Bounded by the call alone, as PlanProcess bounds it: the estimate measures the cell, it plans nothing.
-  auto found = durations_.planned.For(draft->scene, draft->model, TerminationOf(*context), progress, request->recompute());
+  auto found =
+      durations_.planned.For(draft->scene, draft->model, pace, TerminationOf(*context), progress, request->recompute());
   if (!found.ok()) return ToGrpcStatus(found.status());
   v1::EstimateDurationsResponse last;
   *last.mutable_estimate() = std::move(found->estimate);

@@ -21,6 +21,7 @@
 #include "core/common/fnv1a.h"
 #include "core/common/str_cat.h"
 #include "core/model/eigen_pose.h"
+#include "core/process/duration_history.h"
 #include "core/process/mosaic_model.h"
 #include "core/robot/joint_vector.h"
 
@@ -175,9 +176,9 @@ std::vector<const model::Object*> FreeCubesFor(const model::Scene& scene, const 
   return free;
 }
 
-// Every human task's motion: the cube the cell's human takes, in the model's nominal duration.
+// Every human task's motion: the cube the cell's human takes, in the model's nominal duration at `pace`.
 std::vector<HumanTaskInput> HumanTasksOf(const model::ProcessModel& model, const model::Scene& scene,
-                                         const HumanMotionOptions& options) {
+                                         const HumanMotionOptions& options, double pace) {
   const std::set<std::string> humans = WorkerIdsOf(model, model::WorkerKind::kHuman);
   std::vector<HumanTaskInput> tasks;
   for (const model::Task& task : model.tasks) {
@@ -190,7 +191,7 @@ std::vector<HumanTaskInput> HumanTasksOf(const model::ProcessModel& model, const
       if (cube == nullptr) continue;
       tasks.push_back({task.id, slot->label,
                        HumanTaskMotion(scene.human, ToEigen(cube->pose.position), ToEigen(slot->pose.position),
-                                       duration.nominal_s, options)});
+                                       pace * duration.nominal_s, options)});
       break;
     }
   }
@@ -420,7 +421,7 @@ absl::StatusOr<DurationEstimate> Estimator::Run(const model::ProcessModel& model
   auto robot_tasks = RobotTasksOf(model, scene_);
   if (!robot_tasks.ok()) return robot_tasks.status();
   robot_tasks_ = *std::move(robot_tasks);
-  human_tasks_ = HumanTasksOf(model, scene_, options_.human);
+  human_tasks_ = HumanTasksOf(model, scene_, options_.human, options_.human_pace);
   const int threads = std::max(1, std::min(options_.threads, static_cast<int>(robot_tasks_.size())));
   // One monitor per thread: a checker holds the human's capsules it measures against.
   std::vector<SeparationMonitor> monitors;
@@ -544,6 +545,10 @@ absl::Status ValidateDurationEstimateOptions(const DurationEstimateOptions& opti
   if (!(options.step_s > 0.0 && options.step_s <= 1.0)) {
     return absl::InvalidArgumentError(StrCat("step_s: ", options.step_s, " is not in (0, 1] s"));
   }
+  if (!in(options.human_pace, process::kMinHumanPace, process::kMaxHumanPace)) {
+    return absl::InvalidArgumentError(StrCat("human_pace: ", options.human_pace, " is not in [", process::kMinHumanPace,
+                                             ", ", process::kMaxHumanPace, "]"));
+  }
   if (!in(options.at_work_sigmas, 0.0, 10.0)) {
     return absl::InvalidArgumentError(StrCat("at_work_sigmas: ", options.at_work_sigmas, " is not in [0, 10]"));
   }
@@ -632,6 +637,7 @@ std::string EstimateDigest(const model::Scene& scene, const robot::RobotModel& r
   digest.Add(static_cast<std::int64_t>(options.seed)).Add(options.step_s).Add(options.min_synergy_s);
   digest.Add(static_cast<std::int64_t>(options.overlapped_human_tasks));
   digest.Add(static_cast<std::int64_t>(options.at_work_draws_per_sample)).Add(options.at_work_sigmas);
+  digest.Add(options.human_pace);
   return digest.Hex();
 }
 

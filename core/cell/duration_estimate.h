@@ -54,6 +54,9 @@ struct DurationEstimateOptions {
   double min_synergy_s = 0.1;    // extra time below this is no synergy entry (one step's resolution)
   int threads = 2;               // in [1, 16]
   HumanMotionOptions human;
+  // The mannequin's pace: each human task's motion takes this multiple of the model's nominal duration, as
+  // the cell's person does (process::HumanPace); in [process::kMinHumanPace, process::kMaxHumanPace].
+  double human_pace = 1.0;
 };
 
 // INVALID_ARGUMENT naming the option for a value out of its range.

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <set>
+#include <string>
 
 #include "absl/strings/str_cat.h"
 
@@ -63,6 +65,32 @@ absl::StatusOr<std::map<std::string, double>> WorkerCalibration(const DurationHi
     calibration[worker] = (options.prior_weight + n * *middle) / (options.prior_weight + n);
   }
   return calibration;
+}
+
+absl::StatusOr<double> HumanPace(const DurationHistory& history, const model::ProcessModel& model,
+                                 const DurationHistoryOptions& options) {
+  if (auto status = CheckOptions(options); !status.ok()) return status;
+  std::set<std::string> humans;
+  for (const model::Worker& worker : model.workers) {
+    if (worker.kind == model::WorkerKind::kHuman) humans.insert(worker.id);
+  }
+  std::vector<double> ratios;
+  double samples = 0.0;
+  for (const model::Task& task : model.tasks) {
+    for (const model::TaskDuration& duration : task.durations) {
+      const auto observed = history.find({duration.worker_id, task.id});
+      if (!humans.count(duration.worker_id) || observed == history.end() || !(duration.nominal_s > 0.0)) continue;
+      const std::optional<double> mean = MeanOf(observed->second);
+      if (!mean) continue;
+      ratios.push_back(*mean / duration.nominal_s);
+      samples += static_cast<double>(observed->second.size());
+    }
+  }
+  if (ratios.empty()) return 1.0;
+  const auto middle = ratios.begin() + static_cast<std::ptrdiff_t>(ratios.size() / 2);
+  std::nth_element(ratios.begin(), middle, ratios.end());
+  const double pace = (options.prior_weight + samples * *middle) / (options.prior_weight + samples);
+  return std::clamp(std::round(pace / kHumanPaceStep) * kHumanPaceStep, kMinHumanPace, kMaxHumanPace);
 }
 
 absl::Status ApplyDurationHistory(const DurationHistory& history, model::ProcessModel& model,

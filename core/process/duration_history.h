@@ -48,4 +48,20 @@ absl::StatusOr<std::map<std::string, double>> WorkerCalibration(const DurationHi
                                                                 const model::ProcessModel& model,
                                                                 const DurationHistoryOptions& options = {});
 
+// The range of a human's pace, and its step (HumanPace).
+inline constexpr double kMinHumanPace = 0.25;
+inline constexpr double kMaxHumanPace = 4.0;
+inline constexpr double kHumanPaceStep = 0.05;
+
+// How much longer than `model`'s nominal durations the model's humans take, as executions measured it: the
+// median c over the human tasks observed of (observed mean / nominal), shrunk towards 1 as a mean of the
+// n samples behind them and prior_weight samples of 1 would be, (w + n c) / (w + n) (each sample is one
+// observation of the person's pace); 1 when none was observed. Rounded to kHumanPaceStep and clamped to
+// [kMinHumanPace, kMaxHumanPace]. The duration estimate plays its mannequin at this pace, so that a cell
+// whose person works slower than the reach estimate has the robot slowed beside them for as long as they
+// stay; the step keeps an estimate standing until the pace has moved by one. INVALID_ARGUMENT for invalid
+// options.
+absl::StatusOr<double> HumanPace(const DurationHistory& history, const model::ProcessModel& model,
+                                 const DurationHistoryOptions& options = {});
+
 }  // namespace tandem::process

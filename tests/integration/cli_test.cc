@@ -155,7 +155,8 @@ TEST_F(CliTest, PlanEstimateShowsItsProgressThenEachRobotTasksDuration) {
                                           "[0-9]+\\.[0-9](, [0-9]+\\.[0-9])* +[0-9]+\\.[0-9](, [0-9]+\\.[0-9])* +"
                                           "[0-9]+\\.[0-9]{2} +[0-9]+\n"));
   EXPECT_THAT(computed.out, ContainsRegex("[0-9]+ robot tasks, [1-9][0-9]* actions planned, computation time "
-                                          "[0-9.]+ s, computed now, scene version [1-9]"));
+                                          "[0-9.]+ s, computed now, scene version [1-9][0-9]*, beside a person at pace "
+                                          "1\\.00\n"));
 
   const auto kept = Cli({"plan", "estimate", "--json"});
   ASSERT_EQ(kept.exit_code, 0) << kept.err;
@@ -165,6 +166,13 @@ TEST_F(CliTest, PlanEstimateShowsItsProgressThenEachRobotTasksDuration) {
   EXPECT_TRUE(parsed.kept());
   EXPECT_GT(parsed.estimate().robot_tasks_size(), 0);
   EXPECT_THAT(Cli({"plan", "estimate"}).out, HasSubstr("kept (computed before)"));
+  // No execution yet: the person's pace from the history is the reach estimate's, and the estimate the same.
+  const auto at_pace = Cli({"plan", "estimate", "--human-pace-from-history", "--json"});
+  ASSERT_EQ(at_pace.exit_code, 0) << at_pace.err;
+  v1::EstimateDurationsResponse paced;
+  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(at_pace.out, &paced).ok()) << at_pace.out;
+  EXPECT_TRUE(paced.kept());
+  EXPECT_EQ(paced.estimate().scene_digest(), parsed.estimate().scene_digest());
 
   const auto recomputed = Cli({"plan", "estimate", "--recompute", "--json"});
   ASSERT_EQ(recomputed.exit_code, 0) << recomputed.err;

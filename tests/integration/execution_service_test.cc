@@ -12,8 +12,9 @@
 #include <deque>
 #include <functional>
 #include <map>
-#include <set>
 #include <mutex>
+#include <optional>
+#include <set>
 #include <thread>
 
 #include <SQLiteCpp/SQLiteCpp.h>
@@ -1307,7 +1308,32 @@ TEST_F(ExecutionServiceTest, PlansLearnTheDurationsExecutionsMeasured) {
   // The server's history weighs the estimate as this many samples (process::DurationHistoryOptions): one
   // execution moves the durations part way to what it measured.
   constexpr double kPriorWeight = 3.0;
-  // Per worker: the median (upper middle) over its observed tasks of took / estimated, shrunk towards 1 by
+  // The robot's estimate is played beside the person at the pace they were measured at: the estimate that
+  // PlanProcess with the history starts from.
+  v1::EstimateDurationsRequest at_pace;
+  at_pace.set_human_pace_from_history(true);
+  std::optional<v1::DurationEstimate> paced;
+  {
+    auto context = CallContext(kCallS);
+    auto reader = planner->EstimateDurations(context.get(), at_pace);
+    v1::EstimateDurationsResponse update;
+    while (reader->Read(&update)) {
+      if (update.has_estimate()) paced = update.estimate();
+    }
+    ASSERT_TRUE(reader->Finish().ok());
+  }
+  ASSERT_TRUE(paced.has_value());
+  // The nominal a duration of `estimated` starts from with the history: the robot's from the estimate at
+  // the person's pace, the human's as estimated.
+  const auto prior = [&](const std::string& task_id, const v1::TaskDuration& duration) {
+    if (duration.worker_id() != "robot") return duration.nominal_s();
+    for (const auto& task : paced->robot_tasks()) {
+      if (task.task_id() == task_id) return task.nominal_s();
+    }
+    ADD_FAILURE() << task_id << " is not in the estimate";
+    return duration.nominal_s();
+  };
+  // Per worker: the median (upper middle) over its observed tasks of took / prior, shrunk towards 1 by
   // the estimate's weight, as the server's.
   const auto Calibration = [&](const std::string& worker) {
     std::vector<double> ratios;
@@ -1316,7 +1342,8 @@ TEST_F(ExecutionServiceTest, PlansLearnTheDurationsExecutionsMeasured) {
       for (const auto& model_task : estimated.model().tasks()) {
         if (model_task.id() != task.task_id()) continue;
         for (const auto& duration : model_task.durations()) {
-          if (duration.worker_id() == worker) ratios.push_back(took.at(task.task_id()) / duration.nominal_s());
+          if (duration.worker_id() == worker)
+            ratios.push_back(took.at(task.task_id()) / prior(task.task_id(), duration));
         }
       }
     }
@@ -1325,6 +1352,10 @@ TEST_F(ExecutionServiceTest, PlansLearnTheDurationsExecutionsMeasured) {
     const double n = static_cast<double>(ratios.size());
     return (kPriorWeight + n * ratios[ratios.size() / 2]) / (kPriorWeight + n);
   };
+  // One sample per task: the person's pace is the human's calibration, in steps of 0.05; 1.2 times as long
+  // as estimated, it is above 1.
+  EXPECT_NEAR(paced->human_pace(), std::round(Calibration("human") / 0.05) * 0.05, 1e-9);
+  EXPECT_GT(paced->human_pace(), 1.0);
   int checked = 0;
   for (const auto& task : done.tasks()) {
     for (int t = 0; t < learned.model().tasks_size(); ++t) {
@@ -1335,15 +1366,16 @@ TEST_F(ExecutionServiceTest, PlansLearnTheDurationsExecutionsMeasured) {
         if (duration.worker_id() == task.worker_id()) {
           // Observed once: the estimate and the sample, weighed 3 to 1; the bound holds the sample.
           const double sample = took.at(task.task_id());
-          const double estimate = estimated.model().tasks(t).durations(d).nominal_s();
+          const double estimate = prior(task.task_id(), estimated.model().tasks(t).durations(d));
           EXPECT_NEAR(duration.nominal_s(), (kPriorWeight * estimate + sample) / (kPriorWeight + 1.0), 1e-6)
               << task.task_id();
           EXPECT_LE(std::abs(sample - duration.nominal_s()), duration.delta_s() + 1e-6) << task.task_id();
           ++checked;
         } else {
           // Not observed on that worker: the estimate, calibrated by what the worker's other tasks took.
-          EXPECT_NEAR(duration.nominal_s(),
-                      estimated.model().tasks(t).durations(d).nominal_s() * Calibration(duration.worker_id()), 1e-6)
+          EXPECT_NEAR(
+              duration.nominal_s(),
+              prior(model_task.id(), estimated.model().tasks(t).durations(d)) * Calibration(duration.worker_id()), 1e-6)
               << task.task_id();
         }
       }

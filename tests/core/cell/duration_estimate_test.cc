@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <numeric>
 #include <sstream>
@@ -213,6 +214,41 @@ TEST(DurationEstimate, ItsDigestChangesWithACubeMovedOrAnotherRobotAndNotWithWhe
   DurationEstimateOptions more = options;
   more.at_work_draws_per_sample = 3;
   EXPECT_NE(EstimateDigest(mosaic.scene, robot, more), digest);
+}
+
+// The person's pace (process::HumanPace) is played: each human task's motion takes that multiple of its
+// nominal duration, so a robot task that must wait for one waits that much longer; an estimate at one pace
+// is kept apart from another's.
+TEST(DurationEstimate, PlaysThePersonAtTheirPaceAndKeepsEachPaceApart) {
+  static const Mosaic* four = new Mosaic("mosaic-4");
+  const Mosaic& mosaic = *four;
+  DurationEstimateOptions slower = Capped();
+  slower.human_pace = 2.5;
+  EXPECT_NE(EstimateDigest(mosaic.scene, collision::testing::Robot(), slower),
+            EstimateDigest(mosaic.scene, collision::testing::Robot(), Capped()));
+  auto estimate = mosaic.Estimate(slower);
+  ASSERT_TRUE(estimate.ok()) << estimate.status();
+  std::map<std::string, double> human_nominal;
+  for (const model::Task& task : mosaic.model.tasks) {
+    for (const model::TaskDuration& d : task.durations) {
+      if (d.worker_id == "human") human_nominal[task.id] = d.nominal_s;
+    }
+  }
+  int blocking = 0;
+  for (const model::SynergyEntry& entry : estimate->synergy) {
+    if (!entry.blocking) continue;
+    ++blocking;
+    EXPECT_GE(entry.extra_s, 2.5 * human_nominal.at(entry.human_task_id) - 1e-6)
+        << entry.robot_task_id << " waits for " << entry.human_task_id << " at the person's pace";
+  }
+  EXPECT_GT(blocking, 0) << "mosaic-4 has robot places that a human reach blocks";
+  for (const double pace : {0.2, 4.5, std::nan("")}) {
+    DurationEstimateOptions refused = Capped();
+    refused.human_pace = pace;
+    const absl::Status status = mosaic.Estimate(refused).status();
+    EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument) << pace;
+    EXPECT_THAT(std::string(status.message()), HasSubstr("human_pace: ")) << pace;
+  }
 }
 
 TEST(DurationEstimate, RefusesBadOptionsAndARobotTaskThatIsNoPickAndPlaceNamingThem) {

@@ -6,6 +6,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <limits>
 
 namespace tandem::process {
@@ -144,6 +145,33 @@ TEST(DurationHistory, APriorWeightBelowZeroOrNotFiniteIsRefusedAndChangesNothing
   model::ProcessModel m = TwoTasks();
   EXPECT_THAT(std::string(ApplyDurationHistory({}, m, {.prior_weight = -1.0}).message()),
               HasSubstr("prior_weight: -1 must be finite and >= 0"));
+}
+
+TEST(HumanPace, OneWithoutObservationsOfAHuman) {
+  EXPECT_EQ(HumanPace({}, TwoTasks()).value(), 1.0);
+  // The robot's observations say nothing of the person's pace.
+  EXPECT_EQ(HumanPace({{{"robot", "a"}, {8.0, 8.0, 8.0}}}, TwoTasks()).value(), 1.0);
+}
+
+TEST(HumanPace, TheMedianRatioShrunkByTheSamplesBehindItInSteps) {
+  // a took 15/6 = 2.5 of its estimate in 6 samples, b 10/5 = 2 in 4: the median of the two ratios is 2.5
+  // (the upper middle), shrunk with 3 samples of 1 against the 10 samples: (3 + 10 * 2.5) / 13 = 2.154,
+  // in steps of 0.05: 2.15.
+  const DurationHistory history = {{{"human", "a"}, {14.0, 16.0, 15.0, 15.0, 14.0, 16.0}},
+                                   {{"human", "b"}, {10.0, 10.0, 10.0, 10.0}}};
+  EXPECT_NEAR(HumanPace(history, TwoTasks()).value(), 2.15, 1e-9);
+  // Many more samples make the median the pace: (3 + 304 * 2.5) / 307 = 2.485, in steps 2.5.
+  DurationHistory many = history;
+  many[{"human", "a"}].assign(300, 15.0);
+  EXPECT_NEAR(HumanPace(many, TwoTasks()).value(), 2.5, 1e-9);
+}
+
+TEST(HumanPace, ClampedToItsRangeAndBadOptionsRefused) {
+  EXPECT_EQ(HumanPace({{{"human", "b"}, std::vector<double>(100, 100.0)}}, TwoTasks()).value(), kMaxHumanPace);
+  EXPECT_EQ(HumanPace({{{"human", "b"}, std::vector<double>(100, 0.1)}}, TwoTasks()).value(), kMinHumanPace);
+  const auto refused = HumanPace({{{"human", "b"}, {6.0}}}, TwoTasks(), {.prior_weight = -1.0});
+  EXPECT_EQ(refused.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(refused.status().message()), HasSubstr("prior_weight: "));
 }
 
 }  // namespace
