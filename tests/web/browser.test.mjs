@@ -788,6 +788,11 @@ test("tandem-web in headless Chromium", { timeout: 900000 }, async (t) => {
     assert.equal(await text(consolePage, "#execution-state"), "CANCELLED");
     await workerPage.waitForFunction(() => /ended/.test(document.querySelector("#report-status")?.textContent ?? ""), null, { timeout: 15000 });
     await workerPage.waitForSelector('#connection[data-state="searching"]', { timeout: 15000 });
+    // The watch stream can show CANCELLED before CancelExecution's own answer is back (a slow server, as
+    // under ASan): the console stays busy until that answer, which must be the cancellation, and then
+    // offers Start again.
+    await consolePage.waitForFunction(() => document.querySelector("#control-status")?.dataset.busy === "false", null, { timeout: 15000 });
+    assert.equal(await text(consolePage, "#control-status"), `cancelled ${running}`);
     assert.equal(await consolePage.locator("#start-execution").isEnabled(), true, "Start is enabled again");
   });
 

@@ -300,7 +300,14 @@ export async function openStream<T>(
     };
     let settled: Promise<"settled"> | null = new Promise((resolve) => setTimeout(() => resolve("settled"), SETTLE_MS));
     try {
-      let read = reader.read();
+      // A read runs ahead while a frame's callbacks are awaited; if the stream is aborted then, its
+      // rejection must not be reported as unhandled before the loop comes back to await it.
+      const readAhead = (): Promise<ReadableStreamReadResult<Uint8Array>> => {
+        const next = reader.read();
+        next.catch(() => undefined);
+        return next;
+      };
+      let read = readAhead();
       for (;;) {
         watch();
         const next = settled ? await Promise.race([read, settled]) : await read;
@@ -311,7 +318,7 @@ export async function openStream<T>(
         }
         const { value, done } = next;
         if (done) break;
-        read = reader.read();
+        read = readAhead();
         buffer += decoder.decode(value, { stream: true });
         let end: number;
         while ((end = buffer.indexOf("\n\n")) >= 0) {
