@@ -5,9 +5,10 @@ add_library(tandem_client_common
   execution_report.cc
   gantt.cc
   strategy_names.cc
-  table.cc)
+  table.cc
+  worker_stream.cc)
 target_include_directories(tandem_client_common PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(tandem_client_common PUBLIC tandem_proto gRPC::grpc++)
+target_link_libraries(tandem_client_common PUBLIC tandem_proto gRPC::grpc++ absl::status absl::statusor absl::strings)
 tandem_warnings(tandem_client_common)
 
 add_executable(tandem

@@ -13,7 +13,7 @@
 
 #include "client/cell/action_playback.h"
 #include "client/cell/grpc_call.h"
-#include "client/cell/worker_link.h"
+#include "client/worker_stream.h"
 #include "core/cell/trajectory_playback.h"
 #include "core/common/fnv1a.h"
 #include "core/common/str_cat.h"
@@ -25,6 +25,7 @@
 #include "tandem/v1/scene.grpc.pb.h"
 
 namespace tandem::cell {
+using client::WorkerStream;
 namespace {
 
 // A cube this far from where its action was planned is not where the gripper closes.
@@ -105,8 +106,8 @@ class Cell {
   bool Stopped() const { return robot_link_->stopped() && (!human_link_ || human_link_->stopped()); }
   // The links of the workers this cell plays, robot first.
   // `link`, or the stream that replaces it when CellOptions::reconnect_every says so.
-  WorkerLink* MaybeReconnect(WorkerLink& link);
-  std::vector<WorkerLink*> Links() const {
+  WorkerStream* MaybeReconnect(WorkerStream& link);
+  std::vector<WorkerStream*> Links() const {
     if (!human_link_) return {robot_link_.get()};
     return {robot_link_.get(), human_link_.get()};
   }
@@ -122,11 +123,11 @@ class Cell {
   double Draw(std::string_view what, const std::string& task, int attempt) const;
   std::map<std::string, int> refusals_of_task_;
   std::map<std::string, int> dispatches_of_task_;  // to the human, counted from 1
-  std::unique_ptr<WorkerLink> robot_link_;
-  std::unique_ptr<WorkerLink> human_link_;
+  std::unique_ptr<WorkerStream> robot_link_;
+  std::unique_ptr<WorkerStream> human_link_;
   std::map<std::string, std::deque<v1::ConnectWorkerRequest>> reports_;  // per worker, to send
   std::map<std::string, int> exchanges_;                                   // per worker, for reconnect_every
-  std::vector<std::unique_ptr<WorkerLink>> abandoned_links_;               // replaced, left open
+  std::vector<std::unique_ptr<WorkerStream>> abandoned_links_;             // replaced, left open
   std::optional<SeparationMonitor> monitor_;
   model::HumanState home_;
   std::vector<double> q_;
@@ -196,9 +197,9 @@ absl::Status Cell::Load() {
   auto monitor = SeparationMonitor::Create(robot_, *scene, scene->separation_monitoring);
   if (!monitor.ok()) return monitor.status();
   monitor_.emplace(*std::move(monitor));
-  robot_link_ = std::make_unique<WorkerLink>(*executions_, options_.execution_id, options_.robot_worker);
+  robot_link_ = std::make_unique<WorkerStream>(*executions_, options_.execution_id, options_.robot_worker);
   if (!options_.robot_only) {
-    human_link_ = std::make_unique<WorkerLink>(*executions_, options_.execution_id, options_.human_worker);
+    human_link_ = std::make_unique<WorkerStream>(*executions_, options_.execution_id, options_.human_worker);
   }
   return absl::OkStatus();
 }
@@ -207,7 +208,7 @@ absl::Status Cell::Flush(bool heartbeat) {
   // A fixed order (robot, then human) keeps a virtual-clock run the same for the same seed.
   for (int round = 0; round < 16; ++round) {
     bool sent = false;
-    for (WorkerLink* link : Links()) {
+    for (WorkerStream* link : Links()) {
       std::deque<v1::ConnectWorkerRequest>& queue = reports_[link->worker_id()];
       if (queue.empty() && heartbeat && round == 0) queue.push_back(v1::ConnectWorkerRequest{});
       while (!queue.empty() && !link->stopped()) {
@@ -231,10 +232,10 @@ absl::Status Cell::Flush(bool heartbeat) {
   return absl::OkStatus();
 }
 
-WorkerLink* Cell::MaybeReconnect(WorkerLink& link) {
+WorkerStream* Cell::MaybeReconnect(WorkerStream& link) {
   if (options_.reconnect_every <= 0 || ++exchanges_[link.worker_id()] % options_.reconnect_every != 0) return &link;
-  std::unique_ptr<WorkerLink>& held = link.worker_id() == options_.robot_worker ? robot_link_ : human_link_;
-  auto replacement = std::make_unique<WorkerLink>(*executions_, options_.execution_id, link.worker_id());
+  std::unique_ptr<WorkerStream>& held = link.worker_id() == options_.robot_worker ? robot_link_ : human_link_;
+  auto replacement = std::make_unique<WorkerStream>(*executions_, options_.execution_id, link.worker_id());
   // Every other one is left open and silent until the run ends: the server must not wait for it.
   if (report_.reconnects % 2 == 1) abandoned_links_.push_back(std::move(held));
   held = std::move(replacement);

@@ -280,11 +280,15 @@ TEST_F(CliTest, TheSimulatedCellsJsonHasThePlannedMakespanAndTheTasksOutsideThei
 TEST_F(CliTest, TheHmiReportsWhatThePersonTypes) {
   ASSERT_EQ(Cli({"scene", "import", DataPath("scenes/mosaic-9.json")}).exit_code, 0);
   ASSERT_EQ(Cli({"exec", "start"}).exit_code, 0);
-  // Enter: the offered task started; Enter: finished; then q.
-  const auto hmi = Cli({"hmi", "--execution", "exec-1", "--worker", "human"}, "\n\nq\n");
+  // Enter: the offered task started; a cube that is not in the scene: refused, the task asked for again;
+  // Enter: finished; then q.
+  const auto hmi = Cli({"hmi", "--execution", "exec-1", "--worker", "human"}, "\ncube-nowhere\n\nq\n");
   EXPECT_EQ(hmi.exit_code, 0) << hmi.err;
   EXPECT_THAT(hmi.out, HasSubstr("connected to exec-1 as human"));
   EXPECT_THAT(hmi.out, HasSubstr("started PickPlace_"));
+  EXPECT_THAT(hmi.out, HasSubstr("the server did not take that: "));
+  EXPECT_THAT(hmi.out, HasSubstr("cube-nowhere"));
+  EXPECT_THAT(hmi.out, ContainsRegex("task PickPlace_[A-Z0-9]+ is still yours"));
   EXPECT_THAT(hmi.out, HasSubstr("finished PickPlace_"));
   const auto got = Cli({"exec", "get", "exec-1"});
   EXPECT_THAT(got.out, HasSubstr("human   DONE"));
