@@ -46,10 +46,9 @@ double ParseBudget(const std::string& text) {
   return -1.0;
 }
 
-
-
-int PlanProcess(const GlobalOptions& options, const ProcessArguments& arguments) {
-  v1::PlanProcessRequest request;
+// The request's goal: the model file's, or the stored scene's mosaic. The exit code when it has none.
+std::optional<int> SetProcessGoal(const GlobalOptions& options, const ProcessArguments& arguments,
+                                  v1::PlanProcessRequest& request) {
   if (arguments.use_mosaic == !arguments.model_file.empty()) {
     std::cerr << "tandem: plan process needs exactly one of --mosaic [NAME] and --model FILE\n";
     return kExitUsage;
@@ -83,6 +82,38 @@ int PlanProcess(const GlobalOptions& options, const ProcessArguments& arguments)
       }
     }
   }
+  return std::nullopt;
+}
+
+// The plan: its figures, each worker's tasks in a table, the Gantt chart.
+void PrintProcessPlan(const v1::PlanProcessResponse& response, const ProcessArguments& arguments) {
+  const double makespan = response.plan().objectives().makespan_s();
+  const double bound = response.lower_bound_s();
+  std::cout << "plan of " << response.model().name() << " (" << arguments.strategy << "): makespan "
+            << FormatNumber(makespan, 2) << " s, synergy " << FormatNumber(response.plan().objectives().synergy_s(), 2)
+            << " s, lower bound " << FormatNumber(bound, 2) << " s (gap "
+            << FormatNumber(bound > 0 ? 100.0 * (makespan - bound) / bound : 0.0, 1) << " %), "
+            << response.statistics().nodes_expanded() << " nodes in "
+            << FormatNumber(response.statistics().planning_time_s(), 3) << " s"
+            << (response.statistics().search_complete() ? " (search complete)" : "") << "\n";
+  for (const auto& timeline : response.plan().timelines()) {
+    if (timeline.worker_id().empty()) continue;
+    std::cout << "\n" << timeline.worker_id() << ": " << timeline.tokens_size() << " tasks\n";
+    Table table({"TASK", "START WINDOW", "END WINDOW", "DURATION", "EXPECTED START", "EXPECTED END"});
+    for (const auto& token : timeline.tokens()) {
+      table.AddRow({token.value(), Window(token.start()), Window(token.end()), Window(token.duration()),
+                    FormatNumber(token.expected_start_s(), 1), FormatNumber(token.expected_end_s(), 1)});
+    }
+    table.Print(std::cout);
+  }
+  std::cout << "\n";
+  PrintGantt(response.plan(), makespan, std::cout);
+  if (!arguments.svg_file.empty()) std::cout << "Gantt chart written to " << arguments.svg_file << "\n";
+}
+
+int PlanProcess(const GlobalOptions& options, const ProcessArguments& arguments) {
+  v1::PlanProcessRequest request;
+  if (auto failed = SetProcessGoal(options, arguments, request)) return *failed;
   auto strategy = ProcessStrategyNames().find(arguments.strategy);
   if (strategy == ProcessStrategyNames().end()) {
     std::cerr << "tandem: --strategy \"" << arguments.strategy << "\" is not one of:";
@@ -111,28 +142,7 @@ int PlanProcess(const GlobalOptions& options, const ProcessArguments& arguments)
     PrintJson(response);
     return kExitOk;
   }
-  const double makespan = response.plan().objectives().makespan_s();
-  const double bound = response.lower_bound_s();
-  std::cout << "plan of " << response.model().name() << " (" << arguments.strategy << "): makespan "
-            << FormatNumber(makespan, 2) << " s, synergy " << FormatNumber(response.plan().objectives().synergy_s(), 2)
-            << " s, lower bound " << FormatNumber(bound, 2) << " s (gap "
-            << FormatNumber(bound > 0 ? 100.0 * (makespan - bound) / bound : 0.0, 1) << " %), "
-            << response.statistics().nodes_expanded() << " nodes in "
-            << FormatNumber(response.statistics().planning_time_s(), 3) << " s"
-            << (response.statistics().search_complete() ? " (search complete)" : "") << "\n";
-  for (const auto& timeline : response.plan().timelines()) {
-    if (timeline.worker_id().empty()) continue;
-    std::cout << "\n" << timeline.worker_id() << ": " << timeline.tokens_size() << " tasks\n";
-    Table table({"TASK", "START WINDOW", "END WINDOW", "DURATION", "EXPECTED START", "EXPECTED END"});
-    for (const auto& token : timeline.tokens()) {
-      table.AddRow({token.value(), Window(token.start()), Window(token.end()), Window(token.duration()),
-                    FormatNumber(token.expected_start_s(), 1), FormatNumber(token.expected_end_s(), 1)});
-    }
-    table.Print(std::cout);
-  }
-  std::cout << "\n";
-  PrintGantt(response.plan(), makespan, std::cout);
-  if (!arguments.svg_file.empty()) std::cout << "Gantt chart written to " << arguments.svg_file << "\n";
+  PrintProcessPlan(response, arguments);
   return kExitOk;
 }
 

@@ -72,14 +72,14 @@ absl::StatusOr<std::vector<v1::ConnectWorkerResponse>> WorkerStream::Exchange(v1
   if (stopped_) return before;
   auto sequence = Send(std::move(request));
   if (!sequence.ok()) return sequence.status();
-  const auto deadline = std::chrono::steady_clock::now() +
-                        std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                            std::chrono::duration<double>(timeout_s));
+  const auto deadline =
+      std::chrono::steady_clock::now() +
+      std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(timeout_s));
   while (true) {
     auto message = Next(deadline);
     if (absl::IsDeadlineExceeded(message.status())) {
-      return absl::DeadlineExceededError(absl::StrCat("worker ", worker_id_, ": no answer to message ", *sequence,
-                                                      " within ", timeout_s, " s"));
+      return absl::DeadlineExceededError(
+          absl::StrCat("worker ", worker_id_, ": no answer to message ", *sequence, " within ", timeout_s, " s"));
     }
     if (!message.ok()) return message.status();
     if (message->acknowledged_sequence() == *sequence) return before;

@@ -39,7 +39,7 @@ class WorkerStream {
   // and message) when it did not take the message; UNAVAILABLE when the stream ends first;
   // DEADLINE_EXCEEDED after `timeout_s` without an answer.
   absl::StatusOr<std::vector<v1::ConnectWorkerResponse>> Exchange(v1::ConnectWorkerRequest request,
-                                                                   double timeout_s = 60.0);
+                                                                  double timeout_s = 60.0);
   // Half-closes the stream, waits for the server to end it (once it has read everything sent before) and
   // returns how it ended.
   grpc::Status Close();

@@ -42,6 +42,56 @@ absl::StatusOr<MosaicDraft> GeometricMosaicDraft(db::SceneStore& store, const Ro
   return MosaicDraft{*std::move(scene), *std::move(model)};
 }
 
+// Whether the request plans the mosaic's movement level; why it cannot be planned as asked.
+absl::StatusOr<bool> PlansMovementLevel(const v1::PlanProcessRequest& request,
+                                        const process::ProcessPlanningOptions& options) {
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wdeprecated-declarations"  // the deprecated strategy still asks for the level
+  const bool movement_level_strategy = request.strategy() == v1::PROCESS_STRATEGY_MOVEMENT_LEVEL;
+#pragma GCC diagnostic pop
+  if (movement_level_strategy && request.model_source_case() != v1::PlanProcessRequest::kMosaic) {
+    return absl::InvalidArgumentError(
+        "strategy: PROCESS_STRATEGY_MOVEMENT_LEVEL (deprecated) plans movements from the scene's cubes: use the "
+        "mosaic goal with level MOSAIC_LEVEL_MOVEMENT");
+  }
+  const v1::MosaicLevel level = request.mosaic().level();
+  if (!v1::MosaicLevel_IsValid(level)) {
+    return absl::InvalidArgumentError(StrCat("mosaic.level: unknown enum value ", static_cast<int>(level)));
+  }
+  const bool movement_level =
+      movement_level_strategy ||
+      (request.model_source_case() == v1::PlanProcessRequest::kMosaic && level == v1::MOSAIC_LEVEL_MOVEMENT);
+  if (movement_level && request.mosaic().durations_from_history()) {
+    return absl::InvalidArgumentError(
+        "mosaic.durations_from_history: the movement-level model times each (cube, slot) movement from the "
+        "geometry; plan the task level for durations from history");
+  }
+  if (movement_level && options.fixed_durations) {
+    return absl::InvalidArgumentError(
+        "strategy: PROCESS_STRATEGY_FIXED_DURATION is a task-level baseline; the movement level is searched as "
+        "planned");
+  }
+  return movement_level;
+}
+
+// The plan, its Pareto front, its bound and the search's statistics, with the model that was planned.
+void WriteProcessPlan(const process::ProcessPlanningResult& result, const model::ProcessModel& model,
+                      v1::PlanProcessResponse& response) {
+  *response.mutable_plan() = ToProto(result.plan);
+  for (const auto& estimate : result.pareto_front) {
+    auto* point = response.add_pareto_front();
+    point->set_makespan_s(estimate.makespan);
+    point->set_synergy_s(estimate.synergy);
+  }
+  response.set_lower_bound_s(result.lower_bound_s);
+  *response.mutable_model() = ToProto(model);
+  auto* statistics = response.mutable_statistics();
+  statistics->set_nodes_expanded(result.nodes_expanded);
+  statistics->set_nodes_generated(result.nodes_generated);
+  statistics->set_planning_time_s(result.planning_time_s);
+  statistics->set_search_complete(result.search_complete);
+}
+
 }  // namespace
 
 absl::StatusOr<process::ProcessPlanningOptions> PlanningOptionsFromProto(v1::ProcessStrategy strategy) {
@@ -174,35 +224,13 @@ grpc::Status PlannerService::PlanProcess(grpc::ServerContext* context, const v1:
   if (!std::isfinite(request->stop_gap()) || request->stop_gap() < 0.0) {
     return {grpc::StatusCode::INVALID_ARGUMENT, StrCat("stop_gap: ", request->stop_gap(), " must be >= 0")};
   }
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wdeprecated-declarations"  // the deprecated strategy still asks for the level
-  const bool movement_level_strategy = request->strategy() == v1::PROCESS_STRATEGY_MOVEMENT_LEVEL;
-#pragma GCC diagnostic pop
-  if (movement_level_strategy && request->model_source_case() != v1::PlanProcessRequest::kMosaic) {
-    return {grpc::StatusCode::INVALID_ARGUMENT,
-            "strategy: PROCESS_STRATEGY_MOVEMENT_LEVEL (deprecated) plans movements from the scene's cubes: use the "
-            "mosaic goal with level MOSAIC_LEVEL_MOVEMENT"};
-  }
-  const v1::MosaicLevel level = request->mosaic().level();
-  if (!v1::MosaicLevel_IsValid(level)) {
-    return {grpc::StatusCode::INVALID_ARGUMENT, StrCat("mosaic.level: unknown enum value ", static_cast<int>(level))};
-  }
-  const bool movement_level = movement_level_strategy || (request->model_source_case() == v1::PlanProcessRequest::kMosaic &&
-                                                          level == v1::MOSAIC_LEVEL_MOVEMENT);
-  if (movement_level && request->mosaic().durations_from_history()) {
-    return {grpc::StatusCode::INVALID_ARGUMENT,
-            "mosaic.durations_from_history: the movement-level model times each (cube, slot) movement from the "
-            "geometry; plan the task level for durations from history"};
-  }
-  if (movement_level && options->fixed_durations) {
-    return {grpc::StatusCode::INVALID_ARGUMENT,
-            "strategy: PROCESS_STRATEGY_FIXED_DURATION is a task-level baseline; the movement level is searched as planned"};
-  }
+  const auto movement_level = PlansMovementLevel(*request, *options);
+  if (!movement_level.ok()) return ToGrpcStatus(movement_level.status());
 
   // A mosaic's duration estimate (computed once per scene content, seconds the first time) is bounded by
   // the call alone, its deadline and cancellation: it measures the cell, and is no part of the search.
   std::optional<MosaicModel> built;
-  if (!movement_level) {
+  if (!*movement_level) {
     auto made = ModelOf(*request, call);
     if (!made.ok()) return ToGrpcStatus(made.status());
     built = *std::move(made);
@@ -217,7 +245,7 @@ grpc::Status PlannerService::PlanProcess(grpc::ServerContext* context, const v1:
 
   absl::StatusOr<process::ProcessPlanningResult> result;
   model::ProcessModel model;
-  if (movement_level) {
+  if (*movement_level) {
     auto scene = store_.GetScene();
     if (!scene.ok()) return ToGrpcStatus(scene.status());
     auto planned = process::PlanMovementLevel(*scene, MosaicOptionsFor(*scene, durations_.geometric), *options, termination);
@@ -231,19 +259,7 @@ grpc::Status PlannerService::PlanProcess(grpc::ServerContext* context, const v1:
   }
   if (!result.ok()) return PlanningStatus(result.status(), *context);
   if (context->IsCancelled()) return {grpc::StatusCode::CANCELLED, "PlanProcess cancelled by the caller"};
-  *response->mutable_plan() = ToProto(result->plan);
-  for (const auto& estimate : result->pareto_front) {
-    auto* point = response->add_pareto_front();
-    point->set_makespan_s(estimate.makespan);
-    point->set_synergy_s(estimate.synergy);
-  }
-  response->set_lower_bound_s(result->lower_bound_s);
-  *response->mutable_model() = ToProto(model);
-  auto* statistics = response->mutable_statistics();
-  statistics->set_nodes_expanded(result->nodes_expanded);
-  statistics->set_nodes_generated(result->nodes_generated);
-  statistics->set_planning_time_s(result->planning_time_s);
-  statistics->set_search_complete(result->search_complete);
+  WriteProcessPlan(*result, model, *response);
   process_planning_seconds_.Observe(result->planning_time_s);
   return grpc::Status::OK;
 }
