@@ -15,7 +15,8 @@ namespace {
 
 // Migration N (1-based) takes user_version N-1 to N. Append only: never edit a migration that shipped.
 // Poses are stored as columns (px..pz position, qx..qw quaternion); kinds and states as readable text.
-const std::vector<std::string_view>& Migrations() {
+// A list of SQL, not steps of logic: it grows with every schema change, so it is exempt from the size check.
+const std::vector<std::string_view>& Migrations() {  // NOLINT(readability-function-size)
   static const std::vector<std::string_view> migrations = {
       R"sql(
 CREATE TABLE cell (

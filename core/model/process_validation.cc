@@ -85,29 +85,35 @@ absl::Status ValidateWorkers(const ProcessModel& model, std::map<std::string, Wo
   return absl::OkStatus();
 }
 
-}  // namespace
+// What the checks of one part of a model learn for the checks of the next.
+struct ModelIndex {
+  std::map<std::string, WorkerKind> worker_kinds;
+  std::map<std::string, std::set<std::string>> allowed_workers;  // task id -> workers that may do it
+  std::map<std::string, std::string> target_of_task;
+  std::set<std::string> target_ids;
+};
 
-absl::Status ValidateProcessModel(const ProcessModel& model) {
+absl::Status CheckCounts(const ProcessModel& model) {
   for (auto [count, cap, field] : {std::tuple{model.tasks.size(), kMaxTasks, "tasks"},
                                    std::tuple{model.workers.size(), kMaxWorkers, "workers"},
                                    std::tuple{model.precedences.size(), kMaxPrecedences, "precedences"},
                                    std::tuple{model.synergy.size(), kMaxSynergyEntries, "synergy"}}) {
     if (count > cap) return Invalid(field, StrCat(count, " of them; a model holds at most ", cap));
   }
-  std::map<std::string, WorkerKind> worker_kinds;
-  if (auto s = ValidateWorkers(model, worker_kinds); !s.ok()) return s;
+  return absl::OkStatus();
+}
 
-  std::map<std::string, std::set<std::string>> allowed_workers;  // task id -> workers that may do it
+absl::Status ValidateTasks(const ProcessModel& model, ModelIndex& index) {
   for (size_t t = 0; t < model.tasks.size(); ++t) {
     const Task& task = model.tasks[t];
     const std::string field = StrCat("tasks[", t, "]");
     if (auto s = ValidateId(task.id, field + ".id"); !s.ok()) return s;
-    if (allowed_workers.count(task.id)) return Invalid(field + ".id", StrCat(Quoted(task.id), " appears twice"));
-    auto& allowed = allowed_workers[task.id];
+    if (index.allowed_workers.count(task.id)) return Invalid(field + ".id", StrCat(Quoted(task.id), " appears twice"));
+    auto& allowed = index.allowed_workers[task.id];
     for (size_t d = 0; d < task.durations.size(); ++d) {
       const TaskDuration& duration = task.durations[d];
       const std::string duration_field = StrCat(field, ".durations[", d, "]");
-      if (!worker_kinds.count(duration.worker_id)) {
+      if (!index.worker_kinds.count(duration.worker_id)) {
         return Invalid(duration_field + ".worker_id", StrCat(Quoted(duration.worker_id), " names no worker"));
       }
       if (!allowed.insert(duration.worker_id).second) {
@@ -121,35 +127,42 @@ absl::Status ValidateProcessModel(const ProcessModel& model) {
       }
     }
   }
-  std::map<std::string, std::string> target_of_task;
-  std::set<std::string> target_ids;
+  return absl::OkStatus();
+}
+
+// Every task in exactly one target.
+absl::Status ValidateTargets(const ProcessModel& model, ModelIndex& index) {
   for (size_t g = 0; g < model.targets.size(); ++g) {
     const Target& target = model.targets[g];
     const std::string field = StrCat("targets[", g, "]");
     if (auto s = ValidateId(target.id, field + ".id"); !s.ok()) return s;
-    if (allowed_workers.count(target.id) || !target_ids.insert(target.id).second) {
+    if (index.allowed_workers.count(target.id) || !index.target_ids.insert(target.id).second) {
       return Invalid(field + ".id", StrCat(Quoted(target.id), " is already the id of a task or target"));
     }
     if (target.task_ids.empty()) return Invalid(field + ".task_ids", "a target needs at least one task");
     for (size_t i = 0; i < target.task_ids.size(); ++i) {
       const std::string& task = target.task_ids[i];
       const std::string task_field = StrCat(field, ".task_ids[", i, "]");
-      if (!allowed_workers.count(task)) return Invalid(task_field, StrCat(Quoted(task), " names no task"));
-      if (auto [it, inserted] = target_of_task.emplace(task, target.id); !inserted) {
+      if (!index.allowed_workers.count(task)) return Invalid(task_field, StrCat(Quoted(task), " names no task"));
+      if (auto [it, inserted] = index.target_of_task.emplace(task, target.id); !inserted) {
         return Invalid(task_field, StrCat(Quoted(task), " already belongs to target ", Quoted(it->second)));
       }
     }
   }
   for (const Task& task : model.tasks) {
-    if (!target_of_task.count(task.id)) {
+    if (!index.target_of_task.count(task.id)) {
       return Invalid("tasks", StrCat("task ", Quoted(task.id), " belongs to no target"));
     }
   }
+  return absl::OkStatus();
+}
+
+absl::Status ValidatePrecedencesAndReleases(const ProcessModel& model, const ModelIndex& index) {
   for (size_t p = 0; p < model.precedences.size(); ++p) {
     const Precedence& precedence = model.precedences[p];
     const std::string field = StrCat("precedences[", p, "]");
     for (const auto& [end, id] : {std::pair{".before", &precedence.before}, {".after", &precedence.after}}) {
-      if (!allowed_workers.count(*id) && !target_ids.count(*id)) {
+      if (!index.allowed_workers.count(*id) && !index.target_ids.count(*id)) {
         return Invalid(field + end, StrCat(Quoted(*id), " names no task or target"));
       }
     }
@@ -159,7 +172,7 @@ absl::Status ValidateProcessModel(const ProcessModel& model) {
   for (size_t r = 0; r < model.releases.size(); ++r) {
     const Release& release = model.releases[r];
     const std::string field = StrCat("releases[", r, "]");
-    if (!allowed_workers.count(release.task_id)) {
+    if (!index.allowed_workers.count(release.task_id)) {
       return Invalid(field + ".task_id", StrCat(Quoted(release.task_id), " names no task"));
     }
     if (!released.insert(release.task_id).second) {
@@ -167,12 +180,16 @@ absl::Status ValidateProcessModel(const ProcessModel& model) {
     }
     if (auto s = CheckSeconds(release.earliest_start_s, field + ".earliest_start_s", true); !s.ok()) return s;
   }
+  return absl::OkStatus();
+}
+
+absl::Status ValidateSynergy(const ProcessModel& model, const ModelIndex& index) {
   for (size_t e = 0; e < model.synergy.size(); ++e) {
     const SynergyEntry& entry = model.synergy[e];
     const std::string field = StrCat("synergy[", e, "]");
     for (const auto& [end, id] :
          {std::pair{".robot_task_id", &entry.robot_task_id}, {".human_task_id", &entry.human_task_id}}) {
-      if (!allowed_workers.count(*id)) return Invalid(field + end, StrCat(Quoted(*id), " names no task"));
+      if (!index.allowed_workers.count(*id)) return Invalid(field + end, StrCat(Quoted(*id), " names no task"));
     }
     if (!std::isfinite(entry.extra_s)) return Invalid(field + ".extra_s", StrCat(entry.extra_s, " is not finite"));
   }
@@ -181,10 +198,10 @@ absl::Status ValidateProcessModel(const ProcessModel& model) {
   std::size_t synergy_pairs = 0;
   {
     std::map<std::string, std::pair<std::size_t, std::size_t>> robots_and_humans;  // task id -> who may do it
-    for (const auto& [task, workers] : allowed_workers) {
+    for (const auto& [task, workers] : index.allowed_workers) {
       auto& counts = robots_and_humans[task];
       for (const std::string& worker : workers) {
-        (worker_kinds.at(worker) == WorkerKind::kRobot ? counts.first : counts.second) += 1;
+        (index.worker_kinds.at(worker) == WorkerKind::kRobot ? counts.first : counts.second) += 1;
       }
     }
     for (const SynergyEntry& entry : model.synergy) {
@@ -196,14 +213,18 @@ absl::Status ValidateProcessModel(const ProcessModel& model) {
                                      " (robot, human) pairs of workers who may do their tasks; a model makes at most ",
                                      kMaxSynergyPairs));
   }
-  if (auto s = CheckSeconds(model.max_process_time_s, "max_process_time_s", true); !s.ok()) return s;
+  return absl::OkStatus();
+}
+
+// The tasks already under way when a model is replanned, each on the one worker it may have.
+absl::Status ValidateRunning(const ProcessModel& model, const ModelIndex& index) {
   std::set<std::string> running_workers;
   std::set<std::string> running_tasks;
   for (size_t r = 0; r < model.running.size(); ++r) {
     const RunningTask& running = model.running[r];
     const std::string field = StrCat("running[", r, "]");
-    auto allowed = allowed_workers.find(running.task_id);
-    if (allowed == allowed_workers.end()) {
+    auto allowed = index.allowed_workers.find(running.task_id);
+    if (allowed == index.allowed_workers.end()) {
       return Invalid(field + ".task_id", StrCat(Quoted(running.task_id), " names no task"));
     }
     if (allowed->second.size() != 1 || !allowed->second.count(running.worker_id)) {
@@ -217,8 +238,11 @@ absl::Status ValidateProcessModel(const ProcessModel& model) {
       return Invalid(field + ".worker_id", StrCat(Quoted(running.worker_id), " runs two tasks at once"));
     }
   }
+  return absl::OkStatus();
+}
 
-  // Well formed; now what makes it unplannable.
+// A well-formed model that cannot be planned.
+absl::Status CheckPlannable(const ProcessModel& model) {
   for (const Task& task : model.tasks) {
     if (task.durations.empty()) {
       return absl::FailedPreconditionError(StrCat("task ", Quoted(task.id), " has no worker that may do it"));
@@ -239,6 +263,21 @@ absl::Status ValidateProcessModel(const ProcessModel& model) {
     }
   }
   return absl::OkStatus();
+}
+
+}  // namespace
+
+absl::Status ValidateProcessModel(const ProcessModel& model) {
+  ModelIndex index;
+  if (auto s = CheckCounts(model); !s.ok()) return s;
+  if (auto s = ValidateWorkers(model, index.worker_kinds); !s.ok()) return s;
+  if (auto s = ValidateTasks(model, index); !s.ok()) return s;
+  if (auto s = ValidateTargets(model, index); !s.ok()) return s;
+  if (auto s = ValidatePrecedencesAndReleases(model, index); !s.ok()) return s;
+  if (auto s = ValidateSynergy(model, index); !s.ok()) return s;
+  if (auto s = CheckSeconds(model.max_process_time_s, "max_process_time_s", true); !s.ok()) return s;
+  if (auto s = ValidateRunning(model, index); !s.ok()) return s;
+  return CheckPlannable(model);
 }
 
 namespace {
