@@ -73,6 +73,121 @@ std::vector<double> LoadWeights(const Domain& d, const std::vector<int>& exclusi
   return best;
 }
 
+// What open tokens will add to the exclusive variables' loads: a single-alternative rule adds its bodies
+// (followed down), a choice its (variable, duration) options, one level deep, which is where the choice of
+// worker lives.
+struct OpenWork {
+  std::vector<double> fixed;                                 // per variable: the load it has for sure
+  std::vector<std::vector<std::pair<int, double>>> choices;  // per open choice: (variable, duration) options
+};
+
+OpenWork OpenWorkOf(const DomainIndex& index, const std::vector<Token>& tokens, const std::vector<double>& load) {
+  const Domain& d = index.domain;
+  OpenWork work{load, {}};
+  std::vector<ValueRef> open;
+  for (const Token& token : tokens) {
+    if (!token.expanded) open.push_back(token.value);
+  }
+  for (size_t i = 0; i < open.size(); ++i) {
+    const int rule = index.rule_of[open[i].state_variable][open[i].value];
+    if (rule < 0) continue;
+    const auto& alternatives = d.rules[rule].alternatives;
+    if (alternatives.size() == 1) {
+      for (const auto& requirement : alternatives[0].requirements) {
+        if (d.state_variables[requirement.value.state_variable].exclusive) {
+          work.fixed[requirement.value.state_variable] += d.value(requirement.value).expected_duration;
+        }
+        if (index.rule_of[requirement.value.state_variable][requirement.value.value] >= 0) {
+          open.push_back(requirement.value);
+        }
+      }
+      continue;
+    }
+    std::vector<std::pair<int, double>> options;
+    for (const auto& alternative : alternatives) {
+      for (const auto& requirement : alternative.requirements) {
+        if (d.state_variables[requirement.value.state_variable].exclusive) {
+          options.emplace_back(requirement.value.state_variable, d.value(requirement.value).expected_duration);
+        }
+      }
+    }
+    if (!options.empty()) work.choices.push_back(std::move(options));
+  }
+  return work;
+}
+
+// Two timelines a and b: the fractional min-max of their loads (bisection on the makespan with a greedy
+// fill by duration ratio), and a bound by counting.
+double TwoTimelineBound(int a, int b, const OpenWork& work) {
+  double base[2] = {work.fixed[a], work.fixed[b]};
+  std::vector<std::pair<double, double>> shared;
+  for (const auto& options : work.choices) {
+    double da = kInfinity;
+    double db = kInfinity;
+    for (const auto& [sv, duration] : options) (sv == a ? da : db) = std::min(sv == a ? da : db, duration);
+    if (std::isfinite(da) && std::isfinite(db)) {
+      shared.emplace_back(da, db);
+    } else {
+      base[std::isfinite(da) ? 0 : 1] += std::isfinite(da) ? da : db;
+    }
+  }
+  std::sort(shared.begin(), shared.end(),
+            [](const auto& x, const auto& y) { return x.first * y.second < y.first * x.second; });
+  auto feasible = [&](double c) {
+    double load_a = base[0];
+    double load_b = base[1];
+    if (load_a > c || load_b > c) return false;
+    for (const auto& [da, db] : shared) {
+      const double share = da > 0.0 ? std::clamp((c - load_a) / da, 0.0, 1.0) : 1.0;
+      load_a += share * da;
+      load_b += (1.0 - share) * db;
+    }
+    return load_b <= c + 1e-9;
+  };
+  double low = std::max(base[0], base[1]);
+  double high = low;
+  for (const auto& [da, db] : shared) high += std::min(da, db);
+  for (int iteration = 0; iteration < 60 && high - low > 1e-7; ++iteration) {
+    const double middle = 0.5 * (low + high);
+    (feasible(middle) ? high : low) = middle;
+  }
+  // The fractional bound splits one choice between the timelines, which is far from the truth when the
+  // choices are alike (then the split is worth most of a task). Counting fixes that: if timeline b takes
+  // k of the n choices, its load is at least its k shortest ones and a's at least a's n - k shortest.
+  std::vector<double> on_a;
+  std::vector<double> on_b;
+  for (const auto& [da, db] : shared) {
+    on_a.push_back(da);
+    on_b.push_back(db);
+  }
+  std::sort(on_a.begin(), on_a.end());
+  std::sort(on_b.begin(), on_b.end());
+  const size_t n = shared.size();
+  std::vector<double> shortest_a(n + 1, 0.0);  // shortest_a[m]: the m shortest on a, summed
+  for (size_t m = 0; m < n; ++m) shortest_a[m + 1] = shortest_a[m] + on_a[m];
+  double by_count = kInfinity;
+  double load_b = base[1];
+  for (size_t k = 0; k <= n; ++k) {
+    by_count = std::min(by_count, std::max(load_b, base[0] + shortest_a[n - k]));
+    if (k < n) load_b += on_b[k];
+  }
+  return std::max(high, by_count);
+}
+
+// More timelines: the weighted mean load (DomainIndex::load_weights), each open choice at its cheapest
+// weighted option.
+double MeanLoadBound(const DomainIndex& index, const OpenWork& work) {
+  const std::vector<double>& weights = index.load_weights;
+  double mean = 0.0;
+  for (int sv : index.exclusive_variables) mean += weights[sv] * work.fixed[sv];
+  for (const auto& options : work.choices) {
+    double cheapest = kInfinity;
+    for (const auto& [sv, duration] : options) cheapest = std::min(cheapest, weights[sv] * duration);
+    mean += cheapest;
+  }
+  return mean;
+}
+
 }  // namespace
 
 DomainIndex::DomainIndex(const Domain& d) : domain(d) {
@@ -376,111 +491,12 @@ void PartialPlan::UpdateExpectedTimes() {
 }
 
 double PartialPlan::MakespanBound(const std::vector<double>& load) const {
-  // What open tokens will add: each open token's rule alternatives, as loads on exclusive variables (one
-  // level deep, which is where the choice of worker lives); a single-alternative rule adds its bodies.
-  const Domain& d = index_->domain;
-  std::vector<double> fixed = load;
-  std::vector<std::vector<std::pair<int, double>>> choices;  // per open choice: (sv, duration) options
-  std::vector<ValueRef> open;
-  for (const Token& token : tokens_) {
-    if (!token.expanded) open.push_back(token.value);
-  }
-  for (size_t i = 0; i < open.size(); ++i) {
-    const int rule = index_->rule_of[open[i].state_variable][open[i].value];
-    if (rule < 0) continue;
-    const auto& alternatives = d.rules[rule].alternatives;
-    if (alternatives.size() == 1) {
-      for (const auto& requirement : alternatives[0].requirements) {
-        if (d.state_variables[requirement.value.state_variable].exclusive) {
-          fixed[requirement.value.state_variable] += d.value(requirement.value).expected_duration;
-        }
-        if (index_->rule_of[requirement.value.state_variable][requirement.value.value] >= 0) {
-          open.push_back(requirement.value);
-        }
-      }
-      continue;
-    }
-    std::vector<std::pair<int, double>> options;
-    for (const auto& alternative : alternatives) {
-      for (const auto& requirement : alternative.requirements) {
-        if (d.state_variables[requirement.value.state_variable].exclusive) {
-          options.emplace_back(requirement.value.state_variable, d.value(requirement.value).expected_duration);
-        }
-      }
-    }
-    if (!options.empty()) choices.push_back(std::move(options));
-  }
-  double bound = 0.0;
-  for (int sv : index_->exclusive_variables) bound = std::max(bound, fixed[sv]);
+  const OpenWork work = OpenWorkOf(*index_, tokens_, load);
   const auto& exclusive = index_->exclusive_variables;
-  if (exclusive.size() == 2) {
-    // Fractional min-max of two timelines: bisection on C with a greedy fill by duration ratio.
-    const int a = exclusive[0];
-    const int b = exclusive[1];
-    double base[2] = {fixed[a], fixed[b]};
-    std::vector<std::pair<double, double>> shared;
-    for (const auto& options : choices) {
-      double da = kInfinity;
-      double db = kInfinity;
-      for (const auto& [sv, duration] : options) (sv == a ? da : db) = std::min(sv == a ? da : db, duration);
-      if (std::isfinite(da) && std::isfinite(db)) {
-        shared.emplace_back(da, db);
-      } else {
-        base[std::isfinite(da) ? 0 : 1] += std::isfinite(da) ? da : db;
-      }
-    }
-    std::sort(shared.begin(), shared.end(), [](const auto& x, const auto& y) { return x.first * y.second < y.first * x.second; });
-    auto feasible = [&](double c) {
-      double load_a = base[0];
-      double load_b = base[1];
-      if (load_a > c || load_b > c) return false;
-      for (const auto& [da, db] : shared) {
-        const double share = da > 0.0 ? std::clamp((c - load_a) / da, 0.0, 1.0) : 1.0;
-        load_a += share * da;
-        load_b += (1.0 - share) * db;
-      }
-      return load_b <= c + 1e-9;
-    };
-    double low = std::max(base[0], base[1]);
-    double high = low;
-    for (const auto& [da, db] : shared) high += std::min(da, db);
-    for (int iteration = 0; iteration < 60 && high - low > 1e-7; ++iteration) {
-      const double middle = 0.5 * (low + high);
-      (feasible(middle) ? high : low) = middle;
-    }
-    // The fractional bound splits one choice between the timelines, which is far from the truth when the
-    // choices are alike (then the split is worth most of a task). Counting fixes that: if timeline b takes
-    // k of the n choices, its load is at least its k shortest ones and a's at least a's n - k shortest.
-    std::vector<double> on_a;
-    std::vector<double> on_b;
-    for (const auto& [da, db] : shared) {
-      on_a.push_back(da);
-      on_b.push_back(db);
-    }
-    std::sort(on_a.begin(), on_a.end());
-    std::sort(on_b.begin(), on_b.end());
-    const size_t n = shared.size();
-    std::vector<double> shortest_a(n + 1, 0.0);  // shortest_a[m]: the m shortest on a, summed
-    for (size_t m = 0; m < n; ++m) shortest_a[m + 1] = shortest_a[m] + on_a[m];
-    double by_count = kInfinity;
-    double load_b = base[1];
-    for (size_t k = 0; k <= n; ++k) {
-      by_count = std::min(by_count, std::max(load_b, base[0] + shortest_a[n - k]));
-      if (k < n) load_b += on_b[k];
-    }
-    return std::max({bound, high, by_count});
-  }
-  // More timelines: the weighted mean load (DomainIndex::load_weights), each open choice at its cheapest
-  // weighted option.
-  const std::vector<double>& weights = index_->load_weights;
-  double mean = 0.0;
-  for (int sv : exclusive) mean += weights[sv] * fixed[sv];
-  for (const auto& options : choices) {
-    double cheapest = kInfinity;
-    for (const auto& [sv, duration] : options) cheapest = std::min(cheapest, weights[sv] * duration);
-    mean += cheapest;
-  }
-  return exclusive.empty() ? bound : std::max(bound, mean);
+  double bound = 0.0;
+  for (int sv : exclusive) bound = std::max(bound, work.fixed[sv]);
+  if (exclusive.size() == 2) return std::max(bound, TwoTimelineBound(exclusive[0], exclusive[1], work));
+  return exclusive.empty() ? bound : std::max(bound, MeanLoadBound(*index_, work));
 }
 
 Estimate PartialPlan::Evaluate() const {

@@ -243,83 +243,96 @@ class Search {
         return std::move(result_);
       }
     }
-    // `current` is the plan being expanded, owned by the loop alone; it is `current_base` refined along
-    // `current_path`, which is what its children keep.
-    std::unique_ptr<PartialPlan> current;
-    std::shared_ptr<const PartialPlan> current_base;
-    std::shared_ptr<const Path> current_path;
+    Cursor cursor;
     if (PseudoControllable(root)) {
-      current_base = std::make_shared<const PartialPlan>(root);
-      current_path = std::make_shared<const Path>();
-      current = std::make_unique<PartialPlan>(std::move(root));
+      cursor.base = std::make_shared<const PartialPlan>(root);
+      cursor.path = std::make_shared<const Path>();
+      cursor.plan = std::make_unique<PartialPlan>(std::move(root));
       held_bound_ = root_estimate.makespan;
     }
-    int depth = 0;
-    bool stopped = false;
-    while (true) {
-      if (ShouldStop()) {
-        stopped = true;
-        break;
-      }
-      // Expand `current`: a complete plan is recorded, otherwise its children go to the fringe.
-      std::optional<Node> next;
-      bool expanded = false;
-      if (current) {
-        const std::optional<Flaw> flaw = SelectFlaw(*current, priorities_, coupled_);
-        if (!flaw) {
-          Record(*current);
-          dive_done_ = true;
-          held_bound_ = kNoBound;
-          if (options_.first_solution_only || WithinStopGap()) break;
-        } else {
-          ++result_.nodes_expanded;
-          next = Expand(*current, current_base, current_path, *flaw, depth);
-          expanded = true;
-        }
-      }
-      // The child chosen to expand next is off the fringe: its bound still counts until it is expanded.
-      held_bound_ = next ? next->estimate.makespan : kNoBound;
-      if (result_.best && (result_.nodes_expanded & 31) == 0 && WithinStopGap()) break;
-      // Until a plan is found, dive into the best child; afterwards the strategy picks from the fringe.
-      if (!next) next = Pop();
-      if (!next) break;
-      held_bound_ = next->estimate.makespan;
-      if (Pruned(next->estimate)) {
-        held_bound_ = kNoBound;
-        current.reset();
-        continue;
-      }
-      // A child of the plan just expanded is refined in place; any other node is rebuilt from its base.
-      const bool child_of_current = expanded && current && next->base == current_base && next->path == current_path;
-      if (!child_of_current) {
-        current = std::make_unique<PartialPlan>(*next->base);
-        for (const Resolver& step : *next->path) {
-          if (!Replay(*current, step)) break;
-        }
-        if (!internal_error_.ok()) break;
-      }
-      if (!Replay(*current, next->resolver)) break;
-      auto path = std::make_shared<Path>(*next->path);
-      path->push_back(next->resolver);
-      current_base = std::move(next->base);
-      current_path = std::move(path);
-      // A stored ancestor every few levels bounds what a rebuild replays.
-      if (current_path->size() >= kMaxReplay) {
-        current_base = std::make_shared<const PartialPlan>(*current);
-        current_path = std::make_shared<const Path>();
-      }
-      if (checks_dynamic_controllability_ && !DynamicallyControllable(*current)) {
-        held_bound_ = kNoBound;
-        current.reset();
-        continue;
-      }
-      depth = next->depth;
-    }
+    const bool stopped = Loop(cursor);
     Finish(stopped);
     return std::move(result_);
   }
 
  private:
+  // The plan being expanded, owned by the loop alone: `base` refined along `path`, which is what its
+  // children keep.
+  struct Cursor {
+    std::unique_ptr<PartialPlan> plan;
+    std::shared_ptr<const PartialPlan> base;
+    std::shared_ptr<const Path> path;
+    int depth = 0;
+  };
+
+  // Expands plans until the search is stopped (true: a budget, a cap or a cancellation) or ends (the
+  // fringe is empty, the gap closed, or the first plan is all that was asked for).
+  bool Loop(Cursor& cursor) {
+    while (true) {
+      if (ShouldStop()) return true;
+      // Expand the cursor's plan: a complete plan is recorded, otherwise its children go to the fringe.
+      std::optional<Node> next;
+      bool expanded = false;
+      if (cursor.plan) {
+        const std::optional<Flaw> flaw = SelectFlaw(*cursor.plan, priorities_, coupled_);
+        if (!flaw) {
+          Record(*cursor.plan);
+          dive_done_ = true;
+          held_bound_ = kNoBound;
+          if (options_.first_solution_only || WithinStopGap()) return false;
+        } else {
+          ++result_.nodes_expanded;
+          next = Expand(*cursor.plan, cursor.base, cursor.path, *flaw, cursor.depth);
+          expanded = true;
+        }
+      }
+      // The child chosen to expand next is off the fringe: its bound still counts until it is expanded.
+      held_bound_ = next ? next->estimate.makespan : kNoBound;
+      if (result_.best && (result_.nodes_expanded & 31) == 0 && WithinStopGap()) return false;
+      // Until a plan is found, dive into the best child; afterwards the strategy picks from the fringe.
+      if (!next) next = Pop();
+      if (!next) return false;
+      held_bound_ = next->estimate.makespan;
+      if (Pruned(next->estimate)) {
+        held_bound_ = kNoBound;
+        cursor.plan.reset();
+        continue;
+      }
+      if (!MoveTo(*std::move(next), expanded, cursor)) return false;
+    }
+  }
+
+  // Makes `next` the cursor's plan: a child of the plan just expanded is refined in place, any other node
+  // is rebuilt from its base. False when a refinement the search made before fails now (a bug). A plan
+  // that is not dynamically controllable is dropped: the cursor is left empty.
+  bool MoveTo(Node next, bool expanded, Cursor& cursor) {
+    const bool child_of_current = expanded && cursor.plan && next.base == cursor.base && next.path == cursor.path;
+    if (!child_of_current) {
+      cursor.plan = std::make_unique<PartialPlan>(*next.base);
+      for (const Resolver& step : *next.path) {
+        if (!Replay(*cursor.plan, step)) break;
+      }
+      if (!internal_error_.ok()) return false;
+    }
+    if (!Replay(*cursor.plan, next.resolver)) return false;
+    auto path = std::make_shared<Path>(*next.path);
+    path->push_back(next.resolver);
+    cursor.base = std::move(next.base);
+    cursor.path = std::move(path);
+    // A stored ancestor every few levels bounds what a rebuild replays.
+    if (cursor.path->size() >= kMaxReplay) {
+      cursor.base = std::make_shared<const PartialPlan>(*cursor.plan);
+      cursor.path = std::make_shared<const Path>();
+    }
+    if (checks_dynamic_controllability_ && !DynamicallyControllable(*cursor.plan)) {
+      held_bound_ = kNoBound;
+      cursor.plan.reset();
+      return true;
+    }
+    cursor.depth = next.depth;
+    return true;
+  }
+
   bool ShouldStop() {
     if (cancelled_ || termination_.Expired()) return true;
     if ((result_.nodes_expanded & 63) == 0 && termination_.Cancelled()) return (cancelled_ = true);
