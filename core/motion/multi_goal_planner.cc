@@ -348,11 +348,14 @@ struct Search {
   int iterations = 0;
 };
 
-Search SearchGoals(const JointSpace& space, collision::CollisionChecker& checker, std::span<const double> start,
-                   const std::vector<std::vector<double>>& goals, const std::vector<KeptGoal>& searched,
-                   const MovementPlanningOptions& options, const collision::MotionValidatorOptions& validator_options,
-                   const Termination& termination, std::int64_t iterations_before) {
-  Search search;
+// The space a search samples: the box spanned by the start and the goals `searched`, widened by the
+// search margin and kept within the joint limits, with the checker's validity and motion checks.
+std::shared_ptr<ob::SpaceInformation> SearchSpace(const JointSpace& space, collision::CollisionChecker& checker,
+                                                  std::span<const double> start,
+                                                  const std::vector<std::vector<double>>& goals,
+                                                  const std::vector<KeptGoal>& searched,
+                                                  const MovementPlanningOptions& options,
+                                                  const collision::MotionValidatorOptions& validator_options) {
   auto state_space = std::make_shared<ob::RealVectorStateSpace>(space.size());
   ob::RealVectorBounds bounds(space.size());
   for (int i = 0; i < space.size(); ++i) {
@@ -370,8 +373,17 @@ Search SearchGoals(const JointSpace& space, collision::CollisionChecker& checker
   si->setStateValidityChecker(std::make_shared<CheckerValidity>(si, space, checker));
   si->setMotionValidator(std::make_shared<CollisionMotionValidator>(si, space, checker, validator_options));
 
+  return si;
+}
+
+// From `start` to any of the goals `searched`, by the shortest path.
+std::shared_ptr<ob::ProblemDefinition> SearchProblem(const std::shared_ptr<ob::SpaceInformation>& si,
+                                                     const JointSpace& space, std::span<const double> start,
+                                                     const std::vector<std::vector<double>>& goals,
+                                                     const std::vector<KeptGoal>& searched,
+                                                     const MovementPlanningOptions& options) {
   auto pdef = std::make_shared<ob::ProblemDefinition>(si);
-  ob::ScopedState<> state(state_space);
+  ob::ScopedState<> state(si->getStateSpace());
   space.ToState(start, state.get());
   pdef->addStartState(state);
   auto goal_states = std::make_shared<ob::GoalStates>(si);
@@ -386,6 +398,40 @@ Search SearchGoals(const JointSpace& space, collision::CollisionChecker& checker
   objective->setCostThreshold(ob::Cost(searched.front().lower_bound * (1.0 + options.convergence_fraction)));
   pdef->setOptimizationObjective(objective);
 
+  return pdef;
+}
+
+// The solution `pdef` holds, shortcut when that stays collision-free, into `search`; a path that fails the
+// final check leaves it kNoSolution.
+void TakeSolution(const JointSpace& space, collision::CollisionChecker& checker, std::span<const double> start,
+                  const std::vector<std::vector<double>>& goals, const std::vector<KeptGoal>& searched,
+                  const MovementPlanningOptions& options, const collision::MotionValidatorOptions& validator_options,
+                  const ob::ProblemDefinition& pdef, og::PathSimplifier& simplifier, Search& search) {
+  og::PathGeometric path(*pdef.getSolutionPath()->as<og::PathGeometric>());
+  std::vector<double> end(space.weights.size());
+  space.FromState(path.getStates().back(), end);
+  const int reached = ReachedGoal(space, searched, goals, end);
+  std::vector<std::vector<double>> raw = ToWaypoints(space, path, start, goals[reached]);
+  if (options.simplify) {
+    simplifier.reduceVertices(path);
+    simplifier.shortcutPath(path);
+    std::vector<std::vector<double>> simplified = ToWaypoints(space, path, start, goals[reached]);
+    if (AllSegmentsValid(space, checker, validator_options, simplified)) raw = std::move(simplified);
+  }
+  if (!AllSegmentsValid(space, checker, validator_options, raw)) return;
+  search.status = MovementStatus::kExactSolution;
+  search.goal_index = reached;
+  search.cost = PathCost(space, raw);
+  search.waypoints = std::move(raw);
+}
+
+Search SearchGoals(const JointSpace& space, collision::CollisionChecker& checker, std::span<const double> start,
+                   const std::vector<std::vector<double>>& goals, const std::vector<KeptGoal>& searched,
+                   const MovementPlanningOptions& options, const collision::MotionValidatorOptions& validator_options,
+                   const Termination& termination, std::int64_t iterations_before) {
+  Search search;
+  const auto si = SearchSpace(space, checker, start, goals, searched, options, validator_options);
+  const auto pdef = SearchProblem(si, space, start, goals, searched, options);
   std::shared_ptr<ob::Planner> planner;
   std::shared_ptr<SeededInformedRrtStar> rrt_star;  // the planner, when it is the optimizing one
   std::unique_ptr<og::PathSimplifier> simplifier;
@@ -429,23 +475,72 @@ Search SearchGoals(const JointSpace& space, collision::CollisionChecker& checker
     return search;
   }
 
-  og::PathGeometric path(*pdef->getSolutionPath()->as<og::PathGeometric>());
-  std::vector<double> end(space.weights.size());
-  space.FromState(path.getStates().back(), end);
-  const int reached = ReachedGoal(space, searched, goals, end);
-  std::vector<std::vector<double>> raw = ToWaypoints(space, path, start, goals[reached]);
-  if (options.simplify) {
-    simplifier->reduceVertices(path);
-    simplifier->shortcutPath(path);
-    std::vector<std::vector<double>> simplified = ToWaypoints(space, path, start, goals[reached]);
-    if (AllSegmentsValid(space, checker, validator_options, simplified)) raw = std::move(simplified);
-  }
-  if (!AllSegmentsValid(space, checker, validator_options, raw)) return search;  // kNoSolution
-  search.status = MovementStatus::kExactSolution;
-  search.goal_index = reached;
-  search.cost = PathCost(space, raw);
-  search.waypoints = std::move(raw);
+  TakeSolution(space, checker, start, goals, searched, options, validator_options, *pdef, *simplifier, search);
   return search;
+}
+
+// Half of the time and of the iterations `termination` leaves after `iterations_so_far`.
+Termination HalfOfWhatIsLeft(const Termination& termination, std::int64_t iterations_so_far) {
+  Termination half = termination;
+  if (termination.deadline != Termination::Clock::time_point::max()) {
+    const Termination::Clock::time_point now = Termination::Clock::now();
+    half.deadline = now + (termination.deadline - now) / 2;
+  }
+  if (termination.max_iterations != std::numeric_limits<std::int64_t>::max()) {
+    half.max_iterations = iterations_so_far + (termination.max_iterations - iterations_so_far) / 2;
+  }
+  return half;
+}
+
+// The first goal, in bound order, that a free straight segment from `start` reaches.
+std::optional<KeptGoal> FirstDirectGoal(collision::CollisionChecker& checker,
+                                        const collision::MotionValidatorOptions& validator_options,
+                                        std::span<const double> start, const std::vector<std::vector<double>>& goals,
+                                        const std::vector<KeptGoal>& kept, const Termination& termination) {
+  collision::MotionValidator direct(checker, validator_options);
+  for (const KeptGoal& goal : kept) {
+    if (termination.Expired() || termination.Cancelled()) break;
+    if (direct.Check(start, goals[goal.index]).valid) return goal;
+  }
+  return std::nullopt;
+}
+
+// The search in two bands of the bound (see PlanToGoalSet), from `best`, the best path so far (the direct
+// one, or none). Returns the status of the last search made; kCancelled ends them.
+MovementStatus SearchBands(const JointSpace& space, collision::CollisionChecker& checker, std::span<const double> start,
+                           const std::vector<std::vector<double>>& goals, const std::vector<KeptGoal>& searched,
+                           const MovementPlanningOptions& options,
+                           const collision::MotionValidatorOptions& validator_options, const Termination& termination,
+                           std::optional<Search>& best, MovementResult& result) {
+  MovementStatus last_status = MovementStatus::kNoSolution;
+  std::vector<KeptGoal> near = {searched.front()};
+  std::vector<KeptGoal> far(searched.begin() + 1, searched.end());
+  for (std::vector<KeptGoal>* band : {&near, &far}) {
+    if (best) {
+      const double beat = best->cost * (1.0 - options.convergence_fraction);
+      std::erase_if(*band, [&](const KeptGoal& g) { return g.lower_bound >= beat; });
+    }
+    if (band->empty()) continue;
+    if (termination.Expired() || termination.ReachedCap(result.iterations)) {
+      if (!best) last_status = MovementStatus::kTimeout;
+      result.cut_short = true;
+      continue;
+    }
+    // With a convergence stop the nearest goal's search ends when it has converged and leaves the rest of
+    // the budget to the other goals. Without one (a reference run that spends its whole budget improving)
+    // it would leave them nothing: it gets half the time and the iterations left.
+    const Termination band_termination = band == &near && !far.empty() && !(options.convergence_fraction > 0.0)
+                                             ? HalfOfWhatIsLeft(termination, result.iterations)
+                                             : termination;
+    Search found = SearchGoals(space, checker, start, goals, *band, options, validator_options, band_termination,
+                               result.iterations);
+    result.iterations += found.iterations;
+    if (found.status == MovementStatus::kCancelled) return MovementStatus::kCancelled;
+    if (found.status == MovementStatus::kTimeout) result.cut_short = true;
+    last_status = found.status;
+    if (found.status == MovementStatus::kExactSolution && (!best || found.cost < best->cost)) best = std::move(found);
+  }
+  return last_status;
 }
 
 }  // namespace
@@ -487,17 +582,8 @@ absl::StatusOr<MovementResult> PlanToGoalSet(collision::CollisionChecker& checke
   // goals whose bound can beat it and the direct path stands unless it finds better. This settles the
   // short approach and retreat moves at once, which RRT* would only find by sampling a narrow passage (the
   // fingers between neighbouring cubes).
-  std::optional<KeptGoal> direct_goal;
-  {
-    collision::MotionValidator direct(checker, validator_options);
-    for (const KeptGoal& goal : kept) {
-      if (termination.Expired() || termination.Cancelled()) break;
-      if (direct.Check(start, goals[goal.index]).valid) {
-        direct_goal = goal;
-        break;
-      }
-    }
-  }
+  const std::optional<KeptGoal> direct_goal =
+      FirstDirectGoal(checker, validator_options, start, goals, kept, termination);
   const auto direct_result = [&] {
     result.waypoints = {std::vector<double>(start.begin(), start.end()), goals[direct_goal->index]};
     result.goal_index = direct_goal->index;
@@ -526,41 +612,9 @@ absl::StatusOr<MovementResult> PlanToGoalSet(collision::CollisionChecker& checke
   if (direct_goal) {
     best = Search{MovementStatus::kExactSolution, {}, direct_goal->index, direct_goal->lower_bound, 0};
   }
-  MovementStatus last_status = MovementStatus::kNoSolution;
-  std::vector<KeptGoal> near = {searched.front()};
-  std::vector<KeptGoal> far(searched.begin() + 1, searched.end());
-  for (std::vector<KeptGoal>* band : {&near, &far}) {
-    if (best) {
-      const double beat = best->cost * (1.0 - options.convergence_fraction);
-      std::erase_if(*band, [&](const KeptGoal& g) { return g.lower_bound >= beat; });
-    }
-    if (band->empty()) continue;
-    if (termination.Expired() || termination.ReachedCap(result.iterations)) {
-      if (!best) last_status = MovementStatus::kTimeout;
-      result.cut_short = true;
-      continue;
-    }
-    // With a convergence stop the nearest goal's search ends when it has converged and leaves the rest of
-    // the budget to the other goals. Without one (a reference run that spends its whole budget improving)
-    // it would leave them nothing: it gets half the time and the iterations left.
-    Termination band_termination = termination;
-    if (band == &near && !far.empty() && !(options.convergence_fraction > 0.0)) {
-      if (termination.deadline != Termination::Clock::time_point::max()) {
-        const Termination::Clock::time_point now = Termination::Clock::now();
-        band_termination.deadline = now + (termination.deadline - now) / 2;
-      }
-      if (termination.max_iterations != std::numeric_limits<std::int64_t>::max()) {
-        band_termination.max_iterations = result.iterations + (termination.max_iterations - result.iterations) / 2;
-      }
-    }
-    Search found = SearchGoals(space, checker, start, goals, *band, options, validator_options, band_termination,
-                               result.iterations);
-    result.iterations += found.iterations;
-    if (found.status == MovementStatus::kCancelled) return finish(MovementStatus::kCancelled);
-    if (found.status == MovementStatus::kTimeout) result.cut_short = true;
-    last_status = found.status;
-    if (found.status == MovementStatus::kExactSolution && (!best || found.cost < best->cost)) best = std::move(found);
-  }
+  const MovementStatus last_status =
+      SearchBands(space, checker, start, goals, searched, options, validator_options, termination, best, result);
+  if (last_status == MovementStatus::kCancelled) return finish(MovementStatus::kCancelled);
   if (!best) return finish(last_status);
   if (best->waypoints.empty()) return direct_result();
   result.waypoints = std::move(best->waypoints);
