@@ -237,31 +237,71 @@ struct Approach {
 };
 using Approaches = std::map<std::pair<std::size_t, std::size_t>, Approach>;  // by (object, grasp) index
 
-// `alive`: the (object, grasp) pairs with goals in every earlier movement (nullptr: all, the first); no
-// other pair survives KeepCompletePairs, so none is solved or checked. `approaches` is filled by the
-// pre-pick movement and read by the post-grasp one.
-absl::StatusOr<MovementGoals> GoalsOfMovement(const model::Scene& scene, const model::Slot& slot,
-                                              const Movement& movement, const ActionModel& action,
-                                              const std::vector<const model::Object*>& objects,
-                                              const std::vector<ObjectGrasps>& grasps,
-                                              const std::set<std::pair<std::string, int>>* alive,
-                                              Approaches& approaches,
-                                              const robot::InverseKinematics& ik, collision::CollisionChecker& checker,
-                                              const GoalGenerationOptions& options, const Termination& termination,
-                                              double& ik_s, double& collision_s) {
-  using Clock = std::chrono::steady_clock;
-  const auto seconds_since = [](Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); };
-  const Eigen::Isometry3d base_inverse = checker.world().robot_base().inverse();
-  robot::IkOptions ik_options;
-  ik_options.track_resolution = options.track_resolution;
-  ik_options.turn_copies = options.turn_copies;
-  ik_options.seed = options.seed;
-  MovementGoals result;
-  result.movement = movement.name;
-  result.target = movement.target;
-  // The place-side poses depend on the slot and the grasp index only: solve them once for all objects.
-  const bool at_slot = AtSlot(movement.target);
-  std::map<std::size_t, std::vector<std::vector<double>>> slot_solutions;
+using Clock = std::chrono::steady_clock;
+
+double SecondsSince(Clock::time_point since) {
+  return std::chrono::duration<double>(Clock::now() - since).count();
+}
+
+// The goals of one movement, an (object, grasp) pair at a time, with what can be solved and checked once
+// for many pairs. `approaches` is filled by the pre-pick movement and read by the post-grasp one.
+class MovementGoalSearch {
+ public:
+  MovementGoalSearch(const model::Scene& scene, const model::Slot& slot, const Movement& movement,
+                     const ActionModel& action, const std::vector<const model::Object*>& objects,
+                     const std::vector<ObjectGrasps>& grasps, Approaches& approaches,
+                     const robot::InverseKinematics& ik, collision::CollisionChecker& checker,
+                     const GoalGenerationOptions& options)
+      : scene_(scene),
+        slot_(slot),
+        movement_(movement),
+        action_(action),
+        objects_(objects),
+        grasps_(grasps),
+        approaches_(approaches),
+        ik_(ik),
+        checker_(checker),
+        options_(options),
+        base_inverse_(checker.world().robot_base().inverse()),
+        at_slot_(AtSlot(movement.target)) {
+    ik_options_.track_resolution = options.track_resolution;
+    ik_options_.turn_copies = options.turn_copies;
+    ik_options_.seed = options.seed;
+    result_.movement = movement.name;
+    result_.target = movement.target;
+    // The margin does not hold against the table and the neighbours at the grasp and the place goals.
+    if (ReachesDown(movement.target, /*at_goal=*/true) && at_slot_) {
+      slot_contacts_ = GoalExempt(scene, slot, movement, *objects.front());
+    }
+    for (const model::Object* object : objects) candidate_ids_.insert(object->id);
+  }
+
+  // The goals of object i held by its grasp g.
+  absl::Status AddPair(std::size_t i, std::size_t g, double& ik_s, double& collision_s) {
+    const Grasp& grasp = grasps_[i].grasps[g];
+    std::vector<std::vector<double>> own;
+    const Approach* approach = nullptr;
+    absl::StatusOr<const std::vector<std::vector<double>>*> solutions = SolutionsOf(i, g, grasp, own, approach, ik_s);
+    if (!solutions.ok()) return solutions.status();
+    const Clock::time_point checks_started = Clock::now();
+    const std::vector<Shared>* shared = nullptr;
+    if (at_slot_ && movement_.object_attached) {
+      absl::StatusOr<const std::vector<Shared>*> found = SharedFor(*objects_[i], g, grasp, **solutions);
+      if (!found.ok()) return found.status();
+      shared = *found;
+    }
+    Approach* recorded = nullptr;
+    if (movement_.target == TargetKind::kPrePick) {
+      recorded = &(approaches_[{i, g}] = Approach{**solutions, std::vector<bool>((*solutions)->size(), false)});
+    }
+    if (absl::Status s = CheckSolutions(i, g, grasp, **solutions, shared, approach, recorded); !s.ok()) return s;
+    collision_s += SecondsSince(checks_started);
+    return absl::OkStatus();
+  }
+
+  MovementGoals Result() && { return std::move(result_); }
+
+ private:
   // With the object carried to the slot, a configuration's validity hardly depends on which object it is:
   // objects of one size held by the same grasp index look alike. Each (size, grasp) is checked once with
   // every object's scene copy in place (stricter than any one object's check, which leaves that object's
@@ -273,116 +313,141 @@ absl::StatusOr<MovementGoals> GoalsOfMovement(const model::Scene& scene, const m
     Eigen::Isometry3d object_in_tcp;  // the hold it assumed
     std::vector<Shared> validity;     // per IK solution of the grasp's slot pose
   };
-  std::map<std::tuple<double, double, double, std::size_t>, SharedCheck> shared_validity;
-  // The margin does not hold against the table and the neighbours at the grasp and the place goals.
-  const bool reaches_down = ReachesDown(movement.target, /*at_goal=*/true);
-  std::vector<std::string> slot_contacts;
-  if (reaches_down && at_slot) slot_contacts = GoalExempt(scene, slot, movement, *objects.front());
-  auto exempt_for = [&](const model::Object& object) {
-    return at_slot ? slot_contacts : GoalExempt(scene, slot, movement, object);
-  };
-  std::set<std::string> candidate_ids;
-  for (const model::Object* object : objects) candidate_ids.insert(object->id);
-  auto shared_for = [&](const model::Object& object, std::size_t g, const Grasp& grasp,
-                        const std::vector<std::vector<double>>& solutions) -> absl::StatusOr<const std::vector<Shared>*> {
+
+  // The IK solutions of the movement's goal pose with `grasp`: at the slot, solved once per grasp index
+  // for all objects (the pose depends on the slot and the grasp index only); after the grasp, the
+  // approach's (and `approach` set to it); else solved into `own`.
+  absl::StatusOr<const std::vector<std::vector<double>>*> SolutionsOf(std::size_t i, std::size_t g, const Grasp& grasp,
+                                                                      std::vector<std::vector<double>>& own,
+                                                                      const Approach*& approach, double& ik_s) {
+    const std::vector<std::vector<double>>* solutions = nullptr;
+    if (const auto it = slot_solutions_.find(g); at_slot_ && it != slot_solutions_.end()) solutions = &it->second;
+    if (movement_.target == TargetKind::kPostGrasp) {
+      if (const auto it = approaches_.find({i, g}); it != approaches_.end()) {
+        approach = &it->second;
+        solutions = &approach->solutions;
+      }
+    }
+    if (solutions != nullptr) return solutions;
+    const Clock::time_point ik_started = Clock::now();
+    absl::StatusOr<robot::IkResult> solved =
+        ik_.Solve(base_inverse_ * TargetPose(movement_.target, grasp, action_.approach_offset_m), ik_options_);
+    ik_s += SecondsSince(ik_started);
+    if (!solved.ok()) return solved.status();
+    return at_slot_ ? &(slot_solutions_[g] = std::move(solved->solutions)) : &(own = std::move(solved->solutions));
+  }
+
+  // The shared check of `object`'s size held by grasp index g, made on first use; nullptr when `object` is
+  // held otherwise than that check assumed (it is then checked on its own).
+  absl::StatusOr<const std::vector<Shared>*> SharedFor(const model::Object& object, std::size_t g, const Grasp& grasp,
+                                                       const std::vector<std::vector<double>>& solutions) {
     const auto key = std::make_tuple(object.size.x, object.size.y, object.size.z, g);
-    if (const auto it = shared_validity.find(key); it != shared_validity.end()) {
-      // Held otherwise than the check assumed: this object is checked on its own.
+    if (const auto it = shared_validity_.find(key); it != shared_validity_.end()) {
       return it->second.object_in_tcp.isApprox(grasp.object_in_tcp, 1e-12) ? &it->second.validity : nullptr;
     }
-    checker.Detach();
-    if (absl::Status s = checker.SetAllowedObjects({}); !s.ok()) return s;
-    if (absl::Status s = checker.SetMarginExempt(slot_contacts); !s.ok()) return s;
+    checker_.Detach();
+    if (absl::Status s = checker_.SetAllowedObjects({}); !s.ok()) return s;
+    if (absl::Status s = checker_.SetMarginExempt(slot_contacts_); !s.ok()) return s;
     collision::AttachedObject carried = CarriedObject(object, grasp);
     carried.id = kSharedCarriedId;  // no scene object's: every candidate's copy stays in the check
-    if (absl::Status s = checker.Attach(carried); !s.ok()) return s;
+    if (absl::Status s = checker_.Attach(carried); !s.ok()) return s;
     std::vector<Shared> validity;
     validity.reserve(solutions.size());
     for (const std::vector<double>& q : solutions) {
-      const std::optional<collision::Contact> contact = checker.FirstContact(q);
+      const std::optional<collision::Contact> contact = checker_.FirstContact(q);
       if (!contact) {
         validity.push_back(Shared::kValid);
       } else {
-        const bool candidate_copy = candidate_ids.count(ObjectTouched(*contact)) > 0;
+        const bool candidate_copy = candidate_ids_.count(ObjectTouched(*contact)) > 0;
         validity.push_back(candidate_copy ? Shared::kPerObject : Shared::kInvalid);
       }
     }
-    return &(shared_validity[key] = SharedCheck{grasp.object_in_tcp, std::move(validity)}).validity;
-  };
+    return &(shared_validity_[key] = SharedCheck{grasp.object_in_tcp, std::move(validity)}).validity;
+  }
+
+  // The valid configurations among `solutions` become goals of pair (i, g), checked unless the shared
+  // check or the approach settles them; after a witness (GoalChecks::kWitness) the rest are taken
+  // unchecked. `recorded`, on the pre-pick movement, keeps which ones are blocked for good.
+  absl::Status CheckSolutions(std::size_t i, std::size_t g, const Grasp& grasp,
+                              const std::vector<std::vector<double>>& solutions, const std::vector<Shared>* shared,
+                              const Approach* approach, Approach* recorded) {
+    const model::Object& object = *objects_[i];
+    bool prepared = false;
+    // IK solutions come sorted and distinct per pose, and objects and grasps in order: goals stay sorted.
+    bool witnessed = false;  // a valid goal of this pair found (GoalChecks::kWitness)
+    for (std::size_t k = 0; k < solutions.size(); ++k) {
+      const std::vector<double>& q = solutions[k];
+      bool valid = false;
+      if (witnessed && (shared == nullptr || (*shared)[k] == Shared::kPerObject) &&
+          (approach == nullptr || !approach->blocked_for_good[k])) {
+        result_.goals.push_back({object.id, static_cast<int>(g), q, /*checked=*/false});
+        continue;
+      }
+      if (shared != nullptr && (*shared)[k] != Shared::kPerObject) {
+        valid = (*shared)[k] == Shared::kValid;
+      } else if (approach != nullptr && approach->blocked_for_good[k]) {
+        valid = false;
+      } else {
+        if (!prepared) {
+          const std::vector<std::string> exempt =
+              at_slot_ ? slot_contacts_ : GoalExempt(scene_, slot_, movement_, object);
+          if (absl::Status s = PrepareChecker(movement_, object, grasp, exempt, checker_); !s.ok()) return s;
+          prepared = true;
+        }
+        if (recorded != nullptr) {
+          const std::optional<collision::Contact> contact = checker_.FirstContact(q);
+          valid = !contact.has_value();
+          recorded->blocked_for_good[k] = contact && ObjectTouched(*contact) != object.id;
+        } else {
+          valid = checker_.IsValid(q);
+        }
+      }
+      if (valid) {
+        result_.goals.push_back({object.id, static_cast<int>(g), q});
+        witnessed = options_.checks == GoalChecks::kWitness;
+      }
+    }
+    return absl::OkStatus();
+  }
+
+  const model::Scene& scene_;
+  const model::Slot& slot_;
+  const Movement& movement_;
+  const ActionModel& action_;
+  const std::vector<const model::Object*>& objects_;
+  const std::vector<ObjectGrasps>& grasps_;
+  Approaches& approaches_;
+  const robot::InverseKinematics& ik_;
+  collision::CollisionChecker& checker_;
+  const GoalGenerationOptions& options_;
+  const Eigen::Isometry3d base_inverse_;
+  const bool at_slot_;
+  robot::IkOptions ik_options_;
+  MovementGoals result_;
+  std::map<std::size_t, std::vector<std::vector<double>>> slot_solutions_;  // by grasp index
+  std::map<std::tuple<double, double, double, std::size_t>, SharedCheck> shared_validity_;
+  std::vector<std::string> slot_contacts_;
+  std::set<std::string> candidate_ids_;
+};
+
+// `alive`: the (object, grasp) pairs with goals in every earlier movement (nullptr: all, the first); no
+// other pair survives KeepCompletePairs, so none is solved or checked.
+absl::StatusOr<MovementGoals> GoalsOfMovement(
+    const model::Scene& scene, const model::Slot& slot, const Movement& movement, const ActionModel& action,
+    const std::vector<const model::Object*>& objects, const std::vector<ObjectGrasps>& grasps,
+    const std::set<std::pair<std::string, int>>* alive, Approaches& approaches, const robot::InverseKinematics& ik,
+    collision::CollisionChecker& checker, const GoalGenerationOptions& options, const Termination& termination,
+    double& ik_s, double& collision_s) {
+  MovementGoalSearch search(scene, slot, movement, action, objects, grasps, approaches, ik, checker, options);
   for (std::size_t i = 0; i < objects.size(); ++i) {
     for (std::size_t g = 0; g < grasps[i].grasps.size(); ++g) {
       if (termination.Cancelled()) return absl::CancelledError("goal generation cancelled");
       if (termination.Expired()) return absl::DeadlineExceededError("goal generation ran out of time");
       if (alive != nullptr && !alive->count({objects[i]->id, static_cast<int>(g)})) continue;
-      const Grasp& grasp = grasps[i].grasps[g];
-      std::vector<std::vector<double>> own;
-      const std::vector<std::vector<double>>* solutions = nullptr;
-      if (const auto it = slot_solutions.find(g); at_slot && it != slot_solutions.end()) solutions = &it->second;
-      const Approach* approach = nullptr;
-      if (movement.target == TargetKind::kPostGrasp) {
-        if (const auto it = approaches.find({i, g}); it != approaches.end()) {
-          approach = &it->second;
-          solutions = &approach->solutions;
-        }
-      }
-      if (solutions == nullptr) {
-        const Clock::time_point ik_started = Clock::now();
-        absl::StatusOr<robot::IkResult> solved =
-            ik.Solve(base_inverse * TargetPose(movement.target, grasp, action.approach_offset_m), ik_options);
-        ik_s += seconds_since(ik_started);
-        if (!solved.ok()) return solved.status();
-        solutions = at_slot ? &(slot_solutions[g] = std::move(solved->solutions)) : &(own = std::move(solved->solutions));
-      }
-      const Clock::time_point checks_started = Clock::now();
-      const std::vector<Shared>* shared = nullptr;
-      if (at_slot && movement.object_attached) {
-        absl::StatusOr<const std::vector<Shared>*> found = shared_for(*objects[i], g, grasp, *solutions);
-        if (!found.ok()) return found.status();
-        shared = *found;
-      }
-      bool prepared = false;
-      Approach* recorded = nullptr;
-      if (movement.target == TargetKind::kPrePick) {
-        recorded = &(approaches[{i, g}] = Approach{*solutions, std::vector<bool>(solutions->size(), false)});
-      }
-      // IK solutions come sorted and distinct per pose, and objects and grasps in order: goals stay sorted.
-      bool witnessed = false;  // a valid goal of this pair found (GoalChecks::kWitness)
-      for (std::size_t k = 0; k < solutions->size(); ++k) {
-        const std::vector<double>& q = (*solutions)[k];
-        bool valid = false;
-        if (witnessed && (shared == nullptr || (*shared)[k] == Shared::kPerObject) &&
-            (approach == nullptr || !approach->blocked_for_good[k])) {
-          result.goals.push_back({objects[i]->id, static_cast<int>(g), q, /*checked=*/false});
-          continue;
-        }
-        if (shared != nullptr && (*shared)[k] != Shared::kPerObject) {
-          valid = (*shared)[k] == Shared::kValid;
-        } else if (approach != nullptr && approach->blocked_for_good[k]) {
-          valid = false;
-        } else {
-          if (!prepared) {
-            if (absl::Status s = PrepareChecker(movement, *objects[i], grasp, exempt_for(*objects[i]), checker); !s.ok()) {
-              return s;
-            }
-            prepared = true;
-          }
-          if (recorded != nullptr) {
-            const std::optional<collision::Contact> contact = checker.FirstContact(q);
-            valid = !contact.has_value();
-            recorded->blocked_for_good[k] = contact && ObjectTouched(*contact) != objects[i]->id;
-          } else {
-            valid = checker.IsValid(q);
-          }
-        }
-        if (valid) {
-          result.goals.push_back({objects[i]->id, static_cast<int>(g), q});
-          witnessed = options.checks == GoalChecks::kWitness;
-        }
-      }
-      collision_s += seconds_since(checks_started);
+      if (absl::Status s = search.AddPair(i, g, ik_s, collision_s); !s.ok()) return s;
     }
   }
-  return result;
+  return std::move(search).Result();
 }
 
 // Keeps only the goals of (object, grasp) pairs that reach every movement: choosing the pre_pick goal of
