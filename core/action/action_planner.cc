@@ -15,6 +15,7 @@
 #include "core/action/cost_to_go.h"
 #include "core/collision/collision_checker.h"
 #include "core/collision/motion_validator.h"
+#include "core/common/stopwatch.h"
 #include "core/common/str_cat.h"
 #include "core/model/eigen_pose.h"
 #include "core/motion/joint_metric.h"
@@ -487,10 +488,6 @@ std::vector<std::string> StartExempt(collision::CollisionChecker& checker, const
 }
 
 using Clock = std::chrono::steady_clock;
-
-double SecondsSince(Clock::time_point since) {
-  return std::chrono::duration<double>(Clock::now() - since).count();
-}
 
 // What one PlanAction call is given, and what it derived before its movements are planned.
 struct ActionCall {

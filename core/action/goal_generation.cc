@@ -13,6 +13,7 @@
 #include <utility>
 
 #include "absl/status/status.h"
+#include "core/common/stopwatch.h"
 #include "core/common/str_cat.h"
 #include "core/model/eigen_pose.h"
 
@@ -238,10 +239,6 @@ struct Approach {
 using Approaches = std::map<std::pair<std::size_t, std::size_t>, Approach>;  // by (object, grasp) index
 
 using Clock = std::chrono::steady_clock;
-
-double SecondsSince(Clock::time_point since) {
-  return std::chrono::duration<double>(Clock::now() - since).count();
-}
 
 // The goals of one movement, an (object, grasp) pair at a time, with what can be solved and checked once
 // for many pairs. `approaches` is filled by the pre-pick movement and read by the post-grasp one.

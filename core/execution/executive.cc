@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "core/common/quote.h"
+#include "core/common/stopwatch.h"
 #include "core/common/str_cat.h"
 #include "core/model/process_validation.h"
 #include "core/temporal/controllability.h"
@@ -24,11 +25,6 @@ constexpr double kOverrunRemainingFraction = 0.5;
 
 model::TimeInterval Window(const temporal::TemporalNetwork& network, temporal::TimePoint point, double origin_s) {
   return {origin_s + network.Earliest(point), origin_s + network.Latest(point)};
-}
-
-// Wall time since `since`, s.
-double SecondsSince(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
 }
 
 // What is left of a task that started `elapsed_s` ago: the durations it may still take.
