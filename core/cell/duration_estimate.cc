@@ -19,6 +19,7 @@
 #include "core/cell/plan_playback.h"
 #include "core/collision/collision_checker.h"
 #include "core/common/fnv1a.h"
+#include "core/common/stopwatch.h"
 #include "core/common/str_cat.h"
 #include "core/model/eigen_pose.h"
 #include "core/process/duration_history.h"
@@ -198,6 +199,52 @@ std::vector<HumanTaskInput> HumanTasksOf(const model::ProcessModel& model, const
   return tasks;
 }
 
+// A robot task's nominal duration and its bound, from the durations of its samples (`task.samples_s`,
+// not empty) and beside the human at work (`task.at_work_samples_s`), and the human tasks that interfere.
+void SetTaskBound(const std::vector<Interference>& synergy, const DurationEstimateOptions& options,
+                  RobotTaskEstimate& task) {
+  double interference = 0.0;
+  int interfering = 0;
+  for (const Interference& entry : synergy) {
+    if (entry.entry.blocking) {
+      ++task.blocking_human_tasks;
+      continue;
+    }
+    task.worst_interference_s = std::max(task.worst_interference_s, entry.entry.extra_s);
+    interference += entry.entry.extra_s;
+    ++interfering;
+  }
+  const auto [shortest, longest] = std::minmax_element(task.samples_s.begin(), task.samples_s.end());
+  const auto mean_of = [](const std::vector<double>& v) {
+    return std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
+  };
+  const double mean = mean_of(task.samples_s);
+  const double margin = std::max(options.margin_fraction * *longest, options.min_margin_s);
+  // The human works beside the robot nearly all the time: the plan expects the mean beside the human at
+  // work. The bound reaches below the shortest idle sample by the margin, and above by the margin past
+  // the most of: the longest idle sample plus what the human tasks it can overlap may add (a robot task
+  // shorter than the human's overlaps two of them at most, each adding up to the worst s_ij, which a
+  // human task begun together with the robot's gives), and the durations at work, whose tail (a human
+  // task begun as the robot places beside it) a few draws seldom reach: their mean plus at_work_sigmas
+  // standard deviations, or the longest.
+  const double at_work = task.at_work_samples_s.empty() ? mean + (interfering == 0 ? 0.0 : interference / interfering)
+                                                        : mean_of(task.at_work_samples_s);
+  task.expected_interference_s = std::max(0.0, at_work - mean);
+  task.nominal_s = mean + task.expected_interference_s;
+  double at_work_tail = 0.0;
+  if (!task.at_work_samples_s.empty()) {
+    double variance = 0.0;
+    for (double d : task.at_work_samples_s) variance += (d - at_work) * (d - at_work);
+    variance /= static_cast<double>(task.at_work_samples_s.size());
+    at_work_tail = std::max(*std::max_element(task.at_work_samples_s.begin(), task.at_work_samples_s.end()),
+                            at_work + options.at_work_sigmas * std::sqrt(variance));
+  }
+  const double lowest = *shortest - margin;
+  const double highest =
+      std::max(*longest + options.overlapped_human_tasks * task.worst_interference_s, at_work_tail) + margin;
+  task.delta_s = std::min(task.nominal_s, std::max(task.nominal_s - lowest, highest - task.nominal_s));
+}
+
 // The estimator's state across its phases.
 class Estimator {
  public:
@@ -231,6 +278,9 @@ class Estimator {
   std::vector<ScheduledHumanTask> HumanAtWork(std::mt19937_64& random, const std::vector<const HumanTaskMotion*>& first,
                                               const std::vector<const HumanTaskMotion*>& next, double cover_s) const;
   double Limit(const RobotTaskAction& action) const { return 10.0 * action.playback.duration_s() + 60.0; }
+  // The samples of every robot task (first from the stored configuration, later ones from where first
+  // ones end), their interference with the human's tasks and their durations beside the human at work.
+  absl::StatusOr<std::vector<std::vector<Interference>>> SampleEveryTask(const EstimateProgress& progress);
 
   const model::Scene& scene_;
   std::shared_ptr<const collision::CollisionWorld> world_;
@@ -422,6 +472,31 @@ absl::StatusOr<DurationEstimate> Estimator::Run(const model::ProcessModel& model
   if (!robot_tasks.ok()) return robot_tasks.status();
   robot_tasks_ = *std::move(robot_tasks);
   human_tasks_ = HumanTasksOf(model, scene_, options_.human, options_.human_pace);
+  absl::StatusOr<std::vector<std::vector<Interference>>> synergy = SampleEveryTask(progress);
+  if (!synergy.ok()) return synergy.status();
+
+  DurationEstimate estimate;
+  for (size_t t = 0; t < robot_tasks_.size(); ++t) {
+    RobotTaskEstimate task;
+    task.task_id = robot_tasks_[t].task_id;
+    for (const Sample& sample : samples_[t]) {
+      if (sample.action) ++estimate.actions_planned;
+      if (sample.planned) task.samples_s.push_back(sample.duration_s);
+      task.at_work_samples_s.insert(task.at_work_samples_s.end(), sample.at_work_s.begin(), sample.at_work_s.end());
+    }
+    if (task.samples_s.empty()) {
+      estimate.unplannable_tasks.push_back(task.task_id);
+      continue;
+    }
+    SetTaskBound((*synergy)[t], options_, task);
+    estimate.robot_tasks.push_back(std::move(task));
+    for (Interference& entry : (*synergy)[t]) estimate.synergy.push_back(std::move(entry.entry));
+  }
+  estimate.computation_s = SecondsSince(started);
+  return estimate;
+}
+
+absl::StatusOr<std::vector<std::vector<Interference>>> Estimator::SampleEveryTask(const EstimateProgress& progress) {
   const int threads = std::max(1, std::min(options_.threads, static_cast<int>(robot_tasks_.size())));
   // One monitor per thread: a checker holds the human's capsules it measures against.
   std::vector<SeparationMonitor> monitors;
@@ -457,65 +532,7 @@ absl::StatusOr<DurationEstimate> Estimator::Run(const model::ProcessModel& model
     if (progress) progress(done, n, robot_tasks_[t].task_id);
   });
   if (auto s = Stopped(termination_); !s.ok()) return s;
-
-  DurationEstimate estimate;
-  for (size_t t = 0; t < robot_tasks_.size(); ++t) {
-    RobotTaskEstimate task;
-    task.task_id = robot_tasks_[t].task_id;
-    for (const Sample& sample : samples_[t]) {
-      if (sample.action) ++estimate.actions_planned;
-      if (sample.planned) task.samples_s.push_back(sample.duration_s);
-      task.at_work_samples_s.insert(task.at_work_samples_s.end(), sample.at_work_s.begin(), sample.at_work_s.end());
-    }
-    if (task.samples_s.empty()) {
-      estimate.unplannable_tasks.push_back(task.task_id);
-      continue;
-    }
-    double interference = 0.0;
-    int interfering = 0;
-    for (const Interference& entry : synergy[t]) {
-      if (entry.entry.blocking) {
-        ++task.blocking_human_tasks;
-        continue;
-      }
-      task.worst_interference_s = std::max(task.worst_interference_s, entry.entry.extra_s);
-      interference += entry.entry.extra_s;
-      ++interfering;
-    }
-    const auto [shortest, longest] = std::minmax_element(task.samples_s.begin(), task.samples_s.end());
-    const auto mean_of = [](const std::vector<double>& v) {
-      return std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
-    };
-    const double mean = mean_of(task.samples_s);
-    const double margin = std::max(options_.margin_fraction * *longest, options_.min_margin_s);
-    // The human works beside the robot nearly all the time: the plan expects the mean beside the human at
-    // work. The bound reaches below the shortest idle sample by the margin, and above by the margin past
-    // the most of: the longest idle sample plus what the human tasks it can overlap may add (a robot task
-    // shorter than the human's overlaps two of them at most, each adding up to the worst s_ij, which a
-    // human task begun together with the robot's gives), and the durations at work, whose tail (a human
-    // task begun as the robot places beside it) a few draws seldom reach: their mean plus at_work_sigmas
-    // standard deviations, or the longest.
-    const double at_work = task.at_work_samples_s.empty() ? mean + (interfering == 0 ? 0.0 : interference / interfering)
-                                                          : mean_of(task.at_work_samples_s);
-    task.expected_interference_s = std::max(0.0, at_work - mean);
-    task.nominal_s = mean + task.expected_interference_s;
-    double at_work_tail = 0.0;
-    if (!task.at_work_samples_s.empty()) {
-      double variance = 0.0;
-      for (double d : task.at_work_samples_s) variance += (d - at_work) * (d - at_work);
-      variance /= static_cast<double>(task.at_work_samples_s.size());
-      at_work_tail = std::max(*std::max_element(task.at_work_samples_s.begin(), task.at_work_samples_s.end()),
-                              at_work + options_.at_work_sigmas * std::sqrt(variance));
-    }
-    const double lowest = *shortest - margin;
-    const double highest =
-        std::max(*longest + options_.overlapped_human_tasks * task.worst_interference_s, at_work_tail) + margin;
-    task.delta_s = std::min(task.nominal_s, std::max(task.nominal_s - lowest, highest - task.nominal_s));
-    estimate.robot_tasks.push_back(std::move(task));
-    for (Interference& entry : synergy[t]) estimate.synergy.push_back(std::move(entry.entry));
-  }
-  estimate.computation_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  return estimate;
+  return synergy;
 }
 
 }  // namespace
