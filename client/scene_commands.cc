@@ -17,7 +17,10 @@ namespace {
 std::string JoinTags(const google::protobuf::Map<std::string, std::string>& tags) {
   std::map<std::string, std::string> sorted(tags.begin(), tags.end());
   std::string joined;
-  for (const auto& [key, value] : sorted) joined += (joined.empty() ? "" : ",") + key + "=" + value;
+  for (const auto& [key, value] : sorted) {
+    if (!joined.empty()) joined += ',';
+    joined.append(key).append("=").append(value);
+  }
   return joined;
 }
 

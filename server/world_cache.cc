@@ -6,8 +6,7 @@
 
 namespace tandem::server {
 
-WorldCache::WorldCache(const robot::RobotModel& robot, WorldCacheOptions options)
-    : robot_(robot), options_(std::move(options)) {}
+WorldCache::WorldCache(const robot::RobotModel& robot, WorldCacheOptions options) : robot_(robot), options_(options) {}
 
 absl::StatusOr<std::shared_ptr<const collision::AllowedCollisionMatrix>> WorldCache::Acm(const model::Scene& scene,
                                                                                         const Termination& termination) {

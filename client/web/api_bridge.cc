@@ -288,7 +288,7 @@ void ApiBridge::Stream(const httplib::Request& request, httplib::Response& respo
   ServeEvents(response, relay, [] {});
 }
 
-void ApiBridge::ServeEvents(httplib::Response& response, std::shared_ptr<EventRelay> relay,
+void ApiBridge::ServeEvents(httplib::Response& response, const std::shared_ptr<EventRelay>& relay,
                             std::function<void()> after) {
   response.set_header("Cache-Control", "no-cache");
   response.set_chunked_content_provider(

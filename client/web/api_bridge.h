@@ -61,7 +61,7 @@ class ApiBridge {
   bool TakeStreamPlace(httplib::Response& response);
   // Answers with `relay`'s events; when the response ends (the stream's end, or the browser gone) the relay
   // stops, `after` runs and the stream's place is given back.
-  void ServeEvents(httplib::Response& response, std::shared_ptr<EventRelay> relay, std::function<void()> after);
+  void ServeEvents(httplib::Response& response, const std::shared_ptr<EventRelay>& relay, std::function<void()> after);
 
   std::shared_ptr<grpc::Channel> channel_;
   BridgeOptions options_;

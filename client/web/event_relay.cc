@@ -27,7 +27,9 @@ void EventRelay::Push(std::string frame) {
   if (overflow) context_.TryCancel();
 }
 
-void EventRelay::Send(std::string json) { Push("data: " + json + "\n\n"); }
+void EventRelay::Send(const std::string& json) {
+  Push("data: " + json + "\n\n");
+}
 
 void EventRelay::SendEvent(const std::string& event, const std::string& json) {
   Push("event: " + event + "\ndata: " + json + "\n\n");

@@ -38,7 +38,7 @@ class EventRelay {
   void Start(std::function<void()> read);
   // A message, as one line of JSON. When the queue is full, the relay ends with RESOURCE_EXHAUSTED and the
   // call is cancelled.
-  void Send(std::string json);
+  void Send(const std::string& json);
   // A named event (e.g. "session") with JSON data.
   void SendEvent(const std::string& event, const std::string& json);
   // The call's end: the last frame.

@@ -10,7 +10,8 @@
 
 namespace tandem::action {
 
-absl::StatusOr<ActionPlan> PlanPickAndPlace(const model::Scene& scene, std::shared_ptr<const collision::CollisionWorld> world,
+absl::StatusOr<ActionPlan> PlanPickAndPlace(const model::Scene& scene,
+                                            const std::shared_ptr<const collision::CollisionWorld>& world,
                                             const robot::InverseKinematics& ik, const PickAndPlaceRequest& request,
                                             PathCache* path_cache, const Termination& termination) {
   if (request.slot_label.empty()) return absl::InvalidArgumentError("slot_label: must name the target slot");
@@ -61,8 +62,7 @@ absl::StatusOr<ActionPlan> PlanPickAndPlace(const model::Scene& scene, std::shar
     auto phase = PrecomputePaths(*path_cache, scene, ik, PickAndPlace(), *home, offline, capped);
     if (!phase.ok()) return phase.status();
   }
-  return PlanAction(scene, std::move(world), ik, PickAndPlace(), request.object, request.slot_label, *start, options,
-                    capped);
+  return PlanAction(scene, world, ik, PickAndPlace(), request.object, request.slot_label, *start, options, capped);
 }
 
 namespace {

@@ -47,7 +47,8 @@ inline constexpr std::int64_t kMaxIterations = 1000000;
 // DEADLINE_EXCEEDED tells the progress, and the next call goes on from there). FAILED_PRECONDITION for human.absent in a scene
 // that is not guarded: unless a fence keeps people out, the robot keeps clear of the mannequin. Otherwise
 // PlanAction's errors.
-absl::StatusOr<ActionPlan> PlanPickAndPlace(const model::Scene& scene, std::shared_ptr<const collision::CollisionWorld> world,
+absl::StatusOr<ActionPlan> PlanPickAndPlace(const model::Scene& scene,
+                                            const std::shared_ptr<const collision::CollisionWorld>& world,
                                             const robot::InverseKinematics& ik, const PickAndPlaceRequest& request,
                                             PathCache* path_cache, const Termination& termination);
 

@@ -91,7 +91,7 @@ absl::StatusOr<AllowedCollisionMatrix> ComputeAllowedCollisionMatrix(const robot
   const auto name = [&](int body) -> const std::string& { return robot.links()[robot.body_link(body)].name; };
 
   // Contact counts: body pairs (a < b, not adjacent) and (body, fixture) pairs.
-  std::vector<int> pair_hits(bodies * bodies, 0);
+  std::vector<int> pair_hits(static_cast<std::size_t>(bodies) * static_cast<std::size_t>(bodies), 0);
   std::vector<int> fixture_hits(bodies * fixtures.size(), 0);
   const robot::Kinematics kinematics(robot);
   const Eigen::Isometry3d base = model::ToIsometry(cell.robot_base);

@@ -60,8 +60,8 @@ std::vector<double> HomeConfiguration(const robot::InverseKinematics& ik, const 
 
 }  // namespace
 
-PickPlaceDuration RobotJointMotionDuration(std::shared_ptr<const robot::InverseKinematics> ik, const model::Scene& scene,
-                                           const RobotMotionTiming& timing) {
+PickPlaceDuration RobotJointMotionDuration(const std::shared_ptr<const robot::InverseKinematics>& ik,
+                                           const model::Scene& scene, const RobotMotionTiming& timing) {
   const Eigen::Isometry3d base_inverse = model::ToIsometry(scene.robot_base).inverse();
   const std::vector<double> home = HomeConfiguration(*ik, scene);
   return [ik, base_inverse, home, timing](const model::Object& cube, const model::Slot& slot) {

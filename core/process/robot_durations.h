@@ -25,7 +25,7 @@ struct RobotMotionTiming {
 };
 
 // The duration estimate for `scene` (its robot base and stored configuration as the home configuration).
-PickPlaceDuration RobotJointMotionDuration(std::shared_ptr<const robot::InverseKinematics> ik, const model::Scene& scene,
-                                           const RobotMotionTiming& timing = {});
+PickPlaceDuration RobotJointMotionDuration(const std::shared_ptr<const robot::InverseKinematics>& ik,
+                                           const model::Scene& scene, const RobotMotionTiming& timing = {});
 
 }  // namespace tandem::process

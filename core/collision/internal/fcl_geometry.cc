@@ -72,8 +72,8 @@ double BoundingRadius(const model::Shape& shape) {
       shape);
 }
 
-PosedObject::PosedObject(std::shared_ptr<fcl::CollisionGeometryd> geometry, const Eigen::Isometry3d& pose)
-    : fcl::CollisionObjectd(std::move(geometry)) {
+PosedObject::PosedObject(const std::shared_ptr<fcl::CollisionGeometryd>& geometry, const Eigen::Isometry3d& pose)
+    : fcl::CollisionObjectd(geometry) {
   const fcl::CollisionGeometryd& g = *collisionGeometry();
   if (const auto* box = dynamic_cast<const fcl::Boxd*>(&g)) {
     half_box_ = box->side / 2.0;

@@ -36,7 +36,7 @@ double BoundingRadius(const model::Shape& shape);
 // a narrow-phase test. Only the shapes MakeGeometry and MakeCapsule build are supported.
 class PosedObject : public fcl::CollisionObjectd {
  public:
-  explicit PosedObject(std::shared_ptr<fcl::CollisionGeometryd> geometry,
+  explicit PosedObject(const std::shared_ptr<fcl::CollisionGeometryd>& geometry,
                        const Eigen::Isometry3d& pose = Eigen::Isometry3d::Identity());
   // Moves the object and recomputes its AABB.
   void SetPose(const Eigen::Isometry3d& pose);
