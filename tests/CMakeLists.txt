@@ -21,6 +21,9 @@ endfunction()
 
 # Dependencies point one way (DESIGN.md, "Layout"): an include against them fails here.
 add_test(NAME layering COMMAND ${PROJECT_SOURCE_DIR}/scripts/check_layering ${PROJECT_SOURCE_DIR})
+# ... and the check itself fails on includes planted against its rules (in a copy of the sources).
+add_test(NAME layering_catches_planted_includes
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/layering/planted_include_test.sh ${PROJECT_SOURCE_DIR})
 # The style (.clang-format) of what changed since .clang-format-base. Not in sanitizer builds: the check
 # is of the source, and the plain build runs it.
 if(NOT TANDEM_SANITIZE)
