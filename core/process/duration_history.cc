@@ -43,6 +43,14 @@ void Refine(const std::vector<double>& samples, double mean, double prior_weight
   duration.delta_s = std::max(0.0, std::min(std::max(reach, blended), nominal));
 }
 
+// The median of `ratios` (observed over nominal, not empty), shrunk towards 1 as the estimate, worth
+// `prior_weight` samples, stands against the `samples` behind them.
+double ShrunkMedian(std::vector<double> ratios, double samples, double prior_weight) {
+  const auto middle = ratios.begin() + static_cast<std::ptrdiff_t>(ratios.size() / 2);
+  std::nth_element(ratios.begin(), middle, ratios.end());
+  return (prior_weight + samples * *middle) / (prior_weight + samples);
+}
+
 }  // namespace
 
 absl::StatusOr<std::map<std::string, double>> WorkerCalibration(const DurationHistory& history,
@@ -59,10 +67,8 @@ absl::StatusOr<std::map<std::string, double>> WorkerCalibration(const DurationHi
   }
   std::map<std::string, double> calibration;
   for (auto& [worker, values] : ratios) {
-    const auto middle = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
-    std::nth_element(values.begin(), middle, values.end());
     const double n = static_cast<double>(values.size());
-    calibration[worker] = (options.prior_weight + n * *middle) / (options.prior_weight + n);
+    calibration[worker] = ShrunkMedian(std::move(values), n, options.prior_weight);
   }
   return calibration;
 }
@@ -87,9 +93,7 @@ absl::StatusOr<double> HumanPace(const DurationHistory& history, const model::Pr
     }
   }
   if (ratios.empty()) return 1.0;
-  const auto middle = ratios.begin() + static_cast<std::ptrdiff_t>(ratios.size() / 2);
-  std::nth_element(ratios.begin(), middle, ratios.end());
-  const double pace = (options.prior_weight + samples * *middle) / (options.prior_weight + samples);
+  const double pace = ShrunkMedian(std::move(ratios), samples, options.prior_weight);
   return std::clamp(std::round(pace / kHumanPaceStep) * kHumanPaceStep, kMinHumanPace, kMaxHumanPace);
 }
 
