@@ -11,6 +11,7 @@
 #include <string_view>
 
 #include "absl/status/status.h"
+#include "core/common/stopwatch.h"
 #include "server/call_log.h"
 
 namespace tandem::server {
@@ -61,7 +62,7 @@ class RequestLogging final : public grpc::experimental::Interceptor {
     }
     if (methods->QueryInterceptionHookPoint(InterceptionHookPoints::PRE_SEND_STATUS)) {
       const grpc::Status status = methods->GetSendStatus();
-      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+      const double seconds = SecondsSince(start_);
       CallRecord record;
       record.request_id = RequestId();
       record.method = info_->method();

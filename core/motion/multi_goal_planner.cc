@@ -34,6 +34,7 @@
 
 #include "absl/status/status.h"
 #include "core/collision/motion_validator.h"
+#include "core/common/stopwatch.h"
 #include "core/common/str_cat.h"
 #include "core/robot/robot_model.h"
 
@@ -561,7 +562,7 @@ absl::StatusOr<MovementResult> PlanToGoalSet(collision::CollisionChecker& checke
   MovementResult result;
   const auto finish = [&](MovementStatus status) {
     result.status = status;
-    result.planning_time_s = std::chrono::duration<double>(Clock::now() - began).count();
+    result.planning_time_s = SecondsSince(began);
     return result;
   };
   const JointSpace space(robot, options.prismatic_weight);

@@ -8,6 +8,7 @@
 #include <string>
 #include <unordered_map>
 
+#include "core/common/stopwatch.h"
 #include "core/common/str_cat.h"
 #include "core/temporal/controllability.h"
 
@@ -694,7 +695,7 @@ class Search {
   }
 
   void Finish(bool stopped) {
-    result_.planning_time_s = std::chrono::duration<double>(Clock::now() - start_).count();
+    result_.planning_time_s = SecondsSince(start_);
     std::sort(result_.pareto_front.begin(), result_.pareto_front.end(),
               [](const Estimate& a, const Estimate& b) { return a.makespan < b.makespan; });
     const double open_bound = OpenBound();
