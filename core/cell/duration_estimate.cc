@@ -58,6 +58,7 @@ struct Interference {
 // One planned and monitored sample of a robot task.
 struct Sample {
   bool planned = false;
+  bool stopped = false;            // not planned because the estimate's termination came
   double duration_s = kInfinity;   // monitored, beside the idle human
   std::vector<double> at_work_s;   // monitored, beside the human at work (finite ones only)
   std::vector<double> end;         // where the robot stands after it
@@ -313,7 +314,12 @@ Sample Estimator::PlanSample(size_t t, int s, const model::RobotConfiguration& s
   if (request.seed == 0) request.seed = 1;
   Sample sample;
   auto plan = action::PlanPickAndPlace(scene_, world_, ik_, request, nullptr, termination_);
-  if (!plan.ok()) return sample;
+  if (!plan.ok()) {
+    // A movement's own budget running out is a sample not planned; the estimate's deadline is the end of it.
+    sample.stopped =
+        absl::IsCancelled(plan.status()) || (absl::IsDeadlineExceeded(plan.status()) && termination_.Expired());
+    return sample;
+  }
   auto from = robot::JointVector(robot_, start, "start");
   if (!from.ok()) return sample;
   for (const action::PlannedMovement& movement : plan->movements) {
@@ -525,6 +531,7 @@ absl::StatusOr<std::vector<std::vector<Interference>>> Estimator::SampleEveryTas
     }
     for (int s = 1; s < options_.samples_per_task; ++s) {
       samples_[t][s] = PlanLaterSample(t, s, interfering, monitors[worker]);
+      if (samples_[t][s].stopped) return;  // the estimate ends, and would throw the rest away
     }
     PlayBesideTheHumanAtWork(t, synergy[t], monitors[worker]);
     std::lock_guard<std::mutex> lock(progress_mutex);

@@ -493,17 +493,23 @@ Termination HalfOfWhatIsLeft(const Termination& termination, std::int64_t iterat
   return half;
 }
 
-// The first goal, in bound order, that a free straight segment from `start` reaches.
-std::optional<KeptGoal> FirstDirectGoal(collision::CollisionChecker& checker,
-                                        const collision::MotionValidatorOptions& validator_options,
-                                        std::span<const double> start, const std::vector<std::vector<double>>& goals,
-                                        const std::vector<KeptGoal>& kept, const Termination& termination) {
+// The first goal, in bound order, that a free straight segment from `start` reaches; or that the search
+// was cancelled while it looked, so that nothing more is set up.
+struct DirectGoal {
+  std::optional<KeptGoal> goal;
+  bool cancelled = false;
+};
+DirectGoal FirstDirectGoal(collision::CollisionChecker& checker,
+                           const collision::MotionValidatorOptions& validator_options, std::span<const double> start,
+                           const std::vector<std::vector<double>>& goals, const std::vector<KeptGoal>& kept,
+                           const Termination& termination) {
   collision::MotionValidator direct(checker, validator_options);
   for (const KeptGoal& goal : kept) {
-    if (termination.Expired() || termination.Cancelled()) break;
-    if (direct.Check(start, goals[goal.index]).valid) return goal;
+    if (termination.Cancelled()) return {.goal = std::nullopt, .cancelled = true};
+    if (termination.Expired()) break;
+    if (direct.Check(start, goals[goal.index]).valid) return {.goal = goal};
   }
-  return std::nullopt;
+  return {};
 }
 
 // The search in two bands of the bound (see PlanToGoalSet), from `best`, the best path so far (the direct
@@ -583,8 +589,9 @@ absl::StatusOr<MovementResult> PlanToGoalSet(collision::CollisionChecker& checke
   // goals whose bound can beat it and the direct path stands unless it finds better. This settles the
   // short approach and retreat moves at once, which RRT* would only find by sampling a narrow passage (the
   // fingers between neighbouring cubes).
-  const std::optional<KeptGoal> direct_goal =
-      FirstDirectGoal(checker, validator_options, start, goals, kept, termination);
+  const DirectGoal direct = FirstDirectGoal(checker, validator_options, start, goals, kept, termination);
+  if (direct.cancelled) return finish(MovementStatus::kCancelled);
+  const std::optional<KeptGoal>& direct_goal = direct.goal;
   const auto direct_result = [&] {
     result.waypoints = {std::vector<double>(start.begin(), start.end()), goals[direct_goal->index]};
     result.goal_index = direct_goal->index;

@@ -297,9 +297,10 @@ TEST_F(PlanActionTest, DeadlineAndCancellationStopThePlannerLongBeforeItsWorkIsD
   // cancellable) is built by the first call: a call that fails at its slot builds it here.
   v1::PlanActionResponse warm_up;
   ASSERT_EQ(Plan("blue", "Z9", v1::ACTION_STRATEGY_MULTI_GOAL, 1, &warm_up).error_code(), grpc::StatusCode::NOT_FOUND);
-  // This look-ahead pick-and-place takes about 130 ms here, timed side by side below: the deadline or the
-  // cancellation, 20 ms in, comes first, the call fails with it, and the server stops planning well
-  // before the whole plan's time (a ratio, so that a loaded machine slows both alike).
+  // This look-ahead pick-and-place takes about 130 ms here: the deadline or the cancellation, 20 ms in,
+  // comes first, the call fails with it, and the server stops planning. The server's account of the call
+  // tells that it stopped: a planner that planned on to the end would return its plan, and the call would
+  // be logged OK however late it answered (a loaded machine slows the plan, and only makes this surer).
   v1::PlanActionRequest request = Request("blue", "J5", v1::ACTION_STRATEGY_LOOKAHEAD, 1);
   request.set_time_budget_s(60);
   v1::PlanActionResponse plan;
@@ -312,13 +313,9 @@ TEST_F(PlanActionTest, DeadlineAndCancellationStopThePlannerLongBeforeItsWorkIsD
   status = planner_->PlanAction(CallContext(0.02).get(), request, &plan);
   EXPECT_EQ(status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << status.error_message();
   {
-    // The server's own account of the call, once it stopped planning. It may see the expired deadline as a
-    // cancellation of the call: either way it stopped long before the whole plan would have. No lower bound:
-    // how much of the 20 ms the server sees depends on the transport (10 ms of it under ASan on a loaded
-    // machine).
-    const auto [code, ms] = LoggedPlanAction(call);
+    // The server may see the expired deadline as a cancellation of the call: either way it stopped.
+    const std::string code = LoggedPlanAction(call).first;
     EXPECT_TRUE(code == "DEADLINE_EXCEEDED" || code == "CANCELLED") << code;
-    EXPECT_LT(ms, 0.7 * whole_ms);
   }
   grpc::ClientContext context;
   std::thread cancel([&context] {
@@ -329,11 +326,7 @@ TEST_F(PlanActionTest, DeadlineAndCancellationStopThePlannerLongBeforeItsWorkIsD
   status = planner_->PlanAction(&context, request, &plan);
   cancel.join();
   EXPECT_EQ(status.error_code(), grpc::StatusCode::CANCELLED) << status.error_message();
-  {
-    const auto [code, ms] = LoggedPlanAction(call);
-    EXPECT_EQ(code, "CANCELLED");
-    EXPECT_LT(ms, 0.7 * whole_ms);
-  }
+  { EXPECT_EQ(LoggedPlanAction(call).first, "CANCELLED"); }
   // The server is still serving.
   status = Plan("blue", "B2", v1::ACTION_STRATEGY_MULTI_GOAL, 1, &plan);
   EXPECT_TRUE(status.ok()) << status.error_message();

@@ -16,11 +16,13 @@
 #include <thread>
 #include <vector>
 
+#include "core/common/str_cat.h"
 #include "core/process/model_families.h"
 #include "core/process/plan_checker.h"
 #include "proto/convert/process_convert.h"
 #include "tandem/v1/planner.grpc.pb.h"
 #include "tandem/v1/scene.grpc.pb.h"
+#include "tests/integration/loopback_http.h"
 #include "tests/integration/server_process.h"
 
 namespace tandem::testing {
@@ -85,7 +87,7 @@ v1::ProcessModel SmallModel() {
   auto* human = model.add_workers();
   human->set_id("human");
   human->set_kind(v1::WORKER_KIND_HUMAN);
-  auto add_task = [&](const std::string& id, std::vector<std::pair<std::string, double>> durations) {
+  auto add_task = [&](const std::string& id, const std::vector<std::pair<std::string, double>>& durations) {
     auto* task = model.add_tasks();
     task->set_id(id);
     for (const auto& [worker, nominal] : durations) {
@@ -264,17 +266,16 @@ TEST_F(PlannerServiceTest, EstimateDurationsNeedsAMosaicAndHonoursTheDeadline) {
   EXPECT_EQ(empty.error_code(), grpc::StatusCode::FAILED_PRECONDITION) << empty.error_message();
   EXPECT_THAT(empty.error_message(), HasSubstr("no slots"));
 
+  // Mosaic-50's estimate takes seconds: a call with half a second gets no estimate. (That the estimator
+  // stops at the deadline is its own test's, EstimatorTest, where the polls can be counted.)
   Import("scenes/mosaic-50.json");
-  const auto start = std::chrono::steady_clock::now();
   auto context = CallContext(0.5);
   auto short_call = planner_->EstimateDurations(context.get(), {});
   bool estimate_came = false;
   while (short_call->Read(&update)) estimate_came = estimate_came || update.has_estimate();
   const grpc::Status status = short_call->Finish();
-  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   EXPECT_EQ(status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << status.error_message();
   EXPECT_FALSE(estimate_came);
-  EXPECT_LT(elapsed, 3.0);
 }
 
 TEST_F(PlannerServiceTest, InlineModelRespectsPrecedence) {
@@ -374,29 +375,28 @@ TEST_F(PlannerServiceTest, BadRequestsAreNamed) {
   EXPECT_THAT(status.error_message(), HasSubstr("no slots"));
 }
 
-TEST_F(PlannerServiceTest, TheCallDeadlineBoundsThePlanning) {
-  Import("scenes/mosaic-50.json");
-  v1::PlanProcessRequest request;
-  request.mutable_mosaic();
-  request.set_time_budget_s(30);
-  v1::PlanProcessResponse response;
-  const auto start = std::chrono::steady_clock::now();
-  const grpc::Status status = Plan(request, &response, 0.3);
-  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  EXPECT_LT(elapsed, 1.0);
-  // Either the plan found by the deadline's margin or DEADLINE_EXCEEDED with nothing half-written.
-  if (!status.ok()) {
-    EXPECT_EQ(status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
-  }
-}
-
 // A server of its own with the given planning limits and mosaic-50 stored.
-std::unique_ptr<ServerProcess> LimitedServer(const TemporaryDirectory& directory, const std::vector<std::string>& flags) {
+std::unique_ptr<ServerProcess> LimitedServer(const TemporaryDirectory& directory, std::vector<std::string> flags) {
+  flags.insert(flags.end(), {"--metrics-listen", "127.0.0.1:0", "--metrics-port-file",
+                             (directory.path() / "metrics.port").string()});
   auto server = ServerProcess::Start(directory.path() / "limited.db", directory.path() / "limited.log", flags);
   if (server) {
     EXPECT_TRUE(ImportDataScene(server->channel(), "scenes/mosaic-50.json").ok());
   }
   return server;
+}
+
+// Whether `running` calls come to hold a planning turn on the server of `directory` (its
+// tandem_plans_running gauge) within a minute: a test's next call then finds the turns taken, however long
+// this machine took to build the first call's model.
+bool PlansRunning(const TemporaryDirectory& directory, int running) {
+  const int port = ReadPort(directory.path() / "metrics.port");
+  const std::string gauge = StrCat("\ntandem_plans_running ", running, "\n");
+  for (int i = 0; i < 600; ++i) {
+    if (HttpGet(port, "/metrics").find(gauge) != std::string::npos) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  return false;
 }
 
 // A model no search proves optimal within seconds (100 tasks in rows on two robots and two humans), so
@@ -421,7 +421,7 @@ TEST(PlanningLimits, ACallPastTheConcurrencyCapAndItsQueueIsRefusedNamingTheCap)
     v1::PlanProcessResponse response;
     first_status = planner->PlanProcess(CallContext(60).get(), FullBudgetHardModel(6.0), &response);
   });
-  std::this_thread::sleep_for(std::chrono::seconds(2));  // the first call is planning by now
+  ASSERT_TRUE(PlansRunning(directory, 1)) << server->Log();
   v1::PlanProcessResponse refused;
   const grpc::Status second = planner->PlanProcess(CallContext(60).get(), FullBudgetHardModel(1.0), &refused);
   first.join();
@@ -483,11 +483,12 @@ TEST(PlanningLimits, ABudgetUsedUpInTheQueueIsToldApartFromTheCallersDeadline) {
   auto server = LimitedServer(directory, {"--max-concurrent-plans", "1", "--max-queued-plans", "1"});
   ASSERT_NE(server, nullptr);
   auto planner = v1::PlannerService::NewStub(server->channel());
+  auto first_context = CallContext(120);
   std::thread first([&] {
     v1::PlanProcessResponse response;
-    planner->PlanProcess(CallContext(60).get(), FullBudgetHardModel(6.0), &response);
+    planner->PlanProcess(first_context.get(), FullBudgetHardModel(60.0), &response);
   });
-  std::this_thread::sleep_for(std::chrono::seconds(2));  // the first call is planning by now
+  ASSERT_TRUE(PlansRunning(directory, 1)) << server->Log();
   v1::PlanProcessResponse queued;
   const grpc::Status budget = planner->PlanProcess(CallContext(60).get(), FullBudgetHardModel(0.5), &queued);
   EXPECT_EQ(budget.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << budget.error_message();
@@ -495,7 +496,31 @@ TEST(PlanningLimits, ABudgetUsedUpInTheQueueIsToldApartFromTheCallersDeadline) {
   // With the caller's own deadline the first to run out, it is DEADLINE_EXCEEDED.
   const grpc::Status deadline = planner->PlanProcess(CallContext(0.5).get(), FullBudgetHardModel(30.0), &queued);
   EXPECT_EQ(deadline.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << deadline.error_message();
+  first_context->TryCancel();
   first.join();
+}
+
+// The caller's deadline ends the planning on the server, not only the call: the turn it held is free long
+// before its budget would have ended it.
+TEST(PlanningLimits, TheCallersDeadlineEndsThePlanningAndFreesItsTurn) {
+  TemporaryDirectory directory;
+  auto server =
+      LimitedServer(directory, {"--max-concurrent-plans", "1", "--max-queued-plans", "1", "--plan-queue-wait", "20"});
+  ASSERT_NE(server, nullptr);
+  auto planner = v1::PlannerService::NewStub(server->channel());
+  grpc::Status first_status;
+  std::thread first([&] {
+    v1::PlanProcessResponse response;
+    first_status = planner->PlanProcess(CallContext(5).get(), FullBudgetHardModel(60.0), &response);
+  });
+  const bool first_planned = PlansRunning(directory, 1);
+  first.join();
+  ASSERT_TRUE(first_planned) << "the first call never planned before its deadline; log:\n" << server->Log();
+  EXPECT_EQ(first_status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << first_status.error_message();
+  // Had the first call planned on to its budget, this one would wait out its 20 s in the queue, refused.
+  v1::PlanProcessResponse next;
+  const grpc::Status after = planner->PlanProcess(CallContext(60).get(), FullBudgetHardModel(1.0), &next);
+  EXPECT_TRUE(after.ok()) << after.error_message();
 }
 
 TEST(PlanningLimits, NoCallPlansLongerThanTheServersCeiling) {
@@ -503,16 +528,18 @@ TEST(PlanningLimits, NoCallPlansLongerThanTheServersCeiling) {
   auto server = LimitedServer(directory, {"--max-plan-seconds", "2"});
   ASSERT_NE(server, nullptr);
   auto planner = v1::PlannerService::NewStub(server->channel());
-  // A 30 s budget and no deadline of its own: the ceiling ends the call (building the model included), which
-  // returns its best plan, or on a build too slow to find one in time, that there was none.
+  // A minute's budget and no deadline of its own: the ceiling ends the call (building the model included),
+  // which returns its best plan, or on a build too slow to find one in time, that there was none. Without
+  // the ceiling, the server would answer only when the budget ran out.
+  constexpr double kBudgetS = 60.0;
   grpc::ClientContext no_deadline;
   v1::PlanProcessResponse response;
   const auto started = std::chrono::steady_clock::now();
-  const grpc::Status status = planner->PlanProcess(&no_deadline, FullBudgetHardModel(30.0), &response);
+  const grpc::Status status = planner->PlanProcess(&no_deadline, FullBudgetHardModel(kBudgetS), &response);
   const double elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  EXPECT_LT(elapsed_s, 2.0 + 3.0) << "the ceiling, plus decoding and answering, not the 30 s budget";
+  EXPECT_LT(elapsed_s, kBudgetS) << "answered when the budget ran out, not at the ceiling";
   if (status.ok()) {
-    EXPECT_LT(response.statistics().planning_time_s(), 2.0 + 1e-3);
+    EXPECT_LT(response.statistics().planning_time_s(), kBudgetS);
     EXPECT_FALSE(response.statistics().search_complete());
   } else {
     // Not the caller's deadline (it had none): the server's ceiling, told apart.

@@ -1,12 +1,15 @@
 #include "core/action/action_planner.h"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <chrono>
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <memory>
+#include <string>
 #include <thread>
+#include <vector>
 
 #include "core/action/human_posture.h"
 #include "core/collision/collision_checker.h"
@@ -14,13 +17,13 @@
 #include "core/collision/motion_validator.h"
 #include "core/model/eigen_pose.h"
 #include "core/robot/kinematics.h"
+#include "tests/common/cancel_at_poll.h"
 #include "tests/core/action/planning_fixtures.h"
 #include "tests/core/collision/test_cell.h"
 
 namespace tandem::action {
 namespace {
 
-using Clock = std::chrono::steady_clock;
 using collision::testing::Robot;
 using testing::Capped;
 using testing::HumanReachingFor;
@@ -111,42 +114,35 @@ TEST(ActionPlannerTest, LookaheadIsNeverWorseThanGreedyMultiGoalOnSeededProblems
   }
 }
 
-TEST(ActionPlannerTest, CancellationStopsWithin100MsInGoalGenerationAndPlanning) {
+TEST(ActionPlannerTest, ACancellationEndsTheCallAtThePollThatSeesItInGoalGenerationAndPlanning) {
   const Cell& cell = Mosaic50();
   ActionPlanningOptions options = Options(ActionStrategy::kMultiGoal);
-  options.movement_budget_s = 30.0;
-  options.movement.convergence_fraction = 0.0;  // keep improving until stopped
-  // Cancelled at a tenth, a third and two thirds of the time the whole call takes uncancelled: in goal
-  // generation, and in the movements.
-  const auto uncancelled_start = Clock::now();
-  ASSERT_TRUE(PlanAction(cell.scene, cell.world, cell.ik, PickAndPlace(), Blue(), "J5", Home(), options, {}).ok());
-  const double uncancelled_s = std::chrono::duration<double>(Clock::now() - uncancelled_start).count();
-  int cancelled_calls = 0;
-  for (const double fraction : {0.1, 0.33, 0.67}) {
-    const double cancel_after_s = fraction * uncancelled_s;
-    SCOPED_TRACE(cancel_after_s);
-    const auto start = Clock::now();
-    const auto cancel_at = start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(cancel_after_s));
-    // Whether the planner ever saw the cancellation: a plan finished between its last look and the cancel
-    // time may still return after that time, but a planner that saw it must not return a plan.
-    std::atomic<bool> saw_cancellation{false};
-    Termination termination;
-    termination.cancelled = [&] {
-      const bool cancelled = Clock::now() >= cancel_at;
-      if (cancelled) saw_cancellation = true;
-      return cancelled;
-    };
+  options.movement.convergence_fraction = 0.0;  // every movement runs to the cap
+  tandem::testing::CancelAtPoll never;
+  Termination uncancelled = Capped();
+  uncancelled.cancelled = never.Callback();
+  ASSERT_TRUE(
+      PlanAction(cell.scene, cell.world, cell.ik, PickAndPlace(), Blue(), "J5", Home(), options, uncancelled).ok());
+  // Cancelled at the first poll, at a third and at two thirds of them (goal generation takes most of the
+  // polls), and at each of the last eight (the movements: straight segments, which poll once each).
+  std::vector<std::int64_t> cancel_at = {1, never.polls() / 3, 2 * never.polls() / 3};
+  for (std::int64_t at = std::max<std::int64_t>(1, never.polls() - 7); at <= never.polls(); ++at)
+    cancel_at.push_back(at);
+  for (const std::int64_t at : cancel_at) {
+    tandem::testing::CancelAtPoll cancel(at);
+    SCOPED_TRACE(::testing::Message() << "cancelled at poll " << at << " of " << never.polls());
+    Termination termination = Capped();
+    termination.cancelled = cancel.Callback();
     auto plan = PlanAction(cell.scene, cell.world, cell.ik, PickAndPlace(), Blue(), "J5", Home(), options, termination);
-    const auto returned = Clock::now();
-    if (plan.ok()) {
-      EXPECT_FALSE(saw_cancellation) << "returned a plan after it saw the cancellation";
-      continue;
-    }
-    ++cancelled_calls;
     EXPECT_EQ(plan.status().code(), absl::StatusCode::kCancelled) << plan.status();
-    EXPECT_LT(std::chrono::duration<double>(returned - cancel_at).count(), 0.1);
+    EXPECT_EQ(cancel.polls(), cancel.at()) << "polled on after it saw the cancellation";
   }
-  EXPECT_GE(cancelled_calls, 2);
+  // The last poll is the movements' (the case covers them), and is seen there.
+  tandem::testing::CancelAtPoll last(never.polls());
+  Termination termination = Capped();
+  termination.cancelled = last.Callback();
+  auto plan = PlanAction(cell.scene, cell.world, cell.ik, PickAndPlace(), Blue(), "J5", Home(), options, termination);
+  EXPECT_THAT(std::string(plan.status().message()), ::testing::HasSubstr("after movement")) << plan.status();
 }
 
 TEST(ActionPlannerTest, ConcurrentCallsOnDifferentScenesDoNotInterfere) {

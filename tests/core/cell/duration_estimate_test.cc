@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <fstream>
 #include <map>
 #include <memory>
@@ -17,6 +18,7 @@
 #include "core/collision/collision_world.h"
 #include "core/process/mosaic_model.h"
 #include "core/robot/inverse_kinematics.h"
+#include "tests/common/cancel_at_poll.h"
 #include "tests/core/collision/test_cell.h"
 
 namespace tandem::cell {
@@ -152,9 +154,10 @@ TEST(DurationEstimate, EveryHumanTaskBesideWhichTheActionCannotBePlannedIsFoundB
       if (action::PlanPickAndPlace(mosaic.scene, mosaic.world, mosaic.ik, request, nullptr, {}).ok()) continue;
       ++cannot_plan;
       const bool found =
-          std::any_of(estimate->synergy.begin(), estimate->synergy.end(), [&](const model::SynergyEntry& e) {
-            return e.robot_task_id == task.task_id && e.human_task_id == human_task && e.blocking;
-          });
+          std::any_of(estimate->synergy.begin(), estimate->synergy.end(),
+                      [&, &human_task = human_task](const model::SynergyEntry& e) {
+                        return e.robot_task_id == task.task_id && e.human_task_id == human_task && e.blocking;
+                      });
       EXPECT_TRUE(found) << task.task_id << " cannot be planned beside " << human_task << ", which is not found blocking";
     }
   }
@@ -186,6 +189,23 @@ TEST(DurationEstimate, StopsAtTheDeadlineOrACancellationWithNothingHalfMade) {
   cancelled.cancelled = [] { return true; };
   EXPECT_EQ(mosaic.Estimate(Capped(), cancelled).status().code(), absl::StatusCode::kCancelled);
   EXPECT_EQ(mosaic.Estimate(Capped(), Termination::After(0.0)).status().code(), absl::StatusCode::kDeadlineExceeded);
+  // Cancelled at a quarter of its polls (first samples) or three quarters (later samples), it stops at that
+  // poll: after it only the worker's loop and the verdict (cancelled or out of time) look again, and do no
+  // work. On one thread, so that the polls count one worker's work.
+  DurationEstimateOptions one_thread = Capped();
+  one_thread.threads = 1;
+  tandem::testing::CancelAtPoll never;
+  Termination counted;
+  counted.cancelled = never.Callback();
+  ASSERT_TRUE(mosaic.Estimate(one_thread, counted).ok());
+  ASSERT_GT(never.polls(), 4) << "an estimate polls as it works";
+  for (const std::int64_t at : {never.polls() / 4, 3 * never.polls() / 4}) {
+    tandem::testing::CancelAtPoll cancel(at);
+    Termination termination;
+    termination.cancelled = cancel.Callback();
+    EXPECT_EQ(mosaic.Estimate(one_thread, termination).status().code(), absl::StatusCode::kCancelled) << at;
+    EXPECT_LE(cancel.polls(), at + 2) << "polled on after it saw the cancellation at " << at;
+  }
 }
 
 // What an estimate is kept under: the scene's content and the cell's robot, not the robot's stored pose.

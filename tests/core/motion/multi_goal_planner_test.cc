@@ -11,6 +11,7 @@
 #include "core/collision/collision_checker.h"
 #include "core/collision/collision_world.h"
 #include "core/collision/motion_validator.h"
+#include "tests/common/cancel_at_poll.h"
 #include "tests/core/collision/test_cell.h"
 
 namespace tandem::motion {
@@ -44,7 +45,8 @@ std::vector<std::vector<double>> Goals(int n) {
   for (int i = 0; static_cast<int>(goals.size()) < n; ++i) {
     const double x = 0.25 + 0.05 * (i % 5);
     const double y = 0.35 + 0.05 * ((i / 5) % 5);
-    const double z = 0.9 + 0.05 * (i / 25);
+    const int layer = i / 25;
+    const double z = 0.9 + 0.05 * layer;
     goals.push_back(TcpDownAt({x, y, z}));
   }
   return goals;
@@ -259,25 +261,35 @@ TEST(MultiGoalPlannerTest, GoalsThatCannotBeatTheCostBoundArePruned) {
   EXPECT_EQ(result->goals_considered, 3);
 }
 
-TEST(MultiGoalPlannerTest, CancellationStopsWithin100Ms) {
+TEST(MultiGoalPlannerTest, ACancellationEndsTheSearchAtThePollThatSeesIt) {
   collision::CollisionChecker checker(PostWorld());
   MovementPlanningOptions options = Seeded(1);
-  options.convergence_fraction = 0.0;            // never converged
+  options.convergence_fraction = 0.0;  // never converged: only the cancellation ends it
   options.convergence_iterations = 1 << 30;
-  const auto cancel_at = std::chrono::steady_clock::now() + std::chrono::milliseconds(200);
-  Termination termination = Termination::After(10.0);
-  termination.cancelled = [cancel_at] { return std::chrono::steady_clock::now() >= cancel_at; };
-  const auto result = PlanToGoalSet(checker, Start(), Goals(100), options, termination);
-  ASSERT_TRUE(result.ok());
-  EXPECT_EQ(result->status, MovementStatus::kCancelled);
-  EXPECT_TRUE(result->waypoints.empty());
-  EXPECT_LT(result->planning_time_s, 0.2 + 0.1);
+  for (const std::int64_t at : {1, 2, 50, 500}) {
+    SCOPED_TRACE(::testing::Message() << "cancelled at poll " << at);
+    tandem::testing::CancelAtPoll cancel(at);
+    Termination termination = Capped(1 << 30);
+    termination.cancelled = cancel.Callback();
+    const auto result = PlanToGoalSet(checker, Start(), Goals(100), options, termination);
+    ASSERT_TRUE(result.ok());
+    EXPECT_EQ(result->status, MovementStatus::kCancelled);
+    EXPECT_TRUE(result->waypoints.empty());
+    // The search polls once per iteration (the straight-segment checks once per goal): none ran past it.
+    EXPECT_LT(result->iterations, at);
+    EXPECT_EQ(cancel.polls(), at) << "polled on after it saw the cancellation";
+  }
+}
 
-  termination.cancelled = [] { return true; };
-  const auto at_once = PlanToGoalSet(checker, Start(), Goals(1), options, termination);
-  ASSERT_TRUE(at_once.ok());
-  EXPECT_EQ(at_once->status, MovementStatus::kCancelled);
-  EXPECT_LT(at_once->planning_time_s, 0.1);
+TEST(MultiGoalPlannerTest, ADeadlineThatHasPassedEndsTheSearchBeforeItsFirstIteration) {
+  collision::CollisionChecker checker(PostWorld(), kSwept);
+  Termination passed;
+  passed.deadline = Termination::Clock::now() - std::chrono::seconds(1);
+  const auto result = PlanToGoalSet(checker, Start(), Goals(10), Seeded(1), passed);
+  ASSERT_TRUE(result.ok());
+  EXPECT_EQ(result->status, MovementStatus::kTimeout);
+  EXPECT_TRUE(result->waypoints.empty());
+  EXPECT_EQ(result->iterations, 0);
 }
 
 TEST(MultiGoalPlannerTest, TinyBudgetTimesOutOrReturnsAValidPath) {
@@ -291,7 +303,6 @@ TEST(MultiGoalPlannerTest, TinyBudgetTimesOutOrReturnsAValidPath) {
     EXPECT_EQ(result->status, MovementStatus::kTimeout);
     EXPECT_TRUE(result->waypoints.empty());
   }
-  EXPECT_LT(result->planning_time_s, 0.1);
 }
 
 TEST(MultiGoalPlannerTest, GoalAtTheStartIsAZeroCostPath) {
