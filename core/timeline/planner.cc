@@ -292,7 +292,8 @@ class Search {
       if (result_.best && (result_.nodes_expanded & 31) == 0 && WithinStopGap()) return false;
       // Until a plan is found, dive into the best child; afterwards the strategy picks from the fringe.
       if (!next) next = Pop();
-      if (!next) return false;
+      // Nothing open: the search is done, unless an expansion was cut short and left children unmade.
+      if (!next) return interrupted_;
       held_bound_ = next->estimate.makespan;
       if (Pruned(next->estimate)) {
         held_bound_ = kNoBound;
@@ -392,8 +393,10 @@ class Search {
     for (const Resolver& resolver : Resolvers(plan, flaw)) {
       // A child of a large model costs milliseconds (a thousand-task network's rows): the budget is
       // looked at before each, and the parent's bound stays open for the children not made.
-      if (termination_.Expired() || termination_.Cancelled()) {
-        cancelled_ = cancelled_ || termination_.Cancelled();
+      const bool expired = termination_.Expired();
+      if (!expired && termination_.Cancelled()) cancelled_ = true;
+      if (expired || cancelled_) {
+        interrupted_ = true;
         least_dropped_ = std::min(least_dropped_, held_bound_);
         break;
       }
@@ -738,6 +741,7 @@ class Search {
   double held_bound_ = kNoBound;
   bool dive_done_ = false;
   bool cancelled_ = false;
+  bool interrupted_ = false;  // an expansion stopped by the termination before it made every child
   absl::Status internal_error_;
 };
 

@@ -7,12 +7,14 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <fstream>
 #include <map>
 #include <numeric>
 #include <set>
 #include <sstream>
+#include <thread>
 
 #include "core/model/process_bounds.h"
 #include "core/process/mosaic_model.h"
@@ -183,7 +185,7 @@ TEST(ProcessPlanner, ABlockingPairAlreadyUnderWayTogetherStillPlans) {
   ASSERT_NE(robot_task, nullptr);
   ASSERT_NE(human_task, nullptr);
   for (auto [task, worker] : {std::pair{robot_task, "robot"}, std::pair{human_task, "human"}}) {
-    std::erase_if(task->durations, [&](const model::TaskDuration& d) { return d.worker_id != worker; });
+    std::erase_if(task->durations, [&worker = worker](const model::TaskDuration& d) { return d.worker_id != worker; });
     process.running.push_back({task->id, worker});
   }
   process.synergy = {{robot_task->id, human_task->id, 5.0, /*blocking=*/true}};
@@ -386,6 +388,26 @@ TEST(ProcessPlanner, APastDeadlineReturnsAtOnce) {
   EXPECT_EQ(result.status().code(), absl::StatusCode::kDeadlineExceeded);
 }
 
+// A deadline that passes while the search expands a node leaves that node's children unmade; with nothing
+// else open, the search must still tell the deadline, not that no plan exists. The deadline is made to
+// pass at the k-th poll of the cancellation (which waits it out), for each of the first polls, so that one
+// of them falls just before the first expansion, whatever polls come before the search.
+TEST(ProcessPlanner, ADeadlinePassingDuringAnExpansionIsTheDeadlineNotInfeasibility) {
+  const model::ProcessModel process = MosaicModel("mosaic-16");
+  for (int k = 1; k <= 8; ++k) {
+    Termination termination = Termination::After(0.05);
+    int polls = 0;
+    termination.cancelled = [&polls, k, deadline = termination.deadline] {
+      if (++polls == k) std::this_thread::sleep_until(deadline + std::chrono::milliseconds(1));
+      return false;
+    };
+    auto result = PlanProcess(process, {}, termination);
+    if (result.ok()) continue;  // the k-th poll came after the plan was found
+    EXPECT_EQ(result.status().code(), absl::StatusCode::kDeadlineExceeded)
+        << "deadline at poll " << k << ": " << result.status();
+  }
+}
+
 TEST(MosaicProcessModel, AFilledMosaicIsNothingToPlanAndHistoryRefinesTheEstimates) {
   model::Scene scene = ShippedScene("mosaic-4");
   MosaicModelOptions options;
@@ -453,9 +475,10 @@ TEST(MovementLevel, EveryCubeServesOneSlotOfItsColourAndThePlanChecks) {
     std::set<std::string> cubes;
     for (const auto& [task, cube] : result->cube_of_task) {
       EXPECT_TRUE(cubes.insert(cube).second) << cube << " used twice";
-      const auto object = std::find_if(scene.objects.begin(), scene.objects.end(), [&](const auto& o) { return o.id == cube; });
+      const auto object = std::find_if(scene.objects.begin(), scene.objects.end(),
+                                       [&cube = cube](const auto& o) { return o.id == cube; });
       const auto slot = std::find_if(scene.slots.begin(), scene.slots.end(),
-                                     [&](const auto& s) { return "PickPlace_" + s.label == task; });
+                                     [&task = task](const auto& s) { return "PickPlace_" + s.label == task; });
       ASSERT_NE(object, scene.objects.end());
       ASSERT_NE(slot, scene.slots.end());
       EXPECT_TRUE(model::HasAllTags(object->tags, slot->required_tags)) << cube << " into " << task;
