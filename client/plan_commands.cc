@@ -130,6 +130,8 @@ int PlanProcess(const GlobalOptions& options, const ProcessArguments& arguments)
   request.set_time_budget_s(budget);
   request.set_stop_gap(arguments.stop_gap);
   request.set_seed(arguments.seed);
+  // The output names the model, and --json's is a plan with its model that a script can start.
+  request.set_return_model(true);
 
   GlobalOptions call = options;
   call.timeout_s = std::max(options.timeout_s, budget + 10.0);

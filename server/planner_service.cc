@@ -74,8 +74,9 @@ absl::StatusOr<bool> PlansMovementLevel(const v1::PlanProcessRequest& request,
   return movement_level;
 }
 
-// The plan, its Pareto front, its bound and the search's statistics, with the model that was planned.
-void WriteProcessPlan(const process::ProcessPlanningResult& result, const model::ProcessModel& model,
+// The plan, its Pareto front, its bound and the search's statistics; the model that was planned only when
+// the caller asked for it (PlanProcessRequest.return_model).
+void WriteProcessPlan(const process::ProcessPlanningResult& result, const model::ProcessModel* model,
                       v1::PlanProcessResponse& response) {
   *response.mutable_plan() = ToProto(result.plan);
   for (const auto& estimate : result.pareto_front) {
@@ -84,7 +85,7 @@ void WriteProcessPlan(const process::ProcessPlanningResult& result, const model:
     point->set_synergy_s(estimate.synergy);
   }
   response.set_lower_bound_s(result.lower_bound_s);
-  *response.mutable_model() = ToProto(model);
+  if (model != nullptr) *response.mutable_model() = ToProto(*model);
   auto* statistics = response.mutable_statistics();
   statistics->set_nodes_expanded(result.nodes_expanded);
   statistics->set_nodes_generated(result.nodes_generated);
@@ -259,7 +260,7 @@ grpc::Status PlannerService::PlanProcess(grpc::ServerContext* context, const v1:
   }
   if (!result.ok()) return PlanningStatus(result.status(), *context);
   if (context->IsCancelled()) return {grpc::StatusCode::CANCELLED, "PlanProcess cancelled by the caller"};
-  WriteProcessPlan(*result, model, *response);
+  WriteProcessPlan(*result, request->return_model() ? &model : nullptr, *response);
   process_planning_seconds_.Observe(result->planning_time_s);
   return grpc::Status::OK;
 }

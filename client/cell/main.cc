@@ -140,6 +140,7 @@ int StartMosaicExecution(const tandem::client::GlobalOptions& global, const Star
     plan_request.set_model_json(*content);
     plan_request.set_strategy(process->second);
     plan_request.set_seed(start.seed);
+    plan_request.set_return_model(true);  // the model as the server read it, for StartExecution
     v1::PlanProcessResponse planned;
     tandem::client::GlobalOptions call = global;
     call.timeout_s = std::max(global.timeout_s, 60.0);

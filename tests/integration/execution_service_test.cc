@@ -452,6 +452,7 @@ TEST_F(ExecutionServiceTest, BadStreamsAndReportsGetAClearStatus) {
 TEST_F(ExecutionServiceTest, APlanWithANaNWindowIsRefusedAtStartNamingTheField) {
   v1::PlanProcessRequest plan_request;
   plan_request.mutable_mosaic();
+  plan_request.set_return_model(true);
   v1::PlanProcessResponse planned;
   auto planner = v1::PlannerService::NewStub(server_->channel());
   ASSERT_TRUE(planner->PlanProcess(CallContext(kCallS).get(), plan_request, &planned).ok());
@@ -1300,6 +1301,7 @@ TEST_F(ExecutionServiceTest, PlansLearnTheDurationsExecutionsMeasured) {
   v1::PlanProcessRequest request;
   request.mutable_mosaic()->set_durations_from_history(true);
   request.set_time_budget_s(1.0);
+  request.set_return_model(true);
   v1::PlanProcessResponse learned;
   ASSERT_TRUE(planner->PlanProcess(CallContext(kCallS).get(), request, &learned).ok());
   request.mutable_mosaic()->set_durations_from_history(false);

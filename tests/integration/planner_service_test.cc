@@ -129,6 +129,7 @@ TEST_F(PlannerServiceTest, PlansTheStoredMosaicAndThePlanPassesTheChecker) {
     request.set_time_budget_s(3.0);
     request.set_stop_gap(0.05);
     request.set_seed(3);
+    request.set_return_model(true);
     v1::PlanProcessResponse response;
     // On a fresh database the robot's durations are estimated before the search: room for a sanitized build.
     const grpc::Status status = Plan(request, &response, 120);
@@ -176,6 +177,7 @@ TEST_F(PlannerServiceTest, EstimateDurationsStreamsProgressThenAnEstimateKeptUnt
   v1::PlanProcessRequest plan;
   plan.mutable_mosaic()->set_durations_source(v1::DURATIONS_SOURCE_GEOMETRIC);
   plan.set_time_budget_s(0.5);
+  plan.set_return_model(true);
   v1::PlanProcessResponse geometric;
   const grpc::Status planned_geometric = Plan(plan, &geometric);
   ASSERT_TRUE(planned_geometric.ok()) << planned_geometric.error_message();
@@ -276,6 +278,36 @@ TEST_F(PlannerServiceTest, EstimateDurationsNeedsAMosaicAndHonoursTheDeadline) {
   const grpc::Status status = short_call->Finish();
   EXPECT_EQ(status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << status.error_message();
   EXPECT_FALSE(estimate_came);
+}
+
+// The model is echoed only to a caller that asks for it: as given for an inline model, as built for a
+// mosaic goal.
+TEST_F(PlannerServiceTest, TheModelPlannedIsReturnedOnlyWhenAskedFor) {
+  Import("scenes/mosaic-4.json");
+  v1::PlanProcessRequest inline_model;
+  *inline_model.mutable_model() = SmallModel();
+  v1::PlanProcessRequest mosaic;
+  mosaic.mutable_mosaic();
+  mosaic.set_time_budget_s(1.0);
+  for (v1::PlanProcessRequest* request : {&inline_model, &mosaic}) {
+    SCOPED_TRACE(request->has_mosaic() ? "mosaic goal" : "inline model");
+    v1::PlanProcessResponse without;
+    const grpc::Status planned = Plan(*request, &without, 120);
+    ASSERT_TRUE(planned.ok()) << planned.error_message();
+    EXPECT_FALSE(without.has_model());
+    EXPECT_GT(without.plan().timelines_size(), 0);
+
+    request->set_return_model(true);
+    v1::PlanProcessResponse with;
+    const grpc::Status echoed = Plan(*request, &with, 120);
+    ASSERT_TRUE(echoed.ok()) << echoed.error_message();
+    ASSERT_TRUE(with.has_model());
+    if (request->has_model()) {
+      EXPECT_TRUE(google::protobuf::util::MessageDifferencer::Equals(with.model(), request->model()));
+    } else {
+      EXPECT_EQ(with.model().tasks_size(), 4);
+    }
+  }
 }
 
 TEST_F(PlannerServiceTest, InlineModelRespectsPrecedence) {
