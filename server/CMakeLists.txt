@@ -2,10 +2,8 @@
 add_library(tandem_server_lib
   access_control.cc
   access_service.cc
-  action_convert.cc
   call_log.cc
   duration_estimates.cc
-  execution_convert.cc
   execution_records.cc
   execution_service.cc
   execution_streams.cc
@@ -24,7 +22,7 @@ add_library(tandem_server_lib
   transport_security.cc
   world_cache.cc)
 target_include_directories(tandem_server_lib PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(tandem_server_lib PUBLIC tandem_proto tandem_convert tandem_db tandem_cell tandem_execution tandem_process tandem_action tandem_collision tandem_robot tandem_model spdlog::spdlog
+target_link_libraries(tandem_server_lib PUBLIC tandem_proto tandem_convert tandem_execution_convert tandem_db tandem_cell tandem_execution tandem_process tandem_action tandem_collision tandem_robot tandem_model spdlog::spdlog
                       gRPC::grpc++ OpenSSL::Crypto)
 target_link_libraries(tandem_server_lib PRIVATE PkgConfig::HTTPLIB)
 tandem_warnings(tandem_server_lib)

@@ -22,12 +22,12 @@
 #include "core/process/mosaic_model.h"
 #include "core/process/movement_level.h"
 #include "core/robot/joint_vector.h"
-#include "server/call_termination.h"
-#include "server/execution_convert.h"
-#include "server/grpc_status.h"
-#include "server/latest_update.h"
+#include "proto/convert/execution/execution_convert.h"
 #include "proto/convert/process_convert.h"
 #include "proto/convert/scene_convert.h"
+#include "server/call_termination.h"
+#include "server/grpc_status.h"
+#include "server/latest_update.h"
 
 #include "server/execution_service.h"
 

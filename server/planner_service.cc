@@ -5,18 +5,18 @@
 #include <optional>
 #include <string>
 
-#include "core/common/str_cat.h"
 #include "core/action/pick_and_place.h"
+#include "core/common/str_cat.h"
 #include "core/model/scene_validation.h"
 #include "core/process/duration_history.h"
 #include "core/process/movement_level.h"
-#include "proto/convert/json_files.h"
-#include "proto/convert/scene_convert.h"
 #include "core/process/process_planner.h"
-#include "server/action_convert.h"
+#include "proto/convert/execution/action_convert.h"
+#include "proto/convert/json_files.h"
+#include "proto/convert/process_convert.h"
+#include "proto/convert/scene_convert.h"
 #include "server/call_termination.h"
 #include "server/grpc_status.h"
-#include "proto/convert/process_convert.h"
 
 namespace tandem::server {
 

@@ -7,3 +7,5 @@ add_library(tandem_convert
 target_include_directories(tandem_convert PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(tandem_convert PUBLIC tandem_proto_messages tandem_model)
 tandem_warnings(tandem_convert)
+
+add_subdirectory(execution)

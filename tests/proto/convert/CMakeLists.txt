@@ -1,2 +1,4 @@
 tandem_test(scene_convert_test SOURCES scene_convert_test.cc LIBS tandem_convert)
 tandem_test(process_convert_test SOURCES process_convert_test.cc LIBS tandem_convert)
+tandem_test(execution_convert_test SOURCES execution_convert_test.cc LIBS tandem_execution_convert)
+tandem_test(action_convert_test SOURCES action_convert_test.cc LIBS tandem_execution_convert)

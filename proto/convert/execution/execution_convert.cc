@@ -1,13 +1,11 @@
-#include "server/execution_convert.h"
+#include "proto/convert/execution/execution_convert.h"
 
 #include "core/common/str_cat.h"
-#include "server/action_convert.h"
+#include "proto/convert/execution/action_convert.h"
 #include "proto/convert/process_convert.h"
 
-namespace tandem::server {
+namespace tandem::convert {
 
-using convert::FromProto;
-using convert::ToProto;
 v1::ExecutionState ToProto(execution::ExecutionState state) {
   switch (state) {
     case execution::ExecutionState::kRunning: return v1::EXECUTION_STATE_RUNNING;
@@ -138,4 +136,4 @@ absl::StatusOr<execution::WorkerEvent> FromProto(const v1::ConnectWorkerRequest&
   return event;
 }
 
-}  // namespace tandem::server
+}  // namespace tandem::convert

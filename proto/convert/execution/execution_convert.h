@@ -8,7 +8,7 @@
 #include "core/execution/executive.h"
 #include "tandem/v1/execution.pb.h"
 
-namespace tandem::server {
+namespace tandem::convert {
 
 v1::ExecutionState ToProto(execution::ExecutionState state);
 v1::ExecutionEventKind ToProto(execution::ExecutionEventKind kind);
@@ -25,4 +25,4 @@ absl::StatusOr<execution::PlanningLatency> FromProto(const v1::PlanningLatency& 
 // A worker's report (STARTED, FINISHED, FAILED or REFUSED); INVALID_ARGUMENT naming the field otherwise.
 absl::StatusOr<execution::WorkerEvent> FromProto(const v1::ConnectWorkerRequest& request);
 
-}  // namespace tandem::server
+}  // namespace tandem::convert

@@ -8,9 +8,9 @@
 #include <set>
 #include <string>
 
-#include "server/execution_convert.h"
+#include "proto/convert/execution/execution_convert.h"
 
-namespace tandem::server {
+namespace tandem::convert {
 namespace {
 
 std::string ApiName(std::string_view prefix, std::string_view core_name) {
@@ -43,4 +43,4 @@ TEST(ExecutionConvert, EveryTaskStatusMapsToTheApiStatusOfItsName) {
 }
 
 }  // namespace
-}  // namespace tandem::server
+}  // namespace tandem::convert
