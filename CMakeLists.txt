@@ -84,6 +84,33 @@ function(tandem_warnings target)
   target_compile_options(${target} PRIVATE ${TANDEM_WARNINGS})
 endfunction()
 
+# A library's headers (those of the directory it is declared in and of its subdirectories that declare no
+# target of their own, e.g. core/collision/internal/) by their path from the source root
+# ("core/model/scene.h"), and nothing else of the source tree: each is linked into a tree of the library's
+# own, build/include/<target>/, the include directory it exports. So a target sees the headers of what it
+# links and no others, and an include against the layering (scripts/check_layering) does not compile.
+function(tandem_own_headers target)
+  file(RELATIVE_PATH relative ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR})
+  set(root ${PROJECT_BINARY_DIR}/include/${target})
+  file(REMOVE_RECURSE ${root})
+  file(GLOB_RECURSE headers CONFIGURE_DEPENDS RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/*.h)
+  foreach(header IN LISTS headers)
+    get_filename_component(directory ${header} DIRECTORY)
+    string(REGEX REPLACE "/.*" "" top ${header})
+    if(NOT directory STREQUAL "" AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${top}/CMakeLists.txt)
+      continue()  # a target's own
+    endif()
+    file(MAKE_DIRECTORY ${root}/${relative}/${directory})
+    file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR}/${header} ${root}/${relative}/${header} SYMBOLIC)
+  endforeach()
+  get_target_property(type ${target} TYPE)
+  if(type STREQUAL INTERFACE_LIBRARY)
+    target_include_directories(${target} INTERFACE ${root})
+  else()
+    target_include_directories(${target} PUBLIC ${root})
+  endif()
+endfunction()
+
 include(GNUInstallDirs)
 # The build tree mirrors the installed layout for the server's data (see server/CMakeLists.txt): the
 # binaries in build/<dir>/ find build/share/tandem as they would find PREFIX/share/tandem.

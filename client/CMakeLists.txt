@@ -7,7 +7,7 @@ add_library(tandem_client_common
   strategy_names.cc
   table.cc
   worker_stream.cc)
-target_include_directories(tandem_client_common PUBLIC ${PROJECT_SOURCE_DIR})
+tandem_own_headers(tandem_client_common)
 target_link_libraries(tandem_client_common PUBLIC tandem_proto gRPC::grpc++ absl::status absl::statusor absl::strings)
 tandem_warnings(tandem_client_common)
 
@@ -19,7 +19,6 @@ add_executable(tandem
   plan_commands.cc
   robot_commands.cc
   scene_commands.cc)
-target_include_directories(tandem PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(tandem PRIVATE tandem_client_common CLI11::CLI11)
 tandem_warnings(tandem)
 install(TARGETS tandem RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -21,7 +21,7 @@ add_library(tandem_server_lib
   scene_watch.cc
   transport_security.cc
   world_cache.cc)
-target_include_directories(tandem_server_lib PUBLIC ${PROJECT_SOURCE_DIR})
+tandem_own_headers(tandem_server_lib)
 target_link_libraries(tandem_server_lib PUBLIC tandem_proto tandem_convert tandem_execution_convert tandem_db tandem_cell tandem_execution tandem_process tandem_action tandem_collision tandem_robot tandem_model spdlog::spdlog
                       gRPC::grpc++ OpenSSL::Crypto)
 target_link_libraries(tandem_server_lib PRIVATE PkgConfig::HTTPLIB)

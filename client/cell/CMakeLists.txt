@@ -3,7 +3,7 @@
 add_library(tandem_cell_lib
   action_playback.cc
   simulated_cell.cc)
-target_include_directories(tandem_cell_lib PUBLIC ${PROJECT_SOURCE_DIR})
+tandem_own_headers(tandem_cell_lib)
 target_link_libraries(tandem_cell_lib PUBLIC tandem_client_common tandem_proto tandem_convert tandem_execution_convert tandem_cell tandem_execution tandem_action tandem_collision tandem_process
                       tandem_robot tandem_model gRPC::grpc++)
 tandem_warnings(tandem_cell_lib)

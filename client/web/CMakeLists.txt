@@ -8,12 +8,12 @@ add_library(tandem_web_lib
   json_text.cc
   static_pages.cc
   status_mapping.cc)
-target_include_directories(tandem_web_lib PUBLIC ${PROJECT_SOURCE_DIR})
+tandem_own_headers(tandem_web_lib)
 target_link_libraries(tandem_web_lib PUBLIC tandem_proto gRPC::grpc++ PkgConfig::HTTPLIB)
 tandem_warnings(tandem_web_lib)
 
 add_executable(tandem-web main.cc)
-target_link_libraries(tandem-web PRIVATE tandem_web_lib tandem_client_common CLI11::CLI11)
+target_link_libraries(tandem-web PRIVATE tandem_web_lib tandem_client_common tandem_common CLI11::CLI11)
 set_target_properties(tandem-web PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/client)
 file(RELATIVE_PATH TANDEM_WEB_ASSETS_FROM_BINARY ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_DATADIR}/tandem-web)
 target_compile_definitions(tandem-web PRIVATE TANDEM_WEB_ASSETS_FROM_BINARY="${TANDEM_WEB_ASSETS_FROM_BINARY}")

@@ -11,7 +11,7 @@ add_library(tandem_action
   path_cache.cc
   pick_and_place.cc
   tool_path.cc)
-target_include_directories(tandem_action PUBLIC ${PROJECT_SOURCE_DIR})
+tandem_own_headers(tandem_action)
 target_link_libraries(tandem_action
   PUBLIC tandem_motion tandem_collision tandem_robot tandem_model Eigen3::Eigen absl::status absl::statusor)
 tandem_warnings(tandem_action)

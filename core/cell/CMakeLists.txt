@@ -7,7 +7,7 @@ add_library(tandem_cell
   plan_playback.cc
   separation_monitor.cc
   trajectory_playback.cc)
-target_include_directories(tandem_cell PUBLIC ${PROJECT_SOURCE_DIR})
+tandem_own_headers(tandem_cell)
 target_link_libraries(tandem_cell
   PUBLIC tandem_action tandem_collision tandem_process tandem_robot tandem_model Eigen3::Eigen absl::status absl::statusor)
 tandem_warnings(tandem_cell)

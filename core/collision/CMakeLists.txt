@@ -9,7 +9,7 @@ add_library(tandem_collision
   collision_world.cc
   internal/fcl_geometry.cc
   motion_validator.cc)
-target_include_directories(tandem_collision PUBLIC ${PROJECT_SOURCE_DIR})
+tandem_own_headers(tandem_collision)
 target_link_libraries(tandem_collision
   PUBLIC tandem_robot tandem_model Eigen3::Eigen absl::status absl::statusor
   PRIVATE fcl)

@@ -2,5 +2,5 @@
 # cancellation (Termination), wall time for reports (SecondsSince), shipped data paths and port files, a
 # portable hash (Fnv1a).
 add_library(tandem_common INTERFACE)
-target_include_directories(tandem_common INTERFACE ${PROJECT_SOURCE_DIR})
+tandem_own_headers(tandem_common)
 target_compile_features(tandem_common INTERFACE cxx_std_20)

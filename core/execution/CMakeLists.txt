@@ -9,6 +9,6 @@ add_library(tandem_execution
   planned_pick.cc
   resumption.cc
   used_object.cc)
-target_include_directories(tandem_execution PUBLIC ${PROJECT_SOURCE_DIR})
+tandem_own_headers(tandem_execution)
 target_link_libraries(tandem_execution PUBLIC tandem_process tandem_action tandem_temporal tandem_model absl::status absl::statusor)
 tandem_warnings(tandem_execution)

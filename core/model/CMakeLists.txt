@@ -5,6 +5,6 @@ add_library(tandem_model
   process_validation.cc
   scene.cc
   scene_validation.cc)
-target_include_directories(tandem_model PUBLIC ${PROJECT_SOURCE_DIR})
+tandem_own_headers(tandem_model)
 target_link_libraries(tandem_model PUBLIC tandem_common Eigen3::Eigen absl::status absl::statusor absl::strings)
 tandem_warnings(tandem_model)

@@ -4,7 +4,7 @@
 add_library(tandem_motion
   multi_goal_planner.cc
   time_parametrization.cc)
-target_include_directories(tandem_motion PUBLIC ${PROJECT_SOURCE_DIR})
+tandem_own_headers(tandem_motion)
 # -isystem: our warnings apply to our code, not to OMPL's and Boost's headers.
 target_include_directories(tandem_motion SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
 target_link_libraries(tandem_motion

@@ -10,6 +10,6 @@ add_library(tandem_process
   process_compiler.cc
   process_planner.cc
   robot_durations.cc)
-target_include_directories(tandem_process PUBLIC ${PROJECT_SOURCE_DIR})
+tandem_own_headers(tandem_process)
 target_link_libraries(tandem_process PUBLIC tandem_robot tandem_timeline tandem_temporal tandem_model absl::status absl::statusor)
 tandem_warnings(tandem_process)

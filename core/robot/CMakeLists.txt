@@ -5,7 +5,7 @@ add_library(tandem_robot
   kinematics.cc
   robot_model.cc
   ur_ik.cc)
-target_include_directories(tandem_robot PUBLIC ${PROJECT_SOURCE_DIR})
+tandem_own_headers(tandem_robot)
 # urdfdom stays private: no public header exposes its types.
 target_link_libraries(tandem_robot
   PUBLIC tandem_model Eigen3::Eigen absl::status absl::statusor

@@ -3,6 +3,6 @@
 add_library(tandem_temporal
   controllability.cc
   temporal_network.cc)
-target_include_directories(tandem_temporal PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(tandem_temporal PUBLIC absl::status absl::statusor)
+tandem_own_headers(tandem_temporal)
+target_link_libraries(tandem_temporal PUBLIC tandem_common absl::status absl::statusor)
 tandem_warnings(tandem_temporal)

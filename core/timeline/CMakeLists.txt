@@ -3,6 +3,6 @@
 add_library(tandem_timeline
   partial_plan.cc
   planner.cc)
-target_include_directories(tandem_timeline PUBLIC ${PROJECT_SOURCE_DIR})
+tandem_own_headers(tandem_timeline)
 target_link_libraries(tandem_timeline PUBLIC tandem_model tandem_temporal absl::status absl::statusor)
 tandem_warnings(tandem_timeline)

@@ -4,7 +4,7 @@ add_library(tandem_convert
   json_files.cc
   process_convert.cc
   scene_convert.cc)
-target_include_directories(tandem_convert PUBLIC ${PROJECT_SOURCE_DIR})
+tandem_own_headers(tandem_convert)
 target_link_libraries(tandem_convert PUBLIC tandem_proto_messages tandem_model)
 tandem_warnings(tandem_convert)
 

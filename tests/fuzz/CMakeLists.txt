@@ -2,7 +2,8 @@
 # bounded number of mutants so that it runs in every scripts/test.
 # What the service does with a caller's JSON, shared by the mutation fuzzer and the libFuzzer target.
 add_library(tandem_fuzz_consumers STATIC json_consumers.cc)
-target_include_directories(tandem_fuzz_consumers PUBLIC ${PROJECT_SOURCE_DIR})
+tandem_own_headers(tandem_fuzz_consumers)
+target_include_directories(tandem_fuzz_consumers PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(tandem_fuzz_consumers PUBLIC tandem_convert tandem_collision tandem_action tandem_process tandem_robot)
 tandem_warnings(tandem_fuzz_consumers)
 

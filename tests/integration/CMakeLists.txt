@@ -1,7 +1,8 @@
 # Integration tests: the real tandem-server binary on a loopback port with a real database file, called
 # through the generated C++ client and through the tandem CLI.
 add_library(tandem_test_harness STATIC server_process.cc loopback_http.cc)
-target_include_directories(tandem_test_harness PUBLIC ${PROJECT_SOURCE_DIR})
+tandem_own_headers(tandem_test_harness)
+target_include_directories(tandem_test_harness PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(tandem_test_harness PUBLIC tandem_proto gRPC::grpc++)
 target_compile_definitions(tandem_test_harness PUBLIC
   TANDEM_SERVER_BIN="$<TARGET_FILE:tandem-server>"

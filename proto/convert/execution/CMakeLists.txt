@@ -4,6 +4,6 @@
 add_library(tandem_execution_convert
   action_convert.cc
   execution_convert.cc)
-target_include_directories(tandem_execution_convert PUBLIC ${PROJECT_SOURCE_DIR})
+tandem_own_headers(tandem_execution_convert)
 target_link_libraries(tandem_execution_convert PUBLIC tandem_convert tandem_execution tandem_action)
 tandem_warnings(tandem_execution_convert)
