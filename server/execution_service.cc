@@ -148,16 +148,19 @@ absl::Status ExecutionService::StepAndPublish(Session& session, const std::strin
     session.stop_sent = true;
     session.ended_at_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
                               std::chrono::steady_clock::now().time_since_epoch()).count();
-    for (const model::Worker& worker : session.model.workers) {
-      v1::ConnectWorkerResponse stop;
-      stop.set_stop(true);
-      stop.set_stop_reason(StrCat("execution ", session.id, " ", execution::ToString(session.executive->state()),
-                                  session.executive->failure().empty() ? "" : StrCat(": ", session.executive->failure())));
-      session.workers[worker.id].outbox.push_back(std::move(stop));
-    }
+    for (const model::Worker& worker : session.model.workers)
+      session.workers[worker.id].outbox.push_back(StopMessage(session));
   }
   session.Changed();
   return stored;
+}
+
+v1::ConnectWorkerResponse ExecutionService::StopMessage(const Session& session) {
+  v1::ConnectWorkerResponse stop;
+  stop.set_stop(true);
+  stop.set_stop_reason(StrCat("execution ", session.id, " ", execution::ToString(session.executive->state()),
+                              session.executive->failure().empty() ? "" : StrCat(": ", session.executive->failure())));
+  return stop;
 }
 
 absl::StatusOr<std::string> ExecutionService::RecordInScene(Session& session, const execution::TaskProgress& done) {

@@ -210,9 +210,11 @@ class ExecutionService final
   void ReleaseStoppedGrasps(Session& session);
   // Queues the answer to a worker's message, before any stop. Holds session.mutex.
   void Answer(Session& session, const std::string& worker_id, v1::ConnectWorkerResponse answer);
-  // A worker (re)connected: its outbox becomes the dispatches it has not started, in dispatch order, then
-  // any stop. Holds session.mutex.
+  // A worker (re)connected: its outbox becomes the dispatches it has not started, in dispatch order; or,
+  // once the execution has ended, its stop alone. Holds session.mutex.
   void Resend(Session& session, const std::string& worker_id);
+  // What tells a worker that `session` has ended, and how.
+  static v1::ConnectWorkerResponse StopMessage(const Session& session);
   v1::Execution Snapshot(const Session& session, bool details) const;
   // The cubes the robot actions in flight take: object id -> its task.
   static std::map<std::string, std::string> CubesInFlight(const Session& session);

@@ -147,11 +147,15 @@ void ExecutionService::Answer(Session& session, const std::string& worker_id, v1
 
 void ExecutionService::Resend(Session& session, const std::string& worker_id) {
   Session::Worker& worker = session.workers[worker_id];
-  // What the old stream had queued or written may never have arrived: its dispatches are sent again, the
-  // stop kept; its answers were for that stream (a report sent again is answered again).
-  std::deque<v1::ConnectWorkerResponse> kept;
-  for (v1::ConnectWorkerResponse& message : worker.outbox) {
-    if (message.stop()) kept.push_back(std::move(message));
+  // What the old stream had queued or written may never have arrived: its dispatches are sent again; its
+  // answers were for that stream (a report sent again is answered again).
+  worker.outbox.clear();
+  if (session.stop_sent) {
+    // Ended: the stop may have gone to the old stream, unread (a half-open peer), and it is all a worker
+    // needs now. Without it a worker that reconnects after the end waits for good.
+    worker.outbox.push_back(StopMessage(session));
+    session.Changed();
+    return;
   }
   std::vector<const std::pair<std::uint64_t, v1::ConnectWorkerResponse>*> pending;
   for (const execution::TaskProgress& task : session.executive->Progress()) {
@@ -159,9 +163,7 @@ void ExecutionService::Resend(Session& session, const std::string& worker_id) {
     if (auto sent = session.dispatched.find(task.task_id); sent != session.dispatched.end()) pending.push_back(&sent->second);
   }
   std::sort(pending.begin(), pending.end(), [](const auto* a, const auto* b) { return a->first < b->first; });
-  worker.outbox.clear();
   for (const auto* dispatch : pending) worker.outbox.push_back(dispatch->second);
-  for (v1::ConnectWorkerResponse& message : kept) worker.outbox.push_back(std::move(message));
   session.Changed();
 }
 

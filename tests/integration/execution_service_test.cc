@@ -751,6 +751,30 @@ TEST_F(ExecutionServiceTest, AFinishedReportNamingACubeTheSlotCannotTakeIsRefuse
 
 // A worker whose stream dropped (or went silent) between a dispatch and its start gets the dispatch again
 // on its new stream, which replaces the old one; a report sent again is answered, not taken twice.
+// A worker whose stream the stop went to may never have read it (a half-open peer): connecting again after
+// the end, it is told to stop at once, and nothing else. (The simulated cell's robot, idle once its last
+// task was done, waited for good on a new stream while the human ended the execution.)
+TEST_F(ExecutionServiceTest, AWorkerThatReconnectsAfterTheEndIsToldToStop) {
+  const v1::Execution started = StartMosaic();
+  Worker robot(*executions_, started.id(), "robot");
+  v1::CancelExecutionRequest cancel;
+  cancel.set_execution_id(started.id());
+  v1::CancelExecutionResponse cancelled;
+  ASSERT_TRUE(executions_->CancelExecution(CallContext(kCallS).get(), cancel, &cancelled).ok());
+  std::optional<v1::ConnectWorkerResponse> message;
+  do {
+    message = robot.Next();
+  } while (message && !message->stop());
+  ASSERT_TRUE(message.has_value()) << "the first stream is told to stop";
+  Worker again(*executions_, started.id(), "robot");
+  const std::optional<v1::ConnectWorkerResponse> first = again.Next();
+  ASSERT_TRUE(first.has_value()) << "nothing was sent to the worker that reconnected after the end";
+  EXPECT_TRUE(first->stop());
+  EXPECT_THAT(first->stop_reason(), HasSubstr("CANCELLED"));
+  EXPECT_TRUE(first->task_id().empty()) << "no dispatch of an ended execution: " << first->task_id();
+  EXPECT_TRUE(again.Close().ok());
+}
+
 TEST_F(ExecutionServiceTest, AReconnectingWorkerTakesOverItsIdAndGetsItsDispatchAgain) {
   const v1::Execution started = StartMosaic();
   Worker first(*executions_, started.id(), "robot");
