@@ -280,6 +280,11 @@ TEST_F(CliTest, TheSimulatedCellsJsonHasThePlannedMakespanAndTheTasksOutsideThei
 TEST_F(CliTest, TheHmiReportsWhatThePersonTypes) {
   ASSERT_EQ(Cli({"scene", "import", DataPath("scenes/mosaic-9.json")}).exit_code, 0);
   ASSERT_EQ(Cli({"exec", "start"}).exit_code, 0);
+  // The simulated robot beside the person: the person's first task may wait for a robot task that it blocks.
+  const auto robot = testing::BackgroundProcess::Start(
+      {TANDEM_CELL_BIN, "--server", server_->address(), "--execution", "exec-1", "--robot-only"},
+      directory_.path() / "robot.log");
+  ASSERT_NE(robot, nullptr);
   // Enter: the offered task started; a cube that is not in the scene: refused, the task asked for again;
   // Enter: finished; then q.
   const auto hmi = Cli({"hmi", "--execution", "exec-1", "--worker", "human"}, "\ncube-nowhere\n\nq\n");
@@ -292,6 +297,7 @@ TEST_F(CliTest, TheHmiReportsWhatThePersonTypes) {
   EXPECT_THAT(hmi.out, HasSubstr("finished PickPlace_"));
   const auto got = Cli({"exec", "get", "exec-1"});
   EXPECT_THAT(got.out, HasSubstr("human   DONE"));
+  EXPECT_TRUE(robot->Running()) << robot->Log();
   // A virtual-clock execution is no place for a person.
   ASSERT_EQ(Cli({"exec", "cancel", "exec-1"}).exit_code, 0);
   ASSERT_EQ(Cli({"exec", "start", "--virtual"}).exit_code, 0);

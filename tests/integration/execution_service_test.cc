@@ -974,7 +974,8 @@ TEST_F(ExecutionServiceTest, ACubeMovedMidExecutionIsPickedWhereItNowIs) {
 // The cube a dispatched robot action picks, moved under it: the action is withdrawn (its worker told, an
 // event), and the task comes again with a grasp where the cube now is.
 TEST_F(ExecutionServiceTest, ACubeMovedUnderADispatchedRobotActionWithdrawsItAndDispatchesItAgain) {
-  const v1::Execution started = StartMosaic();
+  // The robot alone: dispatched again, the task waits for no human task, which nobody here does.
+  const v1::Execution started = StartRobotAlone();
   Worker robot(*executions_, started.id(), "robot");
   auto dispatch = robot.NextDispatch();
   ASSERT_TRUE(dispatch.has_value());
@@ -1378,9 +1379,11 @@ TEST_F(ExecutionServiceTest, PlansLearnTheDurationsExecutionsMeasured) {
     const double n = static_cast<double>(ratios.size());
     return (kPriorWeight + n * ratios[ratios.size() / 2]) / (kPriorWeight + n);
   };
-  // One sample per task: the person's pace is the human's calibration, in steps of 0.05; 1.2 times as long
-  // as estimated, it is above 1.
-  EXPECT_NEAR(paced->human_pace(), std::round(Calibration("human") / 0.05) * 0.05, 1e-9);
+  // One sample per task: the person's pace is the human's calibration to the nearest step of 0.05 (either
+  // one at a tie, such as (3 + 5 x 1.2) / 8, which rounding in floating point may take either way); 1.2
+  // times as long as estimated, it is above 1.
+  EXPECT_NEAR(paced->human_pace(), Calibration("human"), 0.025 + 1e-9);
+  EXPECT_NEAR(paced->human_pace() / 0.05, std::round(paced->human_pace() / 0.05), 1e-9) << "a step of 0.05";
   EXPECT_GT(paced->human_pace(), 1.0);
   int checked = 0;
   for (const auto& task : done.tasks()) {

@@ -126,8 +126,8 @@ TEST_F(RestartTest, AnExecutionsInitialPlanSurvivesARestart) {
 }
 
 // kill -9 during a mosaic execution, after the robot finished one task: the restarted server reports it
-// INTERRUPTED, and ResumeExecution continues it under its id. Its done task stays done (its cube in its
-// slot), the rest is planned anew from where its time stood, and the simulated cell joining it fills the
+// INTERRUPTED, and ResumeExecution continues it under its id. Its done tasks stay done (their cubes in their
+// slots), the rest is planned anew from where its time stood, and the simulated cell joining it fills the
 // mosaic, each slot once. A cube left GRASPED holds the resume back, and a resumed execution cannot be
 // resumed again.
 TEST_F(RestartTest, AnExecutionInterruptedByKillDashNineIsResumedAndFillsTheMosaic) {
@@ -137,16 +137,37 @@ TEST_F(RestartTest, AnExecutionInterruptedByKillDashNineIsResumedAndFillsTheMosa
   v1::StartExecutionResponse started;
   ASSERT_TRUE(StartMosaicExecution(server->channel(), 1, v1::CLOCK_MODE_VIRTUAL, &started).ok());
   const std::string id = started.execution().id();
-  std::string done_task;
-  std::string held_cube;  // the robot's when the server was killed
-  double done_at = 0.0;
+  std::set<std::string> done;  // the tasks done before the kill
+  std::string held_cube;       // the robot's when the server was killed
+  double done_at = 0.0;        // the execution's time when the last of them ended
   {
     auto executions = v1::ExecutionService::NewStub(server->channel());
     Worker robot(*executions, id, "robot");
-    auto dispatch = robot.NextDispatch();
+    Worker human(*executions, id, "human");
+    std::uint64_t human_sequence = 0;
+    // The robot's next dispatch. While a human task blocks it (its reach leaves the robot's action no way,
+    // and the plan orders the two), the person does theirs.
+    const auto robot_dispatch = [&]() -> std::optional<v1::ConnectWorkerResponse> {
+      for (int attempt = 0; attempt < 8; ++attempt) {
+        if (auto next = robot.NextDispatch(std::chrono::seconds(1))) return next;
+        const auto task = human.NextDispatch(std::chrono::seconds(1));
+        if (!task || task->stop()) continue;
+        const double start = std::max(done_at, task->start_window().lower_s());
+        const double end = std::max(start, task->end_window().lower_s());
+        human.Send(v1::TASK_EVENT_KIND_STARTED, task->task_id(), start, {}, ++human_sequence);
+        EXPECT_EQ(human.AnswerTo(human_sequence)->acknowledged_sequence(), human_sequence);
+        human.Send(v1::TASK_EVENT_KIND_FINISHED, task->task_id(), end,
+                   task->object_choices().empty() ? std::string() : task->object_choices(0), ++human_sequence);
+        EXPECT_EQ(human.AnswerTo(human_sequence)->acknowledged_sequence(), human_sequence);
+        done.insert(task->task_id());
+        done_at = end;
+      }
+      return std::nullopt;
+    };
+    auto dispatch = robot_dispatch();
     ASSERT_TRUE(dispatch.has_value());
     ASSERT_FALSE(dispatch->stop());
-    const double start = std::max(0.0, dispatch->start_window().lower_s());
+    const double start = std::max(done_at, dispatch->start_window().lower_s());
     done_at = std::max(start, dispatch->end_window().lower_s());
     robot.Send(v1::TASK_EVENT_KIND_STARTED, dispatch->task_id(), start, {}, 1);
     ASSERT_EQ(robot.AnswerTo(1)->acknowledged_sequence(), 1u);
@@ -154,9 +175,9 @@ TEST_F(RestartTest, AnExecutionInterruptedByKillDashNineIsResumedAndFillsTheMosa
     auto answer = robot.AnswerTo(2);
     ASSERT_TRUE(answer.has_value());
     ASSERT_EQ(answer->acknowledged_sequence(), 2u) << answer->rejected().message();
-    done_task = dispatch->task_id();
+    done.insert(dispatch->task_id());
     // The robot starts its next task: its cube is GRASPED in the scene before the start is acknowledged.
-    auto next = robot.NextDispatch();
+    auto next = robot_dispatch();
     ASSERT_TRUE(next.has_value());
     ASSERT_FALSE(next->stop());
     ASSERT_FALSE(next->object_id().empty());
@@ -207,8 +228,8 @@ TEST_F(RestartTest, AnExecutionInterruptedByKillDashNineIsResumedAndFillsTheMosa
   EXPECT_GE(running.now_s(), done_at - 1e-9) << "its time goes on from where it stopped";
   ASSERT_GT(running.history_size(), stored_events);
   EXPECT_EQ(running.history(stored_events).kind(), v1::EXECUTION_EVENT_KIND_RESUMED);
-  EXPECT_EQ(running.tasks_size(), 3) << "the done task is not planned again";
-  for (const v1::TaskProgress& task : running.tasks()) EXPECT_NE(task.task_id(), done_task);
+  EXPECT_EQ(running.tasks_size(), 4 - static_cast<int>(done.size())) << "a done task is not planned again";
+  for (const v1::TaskProgress& task : running.tasks()) EXPECT_EQ(done.count(task.task_id()), 0u) << task.task_id();
   EXPECT_EQ(executions->ResumeExecution(CallContext(kCallS).get(), resume, &resumed).error_code(),
             grpc::StatusCode::FAILED_PRECONDITION);
 

@@ -56,10 +56,10 @@ class Worker {
   // Writes `request` as it is (its execution, worker and sequence as the test set them).
   void Write(const v1::ConnectWorkerRequest& request) { ASSERT_TRUE(stream_->Write(request)) << id_; }
 
-  // The next message down, waiting up to 20 s.
-  std::optional<v1::ConnectWorkerResponse> Next() {
+  // The next message down, waiting up to `wait`.
+  std::optional<v1::ConnectWorkerResponse> Next(std::chrono::milliseconds wait = std::chrono::seconds(20)) {
     std::unique_lock lock(mutex_);
-    if (!ready_.wait_for(lock, std::chrono::seconds(20), [&] { return !received_.empty(); })) return std::nullopt;
+    if (!ready_.wait_for(lock, wait, [&] { return !received_.empty(); })) return std::nullopt;
     v1::ConnectWorkerResponse response = received_.front();
     received_.pop_front();
     return response;
@@ -83,9 +83,10 @@ class Worker {
     return answer;
   }
 
-  // The next dispatch (a message with a task), skipping answers, waiting up to 20 s.
-  std::optional<v1::ConnectWorkerResponse> NextDispatch() {
-    while (auto message = Next()) {
+  // The next dispatch (a message with a task) or stop, skipping answers, waiting up to `wait` for each
+  // message.
+  std::optional<v1::ConnectWorkerResponse> NextDispatch(std::chrono::milliseconds wait = std::chrono::seconds(20)) {
+    while (auto message = Next(wait)) {
       if (!message->task_id().empty() || message->stop()) return message;
     }
     return std::nullopt;
