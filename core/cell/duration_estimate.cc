@@ -14,8 +14,6 @@
 #include <thread>
 #include <variant>
 
-#include "core/action/action_model.h"
-#include "core/action/goal_generation.h"
 #include "core/action/human_posture.h"
 #include "core/action/pick_and_place.h"
 #include "core/cell/plan_playback.h"
@@ -38,11 +36,6 @@ constexpr double kInfinity = std::numeric_limits<double>::infinity();
 constexpr double kRobotReachBeyondOrigins_m = 0.30;
 // The swept boxes are sampled this often along a motion, seconds.
 constexpr double kSweepSample_s = 0.1;
-// Where the person stands along a task is looked at this many times (and at its start), as the executive
-// may plan a robot task at any moment of it: the steps to the cube and to the slot last a third of the
-// task each, so a twelfth of it is at most a third of a step; the stances at the cube and at the slot, held
-// a tenth of the task each, are among those looked at.
-constexpr int kStancesPerHumanTask = 12;
 
 struct RobotTaskInput {
   std::string task_id;
@@ -70,7 +63,8 @@ struct Sample {
   std::vector<double> at_work_s;   // monitored, beside the human at work (finite ones only)
   std::vector<double> end;         // where the robot stands after it
   std::optional<RobotTaskAction> action;
-  std::string object_id;  // the cube it takes
+  std::vector<std::vector<double>> place_goals;  // the configurations its placing movements end at
+  collision::AttachedObject carried;             // the cube as the gripper holds it while placing
 };
 
 struct Box {
@@ -271,17 +265,10 @@ class Estimator {
   // planned as the executive plans beside a human task under way: around the mannequin reaching for the
   // slot of one of the human tasks that interfere with this one (`interfering`), if any.
   Sample PlanLaterSample(size_t t, int s, const std::vector<std::string>& interfering, SeparationMonitor& monitor) const;
-  // The synergy entries of robot task `t`; nullopt when the estimate's termination came meanwhile.
-  std::optional<std::vector<Interference>> SynergyOf(size_t t, SeparationMonitor& monitor,
-                                                     const std::vector<Box>& human_boxes) const;
-  // Every goal of the first sample's cube for the task's slot (each grasp and IK solution), unchecked.
-  absl::StatusOr<action::ActionGoals> PlacingGoals(const Sample& sample, const model::Slot& slot) const;
-  // Whether, at some point of `human`'s task, the mannequin as the executive's planning sees it (where the
-  // person stands then, reaching for the task's slot) leaves one of the placing movements no goal of
-  // `placing`: the action cannot be planned while that task is under way, and the robot waits. `stance` is
-  // a copy of the scene whose human it moves.
-  bool BlockedBy(const Sample& sample, const action::ActionGoals& placing, const model::Slot& slot,
-                 const HumanTaskInput& human, model::Scene& stance, collision::CollisionChecker& checker) const;
+  std::vector<Interference> SynergyOf(size_t t, SeparationMonitor& monitor, const std::vector<Box>& human_boxes) const;
+  // Whether the robot's placing configurations of its first sample collide with the mannequin reaching
+  // for `human`'s slot: the action cannot be planned while that task is under way, and the robot waits.
+  bool BlockedBy(const Sample& sample, const HumanTaskInput& human, collision::CollisionChecker& checker) const;
   // Plays each planned sample of robot task `t` beside the human at work: the task under way when the
   // robot starts is one that does not block it (the executive waits for those to end); those the human
   // starts meanwhile are any but its own, blocking ones too (the robot then holds while the human reaches).
@@ -302,7 +289,6 @@ class Estimator {
   const robot::InverseKinematics& ik_;
   const DurationEstimateOptions& options_;
   const Termination& termination_;
-  const action::ActionModel action_ = action::PickAndPlace();
   std::vector<RobotTaskInput> robot_tasks_;
   std::vector<HumanTaskInput> human_tasks_;
   std::vector<std::vector<Sample>> samples_;  // [task][sample]
@@ -336,7 +322,17 @@ Sample Estimator::PlanSample(size_t t, int s, const model::RobotConfiguration& s
   }
   auto from = robot::JointVector(robot_, start, "start");
   if (!from.ok()) return sample;
-  sample.object_id = plan->object_id;
+  for (const action::PlannedMovement& movement : plan->movements) {
+    if (movement.name == "pre_place" || movement.name == "place") sample.place_goals.push_back(movement.goal);
+    if (movement.name != "place") continue;
+    // At the place goal the cube stands on the slot: that gives where the gripper holds it.
+    const Eigen::Isometry3d tip = model::ToIsometry(scene_.robot_base) * ik_.kinematics().TipPose(movement.goal);
+    sample.carried.id = plan->object_id;
+    sample.carried.pose_in_link = tip.inverse() * model::ToIsometry(slot.pose);
+    for (const model::Object& object : scene_.objects) {
+      if (object.id == plan->object_id) sample.carried.shape = model::Box{object.size};
+    }
+  }
   auto playback = PlaybackOf(*plan, *from);
   if (!playback.ok()) return sample;
   RobotTaskAction action{robot_tasks_[t].task_id, *std::move(playback), *from};
@@ -375,56 +371,27 @@ Sample Estimator::PlanLaterSample(size_t t, int s, const std::vector<std::string
   return PlanSample(t, s, start, std::move(excluded), reach_slot, monitor);
 }
 
-absl::StatusOr<action::ActionGoals> Estimator::PlacingGoals(const Sample& sample, const model::Slot& slot) const {
-  collision::CollisionChecker checker(world_, action::PickAndPlaceRequest{}.safety);
-  action::GoalGenerationOptions options;
-  // Turn copies differ by whole turns of a joint: the same geometry, the same collision state.
-  options.turn_copies = robot::TurnCopies::kNearest;
-  options.seed = sample.action->start;
-  auto goals = action::GenerateGoals(scene_, action_, {{}, sample.object_id, {}}, slot.label, ik_, checker, options,
-                                     termination_);
-  if (!goals.ok()) return goals.status();
-  // Left to be checked again around the human (GoalChecker checks only goals marked unchecked).
-  for (action::MovementGoals& movement : goals->movements) {
-    for (action::Goal& goal : movement.goals) goal.checked = false;
-  }
-  return goals;
-}
-
-bool Estimator::BlockedBy(const Sample& sample, const action::ActionGoals& placing, const model::Slot& slot,
-                          const HumanTaskInput& human, model::Scene& stance,
-                          collision::CollisionChecker& checker) const {
-  action::GoalChecker goals(scene_, slot, placing, checker);
-  const auto reaches_some_goal = [&](const action::MovementGoals& movement) {
-    const auto found = std::find_if(action_.movements.begin(), action_.movements.end(),
-                                    [&](const action::Movement& m) { return m.name == movement.movement; });
-    return std::any_of(movement.goals.begin(), movement.goals.end(), [&](const action::Goal& goal) {
-      const absl::StatusOr<bool> valid = goals.IsValid(*found, goal);
-      return !valid.ok() || *valid;  // a goal it cannot check does not make a block
-    });
-  };
-  std::optional<Eigen::Vector3d> last;
-  for (int k = 0; k <= kStancesPerHumanTask; ++k) {
-    const double elapsed = human.motion.duration_s() * k / kStancesPerHumanTask;
-    stance.human = human.motion.ReachAt(elapsed).base;
-    const Eigen::Vector3d at = ToEigen(stance.human.pose.position);
-    if (last && at == *last) continue;  // held where it stood (grasping, releasing): looked at already
-    last = at;
-    // The mannequin as the executive's planning sees it while this task is under way: where the person
-    // stands now, reaching for the task's slot.
-    auto reaching = action::HumanForPlanning({false, human.slot_label}, stance, world_, sample.action->start,
-                                             action::PickAndPlaceRequest{}.safety);
-    if (!reaching.ok()) return true;  // the mannequin reaching there touches the robot where it starts
-    if (!checker.SetHumanCapsules(*reaching).ok()) continue;
-    for (const action::MovementGoals& movement : placing.movements) {
-      const bool placing_side = movement.target == action::TargetKind::kPrePlace ||
-                                movement.target == action::TargetKind::kPlace ||
-                                movement.target == action::TargetKind::kPostPlace;
-      // The pick side has other cubes to take; the slot is the task's own.
-      if (placing_side && !reaches_some_goal(movement)) return true;
-    }
-  }
-  return false;
+bool Estimator::BlockedBy(const Sample& sample, const HumanTaskInput& human, collision::CollisionChecker& checker) const {
+  auto reaching = action::HumanForPlanning({false, human.slot_label}, scene_, world_, sample.action->start,
+                                           action::PickAndPlaceRequest{}.safety);
+  if (!reaching.ok()) return true;  // the mannequin reaching there touches the robot where it starts
+  if (!checker.SetHumanCapsules(*reaching).ok()) return false;
+  // The robot with the cube it carries, as the planner checks its placing goals; against the human alone:
+  // a place pose touches the table and its neighbours by design (the planner exempts it).
+  if (!sample.carried.id.empty() && !checker.Attach(sample.carried).ok()) return false;
+  // The cubes left out of the measure (only the human's distance is read). Obstacles cannot be left out:
+  // the carried cube touching the table face to face measures 0 to it (collision::internal::Distance).
+  std::vector<std::string> cubes;
+  for (const model::Object& o : scene_.objects) cubes.push_back(o.id);
+  if (!checker.SetAllowedObjects(cubes).ok()) return false;
+  // What the planner's validity check keeps from the human: the margin and the sweep allowance.
+  const double margin = action::PickAndPlaceRequest{}.safety.padding_m();
+  const bool blocked = std::any_of(sample.place_goals.begin(), sample.place_goals.end(), [&](const std::vector<double>& q) {
+    return checker.Distance(q, 2.0 * margin + 0.1).human.distance <= margin;
+  });
+  checker.Detach();
+  (void)checker.SetAllowedObjects({});  // an empty list: cannot fail
+  return blocked;
 }
 
 std::vector<ScheduledHumanTask> Estimator::HumanAtWork(std::mt19937_64& random,
@@ -478,25 +445,20 @@ void Estimator::PlayBesideTheHumanAtWork(size_t t, const std::vector<Interferenc
   }
 }
 
-std::optional<std::vector<Interference>> Estimator::SynergyOf(size_t t, SeparationMonitor& monitor,
-                                                              const std::vector<Box>& human_boxes) const {
+std::vector<Interference> Estimator::SynergyOf(size_t t, SeparationMonitor& monitor,
+                                               const std::vector<Box>& human_boxes) const {
   std::vector<Interference> entries;
   const Sample& first = samples_[t][0];
   if (!first.planned) return entries;
   const RobotTaskAction& action = *first.action;
-  const model::Slot& slot = *robot_tasks_[t].slot;
-  const absl::StatusOr<action::ActionGoals> placing = PlacingGoals(first, slot);
-  if (absl::IsCancelled(placing.status()) || absl::IsDeadlineExceeded(placing.status())) return std::nullopt;
-  // Any other failure cannot come (the sample was planned with that cube); were it to, no pair blocks.
   collision::CollisionChecker checker(world_, action::PickAndPlaceRequest{}.safety);
-  model::Scene stance = scene_;
   const Box robot_box = SweptBox(action, ik_.kinematics(), model::ToIsometry(scene_.robot_base));
   for (size_t h = 0; h < human_tasks_.size(); ++h) {
     const HumanTaskInput& human = human_tasks_[h];
     if (human.task_id == action.task_id) continue;  // one task is never done by both
     // Apart by more than the slowdown distance all along: the monitor never slows the robot.
     if (robot_box.DistanceTo(human_boxes[h]) > monitor.options().slowdown_distance_m) continue;
-    if (placing.ok() && BlockedBy(first, *placing, slot, human, stance, checker)) {
+    if (BlockedBy(first, human, checker)) {
       // The robot waits for the human's task to end before it can start: what the overlap costs, though
       // not part of the robot's duration once it starts.
       entries.push_back({{action.task_id, human.task_id, human.motion.duration_s(), /*blocking=*/true}, &human});
@@ -562,9 +524,7 @@ absl::StatusOr<std::vector<std::vector<Interference>>> Estimator::SampleEveryTas
   std::vector<Box> human_boxes;
   for (const HumanTaskInput& human : human_tasks_) human_boxes.push_back(SweptBox(human.motion));
   ParallelFor(n, threads, termination_, [&](int t, int worker) {
-    std::optional<std::vector<Interference>> entries = SynergyOf(t, monitors[worker], human_boxes);
-    if (!entries) return;  // the estimate ends
-    synergy[t] = *std::move(entries);
+    synergy[t] = SynergyOf(t, monitors[worker], human_boxes);
     std::vector<std::string> interfering;  // the slots of the human tasks that slow this one
     for (const Interference& interference : synergy[t]) {
       if (!interference.entry.blocking) interfering.push_back(interference.human->slot_label);
@@ -665,9 +625,8 @@ class Digest {
 std::string EstimateDigest(const model::Scene& scene, const robot::RobotModel& robot,
                            const DurationEstimateOptions& options) {
   Digest digest;
-  // What an estimate holds: a stored one of an older form is computed anew (form 2 added the blocking
-  // pairs, 3 found them wherever the person stands along a task).
-  constexpr std::int64_t kEstimateForm = 3;
+  // What an estimate holds: a stored one of an older form (one without its blocking pairs) is computed anew.
+  constexpr std::int64_t kEstimateForm = 2;
   digest.Add(kEstimateForm);
   const auto add_pose = [&](const Eigen::Isometry3d& pose) { digest.Add(pose.matrix().data(), sizeof(double) * 16); };
   for (const robot::Joint& joint : robot.joints()) {

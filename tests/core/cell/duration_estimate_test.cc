@@ -15,7 +15,6 @@
 
 #include "core/action/pick_and_place.h"
 #include "core/cell/duration_estimate.h"
-#include "core/cell/human_motion.h"
 #include "core/collision/collision_world.h"
 #include "core/process/mosaic_model.h"
 #include "core/robot/inverse_kinematics.h"
@@ -163,66 +162,6 @@ TEST(DurationEstimate, EveryHumanTaskBesideWhichTheActionCannotBePlannedIsFoundB
     }
   }
   EXPECT_GT(cannot_plan, 0) << "mosaic-4 has robot places that a human reach blocks";
-}
-
-// The executive plans a robot task beside a human task under way with the person where they stand at that
-// moment, reaching for their slot. Along a task the person steps to the cube and to the slot, nearer the
-// robot's places than where they stand idle: a pair that cannot be planned at one of those stances is
-// found blocking too. (On mosaic-9 the robot's B3 fitted beside the human's C2 seen from where the person
-// stands idle, and failed at every dispatch beside it in the cell, the robot waiting out the human task.)
-TEST(DurationEstimate, AHumanTaskBlocksWhereverThePersonStandsAlongIt) {
-  const Mosaic& mosaic = Nine();
-  auto estimate = mosaic.Estimate(Capped());
-  ASSERT_TRUE(estimate.ok()) << estimate.status();
-  const auto slot_of = [](const std::string& task) { return task.substr(std::string("PickPlace_").size()); };
-  const auto blocking = [&](const std::string& robot_task, const std::string& human_task) {
-    return std::any_of(estimate->synergy.begin(), estimate->synergy.end(), [&](const model::SynergyEntry& e) {
-      return e.robot_task_id == robot_task && e.human_task_id == human_task && e.blocking;
-    });
-  };
-  const auto plans = [&](const model::Scene& scene, const std::string& robot_task, const std::string& human_task) {
-    action::PickAndPlaceRequest request;
-    request.object.tags = model::FindSlot(scene, slot_of(robot_task))->required_tags;
-    request.slot_label = slot_of(robot_task);
-    request.human = {false, slot_of(human_task)};
-    request.max_iterations = 100;
-    request.movement_budget_s = 60.0;
-    return action::PlanPickAndPlace(scene, mosaic.world, mosaic.ik, request, nullptr, {}).ok();
-  };
-  std::vector<std::string> human_tasks;
-  for (const model::Task& task : mosaic.model.tasks) {
-    for (const model::TaskDuration& d : task.durations) {
-      if (d.worker_id == "human") human_tasks.push_back(task.id);
-    }
-  }
-  int blocked_stepped_up = 0;  // pairs that plan beside the idle stance and fail at another one
-  for (const RobotTaskEstimate& task : estimate->robot_tasks) {
-    for (const std::string& human_task : human_tasks) {
-      if (human_task == task.task_id) continue;
-      const model::Slot& slot = *model::FindSlot(mosaic.scene, slot_of(human_task));
-      std::vector<const model::Object*> cubes;
-      for (const model::Object& o : mosaic.scene.objects) {
-        if (model::HasAllTags(o.tags, slot.required_tags)) cubes.push_back(&o);
-      }
-      const model::Object* cube = CubeTheHumanTakes(cubes, mosaic.scene.human);
-      ASSERT_NE(cube, nullptr) << human_task;
-      const auto& c = cube->pose.position;
-      const auto& p = slot.pose.position;
-      const HumanTaskMotion motion(mosaic.scene.human, {c.x, c.y, c.z}, {p.x, p.y, p.z}, 10.0);
-      // At the cube, on the way to the slot, at the slot (the middles of the phases).
-      for (double elapsed : {3.5, 5.5, 7.5}) {
-        model::Scene stance = mosaic.scene;
-        stance.human = motion.ReachAt(elapsed).base;
-        if (plans(stance, task.task_id, human_task)) continue;
-        EXPECT_TRUE(blocking(task.task_id, human_task))
-            << task.task_id << " cannot be planned beside " << human_task << " with the person " << elapsed
-            << " s into its 10 s, which is not found blocking";
-        blocked_stepped_up += plans(mosaic.scene, task.task_id, human_task);
-        break;
-      }
-    }
-  }
-  EXPECT_GT(blocked_stepped_up, 0) << "mosaic-9 has a pair that only the person stepped up to the table blocks";
 }
 
 TEST(DurationEstimate, RepeatsForASeedWhateverTheThreadsAndVariesWithIt) {
