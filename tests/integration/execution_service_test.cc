@@ -374,10 +374,7 @@ TEST_F(ExecutionServiceTest, OneExecutionAtATimeAndCancelStopsTheWorkers) {
   ASSERT_TRUE(executions_->CancelExecution(CallContext(kCallS).get(), cancel, &cancelled).ok());
   EXPECT_EQ(cancelled.execution().state(), v1::EXECUTION_STATE_CANCELLED);
   // The robot had a dispatch or not; the last message it gets is the stop.
-  std::optional<v1::ConnectWorkerResponse> message;
-  do {
-    message = robot.Next();
-  } while (message && !message->stop());
+  const std::optional<v1::ConnectWorkerResponse> message = robot.NextStop();
   ASSERT_TRUE(message.has_value());
   EXPECT_THAT(message->stop_reason(), HasSubstr("CANCELLED"));
   EXPECT_TRUE(robot.Close().ok());
@@ -749,8 +746,6 @@ TEST_F(ExecutionServiceTest, AFinishedReportNamingACubeTheSlotCannotTakeIsRefuse
   EXPECT_EQ(Task(Get(started.id()), task)->object_id(), dispatch->object_choices(0));
 }
 
-// A worker whose stream dropped (or went silent) between a dispatch and its start gets the dispatch again
-// on its new stream, which replaces the old one; a report sent again is answered, not taken twice.
 // A worker whose stream the stop went to may never have read it (a half-open peer): connecting again after
 // the end, it is told to stop at once, and nothing else. (The simulated cell's robot, idle once its last
 // task was done, waited for good on a new stream while the human ended the execution.)
@@ -761,11 +756,7 @@ TEST_F(ExecutionServiceTest, AWorkerThatReconnectsAfterTheEndIsToldToStop) {
   cancel.set_execution_id(started.id());
   v1::CancelExecutionResponse cancelled;
   ASSERT_TRUE(executions_->CancelExecution(CallContext(kCallS).get(), cancel, &cancelled).ok());
-  std::optional<v1::ConnectWorkerResponse> message;
-  do {
-    message = robot.Next();
-  } while (message && !message->stop());
-  ASSERT_TRUE(message.has_value()) << "the first stream is told to stop";
+  ASSERT_TRUE(robot.NextStop().has_value()) << "the first stream is told to stop";
   Worker again(*executions_, started.id(), "robot");
   const std::optional<v1::ConnectWorkerResponse> first = again.Next();
   ASSERT_TRUE(first.has_value()) << "nothing was sent to the worker that reconnected after the end";
@@ -775,6 +766,8 @@ TEST_F(ExecutionServiceTest, AWorkerThatReconnectsAfterTheEndIsToldToStop) {
   EXPECT_TRUE(again.Close().ok());
 }
 
+// A worker whose stream dropped (or went silent) between a dispatch and its start gets the dispatch again
+// on its new stream, which replaces the old one; a report sent again is answered, not taken twice.
 TEST_F(ExecutionServiceTest, AReconnectingWorkerTakesOverItsIdAndGetsItsDispatchAgain) {
   const v1::Execution started = StartMosaic();
   Worker first(*executions_, started.id(), "robot");

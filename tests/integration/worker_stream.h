@@ -92,6 +92,15 @@ class Worker {
     return std::nullopt;
   }
 
+  // The stop, skipping every message before it, waiting up to 20 s for each message.
+  std::optional<v1::ConnectWorkerResponse> NextStop() {
+    std::optional<v1::ConnectWorkerResponse> message;
+    do {
+      message = Next();
+    } while (message && !message->stop());
+    return message;
+  }
+
   // Ends the stream from this side without a half-close, as a peer that vanished would leave it.
   void Abandon() { context_->TryCancel(); }
 
