@@ -26,8 +26,10 @@ std::optional<double> MeanOf(const std::vector<double>& samples) {
   return mean;
 }
 
-// The prior `duration` updated by `samples` (their mean `mean`), as ApplyDurationHistory states.
-void Refine(const std::vector<double>& samples, double mean, double prior_weight, model::TaskDuration& duration) {
+// The prior `duration` updated by `samples` (their mean `mean`), as ApplyDurationHistory states, but for
+// the worker's reach, applied once every task is refined. Returns the samples' reach relative to the new
+// nominal.
+double Refine(const std::vector<double>& samples, double mean, double prior_weight, model::TaskDuration& duration) {
   const double n = static_cast<double>(samples.size());
   const double prior_share = prior_weight / (prior_weight + n);
   const double nominal = (prior_weight * duration.nominal_s + n * mean) / (prior_weight + n);
@@ -41,6 +43,7 @@ void Refine(const std::vector<double>& samples, double mean, double prior_weight
       prior_share * (std::abs(duration.nominal_s - nominal) + duration.delta_s) + (1.0 - prior_share) * spread;
   duration.nominal_s = nominal;
   duration.delta_s = std::max(0.0, std::min(std::max(reach, blended), nominal));
+  return reach / nominal;
 }
 
 // The median of `ratios` (observed over nominal, not empty), shrunk towards 1 as the estimate, worth
@@ -101,15 +104,24 @@ absl::Status ApplyDurationHistory(const DurationHistory& history, model::Process
                                   const DurationHistoryOptions& options) {
   const auto calibration = WorkerCalibration(history, model, options);  // of the estimates, before any update
   if (!calibration.ok()) return calibration.status();
+  std::map<std::string, double> worker_reach;  // the largest relative reach of a worker's samples
   for (model::Task& task : model.tasks) {
     for (model::TaskDuration& duration : task.durations) {
       const auto observed = history.find({duration.worker_id, task.id});
       const std::optional<double> mean = observed == history.end() ? std::nullopt : MeanOf(observed->second);
       if (mean) {
-        Refine(observed->second, *mean, options.prior_weight, duration);
+        double& reach = worker_reach[duration.worker_id];
+        reach = std::max(reach, Refine(observed->second, *mean, options.prior_weight, duration));
       } else if (const auto factor = calibration->find(duration.worker_id); factor != calibration->end()) {
         duration.nominal_s *= factor->second;
         duration.delta_s *= factor->second;
+      }
+    }
+  }
+  for (model::Task& task : model.tasks) {
+    for (model::TaskDuration& duration : task.durations) {
+      if (auto reach = worker_reach.find(duration.worker_id); reach != worker_reach.end()) {
+        duration.delta_s = std::min(std::max(duration.delta_s, reach->second * duration.nominal_s), duration.nominal_s);
       }
     }
   }

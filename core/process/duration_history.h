@@ -31,11 +31,16 @@ struct DurationHistoryOptions {
 //   nominal = (w p + n m) / (w + n);
 //   delta   = max(max |s_i - nominal|, w / (w + n) (|p - nominal| + d) + n / (w + n) S),
 // i.e. the bound holds every sample, and the prior's bound about the new nominal and the samples' spread
-// weigh in as the nominal's parts do: with no sample it is the prior's, with many the samples' own. Then
-// clamped to 0 <= delta <= nominal (a sample beyond twice the nominal stays outside). A duration the
-// history did not observe is scaled by its worker's calibration (the estimate is off for unobserved tasks
-// as it was for the observed ones); a worker without observations keeps its estimates. Samples whose mean
-// is not a positive finite number are ignored. INVALID_ARGUMENT, the model untouched, for invalid options.
+// weigh in as the nominal's parts do: with no sample it is the prior's, with many the samples' own. A
+// duration the history did not observe is scaled by its worker's calibration (the estimate is off for
+// unobserved tasks as it was for the observed ones); a worker without observations keeps its estimates.
+// Then every duration of a worker with observations holds the worker's reach, r = the largest
+// |s_i - nominal| / nominal over all its observed tasks: delta = max(delta, r nominal). What moves a
+// worker's durations (the robot slowed or held beside the person, the person's own pace) belongs to the
+// cell more than to a task, and a bound from a task's few samples alone is passed by its next sample about
+// once in n + 1 executions, a whole plan's tasks together once or more a run. Last, clamped to
+// 0 <= delta <= nominal (a sample beyond twice the nominal stays outside). Samples whose mean is not a
+// positive finite number are ignored. INVALID_ARGUMENT, the model untouched, for invalid options.
 absl::Status ApplyDurationHistory(const DurationHistory& history, model::ProcessModel& model,
                                   const DurationHistoryOptions& options = {});
 

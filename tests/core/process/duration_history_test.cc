@@ -6,6 +6,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -110,7 +111,9 @@ TEST(DurationHistory, AnUnobservedTaskIsScaledByItsWorkersCalibration) {
   ASSERT_TRUE(ApplyDurationHistory(history, m).ok());
   EXPECT_DOUBLE_EQ(WorkerCalibration(history, TwoTasks()).value().at("human"), 17.0 / 15.0);
   EXPECT_DOUBLE_EQ(m.tasks[2].durations[0].nominal_s, 10.0 * 17.0 / 15.0);
-  EXPECT_DOUBLE_EQ(m.tasks[2].durations[0].delta_s, 2.0 * 17.0 / 15.0);
+  // Its bound scaled too, then widened to the human's reach: a's sample 8 is 1.5 from a's nominal
+  // (3 * 6 + 8) / 4 = 6.5, 3/13 of it (b's is 0.75 of 5.25, less).
+  EXPECT_DOUBLE_EQ(m.tasks[2].durations[0].delta_s, std::max(2.0 * 17.0 / 15.0, 3.0 / 13.0 * 10.0 * 17.0 / 15.0));
   EXPECT_DOUBLE_EQ(m.tasks[0].durations[0].nominal_s, 4.0);  // the robot: no observation, no calibration
 }
 
@@ -119,8 +122,34 @@ TEST(DurationHistory, OneOddTaskDoesNotRescaleTheWholeWorker) {
   // a took twice its estimate once: b, unobserved, grows by (3 + 2) / 4 = 1.25, not by 2.
   ASSERT_TRUE(ApplyDurationHistory({{{"human", "a"}, {12.0}}}, m).ok());
   EXPECT_DOUBLE_EQ(m.tasks[1].durations[0].nominal_s, 5.0 * 1.25);
-  EXPECT_DOUBLE_EQ(m.tasks[1].durations[0].delta_s, 1.25 * 1.25);
+  // Its bound, 1.25 * 1.25 scaled, widens to the human's reach: 12 is 4.5 from a's nominal 7.5, 0.6 of it.
+  EXPECT_DOUBLE_EQ(m.tasks[1].durations[0].delta_s, 0.6 * 5.0 * 1.25);
   ExpectBoundHolds(m.tasks[0].durations[1], {12.0});
+}
+
+// A worker's deviations belong to the cell (the robot slowed beside the person): a task whose few samples
+// agree keeps a bound as wide, relative to its nominal, as the worker's widest; another worker's are its own.
+TEST(DurationHistory, EveryDurationOfAWorkerHoldsTheWorkersWidestRelativeReach) {
+  model::ProcessModel m;
+  m.workers = {{"robot", model::WorkerKind::kRobot, {}}, {"human", model::WorkerKind::kHuman, {}}};
+  m.tasks = {{"a", {{"robot", 10.0, 0.1}}}, {"b", {{"robot", 5.0, 0.1}}}, {"c", {{"human", 8.0, 0.2}}}};
+  m.targets = {{"all", {"a", "b", "c"}}};
+  // a: all at 10, nominal 10; b: once slowed to 9, nominal (3 * 5 + 5 + 5 + 9) / 6 = 5.667.
+  const DurationHistory history = {
+      {{"robot", "a"}, {10.0, 10.0, 10.0}}, {{"robot", "b"}, {5.0, 5.0, 9.0}}, {{"human", "c"}, {8.0, 8.0, 8.0}}};
+  ASSERT_TRUE(ApplyDurationHistory(history, m).ok());
+  const model::TaskDuration& a = m.tasks[0].durations[0];
+  const model::TaskDuration& b = m.tasks[1].durations[0];
+  const model::TaskDuration& c = m.tasks[2].durations[0];
+  const double reach = (9.0 - b.nominal_s) / b.nominal_s;
+  EXPECT_DOUBLE_EQ(b.delta_s, reach * b.nominal_s);
+  EXPECT_DOUBLE_EQ(a.nominal_s, 10.0);
+  EXPECT_DOUBLE_EQ(a.delta_s, reach * 10.0);
+  // The same slowdown on a, as long relative to it, is inside its bound.
+  EXPECT_LE(10.0 * (1.0 + reach), a.max_s() + 1e-9);
+  ExpectBoundHolds(b, {5.0, 5.0, 9.0});
+  // The human's samples agree: its bound is the prior's share of it only.
+  EXPECT_LT(c.delta_s, 0.2);
 }
 
 TEST(DurationHistory, TheSpreadNeverExceedsTheNominalAndUnusableSamplesAreIgnored) {
