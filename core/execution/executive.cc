@@ -267,33 +267,25 @@ std::optional<Dispatch> Executive::DispatchTask(const std::string& task, double 
 
 void Executive::WaitBesideHumans(const std::string& task, const std::vector<std::string>& humans, double now_s) {
   TaskRecord& record = records_.at(task);
-  const process::PlannedTask& planned = network_.tasks.at(task);
   // The person's reach, passing through the robot's workspace along a task, is what blocks an action
-  // beside it, and it often clears within that task: a replan for each block would cost more than the
-  // wait. So the plan holds while the retry keeps inside the task's start window, the human tasks beside
-  // it are those under way at its first block (the person's next task is no passing reach), and the robot
-  // has waited no longer than the task itself takes: past that, doing another task meanwhile would have
-  // paid, as in the break-even rule of renting against buying, which never waits more than twice the
-  // better choice. Otherwise the task waits for the human tasks under way, and the robot does meanwhile
-  // what else the plan allows.
+  // beside it; it clears within that task, and a replan for each block would cost more than the wait.
+  // So the plan holds while the retry keeps inside the task's start window and the human tasks beside it
+  // are those under way at its first block, which bounds the hold by their durations. A human task begun
+  // since (the person's next task, not a passing reach) or a retry past the window is planned around: the
+  // task waits for the human tasks under way, and the robot does meanwhile what else the plan allows.
   const bool first_block = record.blocked_beside.empty();
-  if (first_block) record.first_block_s = now_s;
   bool another_human_task = false;
   for (const std::string& human : humans)
     another_human_task |= record.blocked_beside.insert(human).second && !first_block;
-  const double latest_start = origin_s_ + network_.network.Latest(planned.start);
+  const double latest_start = origin_s_ + network_.network.Latest(network_.tasks.at(task).start);
   const bool past_window = record.retry_at_s > latest_start + options_.tolerance_s;
-  const bool past_break_even =
-      record.retry_at_s - record.first_block_s > planned.duration.nominal_s + options_.tolerance_s;
-  if (!another_human_task && !past_window && !past_break_even) return;
+  if (!another_human_task && !past_window) return;
   std::set<std::string>& waits = waits_for_[task];
   const size_t before = waits.size();
   waits.insert(humans.begin(), humans.end());
   if (waits.size() != before) {
     Replan(now_s, StrCat(task, " waits for the human tasks under way",
-                         past_window       ? " (its retry would pass its start window)"
-                         : past_break_even ? " (blocked for longer than it takes)"
-                                           : ""));
+                         past_window ? " (its retry would pass its start window)" : ""));
   }
 }
 

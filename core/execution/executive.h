@@ -307,7 +307,6 @@ class Executive {
     double retry_at_s = 0.0;
     // The human tasks under way beside its blocked actions since the last success, from the first block.
     std::set<std::string> blocked_beside;
-    double first_block_s = 0.0;  // when, if blocked_beside is not empty
     double distance_rad = 0.0;
     double safety_hold_s = 0.0;
     std::string object_id;         // the object used, once done

@@ -682,40 +682,6 @@ TEST(Executive, ARobotTaskBlockedBesideTheHumansNextTaskTooWaitsForItWhileTheRob
   EXPECT_TRUE(another_meanwhile) << "the robot idled while its task waited";
 }
 
-// A block that lasts longer than the robot's task takes is planned around even while only the human task
-// of the first block is under way: the robot has by then idled as long as doing another task would have
-// taken, and does one.
-TEST(Executive, ARobotTaskBlockedForLongerThanItTakesWaitsForTheHumanWhileTheRobotDoesAnotherTask) {
-  model::ProcessModel m;
-  m.workers = {{"robot", model::WorkerKind::kRobot, {}}, {"human", model::WorkerKind::kHuman, {}}};
-  m.tasks = {{"r1", {{"robot", 3.0, 0.5}}}, {"r2", {{"robot", 3.0, 0.5}}}, {"h", {{"human", 20.0, 2.0}}}};
-  m.targets = {{"all", {"r1", "r2", "h"}}};
-  const model::ProcessPlan plan = PlanOf(m);
-  const std::string robot_task = FirstTaskOf(plan, "robot");
-  const std::string other = robot_task == "r1" ? "r2" : "r1";
-  ScriptedActionPlanner planner;
-  planner.blocked_by[robot_task] = {"h"};
-  const ExecutionRun run = Execute(m, {}, planner);
-  ASSERT_EQ(run.state, ExecutionState::kSucceeded) << run.failure;
-  ExpectEveryTaskDoneOnceByAnAllowedWorker(m, run);
-  const std::optional<double> blocked = FirstBlock(run, robot_task);
-  ASSERT_TRUE(blocked) << robot_task << " was never planned beside h";
-  const std::vector<ExecutionEvent> waits = WaitReplans(run);
-  ASSERT_EQ(waits.size(), 1u);
-  EXPECT_THAT(waits.front().detail, HasSubstr("blocked for longer than it takes"));
-  // Not before the robot had waited as long as its task takes, and at the first retry after.
-  const double retry_wait_s = ExecutiveOptions{}.retry_wait_s;
-  EXPECT_GT(waits.front().time_s, *blocked + 3.0 - retry_wait_s);
-  EXPECT_LE(waits.front().time_s, *blocked + 3.0 + 1e-9);
-  std::map<std::string, double> sent;
-  for (const auto& [sent_s, dispatch] : run.dispatches) sent[dispatch.task_id] = sent_s;
-  const auto human =
-      std::find_if(run.progress.begin(), run.progress.end(), [](const auto& p) { return p.task_id == "h"; });
-  ASSERT_NE(human, run.progress.end());
-  EXPECT_LT(sent.at(other), *human->actual_end_s) << "the robot idled beside the human task";
-  EXPECT_GE(sent.at(robot_task), *human->actual_end_s - 1e-9);
-}
-
 // A held schedule (FIXED_DURATION) leaves a task a start window that a retry can pass: a retry that would
 // is not waited for; the task waits for the human tasks under way at once, replanned.
 TEST(Executive, ARobotTaskBlockedBesideAHumanIsReplannedAtOnceWhenItsRetryWouldPassItsStartWindow) {
