@@ -240,16 +240,21 @@ std::optional<Dispatch> Executive::DispatchTask(const std::string& task, double 
         record.retry_at_s = now_s + latency + options_.retry_wait_s;
         Log(now_s, ExecutionEventKind::kActionRetry, task, record.worker_id,
             StrCat(why, " (attempt ", attempts, " of ", allowed, beside_human ? " beside a human task" : "", ")"));
-        if (beside_human) WaitBesideHumans(task, request.concurrent_human_tasks, now_s);
+        if (beside_human) {
+          // The human's reach may be what blocks it: it waits for the human tasks under way, and the rest
+          // is replanned so that the robot does meanwhile what else the plan allows.
+          std::set<std::string>& waits = waits_for_[task];
+          const size_t before = waits.size();
+          waits.insert(request.concurrent_human_tasks.begin(), request.concurrent_human_tasks.end());
+          if (waits.size() != before) Replan(now_s, StrCat(task, " waits for the human tasks under way"));
+        }
       } else {
         record.failed_attempts = record.failed_attempts_beside_human = 0;
-        record.blocked_beside.clear();
         Reallocate(task, now_s, why);
       }
       return std::nullopt;
     }
     record.failed_attempts = record.failed_attempts_beside_human = 0;
-    record.blocked_beside.clear();
     waits_for_.erase(task);
     // The robot starts once its action is planned.
     dispatch.start_window.lower_s = std::max(dispatch.start_window.lower_s, now_s + latency);
@@ -263,30 +268,6 @@ std::optional<Dispatch> Executive::DispatchTask(const std::string& task, double 
   Log(now_s, ExecutionEventKind::kDispatched, task, record.worker_id,
       StrCat("start in [", dispatch.start_window.lower_s, ", ", dispatch.start_window.upper_s, "] s"));
   return dispatch;
-}
-
-void Executive::WaitBesideHumans(const std::string& task, const std::vector<std::string>& humans, double now_s) {
-  TaskRecord& record = records_.at(task);
-  // The person's reach, passing through the robot's workspace along a task, is what blocks an action
-  // beside it; it clears within that task, and a replan for each block would cost more than the wait.
-  // So the plan holds while the retry keeps inside the task's start window and the human tasks beside it
-  // are those under way at its first block, which bounds the hold by their durations. A human task begun
-  // since (the person's next task, not a passing reach) or a retry past the window is planned around: the
-  // task waits for the human tasks under way, and the robot does meanwhile what else the plan allows.
-  const bool first_block = record.blocked_beside.empty();
-  bool another_human_task = false;
-  for (const std::string& human : humans)
-    another_human_task |= record.blocked_beside.insert(human).second && !first_block;
-  const double latest_start = origin_s_ + network_.network.Latest(network_.tasks.at(task).start);
-  const bool past_window = record.retry_at_s > latest_start + options_.tolerance_s;
-  if (!another_human_task && !past_window) return;
-  std::set<std::string>& waits = waits_for_[task];
-  const size_t before = waits.size();
-  waits.insert(humans.begin(), humans.end());
-  if (waits.size() != before) {
-    Replan(now_s, StrCat(task, " waits for the human tasks under way",
-                         past_window ? " (its retry would pass its start window)" : ""));
-  }
 }
 
 std::vector<Dispatch> Executive::Step() {

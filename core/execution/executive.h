@@ -305,8 +305,6 @@ class Executive {
     int failed_attempts = 0;  // robot actions that could not be planned, since the last success
     int failed_attempts_beside_human = 0;  // of those, made while a human task was under way
     double retry_at_s = 0.0;
-    // The human tasks under way beside its blocked actions since the last success, from the first block.
-    std::set<std::string> blocked_beside;
     double distance_rad = 0.0;
     double safety_hold_s = 0.0;
     std::string object_id;         // the object used, once done
@@ -349,9 +347,6 @@ class Executive {
   // The tasks before `task` on its worker's timeline and by precedence have ended.
   bool PredecessorsDone(const std::string& task) const;
   std::optional<Dispatch> DispatchTask(const std::string& task, double now_s);
-  // After robot task `task`'s action could not be planned beside human tasks `humans`: holds the plan
-  // while the block may pass, or makes the task wait for them and replans.
-  void WaitBesideHumans(const std::string& task, const std::vector<std::string>& humans, double now_s);
   TaskProgress ProgressOf(const std::string& task) const;
   void Log(double time_s, ExecutionEventKind kind, const std::string& task, const std::string& worker,
            std::string detail = {});

@@ -577,134 +577,43 @@ TEST(Executive, AnUnplannableRobotActionIsRetriedThenMovedToTheHuman) {
   for (size_t i = 1; i < attempts.size(); ++i) EXPECT_GE(attempts[i] - attempts[i - 1], 1.5 - 1e-9);
 }
 
-// The first task of `worker` in `plan`.
-std::string FirstTaskOf(const model::ProcessPlan& plan, const std::string& worker) {
-  for (const auto& timeline : plan.timelines) {
-    if (timeline.worker_id == worker && !timeline.tokens.empty()) return timeline.tokens.front().value;
-  }
-  return {};
-}
-
-// The first time `task`'s action could not be planned in `run`.
-std::optional<double> FirstBlock(const ExecutionRun& run, const std::string& task) {
-  for (const ExecutionEvent& e : run.history) {
-    if (e.kind == ExecutionEventKind::kActionRetry && e.task_id == task) return e.time_s;
-  }
-  return std::nullopt;
-}
-
-// The latest end of the human tasks under way at `time_s` in `run`.
-double EndOfHumanTasksUnderWayAt(const ExecutionRun& run, double time_s) {
-  double end = 0.0;
-  for (const TaskProgress& task : run.progress) {
-    if (task.worker_id == "human" && *task.actual_start_s <= time_s && *task.actual_end_s > time_s) {
-      end = std::max(end, *task.actual_end_s);
-    }
-  }
-  return end;
-}
-
-std::vector<ExecutionEvent> WaitReplans(const ExecutionRun& run) {
-  std::vector<ExecutionEvent> waits;
-  for (const ExecutionEvent& e : run.history) {
-    if (e.kind == ExecutionEventKind::kReplanned &&
-        e.detail.find("waits for the human tasks under way") != std::string::npos) {
-      waits.push_back(e);
-    }
-  }
-  return waits;
-}
-
-// The person's reach blocks the robot's first task while the human's first task is under way, and only
-// then: the robot retries, the plan holds, and the task is dispatched once that human task has ended.
-TEST(Executive, ARobotTaskBlockedBesideAHumanTaskHoldsThePlanUntilTheBlockPasses) {
+TEST(Executive, ARobotTaskBlockedBesideAHumanWaitsForItWhileTheRobotDoesAnotherTask) {
   const model::ProcessModel m = CellModel();
   const model::ProcessPlan plan = PlanOf(m);
-  const std::string robot_task = FirstTaskOf(plan, "robot");
-  const std::string human_task = FirstTaskOf(plan, "human");
-  ASSERT_FALSE(robot_task.empty());
-  ASSERT_FALSE(human_task.empty());
+  std::string first_robot_task;
+  for (const auto& timeline : plan.timelines) {
+    if (timeline.worker_id == "robot" && !timeline.tokens.empty()) first_robot_task = timeline.tokens.front().value;
+  }
+  ASSERT_FALSE(first_robot_task.empty());
   ScriptedActionPlanner planner;
-  planner.blocked_by[robot_task] = {human_task};
+  planner.failing_beside_human = {first_robot_task};
   const ExecutionRun run = Execute(m, {}, planner);
   ASSERT_EQ(run.state, ExecutionState::kSucceeded) << run.failure;
   ExpectEveryTaskDoneOnceByAnAllowedWorker(m, run);
-  const std::optional<double> blocked = FirstBlock(run, robot_task);
-  ASSERT_TRUE(blocked) << robot_task << " was never planned beside " << human_task;
-  EXPECT_EQ(run.metrics.replans, 0);
-  EXPECT_EQ(Count(run, ExecutionEventKind::kReallocated), 0);
-  const auto dispatched = std::find_if(run.dispatches.begin(), run.dispatches.end(),
-                                       [&](const auto& d) { return d.second.task_id == robot_task; });
-  ASSERT_NE(dispatched, run.dispatches.end());
-  const double humans_end = EndOfHumanTasksUnderWayAt(run, *blocked);
-  ASSERT_GT(humans_end, *blocked);
-  EXPECT_GE(dispatched->first, humans_end - 1e-9);
-  // It was retried, a wait apart, until then.
-  EXPECT_GE(Count(run, ExecutionEventKind::kActionRetry),
-            static_cast<int>(std::floor((humans_end - *blocked) / ExecutiveOptions{}.retry_wait_s)));
-}
-
-// A block that outlasts the human tasks under way at the first one (here the robot's action fails beside
-// any human task) is not a passing reach: once the human's next task blocks it too, the task waits for the
-// human tasks under way, and the rest is replanned so that the robot does another task meanwhile.
-TEST(Executive, ARobotTaskBlockedBesideTheHumansNextTaskTooWaitsForItWhileTheRobotDoesAnotherTask) {
-  const model::ProcessModel m = CellModel();
-  const std::string robot_task = FirstTaskOf(PlanOf(m), "robot");
-  ASSERT_FALSE(robot_task.empty());
-  ScriptedActionPlanner planner;
-  planner.failing_beside_human = {robot_task};
-  const ExecutionRun run = Execute(m, {}, planner);
-  ASSERT_EQ(run.state, ExecutionState::kSucceeded) << run.failure;
-  ExpectEveryTaskDoneOnceByAnAllowedWorker(m, run);
-  EXPECT_EQ(Count(run, ExecutionEventKind::kReallocated), 0);
-  const std::optional<double> blocked = FirstBlock(run, robot_task);
-  ASSERT_TRUE(blocked) << robot_task << " was never planned beside a human task";
-  const std::vector<ExecutionEvent> waits = WaitReplans(run);
-  ASSERT_FALSE(waits.empty()) << "the robot held its plan through the human's next task";
-  // Not while the human tasks of the first block were under way.
-  const double first_humans_end = EndOfHumanTasksUnderWayAt(run, *blocked);
-  ASSERT_GT(first_humans_end, *blocked);
-  EXPECT_GE(waits.front().time_s, first_humans_end - 1e-9);
-  EXPECT_THAT(waits.front().detail, HasSubstr(robot_task));
-  // Then, before the task was dispatched, the robot did another one.
+  // When it was blocked, and the human tasks under way then.
+  const auto blocked = std::find_if(run.history.begin(), run.history.end(), [&](const ExecutionEvent& e) {
+    return e.kind == ExecutionEventKind::kActionRetry && e.task_id == first_robot_task;
+  });
+  ASSERT_NE(blocked, run.history.end()) << first_robot_task << " was never planned beside a human task";
+  double humans_end = 0.0;
+  for (const TaskProgress& task : run.progress) {
+    if (task.worker_id == "human" && *task.actual_start_s <= blocked->time_s && *task.actual_end_s > blocked->time_s) {
+      humans_end = std::max(humans_end, *task.actual_end_s);
+    }
+  }
+  ASSERT_GT(humans_end, blocked->time_s);
   double dispatched_s = -1.0;
   bool another_meanwhile = false;
   for (const auto& [sent_s, dispatch] : run.dispatches) {
-    if (dispatch.task_id == robot_task) dispatched_s = sent_s;
-    if (dispatch.worker_id == "robot" && dispatch.task_id != robot_task && sent_s >= waits.front().time_s &&
-        dispatched_s < 0.0) {
+    if (dispatch.task_id == first_robot_task) dispatched_s = sent_s;
+    if (dispatch.worker_id == "robot" && dispatch.task_id != first_robot_task && sent_s >= blocked->time_s &&
+        sent_s < humans_end && dispatched_s < 0.0) {
       another_meanwhile = true;
     }
   }
-  ASSERT_GE(dispatched_s, 0.0);
-  EXPECT_GE(dispatched_s, EndOfHumanTasksUnderWayAt(run, waits.front().time_s) - 1e-9)
-      << "dispatched before the human task it waited for ended";
+  EXPECT_GE(dispatched_s, humans_end - 1e-9) << "dispatched before the human task beside it ended";
   EXPECT_TRUE(another_meanwhile) << "the robot idled while its task waited";
-}
-
-// A held schedule (FIXED_DURATION) leaves a task a start window that a retry can pass: a retry that would
-// is not waited for; the task waits for the human tasks under way at once, replanned.
-TEST(Executive, ARobotTaskBlockedBesideAHumanIsReplannedAtOnceWhenItsRetryWouldPassItsStartWindow) {
-  const model::ProcessModel m = CellModel();
-  ExecutiveOptions options;
-  options.replanning.fixed_durations = true;
-  options.retry_wait_s = 10.0;  // longer than any task: past the latest start of a task held to its schedule
-  const model::ProcessPlan plan = PlanOf(m, options.replanning);
-  const std::string robot_task = FirstTaskOf(plan, "robot");
-  const std::string human_task = FirstTaskOf(plan, "human");
-  ASSERT_FALSE(robot_task.empty());
-  ASSERT_FALSE(human_task.empty());
-  ScriptedActionPlanner planner;
-  planner.blocked_by[robot_task] = {human_task};
-  const ExecutionRun run = Execute(m, {}, planner, options);
-  ASSERT_EQ(run.state, ExecutionState::kSucceeded) << run.failure;
-  ExpectEveryTaskDoneOnceByAnAllowedWorker(m, run);
-  const std::optional<double> blocked = FirstBlock(run, robot_task);
-  ASSERT_TRUE(blocked) << robot_task << " was never planned beside " << human_task;
-  const std::vector<ExecutionEvent> waits = WaitReplans(run);
-  ASSERT_FALSE(waits.empty());
-  EXPECT_NEAR(waits.front().time_s, *blocked, 1e-9);
-  EXPECT_THAT(waits.front().detail, HasSubstr("its retry would pass its start window"));
+  EXPECT_EQ(Count(run, ExecutionEventKind::kReallocated), 0);
 }
 
 // The pairs of a plan that overlap in its expected schedule, robot's task first.
