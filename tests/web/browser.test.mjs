@@ -779,6 +779,10 @@ test("tandem-web in headless Chromium", { timeout: 900000 }, async (t) => {
     await consolePage.waitForSelector('#execution-state[data-state="EXECUTION_STATE_RUNNING"]', { timeout: 60000 });
     assert.equal(await consolePage.locator("#execution-summary").getAttribute("data-execution-id"), running);
     await consolePage.waitForSelector('#event-log li[data-kind="EXECUTION_EVENT_KIND_RESUMED"]', { timeout: 15000 });
+    // Joined: its stream connected again. The task shown before the server went away stays on the screen
+    // while the stream reconnects, so a task in view does not show the join; cancelled before it, the
+    // screen would never be sent the stop below, and would look for the next execution without "ended".
+    await workerPage.waitForSelector('#connection[data-state="connected"]', { timeout: 60000 });
     await workerPage.waitForSelector("#current:not([hidden])", { timeout: 60000 });
 
     // Cancel: the console shows it cancelled, the worker screen is told to stop and waits for the next.
