@@ -267,7 +267,8 @@ class Estimator {
   Sample PlanLaterSample(size_t t, int s, const std::vector<std::string>& interfering, SeparationMonitor& monitor) const;
   std::vector<Interference> SynergyOf(size_t t, SeparationMonitor& monitor, const std::vector<Box>& human_boxes) const;
   // Whether the robot's placing configurations of its first sample collide with the mannequin reaching
-  // for `human`'s slot: the action cannot be planned while that task is under way, and the robot waits.
+  // for `human`'s slot from where the person stands at some instant of that task: an action planned then
+  // cannot be, and the robot waits.
   bool BlockedBy(const Sample& sample, const HumanTaskInput& human, collision::CollisionChecker& checker) const;
   // Plays each planned sample of robot task `t` beside the human at work: the task under way when the
   // robot starts is one that does not block it (the executive waits for those to end); those the human
@@ -372,10 +373,9 @@ Sample Estimator::PlanLaterSample(size_t t, int s, const std::vector<std::string
 }
 
 bool Estimator::BlockedBy(const Sample& sample, const HumanTaskInput& human, collision::CollisionChecker& checker) const {
-  auto reaching = action::HumanForPlanning({false, human.slot_label}, scene_, world_, sample.action->start,
-                                           action::PickAndPlaceRequest{}.safety);
-  if (!reaching.ok()) return true;  // the mannequin reaching there touches the robot where it starts
-  if (!checker.SetHumanCapsules(*reaching).ok()) return false;
+  const model::Slot* slot = model::FindSlot(scene_, human.slot_label);
+  if (slot == nullptr) return false;
+  const Eigen::Vector3d slot_point = model::ToIsometry(slot->pose).translation();
   // The robot with the cube it carries, as the planner checks its placing goals; against the human alone:
   // a place pose touches the table and its neighbours by design (the planner exempts it).
   if (!sample.carried.id.empty() && !checker.Attach(sample.carried).ok()) return false;
@@ -386,9 +386,22 @@ bool Estimator::BlockedBy(const Sample& sample, const HumanTaskInput& human, col
   if (!checker.SetAllowedObjects(cubes).ok()) return false;
   // What the planner's validity check keeps from the human: the margin and the sweep allowance.
   const double margin = action::PickAndPlaceRequest{}.safety.padding_m();
-  const bool blocked = std::any_of(sample.place_goals.begin(), sample.place_goals.end(), [&](const std::vector<double>& q) {
-    return checker.Distance(q, 2.0 * margin + 0.1).human.distance <= margin;
-  });
+  // The executive plans against the mannequin reaching for the task's slot from the person's stance of the
+  // moment (the cell publishes it as the person steps along the table), its arm held back only from where
+  // the robot then stands, which the estimate cannot know: so the full reach, from stances through the
+  // task. Blocked when that touches a placing configuration for at least half of the task: an action
+  // planned beside it fails more often than not, and the plan had better not overlap the two.
+  constexpr int kInstants = 20;
+  int blocked_instants = 0;
+  for (int i = 0; i <= kInstants; ++i) {
+    const model::HumanState stance = human.motion.ReachAt(human.motion.duration_s() * i / kInstants).base;
+    if (!checker.SetHumanCapsules(action::HumanPosture(stance, action::ReachFor(stance, slot_point))).ok()) break;
+    const bool touches = std::any_of(
+        sample.place_goals.begin(), sample.place_goals.end(),
+        [&](const std::vector<double>& q) { return checker.Distance(q, 2.0 * margin + 0.1).human.distance <= margin; });
+    if (touches) ++blocked_instants;
+  }
+  const bool blocked = 2 * blocked_instants >= kInstants + 1;
   checker.Detach();
   (void)checker.SetAllowedObjects({});  // an empty list: cannot fail
   return blocked;
@@ -625,8 +638,9 @@ class Digest {
 std::string EstimateDigest(const model::Scene& scene, const robot::RobotModel& robot,
                            const DurationEstimateOptions& options) {
   Digest digest;
-  // What an estimate holds: a stored one of an older form (one without its blocking pairs) is computed anew.
-  constexpr std::int64_t kEstimateForm = 2;
+  // What an estimate holds: a stored one of an older form (one without its blocking pairs, or with pairs
+  // found against a reach held back from the robot's stored configuration) is computed anew.
+  constexpr std::int64_t kEstimateForm = 3;
   digest.Add(kEstimateForm);
   const auto add_pose = [&](const Eigen::Isometry3d& pose) { digest.Add(pose.matrix().data(), sizeof(double) * 16); };
   for (const robot::Joint& joint : robot.joints()) {

@@ -15,7 +15,9 @@
 
 #include "core/action/pick_and_place.h"
 #include "core/cell/duration_estimate.h"
+#include "core/cell/human_motion.h"
 #include "core/collision/collision_world.h"
+#include "core/model/eigen_pose.h"
 #include "core/process/mosaic_model.h"
 #include "core/robot/inverse_kinematics.h"
 #include "tests/common/cancel_at_poll.h"
@@ -162,6 +164,59 @@ TEST(DurationEstimate, EveryHumanTaskBesideWhichTheActionCannotBePlannedIsFoundB
     }
   }
   EXPECT_GT(cannot_plan, 0) << "mosaic-4 has robot places that a human reach blocks";
+}
+
+// The executive plans a robot action against the person reaching for their task's slot from wherever the
+// cell last published them standing, and the person steps along the table through a task. A human task
+// beside which that fails from most of its stances is one the plan must not overlap.
+TEST(DurationEstimate, AHumanTaskFromMostOfWhoseStancesTheActionCannotBePlannedIsFoundBlocking) {
+  const Mosaic& mosaic = Nine();
+  auto estimate = mosaic.Estimate(Capped());
+  ASSERT_TRUE(estimate.ok()) << estimate.status();
+  const auto slot_of = [](const std::string& task) { return task.substr(std::string("PickPlace_").size()); };
+  const auto blocking = [&](const std::string& robot_task, const std::string& human_task) {
+    return std::any_of(estimate->synergy.begin(), estimate->synergy.end(), [&](const model::SynergyEntry& e) {
+      return e.robot_task_id == robot_task && e.human_task_id == human_task && e.blocking;
+    });
+  };
+  // The robot's third-column places, beside the person's tasks on the far row: the person's reach for
+  // C2 blocks B3 only once they have stepped towards C2.
+  int blocked_only_once_stepped = 0;
+  for (const std::string robot_task : {"PickPlace_A3", "PickPlace_B3"}) {
+    for (const std::string human_task : {"PickPlace_C1", "PickPlace_C2", "PickPlace_C3"}) {
+      const model::Slot& slot = *model::FindSlot(mosaic.scene, slot_of(human_task));
+      std::vector<const model::Object*> cubes;
+      for (const model::Object& o : mosaic.scene.objects) {
+        if (o.state == model::ObjectState::kFree && model::HasAllTags(o.tags, slot.required_tags)) cubes.push_back(&o);
+      }
+      const model::Object& cube = *CubeTheHumanTakes(cubes, mosaic.scene.human);
+      const HumanTaskMotion motion(mosaic.scene.human, model::ToIsometry(cube.pose).translation(),
+                                   model::ToIsometry(slot.pose).translation(), 20.0);
+      constexpr int kInstants = 10;
+      int failed = 0;
+      bool failed_at_home = false;
+      for (int i = 0; i <= kInstants; ++i) {
+        model::Scene scene = mosaic.scene;
+        scene.human = motion.ReachAt(motion.duration_s() * i / kInstants).base;
+        action::PickAndPlaceRequest request;
+        request.object.tags = model::FindSlot(mosaic.scene, slot_of(robot_task))->required_tags;
+        request.slot_label = slot_of(robot_task);
+        request.human = {false, slot.label};
+        request.max_iterations = 300;
+        request.movement_budget_s = 60.0;
+        if (action::PlanPickAndPlace(scene, mosaic.world, mosaic.ik, request, nullptr, {}).ok()) continue;
+        ++failed;
+        if (i == 0) failed_at_home = true;
+      }
+      if (2 * failed > kInstants + 1) {
+        EXPECT_TRUE(blocking(robot_task, human_task))
+            << robot_task << " cannot be planned from " << failed << " of " << kInstants + 1 << " stances of "
+            << human_task << ", which is not found blocking";
+        if (!failed_at_home) ++blocked_only_once_stepped;
+      }
+    }
+  }
+  EXPECT_GT(blocked_only_once_stepped, 0) << "a pair that blocks only once the person has stepped";
 }
 
 TEST(DurationEstimate, RepeatsForASeedWhateverTheThreadsAndVariesWithIt) {
