@@ -79,11 +79,15 @@ std::vector<double> LoadWeights(const Domain& d, const std::vector<int>& exclusi
 struct OpenWork {
   std::vector<double> fixed;                                 // per variable: the load it has for sure
   std::vector<std::vector<std::pair<int, double>>> choices;  // per open choice: (variable, duration) options
+  std::vector<ValueRef> forced;  // the open tokens of exclusive variables that `fixed` counts
+  // Every token a completion adds to an exclusive variable is in `forced` or one of `choices`: no choice
+  // leads to further rules.
+  bool complete = true;
 };
 
 OpenWork OpenWorkOf(const DomainIndex& index, const std::vector<Token>& tokens, const std::vector<double>& load) {
   const Domain& d = index.domain;
-  OpenWork work{load, {}};
+  OpenWork work{load, {}, {}, true};
   std::vector<ValueRef> open;
   for (const Token& token : tokens) {
     if (!token.expanded) open.push_back(token.value);
@@ -96,6 +100,7 @@ OpenWork OpenWorkOf(const DomainIndex& index, const std::vector<Token>& tokens, 
       for (const auto& requirement : alternatives[0].requirements) {
         if (d.state_variables[requirement.value.state_variable].exclusive) {
           work.fixed[requirement.value.state_variable] += d.value(requirement.value).expected_duration;
+          work.forced.push_back(requirement.value);
         }
         if (index.rule_of[requirement.value.state_variable][requirement.value.value] >= 0) {
           open.push_back(requirement.value);
@@ -109,6 +114,7 @@ OpenWork OpenWorkOf(const DomainIndex& index, const std::vector<Token>& tokens, 
         if (d.state_variables[requirement.value.state_variable].exclusive) {
           options.emplace_back(requirement.value.state_variable, d.value(requirement.value).expected_duration);
         }
+        if (index.rule_of[requirement.value.state_variable][requirement.value.value] >= 0) work.complete = false;
       }
     }
     if (!options.empty()) work.choices.push_back(std::move(options));
@@ -116,10 +122,48 @@ OpenWork OpenWorkOf(const DomainIndex& index, const std::vector<Token>& tokens, 
   return work;
 }
 
+// The time timeline b must stand idle while a works, because of exclusions: each task certain to be on a
+// can run beside b's tasks it is not excluded from and beside every open choice that may go to b, and
+// for no longer than those take; the rest of it runs while b is idle. 0 when the open work is not known
+// in full (a choice leading to further rules could add tasks to b).
+double IdleForcedOn(int b, int a, const DomainIndex& index, const std::vector<Token>& tokens, const OpenWork& work) {
+  if (!work.complete || index.domain.exclusions.empty()) return 0.0;
+  const Domain& d = index.domain;
+  std::vector<ValueRef> on_a;
+  std::vector<double> on_b(d.state_variables[b].values.size(), 0.0);  // per value of b: its certain duration
+  double certain_b = 0.0;
+  const auto add = [&](ValueRef value) {
+    if (value.state_variable == a) on_a.push_back(value);
+    if (value.state_variable != b) return;
+    on_b[value.value] += d.value(value).expected_duration;
+    certain_b += d.value(value).expected_duration;
+  };
+  for (const Token& token : tokens) add(token.value);
+  for (const ValueRef& value : work.forced) add(value);
+  double open_b = 0.0;  // the most the open choices can put on b
+  for (const auto& options : work.choices) {
+    double longest = 0.0;
+    for (const auto& [sv, duration] : options) {
+      if (sv == b) longest = std::max(longest, duration);
+    }
+    open_b += longest;
+  }
+  double idle = 0.0;
+  for (const ValueRef& value : on_a) {
+    double beside = certain_b + open_b;
+    for (const ValueRef& excluded : index.exclusions_of[value.state_variable][value.value]) {
+      if (excluded.state_variable == b) beside -= on_b[excluded.value];
+    }
+    idle += std::max(0.0, d.value(value).expected_duration - beside);
+  }
+  return idle;
+}
+
 // Two timelines a and b: the fractional min-max of their loads (bisection on the makespan with a greedy
-// fill by duration ratio), and a bound by counting.
-double TwoTimelineBound(int a, int b, const OpenWork& work) {
-  double base[2] = {work.fixed[a], work.fixed[b]};
+// fill by duration ratio), and a bound by counting; each timeline's load includes the time exclusions
+// force it to stand idle.
+double TwoTimelineBound(int a, int b, const OpenWork& work, double idle_a, double idle_b) {
+  double base[2] = {work.fixed[a] + idle_a, work.fixed[b] + idle_b};
   std::vector<std::pair<double, double>> shared;
   for (const auto& options : work.choices) {
     double da = kInfinity;
@@ -495,7 +539,12 @@ double PartialPlan::MakespanBound(const std::vector<double>& load) const {
   const auto& exclusive = index_->exclusive_variables;
   double bound = 0.0;
   for (int sv : exclusive) bound = std::max(bound, work.fixed[sv]);
-  if (exclusive.size() == 2) return std::max(bound, TwoTimelineBound(exclusive[0], exclusive[1], work));
+  if (exclusive.size() == 2) {
+    const int a = exclusive[0];
+    const int b = exclusive[1];
+    return std::max(bound, TwoTimelineBound(a, b, work, IdleForcedOn(a, b, *index_, tokens_, work),
+                                            IdleForcedOn(b, a, *index_, tokens_, work)));
+  }
   return exclusive.empty() ? bound : std::max(bound, MeanLoadBound(*index_, work));
 }
 

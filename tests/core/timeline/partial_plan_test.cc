@@ -3,6 +3,7 @@
 
 #include "core/timeline/partial_plan.h"
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <random>
@@ -166,6 +167,74 @@ TEST(PartialPlan, ARefusedRefinementIsUndoneByRollbackAndExplainedOnlyWhenAsked)
     EXPECT_EQ(refused.message().find("negative cycle") != std::string_view::npos, explains) << refused;
     plan->Rollback(checkpoint);
     EXPECT_EQ(Snapshot::Of(*plan), before);
+  }
+}
+
+// TwoWorkerDomain with task0 on A excluded from every other task on B (as a robot's place that the
+// person's reach blocks).
+Domain ExcludingDomain(int tasks) {
+  Domain d = TwoWorkerDomain(tasks, 200.0);
+  for (int t = 1; t < tasks; ++t) d.exclusions.push_back({{2, 0}, {3, t}});
+  return d;
+}
+
+// Refines `plan` at random, separating excluded pairs too, until nothing is open; each Evaluate() along
+// the way goes to `bounds`. False when a refinement was refused (the plan is then dropped).
+bool CompleteAtRandom(PartialPlan& plan, std::mt19937& random, std::vector<double>& bounds) {
+  for (int step = 0; step < 200; ++step) {
+    bounds.push_back(plan.Evaluate().makespan);
+    if (const auto pair = plan.UnseparatedPair()) {
+      const bool flip = std::uniform_int_distribution<int>(0, 1)(random) == 1;
+      if (!(flip ? plan.Separate(pair->second, pair->first) : plan.Separate(pair->first, pair->second)).ok())
+        return false;
+      continue;
+    }
+    bool none_left = false;
+    if (!RandomRefinement(plan, random, none_left).ok()) return false;
+    if (none_left) return true;
+  }
+  return false;
+}
+
+TEST(PartialPlan, TheMakespanBoundWithExclusionsNeverPassesAnyCompletion) {
+  const Domain domain = ExcludingDomain(5);
+  auto index = std::make_shared<const DomainIndex>(domain);
+  int completed = 0;
+  for (unsigned seed = 1; seed <= 200; ++seed) {
+    SCOPED_TRACE(seed);
+    std::mt19937 random(seed);
+    auto root = PartialPlan::Initial(index);
+    ASSERT_TRUE(root.ok()) << root.status();
+    PartialPlan plan = *root;
+    plan.set_explains_conflicts(false);
+    std::vector<double> bounds;
+    if (!CompleteAtRandom(plan, random, bounds)) continue;
+    ++completed;
+    double makespan = 0.0;
+    for (const Token& token : plan.tokens()) makespan = std::max(makespan, plan.ExpectedTimes()[token.end]);
+    // 1e-6: the two-timeline bound's bisection stops within 1e-7 above its value.
+    for (size_t step = 0; step < bounds.size(); ++step) {
+      EXPECT_LE(bounds[step], makespan + 1e-6) << "step " << step << " bounds the completion's makespan from above";
+    }
+  }
+  EXPECT_GT(completed, 100);
+}
+
+TEST(PartialPlan, AnExcludedTaskCountsAsIdleTimeOnTheOtherTimeline) {
+  // task0 on A (2 s); tasks 1 and 2 on B (4 + 3 s). task0 may run beside neither, so B stands idle for
+  // it: no completion ends before 2 + 7 = 9 s. Without the exclusion the bound is the expected path,
+  // task0, TwoWorkerDomain's 1.5-s gap, then task1: 2 + 1.5 + 4 = 7.5 s.
+  for (const bool excluded : {false, true}) {
+    SCOPED_TRACE(excluded);
+    const Domain domain = excluded ? ExcludingDomain(3) : TwoWorkerDomain(3, 200.0);
+    auto index = std::make_shared<const DomainIndex>(domain);
+    auto plan = PartialPlan::Initial(index);
+    ASSERT_TRUE(plan.ok()) << plan.status();
+    ASSERT_TRUE(plan->Expand(0, 0).ok());  // the goal: tokens 1..3, the tasks
+    ASSERT_TRUE(plan->Expand(1, 0).ok());  // task0 on A
+    ASSERT_TRUE(plan->Expand(2, 1).ok());  // task1 on B
+    ASSERT_TRUE(plan->Expand(3, 1).ok());  // task2 on B
+    EXPECT_NEAR(plan->Evaluate().makespan, excluded ? 9.0 : 7.5, 1e-9);
   }
 }
 
