@@ -255,9 +255,15 @@ DomainIndex::DomainIndex(const Domain& d) : domain(d) {
     orderings_of[ordering.after.state_variable][ordering.after.value].push_back({ordering.before, ordering.min_gap, true});
     orderings_of[ordering.before.state_variable][ordering.before.value].push_back({ordering.after, ordering.min_gap, false});
   }
+  // Each excluded value once, however often a caller's model repeats the pair: the makespan bound subtracts
+  // what a value may not run beside, and a repeat would subtract it twice.
+  const auto exclude = [&](ValueRef value, ValueRef excluded) {
+    std::vector<ValueRef>& of = exclusions_of[value.state_variable][value.value];
+    if (std::find(of.begin(), of.end(), excluded) == of.end()) of.push_back(excluded);
+  };
   for (const Exclusion& exclusion : d.exclusions) {
-    exclusions_of[exclusion.first.state_variable][exclusion.first.value].push_back(exclusion.second);
-    exclusions_of[exclusion.second.state_variable][exclusion.second.value].push_back(exclusion.first);
+    exclude(exclusion.first, exclusion.second);
+    exclude(exclusion.second, exclusion.first);
   }
   for (const OverlapCost& cost : d.overlap_costs) {
     overlap_cost[cost.first.state_variable][cost.first.value].push_back({cost.second, cost.cost});

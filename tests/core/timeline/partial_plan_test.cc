@@ -224,9 +224,12 @@ TEST(PartialPlan, AnExcludedTaskCountsAsIdleTimeOnTheOtherTimeline) {
   // task0 on A (2 s); tasks 1 and 2 on B (4 + 3 s). task0 may run beside neither, so B stands idle for
   // it: no completion ends before 2 + 7 = 9 s. Without the exclusion the bound is the expected path,
   // task0, TwoWorkerDomain's 1.5-s gap, then task1: 2 + 1.5 + 4 = 7.5 s.
+  // A model that repeats an exclusion means it once.
+  Domain repeated = ExcludingDomain(3);
+  repeated.exclusions.push_back(repeated.exclusions.front());
   for (const bool excluded : {false, true}) {
     SCOPED_TRACE(excluded);
-    const Domain domain = excluded ? ExcludingDomain(3) : TwoWorkerDomain(3, 200.0);
+    const Domain domain = excluded ? repeated : TwoWorkerDomain(3, 200.0);
     auto index = std::make_shared<const DomainIndex>(domain);
     auto plan = PartialPlan::Initial(index);
     ASSERT_TRUE(plan.ok()) << plan.status();
