@@ -267,8 +267,8 @@ class Estimator {
   Sample PlanLaterSample(size_t t, int s, const std::vector<std::string>& interfering, SeparationMonitor& monitor) const;
   std::vector<Interference> SynergyOf(size_t t, SeparationMonitor& monitor, const std::vector<Box>& human_boxes) const;
   // Whether the robot's placing configurations of its first sample collide with the mannequin reaching
-  // for `human`'s slot from where the person stands at some instant of that task: an action planned then
-  // cannot be, and the robot waits.
+  // for `human`'s slot from where the person stands, at half or more of the instants of that task: an
+  // action planned beside it would fail more often than not, and the robot waits.
   bool BlockedBy(const Sample& sample, const HumanTaskInput& human, collision::CollisionChecker& checker) const;
   // Plays each planned sample of robot task `t` beside the human at work: the task under way when the
   // robot starts is one that does not block it (the executive waits for those to end); those the human
